@@ -1,0 +1,6 @@
+"""Contact assembly (A, G, J_s, Delassus matrix) and contact-force solves."""
+
+from .forces import ContactSolution, solve_contact
+from .system import ContactSystem
+
+__all__ = ["ContactSystem", "ContactSolution", "solve_contact"]

@@ -1,0 +1,26 @@
+"""Exceptions of frictionwrench: one root class, a few specific subclasses."""
+
+
+class FrictionWrenchError(Exception):
+    """Root of every error raised by frictionwrench."""
+
+
+class InputError(FrictionWrenchError, ValueError):
+    """An argument has the wrong shape, type or value; the message names it."""
+
+
+class ProblemFileError(InputError):
+    """A problem file is missing, unknown or malformed; the message names the key."""
+
+
+class SolverNotAvailable(FrictionWrenchError, ImportError):
+    """A backend was asked for whose package is not installed."""
+
+
+class SolverError(FrictionWrenchError, RuntimeError):
+    """A solver failed; ``status`` and ``residual`` say how."""
+
+    def __init__(self, message, status=None, residual=None):
+        super().__init__(message)
+        self.status = status
+        self.residual = residual

@@ -1,0 +1,212 @@
+"""Maxima of the invariant lengths over the torque region (eqs. 32-34).
+
+``Psi_max = max ||lambda||^2`` and ``Omega_max = max ||a_obj||^2`` over
+``tau_bar = {tau : tau^T W tau <= 1}``, ``W = B^T M_s^-1 B`` (W/s).
+
+* Scenarios 1 and 3 (and scenario 2 with ``mu = 0``), no external wrench:
+  ``lambda(tau)`` is linear on each half of ``tau_bar`` (contact active or separated),
+  so each maximum is the largest generalized eigenvalue of a quadratic form against
+  ``W``, per contact pattern. Exact (``method = "eigen"``).
+* Scenario 2: ``lambda(tau)`` is piecewise affine and not homogeneous, so the box LCP
+  is solved at torque samples over the whole ellipsoid (rings of radii ``1/n_radii ..
+  1`` in the metric of ``W``, interior included) and the best samples are refined by
+  a compass search that halves its step down to ``1e-10`` (``method = "sampled"``).
+  Accuracy on the 2-joint case study: see ``benchmarks/maxima_accuracy.py``.
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.linalg import eigh
+
+from ..contact.system import ContactSystem
+from ..solvers import solve_box_lcp
+from ..errors import InputError, SolverError
+
+
+@dataclass
+class Maxima:
+    """``psi_max``, ``omega_max`` (W/s) and the torques (N m) that attain them."""
+
+    psi_max: float
+    omega_max: float
+    tau_psi_max: np.ndarray
+    tau_omega_max: np.ndarray
+    method: str
+    evaluations: int = 0
+
+    def to_dict(self):
+        return {"psi_max": float(self.psi_max), "omega_max": float(self.omega_max),
+                "tau_psi_max": np.asarray(self.tau_psi_max).tolist(),
+                "tau_omega_max": np.asarray(self.tau_omega_max).tolist(),
+                "method": self.method, "evaluations": int(self.evaluations)}
+
+
+def torque_region(system: ContactSystem):
+    """The metric ``W = B^T M_s^-1 B`` of the torque ellipsoid ``tau^T W tau <= 1`` (eq. 34)."""
+    return system.W
+
+
+def _top_eig(Q, W):
+    vals, vecs = eigh(0.5 * (Q + Q.T), W)
+    return max(float(vals[-1]), 0.0), vecs[:, -1]  # eigh normalizes v^T W v = 1
+
+
+def exact_maxima(system: ContactSystem):
+    """Exact maxima by generalized eigenvalues per contact pattern (scenarios 1, 3; 2 with mu = 0)."""
+    if np.any(np.asarray(system.task.external_wrench) != 0):
+        raise InputError("exact maxima need external_wrench = 0 (lambda is then homogeneous in tau); "
+                         "use sampled_maxima")
+    free_wheels = system.scenario == 3
+    if system.scenario == 2 and system.mu != 0:
+        raise InputError("exact maxima apply to scenarios 1 and 3 (or scenario 2 with mu = 0)")
+    n = system.n_rows
+    patterns = [np.arange(n) if free_wheels else np.array([0])]
+    if free_wheels and n > 1:
+        patterns.append(np.arange(1, n))  # contact separated, wheels holding
+    best = {"psi": (0.0, np.zeros(system.W.shape[0])), "omega": (0.0, np.zeros(system.W.shape[0]))}
+    Ioi = np.linalg.inv(system.I_obj)
+    for S in patterns:
+        D_SS = system.D[np.ix_(S, S)]
+        C_S = system.C[S]
+        K = np.linalg.lstsq(D_SS, C_S, rcond=None)[0]          # lambda_S = -K tau
+        GK = system.G[:, S] @ K
+        forms = {"psi": C_S.T @ K, "omega": GK.T @ Ioi @ GK}
+        for key, Q in forms.items():
+            val, v = _top_eig(Q, system.W)
+            if S[0] == 0:   # contact active: needs lambda_c = -(K tau)_0 >= 0
+                sign = -(K[0] @ v)
+            else:           # separated: needs w_c = C_0 tau + D_0S lambda_S >= 0
+                sign = system.C[0] @ v - system.D[0, S] @ (K @ v)
+            v = v if sign >= 0 else -v
+            if val > best[key][0]:
+                best[key] = (val, v)
+    return Maxima(best["psi"][0], best["omega"][0], best["psi"][1], best["omega"][1], "eigen")
+
+
+class _Stack:
+    """Several systems of one task and scenario, evaluated together on torque samples."""
+
+    def __init__(self, systems, solver):
+        self.systems = systems
+        self.solver = solver
+        self.D = np.stack([s.D for s in systems])
+        self.C = np.stack([s.C for s in systems])
+        self.c_ext = np.stack([s.c_ext for s in systems])
+        self.lo = np.stack([s.lo for s in systems])
+        self.hi = np.stack([s.hi for s in systems])
+        self.G = np.stack([s.G for s in systems])
+        # tau = T x maps the unit ball onto the ellipsoid: T = L^-T with W = L L^T
+        self.T = np.stack([np.linalg.inv(np.linalg.cholesky(s.W)).T for s in systems])
+        I_obj = systems[0].I_obj
+        self.Ioi = np.linalg.inv(I_obj)
+        self.I_obj = I_obj
+        self.f_obj = np.asarray(systems[0].task.external_wrench, dtype=float)
+        self.evaluations = 0
+
+    def evaluate(self, x):
+        """``(psi, omega)`` at ball points ``x`` (K, S, n_a), with the torques (K, S, n_a)."""
+        K, S, n_a = x.shape
+        tau = np.einsum("kab,ksb->ksa", self.T, x)
+        c = np.einsum("kia,ksa->ksi", self.C, tau) + self.c_ext[:, None]
+        n = c.shape[-1]
+        res = solve_box_lcp(self.D, c.reshape(K * S, n), self.lo, self.hi, solver=self.solver)
+        if not res.found:
+            bad = np.flatnonzero(~res.success)[0]
+            raise SolverError(f"box LCP failed during the maxima search: {res.status[bad]}",
+                              status=res.status[bad], residual=res.residual[bad])
+        lam = res.lam.reshape(K, S, n)
+        self.evaluations += K * S
+        psi = np.einsum("ksi,kij,ksj->ks", lam, self.D, lam)
+        a = (np.einsum("kri,ksi->ksr", self.G, lam) + self.f_obj) @ self.Ioi.T
+        omega = np.einsum("ksr,rt,kst->ks", a, self.I_obj, a)
+        return psi, omega, tau
+
+
+def _ball_samples(n_a, n_directions, n_radii):
+    """Points of the unit ball: ``n_directions`` unit vectors times radii ``1/n_radii .. 1``."""
+    if n_a == 1:
+        dirs = np.array([[1.0], [-1.0]])
+    elif n_a == 2:
+        ang = 2 * np.pi * np.arange(n_directions) / n_directions
+        dirs = np.stack([np.cos(ang), np.sin(ang)], axis=1)
+    else:
+        dirs = np.random.default_rng(0).normal(size=(n_directions, n_a))
+        dirs /= np.linalg.norm(dirs, axis=1, keepdims=True)
+    radii = np.arange(1, n_radii + 1) / n_radii
+    return (radii[:, None, None] * dirs[None]).reshape(-1, n_a)
+
+
+def _project_ball(x):
+    r = np.linalg.norm(x, axis=-1, keepdims=True)
+    return np.where(r > 1, x / np.maximum(r, 1e-300), x)
+
+
+def _refine(stack, which, x0, f0, step, min_step=1e-10, max_iter=400):
+    """Compass search in the unit ball from ``x0`` (K, P, n_a) maximizing metric ``which``."""
+    K, P, n_a = x0.shape
+    E = np.vstack([np.eye(n_a), -np.eye(n_a)])
+    if n_a == 2:
+        E = np.vstack([E, np.array([[1, 1], [1, -1], [-1, 1], [-1, -1]]) / np.sqrt(2)])
+    x, f = x0.copy(), f0.copy()
+    h = np.full((K, P), step)
+    for _ in range(max_iter):
+        live = h > min_step
+        if not live.any():
+            break
+        cand = _project_ball(x[:, :, None, :] + h[:, :, None, None] * E[None, None])
+        vals = stack.evaluate(cand.reshape(K, -1, n_a))[which].reshape(K, P, len(E))
+        j = np.argmax(vals, axis=2)
+        fbest = np.take_along_axis(vals, j[..., None], axis=2)[..., 0]
+        better = live & (fbest > f)
+        x = np.where(better[..., None], np.take_along_axis(cand, j[..., None, None], axis=2)[:, :, 0], x)
+        f = np.where(better, fbest, f)
+        h = np.where(better | ~live, h, h / 2)
+    return x, f
+
+
+def sampled_maxima(systems, *, n_directions=None, n_radii=8, refine=3, solver="exact"):
+    """Maxima by sampling and refinement, for a list of systems of one task and scenario.
+
+    Parameters
+    ----------
+    n_directions : int, optional
+        Directions in the ball (default 180 for 2 joints, ``200 * n_a`` otherwise).
+    n_radii : int
+        Rings of radii ``1/n_radii, ..., 1`` (the interior is sampled too).
+    refine : int
+        Best samples refined per metric and system.
+    """
+    systems = list(systems)
+    if not systems:
+        return []
+    n_a = systems[0].W.shape[0]
+    if n_directions is None:
+        n_directions = 180 if n_a == 2 else 200 * n_a
+    stack = _Stack(systems, solver)
+    x = np.broadcast_to(_ball_samples(n_a, n_directions, n_radii), (len(systems), n_directions * n_radii, n_a))
+    psi, omega, _ = stack.evaluate(np.ascontiguousarray(x))
+    step = 2 * np.pi / n_directions if n_a == 2 else 1.0 / np.sqrt(n_directions)
+    out = []
+    best = {}
+    for which, vals in ((0, psi), (1, omega)):
+        idx = np.argsort(-vals, axis=1)[:, :refine]
+        x0 = np.take_along_axis(x, idx[..., None], axis=1)
+        xr, fr = _refine(stack, which, x0, np.take_along_axis(vals, idx, axis=1), step)
+        j = np.argmax(fr, axis=1)
+        best[which] = (fr[np.arange(len(systems)), j], xr[np.arange(len(systems)), j])
+    for k in range(len(systems)):
+        T = stack.T[k]
+        out.append(Maxima(float(best[0][0][k]), float(best[1][0][k]), T @ best[0][1][k], T @ best[1][1][k],
+                          "sampled", stack.evaluations // len(systems)))
+    return out
+
+
+def maxima(system: ContactSystem, **options):
+    """``Psi_max``, ``Omega_max`` of one system: exact where possible, else sampled (see module doc)."""
+    exact_ok = (system.scenario in (1, 3) or system.mu == 0) and not np.any(np.asarray(system.task.external_wrench))
+    if exact_ok:
+        if options:
+            raise InputError(f"options {sorted(options)} apply to sampled maxima only (scenario 2)")
+        return exact_maxima(system)
+    return sampled_maxima([system], **options)[0]

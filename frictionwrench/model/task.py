@@ -1,0 +1,113 @@
+"""A pushing task: snake, object, the object contact, the passive wheels and friction.
+
+MODEL.md section 2. Links are 0-based here (link 1 of the paper is 0). The object
+contact lies at distance ``contact_position`` (m) from the tail end of
+``contact_link``; its unit normal ``n = side * (z x u)``, with ``u`` the link's
+direction, points from the snake into the object. Wheels sit on ``wheel_links`` at
+``wheel_positions`` (m from each link's tail, default the COM) and resist lateral
+motion with ``|lambda_k| <= m_k g mu`` (eq. 11).
+"""
+
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from .._checks import as_scalar, as_vector, link_index
+from ..errors import InputError
+from .body import RigidObject
+from .snake import Snake
+
+SCENARIOS = (1, 2, 3)
+
+
+def check_scenario(scenario):
+    """1: no friction, 2: bounded wheel friction, 3: ideal wheels."""
+    if isinstance(scenario, bool) or scenario not in SCENARIOS:
+        raise InputError(f"scenario must be one of {SCENARIOS} (1 no friction, 2 bounded wheels, "
+                         f"3 ideal wheels), got {scenario!r}")
+    return int(scenario)
+
+
+@dataclass(frozen=True)
+class PushingTask:
+    """The physical set-up of MODEL.md sections 1-2.
+
+    Parameters
+    ----------
+    snake : Snake
+    obj : RigidObject
+    contact_link : int
+        0-based index of the link touching the object (the paper: 0, the tail).
+    contact_position : float, optional
+        m from that link's tail end; default its middle.
+    side : {1, -1}
+        1: the object is on the link's left (``n = z x u``), -1: on its right.
+    wheel_links : sequence of int, optional
+        0-based links with passive wheels; default every link but ``contact_link``.
+    wheel_positions : sequence of float, optional
+        m from each wheel link's tail; default the link COM.
+    mu : float
+        Static friction coefficient of the wheels (scenario 2), >= 0.
+    g : float
+        Gravity (m/s^2), > 0.
+    external_wrench : (float, float, float)
+        ``f_obj`` on the object at its COM in {N} (N, N, N m); default zero.
+    """
+
+    snake: Snake
+    obj: RigidObject
+    contact_link: int = 0
+    contact_position: float = None
+    side: int = 1
+    wheel_links: tuple = None
+    wheel_positions: tuple = None
+    mu: float = 0.1
+    g: float = 9.81
+    external_wrench: tuple = (0.0, 0.0, 0.0)
+
+    def __post_init__(self):
+        set_ = lambda k, v: object.__setattr__(self, k, v)  # noqa: E731 (frozen dataclass)
+        if not isinstance(self.snake, Snake):
+            raise InputError(f"snake must be a Snake, got {type(self.snake).__name__}")
+        if not isinstance(self.obj, RigidObject):
+            raise InputError(f"obj must be a RigidObject, got {type(self.obj).__name__}")
+        n = self.snake.n_links
+        c = link_index("contact_link", self.contact_link, n)
+        set_("contact_link", c)
+        length = self.snake.lengths[c]
+        pos = length / 2 if self.contact_position is None else as_scalar("contact_position", self.contact_position)
+        if not 0 <= pos <= length:
+            raise InputError(f"contact_position={pos} must lie on link {c} (0 <= position <= {length} m)")
+        set_("contact_position", pos)
+        if self.side not in (1, -1) or isinstance(self.side, bool):
+            raise InputError(f"side must be 1 (object on the link's left) or -1 (right), got {self.side!r}")
+        wheels = tuple(i for i in range(n) if i != c) if self.wheel_links is None else tuple(self.wheel_links)
+        wheels = tuple(link_index("wheel_links", k, n) for k in wheels)
+        if len(set(wheels)) != len(wheels) or c in wheels:
+            raise InputError(f"wheel_links must be distinct links other than the contact link {c}, got {list(wheels)}")
+        set_("wheel_links", wheels)
+        if self.wheel_positions is None:
+            positions = tuple(float(self.snake.com[k]) for k in wheels)
+        else:
+            positions = tuple(as_vector("wheel_positions", self.wheel_positions, len(wheels)))
+            for k, p in zip(wheels, positions):
+                if not 0 <= p <= self.snake.lengths[k]:
+                    raise InputError(f"wheel_positions: {p} m is off link {k} (length {self.snake.lengths[k]} m)")
+        set_("wheel_positions", positions)
+        set_("mu", as_scalar("mu", self.mu, nonnegative=True))
+        set_("g", as_scalar("g", self.g, positive=True))
+        set_("external_wrench", tuple(as_vector("external_wrench", self.external_wrench, 3)))
+
+    def with_(self, **changes):
+        """A copy with some fields changed (validated again)."""
+        return replace(self, **changes)
+
+    def friction_bounds(self, mu=None):
+        """``b_k = m_k g mu`` for each wheel (N), eq. 11."""
+        mu = self.mu if mu is None else as_scalar("mu", mu, nonnegative=True)
+        return np.array([self.snake.masses[k] for k in self.wheel_links]) * self.g * mu
+
+    def com_polar(self, q):
+        """Polar coordinates of the snake's COM relative to the contact point (Fig. 2)."""
+        r, angle = self.snake.com_polar(q, self.contact_link, self.contact_position)
+        return r, self.side * angle

@@ -1,0 +1,147 @@
+"""Registry of box-LCP backends and the one entry point ``solve_box_lcp``.
+
+Every backend is a module with ``solve(D, c, lo, hi, **options) -> (lam, status,
+extras)`` on batch arrays (``D`` (N|1, n, n), ``c`` (N, n), bounds (N|1, n)) and an
+``OPTIONS`` dict of its defaults. It is imported only when asked for, so a missing
+optional package costs nothing until it is used.
+"""
+
+import importlib
+import time
+
+import numpy as np
+
+from ..errors import InputError, SolverNotAvailable
+from .result import BoxLCPResult, active_set, natural_map_residual
+
+# name -> (module, the package it needs, pip extra that installs it)
+BACKENDS = {
+    "exact": ("frictionwrench.solvers.exact", "numba", None),
+    "enumerate": ("frictionwrench.solvers.enumerate_", None, None),
+}
+
+#: relative natural-map residual above which a "solved" answer is reported as failed
+ACCEPT_TOL = {"exact": 1e-10, "enumerate": 1e-8}
+DEFAULT_ACCEPT_TOL = 1e-6
+
+
+def register(name, module, package=None, extra=None, accept_tol=DEFAULT_ACCEPT_TOL):
+    """Add a backend ``name`` implemented by ``module`` (imported on first use)."""
+    BACKENDS[name] = (module, package, extra)
+    ACCEPT_TOL[name] = accept_tol
+
+
+def _load(name):
+    if name not in BACKENDS:
+        raise InputError(f"solver={name!r} is unknown; known solvers: {sorted(BACKENDS)}")
+    module, package, extra = BACKENDS[name]
+    try:
+        return importlib.import_module(module)
+    except ImportError as exc:
+        hint = f"pip install 'frictionwrench[{extra}]'" if extra else f"pip install {package}"
+        raise SolverNotAvailable(f"solver {name!r} needs the package {package!r} ({exc}); "
+                                 f"install it with: {hint}") from exc
+
+
+def available_solvers():
+    """Names of the backends whose packages import on this machine."""
+    names = []
+    for name in BACKENDS:
+        try:
+            _load(name)
+        except SolverNotAvailable:
+            continue
+        names.append(name)
+    return names
+
+
+def _as_batch(D, c, lo, hi):
+    """Check shapes and return float arrays (N|1, n, n), (N, n), (N|1, n), (N|1, n), single?"""
+    D = np.asarray(D, dtype=float)
+    c = np.asarray(c, dtype=float)
+    single = c.ndim == 1
+    if c.ndim not in (1, 2):
+        raise InputError(f"c must have shape (n,) or (N, n), got {c.shape}")
+    c2 = c[None] if single else c
+    N, n = c2.shape
+    if D.ndim == 2:
+        D = D[None]
+    if D.ndim != 3 or D.shape[1:] != (n, n) or N % D.shape[0]:
+        raise InputError(f"D must have shape ({n}, {n}), ({N}, {n}, {n}) or (M, {n}, {n}) with M dividing {N} "
+                         f"to match c {c.shape}, got {D.shape}")
+    bounds = []
+    for name, b in (("lo", lo), ("hi", hi)):
+        b = np.asarray(b, dtype=float)
+        b = np.broadcast_to(b, (n,)) if b.ndim == 0 else b
+        b = b[None] if b.ndim == 1 else b
+        if b.ndim != 2 or b.shape[1] != n or N % b.shape[0]:
+            raise InputError(f"{name} must have shape ({n},), ({N}, {n}) or (M, {n}) with M dividing {N}, "
+                             f"got {np.shape(b)}")
+        if np.any(np.isnan(b)):
+            raise InputError(f"{name} must not contain NaN")
+        bounds.append(np.ascontiguousarray(b))
+    lo, hi = bounds
+    if np.any(lo > hi):
+        raise InputError(f"lo must be <= hi in every row, got lo={lo.tolist()} hi={hi.tolist()}")
+    if not (np.all(np.isfinite(D)) and np.all(np.isfinite(c))):
+        raise InputError("D and c must be finite")
+    return np.ascontiguousarray(D), np.ascontiguousarray(c2), lo, hi, single
+
+
+def _check(D, c, lo, hi, lam):
+    """``w = D lam + c``, natural-map residual and relative residual, by problem groups."""
+    N, n = c.shape
+    by_D = lambda a: a.reshape(D.shape[0], -1, *a.shape[1:])  # noqa: E731
+    w = (np.einsum("mij,msj->msi", D, by_D(lam)) + by_D(c)).reshape(N, n)
+    by_b = lambda a: a.reshape(lo.shape[0], -1, n)  # noqa: E731
+    with np.errstate(invalid="ignore"):
+        residual = natural_map_residual(by_b(lam), by_b(w), lo[:, None], hi[:, None]).reshape(N)
+        dmax = np.repeat(np.max(np.abs(D), axis=(1, 2)), N // D.shape[0])
+        scale = np.max(np.abs(c), axis=1, initial=0.0) + dmax * np.max(np.abs(lam), axis=1, initial=0.0)
+        rel = residual / np.where(scale > 0, scale, 1.0)
+    return w, residual, rel
+
+
+def solve_box_lcp(D, c, lo, hi, solver="exact", **options):
+    """Solve the box-constrained LCP of MODEL.md section 3 (one problem or a batch).
+
+    Find ``lam`` with ``w = D lam + c``, ``lo <= lam <= hi``, ``lam_i = lo_i => w_i >= 0``,
+    ``lam_i = hi_i => w_i <= 0`` and otherwise ``w_i = 0``: the optimality conditions of
+    ``min 0.5 lam^T D lam + c^T lam`` over the box, for symmetric PSD ``D``.
+
+    Parameters
+    ----------
+    D : array_like, (n, n), (N, n, n) or (M, n, n) with M dividing N: consecutive
+        blocks of N / M problems share one matrix (likewise the bounds)
+    c : array_like, (n,) or (N, n)
+    lo, hi : array_like, scalar, (n,) or (N, n); may hold -inf / inf
+    solver : str
+        A name from :func:`available_solvers`.
+    **options
+        Backend options (``tol``, ...), see the backend's ``OPTIONS``.
+
+    Returns
+    -------
+    BoxLCPResult
+        ``status`` is ``"solved"`` only when the natural-map residual computed here is
+        within the backend's acceptance tolerance (relative to the data).
+    """
+    D, c2, lo, hi, single = _as_batch(D, c, lo, hi)
+    backend = _load(solver)
+    unknown = set(options) - set(backend.OPTIONS)
+    if unknown:
+        raise InputError(f"unknown option(s) {sorted(unknown)} for solver {solver!r}; "
+                         f"allowed: {sorted(backend.OPTIONS)}")
+    t0 = time.perf_counter()
+    lam, status, extras = backend.solve(D, c2, lo, hi, **options)
+    extras["solve_time"] = time.perf_counter() - t0
+    w, residual, rel = _check(D, c2, lo, hi, lam)
+    status = np.asarray(status, dtype=object)
+    bad = (status == "solved") & ~(rel <= ACCEPT_TOL.get(solver, DEFAULT_ACCEPT_TOL))
+    status[bad] = "inaccurate: residual above tolerance"
+    N, n = c2.shape
+    active = active_set(lam.reshape(lo.shape[0], -1, n), lo[:, None], hi[:, None]).reshape(N, n)
+    if single:
+        return BoxLCPResult(lam[0], w[0], active[0], float(residual[0]), float(rel[0]),
+                            str(status[0]), solver, extras)
+    return BoxLCPResult(lam, w, active, residual, rel, status.astype(str), solver, extras)

@@ -1,0 +1,66 @@
+"""Shared builders for the tests: random snakes and tasks, and an independent Pinocchio model."""
+
+import numpy as np
+
+from frictionwrench import PushingTask, RigidObject, Snake
+
+
+def random_snake(rng, n_links, base_point=None):
+    lengths = rng.uniform(0.08, 0.3, n_links)
+    return Snake(lengths, rng.uniform(0.5, 2.0, n_links), rng.uniform(0.001, 0.01, n_links),
+                 com=lengths * rng.uniform(0.3, 0.7, n_links),
+                 base_point=rng.uniform(0, lengths[0]) if base_point is None else base_point)
+
+
+def random_task(rng, n_links, mu=0.3, contact_link=None, decoupled=False):
+    snake = random_snake(rng, n_links)
+    c = int(rng.integers(n_links)) if contact_link is None else contact_link
+    offset = (0.0, 0.1) if decoupled else (rng.uniform(-0.05, 0.05), rng.uniform(0.05, 0.2))
+    obj = RigidObject(rng.uniform(2, 50), rng.uniform(0.05, 0.5), offset)
+    return PushingTask(snake, obj, c, rng.uniform(0, snake.lengths[c]), int(rng.choice([1, -1])),
+                       mu=mu)
+
+
+def random_q(rng, snake):
+    return snake.configuration(rng.uniform(-2.3, 2.3, snake.n_joints),
+                               [rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(-np.pi, np.pi)])
+
+
+def reyes_task(mu=0.1, n_links=3):
+    return PushingTask(Snake.uniform(n_links, 0.15, 1.0, 0.002), RigidObject(100.0, 0.2), mu=mu)
+
+
+def pinocchio_model(snake, obj=None):
+    """The snake (and optionally the object) as a Pinocchio model: PX, PY, RZ base joints
+    (massless bodies) then revolute joints, the object a second PX-PY-RZ chain."""
+    import pinocchio as pin
+
+    model = pin.Model()
+    model.gravity = pin.Motion.Zero()
+
+    def planar_base(name):
+        parent = 0
+        for kind in ("PX", "PY"):
+            parent = model.addJoint(parent, getattr(pin, f"JointModel{kind}")(), pin.SE3.Identity(), f"{name}_{kind}")
+            model.appendBodyToJoint(parent, pin.Inertia.Zero(), pin.SE3.Identity())
+        return model.addJoint(parent, pin.JointModelRZ(), pin.SE3.Identity(), f"{name}_RZ")
+
+    def body(mass, com_x, izz):
+        return pin.Inertia(mass, np.array([com_x, 0.0, 0.0]), np.diag([1e-3, 1e-3, izz]))
+
+    joint = planar_base("snake")
+    link_joints = [joint]
+    model.appendBodyToJoint(joint, body(snake.masses[0], snake.com[0] - snake.base_point, snake.inertias[0]),
+                            pin.SE3.Identity())
+    offset = snake.lengths[0] - snake.base_point
+    for i in range(1, snake.n_links):
+        place = pin.SE3(np.eye(3), np.array([offset, 0.0, 0.0]))
+        joint = model.addJoint(joint, pin.JointModelRZ(), place, f"joint_{i}")
+        model.appendBodyToJoint(joint, body(snake.masses[i], snake.com[i], snake.inertias[i]), pin.SE3.Identity())
+        link_joints.append(joint)
+        offset = snake.lengths[i]
+    obj_joint = None
+    if obj is not None:
+        obj_joint = planar_base("object")
+        model.appendBodyToJoint(obj_joint, body(obj.mass, 0.0, obj.inertia), pin.SE3.Identity())
+    return model, link_joints, obj_joint
