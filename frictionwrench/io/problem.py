@@ -134,8 +134,14 @@ def load_problem(problem):
         n = sn["n_links"]
         if isinstance(n, bool) or not isinstance(n, int) or n < 2:
             raise ProblemFileError(f"{where}: snake.n_links must be an integer >= 2, got {n!r}")
-        snake = Snake(np.broadcast_to(np.asarray(sn["length"], float), (n,)) if np.ndim(sn["length"]) == 0
-                      else sn["length"], sn["mass"], sn["inertia"], com=sn.get("com"),
+        per_link = {}
+        for k in ("length", "mass", "inertia", "com"):
+            if k in sn and np.ndim(sn[k]) != 0 and np.size(sn[k]) != n:
+                raise ProblemFileError(f"{where}: snake.{k} must be one value or n_links = {n} values, "
+                                       f"got {np.size(sn[k])}")
+            if k in sn:
+                per_link[k] = np.broadcast_to(np.asarray(sn[k], dtype=float), (n,))
+        snake = Snake(per_link["length"], per_link["mass"], per_link["inertia"], com=per_link.get("com"),
                       base_point=sn.get("base_point", 0.0))
         key = "object"
         if ("kappa" in ob) == ("mass" in ob):

@@ -104,8 +104,9 @@ class _Stack:
         self.f_obj = np.asarray(systems[0].task.external_wrench, dtype=float)
         self.evaluations = 0
 
-    def evaluate(self, x):
-        """``(psi, omega)`` at ball points ``x`` (K, S, n_a), with the torques (K, S, n_a)."""
+    def evaluate(self, x, patterns=False):
+        """``(psi, omega, tau)`` at ball points ``x`` (K, S, n_a); with ``patterns`` also the
+        multipliers (K, S, n) and the active bounds (K, S, n) in {-1, 0, 1}."""
         K, S, n_a = x.shape
         tau = np.einsum("kab,ksb->ksa", self.T, x)
         c = np.einsum("kia,ksa->ksi", self.C, tau) + self.c_ext[:, None]
@@ -120,7 +121,36 @@ class _Stack:
         psi = np.einsum("ksi,kij,ksj->ks", lam, self.D, lam)
         a = (np.einsum("kri,ksi->ksr", self.G, lam) + self.f_obj) @ self.Ioi.T
         omega = np.einsum("ksr,rt,kst->ks", a, self.I_obj, a)
+        if patterns:
+            return psi, omega, tau, lam, res.active.reshape(K, S, n)
         return psi, omega, tau
+
+    def local_quadratic(self, which, lam, active):
+        """Exact quadratic ``x^T H x + 2 h^T x + k`` of a metric on the region of a pattern.
+
+        On the region where the active bounds are ``active``, ``lambda = P tau + p`` with
+        ``P_F = -D_FF^+ C_F``, ``p_F = -D_FF^+ (c_ext_F + D_FB lambda_B)``, ``lambda_B`` fixed.
+        Returns ``H`` (K, S, n_a, n_a) and ``h`` (K, S, n_a) in ball coordinates.
+        """
+        free = active == 0                                      # (K, S, n)
+        both = free[..., :, None] & free[..., None, :]
+        n = free.shape[-1]
+        M = np.where(both, self.D[:, None], np.eye(n))          # D_FF, identity elsewhere
+        Minv = np.linalg.pinv(M)
+        lam_B = np.where(free, 0.0, lam)
+        rhs_P = np.where(free[..., None], -self.C[:, None], 0.0)
+        rhs_p = np.where(free, -(self.c_ext[:, None] + np.einsum("kij,ksj->ksi", self.D, lam_B)), lam_B)
+        P = Minv @ rhs_P @ self.T[:, None]   # d lambda / d x
+        p = np.einsum("ksij,ksj->ksi", Minv, rhs_p)
+        if which == 0:
+            Y, y, Wm = P, p, self.D[:, None]
+        else:
+            Y = np.einsum("kri,ksia->ksra", self.G, P)
+            y = np.einsum("kri,ksi->ksr", self.G, p) + self.f_obj
+            Wm = self.Ioi
+        H = np.swapaxes(Y, -1, -2) @ Wm @ Y
+        h = np.einsum("ksia,ksi->ksa", Y, np.einsum("...ij,...j->...i", Wm, y))
+        return 0.5 * (H + np.swapaxes(H, -1, -2)), h
 
 
 def _ball_samples(n_a, n_directions, n_radii):
@@ -140,6 +170,47 @@ def _ball_samples(n_a, n_directions, n_radii):
 def _project_ball(x):
     r = np.linalg.norm(x, axis=-1, keepdims=True)
     return np.where(r > 1, x / np.maximum(r, 1e-300), x)
+
+
+def _sphere_max(H, h, x_ref):
+    """Maximize the convex quadratic ``x^T H x + 2 h^T x`` on the unit sphere (batched).
+
+    ``x = V beta / (mu - e)`` with ``mu > e_max`` solving ``||x|| = 1`` (bracketed
+    bisection); the hard case (``h`` orthogonal to the top eigenvector) adds that
+    eigenvector, with the sign of ``x_ref``.
+    """
+    e, V = np.linalg.eigh(H)
+    beta = np.einsum("...ia,...i->...a", V, h)
+    e_max = e[..., -1:]
+    bnorm = np.linalg.norm(beta, axis=-1, keepdims=True)
+    lo, hi = e_max.copy(), e_max + bnorm + 1e-300
+    for _ in range(100):
+        mu = 0.5 * (lo + hi)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            big = np.sum((beta / (mu - e)) ** 2, axis=-1, keepdims=True) > 1
+        lo, hi = np.where(big, mu, lo), np.where(big, hi, mu)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        z = np.where(np.abs(hi - e) > 0, beta / (hi - e), 0.0)
+    short = 1 - np.sum(z ** 2, axis=-1, keepdims=True)
+    top = V[..., :, -1]
+    sign = np.where(np.sum(top * x_ref, axis=-1, keepdims=True) >= 0, 1.0, -1.0)
+    x = np.einsum("...ia,...a->...i", V, z) + np.sqrt(np.clip(short, 0, None)) * sign * top
+    return x / np.maximum(np.linalg.norm(x, axis=-1, keepdims=True), 1e-300)
+
+
+def _model_ascent(stack, which, x, f, iterations=8):
+    """Move each start to the maximizer of its region's exact quadratic while that improves."""
+    for _ in range(iterations):
+        out = stack.evaluate(x, patterns=True)
+        H, h = stack.local_quadratic(which, out[3], out[4])
+        x_new = _sphere_max(H, h, x)
+        f_new = stack.evaluate(x_new)[which]
+        better = f_new > f
+        if not better.any():
+            break
+        x = np.where(better[..., None], x_new, x)
+        f = np.where(better, f_new, f)
+    return x, f
 
 
 def _refine(stack, which, x0, f0, step, min_step=1e-10, max_iter=400):
@@ -184,15 +255,17 @@ def sampled_maxima(systems, *, n_directions=None, n_radii=8, refine=3, solver="e
     if n_directions is None:
         n_directions = 180 if n_a == 2 else 200 * n_a
     stack = _Stack(systems, solver)
-    x = np.broadcast_to(_ball_samples(n_a, n_directions, n_radii), (len(systems), n_directions * n_radii, n_a))
+    samples = _ball_samples(n_a, n_directions, n_radii)
+    x = np.broadcast_to(samples, (len(systems),) + samples.shape)
     psi, omega, _ = stack.evaluate(np.ascontiguousarray(x))
-    step = 2 * np.pi / n_directions if n_a == 2 else 1.0 / np.sqrt(n_directions)
+    step = 1.0 / n_radii if n_a == 1 else 2 * np.pi / n_directions if n_a == 2 else n_directions ** (-1 / (n_a - 1))
     out = []
     best = {}
     for which, vals in ((0, psi), (1, omega)):
         idx = np.argsort(-vals, axis=1)[:, :refine]
         x0 = np.take_along_axis(x, idx[..., None], axis=1)
-        xr, fr = _refine(stack, which, x0, np.take_along_axis(vals, idx, axis=1), step)
+        xm, fm = _model_ascent(stack, which, x0, np.take_along_axis(vals, idx, axis=1))
+        xr, fr = _refine(stack, which, xm, fm, step)
         j = np.argmax(fr, axis=1)
         best[which] = (fr[np.arange(len(systems)), j], xr[np.arange(len(systems)), j])
     for k in range(len(systems)):

@@ -108,6 +108,10 @@ class PushingTask:
         return np.array([self.snake.masses[k] for k in self.wheel_links]) * self.g * mu
 
     def com_polar(self, q):
-        """Polar coordinates of the snake's COM relative to the contact point (Fig. 2)."""
+        """Polar coordinates ``(|COM|, angle COM)`` (m, rad in (-pi, pi]) of the snake's COM (Fig. 2).
+
+        Relative to the contact point, in the contact frame: x along the contact link from
+        its tail to its head, y along the contact normal ``n`` (towards the object).
+        """
         r, angle = self.snake.com_polar(q, self.contact_link, self.contact_position)
         return r, self.side * angle

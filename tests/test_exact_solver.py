@@ -1,0 +1,160 @@
+"""The exact box-LCP solver against enumeration, a general QP solver and closed forms."""
+
+import numpy as np
+import pytest
+
+from frictionwrench import InputError, solve_box_lcp
+
+
+def random_box_lcp(rng, n, psd_rank=None):
+    A = rng.normal(size=(n, n if psd_rank is None else psd_rank))
+    D = A @ A.T + (0.05 * np.eye(n) if psd_rank is None else 0)
+    c = rng.normal(size=n) if psd_rank is None else A @ rng.normal(size=psd_rank)
+    lo = np.where(rng.random(n) < 0.3, -np.inf, -rng.uniform(0, 1, n))
+    hi = np.where(rng.random(n) < 0.3, np.inf, rng.uniform(0, 1, n))
+    lo[0], hi[0] = 0.0, np.inf  # a unilateral contact row
+    return D, c, lo, hi
+
+
+def check_kkt(D, c, lo, hi, lam, tol):
+    w = D @ lam + c
+    scale = np.abs(c).max() + np.abs(D).max() * max(np.abs(lam).max(), 1)
+    assert np.all(lam >= lo - tol * scale) and np.all(lam <= hi + tol * scale)
+    free = (lam > lo) & (lam < hi)
+    assert np.all(np.abs(w[free]) <= tol * scale)
+    assert np.all(w[lam <= lo] >= -tol * scale) and np.all(w[lam >= hi] <= tol * scale)
+
+
+@pytest.mark.parametrize("n", [1, 2, 3, 4, 5, 6])
+def test_exact_matches_enumeration(n):
+    rng = np.random.default_rng(100 + n)
+    for _ in range(60):
+        D, c, lo, hi = random_box_lcp(rng, n)
+        ex = solve_box_lcp(D, c, lo, hi)
+        en = solve_box_lcp(D, c, lo, hi, solver="enumerate")
+        assert ex.status == "solved" and en.status == "solved"
+        np.testing.assert_allclose(ex.lam, en.lam, atol=1e-9)
+        assert ex.relative_residual < 1e-13
+        check_kkt(D, c, lo, hi, ex.lam, 1e-13)
+
+
+@pytest.mark.parametrize("n", [3, 9, 15])
+def test_exact_matches_clarabel_qp(n):
+    cp = pytest.importorskip("cvxpy")
+    rng = np.random.default_rng(200 + n)
+    for _ in range(10):
+        D, c, lo, hi = random_box_lcp(rng, n)
+        x = cp.Variable(n)
+        cons = [x[i] >= lo[i] for i in range(n) if np.isfinite(lo[i])]
+        cons += [x[i] <= hi[i] for i in range(n) if np.isfinite(hi[i])]
+        cp.Problem(cp.Minimize(0.5 * cp.quad_form(x, cp.psd_wrap(D)) + c @ x), cons).solve(
+            solver="CLARABEL", tol_gap_abs=1e-12, tol_gap_rel=1e-12, tol_feas=1e-12)
+        ex = solve_box_lcp(D, c, lo, hi)
+        assert ex.status == "solved"
+        np.testing.assert_allclose(ex.lam, x.value, atol=1e-6)
+        check_kkt(D, c, lo, hi, ex.lam, 1e-13)
+
+
+def test_exact_on_singular_consistent_data():
+    rng = np.random.default_rng(7)
+    for n, rank in [(3, 1), (5, 3), (9, 4)]:
+        for _ in range(30):
+            D, c, lo, hi = random_box_lcp(rng, n, psd_rank=rank)
+            res = solve_box_lcp(D, c, lo, hi)
+            assert res.status == "solved", res.status
+            check_kkt(D, c, lo, hi, res.lam, 1e-11)
+            # the multipliers are not unique but w = D lam + c and the objective are
+            en = solve_box_lcp(D, c, lo, hi, solver="enumerate")
+            obj = lambda x: 0.5 * x @ D @ x + c @ x  # noqa: E731
+            assert obj(res.lam) == pytest.approx(obj(en.lam), abs=1e-10)
+            np.testing.assert_allclose(res.w, en.w, atol=1e-8)
+
+
+def test_unbounded_singular_problem_is_reported():
+    D = np.array([[1.0, 1.0], [1.0, 1.0]])
+    c = np.array([-1.0, 1.0])  # not in the range of D: the QP is unbounded without bounds
+    res = solve_box_lcp(D, c, [-np.inf, -np.inf], [np.inf, np.inf])
+    assert res.status.startswith("unbounded") and not res.success
+    # with a bound the same data is solvable
+    res = solve_box_lcp(D, c, [-np.inf, -1.0], [np.inf, 1.0])
+    assert res.status == "solved"
+    check_kkt(D, c, [-np.inf, -1.0], [np.inf, 1.0], res.lam, 1e-12)
+
+
+def test_indefinite_matrix_is_reported():
+    D = np.diag([1.0, -1.0])
+    res = solve_box_lcp(D, np.zeros(2) + 0.5, [-np.inf, -np.inf], [np.inf, np.inf])
+    assert not res.success
+
+
+def test_degenerate_bound_with_zero_multiplier():
+    # the unconstrained minimizer sits exactly on the bound lam_1 = 1: w_1 = 0 there
+    D = np.array([[2.0, 0.0], [0.0, 1.0]])
+    c = np.array([-2.0, -1.0])
+    for lo, hi in ([0, -1], [np.inf, 1]), ([0, -1], [np.inf, 2]):
+        res = solve_box_lcp(D, c, lo, hi)
+        np.testing.assert_allclose(res.lam, [1.0, 1.0], atol=1e-15)
+        assert res.residual <= 1e-15
+
+
+def test_closed_form_one_row():
+    # lam = clip(-c / d, lo, hi)
+    rng = np.random.default_rng(1)
+    d = rng.uniform(0.1, 3, 50)
+    c = rng.normal(size=50)
+    res = solve_box_lcp(d[:, None, None], c[:, None], [-0.3], [0.4])
+    np.testing.assert_allclose(res.lam[:, 0], np.clip(-c / d, -0.3, 0.4), rtol=1e-15)
+
+
+def test_batch_shapes_and_shared_data_agree_with_single_solves():
+    rng = np.random.default_rng(2)
+    D, _, lo, hi = random_box_lcp(rng, 4)
+    c = rng.normal(size=(20, 4))
+    batch = solve_box_lcp(D, c, lo, hi)
+    assert batch.lam.shape == (20, 4) and batch.status.shape == (20,) and batch.active.shape == (20, 4)
+    for k in range(20):
+        one = solve_box_lcp(D, c[k], lo, hi)
+        np.testing.assert_array_equal(one.lam, batch.lam[k])
+    per = solve_box_lcp(np.repeat(D[None], 20, 0), c, np.tile(lo, (20, 1)), np.tile(hi, (20, 1)))
+    np.testing.assert_array_equal(per.lam, batch.lam)
+    act = batch.active
+    assert np.all((act == -1) == (batch.lam <= lo)) and np.all((act == 1) == (batch.lam >= hi))
+
+
+@pytest.mark.parametrize("args, word", [
+    ((np.eye(2), np.zeros(3), 0, 1), "D must have shape"),
+    ((np.eye(2), np.zeros(2), [0, 0, 0], 1), "lo must have shape"),
+    ((np.eye(2), np.zeros(2), [1, 1], [0, 0]), "lo must be <= hi"),
+    ((np.eye(2), [np.nan, 0], 0, 1), "finite"),
+])
+def test_bad_input_is_named(args, word):
+    with pytest.raises(InputError, match=word):
+        solve_box_lcp(*args)
+
+
+def test_unknown_solver_lists_known_ones():
+    with pytest.raises(InputError, match="known solvers"):
+        solve_box_lcp(np.eye(1), [1.0], 0, 1, solver="nope")
+
+
+def read_siconos(path):
+    tok = open(path).read().split()
+    s0, s1 = int(tok[2]), int(tok[3])
+    M = np.array(tok[6:6 + s0 * s1], float).reshape((s0, s1), order="F")
+    q = np.array(tok[6 + s0 * s1:6 + s0 * s1 + s0], float)
+    return M, q
+
+
+@pytest.mark.parametrize("name, expected", [
+    ("lcp_deudeu.dat", [4 / 3, 7 / 3]),
+    ("lcp_CPS_1.dat", None),
+])
+def test_symmetric_siconos_lcps(shared_data, name, expected):
+    M, q = read_siconos(shared_data / "lcp-siconos" / name)
+    res = solve_box_lcp(M, q, 0.0, np.inf)
+    assert res.status == "solved"
+    w = M @ res.lam + q
+    err = np.linalg.norm(res.lam - np.maximum(0, res.lam - w)) / np.linalg.norm(q)
+    assert err < 1e-12
+    if expected is not None:
+        np.testing.assert_allclose(res.lam, expected, rtol=1e-14)
