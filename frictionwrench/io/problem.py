@@ -22,7 +22,7 @@ try:
     import tomllib
 except ModuleNotFoundError:  # Python 3.10
     import tomli as tomllib
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from importlib import resources
 from pathlib import Path
 
@@ -54,6 +54,10 @@ class Problem:
     grid_deg: np.ndarray
     example_deg: np.ndarray
     source: str
+
+    def with_task(self, task):
+        """The same problem with another task (for example another ``mu``)."""
+        return replace(self, task=task)
 
     def grid(self):
         """All configurations of the grid, joint angles in deg, shape (n_conf, n_a), the

@@ -1,0 +1,32 @@
+"""``frictionwrench maxima``: Psi_max and Omega_max over the torque ellipsoid."""
+
+import numpy as np
+
+from ..contact import ContactSystem
+from ..metrics import maxima
+from ._common import add_problem_options, configuration, load
+
+
+def add_parser(sub):
+    p = sub.add_parser("maxima", help="Psi_max and Omega_max over the torque ellipsoid")
+    add_problem_options(p, scenario_default=None)
+    p.set_defaults(func=run)
+
+
+def run(args):
+    problem = load(args)
+    joints, q = configuration(args, problem)
+    scenarios = (1, 2, 3) if args.scenario is None else (args.scenario,)
+    results = {s: maxima(ContactSystem.assemble(problem.task, q, s)) for s in scenarios}
+    if args.json:
+        out = {s: {k: v for k, v in m.to_dict().items() if k != "evaluations"} for s, m in results.items()}
+        if args.scenario is not None:
+            return out[args.scenario]
+        return {"scenarios": {str(s): v for s, v in out.items()}}
+    lines = [f"{problem.name}: maxima over the torque ellipsoid, joints {joints.tolist()} deg, "
+             f"mu_s = {problem.task.mu}",
+             f"{'scenario':>9} {'Psi_max [W/s]':>14} {'Omega_max [W/s]':>16}  method   tau at Psi_max [N m]"]
+    for s, m in results.items():
+        lines.append(f"{s:>9} {m.psi_max:>14.6g} {m.omega_max:>16.6g}  {m.method:<8} "
+                     f"{np.array2string(np.asarray(m.tau_psi_max), precision=4)}")
+    return "\n".join(lines)

@@ -1,0 +1,32 @@
+"""``frictionwrench solve``: contact forces for one torque."""
+
+import numpy as np
+
+from ..contact import ContactSystem, solve_contact
+from ._common import add_problem_options, configuration, load, numbers
+
+
+def add_parser(sub):
+    p = sub.add_parser("solve", help="contact forces for one torque")
+    add_problem_options(p, scenario_default=2)
+    p.add_argument("--tau", required=True, help="joint torques in N m, comma-separated")
+    p.add_argument("--solver", default="exact", help="box-LCP backend (see available_solvers())")
+    p.set_defaults(func=run)
+
+
+def run(args):
+    problem = load(args)
+    joints, q = configuration(args, problem)
+    system = ContactSystem.assemble(problem.task, q, args.scenario)
+    tau = numbers("--tau", args.tau, problem.task.snake.n_joints)
+    sol = solve_contact(system, tau, solver=args.solver)
+    if args.json:
+        return sol.to_dict()
+    return "\n".join([
+        f"{problem.name}, joints {joints.tolist()} deg, scenario {args.scenario}, tau {tau.tolist()} N m",
+        f"  contact {sol.contact}, wheels {', '.join(sol.wheels) or '(none)'}",
+        f"  lambda = {np.array2string(sol.lam, precision=6)} N",
+        f"  a_obj  = {np.array2string(sol.a_obj, precision=6)} (m/s^2, m/s^2, rad/s^2)",
+        f"  ||lambda||^2 = {sol.lambda_norm2:.6g}, ||a_obj||^2 = {sol.a_obj_norm2:.6g}, "
+        f"||f||^2 = {sol.f_norm2:.6g} W/s",
+        f"  natural-map residual {sol.kkt_residual:.2e} ({sol.solver})"])
