@@ -20,9 +20,9 @@ class ContactSolution:
 
     ``lam`` (N), ``w`` (constraint accelerations), ``qdd`` (snake), ``a_obj`` (object,
     ``[ax, ay, alpha]`` at its COM in {N}), the invariant lengths (W/s), ``contact``
-    (``"active"`` when ``lambda_c > 0``), ``wheels`` (``"stick"``, ``"slide+"``:
-    ``lambda_k = +b_k``, the link slides along ``+t_k``, ``"slide-"``), and the
-    natural-map ``kkt_residual``.
+    (``"active"`` when ``lambda_c > 0``, ``"bilateral"`` for a point contact), ``wheels``
+    (``"stick"``, ``"slide+"``: ``lambda_k = +b_k``, the link slides along ``+t_k``,
+    ``"slide-"``), and the natural-map ``kkt_residual``.
     """
 
     lam: np.ndarray
@@ -84,8 +84,9 @@ def solve_contact(system: ContactSystem, tau, solver="exact", *, fallback=True, 
     qdd, a_obj = system.accelerations(tau, lam)
     scale = np.max(np.abs(c), axis=-1, initial=0.0) + 1e-300
     scale = scale if np.ndim(scale) == 0 else scale[:, None]
-    wheels = _wheel_states(lam[..., 1:], w[..., 1:], system.lo[1:], system.hi[1:], scale)
-    contact = np.where(lam[..., 0] > 0, "active", "separated")
+    k = system.n_contact_rows
+    wheels = _wheel_states(lam[..., k:], w[..., k:], system.lo[k:], system.hi[k:], scale)
+    contact = np.where(lam[..., 0] > 0, "active", "separated") if k == 1 else np.full(lam.shape[:-1], "bilateral")
     single = tau.ndim == 1
     return ContactSolution(
         lam=lam, w=w, qdd=qdd, a_obj=a_obj,

@@ -7,6 +7,13 @@ metric tensor of the constraint basis, eq. 20) and the torque map
 ``w = D lambda + C tau + c_ext``. Rows: the object contact first, then the wheels in
 link order (scenario 1 has no wheel rows). Units: forces N, torques N m,
 accelerations m/s^2 and rad/s^2, all vectors in the world frame {N}.
+
+Options of the task (:class:`PushingTask`): ``contact_type = "point"`` gives the
+contact two bilateral rows (world x, then y; ``lambda`` free) instead of one
+unilateral row along the normal. ``welded_base = True`` fixes the base coordinates
+``q[:3]``: the system is written in the joint coordinates only, i.e. the first three
+columns of ``J_s``, rows of ``B`` and rows and columns of ``M_s`` are dropped
+(``n_s = n_a``, ``B = 1``, ``A`` has ``n_a + 3`` columns).
 """
 
 from dataclasses import dataclass
@@ -28,7 +35,7 @@ class ContactSystem:
     q: np.ndarray
     scenario: int
     mu: float
-    A: np.ndarray        #: (n_c, n_s + 3) constraint matrix, eq. 12
+    A: np.ndarray        #: (n_c, n_s + 3) constraint matrix, eq. 12 (n_s = n_a for a welded base)
     J_s: np.ndarray      #: (n_c, n_s) robot (hand) Jacobian
     G: np.ndarray        #: (3, n_c) grasp matrix, zero columns for the wheels
     M_s: np.ndarray      #: (n_s, n_s) snake mass matrix
@@ -61,9 +68,14 @@ class ContactSystem:
         p = snake.point_position(q, c_link, s_c)
         com_obj = p + task.obj.com_offset[0] * t_vec + task.obj.com_offset[1] * n_vec
         r = p - com_obj
-        rows_J = [n_vec @ snake.point_jacobian(q, c_link, s_c)]
-        rows_G = [np.array([n_vec[0], n_vec[1], r[0] * n_vec[1] - r[1] * n_vec[0]])]
-        lo, hi = [0.0], [np.inf]
+        if task.contact_type == "point":  # bilateral: world x and y components, both free
+            rows_J = list(snake.point_jacobian(q, c_link, s_c))
+            rows_G = [np.array([1.0, 0.0, -r[1]]), np.array([0.0, 1.0, r[0]])]
+            lo, hi = [-np.inf, -np.inf], [np.inf, np.inf]
+        else:
+            rows_J = [n_vec @ snake.point_jacobian(q, c_link, s_c)]
+            rows_G = [np.array([n_vec[0], n_vec[1], r[0] * n_vec[1] - r[1] * n_vec[0]])]
+            lo, hi = [0.0], [np.inf]
         if scenario != 1:  # wheel rows: no lateral slip t_k . v_k = 0 (eq. 10)
             b = task.friction_bounds(mu) if scenario == 2 else np.full(len(task.wheel_links), np.inf)
             for k, s_k, b_k in zip(task.wheel_links, task.wheel_positions, b):
@@ -73,9 +85,11 @@ class ContactSystem:
                 hi.append(b_k)
         J_s = np.array(rows_J)
         G = np.array(rows_G).T
-        A = np.hstack([-J_s, G.T])
         M_s = snake.mass_matrix(q)
         B = snake.actuation()
+        if task.welded_base:  # base coordinates fixed: keep the joint coordinates only
+            J_s, M_s, B = J_s[:, 3:], M_s[3:, 3:], B[3:]
+        A = np.hstack([-J_s, G.T])
         I_obj = task.obj.inertia_matrix
         chol = cho_factor(M_s)
         Minv_B = cho_solve(chol, B)
@@ -93,10 +107,16 @@ class ContactSystem:
         return self.D.shape[0]
 
     @property
+    def n_contact_rows(self):
+        """Rows of the object contact: 1 (``"normal"``) or 2 (``"point"``), before the wheel rows."""
+        return 2 if self.task.contact_type == "point" else 1
+
+    @property
     def row_names(self):
-        """``"contact"`` then ``"wheel <link>"`` (0-based links)."""
+        """``"contact"`` (or ``"contact x"``, ``"contact y"``) then ``"wheel <link>"`` (0-based links)."""
         wheels = [f"wheel {k}" for k in self.task.wheel_links] if self.scenario != 1 else []
-        return ["contact"] + wheels
+        contact = ["contact x", "contact y"] if self.n_contact_rows == 2 else ["contact"]
+        return contact + wheels
 
     def check_tau(self, tau):
         """Validate joint torques (N m), shape (n_a,) or (N, n_a)."""

@@ -6,6 +6,11 @@ contact lies at distance ``contact_position`` (m) from the tail end of
 direction, points from the snake into the object. Wheels sit on ``wheel_links`` at
 ``wheel_positions`` (m from each link's tail, default the COM) and resist lateral
 motion with ``|lambda_k| <= m_k g mu`` (eq. 11).
+
+Two options beyond the paper (defaults keep its model): ``welded_base`` fixes the
+base link to the world (a fixed-base planar arm), and ``contact_type = "point"``
+replaces the unilateral frictionless contact by a bilateral point contact whose two
+force components along world x and y are free (an arm holding the object).
 """
 
 from dataclasses import dataclass, replace
@@ -18,6 +23,7 @@ from .body import RigidObject
 from .snake import Snake
 
 SCENARIOS = (1, 2, 3)
+CONTACT_TYPES = ("normal", "point")
 
 
 def check_scenario(scenario):
@@ -52,6 +58,14 @@ class PushingTask:
         Gravity (m/s^2), > 0.
     external_wrench : (float, float, float)
         ``f_obj`` on the object at its COM in {N} (N, N, N m); default zero.
+    welded_base : bool
+        False (the paper): a floating base. True: link 0 is welded to the world at the
+        base pose of ``q``; only the joint angles move, and the default ``wheel_links``
+        leave out link 0 (a wheel on a fixed link constrains nothing).
+    contact_type : {"normal", "point"}
+        ``"normal"`` (the paper): unilateral frictionless contact along ``n``, one row
+        ``lambda_c >= 0``. ``"point"``: bilateral point contact, two free rows, the force
+        components along world x and y applied to the object at the contact point.
     """
 
     snake: Snake
@@ -64,6 +78,8 @@ class PushingTask:
     mu: float = 0.1
     g: float = 9.81
     external_wrench: tuple = (0.0, 0.0, 0.0)
+    welded_base: bool = False
+    contact_type: str = "normal"
 
     def __post_init__(self):
         set_ = lambda k, v: object.__setattr__(self, k, v)  # noqa: E731 (frozen dataclass)
@@ -81,10 +97,23 @@ class PushingTask:
         set_("contact_position", pos)
         if self.side not in (1, -1) or isinstance(self.side, bool):
             raise InputError(f"side must be 1 (object on the link's left) or -1 (right), got {self.side!r}")
-        wheels = tuple(i for i in range(n) if i != c) if self.wheel_links is None else tuple(self.wheel_links)
+        if not isinstance(self.welded_base, (bool, np.bool_)):
+            raise InputError(f"welded_base must be True or False, got {self.welded_base!r}")
+        set_("welded_base", bool(self.welded_base))
+        if self.contact_type not in CONTACT_TYPES:
+            raise InputError(f"contact_type must be one of {CONTACT_TYPES} (unilateral along the normal, "
+                             f"bilateral point contact), got {self.contact_type!r}")
+        fixed = {0} if self.welded_base else set()
+        if self.wheel_links is None:
+            wheels = tuple(i for i in range(n) if i != c and i not in fixed)
+        else:
+            wheels = tuple(self.wheel_links)
         wheels = tuple(link_index("wheel_links", k, n) for k in wheels)
         if len(set(wheels)) != len(wheels) or c in wheels:
             raise InputError(f"wheel_links must be distinct links other than the contact link {c}, got {list(wheels)}")
+        if fixed & set(wheels):
+            raise InputError(f"wheel_links={list(wheels)}: link 0 is welded to the world (welded_base=True), "
+                             "a wheel on it constrains nothing")
         set_("wheel_links", wheels)
         if self.wheel_positions is None:
             positions = tuple(float(self.snake.com[k]) for k in wheels)
