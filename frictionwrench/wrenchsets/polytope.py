@@ -18,12 +18,11 @@ from ..errors import InputError
 RANK_TOL = 1e-9
 
 
-def _unique_rows(A, b, tol):
-    """Drop repeated inequalities (qhull splits a facet into simplices with equal planes)."""
-    keep = []
-    for i in range(len(b)):
-        if not any(np.all(np.abs(A[i] - A[j]) <= 1e-9) and abs(b[i] - b[j]) <= tol for j in keep):
-            keep.append(i)
+def _unique_rows(A, b, scale):
+    """Drop repeated inequalities (qhull splits a facet into simplices with equal planes):
+    rows equal to 8 decimals, offsets relative to ``scale``."""
+    _, keep = np.unique(np.round(np.column_stack([A, b / scale]), 8), axis=0, return_index=True)
+    keep = np.sort(keep)
     return A[keep], b[keep]
 
 
@@ -72,7 +71,7 @@ class Polytope:
             idx, Az, bz, rel = hull.vertices, hull.equations[:, :-1], -hull.equations[:, -1], float(hull.volume)
         self.vertices = X[idx]
         A = Az @ U.T
-        self.A, self.b = _unique_rows(A, bz + A @ center, RANK_TOL * self._scale)
+        self.A, self.b = _unique_rows(A, bz + A @ center, self._scale)
         self.E, self.f = N, N @ center
         self.dimension = r
         self.relative_volume = rel
