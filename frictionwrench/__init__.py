@@ -1,7 +1,8 @@
 """frictionwrench: contact forces of a snake robot pushing an object with bounded wheel friction.
 
 Data flow: problem file (``io``) -> model (``model``) -> contact system (``contact``) ->
-box-LCP solvers (``solvers``) -> metrics (``metrics``) -> studies and command line.
+box-LCP solvers (``solvers``) -> metrics (``metrics``), reachable sets (``wrenchsets``) ->
+studies and command line.
 """
 
 from .contact import ContactSolution, ContactSystem, solve_contact
@@ -10,6 +11,8 @@ from .io import Problem, known_problems, load_problem
 from .metrics import Maxima, exact_maxima, maxima, sampled_maxima, torque_region
 from .model import PushingTask, RigidObject, Snake
 from .solvers import BoxLCPResult, available_solvers, solve_box_lcp
+from .wrenchsets import (Ellipsoid, Polytope, PolytopeUnion, TorqueLimitSet, compute_ellipsoid,
+                         compute_static_polytope, compute_torque_polytope)
 
 __version__ = "0.1.0"
 
@@ -18,4 +21,6 @@ __all__ = [
     "solve_box_lcp", "available_solvers", "BoxLCPResult", "maxima", "exact_maxima",
     "sampled_maxima", "torque_region", "Maxima", "Problem", "load_problem", "known_problems",
     "FrictionWrenchError", "InputError", "ProblemFileError", "SolverError", "SolverNotAvailable",
+    "Ellipsoid", "Polytope", "PolytopeUnion", "TorqueLimitSet", "compute_ellipsoid", "compute_torque_polytope",
+    "compute_static_polytope",
 ]

@@ -1,5 +1,7 @@
 """``frictionwrench wrenchset``: reachable ellipsoids and polytopes of lambda, w_obj or a_obj."""
 
+import numpy as np
+
 from ..contact import ContactSystem
 from ..errors import InputError
 from ..wrenchsets import MAPS, compute_ellipsoid, compute_static_polytope, compute_torque_polytope
@@ -100,5 +102,10 @@ def _plot(args, joints, task, q, system, result, names, limits):
         except InputError:   # no ellipsoid in scenario 2 (piecewise affine)
             continue
     title = f"{args.set} of {args.map}, joints {joints.tolist()} deg, mu_s = {system.mu}"
+    if limits:
+        n_a = task.snake.n_joints
+        hi = np.broadcast_to(limits["tau_max"], n_a)
+        lo = np.broadcast_to(limits.get("tau_min", -hi), n_a)
+        title += f",\n{lo.tolist()} <= tau <= {hi.tolist()} N m"
     plot_wrench_sets(entries, args.plot, title=title, highlight=f"scenario {args.scenario}",
                      colors={f"scenario {s}": f"C{s - 1}" for s in (1, 2, 3)})

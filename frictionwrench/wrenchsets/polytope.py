@@ -12,7 +12,7 @@ convex hull (scipy's qhull) is taken in its coordinates, so segments, polygons i
 import numpy as np
 from scipy.spatial import ConvexHull
 
-from ..errors import InputError
+from ..errors import InputError, SolverNotAvailable
 
 #: relative tolerance (to the set's extent) for rank decisions and merging facets
 RANK_TOL = 1e-9
@@ -83,7 +83,11 @@ class Polytope:
 
         Raises :class:`InputError` when the set is empty or unbounded.
         """
-        import cdd
+        try:
+            import cdd
+        except ImportError as exc:
+            raise SolverNotAvailable(f"vertex enumeration needs pycddlib ({exc}); install it with: "
+                                     "pip install 'frictionwrench[wrench]'") from exc
 
         A = np.atleast_2d(np.asarray(A, dtype=float))
         b = np.asarray(b, dtype=float).reshape(-1)

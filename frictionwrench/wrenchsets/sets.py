@@ -17,7 +17,6 @@ output map (``"lambda"``, ``"object-wrench"`` ``w_obj = G lambda``,
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.linalg import cholesky, solve_triangular
 from scipy.optimize import linprog
 
 from .._checks import as_vector
@@ -51,9 +50,8 @@ def check_torque_limits(n_a, *, tau_max, tau_min=None):
 
 
 def _torque_ellipsoid_generator(system):
-    """``T`` with ``tau = T u`` mapping the unit ball onto ``tau^T W tau <= 1``: ``T = R^-1``, ``W = R^T R``."""
-    R = cholesky(system.W)
-    return solve_triangular(R, np.eye(R.shape[0]))
+    """``T`` with ``tau = T u`` mapping the unit ball onto ``tau^T W tau <= 1``: ``T = L^-T``, ``W = L L^T``."""
+    return np.linalg.inv(np.linalg.cholesky(system.W)).T
 
 
 def compute_ellipsoid(system, map="object-wrench", pattern="active"):
