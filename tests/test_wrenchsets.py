@@ -231,3 +231,32 @@ def test_static_set_errors():
     stretched = ContactSystem.assemble(arm.task, arm.task.snake.configuration([0.0, 0.0]), 1)
     with pytest.raises(InputError, match="unbounded"):       # a stretched arm holds any pull along itself
         compute_static_polytope(stretched, tau_max=1.0)
+
+
+def test_sets_do_not_depend_on_the_world_frame():
+    """MODEL.md section 6: moving and rotating the base pose (the world frame) leaves the lambda
+    sets unchanged and rotates the force part of the object-wrench sets."""
+    rng = np.random.default_rng(60)
+    for _ in range(3):
+        task = random_task(rng, 4, mu=0.2)
+        q = random_q(rng, task.snake)
+        alpha = rng.uniform(-np.pi, np.pi)
+        c, s_ = np.cos(alpha), np.sin(alpha)
+        R2 = np.array([[c, -s_], [s_, c]])
+        q2 = q.copy()
+        q2[:2] = R2 @ q[:2] + rng.normal(size=2)
+        q2[2] += alpha
+        R = np.eye(3)
+        R[:2, :2] = R2
+        same = lambda X, Y: np.linalg.norm(X[:, None] - Y[None], axis=-1).min(axis=1).max()  # noqa: E731
+        for scenario in (2, 3):
+            a, b = ContactSystem.assemble(task, q, scenario), ContactSystem.assemble(task, q2, scenario)
+            Ta = compute_torque_polytope(a, tau_max=0.4, map="lambda")
+            Tb = compute_torque_polytope(b, tau_max=0.4, map="lambda")
+            assert sorted(Ta.union.labels) == sorted(Tb.union.labels)
+            assert same(Ta.hull.vertices, Tb.hull.vertices) < 1e-9 and same(Tb.hull.vertices, Ta.hull.vertices) < 1e-9
+            Wa = compute_torque_polytope(a, tau_max=0.4).hull.vertices @ R.T
+            Wb = compute_torque_polytope(b, tau_max=0.4).hull.vertices
+            assert same(Wa, Wb) < 1e-9 and same(Wb, Wa) < 1e-9
+        Ea, Eb = (compute_ellipsoid(ContactSystem.assemble(task, x, 3), "object-wrench") for x in (q, q2))
+        np.testing.assert_allclose(R @ Ea.shape @ R.T, Eb.shape, atol=1e-12)

@@ -74,7 +74,8 @@ def run(args):
         return out
     lines = [f"{problem.name}: {args.set} of {args.map}, joints {joints.tolist()} deg, scenario {args.scenario}, "
              f"mu_s = {system.mu}", f"  coordinates: {', '.join(names)}",
-             f"  dimension {out['dimension']}, volume {out['volume']:.6g}" + (f" ({out['note']})" if out["note"] else "")]
+             f"  dimension {out['dimension']}, volume {out['volume']:.6g}"
+             + (f" ({out['note']})" if out["note"] else "")]
     if args.set == "ellipsoid":
         lines.append(f"  semi-axes {[float(f'{a:.6g}') for a in out['semi_axes']]}")
     else:
