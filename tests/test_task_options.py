@@ -20,7 +20,7 @@ def test_defaults_are_the_paper_model():
 def test_welded_base_point_contact_matches_pinocchio():
     """Scenario 3 with a point contact has equality rows only: Pinocchio's constrained dynamics
     with three more rows that hold the base (q[:3]) still must give the same accelerations."""
-    pin = pytest.importorskip("pinocchio")
+    import pinocchio as pin
     rng = np.random.default_rng(8)
     for n_links in (2, 3, 4, 6):
         base = random_task(rng, n_links, contact_link=n_links - 1)

@@ -66,7 +66,6 @@ def test_static_contract(capsys):
 
 
 def test_plot_and_human_readable(capsys, tmp_path):
-    pytest.importorskip("matplotlib")
     path = tmp_path / "sets.png"
     code, out, _ = run(capsys, "wrenchset", *FIG1, "--set", "polytope", "--map", "lambda", "--tau-max", "0.3",
                        "--plot", str(path))

@@ -200,8 +200,9 @@ def arm_system(rng, n_links):
     return ContactSystem.assemble(task, random_q(rng, snake), 1)
 
 
+@pytest.mark.filterwarnings("ignore:Importing from numpy.matlib:PendingDeprecationWarning")  # inside pycapacity
 def test_static_polytope_of_an_arm_matches_pycapacity():
-    force_polytope = pytest.importorskip("pycapacity.robot").force_polytope
+    from pycapacity.robot import force_polytope
     rng = np.random.default_rng(50)
     for n_links in (3, 3, 4, 5, 6, 8):
         s = arm_system(rng, n_links)

@@ -103,6 +103,9 @@ def _plot(args, joints, task, q, system, result, names, limits):
         except InputError:   # no ellipsoid in scenario 2 (piecewise affine)
             continue
     title = f"{args.set} of {args.map}, joints {joints.tolist()} deg, mu_s = {system.mu}"
+    if args.set == "ellipsoid":
+        title += f",\ncontact {args.pattern}: the image of the whole torque ellipsoid" + (
+            " (reached where lambda_c >= 0)" if args.pattern == "active" else "")
     if limits:
         n_a = task.snake.n_joints
         hi = np.broadcast_to(limits["tau_max"], n_a)
