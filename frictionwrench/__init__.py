@@ -10,6 +10,9 @@ from .io import Problem, known_problems, load_problem
 from .metrics import Maxima, exact_maxima, maxima, sampled_maxima, torque_region
 from .model import PushingTask, RigidObject, Snake
 from .solvers import BoxLCPResult, available_solvers, solve_box_lcp
+from .studies.continuation import CriticalFriction, FrictionCurves, critical_friction, friction_curves
+from .studies.friction_path import FrictionPath, friction_path
+from .studies.mu_crit_map import MuCritMap, mu_crit_map, mu_crit_summary, write_mu_crit_csv
 
 __version__ = "0.1.0"
 
@@ -18,4 +21,6 @@ __all__ = [
     "solve_box_lcp", "available_solvers", "BoxLCPResult", "maxima", "exact_maxima",
     "sampled_maxima", "torque_region", "Maxima", "Problem", "load_problem", "known_problems",
     "FrictionWrenchError", "InputError", "ProblemFileError", "SolverError", "SolverNotAvailable",
+    "friction_path", "FrictionPath", "critical_friction", "CriticalFriction", "friction_curves",
+    "FrictionCurves", "mu_crit_map", "MuCritMap", "write_mu_crit_csv", "mu_crit_summary",
 ]

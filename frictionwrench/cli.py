@@ -5,11 +5,11 @@ import json
 import sys
 
 from . import __version__
-from .commands import maxima, solve
+from .commands import continuation, maxima, solve
 from .errors import FrictionWrenchError, SolverError
 
 #: subcommand modules, in the order of ``frictionwrench --help``
-COMMANDS = [solve, maxima]
+COMMANDS = [solve, maxima, continuation]
 
 #: options whose value may start with a minus sign (``--tau -0.05,0.01``)
 VALUE_OPTIONS = {"--joints", "--tau", "--base", "--mu", "--tau-max", "--tau-min"}

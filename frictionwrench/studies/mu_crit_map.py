@@ -71,7 +71,7 @@ def write_mu_crit_csv(result: MuCritMap, path):
     """Write the map as CSV (atomically: a temporary file in the same folder, then a rename).
 
     Columns: ``joint_1_deg .. joint_na_deg, com_r_m, com_angle_deg, mu_crit, wheel_link``
-    (1-based, as in problem files; 0 without wheels), ``contact``.
+    (0-based, as in the Python API and the row names; -1 without wheels), ``contact``.
     """
     path = Path(path)
     n_a = result.joints.shape[1]
@@ -85,7 +85,7 @@ def write_mu_crit_csv(result: MuCritMap, path):
             for j, r, a, m, k, c in zip(result.joints, result.com_r, result.com_angle, result.mu_crit,
                                         result.wheel_link, result.contact):
                 writer.writerow([f"{x:g}" for x in j] + [f"{r:.9g}", f"{np.degrees(a):.9g}", f"{m:.12g}",
-                                                         int(k) + 1, c])
+                                                         int(k), c])
         os.replace(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)

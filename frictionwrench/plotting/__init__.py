@@ -1,0 +1,1 @@
+"""Figures (matplotlib, imported lazily): one module per study."""
