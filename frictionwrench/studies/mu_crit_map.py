@@ -107,4 +107,6 @@ def mu_crit_summary(result: MuCritMap, mu_s):
             f"{fmt(i_hi)} deg), median {med:.4g}. With mu_s = {mu_s:g}, {enough} of {n} configurations "
             f"({100 * enough / n:.1f} %) have mu_crit <= mu_s and behave exactly as with ideal wheels; in the "
             f"other {n - enough} some torque on the ellipsoid makes a wheel slide, so scenario 2 lies strictly "
-            f"between scenarios 1 and 3 there.")
+            f"between scenarios 1 and 3 there. mu_crit refers to the torque region tau^T W tau <= 1 (eq. 34) and "
+            f"scales with the torque: for the region scaled by s it is s mu_crit, since "
+            f"lambda(s tau; mu_s) = s lambda(tau; mu_s / s).")
