@@ -13,6 +13,9 @@ from .model import PushingTask, RigidObject, Snake
 from .solvers import BoxLCPResult, available_solvers, solve_box_lcp
 from .wrenchsets import (Ellipsoid, Polytope, PolytopeUnion, TorqueLimitSet, compute_ellipsoid,
                          compute_static_polytope, compute_torque_polytope)
+from .studies.continuation import CriticalFriction, FrictionCurves, critical_friction, friction_curves
+from .studies.friction_path import FrictionPath, friction_path
+from .studies.mu_crit_map import MuCritMap, mu_crit_map, mu_crit_summary, write_mu_crit_csv
 
 __version__ = "0.1.0"
 
@@ -23,4 +26,6 @@ __all__ = [
     "FrictionWrenchError", "InputError", "ProblemFileError", "SolverError", "SolverNotAvailable",
     "Ellipsoid", "Polytope", "PolytopeUnion", "TorqueLimitSet", "compute_ellipsoid", "compute_torque_polytope",
     "compute_static_polytope",
+    "friction_path", "FrictionPath", "critical_friction", "CriticalFriction", "friction_curves",
+    "FrictionCurves", "mu_crit_map", "MuCritMap", "write_mu_crit_csv", "mu_crit_summary",
 ]

@@ -1,1 +1,1 @@
-"""Figures (matplotlib, imported only when a figure is drawn)."""
+"""Figures (matplotlib, imported only when a figure is drawn): one module per study."""
