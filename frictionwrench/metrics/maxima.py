@@ -17,8 +17,8 @@
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.linalg import eigh
 
+from ..contact.batch import SystemBatch
 from ..contact.system import ContactSystem
 from ..solvers import solve_box_lcp
 from ..errors import InputError, SolverError
@@ -42,66 +42,102 @@ class Maxima:
                 "method": self.method, "evaluations": int(self.evaluations)}
 
 
+@dataclass
+class MaximaBatch:
+    """Maxima of ``K`` configurations: ``psi_max``, ``omega_max`` (K,) in W/s and the
+    maximizing torques ``tau_psi_max``, ``tau_omega_max`` (K, n_a) in N m."""
+
+    psi_max: np.ndarray
+    omega_max: np.ndarray
+    tau_psi_max: np.ndarray
+    tau_omega_max: np.ndarray
+    method: str
+    evaluations: int = 0
+
+    def __len__(self):
+        return self.psi_max.shape[0]
+
+    def __getitem__(self, k):
+        return Maxima(float(self.psi_max[k]), float(self.omega_max[k]), self.tau_psi_max[k],
+                      self.tau_omega_max[k], self.method, self.evaluations)
+
+
 def torque_region(system: ContactSystem):
     """The metric ``W = B^T M_s^-1 B`` of the torque ellipsoid ``tau^T W tau <= 1`` (eq. 34)."""
     return system.W
 
 
 def _top_eig(Q, W):
-    vals, vecs = eigh(0.5 * (Q + Q.T), W)
-    return max(float(vals[-1]), 0.0), vecs[:, -1]  # eigh normalizes v^T W v = 1
+    """Largest generalized eigenpairs of ``Q v = e W v`` (batched), ``v^T W v = 1``."""
+    L = np.linalg.cholesky(W)
+    Li = np.linalg.inv(L)
+    Qt = Li @ (0.5 * (Q + np.swapaxes(Q, -1, -2))) @ np.swapaxes(Li, -1, -2)
+    vals, vecs = np.linalg.eigh(0.5 * (Qt + np.swapaxes(Qt, -1, -2)))
+    v = np.einsum("...ba,...b->...a", Li, vecs[..., -1])            # L^-T y
+    return np.maximum(vals[..., -1], 0.0), v
 
 
-def exact_maxima(system: ContactSystem):
-    """Exact maxima by generalized eigenvalues per contact pattern (scenarios 1, 3; 2 with mu = 0)."""
-    if np.any(np.asarray(system.task.external_wrench) != 0):
+def _as_batch(systems):
+    """(SystemBatch, single?) from a ContactSystem, a SystemBatch or a list of systems."""
+    if isinstance(systems, SystemBatch):
+        return systems, False
+    if isinstance(systems, ContactSystem):
+        return SystemBatch.from_systems([systems]), True
+    return SystemBatch.from_systems(systems), False
+
+
+def exact_maxima(system):
+    """Exact maxima by generalized eigenvalues per contact pattern (scenarios 1, 3; 2 with mu = 0).
+
+    ``system`` is a :class:`ContactSystem` (returns :class:`Maxima`) or a
+    :class:`~frictionwrench.contact.SystemBatch` (returns :class:`MaximaBatch`, the
+    eigenproblems of all configurations solved together).
+    """
+    batch, single = _as_batch(system)
+    if np.any(np.asarray(batch.task.external_wrench) != 0):
         raise InputError("exact maxima need external_wrench = 0 (lambda is then homogeneous in tau); "
                          "use sampled_maxima")
-    free_wheels = system.scenario == 3
-    if system.scenario == 2 and system.mu != 0:
+    free_wheels = batch.scenario == 3
+    if batch.scenario == 2 and batch.mu != 0:
         raise InputError("exact maxima apply to scenarios 1 and 3 (or scenario 2 with mu = 0)")
-    n = system.n_rows
+    n, (K, n_a) = batch.n_rows, batch.W.shape[:2]
     patterns = [np.arange(n) if free_wheels else np.array([0])]
     if free_wheels and n > 1:
         patterns.append(np.arange(1, n))  # contact separated, wheels holding
-    best = {"psi": (0.0, np.zeros(system.W.shape[0])), "omega": (0.0, np.zeros(system.W.shape[0]))}
-    Ioi = np.linalg.inv(system.I_obj)
+    best = {key: (np.zeros(K), np.zeros((K, n_a))) for key in ("psi", "omega")}
+    Ioi = np.linalg.inv(batch.I_obj)
     for S in patterns:
-        D_SS = system.D[np.ix_(S, S)]
-        C_S = system.C[S]
-        K = np.linalg.lstsq(D_SS, C_S, rcond=None)[0]          # lambda_S = -K tau
-        GK = system.G[:, S] @ K
-        forms = {"psi": C_S.T @ K, "omega": GK.T @ Ioi @ GK}
+        D_SS = batch.D[:, S[:, None], S]
+        C_S = batch.C[:, S]
+        Kmat = np.linalg.pinv(D_SS) @ C_S                        # lambda_S = -K tau
+        GK = batch.G[:, :, S] @ Kmat
+        forms = {"psi": np.swapaxes(C_S, 1, 2) @ Kmat, "omega": np.swapaxes(GK, 1, 2) @ Ioi @ GK}
         for key, Q in forms.items():
-            val, v = _top_eig(Q, system.W)
+            val, v = _top_eig(Q, batch.W)
             if S[0] == 0:   # contact active: needs lambda_c = -(K tau)_0 >= 0
-                sign = -(K[0] @ v)
+                sign = -np.einsum("ka,ka->k", Kmat[:, 0], v)
             else:           # separated: needs w_c = C_0 tau + D_0S lambda_S >= 0
-                sign = system.C[0] @ v - system.D[0, S] @ (K @ v)
-            v = v if sign >= 0 else -v
-            if val > best[key][0]:
-                best[key] = (val, v)
-    return Maxima(best["psi"][0], best["omega"][0], best["psi"][1], best["omega"][1], "eigen")
+                sign = (np.einsum("ka,ka->k", batch.C[:, 0], v)
+                        - np.einsum("ki,ki->k", batch.D[:, 0, S], np.einsum("kia,ka->ki", Kmat, v)))
+            v = np.where((sign >= 0)[:, None], v, -v)
+            better = val > best[key][0]
+            best[key] = (np.where(better, val, best[key][0]), np.where(better[:, None], v, best[key][1]))
+    out = MaximaBatch(best["psi"][0], best["omega"][0], best["psi"][1], best["omega"][1], "eigen")
+    return out[0] if single else out
 
 
 class _Stack:
-    """Several systems of one task and scenario, evaluated together on torque samples."""
+    """The systems of a batch, evaluated together on torque samples."""
 
-    def __init__(self, systems, solver):
-        self.systems = systems
+    def __init__(self, batch, solver):
         self.solver = solver
-        self.D = np.stack([s.D for s in systems])
-        self.C = np.stack([s.C for s in systems])
-        self.c_ext = np.stack([s.c_ext for s in systems])
-        self.lo = np.stack([s.lo for s in systems])
-        self.hi = np.stack([s.hi for s in systems])
-        self.G = np.stack([s.G for s in systems])
+        self.D, self.C, self.c_ext, self.lo, self.hi, self.G = (batch.D, batch.C, batch.c_ext, batch.lo,
+                                                                batch.hi, batch.G)
         # tau = T x maps the unit ball onto the ellipsoid: T = L^-T with W = L L^T
-        self.T = np.stack([np.linalg.inv(np.linalg.cholesky(s.W)).T for s in systems])
-        I_obj = systems[0].I_obj
-        self.Ioi = np.linalg.inv(I_obj)
-        self.I_obj = I_obj
-        self.f_obj = np.asarray(systems[0].task.external_wrench, dtype=float)
+        self.T = np.swapaxes(np.linalg.inv(np.linalg.cholesky(batch.W)), 1, 2)
+        self.I_obj = batch.I_obj
+        self.Ioi = np.linalg.inv(batch.I_obj)
+        self.f_obj = np.asarray(batch.task.external_wrench, dtype=float)
         self.evaluations = 0
 
     def evaluate(self, x, patterns=False):
@@ -236,43 +272,45 @@ def _refine(stack, which, x0, f0, step, min_step=1e-10, max_iter=400):
     return x, f
 
 
-def sampled_maxima(systems, *, n_directions=None, n_radii=8, refine=3, solver="exact"):
-    """Maxima by sampling and refinement, for a list of systems of one task and scenario.
+def sampled_maxima(systems, *, n_directions=None, n_radii=8, refine=3, min_step=1e-10, solver="exact"):
+    """Maxima by sampling and refinement, for several systems of one task and scenario.
 
     Parameters
     ----------
+    systems : list of ContactSystem, or SystemBatch
+        A list gives a list of :class:`Maxima`, a batch a :class:`MaximaBatch`.
     n_directions : int, optional
         Directions in the ball (default 180 for 2 joints, ``200 * n_a`` otherwise).
     n_radii : int
         Rings of radii ``1/n_radii, ..., 1`` (the interior is sampled too).
     refine : int
         Best samples refined per metric and system.
+    min_step : float
+        Final step of the compass search, in the unit ball of ``x = L^T tau`` (``W = L L^T``).
     """
-    systems = list(systems)
-    if not systems:
-        return []
-    n_a = systems[0].W.shape[0]
+    if not isinstance(systems, SystemBatch):
+        systems = list(systems)
+        if not systems:
+            return []
+    batch, _ = _as_batch(systems)
+    K, n_a = batch.W.shape[:2]
     if n_directions is None:
         n_directions = 180 if n_a == 2 else 200 * n_a
-    stack = _Stack(systems, solver)
+    stack = _Stack(batch, solver)
     samples = _ball_samples(n_a, n_directions, n_radii)
-    x = np.broadcast_to(samples, (len(systems),) + samples.shape)
+    x = np.broadcast_to(samples, (K,) + samples.shape)
     psi, omega, _ = stack.evaluate(np.ascontiguousarray(x))
     step = 1.0 / n_radii if n_a == 1 else 2 * np.pi / n_directions if n_a == 2 else n_directions ** (-1 / (n_a - 1))
-    out = []
     best = {}
     for which, vals in ((0, psi), (1, omega)):
         idx = np.argsort(-vals, axis=1)[:, :refine]
         x0 = np.take_along_axis(x, idx[..., None], axis=1)
         xm, fm = _model_ascent(stack, which, x0, np.take_along_axis(vals, idx, axis=1))
-        xr, fr = _refine(stack, which, xm, fm, step)
+        xr, fr = _refine(stack, which, xm, fm, step, min_step=min_step)
         j = np.argmax(fr, axis=1)
-        best[which] = (fr[np.arange(len(systems)), j], xr[np.arange(len(systems)), j])
-    for k in range(len(systems)):
-        T = stack.T[k]
-        out.append(Maxima(float(best[0][0][k]), float(best[1][0][k]), T @ best[0][1][k], T @ best[1][1][k],
-                          "sampled", stack.evaluations // len(systems)))
-    return out
+        best[which] = (fr[np.arange(K), j], np.einsum("kab,kb->ka", stack.T, xr[np.arange(K), j]))
+    out = MaximaBatch(best[0][0], best[1][0], best[0][1], best[1][1], "sampled", stack.evaluations // K)
+    return out if isinstance(systems, SystemBatch) else [out[k] for k in range(K)]
 
 
 def maxima(system: ContactSystem, **options):
