@@ -90,6 +90,15 @@ def _vectorizable(task):
     return not getattr(task, "welded_base", False) and getattr(task, "contact_type", "normal") == "normal"
 
 
+def _chain(snake, q):
+    """Link directions ``u`` (K, n_l, 2) and tail ends ``joints`` (K, n_l + 1, 2) in {N} (m)."""
+    K = q.shape[0]
+    theta = q[:, 2:3] + np.concatenate([np.zeros((K, 1)), np.cumsum(q[:, 3:], axis=1)], axis=1)
+    u = unit(theta)
+    tail = q[:, None, :2] - snake.base_point * u[:, :1]
+    return u, tail + np.concatenate([np.zeros((K, 1, 2)), np.cumsum(snake.lengths[:, None] * u, axis=1)], axis=1)
+
+
 def assemble_batch(task, q, scenario, mu=None):
     """Contact systems of ``task`` at configurations ``q`` (K, n_s) in ``scenario`` 1, 2 or 3.
 
@@ -105,10 +114,7 @@ def assemble_batch(task, q, scenario, mu=None):
     if not _vectorizable(task):
         return SystemBatch.from_systems(ContactSystem.assemble(task, qk, scenario, mu) for qk in q)
     K, n_s, n_l = q.shape[0], snake.n_dof, snake.n_links
-    theta = q[:, 2:3] + np.concatenate([np.zeros((K, 1)), np.cumsum(q[:, 3:], axis=1)], axis=1)
-    u = unit(theta)                                                        # (K, n_l, 2)
-    tail = q[:, None, :2] - snake.base_point * u[:, :1]
-    joints = tail + np.concatenate([np.zeros((K, 1, 2)), np.cumsum(snake.lengths[:, None] * u, axis=1)], axis=1)
+    u, joints = _chain(snake, q)
 
     def point_jacobians(links, s):
         """(K, m, 2, n_s) Jacobians of points at ``s`` (m) from the tails of ``links``."""
@@ -164,3 +170,20 @@ def assemble_batch(task, q, scenario, mu=None):
     return SystemBatch(task, q, scenario, mu, J_s, G, M_s, I_obj, 0.5 * (D + np.swapaxes(D, 1, 2)),
                        -J_s @ Minv_B, c_ext, np.broadcast_to(np.array(lo), (K, n_c)).copy(),
                        np.broadcast_to(np.array(hi), (K, n_c)).copy(), 0.5 * (W + np.swapaxes(W, 1, 2)))
+
+
+def com_polar_batch(task, q):
+    """``(|COM|, angle COM)`` (m, rad in (-pi, pi]) for configurations ``q`` (K, n_s), vectorized.
+
+    The same as :meth:`PushingTask.com_polar` (Fig. 2): the snake's COM relative to the
+    contact point, in the contact frame (x along the contact link, y along the normal).
+    """
+    snake = task.snake
+    q = np.asarray(q, dtype=float)
+    u, joints = _chain(snake, q)
+    com = np.einsum("i,kir->kr", snake.masses, joints[:, :-1] + snake.com[:, None] * u) / snake.masses.sum()
+    c = task.contact_link
+    d = com - (joints[:, c] + task.contact_position * u[:, c])
+    x = np.einsum("kr,kr->k", d, u[:, c])
+    y = np.einsum("kr,kr->k", d, perp(u[:, c]))
+    return np.hypot(x, y), np.arctan2(task.side * y + 0.0, x)  # + 0.0: no -0.0, angle in (-pi, pi]

@@ -135,17 +135,18 @@ class _Stack:
                                                                 batch.hi, batch.G)
         # tau = T x maps the unit ball onto the ellipsoid: T = L^-T with W = L L^T
         self.T = np.swapaxes(np.linalg.inv(np.linalg.cholesky(batch.W)), 1, 2)
+        self.CT_t = np.swapaxes(self.C @ self.T, 1, 2)          # (K, n_a, n): x @ CT_t = (C T x)^T
+        self.G_t = np.swapaxes(self.G, 1, 2)
         self.I_obj = batch.I_obj
         self.Ioi = np.linalg.inv(batch.I_obj)
         self.f_obj = np.asarray(batch.task.external_wrench, dtype=float)
         self.evaluations = 0
 
     def evaluate(self, x, patterns=False):
-        """``(psi, omega, tau)`` at ball points ``x`` (K, S, n_a); with ``patterns`` also the
-        multipliers (K, S, n) and the active bounds (K, S, n) in {-1, 0, 1}."""
+        """``(psi, omega)`` at ball points ``x`` (K, S, n_a), each (K, S); with ``patterns`` also
+        the multipliers (K, S, n) and the active bounds (K, S, n) in {-1, 0, 1}."""
         K, S, n_a = x.shape
-        tau = np.einsum("kab,ksb->ksa", self.T, x)
-        c = np.einsum("kia,ksa->ksi", self.C, tau) + self.c_ext[:, None]
+        c = x @ self.CT_t + self.c_ext[:, None]                  # C T x + c_ext
         n = c.shape[-1]
         res = solve_box_lcp(self.D, c.reshape(K * S, n), self.lo, self.hi, solver=self.solver)
         if not res.found:
@@ -154,12 +155,12 @@ class _Stack:
                               status=res.status[bad], residual=res.residual[bad])
         lam = res.lam.reshape(K, S, n)
         self.evaluations += K * S
-        psi = np.einsum("ksi,kij,ksj->ks", lam, self.D, lam)
-        a = (np.einsum("kri,ksi->ksr", self.G, lam) + self.f_obj) @ self.Ioi.T
-        omega = np.einsum("ksr,rt,kst->ks", a, self.I_obj, a)
+        psi = np.sum((lam @ self.D) * lam, axis=-1)
+        a = (lam @ self.G_t + self.f_obj) @ self.Ioi.T
+        omega = np.sum((a @ self.I_obj) * a, axis=-1)
         if patterns:
-            return psi, omega, tau, lam, res.active.reshape(K, S, n)
-        return psi, omega, tau
+            return psi, omega, lam, res.active.reshape(K, S, n)
+        return psi, omega
 
     def local_quadratic(self, which, lam, active):
         """Exact quadratic ``x^T H x + 2 h^T x + k`` of a metric on the region of a pattern.
@@ -238,7 +239,7 @@ def _model_ascent(stack, which, x, f, iterations=8):
     """Move each start to the maximizer of its region's exact quadratic while that improves."""
     for _ in range(iterations):
         out = stack.evaluate(x, patterns=True)
-        H, h = stack.local_quadratic(which, out[3], out[4])
+        H, h = stack.local_quadratic(which, out[2], out[3])
         x_new = _sphere_max(H, h, x)
         f_new = stack.evaluate(x_new)[which]
         better = f_new > f
@@ -272,7 +273,8 @@ def _refine(stack, which, x0, f0, step, min_step=1e-10, max_iter=400):
     return x, f
 
 
-def sampled_maxima(systems, *, n_directions=None, n_radii=8, refine=3, min_step=1e-10, solver="exact"):
+def sampled_maxima(systems, *, n_directions=None, n_radii=8, refine=3, min_step=1e-10, polish_iterations=400,
+                   solver="exact"):
     """Maxima by sampling and refinement, for several systems of one task and scenario.
 
     Parameters
@@ -287,6 +289,8 @@ def sampled_maxima(systems, *, n_directions=None, n_radii=8, refine=3, min_step=
         Best samples refined per metric and system.
     min_step : float
         Final step of the compass search, in the unit ball of ``x = L^T tau`` (``W = L L^T``).
+    polish_iterations : int
+        Largest number of compass-search iterations.
     """
     if not isinstance(systems, SystemBatch):
         systems = list(systems)
@@ -299,14 +303,14 @@ def sampled_maxima(systems, *, n_directions=None, n_radii=8, refine=3, min_step=
     stack = _Stack(batch, solver)
     samples = _ball_samples(n_a, n_directions, n_radii)
     x = np.broadcast_to(samples, (K,) + samples.shape)
-    psi, omega, _ = stack.evaluate(np.ascontiguousarray(x))
+    psi, omega = stack.evaluate(np.ascontiguousarray(x))
     step = 1.0 / n_radii if n_a == 1 else 2 * np.pi / n_directions if n_a == 2 else n_directions ** (-1 / (n_a - 1))
     best = {}
     for which, vals in ((0, psi), (1, omega)):
         idx = np.argsort(-vals, axis=1)[:, :refine]
         x0 = np.take_along_axis(x, idx[..., None], axis=1)
         xm, fm = _model_ascent(stack, which, x0, np.take_along_axis(vals, idx, axis=1))
-        xr, fr = _refine(stack, which, xm, fm, step, min_step=min_step)
+        xr, fr = _refine(stack, which, xm, fm, step, min_step=min_step, max_iter=polish_iterations)
         j = np.argmax(fr, axis=1)
         best[which] = (fr[np.arange(K), j], np.einsum("kab,kb->ka", stack.T, xr[np.arange(K), j]))
     out = MaximaBatch(best[0][0], best[1][0], best[0][1], best[1][1], "sampled", stack.evaluations // K)

@@ -1,0 +1,154 @@
+"""Reproduce the paper's case study (Figs. 1(d)-(e) and 2, Table I) in one call.
+
+:func:`reproduce` runs the steps of :data:`STEPS` in order; each step is a function
+``step(ctx)`` that computes what it needs through the shared :class:`Context` (sweeps
+are computed once and cached) and returns the files it wrote. To add a study, append
+a :class:`Step` to :data:`STEPS` (before ``summary`` if the summary should mention it,
+adding its lines to ``ctx.summary``).
+"""
+
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from ..io import load_problem
+from ..io.output import run_metadata, write_json, write_text
+from .summary import findings, summary_table
+from .sweep import sweep, write_sweep
+from .torque_map import torque_map
+
+#: the problems of the case study: the 2-joint snake (Table I) and the 4-joint one (Fig. 2(e))
+PROBLEMS = {"2joint": "reyes2017", "4joint": "reyes2017_4joint"}
+SCENARIOS = (1, 2, 3)
+
+
+@dataclass
+class Context:
+    """State shared by the steps: the output folder, the problems, cached sweeps, summary lines."""
+
+    out: Path
+    grids: dict = field(default_factory=dict)        #: problem key -> joint values (deg), overrides the file
+    map_points: int = 201                             #: grid points per axis of the Fig. 1 maps
+    progress: object = None                           #: ``progress(label, done, total)`` or None
+    problems: dict = field(default_factory=dict)
+    sweeps: dict = field(default_factory=dict)
+    summary: list = field(default_factory=list)
+    timings: dict = field(default_factory=dict)
+
+    def problem(self, key):
+        if key not in self.problems:
+            self.problems[key] = load_problem(PROBLEMS[key])
+        return self.problems[key]
+
+    def sweep(self, key, scenario):
+        """The sweep of problem ``key`` in ``scenario`` (computed once, written as CSV + JSON)."""
+        if (key, scenario) not in self.sweeps:
+            label = f"sweep {PROBLEMS[key]} scenario {scenario}"
+            report = None if self.progress is None else (lambda d, t: self.progress(label, d, t))
+            result = sweep(self.problem(key), scenario, grid_deg=self.grids.get(key), progress=report)
+            write_sweep(result, self.out / "sweeps" / f"{PROBLEMS[key]}_scenario{scenario}.csv")
+            self.sweeps[key, scenario] = result
+        return self.sweeps[key, scenario]
+
+
+@dataclass(frozen=True)
+class Step:
+    name: str
+    run: object  #: ``run(ctx) -> list of Path``
+
+
+def step_sweeps(ctx):
+    files = []
+    for key in PROBLEMS:
+        for s in SCENARIOS:
+            ctx.sweep(key, s)
+            files.append(ctx.out / "sweeps" / f"{PROBLEMS[key]}_scenario{s}.csv")
+    return files
+
+
+def step_fig1(ctx):
+    from ..plotting import plot_torque_maps
+
+    problem = ctx.problem("2joint")
+    joints = problem.example_deg
+    maps = [torque_map(problem.task, joints, s, n=ctx.map_points) for s in SCENARIOS]
+    config = "q_s = {0, 0, 0, " + ", ".join(f"{j:g} deg" for j in joints) + "}"
+    return [plot_torque_maps(maps, "lambda_norm2", ctx.out / "fig1d_lambda_norm2.png",
+                             f"Fig. 1(d): $\\|\\lambda\\|^2$ over the torque ellipse, {config}"),
+            plot_torque_maps(maps, "a_obj_norm2", ctx.out / "fig1e_a_obj_norm2.png",
+                             f"Fig. 1(e): $\\|a_{{obj}}\\|^2$ over the torque ellipse, {config}")]
+
+
+def step_fig2(ctx):
+    from ..plotting import plot_com_polar, plot_com_scatter
+
+    sweeps = [ctx.sweep("2joint", s) for s in SCENARIOS]
+    n = len(sweeps[0])
+    return [plot_com_scatter(sweeps, "psi_max", ctx.out / "fig2a_psi_max_scatter.png",
+                             f"Fig. 2(a): $\\Psi_{{max}}$ of {n} configurations, 2 joints, $\\kappa$ = 100"),
+            plot_com_polar(sweeps, "psi_max", ctx.out / "fig2b_psi_max_polar.png",
+                           r"Fig. 2(b): $\Psi_{max}$ against the COM's polar coordinates, 2 joints"),
+            plot_com_scatter(sweeps, "omega_max", ctx.out / "fig2c_omega_max_scatter.png",
+                             f"Fig. 2(c): $\\Omega_{{max}}$ of {n} configurations, 2 joints, $\\kappa$ = 100"),
+            plot_com_polar(sweeps, "omega_max", ctx.out / "fig2d_omega_max_polar.png",
+                           r"Fig. 2(d): $\Omega_{max}$ against the COM's polar coordinates, 2 joints")]
+
+
+def step_fig2e(ctx):
+    from ..plotting import plot_com_polar
+
+    sweeps = [ctx.sweep("4joint", s) for s in SCENARIOS]
+    return [plot_com_polar(sweeps, "omega_max", ctx.out / "fig2e_omega_max_4joint.png",
+                           f"Fig. 2(e): $\\Omega_{{max}}$ of a 4-joint snake ({len(sweeps[0])} configurations)")]
+
+
+def step_summary(ctx):
+    lines = ["# Reproduction of Reyes & Ma (IROS 2017), case study", ""]
+    for key in PROBLEMS:
+        if any(k == key for k, _ in ctx.sweeps):
+            p = ctx.problem(key)
+            sweeps = [ctx.sweeps[key, s] for s in SCENARIOS if (key, s) in ctx.sweeps]
+            lines += [f"## {p.name}: {p.description}", "", f"{len(sweeps[0])} configurations, "
+                      f"mu_s = {p.task.mu:g} in scenario 2.", "", summary_table(sweeps), ""]
+    two = [ctx.sweeps["2joint", s] for s in SCENARIOS if ("2joint", s) in ctx.sweeps]
+    four = [ctx.sweeps["4joint", s] for s in SCENARIOS if ("4joint", s) in ctx.sweeps]
+    if len(two) == 3:
+        lines += ["## The paper's findings, checked", ""] + findings(ctx.problem("2joint"), two, four) + [""]
+    lines += ctx.summary
+    return [write_text(ctx.out / "summary.md", "\n".join(lines) + "\n")]
+
+
+#: the steps of :func:`reproduce`, in order
+STEPS = [
+    Step("sweeps", step_sweeps),
+    Step("Fig. 1(d)-(e)", step_fig1),
+    Step("Fig. 2(a)-(d)", step_fig2),
+    Step("Fig. 2(e)", step_fig2e),
+    Step("summary", step_summary),
+]
+
+
+def reproduce(out="frictionwrench-reproduction", *, grids=None, map_points=201, progress=None, steps=None):
+    """Run the case study into folder ``out``; returns the :class:`Context` (files, sweeps, timings).
+
+    ``grids`` maps ``"2joint"`` / ``"4joint"`` to joint values (deg) that replace the
+    problem files' grids (for a quick run); ``steps`` a list of :class:`Step` instead of
+    :data:`STEPS`. A ``reproduction.json`` with versions, options and timings is written last.
+    """
+    t0 = time.perf_counter()
+    ctx = Context(Path(out), dict(grids or {}), map_points, progress)
+    ctx.out.mkdir(parents=True, exist_ok=True)
+    files = []
+    for step in STEPS if steps is None else steps:
+        t = time.perf_counter()
+        files += step.run(ctx)
+        ctx.timings[step.name] = time.perf_counter() - t
+    ctx.timings["total"] = time.perf_counter() - t0
+    options = {"grids": {k: np.asarray(v).tolist() for k, v in ctx.grids.items()}, "map_points": map_points,
+               "steps": [s.name for s in (STEPS if steps is None else steps)],
+               "files": [str(Path(f).relative_to(ctx.out)) for f in files], "timings_s": ctx.timings}
+    write_json(ctx.out / "reproduction.json", run_metadata(ctx.problem("2joint"), options, ctx.timings["total"]))
+    ctx.files = files
+    return ctx

@@ -1,0 +1,192 @@
+"""Configuration sweeps: ``Psi_max`` and ``Omega_max`` over a problem's joint grid (Fig. 2).
+
+For each configuration of the grid (joint angles in deg, base pose zero: the metrics do
+not depend on it, MODEL.md section 6) the sweep computes the maxima of
+``||lambda||^2`` and ``||a_obj||^2`` over the torque ellipsoid (eqs. 32-34) and the
+polar coordinates of the snake's COM (Fig. 2). The contact systems are assembled
+for all configurations at once (:func:`~frictionwrench.contact.assemble_batch`);
+scenarios 1 and 3 use the exact eigenvalue maxima, scenario 2 the sampled maxima
+with the settings of :data:`SAMPLING` (their accuracy is measured by
+``benchmarks/sweep_accuracy.py``), in chunks of configurations.
+"""
+
+import csv
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..contact import assemble_batch, com_polar_batch
+from ..errors import InputError
+from ..io.output import atomic_path, run_metadata, write_json
+from ..metrics import exact_maxima, sampled_maxima
+from ..model.task import check_scenario
+
+#: scenario 2 sampling settings by number of joints (see benchmarks/results/sweep_accuracy.md);
+#: other joint counts use the defaults of :func:`~frictionwrench.sampled_maxima`
+SAMPLING = {
+    2: {"n_directions": 180, "n_radii": 8, "refine": 3, "min_step": 1e-8},
+    4: {"n_directions": 200, "n_radii": 3, "refine": 2, "min_step": 1e-6},
+}
+
+#: configurations per chunk of the scenario 2 sweep (memory, and the progress steps)
+CHUNK = 250
+
+
+@dataclass
+class SweepResult:
+    """Maxima of every configuration of a grid, in grid order (the first joint slowest).
+
+    ``joints_deg`` (K, n_a) deg; ``com_r`` (K,) m; ``com_angle`` (K,) rad in (-pi, pi];
+    ``psi_max``, ``omega_max`` (K,) W/s; ``tau_psi_max``, ``tau_omega_max`` (K, n_a) N m.
+    """
+
+    problem: object
+    scenario: int
+    mu: float
+    joints_deg: np.ndarray
+    com_r: np.ndarray
+    com_angle: np.ndarray
+    psi_max: np.ndarray
+    omega_max: np.ndarray
+    tau_psi_max: np.ndarray
+    tau_omega_max: np.ndarray
+    method: str
+    settings: dict = field(default_factory=dict)
+    run_time: float = 0.0
+
+    def __len__(self):
+        return self.joints_deg.shape[0]
+
+    def columns(self):
+        """The CSV columns, name -> (K,) array, in file order."""
+        n_a = self.joints_deg.shape[1]
+        cols = {f"phi_{i + 1}": self.joints_deg[:, i] for i in range(n_a)}
+        cols.update(com_r=self.com_r, com_angle=self.com_angle, psi_max=self.psi_max, omega_max=self.omega_max)
+        cols.update({f"tau_psi_max_{i + 1}": self.tau_psi_max[:, i] for i in range(n_a)})
+        cols.update({f"tau_omega_max_{i + 1}": self.tau_omega_max[:, i] for i in range(n_a)})
+        return cols
+
+    def options(self):
+        """The options of the run, as recorded in the JSON metadata."""
+        return {"scenario": self.scenario, "mu": self.mu, "configurations": len(self),
+                "grid_deg": _grid_of(self.joints_deg), "method": self.method, "sampling": self.settings}
+
+
+def _grid_of(joints_deg):
+    """The per-joint values if ``joints_deg`` is a full tensor grid, else None."""
+    values = np.unique(joints_deg[:, 0])
+    n_a = joints_deg.shape[1]
+    if len(joints_deg) == len(values) ** n_a and all(np.array_equal(np.unique(joints_deg[:, i]), values)
+                                                     for i in range(n_a)):
+        return values
+    return None
+
+
+def grid_configurations(values_deg, n_joints):
+    """Every combination of ``values_deg`` for ``n_joints`` joints (K, n_a), the first joint slowest."""
+    values = np.asarray(values_deg, dtype=float)
+    if values.ndim != 1 or values.size == 0 or not np.all(np.isfinite(values)):
+        raise InputError(f"grid values must be a non-empty list of finite angles (deg), got {values_deg!r}")
+    mesh = np.meshgrid(*([values] * n_joints), indexing="ij")
+    return np.stack([m.ravel() for m in mesh], axis=1)
+
+
+def sweep(problem, scenario, *, mu=None, grid_deg=None, configurations=None, sampling=None,
+          chunk=CHUNK, progress=None, solver="exact"):
+    """``Psi_max`` and ``Omega_max`` of every configuration of ``problem``'s joint grid.
+
+    Parameters
+    ----------
+    problem : Problem
+        From :func:`~frictionwrench.load_problem`.
+    scenario : {1, 2, 3}
+    mu : float, optional
+        Friction coefficient of the wheels (scenario 2), overrides the problem's.
+    grid_deg : array_like, optional
+        Values of every joint (deg), instead of the problem's ``[grid]``.
+    configurations : array_like (K, n_a), optional
+        Explicit joint angles (deg), instead of a grid.
+    sampling : dict, optional
+        Options of :func:`~frictionwrench.sampled_maxima` (scenario 2); default
+        ``SAMPLING[n_a]``.
+    progress : callable, optional
+        Called as ``progress(done, total)`` after each chunk; an exception it raises
+        stops the sweep.
+
+    Returns
+    -------
+    SweepResult
+    """
+    t0 = time.perf_counter()
+    scenario = check_scenario(scenario)
+    task = problem.task if mu is None else problem.task.with_(mu=mu)
+    n_a = task.snake.n_joints
+    if configurations is not None:
+        joints = np.asarray(configurations, dtype=float)
+        if joints.ndim != 2 or joints.shape[1] != n_a or len(joints) == 0 or not np.all(np.isfinite(joints)):
+            raise InputError(f"configurations must be finite joint angles (deg) with shape (K, {n_a}), "
+                             f"got {joints.shape}")
+    else:
+        joints = grid_configurations(problem.grid_deg if grid_deg is None else grid_deg, n_a)
+    if isinstance(chunk, bool) or not isinstance(chunk, (int, np.integer)) or chunk < 1:
+        raise InputError(f"chunk must be a positive integer, got {chunk!r}")
+    q = np.hstack([np.zeros((len(joints), 3)), np.radians(joints)])
+    com_r, com_angle = com_polar_batch(task, q)
+    exact = scenario != 2 or task.mu == 0
+    settings = {} if exact else dict(SAMPLING.get(n_a, {}) if sampling is None else sampling)
+    step = len(q) if exact else chunk
+    parts = []
+    for start in range(0, len(q), step):
+        batch = assemble_batch(task, q[start:start + step], scenario)
+        parts.append(exact_maxima(batch) if exact else sampled_maxima(batch, solver=solver, **settings))
+        if progress is not None:
+            progress(min(start + step, len(q)), len(q))
+    cat = lambda name: np.concatenate([getattr(p, name) for p in parts])  # noqa: E731
+    return SweepResult(problem, scenario, task.mu, joints, com_r, com_angle, cat("psi_max"), cat("omega_max"),
+                       cat("tau_psi_max"), cat("tau_omega_max"), parts[0].method, settings,
+                       time.perf_counter() - t0)
+
+
+def metadata_path(csv_path):
+    """The JSON metadata file beside a sweep CSV: ``results.csv`` -> ``results.json``."""
+    from pathlib import Path
+
+    csv_path = Path(csv_path)
+    if csv_path.suffix.lower() == ".json":
+        raise InputError(f"the sweep CSV must not end in .json (its metadata goes there), got {str(csv_path)!r}")
+    return csv_path.with_suffix(".json")
+
+
+def write_sweep(result, path):
+    """Write ``result`` as CSV (one row per configuration, grid order) and its JSON metadata.
+
+    Both files are written under temporary names and renamed when complete. Returns
+    ``(csv_path, json_path)``.
+    """
+    json_path = metadata_path(path)
+    cols = result.columns()
+    with atomic_path(path) as tmp, open(tmp, "w", newline="") as f:
+        writer = csv.writer(f)
+        writer.writerow(cols)
+        writer.writerows(zip(*[[repr(float(v)) for v in col] for col in cols.values()]))
+    meta = run_metadata(result.problem, result.options(), result.run_time)
+    meta["columns"] = {name: unit for name, unit in _units(result.joints_deg.shape[1]).items()}
+    write_json(json_path, meta)
+    return path, json_path
+
+
+def _units(n_a):
+    units = {f"phi_{i + 1}": "deg" for i in range(n_a)}
+    units.update(com_r="m", com_angle="rad", psi_max="W/s", omega_max="W/s")
+    units.update({f"tau_psi_max_{i + 1}": "N m" for i in range(n_a)})
+    units.update({f"tau_omega_max_{i + 1}": "N m" for i in range(n_a)})
+    return units
+
+
+def read_sweep(path):
+    """The columns of a sweep CSV as float arrays, name -> (K,) array."""
+    with open(path, newline="") as f:
+        rows = list(csv.reader(f))
+    header, data = rows[0], np.array(rows[1:], dtype=float).reshape(-1, len(rows[0]))
+    return {name: data[:, i] for i, name in enumerate(header)}
