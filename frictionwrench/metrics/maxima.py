@@ -173,7 +173,10 @@ class _Stack:
         both = free[..., :, None] & free[..., None, :]
         n = free.shape[-1]
         M = np.where(both, self.D[:, None], np.eye(n))          # D_FF, identity elsewhere
-        Minv = np.linalg.pinv(M)
+        try:
+            Minv = np.linalg.inv(M)
+        except np.linalg.LinAlgError:   # dependent rows: the minimum-norm multipliers
+            Minv = np.linalg.pinv(M)
         lam_B = np.where(free, 0.0, lam)
         rhs_P = np.where(free[..., None], -self.C[:, None], 0.0)
         rhs_p = np.where(free, -(self.c_ext[:, None] + np.einsum("kij,ksj->ksi", self.D, lam_B)), lam_B)
@@ -221,7 +224,7 @@ def _sphere_max(H, h, x_ref):
     e_max = e[..., -1:]
     bnorm = np.linalg.norm(beta, axis=-1, keepdims=True)
     lo, hi = e_max.copy(), e_max + bnorm + 1e-300
-    for _ in range(100):
+    for _ in range(60):
         mu = 0.5 * (lo + hi)
         with np.errstate(divide="ignore", invalid="ignore"):
             big = np.sum((beta / (mu - e)) ** 2, axis=-1, keepdims=True) > 1
@@ -235,26 +238,39 @@ def _sphere_max(H, h, x_ref):
     return x / np.maximum(np.linalg.norm(x, axis=-1, keepdims=True), 1e-300)
 
 
-def _model_ascent(stack, which, x, f, iterations=8):
-    """Move each start to the maximizer of its region's exact quadratic while that improves."""
+def _model_ascent(stack, which, x, f, iterations=8, sphere=False):
+    """Move each start towards the maximizer of its region's exact quadratic while that improves.
+
+    The maximizer ``x*`` of the region's quadratic on the sphere is tried with the points
+    ``x + t (x* - x)``, ``t = 1, 1/2, .., 1/16`` (on the sphere with ``sphere``), so that a
+    start also moves when ``x*`` lies beyond its region, up to the region's boundary.
+    """
+    ts = 0.5 ** np.arange(5)
     for _ in range(iterations):
         out = stack.evaluate(x, patterns=True)
         H, h = stack.local_quadratic(which, out[2], out[3])
-        x_new = _sphere_max(H, h, x)
-        f_new = stack.evaluate(x_new)[which]
+        x_star = _sphere_max(H, h, x)
+        cand = x[:, :, None] + ts[:, None] * (x_star - x)[:, :, None]         # (K, P, T, n_a)
+        if sphere:
+            cand = cand / np.maximum(np.linalg.norm(cand, axis=-1, keepdims=True), 1e-300)
+        K, P, T, n_a = cand.shape
+        vals = stack.evaluate(cand.reshape(K, P * T, n_a))[which].reshape(K, P, T)
+        j = np.argmax(vals, axis=2)
+        f_new = np.take_along_axis(vals, j[..., None], axis=2)[..., 0]
         better = f_new > f
         if not better.any():
             break
-        x = np.where(better[..., None], x_new, x)
+        x = np.where(better[..., None], np.take_along_axis(cand, j[..., None, None], axis=2)[:, :, 0], x)
         f = np.where(better, f_new, f)
     return x, f
 
 
-def _refine(stack, which, x0, f0, step, min_step=1e-10, max_iter=400):
-    """Compass search in the unit ball from ``x0`` (K, P, n_a) maximizing metric ``which``."""
+def _refine(stack, which, x0, f0, step, min_step=1e-10, max_iter=400, sphere=False):
+    """Compass search from ``x0`` (K, P, n_a) maximizing metric ``which``, in the unit ball or,
+    with ``sphere``, on the unit sphere (2 joints: along the circle)."""
     K, P, n_a = x0.shape
     E = np.vstack([np.eye(n_a), -np.eye(n_a)])
-    if n_a == 2:
+    if n_a == 2 and not sphere:
         E = np.vstack([E, np.array([[1, 1], [1, -1], [-1, 1], [-1, -1]]) / np.sqrt(2)])
     x, f = x0.copy(), f0.copy()
     h = np.full((K, P), step)
@@ -262,8 +278,17 @@ def _refine(stack, which, x0, f0, step, min_step=1e-10, max_iter=400):
         live = h > min_step
         if not live.any():
             break
-        cand = _project_ball(x[:, :, None, :] + h[:, :, None, None] * E[None, None])
-        vals = stack.evaluate(cand.reshape(K, -1, n_a))[which].reshape(K, P, len(E))
+        if sphere and n_a == 2:     # the two tangent directions
+            t = np.stack([-x[..., 1], x[..., 0]], axis=-1)
+            moves = np.stack([t, -t], axis=2)
+        else:
+            moves = np.broadcast_to(E, (K, P) + E.shape)
+        cand = x[:, :, None, :] + h[:, :, None, None] * moves
+        if sphere:
+            cand = cand / np.maximum(np.linalg.norm(cand, axis=-1, keepdims=True), 1e-300)
+        else:
+            cand = _project_ball(cand)
+        vals = stack.evaluate(cand.reshape(K, -1, n_a))[which].reshape(K, P, cand.shape[2])
         j = np.argmax(vals, axis=2)
         fbest = np.take_along_axis(vals, j[..., None], axis=2)[..., 0]
         better = live & (fbest > f)
@@ -273,8 +298,8 @@ def _refine(stack, which, x0, f0, step, min_step=1e-10, max_iter=400):
     return x, f
 
 
-def sampled_maxima(systems, *, n_directions=None, n_radii=8, refine=3, min_step=1e-10, polish_iterations=400,
-                   solver="exact"):
+def sampled_maxima(systems, *, n_directions=None, n_radii=8, refine=3, polish=None, min_step=1e-10,
+                   polish_iterations=400, solver="exact"):
     """Maxima by sampling and refinement, for several systems of one task and scenario.
 
     Parameters
@@ -286,7 +311,10 @@ def sampled_maxima(systems, *, n_directions=None, n_radii=8, refine=3, min_step=
     n_radii : int
         Rings of radii ``1/n_radii, ..., 1`` (the interior is sampled too).
     refine : int
-        Best samples refined per metric and system.
+        Best samples refined per metric and system (by the region-quadratic ascent).
+    polish : int, optional
+        How many of the refined starts, the best ones, the compass search polishes
+        (default all ``refine``).
     min_step : float
         Final step of the compass search, in the unit ball of ``x = L^T tau`` (``W = L L^T``).
     polish_iterations : int
@@ -305,12 +333,22 @@ def sampled_maxima(systems, *, n_directions=None, n_radii=8, refine=3, min_step=
     x = np.broadcast_to(samples, (K,) + samples.shape)
     psi, omega = stack.evaluate(np.ascontiguousarray(x))
     step = 1.0 / n_radii if n_a == 1 else 2 * np.pi / n_directions if n_a == 2 else n_directions ** (-1 / (n_a - 1))
+    # without an external wrench, lambda(x) = D-projection of the linear lambda_u(x) = -D^-1 C T x
+    # onto the box, which contains 0, so ||lambda||_D grows along every ray: Psi_max is on the sphere
+    radial = not np.any(stack.f_obj)
+    on_sphere = np.isclose(np.linalg.norm(samples, axis=1), 1.0)
     best = {}
     for which, vals in ((0, psi), (1, omega)):
+        sphere = which == 0 and radial
+        if sphere:
+            vals = np.where(on_sphere, vals, -np.inf)
         idx = np.argsort(-vals, axis=1)[:, :refine]
         x0 = np.take_along_axis(x, idx[..., None], axis=1)
-        xm, fm = _model_ascent(stack, which, x0, np.take_along_axis(vals, idx, axis=1))
-        xr, fr = _refine(stack, which, xm, fm, step, min_step=min_step, max_iter=polish_iterations)
+        xm, fm = _model_ascent(stack, which, x0, np.take_along_axis(vals, idx, axis=1), sphere=sphere)
+        if polish is not None and polish < refine:
+            keep = np.argsort(-fm, axis=1)[:, :polish]
+            xm, fm = np.take_along_axis(xm, keep[..., None], axis=1), np.take_along_axis(fm, keep, axis=1)
+        xr, fr = _refine(stack, which, xm, fm, step, min_step=min_step, max_iter=polish_iterations, sphere=sphere)
         j = np.argmax(fr, axis=1)
         best[which] = (fr[np.arange(K), j], np.einsum("kab,kb->ka", stack.T, xr[np.arange(K), j]))
     out = MaximaBatch(best[0][0], best[1][0], best[0][1], best[1][1], "sampled", stack.evaluations // K)

@@ -25,12 +25,12 @@ from ..model.task import check_scenario
 #: scenario 2 sampling settings by number of joints (see benchmarks/results/sweep_accuracy.md);
 #: other joint counts use the defaults of :func:`~frictionwrench.sampled_maxima`
 SAMPLING = {
-    2: {"n_directions": 180, "n_radii": 8, "refine": 3, "min_step": 1e-8},
-    4: {"n_directions": 200, "n_radii": 3, "refine": 2, "min_step": 1e-6},
+    2: {"n_directions": 60, "n_radii": 3, "refine": 2, "min_step": 1e-8, "polish_iterations": 60},
+    4: {"n_directions": 64, "n_radii": 2, "refine": 3, "polish": 1, "min_step": 1e-3, "polish_iterations": 20},
 }
 
-#: configurations per chunk of the scenario 2 sweep (memory, and the progress steps)
-CHUNK = 250
+#: largest number of configurations per chunk of the scenario 2 sweep (memory, progress steps)
+CHUNK = 1000
 
 
 @dataclass
@@ -135,7 +135,7 @@ def sweep(problem, scenario, *, mu=None, grid_deg=None, configurations=None, sam
     com_r, com_angle = com_polar_batch(task, q)
     exact = scenario != 2 or task.mu == 0
     settings = {} if exact else dict(SAMPLING.get(n_a, {}) if sampling is None else sampling)
-    step = len(q) if exact else chunk
+    step = len(q) if exact else min(chunk, max(200, -(-len(q) // 10)))
     parts = []
     for start in range(0, len(q), step):
         batch = assemble_batch(task, q[start:start + step], scenario)
