@@ -9,9 +9,19 @@
   ``W``, per contact pattern. Exact (``method = "eigen"``).
 * Scenario 2: ``lambda(tau)`` is piecewise affine and not homogeneous, so the box LCP
   is solved at torque samples over the whole ellipsoid (rings of radii ``1/n_radii ..
-  1`` in the metric of ``W``, interior included) and the best samples are refined by
-  a compass search that halves its step down to ``1e-10`` (``method = "sampled"``).
-  Accuracy on the 2-joint case study: see ``benchmarks/maxima_accuracy.py``.
+  1`` in the metric of ``W``, interior included); the best samples climb by the exact
+  quadratic of their region (with a backtracking line search), and the best of those
+  are polished by a compass search that halves its step down to ``min_step``
+  (``method = "sampled"``). Without an external wrench, ``lambda(tau)`` is the
+  D-metric projection of the linear ``-D^-1 C tau`` onto the box of bounds, a convex
+  set containing 0, so ``||lambda||^2`` does not decrease along any ray from 0 (the
+  norm of the projection of ``t y`` onto such a set grows with ``t``; tested): Psi is
+  then searched on the boundary of the ellipsoid only. ``Omega`` has no such property
+  (interior maxima occur with 4 joints) and is searched in the whole ellipsoid.
+  Accuracy: ``benchmarks/maxima_accuracy.py`` (2 joints, defaults) and
+  ``benchmarks/sweep_accuracy.py`` (the sweep settings).
+* All functions take a list of systems or a :class:`~frictionwrench.contact.SystemBatch`
+  and work on all configurations at once.
 """
 
 from dataclasses import dataclass
@@ -299,7 +309,7 @@ def _refine(stack, which, x0, f0, step, min_step=1e-10, max_iter=400, sphere=Fal
 
 
 def sampled_maxima(systems, *, n_directions=None, n_radii=8, refine=3, polish=None, min_step=1e-10,
-                   polish_iterations=400, solver="exact"):
+                   polish_iterations=400, ascent_iterations=8, solver="exact"):
     """Maxima by sampling and refinement, for several systems of one task and scenario.
 
     Parameters
@@ -319,6 +329,8 @@ def sampled_maxima(systems, *, n_directions=None, n_radii=8, refine=3, polish=No
         Final step of the compass search, in the unit ball of ``x = L^T tau`` (``W = L L^T``).
     polish_iterations : int
         Largest number of compass-search iterations.
+    ascent_iterations : int
+        Largest number of region-quadratic ascent steps.
     """
     if not isinstance(systems, SystemBatch):
         systems = list(systems)
@@ -330,13 +342,13 @@ def sampled_maxima(systems, *, n_directions=None, n_radii=8, refine=3, polish=No
         n_directions = 180 if n_a == 2 else 200 * n_a
     stack = _Stack(batch, solver)
     samples = _ball_samples(n_a, n_directions, n_radii)
+    on_sphere = np.isclose(np.linalg.norm(samples, axis=1), 1.0)
     x = np.broadcast_to(samples, (K,) + samples.shape)
     psi, omega = stack.evaluate(np.ascontiguousarray(x))
     step = 1.0 / n_radii if n_a == 1 else 2 * np.pi / n_directions if n_a == 2 else n_directions ** (-1 / (n_a - 1))
     # without an external wrench, lambda(x) = D-projection of the linear lambda_u(x) = -D^-1 C T x
     # onto the box, which contains 0, so ||lambda||_D grows along every ray: Psi_max is on the sphere
     radial = not np.any(stack.f_obj)
-    on_sphere = np.isclose(np.linalg.norm(samples, axis=1), 1.0)
     best = {}
     for which, vals in ((0, psi), (1, omega)):
         sphere = which == 0 and radial
@@ -344,7 +356,8 @@ def sampled_maxima(systems, *, n_directions=None, n_radii=8, refine=3, polish=No
             vals = np.where(on_sphere, vals, -np.inf)
         idx = np.argsort(-vals, axis=1)[:, :refine]
         x0 = np.take_along_axis(x, idx[..., None], axis=1)
-        xm, fm = _model_ascent(stack, which, x0, np.take_along_axis(vals, idx, axis=1), sphere=sphere)
+        xm, fm = _model_ascent(stack, which, x0, np.take_along_axis(vals, idx, axis=1), ascent_iterations,
+                               sphere=sphere)
         if polish is not None and polish < refine:
             keep = np.argsort(-fm, axis=1)[:, :polish]
             xm, fm = np.take_along_axis(xm, keep[..., None], axis=1), np.take_along_axis(fm, keep, axis=1)
