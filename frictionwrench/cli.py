@@ -5,14 +5,14 @@ import json
 import sys
 
 from . import __version__
-from .commands import maxima, solve
+from .commands import maxima, reproduce, solve, sweep
 from .errors import FrictionWrenchError, SolverError
 
 #: subcommand modules, in the order of ``frictionwrench --help``
-COMMANDS = [solve, maxima]
+COMMANDS = [solve, maxima, sweep, reproduce]
 
 #: options whose value may start with a minus sign (``--tau -0.05,0.01``)
-VALUE_OPTIONS = {"--joints", "--tau", "--base", "--mu", "--tau-max", "--tau-min"}
+VALUE_OPTIONS = {"--joints", "--tau", "--base", "--mu", "--tau-max", "--tau-min", "--grid"}
 
 
 def build_parser():

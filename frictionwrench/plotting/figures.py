@@ -58,6 +58,7 @@ def plot_torque_maps(maps, key, path, title, dpi=110):
         ax.set_title(SCENARIO_NAMES[m.scenario])
         ax.set_xlabel(r"$\tau_1$ [N m]")
         ax.set_aspect("equal")
+        ax.locator_params(nbins=5)
     axes[0].set_ylabel(r"$\tau_2$ [N m]")
     fig.colorbar(im, ax=list(axes), label=LABELS[key], shrink=0.9)
     fig.suptitle(title)
@@ -88,7 +89,7 @@ def plot_com_scatter(sweeps, key, path, title, dpi=110):
 
 def plot_com_polar(sweeps, key, path, title, dpi=110):
     """Polar plots (angle = ``angle COM``, radius = ``|COM|`` in m) coloured by ``key``, one per
-    scenario, with one colour scale."""
+    scenario, with one colour scale; the title gets the axis description appended."""
     _check_key(key)
     vmax = max(float(np.max(getattr(s, key))) for s in sweeps)
     fig = _figure(4.0 * len(sweeps) + 0.8, 4.0)
@@ -97,10 +98,10 @@ def plot_com_polar(sweeps, key, path, title, dpi=110):
         order = np.argsort(getattr(s, key))       # largest values drawn last, on top
         sc = ax.scatter(s.com_angle[order], s.com_r[order], c=getattr(s, key)[order], vmin=0.0, vmax=vmax,
                         cmap="viridis", s=10, linewidths=0)
-        ax.set_title(SCENARIO_NAMES[s.scenario], fontsize=10)
+        ax.set_title(SCENARIO_NAMES[s.scenario], fontsize=10, pad=16)
         ax.set_rlabel_position(200)
         ax.tick_params(labelsize=7)
-    axes[0].text(0.0, -0.12, "radius: |COM| [m], angle: $\\angle$COM", transform=axes[0].transAxes, fontsize=8)
     fig.colorbar(sc, ax=list(axes), label=LABELS[key], shrink=0.85)
-    fig.suptitle(title)
+    fig.suptitle(title + "\nradius: |COM| [m], angle: $\\angle$COM (0 along the contact link, 90° towards the object)",
+                 fontsize=11)
     return _save(fig, path, dpi)

@@ -1,0 +1,44 @@
+"""``frictionwrench sweep``: Psi_max and Omega_max of every configuration of a joint grid (CSV + JSON)."""
+
+import numpy as np
+
+from ..errors import InputError
+from ..studies import sweep, write_sweep
+from ._common import add_problem_options, load, numbers
+from ._progress import ProgressBar
+
+
+def add_parser(sub):
+    p = sub.add_parser("sweep", help="Psi_max and Omega_max over the joint grid, written as CSV + JSON metadata")
+    add_problem_options(p, scenario_default=2, joints=False)
+    p.add_argument("--out", default="sweep.csv", help="CSV file to write; the metadata go beside it (.json)")
+    p.add_argument("--grid", help="joint values START,STOP,STEP in deg for every joint (default: the problem's)")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
+    p.set_defaults(func=run)
+
+
+def grid_values(text):
+    """``START,STOP,STEP`` (deg) -> the values ``START, START + STEP, .. <= STOP``."""
+    start, stop, step = numbers("--grid", text, 3)
+    if not step > 0 or stop < start:
+        raise InputError(f"--grid needs STEP > 0 and STOP >= START (deg), got {text!r}")
+    return np.arange(start, stop + 1e-9 * step, step)
+
+
+def run(args, progress=None):
+    problem = load(args)
+    grid = None if args.grid is None else grid_values(args.grid)
+    if progress is None and not args.no_progress:
+        progress = ProgressBar(f"sweep {problem.name} scenario {args.scenario}")
+    result = sweep(problem, args.scenario, grid_deg=grid, progress=progress)
+    csv_path, json_path = write_sweep(result, args.out)
+    if args.json:
+        return {"csv": str(csv_path), "metadata": str(json_path), "configurations": len(result),
+                "psi_max": {"min": float(result.psi_max.min()), "mean": float(result.psi_max.mean()),
+                            "max": float(result.psi_max.max())},
+                "omega_max": {"min": float(result.omega_max.min()), "mean": float(result.omega_max.mean()),
+                              "max": float(result.omega_max.max())},
+                "run_time": result.run_time}
+    return (f"{problem.name}, scenario {args.scenario}: {len(result)} configurations in {result.run_time:.1f} s; "
+            f"Psi_max {result.psi_max.min():.4g}..{result.psi_max.max():.4g} W/s, Omega_max "
+            f"{result.omega_max.min():.4g}..{result.omega_max.max():.4g} W/s\nwrote {csv_path} and {json_path}")
