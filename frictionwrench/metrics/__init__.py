@@ -1,5 +1,5 @@
 """Invariant metrics: maxima over the torque region and the paper's closed-form projectors."""
 
-from .maxima import Maxima, exact_maxima, maxima, sampled_maxima, torque_region
+from .maxima import Maxima, MaximaBatch, exact_maxima, maxima, sampled_maxima, torque_region
 
-__all__ = ["Maxima", "maxima", "exact_maxima", "sampled_maxima", "torque_region"]
+__all__ = ["Maxima", "MaximaBatch", "maxima", "exact_maxima", "sampled_maxima", "torque_region"]

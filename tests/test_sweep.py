@@ -1,0 +1,142 @@
+"""Sweeps: values against independent computations, the CSV and JSON contract, atomic output."""
+
+import csv
+import json
+
+import numpy as np
+import pytest
+
+import frictionwrench as fw
+from frictionwrench.cli import main
+from frictionwrench.io.output import atomic_path
+from frictionwrench.studies import read_sweep, sweep, write_sweep
+
+GRID = [-135.0, -45.0, 45.0, 135.0]
+
+
+@pytest.fixture(scope="module")
+def problem():
+    return fw.load_problem("reyes2017")
+
+
+def test_grid_order_and_com_columns(problem):
+    r = sweep(problem, 1, grid_deg=GRID)
+    assert len(r) == 16
+    np.testing.assert_array_equal(r.joints_deg[:5], [[-135, -135], [-135, -45], [-135, 45], [-135, 135], [-45, -135]])
+    for k in (0, 7, 15):
+        q = problem.task.snake.configuration(np.radians(r.joints_deg[k]))
+        assert (r.com_r[k], r.com_angle[k]) == pytest.approx(problem.task.com_polar(q), rel=1e-12)
+    assert np.all((r.com_angle > -np.pi) & (r.com_angle <= np.pi))
+
+
+@pytest.mark.parametrize("scenario", [1, 3])
+def test_exact_scenarios_agree_with_direct_solves(problem, scenario):
+    """The sweep's maxima are attained by its torques, and dense samples of the ellipse never exceed them."""
+    r = sweep(problem, scenario, grid_deg=GRID)
+    ang = 2 * np.pi * np.arange(1440) / 1440
+    for k in range(0, len(r), 3):
+        s = fw.ContactSystem.assemble(problem.task, problem.task.snake.configuration(np.radians(r.joints_deg[k])),
+                                      scenario)
+        assert fw.solve_contact(s, r.tau_psi_max[k]).lambda_norm2 == pytest.approx(r.psi_max[k], rel=1e-10)
+        assert fw.solve_contact(s, r.tau_omega_max[k]).a_obj_norm2 == pytest.approx(r.omega_max[k], rel=1e-10)
+        ring = np.linalg.solve(np.linalg.cholesky(s.W).T, np.stack([np.cos(ang), np.sin(ang)])).T
+        sol = fw.solve_contact(s, ring)
+        assert r.psi_max[k] == pytest.approx(sol.lambda_norm2.max(), rel=1e-4)   # the ring is fine enough
+        assert r.psi_max[k] >= sol.lambda_norm2.max() * (1 - 1e-12)
+        assert r.omega_max[k] >= sol.a_obj_norm2.max() * (1 - 1e-12)
+
+
+@pytest.mark.parametrize("name, tol", [("reyes2017", 1e-6), ("reyes2017_4joint", 1e-2)])
+def test_scenario_2_sweep_agrees_with_refined_sampling(name, tol):
+    """Sweep settings (SAMPLING) against the default, much denser, sampling on a few configurations;
+    the tolerances are the measured accuracy of the settings (benchmarks/results/sweep_accuracy.md)."""
+    p = fw.load_problem(name)
+    configs = [[-135.0] * p.task.snake.n_joints, [-15.0] * p.task.snake.n_joints,
+               np.linspace(-105, 75, p.task.snake.n_joints).round()]
+    r = sweep(p, 2, configurations=configs)
+    q = np.hstack([np.zeros((3, 3)), np.radians(configs)])
+    ref = fw.sampled_maxima(fw.assemble_batch(p.task, q, 2), n_directions=400 if name == "reyes2017" else 1600)
+    for got, want in ((r.psi_max, ref.psi_max), (r.omega_max, ref.omega_max)):
+        np.testing.assert_allclose(got, want, rtol=tol)
+    for k, c in enumerate(configs):      # attained: the LCP at the reported torque gives the value
+        s = fw.ContactSystem.assemble(p.task, q[k], 2)
+        assert r.tau_psi_max[k] @ s.W @ r.tau_psi_max[k] <= 1 + 1e-12
+        assert fw.solve_contact(s, r.tau_psi_max[k]).lambda_norm2 == pytest.approx(r.psi_max[k], rel=1e-12)
+        assert fw.solve_contact(s, r.tau_omega_max[k]).a_obj_norm2 == pytest.approx(r.omega_max[k], rel=1e-12)
+
+
+def test_mu_zero_in_scenario_2_is_scenario_1(problem):
+    a = sweep(problem, 2, mu=0.0, grid_deg=GRID)
+    b = sweep(problem, 1, grid_deg=GRID)
+    np.testing.assert_allclose(a.psi_max, b.psi_max, rtol=1e-13)
+    assert a.mu == 0.0 and a.method == "eigen"
+
+
+def test_csv_and_json_contract(tmp_path, capsys, problem):
+    out = tmp_path / "results.csv"
+    code = main(["sweep", "--problem", "reyes2017", "--scenario", "3", "--grid", "-135,135,90", "--out", str(out),
+                 "--mu", "0.2", "--no-progress"])
+    assert code == 0 and "wrote" in capsys.readouterr().out
+    with open(out, newline="") as f:
+        rows = list(csv.reader(f))
+    assert rows[0] == ["phi_1", "phi_2", "com_r", "com_angle", "psi_max", "omega_max", "tau_psi_max_1",
+                       "tau_psi_max_2", "tau_omega_max_1", "tau_omega_max_2"]
+    assert len(rows) == 1 + 16
+    cols = read_sweep(out)
+    api = sweep(problem, 3, grid_deg=[-135, -45, 45, 135])
+    for name, values in api.columns().items():
+        np.testing.assert_array_equal(cols[name], values)     # repr round trip: exact
+    meta = json.loads(out.with_suffix(".json").read_text())
+    assert {"problem", "options", "versions", "run_time", "columns"} <= set(meta)
+    assert meta["problem"]["name"] == "reyes2017" and "[snake]" in meta["problem"]["toml"]
+    assert meta["options"]["scenario"] == 3 and meta["options"]["mu"] == 0.2
+    assert meta["options"]["grid_deg"] == [-135.0, -45.0, 45.0, 135.0] and meta["options"]["configurations"] == 16
+    assert meta["versions"]["numpy"] == np.__version__ and meta["versions"]["frictionwrench"] == fw.__version__
+    assert meta["run_time"] > 0 and meta["columns"]["psi_max"] == "W/s" and meta["columns"]["phi_1"] == "deg"
+
+
+def test_interrupted_sweep_leaves_no_file(tmp_path, capsys):
+    from frictionwrench.commands import sweep as sweep_command
+
+    out = tmp_path / "results.csv"
+    args = fw.cli.build_parser().parse_args(["sweep", "--problem", "reyes2017_4joint", "--grid=-135,135,90",
+                                             "--out", str(out)])
+    calls = []
+
+    def interrupt(done, total):
+        calls.append(done)
+        if done < total:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        sweep_command.run(args, progress=interrupt)
+    assert calls and calls[0] < 256
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_atomic_path_keeps_the_old_file_when_writing_fails(tmp_path):
+    path = tmp_path / "x.csv"
+    path.write_text("old")
+    with pytest.raises(RuntimeError):
+        with atomic_path(path) as tmp:
+            tmp.write_text("half a fi")
+            raise RuntimeError("disk full")
+    assert path.read_text() == "old" and sorted(p.name for p in tmp_path.iterdir()) == ["x.csv"]
+
+
+def test_write_sweep_refuses_a_json_csv_name(tmp_path, problem):
+    r = sweep(problem, 1, grid_deg=[0.0])
+    with pytest.raises(ValueError, match=r"must not end in \.json"):
+        write_sweep(r, tmp_path / "results.json")
+
+
+@pytest.mark.parametrize("argv, words", [
+    (["sweep", "--grid", "0,10"], ["--grid", "3"]),
+    (["sweep", "--grid", "10,0,5"], ["--grid", "STOP >= START"]),
+    (["sweep", "--grid", "0,10,-1"], ["--grid", "STEP > 0"]),
+])
+def test_bad_sweep_options_name_the_argument(capsys, tmp_path, argv, words):
+    code = main(argv + ["--out", str(tmp_path / "r.csv")])
+    err = capsys.readouterr().err
+    assert code == 2 and all(w in err for w in words)
+    assert list(tmp_path.iterdir()) == []
