@@ -8,7 +8,7 @@ import pytest
 
 import frictionwrench as fw
 from frictionwrench.cli import main
-from frictionwrench.io.output import atomic_path
+from frictionwrench.io.output import _umask, atomic_path
 from frictionwrench.studies import read_sweep, sweep, write_sweep
 
 GRID = [-135.0, -45.0, 45.0, 135.0]
@@ -122,6 +122,9 @@ def test_atomic_path_keeps_the_old_file_when_writing_fails(tmp_path):
             tmp.write_text("half a fi")
             raise RuntimeError("disk full")
     assert path.read_text() == "old" and sorted(p.name for p in tmp_path.iterdir()) == ["x.csv"]
+    with atomic_path(path) as tmp:
+        tmp.write_text("new")
+    assert path.read_text() == "new" and path.stat().st_mode & 0o777 == 0o666 & ~_umask()
 
 
 def test_write_sweep_refuses_a_json_csv_name(tmp_path, problem):

@@ -42,7 +42,7 @@ def _check_key(key):
         raise InputError(f"key must be one of {sorted(LABELS)}, got {key!r}")
 
 
-def plot_torque_maps(maps, key, path, title, dpi=110):
+def plot_torque_maps(maps, key, path, title, dpi=100):
     """One panel per scenario of ``key`` (``"lambda_norm2"`` or ``"a_obj_norm2"``) over the torque ellipse.
 
     ``maps`` is a list of :class:`~frictionwrench.studies.TorqueMap`; one colour scale
@@ -65,7 +65,7 @@ def plot_torque_maps(maps, key, path, title, dpi=110):
     return _save(fig, path, dpi)
 
 
-def plot_com_scatter(sweeps, key, path, title, dpi=110):
+def plot_com_scatter(sweeps, key, path, title, dpi=100):
     """``key`` (``"psi_max"`` or ``"omega_max"``) of every configuration against ``|COM|`` and
     ``angle COM``, the scenarios of ``sweeps`` (a list of SweepResult) together."""
     _check_key(key)
@@ -80,14 +80,14 @@ def plot_com_scatter(sweeps, key, path, title, dpi=110):
     ax_a.set_xlabel(r"$\angle$COM [rad]")
     ax_a.set_xticks(np.pi * np.array([-1, -0.5, 0, 0.5, 1]), [r"$-\pi$", r"$-\pi/2$", "0", r"$\pi/2$", r"$\pi$"])
     ax_r.set_ylabel(LABELS[key])
-    ax_a.legend(loc="best", fontsize=8, markerscale=2)
+    fig.legend(*ax_a.get_legend_handles_labels(), loc="outside lower center", ncol=3, fontsize=9, markerscale=2)
     for ax in (ax_r, ax_a):
         ax.grid(alpha=0.3)
     fig.suptitle(title)
     return _save(fig, path, dpi)
 
 
-def plot_com_polar(sweeps, key, path, title, dpi=110):
+def plot_com_polar(sweeps, key, path, title, dpi=100):
     """Polar plots (angle = ``angle COM``, radius = ``|COM|`` in m) coloured by ``key``, one per
     scenario, with one colour scale; the title gets the axis description appended."""
     _check_key(key)

@@ -9,12 +9,12 @@ from an explicit criterion, so a reader can disagree with the criterion, not the
 import numpy as np
 
 #: values read from the paper's figures (garbled PDF text, approximate): colour-bar tops of
-#: Fig. 1(d) (||lambda||^2) and 1(e) (||a_obj||^2) per scenario, and the axis ranges of Fig. 2
+#: Fig. 1(d) (||lambda||^2) and 1(e) (||a_obj||^2) per scenario, and axis tick labels of Fig. 2
 PAPER = {
     "fig1d_top": {1: "0.5-0.6", 2: "0.6 (uncertain reading)", 3: "0.9"},
     "fig1e_top": {1: 0.007, 2: 0.008, 3: 0.008},
-    "fig2a_com_axis": (0.04, 0.12),
-    "fig2c_omega_axis_top": 0.020,
+    "fig2a_com_ticks": "0.04, 0.08, 0.12",
+    "fig2c_omega_ticks": "0.010, 0.015, 0.020",
 }
 
 
@@ -83,9 +83,8 @@ def findings(problem, two, four=()):
                      f"a |COM| below the median, {100 * share:.0f}% both")
     lines.append("3. *A COM close to the object at about +-90 deg maximizes the object's acceleration.* "
                  + "; ".join(parts) + ". Criterion: in every scenario at least 80% of the top 5% configurations "
-                 f"have both: {_verdict(ok_all)}. (Angle COM is measured from the contact link's direction "
-                 "towards the contact normal; the maxima lie at negative angles, the COM behind the contact "
-                 "link, away from the object.)")
+                 f"have both: {_verdict(ok_all)}. (Angle COM is measured from the contact link's direction, "
+                 "tail to head, towards the contact normal, i.e. the object.)")
     # 3. the values of the paper's figures
     k = _row(s1, problem.example_deg)
     if k is not None:
@@ -97,9 +96,9 @@ def findings(problem, two, four=()):
                      "a colour bar ends near the largest value drawn.")
     om = max(float(s.omega_max.max()) for s in two)
     lines.append(f"5. *Fig. 2 ranges*: |COM| spans {min(s.com_r.min() for s in two):.3f} to "
-                 f"{max(s.com_r.max() for s in two):.3f} m (the paper's Fig. 2(a) axis: "
-                 f"{PAPER['fig2a_com_axis'][0]} to {PAPER['fig2a_com_axis'][1]} m); the largest Omega_max is "
-                 f"{om:.4f} W/s (the paper's Fig. 2(c) axis ends at {PAPER['fig2c_omega_axis_top']} W/s).")
+                 f"{max(s.com_r.max() for s in two):.3f} m (the paper's Fig. 2(a) |COM| tick labels: "
+                 f"{PAPER['fig2a_com_ticks']} m); the largest Omega_max is {om:.4f} W/s (the paper's Fig. 2(c) "
+                 f"Omega_max tick labels: {PAPER['fig2c_omega_ticks']} W/s, with its markers near 0.010).")
     if len(four) == 3:
         f1, f2, f3 = four
         r = _ratio(f3.omega_max, f1.omega_max)
