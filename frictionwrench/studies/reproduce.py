@@ -34,8 +34,9 @@ class Context:
     progress: object = None                           #: ``progress(label, done, total)`` or None
     problems: dict = field(default_factory=dict)
     sweeps: dict = field(default_factory=dict)
-    summary: list = field(default_factory=list)
-    timings: dict = field(default_factory=dict)
+    summary: list = field(default_factory=list)       #: extra markdown lines appended to summary.md
+    timings: dict = field(default_factory=dict)       #: step name -> s
+    files: list = field(default_factory=list)         #: every file written, in order
 
     def problem(self, key):
         if key not in self.problems:
@@ -140,15 +141,14 @@ def reproduce(out="frictionwrench-reproduction", *, grids=None, map_points=201, 
     t0 = time.perf_counter()
     ctx = Context(Path(out), dict(grids or {}), map_points, progress)
     ctx.out.mkdir(parents=True, exist_ok=True)
-    files = []
     for step in STEPS if steps is None else steps:
         t = time.perf_counter()
-        files += step.run(ctx)
+        ctx.files += step.run(ctx)
         ctx.timings[step.name] = time.perf_counter() - t
     ctx.timings["total"] = time.perf_counter() - t0
-    options = {"grids": {k: np.asarray(v).tolist() for k, v in ctx.grids.items()}, "map_points": map_points,
+    options = {"problems": PROBLEMS, "grids": {k: np.asarray(v).tolist() for k, v in ctx.grids.items()},
+               "map_points": map_points,
                "steps": [s.name for s in (STEPS if steps is None else steps)],
-               "files": [str(Path(f).relative_to(ctx.out)) for f in files], "timings_s": ctx.timings}
+               "files": [str(Path(f).relative_to(ctx.out)) for f in ctx.files], "timings_s": ctx.timings}
     write_json(ctx.out / "reproduction.json", run_metadata(ctx.problem("2joint"), options, ctx.timings["total"]))
-    ctx.files = files
     return ctx

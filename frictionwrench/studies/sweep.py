@@ -26,7 +26,7 @@ from ..model.task import check_scenario
 #: other joint counts use the defaults of :func:`~frictionwrench.sampled_maxima`
 SAMPLING = {
     2: {"n_directions": 60, "n_radii": 3, "refine": 2, "min_step": 1e-8, "polish_iterations": 60},
-    4: {"n_directions": 64, "n_radii": 2, "refine": 3, "polish": 1, "min_step": 1e-3, "polish_iterations": 20,
+    4: {"n_directions": 64, "n_radii": 1, "refine": 3, "polish": 1, "min_step": 1e-3, "polish_iterations": 16,
         "ascent_iterations": 4},
 }
 
