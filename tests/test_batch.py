@@ -116,3 +116,21 @@ def test_sampled_maxima_of_a_batch_equal_those_of_a_list():
     from_list = sampled_maxima([ContactSystem.assemble(task, qk, 2) for qk in q], n_directions=60, n_radii=3)
     np.testing.assert_allclose(from_batch.psi_max, [m.psi_max for m in from_list], rtol=1e-13)
     np.testing.assert_allclose(from_batch.omega_max, [m.omega_max for m in from_list], rtol=1e-13)
+
+
+def test_systems_with_different_mu_stack_with_their_own_bounds():
+    """One configuration at several friction coefficients (as the friction continuation does)."""
+    task = reyes_task()
+    q = task.snake.configuration(np.radians([-135, -135]))
+    mus = [0.0, 0.05, 0.3]
+    systems = [ContactSystem.assemble(task, q, 2, mu=m) for m in mus]
+    batch = SystemBatch.from_systems(systems)
+    assert batch.mu is None
+    np.testing.assert_allclose(batch.hi[:, 1], [task.snake.masses[1] * task.g * m for m in mus])
+    stacked = sampled_maxima(systems, n_directions=60, n_radii=3)
+    single = [sampled_maxima([s], n_directions=60, n_radii=3)[0] for s in systems]
+    np.testing.assert_allclose([m.psi_max for m in stacked], [m.psi_max for m in single], rtol=1e-13)
+    with pytest.raises(ValueError, match="scenarios 1 and 3"):
+        exact_maxima(batch)
+    assert exact_maxima(systems[0]).psi_max == pytest.approx(
+        exact_maxima(ContactSystem.assemble(task, q, 1)).psi_max, rel=1e-14)

@@ -32,7 +32,7 @@ class SystemBatch:
     task: PushingTask
     q: np.ndarray
     scenario: int
-    mu: float
+    mu: object           #: float, or None for a stack of systems with different mu
     J_s: np.ndarray
     G: np.ndarray
     M_s: np.ndarray
@@ -71,18 +71,23 @@ class SystemBatch:
 
     @classmethod
     def from_systems(cls, systems):
-        """Stack :class:`ContactSystem` objects of one task and scenario."""
+        """Stack :class:`ContactSystem` objects of one scenario, object and row layout.
+
+        The systems may differ in configuration and in ``mu`` (their bounds are kept per
+        system); ``mu`` of the batch is then None.
+        """
         systems = list(systems)
         if not systems:
             raise InputError("systems must hold at least one ContactSystem, got none")
         first = systems[0]
-        same = lambda s: (s.scenario == first.scenario and s.mu == first.mu and s.D.shape == first.D.shape  # noqa: E731
+        same = lambda s: (s.scenario == first.scenario and s.D.shape == first.D.shape  # noqa: E731
                           and np.array_equal(s.I_obj, first.I_obj)
                           and s.task.external_wrench == first.task.external_wrench)
         if not all(same(s) for s in systems):
-            raise InputError("systems must share one scenario, mu, object and row layout to be stacked")
+            raise InputError("systems must share one scenario, object and row layout to be stacked")
         st = lambda name: np.stack([getattr(s, name) for s in systems])  # noqa: E731
-        return cls(first.task, st("q"), first.scenario, first.mu, st("J_s"), st("G"), st("M_s"),
+        mu = first.mu if all(s.mu == first.mu for s in systems) else None
+        return cls(first.task, st("q"), first.scenario, mu, st("J_s"), st("G"), st("M_s"),
                    first.I_obj, st("D"), st("C"), st("c_ext"), st("lo"), st("hi"), st("W"))
 
 

@@ -108,7 +108,7 @@ def exact_maxima(system):
         raise InputError("exact maxima need external_wrench = 0 (lambda is then homogeneous in tau); "
                          "use sampled_maxima")
     free_wheels = batch.scenario == 3
-    if batch.scenario == 2 and batch.mu != 0:
+    if batch.scenario == 2 and np.any(batch.hi[:, 1:] != 0):   # mu = 0: wheel bounds zero
         raise InputError("exact maxima apply to scenarios 1 and 3 (or scenario 2 with mu = 0)")
     n, (K, n_a) = batch.n_rows, batch.W.shape[:2]
     patterns = [np.arange(n) if free_wheels else np.array([0])]
