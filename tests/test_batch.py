@@ -134,3 +134,29 @@ def test_systems_with_different_mu_stack_with_their_own_bounds():
         exact_maxima(batch)
     assert exact_maxima(systems[0]).psi_max == pytest.approx(
         exact_maxima(ContactSystem.assemble(task, q, 1)).psi_max, rel=1e-14)
+
+
+def test_exact_maxima_with_a_bilateral_contact_row():
+    """A contact row without the unilateral bound (as a bilateral point contact has) gives one pattern,
+    all rows held: the maxima are attained and bound dense samples solved with those bounds."""
+    import dataclasses
+
+    rng = np.random.default_rng(21)
+    task = random_task(rng, 3, decoupled=True)
+    q = np.stack([random_q(rng, task.snake) for _ in range(4)])
+    b3 = assemble_batch(task, q, 3)
+    lo = b3.lo.copy()
+    lo[:, 0] = -np.inf
+    b = dataclasses.replace(b3, lo=lo)
+    m = exact_maxima(b)
+    ang = 2 * np.pi * np.arange(2000) / 2000
+    for k in range(len(b)):
+        ring = np.linalg.solve(np.linalg.cholesky(b.W[k]).T, np.stack([np.cos(ang), np.sin(ang)])).T
+        for tau, value in ((ring, None), (m.tau_psi_max[k][None], m.psi_max[k])):
+            res = solve_box_lcp(b.D[k], tau @ b.C[k].T, b.lo[k], b.hi[k])
+            psi = np.einsum("si,ij,sj->s", res.lam, b.D[k], res.lam)
+            if value is None:
+                assert psi.max() <= m.psi_max[k] * (1 + 1e-12) and psi.max() >= m.psi_max[k] * (1 - 1e-4)
+            else:
+                assert psi[0] == pytest.approx(value, rel=1e-10)
+        assert m.psi_max[k] >= exact_maxima(b3).psi_max[k] * (1 - 1e-12)   # fewer patterns, no separation

@@ -107,13 +107,18 @@ def exact_maxima(system):
     if np.any(np.asarray(batch.task.external_wrench) != 0):
         raise InputError("exact maxima need external_wrench = 0 (lambda is then homogeneous in tau); "
                          "use sampled_maxima")
-    free_wheels = batch.scenario == 3
-    if batch.scenario == 2 and np.any(batch.hi[:, 1:] != 0):   # mu = 0: wheel bounds zero
-        raise InputError("exact maxima apply to scenarios 1 and 3 (or scenario 2 with mu = 0)")
+    lo, hi = batch.lo, batch.hi
+    free = np.all(np.isneginf(lo) & np.isposinf(hi), axis=0)       # bilateral rows (ideal wheels)
+    unilateral = np.all((lo == 0) & np.isposinf(hi), axis=0)         # the object contact
+    zero = np.all((lo == 0) & (hi == 0), axis=0)                      # wheels with mu = 0
+    if not np.all(free | unilateral | zero) or unilateral.sum() > 1:
+        raise InputError("exact maxima apply to scenarios 1 and 3 (or scenario 2 with mu = 0): rows free, "
+                         "zero or at most one unilateral contact")
     n, (K, n_a) = batch.n_rows, batch.W.shape[:2]
-    patterns = [np.arange(n) if free_wheels else np.array([0])]
-    if free_wheels and n > 1:
-        patterns.append(np.arange(1, n))  # contact separated, wheels holding
+    rows = np.arange(n)
+    # patterns: the unilateral row active (lambda_u >= 0) or separated (w_u >= 0), free rows always held
+    patterns = [rows[free | unilateral]] + ([rows[free]] if unilateral.any() and free.any() else [])
+    u = int(np.flatnonzero(unilateral)[0]) if unilateral.any() else None
     best = {key: (np.zeros(K), np.zeros((K, n_a))) for key in ("psi", "omega")}
     Ioi = np.linalg.inv(batch.I_obj)
     for S in patterns:
@@ -124,11 +129,13 @@ def exact_maxima(system):
         forms = {"psi": np.swapaxes(C_S, 1, 2) @ Kmat, "omega": np.swapaxes(GK, 1, 2) @ Ioi @ GK}
         for key, Q in forms.items():
             val, v = _top_eig(Q, batch.W)
-            if S[0] == 0:   # contact active: needs lambda_c = -(K tau)_0 >= 0
-                sign = -np.einsum("ka,ka->k", Kmat[:, 0], v)
-            else:           # separated: needs w_c = C_0 tau + D_0S lambda_S >= 0
-                sign = (np.einsum("ka,ka->k", batch.C[:, 0], v)
-                        - np.einsum("ki,ki->k", batch.D[:, 0, S], np.einsum("kia,ka->ki", Kmat, v)))
+            if u is None:   # no unilateral row: the value is even in tau
+                sign = np.ones(K)
+            elif u in S:    # contact active: needs lambda_u = -(K tau)_u >= 0
+                sign = -np.einsum("ka,ka->k", Kmat[:, list(S).index(u)], v)
+            else:           # separated: needs w_u = C_u tau + D_uS lambda_S >= 0
+                sign = (np.einsum("ka,ka->k", batch.C[:, u], v)
+                        - np.einsum("ki,ki->k", batch.D[:, u, S], np.einsum("kia,ka->ki", Kmat, v)))
             v = np.where((sign >= 0)[:, None], v, -v)
             better = val > best[key][0]
             best[key] = (np.where(better, val, best[key][0]), np.where(better[:, None], v, best[key][1]))
