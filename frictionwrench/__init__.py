@@ -5,10 +5,10 @@ box-LCP solvers (``solvers``) -> metrics (``metrics``), reachable sets (``wrench
 studies and command line.
 """
 
-from .contact import ContactSolution, ContactSystem, solve_contact
+from .contact import ContactSolution, ContactSystem, SystemBatch, assemble_batch, solve_contact
 from .errors import FrictionWrenchError, InputError, ProblemFileError, SolverError, SolverNotAvailable
 from .io import Problem, known_problems, load_problem
-from .metrics import Maxima, exact_maxima, maxima, sampled_maxima, torque_region
+from .metrics import Maxima, MaximaBatch, exact_maxima, maxima, sampled_maxima, torque_region
 from .model import PushingTask, RigidObject, Snake
 from .solvers import BoxLCPResult, available_solvers, solve_box_lcp
 from .wrenchsets import (Ellipsoid, Polytope, PolytopeUnion, TorqueLimitSet, compute_ellipsoid,
@@ -16,13 +16,15 @@ from .wrenchsets import (Ellipsoid, Polytope, PolytopeUnion, TorqueLimitSet, com
 from .studies.continuation import CriticalFriction, FrictionCurves, critical_friction, friction_curves
 from .studies.friction_path import FrictionPath, friction_path
 from .studies.mu_crit_map import MuCritMap, mu_crit_map, mu_crit_summary, write_mu_crit_csv
+from .studies import SweepResult, reproduce, sweep, write_sweep
 
 __version__ = "0.1.0"
 
 __all__ = [
     "Snake", "RigidObject", "PushingTask", "ContactSystem", "ContactSolution", "solve_contact",
     "solve_box_lcp", "available_solvers", "BoxLCPResult", "maxima", "exact_maxima",
-    "sampled_maxima", "torque_region", "Maxima", "Problem", "load_problem", "known_problems",
+    "sampled_maxima", "torque_region", "Maxima", "MaximaBatch", "SystemBatch", "assemble_batch",
+    "sweep", "write_sweep", "SweepResult", "reproduce", "Problem", "load_problem", "known_problems",
     "FrictionWrenchError", "InputError", "ProblemFileError", "SolverError", "SolverNotAvailable",
     "Ellipsoid", "Polytope", "PolytopeUnion", "TorqueLimitSet", "compute_ellipsoid", "compute_torque_polytope",
     "compute_static_polytope",
