@@ -5,163 +5,39 @@ Solves ``min 0.5 x^T D x + c^T x  s.t.  lo <= x <= hi`` for symmetric positive
 ``x_i = hi_i => w_i <= 0``, otherwise ``w_i = 0`` (MODEL.md section 3).
 
 The method starts from the projection of 0 onto the box and keeps a working set of
-variables held at a bound. Each iteration minimizes over the free variables (a
-dense Cholesky solve), steps towards that minimizer until a bound blocks, and,
-at a subspace minimizer, frees the bound with the most wrongly signed multiplier
-``w_i``. For positive definite ``D`` the objective strictly decreases between
-subspace minimizers, so no working set repeats and the method terminates in
-finitely many steps; the final ``x`` is the solution of one linear system, exact
-to round-off. Singular ``D`` (dependent rows) is handled by the minimum-change
-least-squares step on the free set, and by a zero-curvature descent ray when the
-free-set system is inconsistent.
+variables held at a bound. Each iteration minimizes over the
+free variables (a dense Cholesky solve), steps towards that minimizer until a bound
+blocks, and, at a subspace minimizer, frees the bound with the most wrongly signed
+multiplier ``w_i``. For positive definite ``D`` the objective strictly decreases
+between subspace minimizers, so no working set repeats and the method terminates in
+finitely many steps; the final ``x`` is the solution of one linear system, exact to
+round-off. Singular ``D`` (dependent rows) is handled by the
+minimum-change least-squares step on the free set, and by a zero-curvature descent
+ray when the free-set system is inconsistent.
+
+Speed: a batch is cut into chunks of ``CHUNK`` problems solved in parallel; each
+chunk is solved by one serial loop with its scratch allocated once, and keeps the
+Cholesky factors of the free blocks ``D_FF`` it has met (keyed by the free set, for
+``n <= CACHE_N``) until ``D`` changes, so problems that share ``D`` refactor nothing. Everything per problem is
+inlined: no call, allocation or reference count in the inner loop.
 """
 
 import numpy as np
 from numba import njit, prange
 
 SOLVED, MAX_ITER, UNBOUNDED, INFEASIBLE, NOT_FINITE, NOT_CONVEX = 0, 1, 2, 3, 4, 5
-STATUS_TEXT = {
-    SOLVED: "solved",
-    MAX_ITER: "iteration limit reached",
-    UNBOUNDED: "unbounded: D is singular and c is not in its range on the free set",
-    INFEASIBLE: "infeasible bounds: lo > hi",
-    NOT_FINITE: "non-finite data",
-    NOT_CONVEX: "D is not positive semidefinite",
-}
-
-
-@njit(cache=True)
-def _cholesky_solve(M, b, m, rel_tol):
-    """Solve ``M y = b`` (m x m SPD, in place); False if a pivot is not positive."""
-    dmax = 0.0
-    for i in range(m):
-        dmax = max(dmax, M[i, i])
-    thresh = rel_tol * max(dmax, 1e-300)
-    for j in range(m):
-        s = M[j, j]
-        for k in range(j):
-            s -= M[j, k] * M[j, k]
-        if s <= thresh:
-            return False
-        d = np.sqrt(s)
-        M[j, j] = d
-        for i in range(j + 1, m):
-            t = M[i, j]
-            for k in range(j):
-                t -= M[i, k] * M[j, k]
-            M[i, j] = t / d
-    for i in range(m):  # forward: L z = b
-        t = b[i]
-        for k in range(i):
-            t -= M[i, k] * b[k]
-        b[i] = t / M[i, i]
-    for i in range(m - 1, -1, -1):  # backward: L^T y = z
-        t = b[i]
-        for k in range(i + 1, m):
-            t -= M[k, i] * b[k]
-        b[i] = t / M[i, i]
-    return True
-
-
-@njit(cache=True)
-def _solve_one(D, c, lo, hi, x, state, tol, max_iter):
-    """Solve one box LCP; ``x`` and ``state`` (-1 lower, 0 free, 1 upper, 2 fixed) are outputs.
-
-    Returns ``(status, iterations)``.
-    """
-    n = c.shape[0]
-    dscale = 0.0
-    cscale = 0.0
-    for i in range(n):
-        if not (np.isfinite(c[i]) and not np.isnan(lo[i]) and not np.isnan(hi[i])):
-            return NOT_FINITE, 0
-        if lo[i] > hi[i]:
-            return INFEASIBLE, 0
-        cscale = max(cscale, abs(c[i]))
-        for j in range(n):
-            if not np.isfinite(D[i, j]):
-                return NOT_FINITE, 0
-            dscale = max(dscale, abs(D[i, j]))
-    for i in range(n):
-        x[i] = min(max(0.0, lo[i]), hi[i])
-        if lo[i] == hi[i]:
-            state[i] = 2
-        elif x[i] == lo[i]:
-            state[i] = -1
-        elif x[i] == hi[i]:
-            state[i] = 1
-        else:
-            state[i] = 0
-    free = np.empty(n, dtype=np.int64)
-    M = np.empty((n, n))
-    y = np.empty(n)
-    for it in range(max_iter):
-        m = 0
-        for i in range(n):
-            if state[i] == 0:
-                free[m] = i
-                m += 1
-        # subspace minimizer: D_FF y = -(c_F + D_F,B x_B)
-        for a in range(m):
-            i = free[a]
-            t = -c[i]
-            for j in range(n):
-                if state[j] != 0:
-                    t -= D[i, j] * x[j]
-            y[a] = t
-            for b in range(m):
-                M[a, b] = D[i, free[b]]
-        unbounded_ray = False
-        if m > 0 and not _cholesky_solve(M, y, m, 1e-13):
-            status = _singular_step(D, c, x, free, m, y, dscale)
-            if status == NOT_CONVEX:
-                return NOT_CONVEX, it
-            unbounded_ray = status == UNBOUNDED
-        # ratio test along y - x_F
-        alpha = np.inf if unbounded_ray else 1.0
-        block = -1
-        side = 0
-        for a in range(m):
-            i = free[a]
-            p = y[a] - x[i]
-            if p < 0.0 and lo[i] > -np.inf:
-                r = (lo[i] - x[i]) / p
-                if r < alpha:
-                    alpha, block, side = r, i, -1
-            elif p > 0.0 and hi[i] < np.inf:
-                r = (hi[i] - x[i]) / p
-                if r < alpha:
-                    alpha, block, side = r, i, 1
-        if block >= 0:
-            for a in range(m):
-                i = free[a]
-                x[i] += alpha * (y[a] - x[i])
-            x[block] = lo[block] if side < 0 else hi[block]
-            state[block] = side
-            continue
-        if unbounded_ray:
-            return UNBOUNDED, it
-        for a in range(m):
-            x[free[a]] = y[a]
-        # at a subspace minimizer: free the bound whose multiplier is most wrongly signed
-        xscale = 0.0
-        for i in range(n):
-            xscale = max(xscale, abs(x[i]))
-        thresh = tol * (cscale + dscale * xscale)
-        worst = -1
-        worst_v = thresh
-        for i in range(n):
-            if state[i] == -1 or state[i] == 1:
-                w = c[i]
-                for j in range(n):
-                    w += D[i, j] * x[j]
-                v = -w if state[i] == -1 else w
-                if v > worst_v:
-                    worst, worst_v = i, v
-        if worst < 0:
-            return SOLVED, it + 1
-        state[worst] = 0
-    return MAX_ITER, max_iter
+#: message of each status code (index = code)
+STATUS_TEXT = (
+    "solved",
+    "iteration limit reached",
+    "unbounded: D is singular and c is not in its range on the free set",
+    "infeasible bounds: lo > hi",
+    "non-finite data",
+    "D is not positive semidefinite",
+)
+CHUNK = 256   #: problems per serial chunk (the unit of parallel work and of warm starts)
+CACHE_N = 9   #: largest n whose free-block factors are kept (2^n slots of n x n)
+PIVOT_TOL = 1e-13  #: relative Cholesky pivot below which a free block counts as singular
 
 
 @njit(cache=True)
@@ -213,22 +89,256 @@ def _singular_step(D, c, x, free, m, y, dscale):
     return SOLVED
 
 
+@njit(cache=True)
+def _matrix_scales(D):
+    """``max |D_ij|`` of each matrix of the stack, -1 where one is not finite."""
+    out = np.empty(D.shape[0])
+    for m in range(D.shape[0]):
+        s = 0.0
+        for i in range(D.shape[1]):
+            for j in range(D.shape[2]):
+                v = D[m, i, j]
+                if not np.isfinite(v):
+                    s = -1.0
+                    break
+                s = max(s, abs(v))
+            if s < 0.0:
+                break
+        out[m] = s
+    return out
+
+
+@njit(cache=True)
+def _solve_range(D, c, lo, hi, dscale, tol, max_iter, start, stop, x, status, iters):
+    """Solve problems ``start:stop`` of a batch (see :func:`solve_batch`) into ``x``.
+
+    One serial loop with everything inlined (a call with array arguments costs
+    reference counting per problem). ``state``: -1 lower, 0 free, 1 upper, 2 fixed.
+    ``Lc``, ``rdc`` hold Cholesky factors (and reciprocal diagonals) of free blocks
+    ``D_FF`` keyed by the free set, ``flag`` 0 unknown, 1 factored, 2 singular; they are
+    reset when the matrix changes.
+    """
+    n = c.shape[1]
+    gd = c.shape[0] // D.shape[0]
+    gb = c.shape[0] // lo.shape[0]
+    cached = n <= CACHE_N
+    slots = 1 << n if cached else 1
+    Lc = np.empty((slots, n, n))
+    rdc = np.empty((slots, n))
+    flag = np.zeros(slots, dtype=np.int8)
+    state = np.empty(n, dtype=np.int8)
+    free = np.empty(n, dtype=np.int64)
+    y = np.empty(n)
+    kd = start // gd
+    kb = start // gb
+    for k in range(start, stop):
+        if k == (kd + 1) * gd:  # the next matrix: its free blocks are not factored yet
+            kd += 1
+            flag[:] = 0
+        if k == (kb + 1) * gb:
+            kb += 1
+        iters[k] = 0
+        status[k] = MAX_ITER
+        if dscale[kd] < 0.0:
+            status[k] = NOT_FINITE
+        cscale = 0.0
+        for i in range(n):
+            if not (np.isfinite(c[k, i]) and not np.isnan(lo[kb, i]) and not np.isnan(hi[kb, i])):
+                status[k] = NOT_FINITE
+            elif lo[kb, i] > hi[kb, i]:
+                status[k] = INFEASIBLE
+            cscale = max(cscale, abs(c[k, i]))
+        if status[k] != MAX_ITER:
+            for i in range(n):
+                x[k, i] = np.nan
+            continue
+        for i in range(n):  # start at the projection of 0 onto the box
+            t = min(max(0.0, lo[kb, i]), hi[kb, i])
+            x[k, i] = t
+            if lo[kb, i] == hi[kb, i]:
+                state[i] = 2
+            else:
+                state[i] = -1 if t == lo[kb, i] else (1 if t == hi[kb, i] else 0)
+        for it in range(max_iter):
+            m = 0
+            mask = 0
+            for i in range(n):
+                if state[i] == 0:
+                    free[m] = i
+                    m += 1
+                    mask |= 1 << i
+            slot = mask if cached else 0
+            if not cached:
+                flag[0] = 0
+            # subspace minimizer: D_FF y = -(c_F + D_F,B x_B)
+            for a in range(m):
+                i = free[a]
+                t = -c[k, i]
+                for j in range(n):
+                    if state[j] != 0:
+                        t -= D[kd, i, j] * x[k, j]
+                y[a] = t
+            unbounded_ray = False
+            if m > 0 and flag[slot] == 0:  # Cholesky of D_FF, pivots relative to max D_ii
+                dmax = 0.0
+                for a in range(m):
+                    dmax = max(dmax, D[kd, free[a], free[a]])
+                thresh = PIVOT_TOL * max(dmax, 1e-300)
+                flag[slot] = 1
+                for j in range(m):
+                    s = D[kd, free[j], free[j]]
+                    for q in range(j):
+                        s -= Lc[slot, j, q] * Lc[slot, j, q]
+                    if s <= thresh:
+                        flag[slot] = 2
+                        break
+                    d = np.sqrt(s)
+                    Lc[slot, j, j] = d
+                    rdc[slot, j] = 1.0 / d
+                    for i in range(j + 1, m):
+                        t = D[kd, free[i], free[j]]
+                        for q in range(j):
+                            t -= Lc[slot, i, q] * Lc[slot, j, q]
+                        Lc[slot, i, j] = t * rdc[slot, j]
+            if m > 0 and flag[slot] == 1:  # y <- (L L^T)^-1 y
+                for i in range(m):
+                    t = y[i]
+                    for q in range(i):
+                        t -= Lc[slot, i, q] * y[q]
+                    y[i] = t * rdc[slot, i]
+                for i in range(m - 1, -1, -1):
+                    t = y[i]
+                    for q in range(i + 1, m):
+                        t -= Lc[slot, q, i] * y[q]
+                    y[i] = t * rdc[slot, i]
+            elif m > 0:
+                st = _singular_step(D[kd], c[k], x[k], free, m, y, dscale[kd])
+                if st == NOT_CONVEX:
+                    status[k] = NOT_CONVEX
+                    iters[k] = it
+                    break
+                unbounded_ray = st == UNBOUNDED
+            # ratio test along y - x_F
+            alpha = np.inf if unbounded_ray else 1.0
+            block = -1
+            side = 0
+            for a in range(m):
+                i = free[a]
+                p = y[a] - x[k, i]
+                if p < 0.0 and lo[kb, i] > -np.inf:
+                    if lo[kb, i] - x[k, i] > alpha * p:
+                        alpha, block, side = (lo[kb, i] - x[k, i]) / p, i, -1
+                elif p > 0.0 and hi[kb, i] < np.inf:
+                    if hi[kb, i] - x[k, i] < alpha * p:
+                        alpha, block, side = (hi[kb, i] - x[k, i]) / p, i, 1
+            if block >= 0:
+                for a in range(m):
+                    i = free[a]
+                    x[k, i] += alpha * (y[a] - x[k, i])
+                x[k, block] = lo[kb, block] if side < 0 else hi[kb, block]
+                state[block] = side
+                continue
+            if unbounded_ray:
+                status[k] = UNBOUNDED
+                iters[k] = it
+                break
+            for a in range(m):
+                x[k, free[a]] = y[a]
+            # at a subspace minimizer: free the bound whose multiplier is most wrongly signed
+            xscale = 0.0
+            for i in range(n):
+                xscale = max(xscale, abs(x[k, i]))
+            thresh = tol * (cscale + dscale[kd] * xscale)
+            worst = -1
+            worst_v = thresh
+            for i in range(n):
+                if state[i] == -1 or state[i] == 1:
+                    w = c[k, i]
+                    for j in range(n):
+                        w += D[kd, i, j] * x[k, j]
+                    v = -w if state[i] == -1 else w
+                    if v > worst_v:
+                        worst, worst_v = i, v
+            if worst < 0:
+                status[k] = SOLVED
+                iters[k] = it + 1
+                break
+            state[worst] = 0
+        else:
+            iters[k] = max_iter
+
+
+@njit(cache=True)
+def _check_range(D, c, lo, hi, dscale, start, stop, x, w, active, residual, rel):
+    """``w = D x + c``, the active bounds and the natural-map residual of problems ``start:stop``.
+
+    ``residual[k] = max_i |x_i - clip(x_i - w_i, lo_i, hi_i)|``, ``rel[k]`` that divided
+    by ``max|c| + max|D| max|x|`` (by 1 where that is 0); NaN if ``x[k]`` is not finite.
+    """
+    n = c.shape[1]
+    gd = c.shape[0] // D.shape[0]
+    gb = c.shape[0] // lo.shape[0]
+    for k in range(start, stop):
+        kd = k // gd
+        kb = k // gb
+        res = 0.0
+        cscale = 0.0
+        xscale = 0.0
+        finite = True
+        for i in range(n):
+            t = c[k, i]
+            for j in range(n):
+                t += D[kd, i, j] * x[k, j]
+            w[k, i] = t
+            xi = x[k, i]
+            r = abs(xi - min(max(xi - t, lo[kb, i]), hi[kb, i]))
+            finite = finite and np.isfinite(r)
+            res = max(res, r)
+            cscale = max(cscale, abs(c[k, i]))
+            xscale = max(xscale, abs(xi))
+            active[k, i] = -1 if xi <= lo[kb, i] else (1 if xi >= hi[kb, i] else 0)
+        scale = cscale + dscale[kd] * xscale
+        residual[k] = res if finite else np.nan
+        rel[k] = (res / scale if scale > 0.0 else res) if finite else np.nan
+
+
 @njit(cache=True, parallel=True)
 def solve_batch(D, c, lo, hi, tol, max_iter):
-    """Solve N box LCPs. ``c`` is (N, n); ``D`` is (M, n, n) and ``lo``, ``hi`` (M', n), where
-    M and M' divide N: consecutive blocks of N / M problems share one ``D`` (likewise bounds).
+    """Solve N box LCPs and check them. ``c`` is (N, n); ``D`` is (M, n, n) and ``lo``,
+    ``hi`` (M', n), where M and M' divide N: consecutive blocks of N / M problems share one
+    ``D`` (likewise bounds).
 
-    Returns ``(x (N, n), state (N, n) int8, status (N,) int8, iterations (N,) int32)``.
+    Returns ``(x, w, active, residual, relative residual, status (int8), iterations (int32))``.
+    Chunks of ``CHUNK`` problems run in parallel, each as one serial loop.
     """
     N, n = c.shape
     x = np.empty((N, n))
-    state = np.empty((N, n), dtype=np.int8)
+    w = np.empty((N, n))
+    active = np.empty((N, n), dtype=np.int8)
+    residual = np.empty(N)
+    rel = np.empty(N)
     status = np.empty(N, dtype=np.int8)
     iters = np.empty(N, dtype=np.int32)
-    gd = N // D.shape[0]
-    gb = N // lo.shape[0]
-    for k in prange(N):
-        st, its = _solve_one(D[k // gd], c[k], lo[k // gb], hi[k // gb], x[k], state[k], tol, max_iter)
-        status[k] = st
-        iters[k] = its
-    return x, state, status, iters
+    dscale = _matrix_scales(D)
+    n_chunks = (N + CHUNK - 1) // CHUNK
+    for ch in prange(n_chunks):
+        start, stop = ch * CHUNK, min(N, (ch + 1) * CHUNK)
+        _solve_range(D, c, lo, hi, dscale, tol, max_iter, start, stop, x, status, iters)
+        _check_range(D, c, lo, hi, dscale, start, stop, x, w, active, residual, rel)
+    return x, w, active, residual, rel, status, iters
+
+
+@njit(cache=True, parallel=True)
+def check_batch(D, c, lo, hi, x):
+    """``w``, active bounds, residual and relative residual of given solutions ``x`` (N, n),
+    with the grouping of :func:`solve_batch`: frictionwrench's own check of any backend."""
+    N, n = c.shape
+    w = np.empty((N, n))
+    active = np.empty((N, n), dtype=np.int8)
+    residual = np.empty(N)
+    rel = np.empty(N)
+    dscale = _matrix_scales(D)
+    n_chunks = (N + CHUNK - 1) // CHUNK
+    for ch in prange(n_chunks):
+        _check_range(D, c, lo, hi, dscale, ch * CHUNK, min(N, (ch + 1) * CHUNK), x, w, active, residual, rel)
+    return w, active, residual, rel

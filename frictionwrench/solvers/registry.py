@@ -12,7 +12,8 @@ import time
 import numpy as np
 
 from ..errors import InputError, SolverNotAvailable
-from .result import BoxLCPResult, active_set, natural_map_residual
+from ._kernel import check_batch
+from .result import BoxLCPResult
 
 # name -> (module, the package it needs, pip extra that installs it)
 BACKENDS = {
@@ -88,21 +89,24 @@ def _as_batch(D, c, lo, hi):
     return np.ascontiguousarray(D), np.ascontiguousarray(c2), lo, hi, single
 
 
-def _check(D, c, lo, hi, lam):
-    """``w = D lam + c``, natural-map residual and relative residual, by problem groups."""
-    N, n = c.shape
-    by_D = lambda a: a.reshape(D.shape[0], -1, *a.shape[1:])  # noqa: E731
-    w = (np.einsum("mij,msj->msi", D, by_D(lam)) + by_D(c)).reshape(N, n)
-    by_b = lambda a: a.reshape(lo.shape[0], -1, n)  # noqa: E731
-    with np.errstate(invalid="ignore"):
-        residual = natural_map_residual(by_b(lam), by_b(w), lo[:, None], hi[:, None]).reshape(N)
-        dmax = np.repeat(np.max(np.abs(D), axis=(1, 2)), N // D.shape[0])
-        scale = np.max(np.abs(c), axis=1, initial=0.0) + dmax * np.max(np.abs(lam), axis=1, initial=0.0)
-        rel = residual / np.where(scale > 0, scale, 1.0)
-    return w, residual, rel
+INACCURATE = "inaccurate: residual above tolerance"
 
 
-def solve_box_lcp(D, c, lo, hi, solver="exact", **options):
+def _encode(status, texts):
+    """Status per problem as int8 codes into a tuple of messages (0 solved, 1 inaccurate)."""
+    messages = ("solved", INACCURATE)
+    status = np.asarray(status)
+    if texts is not None and status.dtype.kind in "iu":
+        extra = tuple(texts[1:])
+        code = np.where(status == 0, 0, status + 1).astype(np.int8)
+        return code, messages + extra
+    uniq, inverse = np.unique(status.astype(str), return_inverse=True)
+    others = [u for u in uniq if u not in messages]
+    lookup = np.array([messages.index(u) if u in messages else 2 + others.index(u) for u in uniq], np.int8)
+    return lookup[inverse.reshape(-1)], messages + tuple(others)
+
+
+def solve_box_lcp(D, c, lo, hi, solver="exact", accept_tol=None, **options):
     """Solve the box-constrained LCP of MODEL.md section 3 (one problem or a batch).
 
     Find ``lam`` with ``w = D lam + c``, ``lo <= lam <= hi``, ``lam_i = lo_i => w_i >= 0``,
@@ -117,6 +121,9 @@ def solve_box_lcp(D, c, lo, hi, solver="exact", **options):
     lo, hi : array_like, scalar, (n,) or (N, n); may hold -inf / inf
     solver : str
         A name from :func:`available_solvers`.
+    accept_tol : float, optional
+        Relative natural-map residual above which an answer is reported as failed;
+        default per backend (``ACCEPT_TOL``).
     **options
         Backend options (``tol``, ...), see the backend's ``OPTIONS``.
 
@@ -124,7 +131,7 @@ def solve_box_lcp(D, c, lo, hi, solver="exact", **options):
     -------
     BoxLCPResult
         ``status`` is ``"solved"`` only when the natural-map residual computed here is
-        within the backend's acceptance tolerance (relative to the data).
+        within the acceptance tolerance (relative to the data).
     """
     D, c2, lo, hi, single = _as_batch(D, c, lo, hi)
     backend = _load(solver)
@@ -132,16 +139,18 @@ def solve_box_lcp(D, c, lo, hi, solver="exact", **options):
     if unknown:
         raise InputError(f"unknown option(s) {sorted(unknown)} for solver {solver!r}; "
                          f"allowed: {sorted(backend.OPTIONS)}")
+    accept = ACCEPT_TOL.get(solver, DEFAULT_ACCEPT_TOL) if accept_tol is None else float(accept_tol)
     t0 = time.perf_counter()
     lam, status, extras = backend.solve(D, c2, lo, hi, **options)
     extras["solve_time"] = time.perf_counter() - t0
-    w, residual, rel = _check(D, c2, lo, hi, lam)
-    status = np.asarray(status, dtype=object)
-    bad = (status == "solved") & ~(rel <= ACCEPT_TOL.get(solver, DEFAULT_ACCEPT_TOL))
-    status[bad] = "inaccurate: residual above tolerance"
-    N, n = c2.shape
-    active = active_set(lam.reshape(lo.shape[0], -1, n), lo[:, None], hi[:, None]).reshape(N, n)
+    if getattr(backend, "SELF_CHECKED", False):
+        w, active, residual, rel = extras.pop("check")
+    else:
+        lam = np.ascontiguousarray(lam, dtype=float)
+        w, active, residual, rel = check_batch(D, c2, lo, hi, lam)
+    code, messages = _encode(status, getattr(backend, "STATUS_TEXT", None))
+    code[(code == 0) & ~(rel <= accept)] = 1
     if single:
-        return BoxLCPResult(lam[0], w[0], active[0], float(residual[0]), float(rel[0]),
-                            str(status[0]), solver, extras)
-    return BoxLCPResult(lam, w, active, residual, rel, status.astype(str), solver, extras)
+        return BoxLCPResult(lam[0], w[0], active[0], float(residual[0]), float(rel[0]), int(code[0]),
+                            messages, solver, extras)
+    return BoxLCPResult(lam, w, active, residual, rel, code, messages, solver, extras)

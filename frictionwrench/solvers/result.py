@@ -1,4 +1,4 @@
-"""The one result type of every box-LCP backend, with residuals computed here."""
+"""The one result type of every box-LCP backend, with residuals computed by frictionwrench."""
 
 from dataclasses import dataclass, field
 
@@ -13,11 +13,6 @@ def natural_map_residual(lam, w, lo, hi):
     return np.max(np.abs(lam - np.clip(lam - w, lo, hi)), axis=-1, initial=0.0)
 
 
-def active_set(lam, lo, hi):
-    """Which bound holds each row: -1 at ``lo``, +1 at ``hi``, 0 free (``lo == hi`` gives -1)."""
-    return np.where(lam <= lo, -1, np.where(lam >= hi, 1, 0)).astype(np.int8)
-
-
 @dataclass
 class BoxLCPResult:
     """Solution of one box LCP, or of a batch (leading axis N).
@@ -29,13 +24,17 @@ class BoxLCPResult:
     w : ndarray
         ``D lam + c``: the constraint accelerations.
     active : ndarray of int8
-        -1 at the lower bound, +1 at the upper bound, 0 free (scipy's ``active_mask``).
+        -1 at the lower bound, +1 at the upper bound, 0 free (scipy's ``active_mask``;
+        ``lo == hi`` gives -1).
     residual : float or ndarray
-        Natural-map residual (infinity norm), computed by frictionwrench.
+        Natural-map residual ``max_i |lam_i - clip(lam_i - w_i, lo_i, hi_i)|``, computed
+        by frictionwrench (never taken from the backend); NaN where ``lam`` is not finite.
     relative_residual : float or ndarray
         ``residual`` divided by ``max|c| + max|D| max|lam|`` (1 where that is 0).
-    status : str or ndarray of str
-        ``"solved"`` or the reason of failure, per problem.
+    code : int or ndarray of int8
+        Status code per problem: 0 solved, else an index into ``messages``.
+    messages : tuple of str
+        The text of each code; ``messages[0] == "solved"``.
     solver : str
     extras : dict
         Backend output: iterations, raw statuses, timings.
@@ -46,16 +45,24 @@ class BoxLCPResult:
     active: np.ndarray
     residual: object
     relative_residual: object
-    status: object
+    code: object
+    messages: tuple
     solver: str
     extras: dict = field(default_factory=dict)
 
     @property
+    def status(self):
+        """``"solved"`` or the reason of failure: a str, or an array of str for a batch."""
+        if np.ndim(self.code) == 0:
+            return self.messages[int(self.code)]
+        return np.asarray(self.messages)[self.code]
+
+    @property
     def success(self):
         """True where the problem was solved (per problem for a batch)."""
-        return np.asarray(self.status) == "solved"
+        return np.asarray(self.code) == 0
 
     @property
     def found(self):
         """True when every problem of the batch was solved."""
-        return bool(np.all(self.success))
+        return not np.any(self.code)
