@@ -15,33 +15,46 @@ from ..errors import InputError, SolverNotAvailable
 from ._kernel import check_batch
 from .result import BoxLCPResult
 
-# name -> (module, the package it needs, pip extra that installs it)
+# name -> (module, the package it needs, pip extra that installs it, fixed keyword arguments)
 BACKENDS = {
-    "exact": ("frictionwrench.solvers.exact", "numba", None),
-    "enumerate": ("frictionwrench.solvers.enumerate_", None, None),
+    "exact": ("frictionwrench.solvers.exact", "numba", None, {}),
+    "lemke": ("frictionwrench.solvers.lemke", "numba", None, {}),
+    "enumerate": ("frictionwrench.solvers.enumerate_", None, None, {}),
+    "clarabel": ("frictionwrench.solvers.clarabel_", "clarabel", "solvers", {}),
+    "osqp": ("frictionwrench.solvers.osqp_", "osqp", "solvers", {}),
 }
+for _name in ("clarabel", "osqp", "scs", "piqp", "proxqp", "daqp"):
+    BACKENDS[f"cvxpy-{_name}"] = ("frictionwrench.solvers.cvxpy_", "cvxpy", "solvers", {"method": _name.upper()})
+for _name in ("daqp", "quadprog", "proxqp", "piqp", "highs", "clarabel", "osqp"):
+    BACKENDS[f"qpsolvers-{_name}"] = ("frictionwrench.solvers.qpsolvers_", "qpsolvers", "solvers", {"method": _name})
 
 #: relative natural-map residual above which a "solved" answer is reported as failed
-ACCEPT_TOL = {"exact": 1e-10, "enumerate": 1e-8}
+ACCEPT_TOL = {"exact": 1e-10, "lemke": 1e-10, "enumerate": 1e-8}
 DEFAULT_ACCEPT_TOL = 1e-6
 
 
-def register(name, module, package=None, extra=None, accept_tol=DEFAULT_ACCEPT_TOL):
-    """Add a backend ``name`` implemented by ``module`` (imported on first use)."""
-    BACKENDS[name] = (module, package, extra)
+def register(name, module, package=None, extra=None, accept_tol=DEFAULT_ACCEPT_TOL, **fixed):
+    """Add a backend ``name`` implemented by ``module`` (imported on first use); ``fixed``
+    keyword arguments are passed to its ``solve`` on every call."""
+    BACKENDS[name] = (module, package, extra, fixed)
     ACCEPT_TOL[name] = accept_tol
 
 
 def _load(name):
+    """The backend module of ``name`` and its fixed keyword arguments."""
     if name not in BACKENDS:
         raise InputError(f"solver={name!r} is unknown; known solvers: {sorted(BACKENDS)}")
-    module, package, extra = BACKENDS[name]
+    module, package, extra, fixed = BACKENDS[name]
+    hint = f"pip install 'frictionwrench[{extra}]'" if extra else f"pip install {package}"
     try:
-        return importlib.import_module(module)
+        mod = importlib.import_module(module)
     except ImportError as exc:
-        hint = f"pip install 'frictionwrench[{extra}]'" if extra else f"pip install {package}"
         raise SolverNotAvailable(f"solver {name!r} needs the package {package!r} ({exc}); "
                                  f"install it with: {hint}") from exc
+    if hasattr(mod, "available") and not mod.available(**fixed):
+        raise SolverNotAvailable(f"solver {name!r}: {package} is installed but cannot use "
+                                 f"{fixed.get('method')!r}; install it with: {hint}")
+    return mod, fixed
 
 
 def available_solvers():
@@ -134,14 +147,14 @@ def solve_box_lcp(D, c, lo, hi, solver="exact", accept_tol=None, **options):
         within the acceptance tolerance (relative to the data).
     """
     D, c2, lo, hi, single = _as_batch(D, c, lo, hi)
-    backend = _load(solver)
+    backend, fixed = _load(solver)
     unknown = set(options) - set(backend.OPTIONS)
     if unknown:
         raise InputError(f"unknown option(s) {sorted(unknown)} for solver {solver!r}; "
                          f"allowed: {sorted(backend.OPTIONS)}")
     accept = ACCEPT_TOL.get(solver, DEFAULT_ACCEPT_TOL) if accept_tol is None else float(accept_tol)
     t0 = time.perf_counter()
-    lam, status, extras = backend.solve(D, c2, lo, hi, **options)
+    lam, status, extras = backend.solve(D, c2, lo, hi, **fixed, **options)
     extras["solve_time"] = time.perf_counter() - t0
     if getattr(backend, "SELF_CHECKED", False):
         w, active, residual, rel = extras.pop("check")

@@ -1,0 +1,46 @@
+"""``clarabel``: the interior-point solver Clarabel through its own Python API.
+
+Supports: dense PSD ``D``, finite bounds as a nonnegative cone (infinite ones are
+dropped). The solver is set up once per bound pattern and updated in place with
+new ``P``, ``q`` and ``b`` (presolve off, structural zeros kept); an interior-point
+method is not warm-started. ``tol`` sets ``tol_gap_abs``, ``tol_gap_rel`` and
+``tol_feas``: Clarabel's defaults (1e-8) leave errors near 1e-6 in ``lam`` on
+stiff Delassus matrices, hence the tighter default (benchmarks/solvers.py).
+"""
+
+import clarabel
+import numpy as np
+
+from ._batch import bound_rows, problems, triu_csc, triu_values
+
+OPTIONS = {"tol": 1e-10, "max_iter": 200}
+
+
+def solve(D, c, lo, hi, tol=1e-10, max_iter=200):
+    """Batch interface (see registry). Returns ``(lam, status, extras)``."""
+    N, n = c.shape
+    lam = np.full((N, n), np.nan)
+    status = np.empty(N, dtype=object)
+    iters = np.zeros(N, dtype=np.int64)
+    settings = clarabel.DefaultSettings()
+    settings.verbose = False
+    settings.presolve_enable = False
+    settings.input_sparse_dropzeros = False
+    settings.tol_gap_abs = settings.tol_gap_rel = settings.tol_feas = float(tol)
+    settings.max_iter = int(max_iter)
+    solver, key = None, None
+    for k, Dk, ck, lok, hik, new_D, new_b in problems(D, c, lo, hi):
+        if new_b:
+            key_k, A, b = bound_rows(lok, hik)
+        if solver is None or key_k != key:
+            key = key_k
+            cones = [clarabel.NonnegativeConeT(A.shape[0])] if A.shape[0] else []
+            solver = clarabel.DefaultSolver(triu_csc(Dk), ck, A, b, cones, settings)
+        else:
+            solver.update(q=ck, **({"P": triu_values(Dk)} if new_D else {}), **({"b": b} if new_b else {}))
+        sol = solver.solve()
+        raw = str(sol.status)
+        status[k] = "solved" if raw == "Solved" else f"clarabel: {raw}"
+        lam[k] = sol.x
+        iters[k] = sol.iterations
+    return lam, status, {"iterations": iters}

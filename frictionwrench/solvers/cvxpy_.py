@@ -1,0 +1,82 @@
+"""``cvxpy-<name>``: the box QP through cvxpy, compiled once and re-solved (DPP).
+
+Per size ``n`` and pattern of finite bounds, the problem
+
+    minimize 0.5 ||F^T lam||^2 + c^T lam   s.t.  lam_i >= lo_i, lam_j <= hi_j (finite ones)
+
+is built once with Parameters ``F`` (a factor of ``D = F F^T``: quadratic forms with
+a parameter matrix are not DPP, a parameter times the variable is), ``c`` and the
+finite bounds, so cvxpy canonicalizes it once; each problem only sets the parameter
+values and calls the solver. ``F = V sqrt(max(Lambda, 0))`` from ``eigh(D)`` is exact
+for PSD ``D``, singular included. ``tol`` is mapped onto the solver's own settings
+(``TOLERANCES``); cvxpy's per-solve overhead makes this the slowest way in.
+"""
+
+import cvxpy as cp
+import contextlib
+
+import numpy as np
+
+from ._batch import problems, quiet_stdout
+
+OPTIONS = {"tol": 1e-10}
+
+#: cvxpy solver name -> its settings for a tolerance ``tol``
+TOLERANCES = {
+    "CLARABEL": lambda t: {"tol_gap_abs": t, "tol_gap_rel": t, "tol_feas": t},
+    "OSQP": lambda t: {"eps_abs": t, "eps_rel": t, "polish": True, "max_iter": 100000},
+    "SCS": lambda t: {"eps_abs": t, "eps_rel": t, "max_iters": 100000},
+    "PIQP": lambda t: {"eps_abs": t, "eps_rel": t, "eps_duality_gap_abs": t, "eps_duality_gap_rel": t},
+    "PROXQP": lambda t: {"eps_abs": t, "eps_rel": 0.0},
+    "DAQP": lambda t: {"primal_tol": t, "dual_tol": t},
+}
+
+_compiled = {}
+
+
+def available(method):
+    """True when cvxpy has the solver ``method`` installed."""
+    return method in cp.installed_solvers()
+
+
+def _problem(n, low, up):
+    key = (n, low, up)
+    if key not in _compiled:
+        x = cp.Variable(n)
+        F = cp.Parameter((n, n))
+        c = cp.Parameter(n)
+        lo = cp.Parameter(len(low))
+        hi = cp.Parameter(len(up))
+        cons = ([x[list(low)] >= lo] if low else []) + ([x[list(up)] <= hi] if up else [])
+        prob = cp.Problem(cp.Minimize(0.5 * cp.sum_squares(F.T @ x) + c @ x), cons)
+        assert prob.is_dpp()
+        _compiled[key] = (prob, x, F, c, lo, hi)
+    return _compiled[key]
+
+
+def solve(D, c, lo, hi, method="CLARABEL", tol=1e-10):
+    """Batch interface (see registry); ``method`` is the cvxpy solver name."""
+    N, n = c.shape
+    lam = np.full((N, n), np.nan)
+    status = np.empty(N, dtype=object)
+    settings = TOLERANCES.get(method, lambda t: {})(float(tol))
+    with quiet_stdout() if method == "OSQP" else contextlib.nullcontext():  # OSQP prints regardless
+        for k, Dk, ck, lok, hik, new_D, new_b in problems(D, c, lo, hi):
+            if new_b:
+                low = tuple(np.flatnonzero(np.isfinite(lok)))
+                up = tuple(np.flatnonzero(np.isfinite(hik)))
+                prob, x, Fp, cp_, lo_p, hi_p = _problem(n, low, up)
+                lo_p.value, hi_p.value = lok[list(low)], hik[list(up)]
+            if new_D or new_b:
+                vals, vecs = np.linalg.eigh(Dk)
+                Fp.value = vecs * np.sqrt(np.maximum(vals, 0.0))
+            cp_.value = ck
+            try:
+                prob.solve(solver=method, **settings)
+            except cp.error.SolverError as exc:
+                status[k] = f"cvxpy {method}: {exc}"
+                continue
+            status[k] = "solved" if prob.status == cp.OPTIMAL else f"cvxpy {method}: {prob.status}"
+            if x.value is not None:
+                lam[k] = x.value
+    return lam, status, {}

@@ -1,0 +1,202 @@
+"""``lemke``: Lemke's complementary pivoting method with a lexicographic ratio test.
+
+Solves the standard LCP ``w = M z + q, z >= 0, w >= 0, z^T w = 0`` for any square
+``M`` (Cottle, Pang and Stone, *The Linear Complementarity Problem*, 2009, section
+4.4): the covering vector ``e`` and an artificial variable ``z0`` make the first
+basis feasible, and each pivot brings in the complement of the variable that just
+left, until ``z0`` leaves (a solution) or no row bounds the entering column (a
+*secondary ray*: reported as failure, never as an answer). The ratio test is
+lexicographic in the rows of ``[q, B^-1]``, so no basis repeats and degenerate
+problems cannot cycle. For copositive-plus ``M`` (for example positive semidefinite,
+symmetric or not) a secondary ray proves that the LCP has no solution.
+
+The box LCP of :func:`frictionwrench.solve_box_lcp` goes through Lemke as well: with
+``x = a + S y`` (``y >= 0``: ``x_i = lo_i + s_i`` for a finite lower bound,
+``x_i = hi_i - s_i`` for only an upper one, ``x_i = s_i - r_i`` for a free row) and a
+multiplier ``t_i >= 0`` for each finite upper bound,
+
+    [ S^T D S   E ] [y]   [ S^T (D a + c) ]        (y, t) >= 0 complementary to
+    [ -E^T      0 ] [t] + [ hi - lo       ]        the left-hand side >= 0,
+
+whose matrix has the positive semidefinite symmetric part ``blockdiag(S^T D S, 0)``:
+Lemke solves it whenever the box LCP is solvable. It is a cross-check, slower than
+``exact`` (size up to ``2 n``, a dense tableau).
+"""
+
+import numpy as np
+from numba import njit
+
+OPTIONS = {"tol": 1e-11, "max_iter": None}
+
+SOLVED, MAX_ITER, RAY = 0, 1, 2
+#: message of each status code (index = code)
+STATUS_TEXT = ("solved", "iteration limit reached", "secondary ray: no solution found (infeasible LCP)")
+
+
+@njit(cache=True)
+def _ratio_test(T, basis, col, piv_tol):
+    """Leaving row for entering column ``col``: the minimum ratio ``rhs_i / T_i,col``
+    over ``T_i,col > piv_tol``, ``z0``'s row if it ties, else the lexicographic minimum
+    of ``B^-1_i / T_i,col`` among the ties; -1 if no row bounds the column."""
+    p = T.shape[0]
+    rhs = 2 * p + 1
+    theta = np.inf
+    for i in range(p):
+        if T[i, col] > piv_tol:
+            theta = min(theta, T[i, rhs] / T[i, col])
+    if theta == np.inf:
+        return -1
+    tie = 1e-12 * max(1.0, abs(theta))
+    r = -1
+    for i in range(p):
+        d = T[i, col]
+        if d <= piv_tol or T[i, rhs] / d > theta + tie:
+            continue
+        if basis[i] == 2 * p:
+            return i
+        if r < 0:
+            r = i
+            continue
+        for j in range(p):
+            a, b = T[i, j] / d, T[r, j] / T[r, col]
+            if abs(a - b) > 1e-14 * max(1.0, abs(a), abs(b)):
+                if a < b:
+                    r = i
+                break
+    return r
+
+
+@njit(cache=True)
+def _lemke(M, q, z, tol, max_iter):
+    """Solve one LCP into ``z``; returns ``(status, pivots)``.
+
+    Tableau columns: ``w`` (p, identity at start, so they hold ``B^-1``), ``z`` (p),
+    ``z0``, right-hand side.
+    """
+    p = q.size
+    T = np.zeros((p, 2 * p + 2))
+    basis = np.arange(p)
+    scale = 1.0
+    for i in range(p):
+        T[i, i] = 1.0
+        for j in range(p):
+            T[i, p + j] = -M[i, j]
+            scale = max(scale, abs(M[i, j]))
+        T[i, 2 * p] = -1.0
+        T[i, 2 * p + 1] = q[i]
+    z[:] = 0.0
+    r = 0
+    for i in range(p):
+        if q[i] < q[r]:
+            r = i
+    if q[r] >= 0.0:
+        return SOLVED, 0
+    rhs = 2 * p + 1
+    entering = 2 * p
+    piv_tol = tol * scale
+    for it in range(max_iter + 1):
+        if it > 0:
+            r = _ratio_test(T, basis, entering, piv_tol)
+            if r < 0:
+                return RAY, it
+        piv = T[r, entering]
+        for j in range(2 * p + 2):
+            T[r, j] /= piv
+        for i in range(p):
+            if i != r and T[i, entering] != 0.0:
+                f = T[i, entering]
+                for j in range(2 * p + 2):
+                    T[i, j] -= f * T[r, j]
+        leaving = basis[r]
+        basis[r] = entering
+        if leaving == 2 * p:
+            for i in range(p):
+                if p <= basis[i] < 2 * p:
+                    z[basis[i] - p] = max(T[i, rhs], 0.0)
+            return SOLVED, it + 1
+        entering = leaving + p if leaving < p else leaving - p
+    return MAX_ITER, max_iter
+
+
+@njit(cache=True)
+def solve_lcp_batch(M, q, tol, max_iter):
+    """Lemke on N LCPs: ``M`` (G, p, p) shared by consecutive blocks of N / G, ``q`` (N, p)."""
+    N, p = q.shape
+    g = N // M.shape[0]
+    z = np.empty((N, p))
+    status = np.empty(N, dtype=np.int8)
+    pivots = np.empty(N, dtype=np.int32)
+    for k in range(N):
+        status[k], pivots[k] = _lemke(M[k // g], q[k], z[k], tol, max_iter)
+    return z, status, pivots
+
+
+@njit(cache=True)
+def solve_box_batch(D, c, lo, hi, tol, max_iter):
+    """The box LCPs of a batch (grouping as in the exact kernel) through the standard LCP
+    of the module docstring."""
+    N, n = c.shape
+    gd, gb = N // D.shape[0], N // lo.shape[0]
+    x = np.empty((N, n))
+    status = np.empty(N, dtype=np.int8)
+    pivots = np.empty(N, dtype=np.int32)
+    row = np.empty(2 * n, dtype=np.int64)    # original row of each y variable
+    sign = np.empty(2 * n)                   # x_row = a_row + sign * y
+    t_of = np.empty(2 * n, dtype=np.int64)   # index of the t multiplier of y (or -1)
+    a = np.empty(n)
+    for k in range(N):
+        Dk, lok, hik = D[k // gd], lo[k // gb], hi[k // gb]
+        P = 0
+        T = 0
+        for i in range(n):
+            if lok[i] > -np.inf:
+                a[i] = lok[i]
+                row[P], sign[P], t_of[P] = i, 1.0, -1
+                if hik[i] < np.inf:
+                    t_of[P] = T
+                    T += 1
+                P += 1
+            elif hik[i] < np.inf:
+                a[i] = hik[i]
+                row[P], sign[P], t_of[P] = i, -1.0, -1
+                P += 1
+            else:
+                a[i] = 0.0
+                row[P], sign[P], t_of[P] = i, 1.0, -1
+                row[P + 1], sign[P + 1], t_of[P + 1] = i, -1.0, -1
+                P += 2
+        p = P + T
+        Mk = np.zeros((p, p))
+        qk = np.empty(p)
+        for u in range(P):
+            i = row[u]
+            t = c[k, i]
+            for j in range(n):
+                t += Dk[i, j] * a[j]
+            qk[u] = sign[u] * t
+            for v in range(P):
+                Mk[u, v] = sign[u] * sign[v] * Dk[i, row[v]]
+            if t_of[u] >= 0:
+                Mk[u, P + t_of[u]] = 1.0
+                Mk[P + t_of[u], u] = -1.0
+                qk[P + t_of[u]] = hik[i] - lok[i]
+        y = np.empty(p)
+        status[k], pivots[k] = _lemke(Mk, qk, y, tol, max_iter)
+        for i in range(n):
+            x[k, i] = a[i]
+        for u in range(P):
+            x[k, row[u]] += sign[u] * y[u]
+        for i in range(n):  # y >= 0 and s <= hi - lo hold up to round-off: clip it off
+            x[k, i] = min(max(x[k, i], lok[i]), hik[i])
+    return x, status, pivots
+
+
+def _max_iter(p, max_iter):
+    return 50 * p + 1000 if max_iter is None else int(max_iter)
+
+
+def solve(D, c, lo, hi, tol=1e-11, max_iter=None):
+    """Batch interface for the box LCP (see registry). ``tol``: relative pivot tolerance;
+    ``max_iter`` (pivots) defaults to ``100 n + 1000``."""
+    x, code, pivots = solve_box_batch(D, c, lo, hi, float(tol), _max_iter(2 * c.shape[1], max_iter))
+    return x, code, {"iterations": pivots}

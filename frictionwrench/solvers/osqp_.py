@@ -1,0 +1,47 @@
+"""``osqp``: the ADMM solver OSQP through its own Python API.
+
+Supports: dense PSD ``D`` (upper triangle), bounds as ``l <= I x <= u`` (infinite
+bounds allowed). Set up once and updated in place (``Px``, ``q``, ``l``, ``u``);
+warm-started from the previous problem's solution and duals, and solution
+polishing on (an active-set refinement that makes the answer exact when it
+succeeds). ``tol`` sets ``eps_abs`` and ``eps_rel``; OSQP's defaults (1e-3) are far
+from 1e-6 accuracy in ``lam``.
+"""
+
+import numpy as np
+import osqp
+import scipy.sparse as sp
+
+from ._batch import problems, quiet_stdout, triu_csc, triu_values
+
+OPTIONS = {"tol": 1e-9, "max_iter": 20000, "polish": True}
+
+
+def solve(D, c, lo, hi, tol=1e-9, max_iter=20000, polish=True):
+    """Batch interface (see registry). Returns ``(lam, status, extras)``."""
+    N, n = c.shape
+    lam = np.full((N, n), np.nan)
+    status = np.empty(N, dtype=object)
+    iters = np.zeros(N, dtype=np.int64)
+    with quiet_stdout():
+        _run(D, c, lo, hi, tol, max_iter, polish, lam, status, iters)
+    return lam, status, {"iterations": iters}
+
+
+def _run(D, c, lo, hi, tol, max_iter, polish, lam, status, iters):
+    n = c.shape[1]
+    prob = None
+    for k, Dk, ck, lok, hik, new_D, new_b in problems(D, c, lo, hi):
+        if prob is None:
+            prob = osqp.OSQP()
+            prob.setup(triu_csc(Dk), ck, sp.eye(n, format="csc"), lok, hik, verbose=False,
+                       eps_abs=float(tol), eps_rel=float(tol), max_iter=int(max_iter),
+                       polishing=bool(polish), warm_starting=True)
+        else:
+            prob.update(q=ck, **({"Px": triu_values(Dk)} if new_D else {}),
+                        **({"l": lok, "u": hik} if new_b else {}))
+        res = prob.solve(raise_error=False)
+        raw = res.info.status
+        status[k] = "solved" if raw == "solved" else f"osqp: {raw}"
+        lam[k] = res.x
+        iters[k] = res.info.iter

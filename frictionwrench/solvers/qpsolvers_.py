@@ -1,0 +1,58 @@
+"""``qpsolvers-<name>``: the box QP through qpsolvers' unified API, one call per problem.
+
+``qpsolvers.solve_problem(Problem(D, c, lb=lo, ub=hi), solver=name)``: qpsolvers
+converts the box to each backend's own form. ``tol`` is mapped onto the backend's
+settings (``TOLERANCES``); ``quadprog`` (a dual active-set method) has none.
+
+HiGHS reads its Hessian as a lower triangle, and qpsolvers 4.11 passes it the full
+matrix, which counts every off-diagonal term twice (a wrong answer reported as
+found); this module passes ``tril(D)`` to ``highs``.
+"""
+
+import contextlib
+
+import numpy as np
+import qpsolvers
+import scipy.sparse as sp
+
+from ._batch import problems, quiet_stdout
+
+OPTIONS = {"tol": 1e-10}
+
+#: qpsolvers backend -> its settings for a tolerance ``tol``
+TOLERANCES = {
+    "clarabel": lambda t: {"tol_gap_abs": t, "tol_gap_rel": t, "tol_feas": t},
+    "osqp": lambda t: {"eps_abs": t, "eps_rel": t, "polishing": True, "max_iter": 100000, "verbose": False},
+    "daqp": lambda t: {"primal_tol": t},
+    "proxqp": lambda t: {"eps_abs": t, "eps_rel": 0.0},
+    "piqp": lambda t: {"eps_abs": t, "eps_rel": t, "eps_duality_gap_abs": t, "eps_duality_gap_rel": t},
+    "highs": lambda t: {"primal_feasibility_tolerance": t, "dual_feasibility_tolerance": t},
+    "quadprog": lambda t: {},
+}
+
+
+def available(method):
+    """True when qpsolvers can use the backend ``method``."""
+    return method in qpsolvers.available_solvers
+
+
+def solve(D, c, lo, hi, method="daqp", tol=1e-10):
+    """Batch interface (see registry); ``method`` is the qpsolvers backend name."""
+    N, n = c.shape
+    lam = np.full((N, n), np.nan)
+    status = np.empty(N, dtype=object)
+    settings = TOLERANCES.get(method, lambda t: {})(float(tol))
+    with quiet_stdout() if method == "osqp" else contextlib.nullcontext():  # OSQP prints regardless
+        for k, Dk, ck, lok, hik, new_D, _ in problems(D, c, lo, hi):
+            if new_D:
+                P = sp.csc_matrix(np.tril(Dk)) if method == "highs" else Dk
+            try:
+                sol = qpsolvers.solve_problem(qpsolvers.Problem(P, ck, lb=lok, ub=hik), solver=method,
+                                              **settings)
+            except Exception as exc:  # noqa: BLE001 -- qpsolvers re-raises each backend's own errors
+                status[k] = f"qpsolvers {method}: {type(exc).__name__}: {exc}"
+                continue
+            status[k] = "solved" if sol.found else f"qpsolvers {method}: not found"
+            if sol.x is not None:
+                lam[k] = sol.x
+    return lam, status, {}
