@@ -10,6 +10,7 @@ stiff Delassus matrices, hence the tighter default (benchmarks/solvers.py).
 
 import clarabel
 import numpy as np
+import scipy.sparse as sp
 
 from ._batch import bound_rows, problems, triu_csc, triu_values
 
@@ -44,3 +45,16 @@ def solve(D, c, lo, hi, tol=1e-10, max_iter=200):
         lam[k] = sol.x
         iters[k] = sol.iterations
     return lam, status, {"iterations": iters}
+
+
+def solve_qp(P, q, G, h, tol=1e-10, max_iter=200):
+    """``min 0.5 x^T P x + q^T x  s.t.  G x <= h, x >= 0`` (one problem): ``(x, status)``."""
+    n = q.size
+    settings = clarabel.DefaultSettings()
+    settings.verbose = False
+    settings.tol_gap_abs = settings.tol_gap_rel = settings.tol_feas = float(tol)
+    settings.max_iter = int(max_iter)
+    A = sp.vstack([sp.csc_matrix(G), -sp.eye(n)], format="csc")
+    sol = clarabel.DefaultSolver(sp.csc_matrix(np.triu(P)), q, A, np.concatenate([h, np.zeros(n)]),
+                                 [clarabel.NonnegativeConeT(A.shape[0])], settings).solve()
+    return np.array(sol.x), "solved" if str(sol.status) == "Solved" else f"clarabel: {sol.status}"

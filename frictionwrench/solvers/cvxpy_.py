@@ -80,3 +80,16 @@ def solve(D, c, lo, hi, method="CLARABEL", tol=1e-10):
             if x.value is not None:
                 lam[k] = x.value
     return lam, status, {}
+
+
+def solve_qp(P, q, G, h, method="CLARABEL", tol=1e-10):
+    """``min 0.5 x^T P x + q^T x  s.t.  G x <= h, x >= 0`` (one problem): ``(x, status)``."""
+    x = cp.Variable(q.size)
+    prob = cp.Problem(cp.Minimize(0.5 * cp.quad_form(x, cp.psd_wrap(P)) + q @ x), [G @ x <= h, x >= 0])
+    try:
+        with quiet_stdout() if method == "OSQP" else contextlib.nullcontext():
+            prob.solve(solver=method, **TOLERANCES.get(method, lambda t: {})(float(tol)))
+    except cp.error.SolverError as exc:
+        return np.full(q.size, np.nan), f"cvxpy {method}: {exc}"
+    status = "solved" if prob.status == cp.OPTIMAL else f"cvxpy {method}: {prob.status}"
+    return (np.full(q.size, np.nan) if x.value is None else x.value), status

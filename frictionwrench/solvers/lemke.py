@@ -8,7 +8,10 @@ left, until ``z0`` leaves (a solution) or no row bounds the entering column (a
 *secondary ray*: reported as failure, never as an answer). The ratio test is
 lexicographic in the rows of ``[q, B^-1]``, so no basis repeats and degenerate
 problems cannot cycle. For copositive-plus ``M`` (for example positive semidefinite,
-symmetric or not) a secondary ray proves that the LCP has no solution.
+symmetric or not) a secondary ray proves that the LCP has no solution; for other
+``M`` it may end on a ray although a solution exists (the bimatrix game of
+Cottle-Pang-Stone example 4.4.23, Siconos ``lcp_CPS_3``, which needs Lemke-Howson):
+the status then says so, and ``enumerate`` can be used for small ``n``.
 
 The box LCP of :func:`frictionwrench.solve_box_lcp` goes through Lemke as well: with
 ``x = a + S y`` (``y >= 0``: ``x_i = lo_i + s_i`` for a finite lower bound,
@@ -67,8 +70,8 @@ def _ratio_test(T, basis, col, piv_tol):
 
 
 @njit(cache=True)
-def _lemke(M, q, z, tol, max_iter):
-    """Solve one LCP into ``z``; returns ``(status, pivots)``.
+def _lemke(M, q, d, z, tol, max_iter):
+    """Solve one LCP into ``z`` with covering vector ``d > 0``; returns ``(status, pivots)``.
 
     Tableau columns: ``w`` (p, identity at start, so they hold ``B^-1``), ``z`` (p),
     ``z0``, right-hand side.
@@ -82,12 +85,12 @@ def _lemke(M, q, z, tol, max_iter):
         for j in range(p):
             T[i, p + j] = -M[i, j]
             scale = max(scale, abs(M[i, j]))
-        T[i, 2 * p] = -1.0
+        T[i, 2 * p] = -d[i]
         T[i, 2 * p + 1] = q[i]
     z[:] = 0.0
     r = 0
     for i in range(p):
-        if q[i] < q[r]:
+        if q[i] / d[i] < q[r] / d[r]:
             r = i
     if q[r] >= 0.0:
         return SOLVED, 0
@@ -126,8 +129,9 @@ def solve_lcp_batch(M, q, tol, max_iter):
     z = np.empty((N, p))
     status = np.empty(N, dtype=np.int8)
     pivots = np.empty(N, dtype=np.int32)
+    d = np.ones(p)
     for k in range(N):
-        status[k], pivots[k] = _lemke(M[k // g], q[k], z[k], tol, max_iter)
+        status[k], pivots[k] = _lemke(M[k // g], q[k], d, z[k], tol, max_iter)
     return z, status, pivots
 
 
@@ -181,7 +185,7 @@ def solve_box_batch(D, c, lo, hi, tol, max_iter):
                 Mk[P + t_of[u], u] = -1.0
                 qk[P + t_of[u]] = hik[i] - lok[i]
         y = np.empty(p)
-        status[k], pivots[k] = _lemke(Mk, qk, y, tol, max_iter)
+        status[k], pivots[k] = _lemke(Mk, qk, np.ones(p), y, tol, max_iter)
         for i in range(n):
             x[k, i] = a[i]
         for u in range(P):
@@ -191,12 +195,13 @@ def solve_box_batch(D, c, lo, hi, tol, max_iter):
     return x, status, pivots
 
 
-def _max_iter(p, max_iter):
+def max_pivots(p, max_iter):
+    """The pivot limit for an LCP of size ``p``: ``max_iter``, by default ``50 p + 1000``."""
     return 50 * p + 1000 if max_iter is None else int(max_iter)
 
 
 def solve(D, c, lo, hi, tol=1e-11, max_iter=None):
     """Batch interface for the box LCP (see registry). ``tol``: relative pivot tolerance;
     ``max_iter`` (pivots) defaults to ``100 n + 1000``."""
-    x, code, pivots = solve_box_batch(D, c, lo, hi, float(tol), _max_iter(2 * c.shape[1], max_iter))
+    x, code, pivots = solve_box_batch(D, c, lo, hi, float(tol), max_pivots(2 * c.shape[1], max_iter))
     return x, code, {"iterations": pivots}

@@ -45,3 +45,16 @@ def _run(D, c, lo, hi, tol, max_iter, polish, lam, status, iters):
         status[k] = "solved" if raw == "solved" else f"osqp: {raw}"
         lam[k] = res.x
         iters[k] = res.info.iter
+
+
+def solve_qp(P, q, G, h, tol=1e-9, max_iter=20000, polish=True):
+    """``min 0.5 x^T P x + q^T x  s.t.  G x <= h, x >= 0`` (one problem): ``(x, status)``."""
+    n = q.size
+    prob = osqp.OSQP()
+    with quiet_stdout():
+        prob.setup(sp.csc_matrix(np.triu(P)), q, sp.vstack([sp.csc_matrix(G), sp.eye(n)], format="csc"),
+                   np.concatenate([np.full(h.size, -np.inf), np.zeros(n)]),
+                   np.concatenate([h, np.full(n, np.inf)]), verbose=False, eps_abs=float(tol),
+                   eps_rel=float(tol), max_iter=int(max_iter), polishing=bool(polish))
+        res = prob.solve(raise_error=False)
+    return res.x, "solved" if res.info.status == "solved" else f"osqp: {res.info.status}"

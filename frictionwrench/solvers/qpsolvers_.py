@@ -56,3 +56,18 @@ def solve(D, c, lo, hi, method="daqp", tol=1e-10):
             if sol.x is not None:
                 lam[k] = sol.x
     return lam, status, {}
+
+
+def solve_qp(P, q, G, h, method="daqp", tol=1e-10):
+    """``min 0.5 x^T P x + q^T x  s.t.  G x <= h, x >= 0`` (one problem): ``(x, status)``."""
+    n = q.size
+    settings = TOLERANCES.get(method, lambda t: {})(float(tol))
+    P = sp.csc_matrix(np.tril(P)) if method == "highs" else P
+    try:
+        with quiet_stdout() if method == "osqp" else contextlib.nullcontext():
+            sol = qpsolvers.solve_problem(qpsolvers.Problem(P, q, G, h, lb=np.zeros(n)), solver=method,
+                                          **settings)
+    except Exception as exc:  # noqa: BLE001 -- qpsolvers re-raises each backend's own errors
+        return np.full(n, np.nan), f"qpsolvers {method}: {type(exc).__name__}: {exc}"
+    x = np.full(n, np.nan) if sol.x is None else sol.x
+    return x, "solved" if sol.found else f"qpsolvers {method}: not found"

@@ -148,20 +148,32 @@ def solve_box_lcp(D, c, lo, hi, solver="exact", accept_tol=None, **options):
     """
     D, c2, lo, hi, single = _as_batch(D, c, lo, hi)
     backend, fixed = _load(solver)
+    check_options(solver, backend, options)
+    t0 = time.perf_counter()
+    lam, status, extras = backend.solve(D, c2, lo, hi, **fixed, **options)
+    extras["solve_time"] = time.perf_counter() - t0
+    checked = extras.pop("check") if getattr(backend, "SELF_CHECKED", False) else None
+    return make_result(D, c2, lo, hi, lam, status, extras, solver, getattr(backend, "STATUS_TEXT", None),
+                       accept_tol, single, checked)
+
+
+def check_options(solver, backend, options):
+    """Raise InputError for an option the backend does not have."""
     unknown = set(options) - set(backend.OPTIONS)
     if unknown:
         raise InputError(f"unknown option(s) {sorted(unknown)} for solver {solver!r}; "
                          f"allowed: {sorted(backend.OPTIONS)}")
+
+
+def make_result(D, c2, lo, hi, lam, status, extras, solver, texts=None, accept_tol=None, single=False,
+                checked=None):
+    """Check a backend's answer (unless the exact kernel already did: ``checked``) and wrap it."""
     accept = ACCEPT_TOL.get(solver, DEFAULT_ACCEPT_TOL) if accept_tol is None else float(accept_tol)
-    t0 = time.perf_counter()
-    lam, status, extras = backend.solve(D, c2, lo, hi, **fixed, **options)
-    extras["solve_time"] = time.perf_counter() - t0
-    if getattr(backend, "SELF_CHECKED", False):
-        w, active, residual, rel = extras.pop("check")
-    else:
+    if checked is None:
         lam = np.ascontiguousarray(lam, dtype=float)
-        w, active, residual, rel = check_batch(D, c2, lo, hi, lam)
-    code, messages = _encode(status, getattr(backend, "STATUS_TEXT", None))
+        checked = check_batch(D, c2, lo, hi, lam)
+    w, active, residual, rel = checked
+    code, messages = _encode(status, texts)
     code[(code == 0) & ~(rel <= accept)] = 1
     if single:
         return BoxLCPResult(lam[0], w[0], active[0], float(residual[0]), float(rel[0]), int(code[0]),

@@ -1,0 +1,85 @@
+"""``solve_lcp``: the standard LCP ``w = M z + q, z >= 0, w >= 0, z^T w = 0``.
+
+* ``lemke`` (default): any square ``M`` (Lemke's method, :mod:`.lemke`); failure
+  (secondary ray, iteration limit) is reported, never a bad ``z``.
+* ``enumerate``: any ``M``, small ``n`` (every complementary pattern).
+* ``exact`` and the QP backends with symmetric positive semidefinite ``M``: the
+  LCP is then exactly the optimality condition of ``min 0.5 z^T M z + q^T z, z >= 0``,
+  the box LCP with ``lo = 0, hi = inf``.
+* The QP backends with nonsymmetric monotone ``M`` (``M + M^T`` PSD): the convex QP
+  ``min z^T (M z + q)  s.t.  z >= 0, M z + q >= 0`` (Cottle, Pang and Stone 2009,
+  section 3.1), whose minimum is 0 exactly at the LCP's solutions when it has one.
+  Replacing ``M`` by its symmetric part would not do: that is a different LCP.
+"""
+
+import time
+
+import numpy as np
+
+from ..errors import InputError
+from . import lemke
+from .registry import _as_batch, _load, check_options, make_result
+
+BOX_ONLY = ("exact",)   #: backends that need symmetric M
+ANY_M = ("lemke", "enumerate")
+
+
+def _symmetric(M):
+    return np.allclose(M, np.swapaxes(M, 1, 2), rtol=0.0, atol=1e-12 * max(np.abs(M).max(), 1e-300))
+
+
+def _psd(S):
+    return np.linalg.eigvalsh(S).min() >= -1e-12 * max(np.abs(S).max(), 1e-300)
+
+
+def solve_lcp(M, q, solver="lemke", accept_tol=None, **options):
+    """Solve ``w = M z + q, z >= 0, w >= 0, z^T w = 0`` (one problem or a batch).
+
+    Parameters
+    ----------
+    M : array_like, (p, p), (N, p, p) or (G, p, p) with G dividing N (shared by
+        consecutive blocks of N / G problems)
+    q : array_like, (p,) or (N, p)
+    solver : str
+        ``"lemke"`` (any M), ``"enumerate"``, ``"exact"`` (symmetric PSD M) or a QP
+        backend of :func:`frictionwrench.available_solvers` (monotone M).
+    accept_tol : float, optional
+        Relative natural-map residual above which an answer is reported as failed.
+    **options
+        Backend options (``tol``, ``max_iter``, ...).
+
+    Returns
+    -------
+    BoxLCPResult
+        ``lam`` is ``z``, ``w = M z + q``; ``residual`` is ``max |z - max(0, z - w)|``.
+    """
+    M, q2, lo, hi, single = _as_batch(M, q, 0.0, np.inf)
+    backend, fixed = _load(solver)
+    check_options(solver, backend, options)
+    texts, checked = getattr(backend, "STATUS_TEXT", None), None
+    t0 = time.perf_counter()
+    if solver == "lemke":
+        opts = {**lemke.OPTIONS, **options}
+        z, status, pivots = lemke.solve_lcp_batch(M, q2, float(opts["tol"]),
+                                                  lemke.max_pivots(q2.shape[1], opts["max_iter"]))
+        extras = {"iterations": pivots}
+    elif solver in ANY_M or (_symmetric(M) and _psd(M)):
+        z, status, extras = backend.solve(M, q2, lo, hi, **fixed, **options)
+        checked = extras.pop("check", None)
+    elif solver in BOX_ONLY or not hasattr(backend, "solve_qp"):
+        raise InputError(f"solver {solver!r} solves LCPs with symmetric positive semidefinite M only "
+                         f"(a box QP); use solver='lemke' for this M")
+    elif not _psd(M + np.swapaxes(M, 1, 2)):
+        raise InputError(f"solver {solver!r} solves monotone LCPs only (M + M^T positive semidefinite); "
+                         f"use solver='lemke' for this M")
+    else:
+        N, p = q2.shape
+        g = N // M.shape[0]
+        z = np.empty((N, p))
+        status = np.empty(N, dtype=object)
+        for k in range(N):
+            Mk = M[k // g]
+            z[k], status[k] = backend.solve_qp(Mk + Mk.T, q2[k], -Mk, q2[k], **fixed, **options)
+        extras = {}
+    extras["solve_time"] = time.perf_counter() - t0
+    return make_result(M, q2, lo, hi, z, status, extras, solver, texts, accept_tol, single, checked)
