@@ -1,6 +1,7 @@
 """Helpers shared by the per-instance backends: walking a grouped batch, sparse patterns."""
 
 import contextlib
+import ctypes
 import os
 import sys
 
@@ -51,18 +52,22 @@ def bound_rows(lo_k, hi_k):
     A = sp.vstack([eye[up], -eye[low]], format="csc") if up.size + low.size else sp.csc_matrix((0, n))
     return (tuple(up), tuple(low)), A, np.concatenate([hi_k[up], -lo_k[low]])
 
+_libc = ctypes.CDLL(None)
+
 
 @contextlib.contextmanager
 def quiet_stdout():
-    """Silence file descriptor 1 (C libraries that print although asked not to: OSQP 1.1
-    prints "Polishing not needed" with ``verbose=False``)."""
+    """Silence ``sys.stdout`` and file descriptor 1 (libraries that print although asked
+    not to: OSQP 1.1 prints "Polishing not needed" with ``verbose=False``)."""
     sys.stdout.flush()
     saved = os.dup(1)
     devnull = os.open(os.devnull, os.O_WRONLY)
     try:
         os.dup2(devnull, 1)
-        yield
+        with open(os.devnull, "w") as sink, contextlib.redirect_stdout(sink):  # OSQP prints via Python
+            yield
     finally:
+        _libc.fflush(None)  # what C buffered goes to /dev/null, not to the restored stdout
         os.dup2(saved, 1)
         os.close(saved)
         os.close(devnull)

@@ -24,10 +24,11 @@ OPTIONS = {"tol": 1e-10}
 #: cvxpy solver name -> its settings for a tolerance ``tol``
 TOLERANCES = {
     "CLARABEL": lambda t: {"tol_gap_abs": t, "tol_gap_rel": t, "tol_feas": t},
-    "OSQP": lambda t: {"eps_abs": t, "eps_rel": t, "polish": True, "max_iter": 100000},
+    "OSQP": lambda t: {"eps_abs": t, "eps_rel": t, "polishing": True, "max_iter": 100000},
     "SCS": lambda t: {"eps_abs": t, "eps_rel": t, "max_iters": 100000},
     "PIQP": lambda t: {"eps_abs": t, "eps_rel": t, "eps_duality_gap_abs": t, "eps_duality_gap_rel": t},
-    "PROXQP": lambda t: {"eps_abs": t, "eps_rel": 0.0},
+    # cvxpy 1.9's warm re-solve through PROXQP calls proxsuite 0.8's update() with a wrong keyword
+    "PROXQP": lambda t: {"eps_abs": t, "eps_rel": 0.0, "warm_start": False},
     "DAQP": lambda t: {"primal_tol": t, "dual_tol": t},
 }
 

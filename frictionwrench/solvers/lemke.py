@@ -70,8 +70,10 @@ def _ratio_test(T, basis, col, piv_tol):
 
 
 @njit(cache=True)
-def _lemke(M, q, d, z, tol, max_iter):
+def _lemke(M, q, d, z, wzero, tol, max_iter):
     """Solve one LCP into ``z`` with covering vector ``d > 0``; returns ``(status, pivots)``.
+
+    ``wzero[i]`` is set to 1 where ``w_i`` is nonbasic at the solution (exactly zero).
 
     Tableau columns: ``w`` (p, identity at start, so they hold ``B^-1``), ``z`` (p),
     ``z0``, right-hand side.
@@ -88,6 +90,9 @@ def _lemke(M, q, d, z, tol, max_iter):
         T[i, 2 * p] = -d[i]
         T[i, 2 * p + 1] = q[i]
     z[:] = 0.0
+    qscale = 0.0
+    for i in range(p):
+        qscale = max(qscale, abs(q[i]))
     r = 0
     for i in range(p):
         if q[i] / d[i] < q[r] / d[r]:
@@ -113,9 +118,13 @@ def _lemke(M, q, d, z, tol, max_iter):
         leaving = basis[r]
         basis[r] = entering
         if leaving == 2 * p:
+            zero = 1e-14 * qscale  # a basic value at round-off level of q is a degenerate zero
+            wzero[:] = 1
             for i in range(p):
+                if basis[i] < p:
+                    wzero[basis[i]] = 0
                 if p <= basis[i] < 2 * p:
-                    z[basis[i] - p] = max(T[i, rhs], 0.0)
+                    z[basis[i] - p] = T[i, rhs] if T[i, rhs] > zero else 0.0
             return SOLVED, it + 1
         entering = leaving + p if leaving < p else leaving - p
     return MAX_ITER, max_iter
@@ -130,8 +139,9 @@ def solve_lcp_batch(M, q, tol, max_iter):
     status = np.empty(N, dtype=np.int8)
     pivots = np.empty(N, dtype=np.int32)
     d = np.ones(p)
+    wzero = np.empty(p, dtype=np.int8)
     for k in range(N):
-        status[k], pivots[k] = _lemke(M[k // g], q[k], d, z[k], tol, max_iter)
+        status[k], pivots[k] = _lemke(M[k // g], q[k], d, z[k], wzero, tol, max_iter)
     return z, status, pivots
 
 
@@ -185,12 +195,15 @@ def solve_box_batch(D, c, lo, hi, tol, max_iter):
                 Mk[P + t_of[u], u] = -1.0
                 qk[P + t_of[u]] = hik[i] - lok[i]
         y = np.empty(p)
-        status[k], pivots[k] = _lemke(Mk, qk, np.ones(p), y, tol, max_iter)
+        wzero = np.zeros(p, dtype=np.int8)
+        status[k], pivots[k] = _lemke(Mk, qk, np.ones(p), y, wzero, tol, max_iter)
         for i in range(n):
             x[k, i] = a[i]
         for u in range(P):
             x[k, row[u]] += sign[u] * y[u]
-        for i in range(n):  # y >= 0 and s <= hi - lo hold up to round-off: clip it off
+            if t_of[u] >= 0 and wzero[P + t_of[u]]:  # hi - x nonbasic: exactly at hi
+                x[k, row[u]] = hik[row[u]]
+        for i in range(n):  # y >= 0 and s <= hi - lo hold up to round-off
             x[k, i] = min(max(x[k, i], lok[i]), hik[i])
     return x, status, pivots
 

@@ -26,9 +26,14 @@ TOLERANCES = {
     "daqp": lambda t: {"primal_tol": t},
     "proxqp": lambda t: {"eps_abs": t, "eps_rel": 0.0},
     "piqp": lambda t: {"eps_abs": t, "eps_rel": t, "eps_duality_gap_abs": t, "eps_duality_gap_rel": t},
-    "highs": lambda t: {"primal_feasibility_tolerance": t, "dual_feasibility_tolerance": t},
+    # HiGHS regularizes its QP by 1e-7 by default: errors near 1e-5 in lam
+    "highs": lambda t: {"primal_feasibility_tolerance": t, "dual_feasibility_tolerance": t,
+                        "qp_regularization_value": 0.0},
     "quadprog": lambda t: {},
 }
+
+#: backends that print although asked not to (OSQP's polishing note, HiGHS's banner)
+NOISY = ("osqp", "highs")
 
 
 def available(method):
@@ -42,7 +47,7 @@ def solve(D, c, lo, hi, method="daqp", tol=1e-10):
     lam = np.full((N, n), np.nan)
     status = np.empty(N, dtype=object)
     settings = TOLERANCES.get(method, lambda t: {})(float(tol))
-    with quiet_stdout() if method == "osqp" else contextlib.nullcontext():  # OSQP prints regardless
+    with quiet_stdout() if method in NOISY else contextlib.nullcontext():
         for k, Dk, ck, lok, hik, new_D, _ in problems(D, c, lo, hi):
             if new_D:
                 P = sp.csc_matrix(np.tril(Dk)) if method == "highs" else Dk
@@ -64,7 +69,7 @@ def solve_qp(P, q, G, h, method="daqp", tol=1e-10):
     settings = TOLERANCES.get(method, lambda t: {})(float(tol))
     P = sp.csc_matrix(np.tril(P)) if method == "highs" else P
     try:
-        with quiet_stdout() if method == "osqp" else contextlib.nullcontext():
+        with quiet_stdout() if method in NOISY else contextlib.nullcontext():
             sol = qpsolvers.solve_problem(qpsolvers.Problem(P, q, G, h, lb=np.zeros(n)), solver=method,
                                           **settings)
     except Exception as exc:  # noqa: BLE001 -- qpsolvers re-raises each backend's own errors
