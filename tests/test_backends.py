@@ -57,9 +57,7 @@ def test_backend_agrees_with_exact_on_model_problems(name):
         ref = fw.solve_box_lcp(D, c, lo, hi)
         res = fw.solve_box_lcp(D, c, lo, hi, solver=name)
         assert ref.found and res.found, res.status
-        np.testing.assert_allclose(res.lam, ref.lam, atol=1e-6)
-        np.testing.assert_array_equal(res.active[ref.relative_residual < 1e-15] if False else res.active.shape,
-                                      ref.active.shape)
+        np.testing.assert_allclose(res.lam, ref.lam, atol=1e-6 * max(1.0, np.abs(ref.lam).max()))
 
 
 def test_lemke_matches_exact_on_box_lcps_with_every_kind_of_bound():
@@ -130,10 +128,10 @@ def test_inaccurate_backend_answer_is_reported_and_contact_falls_back_to_exact()
     rng = np.random.default_rng(306)
     D, c, lo, hi = model_problems(rng, 3, n_conf=1, n_tau=20)
     loose = fw.solve_box_lcp(D, c, lo, hi, solver="osqp", tol=1e-2, polish=False, max_iter=20)
-    assert not loose.found
-    assert set(loose.status[~loose.success]) <= {"inaccurate: residual above tolerance"} | {
-        s for s in loose.status if s.startswith("osqp")}
-    assert np.all(loose.relative_residual[~loose.success] > 1e-6) or np.any(loose.code > 1)
+    inaccurate = loose.status == "inaccurate: residual above tolerance"
+    assert inaccurate.any()  # OSQP said "solved", frictionwrench's own residual says otherwise
+    assert np.all(loose.relative_residual[inaccurate] > registry.ACCEPT_TOL["osqp"])
+    assert np.all(loose.relative_residual[loose.success] <= registry.ACCEPT_TOL["osqp"])
     task = random_task(np.random.default_rng(307), 3)
     system = fw.ContactSystem.assemble(task, random_q(np.random.default_rng(308), task.snake), 2)
     tau = np.random.default_rng(309).normal(size=(20, 2))

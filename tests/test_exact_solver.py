@@ -158,3 +158,20 @@ def test_symmetric_siconos_lcps(shared_data, name, expected):
     assert err < 1e-12
     if expected is not None:
         np.testing.assert_allclose(res.lam, expected, rtol=1e-14)
+
+
+def test_grouped_batch_across_chunks_matches_single_solves():
+    # 7 matrices and 35 bound sets shared by blocks of 100 and 20 problems: groups straddle
+    # the kernel's chunks, so a stale cached factorization would show up here
+    rng = np.random.default_rng(9)
+    n, N = 4, 700
+    D = np.stack([random_box_lcp(rng, n)[0] for _ in range(7)])
+    bounds = [random_box_lcp(rng, n)[2:] for _ in range(35)]
+    lo, hi = np.stack([b[0] for b in bounds]), np.stack([b[1] for b in bounds])
+    c = rng.normal(size=(N, n))
+    batch = solve_box_lcp(D, c, lo, hi)
+    assert batch.found and np.all(batch.relative_residual < 1e-13)
+    for k in range(N):
+        one = solve_box_lcp(D[k // 100], c[k], lo[k // 20], hi[k // 20])
+        np.testing.assert_array_equal(one.lam, batch.lam[k])
+        np.testing.assert_array_equal(one.w, batch.w[k])

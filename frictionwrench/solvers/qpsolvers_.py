@@ -26,9 +26,9 @@ TOLERANCES = {
     "daqp": lambda t: {"primal_tol": t},
     "proxqp": lambda t: {"eps_abs": t, "eps_rel": 0.0},
     "piqp": lambda t: {"eps_abs": t, "eps_rel": t, "eps_duality_gap_abs": t, "eps_duality_gap_rel": t},
-    # HiGHS regularizes its QP by 1e-7 by default: errors near 1e-5 in lam
+    # HiGHS regularizes its QP by 1e-7 by default (errors near 1e-5 in lam); 0 fails on singular D
     "highs": lambda t: {"primal_feasibility_tolerance": t, "dual_feasibility_tolerance": t,
-                        "qp_regularization_value": 0.0},
+                        "qp_regularization_value": 1e-12},
     "quadprog": lambda t: {},
 }
 

@@ -28,9 +28,12 @@ for _name in ("clarabel", "osqp", "scs", "piqp", "proxqp", "daqp"):
 for _name in ("daqp", "quadprog", "proxqp", "piqp", "highs", "clarabel", "osqp"):
     BACKENDS[f"qpsolvers-{_name}"] = ("frictionwrench.solvers.qpsolvers_", "qpsolvers", "solvers", {"method": _name})
 
-#: relative natural-map residual above which a "solved" answer is reported as failed
-ACCEPT_TOL = {"exact": 1e-10, "lemke": 1e-10, "enumerate": 1e-8}
+#: relative natural-map residual above which a "solved" answer is reported as failed: round-off
+#: level for the pivoting methods; 1e-6 for the iterative and interior-point backends, whose
+#: default ``tol`` keeps them near 1e-7 or below on the benchmark problems (benchmarks/solvers.py)
 DEFAULT_ACCEPT_TOL = 1e-6
+ACCEPT_TOL = {name: DEFAULT_ACCEPT_TOL for name in BACKENDS} | {"exact": 1e-10, "lemke": 1e-10,
+                                                                "enumerate": 1e-8}
 
 
 def register(name, module, package=None, extra=None, accept_tol=DEFAULT_ACCEPT_TOL, **fixed):

@@ -1,0 +1,103 @@
+"""``solve_lcp`` on the Siconos LCP test data (../shared/data/lcp-siconos, column-major)."""
+
+import numpy as np
+import pytest
+from test_backends import OTHERS, backend_or_skip
+from test_exact_solver import read_siconos
+
+import frictionwrench as fw
+
+#: the unique (or one listed) solution of each file, from its README
+KNOWN = {
+    "lcp_deudeu.dat": [4 / 3, 7 / 3],
+    "lcp_ortiz.dat": [2 / 3, 0, 1 / 3, 0],
+    "lcp_exp_murty.dat": [0, 0, 0, 0, 0, 1],
+    "lcp_exp_murty2.dat": [0, 0, 0, 0, 0, 64],
+    "lcp_CPS_2.dat": [0, 1, 3],
+    "lcp_CPS_4.dat": [2, 2, 2, 92],
+    "lcp_Pang_isolated_sol.dat": [1, 0, 0],
+}
+MONOTONE = ["lcp_deudeu.dat", "lcp_ortiz.dat", "lcp_exp_murty.dat", "lcp_exp_murty2.dat",
+            "lcp_CPS_1.dat", "lcp_CPS_4.dat"]
+ALL = sorted(KNOWN) + ["lcp_CPS_1.dat", "lcp_CPS_3.dat", "lcp_Pang_isolated_sol_perturbed.dat"]
+
+
+def load(shared_data, name):
+    return read_siconos(shared_data / "lcp-siconos" / name)
+
+
+def siconos_error(M, q, z):
+    """Siconos' relative error ``||z - max(0, z - w)||_2 / ||q||_2``."""
+    w = M @ z + q
+    return np.linalg.norm(z - np.maximum(0.0, z - w)) / np.linalg.norm(q)
+
+
+@pytest.mark.parametrize("name", sorted(KNOWN) + ["lcp_CPS_1.dat"])
+def test_lemke_solves(shared_data, name):
+    M, q = load(shared_data, name)
+    res = fw.solve_lcp(M, q, solver="lemke")
+    assert res.status == "solved"
+    assert siconos_error(M, q, res.lam) < 1e-8
+    if name in KNOWN:
+        np.testing.assert_allclose(res.lam, KNOWN[name], atol=1e-12)
+    else:  # CPS_1: a point of the segment z1 + z2 = 1, z >= 0
+        assert res.lam.sum() == pytest.approx(1.0, abs=1e-14) and np.all(res.lam >= 0)
+
+
+def test_perturbed_pang_problem_is_reported_infeasible(shared_data):
+    M, q = load(shared_data, "lcp_Pang_isolated_sol_perturbed.dat")
+    for solver in ("lemke", "enumerate"):
+        res = fw.solve_lcp(M, q, solver=solver)
+        assert not res.success and res.status != "solved"
+    assert fw.solve_lcp(M, q).status.startswith("secondary ray")
+    with pytest.raises(fw.InputError):
+        fw.solve_lcp(M, q, solver="exact")
+
+
+def test_bimatrix_game_defeats_lemke_but_not_enumeration(shared_data):
+    # CPS 2009 example 4.4.23: Lemke with covering vector e ends on a secondary ray
+    # (Siconos flags LEMKE as failing too); the LCP has solutions, which enumeration finds
+    M, q = load(shared_data, "lcp_CPS_3.dat")
+    assert fw.solve_lcp(M, q, solver="lemke").status.startswith("secondary ray")
+    res = fw.solve_lcp(M, q, solver="enumerate")
+    assert res.status == "solved" and siconos_error(M, q, res.lam) < 1e-12
+    listed = np.array([[1 / 10, 0, 1 / 10, 0], [0, 1 / 15, 0, 1 / 15], [1 / 90, 2 / 45, 1 / 90, 2 / 45]])
+    assert np.min(np.abs(listed - res.lam).max(axis=1)) < 1e-12
+
+
+def test_lemke_reports_the_iteration_limit(shared_data):
+    M, q = load(shared_data, "lcp_exp_murty2.dat")  # Murty's exponential path
+    full = fw.solve_lcp(M, q)
+    assert full.extras["iterations"][0] > 6
+    res = fw.solve_lcp(M, q, max_iter=3)
+    assert res.status == "iteration limit reached"
+
+
+@pytest.mark.parametrize("name", ["lcp_deudeu.dat", "lcp_CPS_1.dat"])
+def test_exact_solves_the_symmetric_ones(shared_data, name):
+    M, q = load(shared_data, name)
+    res = fw.solve_lcp(M, q, solver="exact")
+    assert res.status == "solved" and siconos_error(M, q, res.lam) < 1e-14
+
+
+@pytest.mark.parametrize("name", [n for n in ALL if n not in ("lcp_deudeu.dat", "lcp_CPS_1.dat")])
+def test_exact_refuses_the_nonsymmetric_ones(shared_data, name):
+    M, q = load(shared_data, name)
+    with pytest.raises(fw.InputError, match="lemke"):
+        fw.solve_lcp(M, q, solver="exact")
+
+
+@pytest.mark.parametrize("solver", [s for s in OTHERS if s != "lemke"])
+def test_monotone_problems_through_qp_backends(shared_data, solver):
+    backend_or_skip(solver)
+    for name in MONOTONE:
+        M, q = load(shared_data, name)
+        res = fw.solve_lcp(M, q, solver=solver)
+        hessian = M + M.T
+        if solver.endswith("quadprog") and np.linalg.eigvalsh(hessian).min() < 1e-9:
+            assert not res.success  # quadprog needs a positive definite Hessian: it says so
+            continue
+        assert res.status == "solved", (name, res.status)
+        assert siconos_error(M, q, res.lam) < 1e-6, name
+        if name in KNOWN:
+            np.testing.assert_allclose(res.lam, KNOWN[name], atol=1e-5 * max(1, np.max(KNOWN[name])))
