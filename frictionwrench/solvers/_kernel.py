@@ -109,11 +109,12 @@ def _matrix_scales(D):
 
 
 @njit(cache=True)
-def _solve_range(D, c, lo, hi, dscale, tol, max_iter, start, stop, x, status, iters):
-    """Solve problems ``start:stop`` of a batch (see :func:`solve_batch`) into ``x``.
+def _solve_range(D, c, lo, hi, dscale, tol, max_iter, start, stop, x, w, active, residual, rel,
+                 status, iters):
+    """Solve and check problems ``start:stop`` of a batch (see :func:`solve_batch`).
 
     One serial loop with everything inlined (a call with array arguments costs
-    reference counting per problem). ``state``: -1 lower, 0 free, 1 upper, 2 fixed.
+    reference counting per problem), the check of :func:`_check_range` included. ``state``: -1 lower, 0 free, 1 upper, 2 fixed.
     ``Lc``, ``rdc`` hold Cholesky factors (and reciprocal diagonals) of free blocks
     ``D_FF`` keyed by the free set, ``flag`` 0 unknown, 1 factored, 2 singular; they are
     reset when the matrix changes.
@@ -148,10 +149,10 @@ def _solve_range(D, c, lo, hi, dscale, tol, max_iter, start, stop, x, status, it
             elif lo[kb, i] > hi[kb, i]:
                 status[k] = INFEASIBLE
             cscale = max(cscale, abs(c[k, i]))
-        if status[k] != MAX_ITER:
+        valid = status[k] == MAX_ITER
+        if not valid:
             for i in range(n):
                 x[k, i] = np.nan
-            continue
         for i in range(n):  # start at the projection of 0 onto the box
             t = min(max(0.0, lo[kb, i]), hi[kb, i])
             x[k, i] = t
@@ -159,7 +160,7 @@ def _solve_range(D, c, lo, hi, dscale, tol, max_iter, start, stop, x, status, it
                 state[i] = 2
             else:
                 state[i] = -1 if t == lo[kb, i] else (1 if t == hi[kb, i] else 0)
-        for it in range(max_iter):
+        for it in range(max_iter if valid else 0):
             m = 0
             mask = 0
             for i in range(n):
@@ -253,10 +254,10 @@ def _solve_range(D, c, lo, hi, dscale, tol, max_iter, start, stop, x, status, it
             worst_v = thresh
             for i in range(n):
                 if state[i] == -1 or state[i] == 1:
-                    w = c[k, i]
+                    wi = c[k, i]
                     for j in range(n):
-                        w += D[kd, i, j] * x[k, j]
-                    v = -w if state[i] == -1 else w
+                        wi += D[kd, i, j] * x[k, j]
+                    v = -wi if state[i] == -1 else wi
                     if v > worst_v:
                         worst, worst_v = i, v
             if worst < 0:
@@ -265,12 +266,31 @@ def _solve_range(D, c, lo, hi, dscale, tol, max_iter, start, stop, x, status, it
                 break
             state[worst] = 0
         else:
-            iters[k] = max_iter
+            if valid:
+                iters[k] = max_iter
+        res = 0.0  # the check: w = D x + c, natural-map residual, active bounds
+        xscale = 0.0
+        finite = True
+        for i in range(n):
+            t = c[k, i]
+            for j in range(n):
+                t += D[kd, i, j] * x[k, j]
+            w[k, i] = t
+            xi = x[k, i]
+            r = abs(xi - min(max(xi - t, lo[kb, i]), hi[kb, i]))
+            finite = finite and np.isfinite(r)
+            res = max(res, r)
+            xscale = max(xscale, abs(xi))
+            active[k, i] = -1 if xi <= lo[kb, i] else (1 if xi >= hi[kb, i] else 0)
+        scale = cscale + dscale[kd] * xscale
+        residual[k] = res if finite else np.nan
+        rel[k] = (res / scale if scale > 0.0 else res) if finite else np.nan
 
 
 @njit(cache=True)
 def _check_range(D, c, lo, hi, dscale, start, stop, x, w, active, residual, rel):
-    """``w = D x + c``, the active bounds and the natural-map residual of problems ``start:stop``.
+    """``w = D x + c``, the active bounds and the natural-map residual of problems ``start:stop``
+    (the same lines close each problem of :func:`_solve_range`).
 
     ``residual[k] = max_i |x_i - clip(x_i - w_i, lo_i, hi_i)|``, ``rel[k]`` that divided
     by ``max|c| + max|D| max|x|`` (by 1 where that is 0); NaN if ``x[k]`` is not finite.
@@ -323,8 +343,8 @@ def solve_batch(D, c, lo, hi, tol, max_iter):
     n_chunks = (N + CHUNK - 1) // CHUNK
     for ch in prange(n_chunks):
         start, stop = ch * CHUNK, min(N, (ch + 1) * CHUNK)
-        _solve_range(D, c, lo, hi, dscale, tol, max_iter, start, stop, x, status, iters)
-        _check_range(D, c, lo, hi, dscale, start, stop, x, w, active, residual, rel)
+        _solve_range(D, c, lo, hi, dscale, tol, max_iter, start, stop, x, w, active, residual, rel,
+                     status, iters)
     return x, w, active, residual, rel, status, iters
 
 

@@ -19,7 +19,7 @@ import numpy as np
 
 from ._batch import problems, quiet_stdout
 
-OPTIONS = {"tol": 1e-10}
+OPTIONS = {"tol": None}
 
 #: cvxpy solver name -> its settings for a tolerance ``tol``
 TOLERANCES = {
@@ -31,6 +31,9 @@ TOLERANCES = {
     "PROXQP": lambda t: {"eps_abs": t, "eps_rel": 0.0, "warm_start": False},
     "DAQP": lambda t: {"primal_tol": t, "dual_tol": t},
 }
+
+#: default ``tol`` per solver (1e-10 for the others), as for qpsolvers_.DEFAULT_TOL
+DEFAULT_TOL = {"PROXQP": 1e-12, "PIQP": 1e-12}
 
 _compiled = {}
 
@@ -55,8 +58,10 @@ def _problem(n, low, up):
     return _compiled[key]
 
 
-def solve(D, c, lo, hi, method="CLARABEL", tol=1e-10):
-    """Batch interface (see registry); ``method`` is the cvxpy solver name."""
+def solve(D, c, lo, hi, method="CLARABEL", tol=None):
+    """Batch interface (see registry); ``method`` is the cvxpy solver name; ``tol`` defaults
+    to ``DEFAULT_TOL``."""
+    tol = DEFAULT_TOL.get(method, 1e-10) if tol is None else tol
     N, n = c.shape
     lam = np.full((N, n), np.nan)
     status = np.empty(N, dtype=object)
@@ -83,8 +88,9 @@ def solve(D, c, lo, hi, method="CLARABEL", tol=1e-10):
     return lam, status, {}
 
 
-def solve_qp(P, q, G, h, method="CLARABEL", tol=1e-10):
+def solve_qp(P, q, G, h, method="CLARABEL", tol=None):
     """``min 0.5 x^T P x + q^T x  s.t.  G x <= h, x >= 0`` (one problem): ``(x, status)``."""
+    tol = DEFAULT_TOL.get(method, 1e-10) if tol is None else tol
     x = cp.Variable(q.size)
     prob = cp.Problem(cp.Minimize(0.5 * cp.quad_form(x, cp.psd_wrap(P)) + q @ x), [G @ x <= h, x >= 0])
     try:

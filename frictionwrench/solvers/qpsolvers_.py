@@ -17,7 +17,7 @@ import scipy.sparse as sp
 
 from ._batch import problems, quiet_stdout
 
-OPTIONS = {"tol": 1e-10}
+OPTIONS = {"tol": None}
 
 #: qpsolvers backend -> its settings for a tolerance ``tol``
 TOLERANCES = {
@@ -31,6 +31,9 @@ TOLERANCES = {
                         "qp_regularization_value": 1e-12},
     "quadprog": lambda t: {},
 }
+#: default ``tol`` per backend: 1e-10 leaves errors up to 2e-6 in lam with proxqp and piqp
+#: on the n = 9 benchmark problems, 1e-12 below 3e-8 (benchmarks/solvers.py)
+DEFAULT_TOL = {"proxqp": 1e-12, "piqp": 1e-12}
 
 #: backends that print although asked not to (OSQP's polishing note, HiGHS's banner)
 NOISY = ("osqp", "highs")
@@ -41,8 +44,10 @@ def available(method):
     return method in qpsolvers.available_solvers
 
 
-def solve(D, c, lo, hi, method="daqp", tol=1e-10):
-    """Batch interface (see registry); ``method`` is the qpsolvers backend name."""
+def solve(D, c, lo, hi, method="daqp", tol=None):
+    """Batch interface (see registry); ``method`` is the qpsolvers backend name; ``tol``
+    defaults to ``DEFAULT_TOL`` (1e-10 for the backends not listed there)."""
+    tol = DEFAULT_TOL.get(method, 1e-10) if tol is None else tol
     N, n = c.shape
     lam = np.full((N, n), np.nan)
     status = np.empty(N, dtype=object)
@@ -63,8 +68,9 @@ def solve(D, c, lo, hi, method="daqp", tol=1e-10):
     return lam, status, {}
 
 
-def solve_qp(P, q, G, h, method="daqp", tol=1e-10):
+def solve_qp(P, q, G, h, method="daqp", tol=None):
     """``min 0.5 x^T P x + q^T x  s.t.  G x <= h, x >= 0`` (one problem): ``(x, status)``."""
+    tol = DEFAULT_TOL.get(method, 1e-10) if tol is None else tol
     n = q.size
     settings = TOLERANCES.get(method, lambda t: {})(float(tol))
     P = sp.csc_matrix(np.tril(P)) if method == "highs" else P
