@@ -106,7 +106,7 @@ def lcp_table(n, D, c, lo, hi, names):
     for name in ["daqp (direct)"] + names:
         if name in ("exact", "lemke"):
             fw.solve_box_lcp(D[:1], c[:g], lo[:1], hi[:1], solver=name)  # load the compiled kernel
-            m = N if name == "exact" else min(N, 20000)
+            m = N if name == "exact" else min(N, 20000) // g * g
             t, res = timed(lambda: fw.solve_box_lcp(D[: m // g], c[:m], lo[: m // g], hi[: m // g], solver=name),
                            REPEATS)
             lam, ok, rel = res.lam, res.success, res.relative_residual
@@ -176,7 +176,8 @@ def fmt_pipe(rows, n_samples):
 FIRST_CALL = """
 import time; t0 = time.perf_counter()
 import numpy as np, frictionwrench as fw
-fw.solve_box_lcp(np.eye(3), np.ones((4, 3)), -1.0, 1.0)
+fw.solve_box_lcp(np.eye(3), np.ones((4, 3)), -1.0, 1.0)        # the serial kernel
+fw.solve_box_lcp(np.eye(3), np.ones((10000, 3)), -1.0, 1.0)    # the parallel one
 print(time.perf_counter() - t0)
 """
 

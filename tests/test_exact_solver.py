@@ -161,17 +161,22 @@ def test_symmetric_siconos_lcps(shared_data, name, expected):
 
 
 def test_grouped_batch_across_chunks_matches_single_solves():
-    # 7 matrices and 35 bound sets shared by blocks of 100 and 20 problems: groups straddle
-    # the kernel's chunks, so a stale cached factorization would show up here
+    # 7 matrices and 35 bound sets shared by blocks of 1200 and 240 problems: groups straddle
+    # the kernel's chunks, so a stale cached factorization would show up here; the whole
+    # batch runs in parallel, each group of 1200 serially, single problems serially too
     rng = np.random.default_rng(9)
-    n, N = 4, 700
+    n, N = 4, 8400
     D = np.stack([random_box_lcp(rng, n)[0] for _ in range(7)])
     bounds = [random_box_lcp(rng, n)[2:] for _ in range(35)]
     lo, hi = np.stack([b[0] for b in bounds]), np.stack([b[1] for b in bounds])
     c = rng.normal(size=(N, n))
     batch = solve_box_lcp(D, c, lo, hi)
     assert batch.found and np.all(batch.relative_residual < 1e-13)
-    for k in range(N):
-        one = solve_box_lcp(D[k // 100], c[k], lo[k // 20], hi[k // 20])
+    for g in range(7):
+        part = slice(1200 * g, 1200 * (g + 1))
+        group = solve_box_lcp(D[g], c[part], lo[5 * g:5 * g + 5], hi[5 * g:5 * g + 5])
+        np.testing.assert_array_equal(group.lam, batch.lam[part])
+        np.testing.assert_array_equal(group.w, batch.w[part])
+    for k in range(0, N, 37):
+        one = solve_box_lcp(D[k // 1200], c[k], lo[k // 240], hi[k // 240])
         np.testing.assert_array_equal(one.lam, batch.lam[k])
-        np.testing.assert_array_equal(one.w, batch.w[k])

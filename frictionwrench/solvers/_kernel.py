@@ -15,8 +15,9 @@ round-off. Singular ``D`` (dependent rows) is handled by the
 minimum-change least-squares step on the free set, and by a zero-curvature descent
 ray when the free-set system is inconsistent.
 
-Speed: a batch is cut into chunks of ``CHUNK`` problems solved in parallel; each
-chunk is solved by one serial loop with its scratch allocated once, and keeps the
+Speed: a large batch is cut into chunks of ``CHUNK`` problems solved in parallel (a
+small one is solved serially); each chunk is one serial loop with its scratch
+allocated once, which computes the residual check as well, and keeps the
 Cholesky factors of the free blocks ``D_FF`` it has met (keyed by the free set, for
 ``n <= CACHE_N``) until ``D`` changes, so problems that share ``D`` refactor nothing. Everything per problem is
 inlined: no call, allocation or reference count in the inner loop.
@@ -35,7 +36,8 @@ STATUS_TEXT = (
     "non-finite data",
     "D is not positive semidefinite",
 )
-CHUNK = 256   #: problems per serial chunk (the unit of parallel work and of warm starts)
+CHUNK = 256   #: problems per serial chunk (the unit of parallel work)
+PARALLEL_MIN = 8192  #: smallest batch solved in parallel
 CACHE_N = 9   #: largest n whose free-block factors are kept (2^n slots of n x n)
 PIVOT_TOL = 1e-13  #: relative Cholesky pivot below which a free block counts as singular
 
@@ -322,43 +324,52 @@ def _check_range(D, c, lo, hi, dscale, start, stop, x, w, active, residual, rel)
         rel[k] = (res / scale if scale > 0.0 else res) if finite else np.nan
 
 
-@njit(cache=True, parallel=True)
 def solve_batch(D, c, lo, hi, tol, max_iter):
     """Solve N box LCPs and check them. ``c`` is (N, n); ``D`` is (M, n, n) and ``lo``,
     ``hi`` (M', n), where M and M' divide N: consecutive blocks of N / M problems share one
     ``D`` (likewise bounds).
 
     Returns ``(x, w, active, residual, relative residual, status (int8), iterations (int32))``.
-    Chunks of ``CHUNK`` problems run in parallel, each as one serial loop.
+    Batches of at least ``PARALLEL_MIN`` problems run as parallel chunks of ``CHUNK``;
+    smaller ones serially (waking the worker threads costs more than it saves there).
     """
     N, n = c.shape
-    x = np.empty((N, n))
-    w = np.empty((N, n))
+    x, w = np.empty((N, n)), np.empty((N, n))
     active = np.empty((N, n), dtype=np.int8)
-    residual = np.empty(N)
-    rel = np.empty(N)
-    status = np.empty(N, dtype=np.int8)
-    iters = np.empty(N, dtype=np.int32)
+    residual, rel = np.empty(N), np.empty(N)
+    status, iters = np.empty(N, dtype=np.int8), np.empty(N, dtype=np.int32)
+    out = (x, w, active, residual, rel, status, iters)
     dscale = _matrix_scales(D)
-    n_chunks = (N + CHUNK - 1) // CHUNK
-    for ch in prange(n_chunks):
-        start, stop = ch * CHUNK, min(N, (ch + 1) * CHUNK)
-        _solve_range(D, c, lo, hi, dscale, tol, max_iter, start, stop, x, w, active, residual, rel,
-                     status, iters)
-    return x, w, active, residual, rel, status, iters
+    if N >= PARALLEL_MIN:
+        _solve_chunks(D, c, lo, hi, dscale, tol, max_iter, *out)
+    else:
+        _solve_range(D, c, lo, hi, dscale, tol, max_iter, 0, N, *out)
+    return out
 
 
 @njit(cache=True, parallel=True)
+def _solve_chunks(D, c, lo, hi, dscale, tol, max_iter, x, w, active, residual, rel, status, iters):
+    N = c.shape[0]
+    for ch in prange((N + CHUNK - 1) // CHUNK):
+        _solve_range(D, c, lo, hi, dscale, tol, max_iter, ch * CHUNK, min(N, (ch + 1) * CHUNK),
+                     x, w, active, residual, rel, status, iters)
+
+
 def check_batch(D, c, lo, hi, x):
     """``w``, active bounds, residual and relative residual of given solutions ``x`` (N, n),
     with the grouping of :func:`solve_batch`: frictionwrench's own check of any backend."""
     N, n = c.shape
-    w = np.empty((N, n))
-    active = np.empty((N, n), dtype=np.int8)
-    residual = np.empty(N)
-    rel = np.empty(N)
+    out = (np.empty((N, n)), np.empty((N, n), dtype=np.int8), np.empty(N), np.empty(N))
     dscale = _matrix_scales(D)
-    n_chunks = (N + CHUNK - 1) // CHUNK
-    for ch in prange(n_chunks):
+    if N >= PARALLEL_MIN:
+        _check_chunks(D, c, lo, hi, dscale, x, *out)
+    else:
+        _check_range(D, c, lo, hi, dscale, 0, N, x, *out)
+    return out
+
+
+@njit(cache=True, parallel=True)
+def _check_chunks(D, c, lo, hi, dscale, x, w, active, residual, rel):
+    N = c.shape[0]
+    for ch in prange((N + CHUNK - 1) // CHUNK):
         _check_range(D, c, lo, hi, dscale, ch * CHUNK, min(N, (ch + 1) * CHUNK), x, w, active, residual, rel)
-    return w, active, residual, rel
