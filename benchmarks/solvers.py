@@ -210,7 +210,7 @@ def main():
            "natural-map residual / (max|c| + max|D| max|lam|), computed by frictionwrench; a "
            "failure is a status other than solved, including answers above the backend's "
            "acceptance tolerance.", ""]
-    summary = []
+    summary, combined = [], {}
     for n in SIZES:
         syss, _ = systems(n, rng)
         _, n_samples = SIZES[n]
@@ -219,6 +219,8 @@ def main():
         c = np.concatenate([s.c(torques(s, n_samples, rng)) for s in syss])
         rows = lcp_table(n, D, c, lo, hi, names)
         t = {r[0]: r[2] for r in rows}
+        for name, m, tt, err, _, fail in rows:
+            combined.setdefault(name, {})[n] = (tt, err, fail, m)
         ratio = t["daqp (direct)"] / t["exact"]
         target = 100 if n == 3 else 20
         summary.append(f"- n = {n}: exact {t['exact'] * 1e9:.0f} ns/problem, daqp direct "
@@ -233,6 +235,13 @@ def main():
                 "loop, no post-processing.", ""]
         out += fmt_pipe(prow, ns) + [""]
         print("\n".join(out[-len(prow) - 8:]), flush=True)
+    out += ["## Summary: µs per problem (largest abs(lam - lam_exact); failures / instances)", "",
+            "| backend | " + " | ".join(f"n = {n}" for n in SIZES) + " |", "|---" * (len(SIZES) + 1) + "|"]
+    for name in sorted(combined, key=lambda k: combined[k][3][0]):
+        cells = [f"{tt * 1e6:.3g} ({'ref.' if name == 'exact' else f'{err:.0e}'}; {fail}/{m})"
+                 for tt, err, fail, m in (combined[name][n] for n in SIZES)]
+        out.append(f"| {name} | " + " | ".join(cells) + " |")
+    out.append("")
     first = first_calls()
     out += ["## Speed targets (exact vs daqp called directly, same instances, same run)", ""] + summary + [
         "", f"First call of `exact` (import + solve) in two fresh processes sharing a new numba cache "

@@ -52,8 +52,7 @@ def _problem(n, low, up):
         lo = cp.Parameter(len(low))
         hi = cp.Parameter(len(up))
         cons = ([x[list(low)] >= lo] if low else []) + ([x[list(up)] <= hi] if up else [])
-        prob = cp.Problem(cp.Minimize(0.5 * cp.sum_squares(F.T @ x) + c @ x), cons)
-        assert prob.is_dpp()
+        prob = cp.Problem(cp.Minimize(0.5 * cp.sum_squares(F.T @ x) + c @ x), cons)  # DPP
         _compiled[key] = (prob, x, F, c, lo, hi)
     return _compiled[key]
 

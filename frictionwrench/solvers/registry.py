@@ -1,9 +1,14 @@
 """Registry of box-LCP backends and the one entry point ``solve_box_lcp``.
 
 Every backend is a module with ``solve(D, c, lo, hi, **options) -> (lam, status,
-extras)`` on batch arrays (``D`` (N|1, n, n), ``c`` (N, n), bounds (N|1, n)) and an
-``OPTIONS`` dict of its defaults. It is imported only when asked for, so a missing
-optional package costs nothing until it is used.
+extras)`` on batch arrays (``D`` (M, n, n), ``c`` (N, n), bounds (M', n), M and M'
+dividing N) and an ``OPTIONS`` dict of its defaults; ``status`` is a string per
+problem, or codes into the module's ``STATUS_TEXT``. A module serving several names
+(``cvxpy-<solver>``, ``qpsolvers-<solver>``) gets the solver as a fixed keyword and
+says through ``available(...)`` whether it is installed. Modules are imported only when
+asked for, so a missing optional package costs nothing until it is used. The
+residual of every answer is computed here (``check_batch``), except for ``exact``
+(``SELF_CHECKED``), whose kernel computes the same quantities while solving.
 """
 
 import importlib
