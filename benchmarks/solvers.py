@@ -111,17 +111,16 @@ def lcp_table(n, D, c, lo, hi, names):
                            REPEATS)
             lam, ok, rel = res.lam, res.success, res.relative_residual
         else:
-            def run(m):
-                Dm, cm, lom, him = D[: -(-m // g)], c[: -(-m // g) * g][:m], lo[: -(-m // g)], hi[: -(-m // g)]
-                Dm = np.repeat(Dm, g, 0)[:m]
-                lom, him = np.repeat(lom, g, 0)[:m], np.repeat(him, g, 0)[:m]
+            def run(m):  # the first m problems, whole configurations (D shared as in real use)
+                k = -(-m // g)
+                Dm, cm, lom, him = D[:k], c[: k * g], lo[:k], hi[:k]
                 if name == "daqp (direct)":
                     lam, status = daqp_direct(Dm, cm, lom, him)
                     chk = registry.make_result(Dm, cm, lom, him, lam, status, {}, name)
                     return chk
                 return fw.solve_box_lcp(Dm, cm, lom, him, solver=name)
-            t20, _ = timed(lambda: run(20), 1)
-            m = count_for(t20 / 20, N)
+            t20, _ = timed(lambda: run(g), 1)
+            m = count_for(t20 / g, N)
             t, res = timed(lambda: run(m), 1 if m < N else 3)
             lam, ok, rel = res.lam, res.success, res.relative_residual
         err = np.nanmax(np.abs(lam - ref.lam[: len(lam)]), initial=0.0) if name != "exact" else 0.0

@@ -4,8 +4,8 @@ Supports: dense PSD ``D``, finite bounds as a nonnegative cone (infinite ones ar
 dropped). The solver is set up once per bound pattern and updated in place with
 new ``P``, ``q`` and ``b`` (presolve off, structural zeros kept); an interior-point
 method is not warm-started. ``tol`` sets ``tol_gap_abs``, ``tol_gap_rel`` and
-``tol_feas``: Clarabel's defaults (1e-8) leave errors near 1e-6 in ``lam`` on
-stiff Delassus matrices, hence the tighter default (benchmarks/solvers.py).
+``tol_feas``: Clarabel's defaults (1e-8) leave errors above 1e-6 in ``lam``, and so
+does 1e-10 on a few of 10^4 benchmark problems; 1e-12 none (benchmarks/solvers.py).
 """
 
 import clarabel
@@ -14,10 +14,10 @@ import scipy.sparse as sp
 
 from ._batch import bound_rows, problems, triu_csc, triu_values
 
-OPTIONS = {"tol": 1e-10, "max_iter": 200}
+OPTIONS = {"tol": 1e-12, "max_iter": 200}
 
 
-def solve(D, c, lo, hi, tol=1e-10, max_iter=200):
+def solve(D, c, lo, hi, tol=1e-12, max_iter=200):
     """Batch interface (see registry). Returns ``(lam, status, extras)``."""
     N, n = c.shape
     lam = np.full((N, n), np.nan)
@@ -47,7 +47,7 @@ def solve(D, c, lo, hi, tol=1e-10, max_iter=200):
     return lam, status, {"iterations": iters}
 
 
-def solve_qp(P, q, G, h, tol=1e-10, max_iter=200):
+def solve_qp(P, q, G, h, tol=1e-12, max_iter=200):
     """``min 0.5 x^T P x + q^T x  s.t.  G x <= h, x >= 0`` (one problem): ``(x, status)``."""
     n = q.size
     settings = clarabel.DefaultSettings()

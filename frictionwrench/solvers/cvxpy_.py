@@ -33,7 +33,7 @@ TOLERANCES = {
 }
 
 #: default ``tol`` per solver (1e-10 for the others), as for qpsolvers_.DEFAULT_TOL
-DEFAULT_TOL = {"PROXQP": 1e-12, "PIQP": 1e-12}
+DEFAULT_TOL = {"PROXQP": 1e-12, "PIQP": 1e-12, "CLARABEL": 1e-12}
 
 _compiled = {}
 

@@ -31,9 +31,9 @@ TOLERANCES = {
                         "qp_regularization_value": 1e-12},
     "quadprog": lambda t: {},
 }
-#: default ``tol`` per backend: 1e-10 leaves errors up to 2e-6 in lam with proxqp and piqp
-#: on the n = 9 benchmark problems, 1e-12 below 3e-8 (benchmarks/solvers.py)
-DEFAULT_TOL = {"proxqp": 1e-12, "piqp": 1e-12}
+#: default ``tol`` per backend: 1e-10 leaves errors up to 2e-6 in lam with proxqp, piqp and
+#: clarabel on a few of 10^4 benchmark problems, 1e-12 below 3e-8 (benchmarks/solvers.py)
+DEFAULT_TOL = {"proxqp": 1e-12, "piqp": 1e-12, "clarabel": 1e-12}
 
 #: backends that print although asked not to (OSQP's polishing note, HiGHS's banner)
 NOISY = ("osqp", "highs")
