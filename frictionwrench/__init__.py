@@ -10,7 +10,7 @@ from .errors import FrictionWrenchError, InputError, ProblemFileError, SolverErr
 from .io import Problem, known_problems, load_problem
 from .metrics import Maxima, MaximaBatch, exact_maxima, maxima, sampled_maxima, torque_region
 from .model import PushingTask, RigidObject, Snake
-from .solvers import BoxLCPResult, available_solvers, solve_box_lcp
+from .solvers import BoxLCPResult, available_solvers, solve_box_lcp, solve_lcp
 from .wrenchsets import (Ellipsoid, Polytope, PolytopeUnion, TorqueLimitSet, compute_ellipsoid,
                          compute_static_polytope, compute_torque_polytope)
 from .studies.continuation import CriticalFriction, FrictionCurves, critical_friction, friction_curves
@@ -22,7 +22,7 @@ __version__ = "0.1.0"
 
 __all__ = [
     "Snake", "RigidObject", "PushingTask", "ContactSystem", "ContactSolution", "solve_contact",
-    "solve_box_lcp", "available_solvers", "BoxLCPResult", "maxima", "exact_maxima",
+    "solve_box_lcp", "solve_lcp", "available_solvers", "BoxLCPResult", "maxima", "exact_maxima",
     "sampled_maxima", "torque_region", "Maxima", "MaximaBatch", "SystemBatch", "assemble_batch",
     "sweep", "write_sweep", "SweepResult", "reproduce", "Problem", "load_problem", "known_problems",
     "FrictionWrenchError", "InputError", "ProblemFileError", "SolverError", "SolverNotAvailable",

@@ -1,9 +1,14 @@
 """Registry of box-LCP backends and the one entry point ``solve_box_lcp``.
 
 Every backend is a module with ``solve(D, c, lo, hi, **options) -> (lam, status,
-extras)`` on batch arrays (``D`` (N|1, n, n), ``c`` (N, n), bounds (N|1, n)) and an
-``OPTIONS`` dict of its defaults. It is imported only when asked for, so a missing
-optional package costs nothing until it is used.
+extras)`` on batch arrays (``D`` (M, n, n), ``c`` (N, n), bounds (M', n), M and M'
+dividing N) and an ``OPTIONS`` dict of its defaults; ``status`` is a string per
+problem, or codes into the module's ``STATUS_TEXT``. A module serving several names
+(``cvxpy-<solver>``, ``qpsolvers-<solver>``) gets the solver as a fixed keyword and
+says through ``available(...)`` whether it is installed. Modules are imported only when
+asked for, so a missing optional package costs nothing until it is used. The
+residual of every answer is computed here (``check_batch``), except for ``exact``
+(``SELF_CHECKED``), whose kernel computes the same quantities while solving.
 """
 
 import importlib
@@ -12,35 +17,52 @@ import time
 import numpy as np
 
 from ..errors import InputError, SolverNotAvailable
-from .result import BoxLCPResult, active_set, natural_map_residual
+from ._kernel import check_batch
+from .result import BoxLCPResult
 
-# name -> (module, the package it needs, pip extra that installs it)
+# name -> (module, the package it needs, pip extra that installs it, fixed keyword arguments)
 BACKENDS = {
-    "exact": ("frictionwrench.solvers.exact", "numba", None),
-    "enumerate": ("frictionwrench.solvers.enumerate_", None, None),
+    "exact": ("frictionwrench.solvers.exact", "numba", None, {}),
+    "lemke": ("frictionwrench.solvers.lemke", "numba", None, {}),
+    "enumerate": ("frictionwrench.solvers.enumerate_", None, None, {}),
+    "clarabel": ("frictionwrench.solvers.clarabel_", "clarabel", "solvers", {}),
+    "osqp": ("frictionwrench.solvers.osqp_", "osqp", "solvers", {}),
 }
+for _name in ("clarabel", "osqp", "scs", "piqp", "proxqp", "daqp"):
+    BACKENDS[f"cvxpy-{_name}"] = ("frictionwrench.solvers.cvxpy_", "cvxpy", "solvers", {"method": _name.upper()})
+for _name in ("daqp", "quadprog", "proxqp", "piqp", "highs", "clarabel", "osqp"):
+    BACKENDS[f"qpsolvers-{_name}"] = ("frictionwrench.solvers.qpsolvers_", "qpsolvers", "solvers", {"method": _name})
 
-#: relative natural-map residual above which a "solved" answer is reported as failed
-ACCEPT_TOL = {"exact": 1e-10, "enumerate": 1e-8}
+#: relative natural-map residual above which a "solved" answer is reported as failed: round-off
+#: level for the pivoting methods; 1e-6 for the iterative and interior-point backends, whose
+#: default ``tol`` keeps them near 1e-7 or below on the benchmark problems (benchmarks/solvers.py)
 DEFAULT_ACCEPT_TOL = 1e-6
+ACCEPT_TOL = {name: DEFAULT_ACCEPT_TOL for name in BACKENDS} | {"exact": 1e-10, "lemke": 1e-10,
+                                                                "enumerate": 1e-8}
 
 
-def register(name, module, package=None, extra=None, accept_tol=DEFAULT_ACCEPT_TOL):
-    """Add a backend ``name`` implemented by ``module`` (imported on first use)."""
-    BACKENDS[name] = (module, package, extra)
+def register(name, module, package=None, extra=None, accept_tol=DEFAULT_ACCEPT_TOL, **fixed):
+    """Add a backend ``name`` implemented by ``module`` (imported on first use); ``fixed``
+    keyword arguments are passed to its ``solve`` on every call."""
+    BACKENDS[name] = (module, package, extra, fixed)
     ACCEPT_TOL[name] = accept_tol
 
 
 def _load(name):
+    """The backend module of ``name`` and its fixed keyword arguments."""
     if name not in BACKENDS:
         raise InputError(f"solver={name!r} is unknown; known solvers: {sorted(BACKENDS)}")
-    module, package, extra = BACKENDS[name]
+    module, package, extra, fixed = BACKENDS[name]
+    hint = f"pip install 'frictionwrench[{extra}]'" if extra else f"pip install {package}"
     try:
-        return importlib.import_module(module)
+        mod = importlib.import_module(module)
     except ImportError as exc:
-        hint = f"pip install 'frictionwrench[{extra}]'" if extra else f"pip install {package}"
         raise SolverNotAvailable(f"solver {name!r} needs the package {package!r} ({exc}); "
                                  f"install it with: {hint}") from exc
+    if hasattr(mod, "available") and not mod.available(**fixed):
+        raise SolverNotAvailable(f"solver {name!r}: {package} is installed but cannot use "
+                                 f"{fixed.get('method')!r}; install it with: {hint}")
+    return mod, fixed
 
 
 def available_solvers():
@@ -88,21 +110,24 @@ def _as_batch(D, c, lo, hi):
     return np.ascontiguousarray(D), np.ascontiguousarray(c2), lo, hi, single
 
 
-def _check(D, c, lo, hi, lam):
-    """``w = D lam + c``, natural-map residual and relative residual, by problem groups."""
-    N, n = c.shape
-    by_D = lambda a: a.reshape(D.shape[0], -1, *a.shape[1:])  # noqa: E731
-    w = (np.einsum("mij,msj->msi", D, by_D(lam)) + by_D(c)).reshape(N, n)
-    by_b = lambda a: a.reshape(lo.shape[0], -1, n)  # noqa: E731
-    with np.errstate(invalid="ignore"):
-        residual = natural_map_residual(by_b(lam), by_b(w), lo[:, None], hi[:, None]).reshape(N)
-        dmax = np.repeat(np.max(np.abs(D), axis=(1, 2)), N // D.shape[0])
-        scale = np.max(np.abs(c), axis=1, initial=0.0) + dmax * np.max(np.abs(lam), axis=1, initial=0.0)
-        rel = residual / np.where(scale > 0, scale, 1.0)
-    return w, residual, rel
+INACCURATE = "inaccurate: residual above tolerance"
 
 
-def solve_box_lcp(D, c, lo, hi, solver="exact", **options):
+def _encode(status, texts):
+    """Status per problem as int8 codes into a tuple of messages (0 solved, 1 inaccurate)."""
+    messages = ("solved", INACCURATE)
+    status = np.asarray(status)
+    if texts is not None and status.dtype.kind in "iu":
+        extra = tuple(texts[1:])
+        code = np.where(status == 0, 0, status + 1).astype(np.int8)
+        return code, messages + extra
+    uniq, inverse = np.unique(status.astype(str), return_inverse=True)
+    others = [u for u in uniq if u not in messages]
+    lookup = np.array([messages.index(u) if u in messages else 2 + others.index(u) for u in uniq], np.int8)
+    return lookup[inverse.reshape(-1)], messages + tuple(others)
+
+
+def solve_box_lcp(D, c, lo, hi, solver="exact", accept_tol=None, **options):
     """Solve the box-constrained LCP of MODEL.md section 3 (one problem or a batch).
 
     Find ``lam`` with ``w = D lam + c``, ``lo <= lam <= hi``, ``lam_i = lo_i => w_i >= 0``,
@@ -117,6 +142,9 @@ def solve_box_lcp(D, c, lo, hi, solver="exact", **options):
     lo, hi : array_like, scalar, (n,) or (N, n); may hold -inf / inf
     solver : str
         A name from :func:`available_solvers`.
+    accept_tol : float, optional
+        Relative natural-map residual above which an answer is reported as failed;
+        default per backend (``ACCEPT_TOL``).
     **options
         Backend options (``tol``, ...), see the backend's ``OPTIONS``.
 
@@ -124,24 +152,38 @@ def solve_box_lcp(D, c, lo, hi, solver="exact", **options):
     -------
     BoxLCPResult
         ``status`` is ``"solved"`` only when the natural-map residual computed here is
-        within the backend's acceptance tolerance (relative to the data).
+        within the acceptance tolerance (relative to the data).
     """
     D, c2, lo, hi, single = _as_batch(D, c, lo, hi)
-    backend = _load(solver)
+    backend, fixed = _load(solver)
+    check_options(solver, backend, options)
+    t0 = time.perf_counter()
+    lam, status, extras = backend.solve(D, c2, lo, hi, **fixed, **options)
+    extras["solve_time"] = time.perf_counter() - t0
+    checked = extras.pop("check") if getattr(backend, "SELF_CHECKED", False) else None
+    return make_result(D, c2, lo, hi, lam, status, extras, solver, getattr(backend, "STATUS_TEXT", None),
+                       accept_tol, single, checked)
+
+
+def check_options(solver, backend, options):
+    """Raise InputError for an option the backend does not have."""
     unknown = set(options) - set(backend.OPTIONS)
     if unknown:
         raise InputError(f"unknown option(s) {sorted(unknown)} for solver {solver!r}; "
                          f"allowed: {sorted(backend.OPTIONS)}")
-    t0 = time.perf_counter()
-    lam, status, extras = backend.solve(D, c2, lo, hi, **options)
-    extras["solve_time"] = time.perf_counter() - t0
-    w, residual, rel = _check(D, c2, lo, hi, lam)
-    status = np.asarray(status, dtype=object)
-    bad = (status == "solved") & ~(rel <= ACCEPT_TOL.get(solver, DEFAULT_ACCEPT_TOL))
-    status[bad] = "inaccurate: residual above tolerance"
-    N, n = c2.shape
-    active = active_set(lam.reshape(lo.shape[0], -1, n), lo[:, None], hi[:, None]).reshape(N, n)
+
+
+def make_result(D, c2, lo, hi, lam, status, extras, solver, texts=None, accept_tol=None, single=False,
+                checked=None):
+    """Check a backend's answer (unless the exact kernel already did: ``checked``) and wrap it."""
+    accept = ACCEPT_TOL.get(solver, DEFAULT_ACCEPT_TOL) if accept_tol is None else float(accept_tol)
+    if checked is None:
+        lam = np.ascontiguousarray(lam, dtype=float)
+        checked = check_batch(D, c2, lo, hi, lam)
+    w, active, residual, rel = checked
+    code, messages = _encode(status, texts)
+    code[(code == 0) & ~(rel <= accept)] = 1
     if single:
-        return BoxLCPResult(lam[0], w[0], active[0], float(residual[0]), float(rel[0]),
-                            str(status[0]), solver, extras)
-    return BoxLCPResult(lam, w, active, residual, rel, status.astype(str), solver, extras)
+        return BoxLCPResult(lam[0], w[0], active[0], float(residual[0]), float(rel[0]), int(code[0]),
+                            messages, solver, extras)
+    return BoxLCPResult(lam, w, active, residual, rel, code, messages, solver, extras)
