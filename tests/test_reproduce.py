@@ -28,7 +28,7 @@ def test_every_figure_and_sweep_is_written(run):
     out, ctx = run
     names = {"fig1d_lambda_norm2.png", "fig1e_a_obj_norm2.png", "fig2a_psi_max_scatter.png",
              "fig2b_psi_max_polar.png", "fig2c_omega_max_scatter.png", "fig2d_omega_max_polar.png",
-             "fig2e_omega_max_4joint.png"}
+             "fig2e_omega_max_4joint.png", "mu_crit.png"}
     for name in names:
         data = (out / name).read_bytes()
         assert data[:8] == PNG and len(data) > 20_000, name
@@ -41,6 +41,20 @@ def test_every_figure_and_sweep_is_written(run):
     assert set(meta["options"]["timings_s"]) == {s.name for s in STEPS} | {"total"}
     assert not [p for p in out.rglob("*.part")]
     assert len(ctx.sweeps["2joint", 1]) == 9 and len(ctx.sweeps["4joint", 2]) == 16
+
+
+def test_mu_crit_map_is_written_and_matches_the_exact_coefficient(run):
+    from frictionwrench import ContactSystem, critical_friction, load_problem
+
+    out, _ = run
+    rows = (out / "mu_crit.csv").read_text().splitlines()
+    assert rows[0].startswith("joint_1_deg,joint_2_deg,com_r_m,com_angle_deg,mu_crit") and len(rows) == 1 + 9
+    task = load_problem("reyes2017").task
+    for row in rows[1:]:
+        j1, j2, _, _, mu = (float(v) for v in row.split(",")[:5])
+        q = task.snake.configuration(np.radians([j1, j2]))
+        assert mu == pytest.approx(critical_friction(ContactSystem.assemble(task, q, 3)).mu_crit, rel=1e-11)
+    assert "## Friction: the critical coefficient mu_crit" in (out / "summary.md").read_text()
 
 
 def test_summary_states_the_table_and_the_findings(run):
@@ -79,4 +93,4 @@ def test_reproduce_command(tmp_path, capsys, monkeypatch):
     code = main(["reproduce", "--out", str(tmp_path / "r"), "--quick", "--no-progress", "--json"])
     assert code == 0
     data = json.loads(capsys.readouterr().out)
-    assert len(data["files"]) == 6 + 7 + 1 and (tmp_path / "r" / "summary.md").is_file()
+    assert len(data["files"]) == 6 + 7 + 2 + 1 and (tmp_path / "r" / "summary.md").is_file()

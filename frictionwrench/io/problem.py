@@ -28,7 +28,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import FrictionWrenchError, ProblemFileError
+from ..errors import FrictionWrenchError, InputError, ProblemFileError
 from ..model import PushingTask, RigidObject, Snake
 
 KEYS = {
@@ -59,12 +59,19 @@ class Problem:
         """The same problem with another task (for example another ``mu``)."""
         return replace(self, task=task)
 
-    def grid(self):
-        """All configurations of the grid, joint angles in deg, shape (n_conf, n_a), the
-        first joint varying slowest."""
-        n_a = self.task.snake.n_joints
-        mesh = np.meshgrid(*([self.grid_deg] * n_a), indexing="ij")
-        return np.stack([m.ravel() for m in mesh], axis=1)
+    def grid(self, values_deg=None):
+        """All configurations of the grid (or of ``values_deg`` for every joint), joint angles
+        in deg, shape (n_conf, n_a), the first joint varying slowest."""
+        return grid_configurations(self.grid_deg if values_deg is None else values_deg, self.task.snake.n_joints)
+
+
+def grid_configurations(values_deg, n_joints):
+    """Every combination of ``values_deg`` for ``n_joints`` joints (K, n_a), the first joint slowest."""
+    values = np.asarray(values_deg, dtype=float)
+    if values.ndim != 1 or values.size == 0 or not np.all(np.isfinite(values)):
+        raise InputError(f"grid values must be a non-empty list of finite angles (deg), got {values_deg!r}")
+    mesh = np.meshgrid(*([values] * n_joints), indexing="ij")
+    return np.stack([m.ravel() for m in mesh], axis=1)
 
 
 def _search_dirs():

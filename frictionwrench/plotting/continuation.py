@@ -4,30 +4,11 @@
 file (the format follows its suffix: .png, .pdf, .svg) and returns its path.
 """
 
-from pathlib import Path
-
 import numpy as np
 
-from ..errors import FrictionWrenchError
+from ._canvas import new_figure, save as _save
 
 
-def _pyplot():
-    try:
-        import matplotlib
-    except ImportError as exc:
-        raise FrictionWrenchError("figures need matplotlib: pip install 'frictionwrench[plot]'") from exc
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
-
-
-def _save(fig, path):
-    path = Path(path)
-    tmp = path.with_name(f".{path.stem}.tmp{path.suffix}")
-    fig.savefig(tmp, dpi=150, bbox_inches="tight")
-    tmp.replace(path)
-    return path
 
 
 def plot_friction_curves(curves, path, mu_s=None, title=None):
@@ -36,8 +17,8 @@ def plot_friction_curves(curves, path, mu_s=None, title=None):
     ``curves`` is a :class:`~frictionwrench.studies.continuation.FrictionCurves`; ``mu_s``
     (optional) marks a friction coefficient of interest (the problem's, 0.1 in the paper).
     """
-    plt = _pyplot()
-    fig, axes = plt.subplots(1, 2, figsize=(10, 3.8))
+    fig = new_figure(10, 3.8)
+    axes = fig.subplots(1, 2)
     x_max = max(curves.mu.max(), curves.mu_crit, mu_s or 0) * 1.08 or 1.0
     for ax, key, s_key, label in ((axes[0], "psi_max", "psi_max", r"$\Psi_{max}$ = max $\|\lambda\|^2$ [W/s]"),
                                   (axes[1], "omega_max", "omega_max",
@@ -61,21 +42,19 @@ def plot_friction_curves(curves, path, mu_s=None, title=None):
     axes[0].legend(fontsize=8, loc="lower right")
     if title:
         fig.suptitle(title, fontsize=10)
-    fig.tight_layout()
     out = _save(fig, path)
-    plt.close(fig)
     return out
 
 
 def plot_friction_path(path_result, file, mu_max=None, title=None):
     """``lambda_i(mu_s)`` of one torque (a :class:`~frictionwrench.studies.friction_path.FrictionPath`)
     with its breakpoints marked."""
-    plt = _pyplot()
     bp = path_result.breakpoints
     top = mu_max if mu_max is not None else (bp[-1] * 1.25 if bp[-1] > 0 else 1.0)
     mu = np.union1d(bp[bp <= top], [top])
     lam = path_result.at(mu)
-    fig, ax = plt.subplots(figsize=(6, 3.8))
+    fig = new_figure(6, 3.8)
+    ax = fig.subplots()
     for i, name in enumerate(path_result.row_names):
         ax.plot(mu, lam[:, i], "-", lw=1.5, label=rf"$\lambda$ {name}")
     for x in bp[1:]:
@@ -86,9 +65,7 @@ def plot_friction_path(path_result, file, mu_max=None, title=None):
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
     ax.set_title(title or f"exact friction path, tau = {np.round(path_result.tau, 6).tolist()} N m", fontsize=9)
-    fig.tight_layout()
     out = _save(fig, file)
-    plt.close(fig)
     return out
 
 
@@ -98,8 +75,7 @@ def plot_mu_crit_map(result, path, mu_s=None, title=None):
     ``result`` is a :class:`~frictionwrench.studies.mu_crit_map.MuCritMap`; with ``mu_s``
     the configurations whose ``mu_crit`` exceeds it are outlined.
     """
-    plt = _pyplot()
-    fig = plt.figure(figsize=(6, 5.2))
+    fig = new_figure(6, 5.2)
     ax = fig.add_subplot(projection="polar")
     sc = ax.scatter(result.com_angle, result.com_r * 100, c=result.mu_crit, s=14, cmap="viridis")
     if mu_s is not None:
@@ -111,5 +87,4 @@ def plot_mu_crit_map(result, path, mu_s=None, title=None):
     bar.set_label(r"$\mu_{crit}$")
     ax.set_title(title or r"critical friction $\mu_{crit}$ vs COM (|COM| in cm, angle COM)", fontsize=9)
     out = _save(fig, path)
-    plt.close(fig)
     return out

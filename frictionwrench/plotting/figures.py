@@ -7,7 +7,8 @@ state); written atomically as PNG. Panels that are compared share one colour sca
 import numpy as np
 
 from ..errors import InputError
-from ..io.output import atomic_path
+from ._canvas import new_figure as _figure
+from ._canvas import save as _save
 
 LABELS = {
     "lambda_norm2": r"$\|\lambda\|^2$ [W/s]",
@@ -17,24 +18,6 @@ LABELS = {
 }
 SCENARIO_NAMES = {1: "Scenario 1 (no friction)", 2: "Scenario 2 (bounded wheels)", 3: "Scenario 3 (ideal wheels)"}
 MARKERS = {1: ("o", "tab:blue"), 2: ("s", "tab:orange"), 3: ("D", "tab:green")}
-
-
-def _figure(width, height):
-    try:
-        from matplotlib.backends.backend_agg import FigureCanvasAgg
-        from matplotlib.figure import Figure
-    except ImportError as exc:
-        raise ImportError(f"figures need matplotlib ({exc}); install it with: pip install 'frictionwrench[plot]'") \
-            from exc
-    fig = Figure(figsize=(width, height), layout="constrained")
-    FigureCanvasAgg(fig)
-    return fig
-
-
-def _save(fig, path, dpi):
-    with atomic_path(path) as tmp:
-        fig.savefig(tmp, format="png", dpi=dpi)
-    return path
 
 
 def _check_key(key):

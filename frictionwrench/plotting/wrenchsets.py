@@ -5,6 +5,7 @@ from itertools import combinations
 import numpy as np
 
 from ..wrenchsets import Ellipsoid, Polytope
+from ._canvas import new_figure, save
 
 #: line widths of overlaid sets, widest first, so that sets on one line stay visible
 _WIDTHS = (7.0, 4.5, 2.0, 1.0)
@@ -59,18 +60,14 @@ def plot_wrench_sets(entries, path, *, title=None, highlight=None, colors=None):
     colors : dict, optional
         Label -> matplotlib colour (default ``"C0"``, ``"C1"``, ... in order).
     """
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
     all_names = []
     for _, _, names in entries:
         all_names += [n for n in names if n not in all_names]
     d = len(all_names)
     pairs = list(combinations(range(d), 2)) if d <= 3 else [(0, j) for j in range(1, min(d, 5))]
     pairs = pairs or [(0, 0)]
-    fig, axes = plt.subplots(1, len(pairs), figsize=(4.2 * len(pairs), 4.0), squeeze=False)
+    fig = new_figure(4.2 * len(pairs), 4.0)
+    axes = fig.subplots(1, len(pairs), squeeze=False)
     for k, (label, item, names) in enumerate(entries):
         color = (colors or {}).get(label, f"C{k}")
         width, strong = _WIDTHS[min(k, len(_WIDTHS) - 1)], label == highlight
@@ -99,6 +96,4 @@ def plot_wrench_sets(entries, path, *, title=None, highlight=None, colors=None):
     axes[0, 0].legend(fontsize=8, loc="best")
     if title:
         fig.suptitle(title, fontsize=10)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    return save(fig, path, dpi=110)

@@ -5,8 +5,6 @@ snake's COM relative to the contact point in the contact link's frame (Fig. 2).
 """
 
 import csv
-import os
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -14,6 +12,7 @@ import numpy as np
 
 from ..contact.system import ContactSystem
 from ..errors import InputError
+from ..io.output import atomic_path
 from .continuation import critical_friction
 
 
@@ -73,24 +72,16 @@ def write_mu_crit_csv(result: MuCritMap, path):
     Columns: ``joint_1_deg .. joint_na_deg, com_r_m, com_angle_deg, mu_crit, wheel_link``
     (0-based, as in the Python API and the row names; -1 without wheels), ``contact``.
     """
-    path = Path(path)
     n_a = result.joints.shape[1]
     header = [f"joint_{i + 1}_deg" for i in range(n_a)] + ["com_r_m", "com_angle_deg", "mu_crit", "wheel_link",
                                                           "contact"]
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w", newline="") as f:
-            writer = csv.writer(f)
-            writer.writerow(header)
-            for j, r, a, m, k, c in zip(result.joints, result.com_r, result.com_angle, result.mu_crit,
-                                        result.wheel_link, result.contact):
-                writer.writerow([f"{x:g}" for x in j] + [f"{r:.9g}", f"{np.degrees(a):.9g}", f"{m:.12g}",
-                                                         int(k), c])
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    return path
+    with atomic_path(path) as tmp, open(tmp, "w", newline="") as f:
+        writer = csv.writer(f)
+        writer.writerow(header)
+        for j, r, a, m, k, c in zip(result.joints, result.com_r, result.com_angle, result.mu_crit,
+                                    result.wheel_link, result.contact):
+            writer.writerow([f"{x:g}" for x in j] + [f"{r:.9g}", f"{np.degrees(a):.9g}", f"{m:.12g}", int(k), c])
+    return Path(path)
 
 
 def mu_crit_summary(result: MuCritMap, mu_s):

@@ -16,6 +16,7 @@ import numpy as np
 from ..io import load_problem
 from ..io.output import run_metadata, write_json, write_text
 from .summary import findings, summary_table
+from .mu_crit_map import mu_crit_map, mu_crit_summary, write_mu_crit_csv
 from .sweep import sweep, write_sweep
 from .torque_map import torque_map
 
@@ -105,6 +106,17 @@ def step_fig2e(ctx):
                            f"Fig. 2(e): $\\Omega_{{max}}$ of a 4-joint snake ({len(sweeps[0])} configurations)")]
 
 
+def step_mu_crit(ctx):
+    """The critical friction coefficient of every 2-joint configuration (CSV, polar figure, summary)."""
+    from ..plotting.continuation import plot_mu_crit_map
+
+    problem = ctx.problem("2joint")
+    m = mu_crit_map(problem, joints=problem.grid(ctx.grids.get("2joint")))
+    ctx.summary += ["## Friction: the critical coefficient mu_crit", "", mu_crit_summary(m, problem.task.mu), ""]
+    return [write_mu_crit_csv(m, ctx.out / "mu_crit.csv"),
+            plot_mu_crit_map(m, ctx.out / "mu_crit.png", mu_s=problem.task.mu)]
+
+
 def step_summary(ctx):
     lines = ["# Reproduction of Reyes & Ma (IROS 2017), case study", ""]
     for key in PROBLEMS:
@@ -127,6 +139,7 @@ STEPS = [
     Step("Fig. 1(d)-(e)", step_fig1),
     Step("Fig. 2(a)-(d)", step_fig2),
     Step("Fig. 2(e)", step_fig2e),
+    Step("mu_crit map", step_mu_crit),
     Step("summary", step_summary),
 ]
 

@@ -19,6 +19,7 @@ import numpy as np
 from ..contact import assemble_batch, com_polar_batch
 from ..errors import InputError
 from ..io.output import atomic_path, run_metadata, write_json
+from ..io.problem import grid_configurations
 from ..metrics import exact_maxima, sampled_maxima
 from ..model.task import check_scenario
 
@@ -82,15 +83,6 @@ def _grid_of(joints_deg):
                                                      for i in range(n_a)):
         return values
     return None
-
-
-def grid_configurations(values_deg, n_joints):
-    """Every combination of ``values_deg`` for ``n_joints`` joints (K, n_a), the first joint slowest."""
-    values = np.asarray(values_deg, dtype=float)
-    if values.ndim != 1 or values.size == 0 or not np.all(np.isfinite(values)):
-        raise InputError(f"grid values must be a non-empty list of finite angles (deg), got {values_deg!r}")
-    mesh = np.meshgrid(*([values] * n_joints), indexing="ij")
-    return np.stack([m.ravel() for m in mesh], axis=1)
 
 
 def sweep(problem, scenario, *, mu=None, grid_deg=None, configurations=None, sampling=None,
