@@ -10,10 +10,10 @@ import numpy as np
 from scipy.special import gammaln
 
 from .._checks import as_vector
+from ._set import RANK_TOL, ConvexSet
 from ..errors import InputError
 
 #: relative size below which a semi-axis counts as zero (the set is degenerate along it)
-RANK_TOL = 1e-9
 
 
 def unit_ball_volume(d):
@@ -21,7 +21,7 @@ def unit_ball_volume(d):
     return float(np.exp(0.5 * d * np.log(np.pi) - gammaln(0.5 * d + 1)))
 
 
-class Ellipsoid:
+class Ellipsoid(ConvexSet):
     """``{ c + L u : ||u|| <= 1 }``, possibly degenerate.
 
     Parameters
@@ -45,6 +45,9 @@ class Ellipsoid:
         d-dimensional volume; 0 when ``dimension < d`` (see :attr:`note`).
     """
 
+    _kind = "an ellipse"
+    _name = "ellipsoid"
+
     def __init__(self, center, generator):
         self.center = as_vector("center", center)
         d = self.center.size
@@ -62,21 +65,6 @@ class Ellipsoid:
         self.ambient_dim = d
         self.volume = unit_ball_volume(d) * float(np.prod(self.semi_axes)) if self.dimension == d else 0.0
 
-    @property
-    def note(self):
-        """A sentence on degeneracy ("" when full-dimensional)."""
-        if self.dimension == self.ambient_dim:
-            return ""
-        what = {0: "a single point", 1: "a segment on a line", 2: "an ellipse in a plane"}.get(
-            self.dimension, f"a {self.dimension}-dimensional ellipsoid")
-        return (f"the set is {self.dimension}-dimensional in R^{self.ambient_dim} ({what}): "
-                f"its {self.ambient_dim}-dimensional volume is 0")
-
-    def _points(self, x):
-        x = np.asarray(x, dtype=float)
-        if x.shape[-1:] != (self.ambient_dim,):
-            raise InputError(f"points must have shape (..., {self.ambient_dim}), got {x.shape}")
-        return x
 
     def contains(self, x, tol=1e-9):
         """Whether points ``x`` (..., d) lie in the set, up to ``tol`` (relative to its size)."""

@@ -12,10 +12,10 @@ convex hull (scipy's qhull) is taken in its coordinates, so segments, polygons i
 import numpy as np
 from scipy.spatial import ConvexHull
 
+from ._set import RANK_TOL, ConvexSet
 from ..errors import InputError, SolverNotAvailable
 
 #: relative tolerance (to the set's extent) for rank decisions and merging facets
-RANK_TOL = 1e-9
 
 
 def _unique_rows(A, b, scale):
@@ -26,7 +26,7 @@ def _unique_rows(A, b, scale):
     return A[keep], b[keep]
 
 
-class Polytope:
+class Polytope(ConvexSet):
     """The convex hull of ``points`` (k, d): a bounded polytope, possibly lower-dimensional.
 
     Attributes
@@ -44,6 +44,9 @@ class Polytope:
     relative_volume : float
         ``dimension``-dimensional volume in the affine hull (length, area, ...; 0 for a point).
     """
+
+    _kind = "a polygon"
+    _name = "polytope"
 
     def __init__(self, points):
         X = np.asarray(points, dtype=float)
@@ -107,21 +110,6 @@ class Polytope:
             raise InputError("the set is unbounded (it has rays or lines), so it is not a polytope")
         return cls(G[:, 1:] / G[:, :1])
 
-    @property
-    def note(self):
-        """A sentence on degeneracy ("" when full-dimensional)."""
-        if self.dimension == self.ambient_dim:
-            return ""
-        what = {0: "a single point", 1: "a segment on a line", 2: "a polygon in a plane"}.get(
-            self.dimension, f"a {self.dimension}-dimensional polytope")
-        return (f"the set is {self.dimension}-dimensional in R^{self.ambient_dim} ({what}): "
-                f"its {self.ambient_dim}-dimensional volume is 0")
-
-    def _points(self, x):
-        x = np.asarray(x, dtype=float)
-        if x.shape[-1:] != (self.ambient_dim,):
-            raise InputError(f"points must have shape (..., {self.ambient_dim}), got {x.shape}")
-        return x
 
     def support(self, direction):
         """Support function ``h(d) = max_{x in P} d . x`` for directions ``d`` (..., d)."""
