@@ -121,7 +121,8 @@ def lcp_table(n, D, c, lo, hi, names):
                 return fw.solve_box_lcp(Dm, cm, lom, him, solver=name)
             t20, _ = timed(lambda: run(g), 1)
             m = count_for(t20 / g, N)
-            t, res = timed(lambda: run(m), 1 if m < N else 3)
+            # the speed reference is timed as a median of 3 runs, like the batch kernels
+            t, res = timed(lambda: run(m), 3 if name == "daqp (direct)" or m >= N else 1)
             lam, ok, rel = res.lam, res.success, res.relative_residual
         err = np.nanmax(np.abs(lam - ref.lam[: len(lam)]), initial=0.0) if name != "exact" else 0.0
         rows.append((name, len(lam), t / len(lam), err, float(np.nanmax(rel)), int((~ok).sum())))

@@ -110,6 +110,37 @@ def _matrix_scales(D):
     return out
 
 
+@njit(cache=True, inline="always")
+def _factor_free(Dk, mask, n, L, rd, flag, slot):
+    """Cholesky factor ``L`` (reciprocal diagonal ``rd``) of the block of ``Dk`` on the rows in
+    ``mask``; ``flag[slot]`` becomes 1, or 2 if a pivot is below ``PIVOT_TOL`` times max D_ii."""
+    free = np.empty(n, dtype=np.int64)
+    m = 0
+    dmax = 0.0
+    for i in range(n):
+        if mask >> i & 1:
+            free[m] = i
+            m += 1
+            dmax = max(dmax, Dk[i, i])
+    thresh = PIVOT_TOL * max(dmax, 1e-300)
+    flag[slot] = 1
+    for j in range(m):
+        s = Dk[free[j], free[j]]
+        for q in range(j):
+            s -= L[j, q] * L[j, q]
+        if s <= thresh:
+            flag[slot] = 2
+            return
+        d = np.sqrt(s)
+        L[j, j] = d
+        rd[j] = 1.0 / d
+        for i in range(j + 1, m):
+            t = Dk[free[i], free[j]]
+            for q in range(j):
+                t -= L[i, q] * L[j, q]
+            L[i, j] = t * rd[j]
+
+
 @njit(cache=True)
 def _solve_range(D, c, lo, hi, dscale, tol, max_iter, start, stop, x, w, active, residual, rel,
                  status, iters):
@@ -162,6 +193,31 @@ def _solve_range(D, c, lo, hi, dscale, tol, max_iter, start, stop, x, w, active,
                 state[i] = 2
             else:
                 state[i] = -1 if t == lo[kb, i] else (1 if t == hi[kb, i] else 0)
+        if valid and cached:
+            # first guess: every row free. If -D^-1 c lies in the box it is the solution (w = 0);
+            # the factor of the full block is cached per matrix like the others.
+            full = (1 << n) - 1
+            if flag[full] == 0:
+                _factor_free(D[kd], full, n, Lc[full], rdc[full], flag, full)
+            if flag[full] == 1:
+                inside = True
+                for i in range(n):
+                    t = -c[k, i]
+                    for q in range(i):
+                        t -= Lc[full, i, q] * y[q]
+                    y[i] = t * rdc[full, i]
+                for i in range(n - 1, -1, -1):
+                    t = y[i]
+                    for q in range(i + 1, n):
+                        t -= Lc[full, q, i] * y[q]
+                    y[i] = t * rdc[full, i]
+                    inside = inside and lo[kb, i] <= y[i] <= hi[kb, i] and state[i] != 2
+                if inside:
+                    for i in range(n):
+                        x[k, i] = y[i]
+                    status[k] = SOLVED
+                    iters[k] = 1
+                    valid = False
         for it in range(max_iter if valid else 0):
             m = 0
             mask = 0
@@ -182,27 +238,8 @@ def _solve_range(D, c, lo, hi, dscale, tol, max_iter, start, stop, x, w, active,
                         t -= D[kd, i, j] * x[k, j]
                 y[a] = t
             unbounded_ray = False
-            if m > 0 and flag[slot] == 0:  # Cholesky of D_FF, pivots relative to max D_ii
-                dmax = 0.0
-                for a in range(m):
-                    dmax = max(dmax, D[kd, free[a], free[a]])
-                thresh = PIVOT_TOL * max(dmax, 1e-300)
-                flag[slot] = 1
-                for j in range(m):
-                    s = D[kd, free[j], free[j]]
-                    for q in range(j):
-                        s -= Lc[slot, j, q] * Lc[slot, j, q]
-                    if s <= thresh:
-                        flag[slot] = 2
-                        break
-                    d = np.sqrt(s)
-                    Lc[slot, j, j] = d
-                    rdc[slot, j] = 1.0 / d
-                    for i in range(j + 1, m):
-                        t = D[kd, free[i], free[j]]
-                        for q in range(j):
-                            t -= Lc[slot, i, q] * Lc[slot, j, q]
-                        Lc[slot, i, j] = t * rdc[slot, j]
+            if m > 0 and flag[slot] == 0:
+                _factor_free(D[kd], mask, n, Lc[slot], rdc[slot], flag, slot)
             if m > 0 and flag[slot] == 1:  # y <- (L L^T)^-1 y
                 for i in range(m):
                     t = y[i]
