@@ -6,7 +6,8 @@ studies and command line.
 """
 
 from .contact import ContactSolution, ContactSystem, SystemBatch, assemble_batch, solve_contact
-from .errors import FrictionWrenchError, InputError, ProblemFileError, SolverError, SolverNotAvailable
+from .errors import (FrictionWrenchError, InputError, MissingDependency, ProblemFileError, SolverError,
+                     SolverNotAvailable)
 from .io import Problem, known_problems, load_problem
 from .metrics import Maxima, MaximaBatch, exact_maxima, maxima, sampled_maxima, torque_region
 from .model import PushingTask, RigidObject, Snake
@@ -25,7 +26,8 @@ __all__ = [
     "solve_box_lcp", "solve_lcp", "available_solvers", "BoxLCPResult", "maxima", "exact_maxima",
     "sampled_maxima", "torque_region", "Maxima", "MaximaBatch", "SystemBatch", "assemble_batch",
     "sweep", "write_sweep", "SweepResult", "reproduce", "Problem", "load_problem", "known_problems",
-    "FrictionWrenchError", "InputError", "ProblemFileError", "SolverError", "SolverNotAvailable",
+    "FrictionWrenchError", "InputError", "MissingDependency", "ProblemFileError", "SolverError",
+    "SolverNotAvailable",
     "Ellipsoid", "Polytope", "PolytopeUnion", "TorqueLimitSet", "compute_ellipsoid", "compute_torque_polytope",
     "compute_static_polytope",
     "friction_path", "FrictionPath", "critical_friction", "CriticalFriction", "friction_curves",

@@ -13,7 +13,11 @@ class ProblemFileError(InputError):
     """A problem file is missing, unknown or malformed; the message names the key."""
 
 
-class SolverNotAvailable(FrictionWrenchError, ImportError):
+class MissingDependency(FrictionWrenchError, ImportError):
+    """An optional package is not installed; the message says which extra installs it."""
+
+
+class SolverNotAvailable(MissingDependency):
     """A backend was asked for whose package is not installed."""
 
 

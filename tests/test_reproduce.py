@@ -94,3 +94,20 @@ def test_reproduce_command(tmp_path, capsys, monkeypatch):
     assert code == 0
     data = json.loads(capsys.readouterr().out)
     assert len(data["files"]) == 6 + 7 + 2 + 1 and (tmp_path / "r" / "summary.md").is_file()
+
+
+def test_missing_matplotlib_is_a_clear_error_before_any_work(tmp_path, capsys, monkeypatch):
+    import builtins
+
+    real_import = builtins.__import__
+
+    def no_matplotlib(name, *args, **kwargs):
+        if name.startswith("matplotlib"):
+            raise ImportError("No module named 'matplotlib'")
+        return real_import(name, *args, **kwargs)
+
+    monkeypatch.setattr(builtins, "__import__", no_matplotlib)
+    code = main(["reproduce", "--out", str(tmp_path / "r"), "--quick", "--no-progress"])
+    assert code == 2
+    assert "frictionwrench[plot]" in capsys.readouterr().err
+    assert not (tmp_path / "r").exists()

@@ -7,17 +7,24 @@ and renamed when complete; the format follows the suffix (.png, .pdf, .svg).
 
 from pathlib import Path
 
+from ..errors import MissingDependency
 from ..io.output import atomic_path
 
 
-def new_figure(width, height, layout="constrained"):
-    """A matplotlib ``Figure`` of ``width`` x ``height`` inches on an Agg canvas."""
+def require_matplotlib():
+    """Import matplotlib's Agg canvas and Figure, or raise :class:`MissingDependency` saying how to install it."""
     try:
         from matplotlib.backends.backend_agg import FigureCanvasAgg
         from matplotlib.figure import Figure
     except ImportError as exc:
-        raise ImportError(f"figures need matplotlib ({exc}); install it with: pip install 'frictionwrench[plot]'") \
-            from exc
+        raise MissingDependency(f"figures need matplotlib ({exc}); install it with: "
+                                "pip install 'frictionwrench[plot]'") from exc
+    return FigureCanvasAgg, Figure
+
+
+def new_figure(width, height, layout="constrained"):
+    """A matplotlib ``Figure`` of ``width`` x ``height`` inches on an Agg canvas."""
+    FigureCanvasAgg, Figure = require_matplotlib()
     fig = Figure(figsize=(width, height), layout=layout)
     FigureCanvasAgg(fig)
     return fig

@@ -151,6 +151,9 @@ def reproduce(out="frictionwrench-reproduction", *, grids=None, map_points=201, 
     problem files' grids (for a quick run); ``steps`` a list of :class:`Step` instead of
     :data:`STEPS`. A ``reproduction.json`` with versions, options and timings is written last.
     """
+    from ..plotting._canvas import require_matplotlib
+
+    require_matplotlib()  # fail before the sweeps, not after them
     t0 = time.perf_counter()
     ctx = Context(Path(out), dict(grids or {}), map_points, progress)
     ctx.out.mkdir(parents=True, exist_ok=True)

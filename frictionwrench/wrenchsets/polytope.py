@@ -13,7 +13,7 @@ import numpy as np
 from scipy.spatial import ConvexHull
 
 from ._set import RANK_TOL, ConvexSet
-from ..errors import InputError, SolverNotAvailable
+from ..errors import InputError, MissingDependency
 
 #: relative tolerance (to the set's extent) for rank decisions and merging facets
 
@@ -89,7 +89,7 @@ class Polytope(ConvexSet):
         try:
             import cdd
         except ImportError as exc:
-            raise SolverNotAvailable(f"vertex enumeration needs pycddlib ({exc}); install it with: "
+            raise MissingDependency(f"vertex enumeration needs pycddlib ({exc}); install it with: "
                                      "pip install 'frictionwrench[wrench]'") from exc
 
         A = np.atleast_2d(np.asarray(A, dtype=float))
