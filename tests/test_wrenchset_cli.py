@@ -96,3 +96,16 @@ def test_unknown_set_or_map_is_rejected(capsys):
         with pytest.raises(SystemExit):
             main(["wrenchset", *argv])
         assert "invalid choice" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("argv", [
+    ["wrenchset", "--set", "ellipsoid", "--scenario", "3", "--plot", "out.xyz"],
+    ["continuation", "--plot", "curves.txt"],
+])
+def test_plot_needs_a_figure_suffix(argv, capsys, tmp_path):
+    from frictionwrench.cli import main
+
+    argv = [a if not a.startswith(("out.", "curves.")) else str(tmp_path / a) for a in argv]
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert "--plot" in err and ".png" in err and not list(tmp_path.iterdir())

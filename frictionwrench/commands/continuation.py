@@ -7,6 +7,7 @@ from ..errors import InputError
 from ..io import load_problem
 from ..studies.continuation import friction_curves
 from ..studies.friction_path import friction_path
+from ..plotting._canvas import check_figure_path
 from ._common import configuration, numbers
 
 
@@ -48,6 +49,8 @@ def _path(args, problem, joints, q):
 
 
 def run(args):
+    if args.plot:
+        check_figure_path(args.plot, "--plot")  # before any computation
     problem = load_problem(args.problem)
     joints, q = configuration(args, problem)
     if args.tau is not None:

@@ -6,6 +6,7 @@ from ..contact import ContactSystem
 from ..errors import InputError
 from ..wrenchsets import MAPS, compute_ellipsoid, compute_static_polytope, compute_torque_polytope
 from ..wrenchsets.maps import coordinate_names
+from ..plotting._canvas import check_figure_path
 from ._common import add_problem_options, configuration, load, numbers
 
 SETS = ("ellipsoid", "polytope", "static")
@@ -56,6 +57,8 @@ def compute(kind, system, map, pattern="active", **limits):
 
 
 def run(args):
+    if args.plot:
+        check_figure_path(args.plot, "--plot")  # before any computation
     problem = load(args)
     joints, q = configuration(args, problem)
     task = problem.task

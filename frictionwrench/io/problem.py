@@ -99,7 +99,8 @@ def resolve(problem):
     path = Path(problem)
     if path.suffix == ".toml" or path.exists():
         if not path.is_file():
-            raise ProblemFileError(f"problem file {str(path)!r} does not exist")
+            raise ProblemFileError(f"problem file {str(path)!r} " + ("is not a file" if path.exists() else
+                                                                     "does not exist"))
         return path
     for d in _search_dirs():
         if (d / f"{problem}.toml").is_file():

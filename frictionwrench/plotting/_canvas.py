@@ -7,8 +7,20 @@ and renamed when complete; the format follows the suffix (.png, .pdf, .svg).
 
 from pathlib import Path
 
-from ..errors import MissingDependency
+from ..errors import InputError, MissingDependency
 from ..io.output import atomic_path
+
+#: file types matplotlib's Agg canvas writes
+FORMATS = ("png", "pdf", "svg", "svgz", "ps", "eps", "jpg", "jpeg", "tif", "tiff", "webp", "pgf", "raw", "rgba")
+
+
+def check_figure_path(path, name="path"):
+    """``path`` as a Path whose suffix is a format in :data:`FORMATS`, or an error naming ``name``."""
+    path = Path(path)
+    if path.suffix.lstrip(".").lower() not in FORMATS:
+        raise InputError(f"{name} {str(path)!r} needs a figure suffix, one of: "
+                         + ", ".join(f".{f}" for f in FORMATS))
+    return path
 
 
 def require_matplotlib():
@@ -32,7 +44,7 @@ def new_figure(width, height, layout="constrained"):
 
 def save(fig, path, dpi=150):
     """Write ``fig`` to ``path`` atomically; returns the path."""
-    path = Path(path)
+    path = check_figure_path(path)
     with atomic_path(path) as tmp:
-        fig.savefig(tmp, format=path.suffix.lstrip(".") or "png", dpi=dpi)
+        fig.savefig(tmp, format=path.suffix.lstrip(".").lower(), dpi=dpi)
     return path
