@@ -1,8 +1,11 @@
-"""Machine and package versions, stated in every benchmark's output."""
+"""What every benchmark shares: the machine and package versions it states, and median timing."""
 
 import os
 import platform
+import time
 from importlib import metadata
+
+import numpy as np
 
 
 def machine_report(packages=("numpy", "scipy", "numba")):
@@ -20,3 +23,15 @@ def machine_report(packages=("numpy", "scipy", "numba")):
             versions.append(f"{name} (absent)")
     return (f"Machine: {cpu}, {os.cpu_count()} cores, Python {platform.python_version()}; "
             + ", ".join(versions))
+
+
+def median_time(fn, repeats, warmup=False):
+    """``(median seconds of repeats calls of fn(), the last result)``; one untimed call first if ``warmup``."""
+    if warmup:
+        fn()
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        out = fn()
+        times.append(time.perf_counter() - t0)
+    return float(np.median(times)), out

@@ -19,7 +19,6 @@ import os
 import subprocess
 import sys
 import tempfile
-import time
 import warnings
 from pathlib import Path
 
@@ -27,7 +26,7 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path[:0] = [str(ROOT), str(Path(__file__).parent)]  # this checkout's frictionwrench
-from _machine import machine_report  # noqa: E402
+from _machine import machine_report, median_time  # noqa: E402
 
 import frictionwrench as fw  # noqa: E402
 from frictionwrench.solvers import registry  # noqa: E402
@@ -84,15 +83,6 @@ def daqp_direct(D, c, lo, hi):
     return lam, status
 
 
-def timed(fn, repeats):
-    times = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        out = fn()
-        times.append(time.perf_counter() - t0)
-    return float(np.median(times)), out
-
-
 def count_for(per_problem, N):
     return int(min(N, max(20, BUDGET / max(per_problem, 1e-9))))
 
@@ -107,7 +97,7 @@ def lcp_table(n, D, c, lo, hi, names):
         if name in ("exact", "lemke"):
             fw.solve_box_lcp(D[:1], c[:g], lo[:1], hi[:1], solver=name)  # load the compiled kernel
             m = N if name == "exact" else min(N, 20000) // g * g
-            t, res = timed(lambda: fw.solve_box_lcp(D[: m // g], c[:m], lo[: m // g], hi[: m // g], solver=name),
+            t, res = median_time(lambda: fw.solve_box_lcp(D[: m // g], c[:m], lo[: m // g], hi[: m // g], solver=name),
                            REPEATS)
             lam, ok, rel = res.lam, res.success, res.relative_residual
         else:
@@ -119,10 +109,10 @@ def lcp_table(n, D, c, lo, hi, names):
                     chk = registry.make_result(Dm, cm, lom, him, lam, status, {}, name)
                     return chk
                 return fw.solve_box_lcp(Dm, cm, lom, him, solver=name)
-            t20, _ = timed(lambda: run(g), 1)
+            t20, _ = median_time(lambda: run(g), 1)
             m = count_for(t20 / g, N)
             # the speed reference is timed as a median of 3 runs, like the batch kernels
-            t, res = timed(lambda: run(m), 3 if name == "daqp (direct)" or m >= N else 1)
+            t, res = median_time(lambda: run(m), 3 if name == "daqp (direct)" or m >= N else 1)
             lam, ok, rel = res.lam, res.success, res.relative_residual
         err = np.nanmax(np.abs(lam - ref.lam[: len(lam)]), initial=0.0) if name != "exact" else 0.0
         rows.append((name, len(lam), t / len(lam), err, float(np.nanmax(rel)), int((~ok).sum())))
@@ -146,9 +136,9 @@ def pipeline_table(n, syss, names, rng):
 
     rows = []
     for name in ["daqp (direct)"] + names:
-        t1, _ = timed(lambda: run(name, 1), 1)
+        t1, _ = median_time(lambda: run(name, 1), 1)
         k = min(len(syss), max(1, int(BUDGET / max(t1, 1e-9))))
-        t, fell_back = timed(lambda: run(name, k), 1 if k < len(syss) else min(REPEATS, 3))
+        t, fell_back = median_time(lambda: run(name, k), 1 if k < len(syss) else min(REPEATS, 3))
         rows.append((name, k, t / k, fell_back))
     return rows, n_samples
 

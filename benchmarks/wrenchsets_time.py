@@ -8,26 +8,16 @@ static support in the normal direction against a HiGHS linear program. Writes
 """
 
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
 from scipy.optimize import linprog
 
 sys.path.insert(0, str(Path(__file__).parent))
-from _machine import machine_report  # noqa: E402
+from _machine import machine_report, median_time  # noqa: E402
 
 import frictionwrench as fw  # noqa: E402
 
-
-def median_time(fn, repeat):
-    fn()  # warm-up
-    times = []
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        out = fn()
-        times.append(time.perf_counter() - t0)
-    return float(np.median(times)), out
 
 
 def static_lp(s, tau_max, d):
@@ -46,14 +36,14 @@ def main(repeat=21):
     rows = []
     for s in (1, 3):
         sys_ = systems[s]
-        t, E = median_time(lambda: fw.compute_ellipsoid(sys_, "object-wrench"), repeat)
+        t, E = median_time(lambda: fw.compute_ellipsoid(sys_, "object-wrench"), repeat, warmup=True)
         err = abs(E.max_norm2(np.linalg.inv(sys_.I_obj)) / fw.exact_maxima(sys_).omega_max - 1)
         rows.append((f"ellipsoid, object-wrench, scenario {s}", t, f"dimension {E.dimension}",
                      f"max ||w||^2 vs Omega_max: rel. diff {err:.1e}"))
     for tau_max in (0.05, 0.3):
         for s in (1, 2, 3):
             sys_ = systems[s]
-            t, T = median_time(lambda: fw.compute_torque_polytope(sys_, tau_max=tau_max, map="lambda"), repeat)
+            t, T = median_time(lambda: fw.compute_torque_polytope(sys_, tau_max=tau_max, map="lambda"), repeat, warmup=True)
             sol = fw.solve_contact(sys_, T.attaining_torques())
             err = np.abs(sol.lam - T.hull.vertices).max()
             rows.append((f"torque polytope, lambda, tau_max {tau_max} N m, scenario {s}", t,
@@ -61,7 +51,7 @@ def main(repeat=21):
                          f"vertices vs box LCP at their torques: {err:.1e} N"))
     for s in (1, 2, 3):
         sys_ = systems[s]
-        t, P = median_time(lambda: fw.compute_static_polytope(sys_, tau_max=0.05), repeat)
+        t, P = median_time(lambda: fw.compute_static_polytope(sys_, tau_max=0.05), repeat, warmup=True)
         d = sys_.G[:, 0]
         err = abs(P.support(d) - static_lp(sys_, 0.05, d))
         rows.append((f"static polytope, object-wrench, tau_max 0.05 N m, scenario {s}", t,
