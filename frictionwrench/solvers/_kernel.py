@@ -39,6 +39,7 @@ STATUS_TEXT = (
 CHUNK = 256   #: problems per serial chunk (the unit of parallel work)
 PARALLEL_MIN = 8192  #: smallest batch solved in parallel
 CACHE_N = 9   #: largest n whose free-block factors are kept (2^n slots of n x n)
+UNROLL_N = 5  #: largest n with a kernel compiled for its value (about 2x faster at n = 3)
 PIVOT_TOL = 1e-13  #: relative Cholesky pivot below which a free block counts as singular
 
 
@@ -143,16 +144,17 @@ def _factor_free(Dk, mask, n, L, rd, flag, slot):
 
 @njit(cache=True)
 def _solve_range(D, c, lo, hi, dscale, tol, max_iter, start, stop, x, w, active, residual, rel,
-                 status, iters):
+                 status, iters, unroll):
     """Solve and check problems ``start:stop`` of a batch (see :func:`solve_batch`).
 
     One serial loop with everything inlined (a call with array arguments costs
     reference counting per problem), the check of :func:`_check_range` included. ``state``: -1 lower, 0 free, 1 upper, 2 fixed.
     ``Lc``, ``rdc`` hold Cholesky factors (and reciprocal diagonals) of free blocks
     ``D_FF`` keyed by the free set, ``flag`` 0 unknown, 1 factored, 2 singular; they are
-    reset when the matrix changes.
+    reset when the matrix changes. ``unroll`` is a tuple of ``n`` zeros for a kernel
+    compiled for that ``n`` (a constant, so the compiler unrolls the loops), ``()`` for any ``n``.
     """
-    n = c.shape[1]
+    n = len(unroll) if len(unroll) > 0 else c.shape[1]
     gd = c.shape[0] // D.shape[0]
     gb = c.shape[0] // lo.shape[0]
     cached = n <= CACHE_N
@@ -361,6 +363,14 @@ def _check_range(D, c, lo, hi, dscale, start, stop, x, w, active, residual, rel)
         rel[k] = (res / scale if scale > 0.0 else res) if finite else np.nan
 
 
+def _float_outputs(N, n, k):
+    """``k`` arrays (N, n) and two (N,), contiguous views of one allocation: above 4 MB numpy
+    asks the kernel for huge pages, so a large batch costs a few page faults instead of
+    thousands (about 25 ns per problem at n = 3)."""
+    buf = np.empty(N * (k * n + 2))
+    return [buf[i * N * n: (i + 1) * N * n].reshape(N, n) for i in range(k)] + [buf[-2 * N: -N], buf[-N:]]
+
+
 def solve_batch(D, c, lo, hi, tol, max_iter):
     """Solve N box LCPs and check them. ``c`` is (N, n); ``D`` is (M, n, n) and ``lo``,
     ``hi`` (M', n), where M and M' divide N: consecutive blocks of N / M problems share one
@@ -371,32 +381,33 @@ def solve_batch(D, c, lo, hi, tol, max_iter):
     smaller ones serially (waking the worker threads costs more than it saves there).
     """
     N, n = c.shape
-    x, w = np.empty((N, n)), np.empty((N, n))
+    x, w, residual, rel = _float_outputs(N, n, 2)
     active = np.empty((N, n), dtype=np.int8)
-    residual, rel = np.empty(N), np.empty(N)
     status, iters = np.empty(N, dtype=np.int8), np.empty(N, dtype=np.int32)
     out = (x, w, active, residual, rel, status, iters)
     dscale = _matrix_scales(D)
+    unroll = (0,) * n if n <= UNROLL_N else ()
     if N >= PARALLEL_MIN:
-        _solve_chunks(D, c, lo, hi, dscale, tol, max_iter, *out)
+        _solve_chunks(D, c, lo, hi, dscale, tol, max_iter, *out, unroll)
     else:
-        _solve_range(D, c, lo, hi, dscale, tol, max_iter, 0, N, *out)
+        _solve_range(D, c, lo, hi, dscale, tol, max_iter, 0, N, *out, unroll)
     return out
 
 
 @njit(cache=True, parallel=True)
-def _solve_chunks(D, c, lo, hi, dscale, tol, max_iter, x, w, active, residual, rel, status, iters):
+def _solve_chunks(D, c, lo, hi, dscale, tol, max_iter, x, w, active, residual, rel, status, iters, unroll):
     N = c.shape[0]
     for ch in prange((N + CHUNK - 1) // CHUNK):
         _solve_range(D, c, lo, hi, dscale, tol, max_iter, ch * CHUNK, min(N, (ch + 1) * CHUNK),
-                     x, w, active, residual, rel, status, iters)
+                     x, w, active, residual, rel, status, iters, unroll)
 
 
 def check_batch(D, c, lo, hi, x):
     """``w``, active bounds, residual and relative residual of given solutions ``x`` (N, n),
     with the grouping of :func:`solve_batch`: frictionwrench's own check of any backend."""
     N, n = c.shape
-    out = (np.empty((N, n)), np.empty((N, n), dtype=np.int8), np.empty(N), np.empty(N))
+    w, residual, rel = _float_outputs(N, n, 1)
+    out = (w, np.empty((N, n), dtype=np.int8), residual, rel)
     dscale = _matrix_scales(D)
     if N >= PARALLEL_MIN:
         _check_chunks(D, c, lo, hi, dscale, x, *out)
