@@ -123,6 +123,26 @@ def test_lcp_qp_backend_rejects_non_monotone_m():
         fw.solve_lcp(M, [-1.0, -1.0], solver="clarabel")
 
 
+def test_highs_is_exact_where_its_qp_solver_stops_at_an_interior_zero():
+    # two benchmark problems (Fig. 1 grid, n = 3) where HiGHS, given the box as it is, returns
+    # a wheel force of exactly 0 for -1.7e-6 and -6.0e-5; the shifted variables fix it
+    backend_or_skip("qpsolvers-highs")
+    D = np.array([[[0.8230073001017324, -0.088114369612665, 0.04394057317207392],
+                   [-0.088114369612665, 0.4208129433605005, 0.05405611840181776],
+                   [0.04394057317207392, 0.05405611840181776, 0.7991414146552237]],
+                  [[0.8230327928659764, -0.10170081439514055, 0.04145404255511662],
+                   [-0.10170081439514055, 0.4021738719554551, 0.005859585611242203],
+                   [0.04145404255511662, 0.005859585611242203, 0.7818480085300141]]])
+    c = np.array([[-0.0026417699471527395, -0.0003131839556038117, -0.008232586534449724],
+                  [-0.3281952231815948, -0.10859996026906138, -0.02068756368574149]])
+    lo, hi = np.array([0.0, -0.981, -0.981]), np.array([np.inf, 0.981, 0.981])
+    ref = fw.solve_box_lcp(D, c, lo, hi)
+    assert ref.lam[0, 1] < -1e-6 and ref.lam[1, 2] < -1e-5 and np.all(ref.active == 0)
+    res = fw.solve_box_lcp(D, c, lo, hi, solver="qpsolvers-highs")
+    assert np.all(res.success)
+    np.testing.assert_allclose(res.lam, ref.lam, rtol=0, atol=1e-9)
+
+
 def test_inaccurate_backend_answer_is_reported_and_contact_falls_back_to_exact():
     pytest.importorskip("osqp")
     rng = np.random.default_rng(306)

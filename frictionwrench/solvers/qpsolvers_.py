@@ -6,7 +6,11 @@ settings (``TOLERANCES``); ``quadprog`` (a dual active-set method) has none.
 
 HiGHS reads its Hessian as a lower triangle, and qpsolvers 4.11 passes it the full
 matrix, which counts every off-diagonal term twice (a wrong answer reported as
-found); this module passes ``tril(D)`` to ``highs``.
+found); this module passes ``tril(D)`` to ``highs``. HiGHS's QP solver can also stop
+with a variable at 0 strictly inside its bounds although its gradient is not zero
+(errors up to 6e-5 in 2 of 5120 benchmark problems); with the variables shifted to
+``y = lam - a`` (``a`` a finite bound of each row, so the start 0 is a vertex) the
+same problems are exact to 5e-12.
 """
 
 import contextlib
@@ -55,17 +59,36 @@ def solve(D, c, lo, hi, method="daqp", tol=None):
     with quiet_stdout() if method in NOISY else contextlib.nullcontext():
         for k, Dk, ck, lok, hik, new_D, _ in problems(D, c, lo, hi):
             if new_D:
-                P = sp.csc_matrix(np.tril(Dk)) if method == "highs" else Dk
+                P = _hessian(Dk, method)
+            a = _shift(lok, hik) if method == "highs" else None
+            problem = (qpsolvers.Problem(P, ck, lb=lok, ub=hik) if a is None else
+                       qpsolvers.Problem(P, ck + Dk @ a, lb=lok - a, ub=hik - a))
             try:
-                sol = qpsolvers.solve_problem(qpsolvers.Problem(P, ck, lb=lok, ub=hik), solver=method,
-                                              **settings)
+                sol = qpsolvers.solve_problem(problem, solver=method, **settings)
             except Exception as exc:  # noqa: BLE001 -- qpsolvers re-raises each backend's own errors
                 status[k] = f"qpsolvers {method}: {type(exc).__name__}: {exc}"
                 continue
             status[k] = "solved" if sol.found else f"qpsolvers {method}: not found"
             if sol.x is not None:
-                lam[k] = sol.x
+                lam[k] = sol.x if a is None else sol.x + a
     return lam, status, {}
+
+
+def _sparse(method):
+    """True for a backend that takes sparse matrices only (qpsolvers would convert them)."""
+    return method in qpsolvers.sparse_solvers and method not in qpsolvers.dense_solvers
+
+
+def _hessian(D, method):
+    """``D`` in the form the backend reads: ``tril`` for HiGHS, CSC for sparse-only backends."""
+    if method == "highs":
+        return sp.csc_matrix(np.tril(D))
+    return sp.csc_matrix(D) if _sparse(method) else D
+
+
+def _shift(lo, hi):
+    """A finite bound of each row (the lower one if finite), 0 for a free row."""
+    return np.where(np.isfinite(lo), lo, np.where(np.isfinite(hi), hi, 0.0))
 
 
 def solve_qp(P, q, G, h, method="daqp", tol=None):
@@ -73,7 +96,8 @@ def solve_qp(P, q, G, h, method="daqp", tol=None):
     tol = DEFAULT_TOL.get(method, 1e-10) if tol is None else tol
     n = q.size
     settings = TOLERANCES.get(method, lambda t: {})(float(tol))
-    P = sp.csc_matrix(np.tril(P)) if method == "highs" else P
+    P = _hessian(P, method)
+    G = sp.csc_matrix(G) if _sparse(method) else G
     try:
         with quiet_stdout() if method in NOISY else contextlib.nullcontext():
             sol = qpsolvers.solve_problem(qpsolvers.Problem(P, q, G, h, lb=np.zeros(n)), solver=method,
