@@ -6,6 +6,7 @@ from test_backends import OTHERS, backend_or_skip
 from test_exact_solver import read_siconos
 
 import frictionwrench as fw
+from frictionwrench.solvers import lemke
 
 #: the unique (or one listed) solution of each file, from its README
 KNOWN = {
@@ -32,7 +33,7 @@ def siconos_error(M, q, z):
     return np.linalg.norm(z - np.maximum(0.0, z - w)) / np.linalg.norm(q)
 
 
-@pytest.mark.parametrize("name", sorted(KNOWN) + ["lcp_CPS_1.dat"])
+@pytest.mark.parametrize("name", sorted(KNOWN) + ["lcp_CPS_1.dat", "lcp_CPS_3.dat"])
 def test_lemke_solves(shared_data, name):
     M, q = load(shared_data, name)
     res = fw.solve_lcp(M, q, solver="lemke")
@@ -40,6 +41,8 @@ def test_lemke_solves(shared_data, name):
     assert siconos_error(M, q, res.lam) < 1e-8
     if name in KNOWN:
         np.testing.assert_allclose(res.lam, KNOWN[name], atol=1e-12)
+    elif name == "lcp_CPS_3.dat":  # a bimatrix game: one of its solutions, see below
+        assert res.extras["lemke_howson"][0]
     else:  # CPS_1: a point of the segment z1 + z2 = 1, z >= 0
         assert res.lam.sum() == pytest.approx(1.0, abs=1e-14) and np.all(res.lam >= 0)
 
@@ -54,15 +57,37 @@ def test_perturbed_pang_problem_is_reported_infeasible(shared_data):
         fw.solve_lcp(M, q, solver="exact")
 
 
-def test_bimatrix_game_defeats_lemke_but_not_enumeration(shared_data):
-    # CPS 2009 example 4.4.23: Lemke with covering vector e ends on a secondary ray
-    # (Siconos flags LEMKE as failing too); the LCP has solutions, which enumeration finds
+def test_bimatrix_game_is_solved_by_lemke_howson(shared_data):
+    # CPS 2009 example 4.4.23: Lemke's method ends on a secondary ray at its second pivot
+    # whatever the covering vector (Siconos flags LEMKE as failing); Lemke-Howson solves it
     M, q = load(shared_data, "lcp_CPS_3.dat")
-    assert fw.solve_lcp(M, q, solver="lemke").status.startswith("secondary ray")
-    res = fw.solve_lcp(M, q, solver="enumerate")
-    assert res.status == "solved" and siconos_error(M, q, res.lam) < 1e-12
+    for d in (np.ones(4), np.array([1.0, 1e-3, 1e-3, 1e-3]), np.array([0.3, 0.9, 0.2, 0.6])):
+        status, pivots = lemke._lemke(M, q, d, np.empty(4), np.empty(4, np.int8), 1e-11, 100)
+        assert status == lemke.RAY and pivots == 1
     listed = np.array([[1 / 10, 0, 1 / 10, 0], [0, 1 / 15, 0, 1 / 15], [1 / 90, 2 / 45, 1 / 90, 2 / 45]])
-    assert np.min(np.abs(listed - res.lam).max(axis=1)) < 1e-12
+    for solver in ("lemke", "enumerate"):
+        res = fw.solve_lcp(M, q, solver=solver)
+        assert res.status == "solved" and siconos_error(M, q, res.lam) < 1e-12
+        assert np.min(np.abs(listed - res.lam).max(axis=1)) < 1e-12
+    assert fw.solve_lcp(M, q).extras["lemke_howson"][0]
+
+
+def test_lemke_howson_on_random_bimatrix_games():
+    # positive payoffs, half of them small integers (degenerate games), q < 0 scaled per row
+    rng = np.random.default_rng(1964)
+    for trial in range(300):
+        m, n = rng.integers(1, 6, size=2)
+        draw = (lambda s: rng.integers(1, 4, size=s).astype(float)) if trial % 2 else (lambda s: rng.random(s) + 0.01)
+        M = np.zeros((m + n, m + n))
+        M[:m, m:], M[m:, :m] = draw((m, n)), draw((n, m))
+        q = -rng.uniform(0.1, 2.0, size=m + n)
+        res = fw.solve_lcp(M, q)
+        assert res.status == "solved" and res.extras["lemke_howson"][0], (trial, res.status)
+        z, w = res.lam, M @ res.lam + q
+        assert z.min() >= 0 and w.min() >= -1e-12 and abs(z @ w) < 1e-12 and z.any()
+    # a zero in a block: not a game in this sense, so Lemke's method runs instead
+    M[0, -1] = 0.0
+    assert not fw.solve_lcp(M, -np.ones(m + n)).extras["lemke_howson"][0]
 
 
 def test_lemke_reports_the_iteration_limit(shared_data):

@@ -1,6 +1,7 @@
 """``solve_lcp``: the standard LCP ``w = M z + q, z >= 0, w >= 0, z^T w = 0``.
 
-* ``lemke`` (default): any square ``M`` (Lemke's method, :mod:`.lemke`); failure
+* ``lemke`` (default): any square ``M`` (Lemke's method, :mod:`.lemke`; Lemke-Howson
+  for the LCP of a bimatrix game, ``extras["lemke_howson"]`` says where); failure
   (secondary ray, iteration limit) is reported, never a bad ``z``.
 * ``enumerate``: any ``M``, small ``n`` (every complementary pattern).
 * ``exact`` and the QP backends with symmetric positive semidefinite ``M``: the
@@ -60,9 +61,9 @@ def solve_lcp(M, q, solver="lemke", accept_tol=None, **options):
     t0 = time.perf_counter()
     if solver == "lemke":
         opts = {**lemke.OPTIONS, **options}
-        z, status, pivots = lemke.solve_lcp_batch(M, q2, float(opts["tol"]),
-                                                  lemke.max_pivots(q2.shape[1], opts["max_iter"]))
-        extras = {"iterations": pivots}
+        z, status, pivots, howson = lemke.solve_lcp_batch(M, q2, lemke.bimatrix_split(M), float(opts["tol"]),
+                                                          lemke.max_pivots(q2.shape[1], opts["max_iter"]))
+        extras = {"iterations": pivots, "lemke_howson": howson}
     elif solver in ANY_M or (_symmetric(M) and _psd(M)):
         z, status, extras = backend.solve(M, q2, lo, hi, **fixed, **options)
         checked = extras.pop("check", None)

@@ -9,9 +9,13 @@ left, until ``z0`` leaves (a solution) or no row bounds the entering column (a
 lexicographic in the rows of ``[q, B^-1]``, so no basis repeats and degenerate
 problems cannot cycle. For copositive-plus ``M`` (for example positive semidefinite,
 symmetric or not) a secondary ray proves that the LCP has no solution; for other
-``M`` it may end on a ray although a solution exists (the bimatrix game of
-Cottle-Pang-Stone example 4.4.23, Siconos ``lcp_CPS_3``, which needs Lemke-Howson):
-the status then says so, and ``enumerate`` can be used for small ``n``.
+``M`` it may end on a ray although a solution exists, and ``enumerate`` can be used
+for small ``n``. One such class is handled: the LCP of a bimatrix game, ``M = [[0, A],
+[B, 0]]`` with positive ``A``, ``B`` and ``q < 0`` (Cottle-Pang-Stone example 4.4.23,
+Siconos ``lcp_CPS_3``), where Lemke's method fails at its second pivot whatever its
+covering vector; it is solved by the Lemke-Howson method (Lemke and Howson, SIAM J.
+Appl. Math. 12, 1964), the same complementary pivoting from a start of its own,
+which always ends at a solution for such data.
 
 The box LCP of :func:`frictionwrench.solve_box_lcp` goes through Lemke as well: with
 ``x = a + S y`` (``y >= 0``: ``x_i = lo_i + s_i`` for a finite lower bound,
@@ -98,6 +102,7 @@ def _lemke(M, q, d, z, wzero, tol, max_iter):
         if q[i] / d[i] < q[r] / d[r]:
             r = i
     if q[r] >= 0.0:
+        wzero[:] = 0
         return SOLVED, 0
     rhs = 2 * p + 1
     entering = 2 * p
@@ -107,42 +112,139 @@ def _lemke(M, q, d, z, wzero, tol, max_iter):
             r = _ratio_test(T, basis, entering, piv_tol)
             if r < 0:
                 return RAY, it
-        piv = T[r, entering]
-        for j in range(2 * p + 2):
-            T[r, j] /= piv
-        for i in range(p):
-            if i != r and T[i, entering] != 0.0:
-                f = T[i, entering]
-                for j in range(2 * p + 2):
-                    T[i, j] -= f * T[r, j]
-        leaving = basis[r]
-        basis[r] = entering
+        leaving = _pivot(T, basis, r, entering)
         if leaving == 2 * p:
-            zero = 1e-14 * qscale  # a basic value at round-off level of q is a degenerate zero
-            wzero[:] = 1
-            for i in range(p):
-                if basis[i] < p:
-                    wzero[basis[i]] = 0
-                if p <= basis[i] < 2 * p:
-                    z[basis[i] - p] = T[i, rhs] if T[i, rhs] > zero else 0.0
+            _read_solution(T, basis, 1e-14 * qscale, z, wzero)
             return SOLVED, it + 1
         entering = leaving + p if leaving < p else leaving - p
     return MAX_ITER, max_iter
 
 
 @njit(cache=True)
-def solve_lcp_batch(M, q, tol, max_iter):
-    """Lemke on N LCPs: ``M`` (G, p, p) shared by consecutive blocks of N / G, ``q`` (N, p)."""
+def _pivot(T, basis, r, col):
+    """Pivot the tableau on row ``r``, column ``col``; returns the variable that left."""
+    piv = T[r, col]
+    for j in range(T.shape[1]):
+        T[r, j] /= piv
+    for i in range(T.shape[0]):
+        if i != r and T[i, col] != 0.0:
+            f = T[i, col]
+            for j in range(T.shape[1]):
+                T[i, j] -= f * T[r, j]
+    leaving = basis[r]
+    basis[r] = col
+    return leaving
+
+
+@njit(cache=True)
+def _read_solution(T, basis, zero, z, wzero):
+    """``z`` from the basic ``z`` variables (values below ``zero``, round-off of a degenerate
+    zero, set to 0); ``wzero[i] = 1`` where ``w_i`` is nonbasic."""
+    p = T.shape[0]
+    z[:] = 0.0
+    wzero[:] = 1
+    for i in range(p):
+        if basis[i] < p:
+            wzero[basis[i]] = 0
+        if p <= basis[i] < 2 * p:
+            z[basis[i] - p] = T[i, 2 * p + 1] if T[i, 2 * p + 1] > zero else 0.0
+
+
+@njit(cache=True)
+def _restoring_row(T, col, first, stop):
+    """Row of ``first:stop`` (all with right-hand side -1) whose pivot on ``col`` makes the
+    block feasible: the largest ``rhs_i / T_i,col``, i.e. the smallest ``-T_i,col``; the last
+    one among ties, which keeps the tableau lexicographically feasible. -1 if a ``T_i,col``
+    is not negative (the start needs positive blocks)."""
+    r = -1
+    for i in range(first, stop):
+        if not T[i, col] < 0.0:
+            return -1
+        if r < 0 or -T[i, col] <= -T[r, col]:
+            r = i
+    return r
+
+
+@njit(cache=True)
+def _lemke_howson(M, q, m, z, tol, max_iter):
+    """The LCP of a bimatrix game, ``M = [[0, A], [B, 0]]`` (``A`` m x (p-m), ``B`` (p-m) x m,
+    both positive) and ``q < 0``, by the Lemke-Howson method with missing label 0; returns
+    ``(status, pivots)``.
+
+    Rows are scaled by ``1 / -q_i`` (``q = -e``). ``z_0`` enters on the row of the second
+    block that makes the block feasible, the complement of the leaving variable enters on the
+    first block likewise, and then complementary pivoting (lexicographic ratio test) goes on
+    until ``z_0`` or ``w_0`` leaves: every pair is then complementary.
+    """
+    p = q.size
+    T = np.zeros((p, 2 * p + 2))
+    basis = np.arange(p)
+    scale = 1.0
+    for i in range(p):
+        T[i, i] = 1.0
+        for j in range(p):
+            T[i, p + j] = M[i, j] / q[i]
+            scale = max(scale, abs(T[i, p + j]))
+        T[i, 2 * p + 1] = -1.0
+    wzero = np.empty(p, dtype=np.int8)
+    r = _restoring_row(T, p, m, p)
+    if r < 0:
+        return RAY, 0
+    _pivot(T, basis, r, p)  # w_r leaves: its complement z_r enters next
+    entering = r + p
+    r = _restoring_row(T, entering, 0, m)
+    if r < 0:
+        return RAY, 1
+    leaving = _pivot(T, basis, r, entering)
+    for it in range(2, max_iter + 1):
+        if leaving == 0 or leaving == p:  # the pair of label 0 has one basic variable left
+            _read_solution(T, basis, 1e-14, z, wzero)
+            return SOLVED, it
+        entering = leaving + p if leaving < p else leaving - p
+        r = _ratio_test(T, basis, entering, tol * scale)
+        if r < 0:
+            return RAY, it
+        leaving = _pivot(T, basis, r, entering)
+    return MAX_ITER, max_iter
+
+
+@njit(cache=True)
+def solve_lcp_batch(M, q, game, tol, max_iter):
+    """Lemke on N LCPs: ``M`` (G, p, p) shared by consecutive blocks of N / G, ``q`` (N, p).
+
+    ``game[g] = m > 0`` marks ``M[g]`` as the LCP matrix of a bimatrix game (see
+    :func:`bimatrix_split`): its problems with ``q < 0`` are solved by Lemke-Howson. Returns
+    ``(z, status, pivots, used Lemke-Howson)``.
+    """
     N, p = q.shape
     g = N // M.shape[0]
     z = np.empty((N, p))
     status = np.empty(N, dtype=np.int8)
     pivots = np.empty(N, dtype=np.int32)
+    howson = np.zeros(N, dtype=np.bool_)
     d = np.ones(p)
     wzero = np.empty(p, dtype=np.int8)
     for k in range(N):
-        status[k], pivots[k] = _lemke(M[k // g], q[k], d, z[k], wzero, tol, max_iter)
-    return z, status, pivots
+        m = game[k // g]
+        howson[k] = m > 0 and np.all(q[k] < 0.0)
+        if howson[k]:
+            status[k], pivots[k] = _lemke_howson(M[k // g], q[k], m, z[k], tol, max_iter)
+        else:
+            status[k], pivots[k] = _lemke(M[k // g], q[k], d, z[k], wzero, tol, max_iter)
+    return z, status, pivots, howson
+
+
+def bimatrix_split(M):
+    """Per matrix of the stack ``M`` (G, p, p): ``m`` if ``M = [[0, A], [B, 0]]`` with square
+    zero blocks of sizes ``m`` and ``p - m`` and positive ``A``, ``B`` (the LCP of a bimatrix
+    game, Cottle-Pang-Stone 2009 section 1.2), else 0."""
+    out = np.zeros(M.shape[0], dtype=np.int64)
+    for g, Mg in enumerate(M):
+        for m in range(1, Mg.shape[0]):
+            if not (Mg[:m, :m].any() or Mg[m:, m:].any()) and np.all(Mg[:m, m:] > 0) and np.all(Mg[m:, :m] > 0):
+                out[g] = m
+                break
+    return out
 
 
 @njit(cache=True)
