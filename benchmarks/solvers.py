@@ -40,7 +40,8 @@ PACKAGES = ("numpy", "scipy", "numba", "daqp", "cvxpy", "clarabel", "osqp", "qps
 
 
 def task(n_links):
-    """The case study's object and wheels on a uniform snake of ``n_links`` links."""
+    """The case study's object and friction on a uniform snake of ``n_links`` links, with a
+    wheel on every link but the contact link: ``n_links`` contact rows."""
     base = fw.load_problem("reyes2017").task
     return base.with_(snake=fw.Snake.uniform(n_links, 0.15, 1.0, 0.002))
 

@@ -3,7 +3,8 @@
 import numpy as np
 import pytest
 
-from frictionwrench import ContactSystem, InputError, PushingTask, solve_contact
+import frictionwrench as fw
+from frictionwrench import ContactSystem, InputError, solve_contact
 from helpers import pinocchio_model, random_q, random_task
 
 
@@ -73,6 +74,20 @@ def test_welded_base_point_contact_matches_pinocchio():
 def test_bad_options_name_the_argument(changes, words):
     task = random_task(np.random.default_rng(1), 3, contact_link=1)
     with pytest.raises(InputError) as info:
-        PushingTask(**{**task.__dict__, "wheel_links": None, "wheel_positions": None, **changes})
+        task.with_(**{"wheel_links": None, "wheel_positions": None, **changes})
     for word in words:
         assert word in str(info.value)
+
+
+def test_with_derives_the_defaults_again():
+    task = fw.load_problem("reyes2017").task  # wheels and positions left to their defaults
+    big = task.with_(snake=fw.Snake.uniform(5, 0.2, 1.5, 0.003))
+    assert big.wheel_links == (1, 2, 3, 4) and big.wheel_positions == (0.1,) * 4
+    assert big.contact_position == pytest.approx(0.1)
+    assert task.with_(contact_link=2).wheel_links == (0, 1)
+    assert task.with_(mu=0.3).wheel_links == task.wheel_links
+    # fields given explicitly are kept
+    fixed = task.with_(wheel_links=(2,), wheel_positions=(0.05,))
+    assert fixed.with_(snake=fw.Snake.uniform(5, 0.2, 1.5, 0.003)).wheel_links == (2,)
+    with pytest.raises(fw.InputError, match="wheel_links"):
+        fixed.with_(contact_link=2)

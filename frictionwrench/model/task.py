@@ -13,7 +13,7 @@ replaces the unilateral frictionless contact by a bilateral point contact whose 
 force components along world x and y are free (an arm holding the object).
 """
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -24,6 +24,7 @@ from .snake import Snake
 
 SCENARIOS = (1, 2, 3)
 CONTACT_TYPES = ("normal", "point")
+DERIVED = ("contact_position", "wheel_links", "wheel_positions")  #: defaults that depend on the snake
 
 
 def check_scenario(scenario):
@@ -80,9 +81,12 @@ class PushingTask:
     external_wrench: tuple = (0.0, 0.0, 0.0)
     welded_base: bool = False
     contact_type: str = "normal"
+    #: the fields left to their defaults, which depend on the snake and the contact link
+    _defaults: frozenset = field(default=frozenset(), init=False, repr=False, compare=False)
 
     def __post_init__(self):
         set_ = lambda k, v: object.__setattr__(self, k, v)  # noqa: E731 (frozen dataclass)
+        set_("_defaults", frozenset(k for k in DERIVED if getattr(self, k) is None))
         if not isinstance(self.snake, Snake):
             raise InputError(f"snake must be a Snake, got {type(self.snake).__name__}")
         if not isinstance(self.obj, RigidObject):
@@ -128,8 +132,11 @@ class PushingTask:
         set_("external_wrench", tuple(as_vector("external_wrench", self.external_wrench, 3)))
 
     def with_(self, **changes):
-        """A copy with some fields changed (validated again)."""
-        return replace(self, **changes)
+        """A copy with some fields changed (validated again). Fields left to their defaults
+        (``contact_position``, ``wheel_links``, ``wheel_positions``) are derived again, so
+        ``task.with_(snake=Snake.uniform(5, ...))`` has a wheel on every other link of the new
+        snake."""
+        return replace(self, **({k: None for k in self._defaults} | changes))
 
     def friction_bounds(self, mu=None):
         """``b_k = m_k g mu`` for each wheel (N), eq. 11."""
