@@ -22,7 +22,8 @@ def check_kkt(D, c, lo, hi, lam, tol):
     assert np.all(lam >= lo - tol * scale) and np.all(lam <= hi + tol * scale)
     free = (lam > lo) & (lam < hi)
     assert np.all(np.abs(w[free]) <= tol * scale)
-    assert np.all(w[lam <= lo] >= -tol * scale) and np.all(w[lam >= hi] <= tol * scale)
+    movable = lo < hi  # w is free on a row with lo == hi
+    assert np.all(w[(lam <= lo) & movable] >= -tol * scale) and np.all(w[(lam >= hi) & movable] <= tol * scale)
 
 
 @pytest.mark.parametrize("n", [1, 2, 3, 4, 5, 6])
@@ -36,6 +37,23 @@ def test_exact_matches_enumeration(n):
         np.testing.assert_allclose(ex.lam, en.lam, atol=1e-9)
         assert ex.relative_residual < 1e-13
         check_kkt(D, c, lo, hi, ex.lam, 1e-13)
+
+
+@pytest.mark.parametrize("n", [3, 7])
+def test_exact_with_fixed_rows_matches_enumeration(n):
+    # rows with lo == hi are held there from the start; the others start from the clipped
+    # unconstrained minimizer, which these problems rarely make the answer
+    rng = np.random.default_rng(200 + n)
+    for _ in range(30):
+        D, c, lo, hi = random_box_lcp(rng, n)
+        fixed = rng.random(n) < 0.3
+        lo[fixed] = hi[fixed] = rng.uniform(-0.5, 0.5, fixed.sum())
+        ex = solve_box_lcp(D, 3 * c, lo, hi)
+        en = solve_box_lcp(D, 3 * c, lo, hi, solver="enumerate")
+        assert ex.status == "solved" and en.status == "solved"
+        np.testing.assert_allclose(ex.lam, en.lam, atol=1e-9)
+        np.testing.assert_array_equal(ex.lam[fixed], lo[fixed])
+        check_kkt(D, 3 * c, lo, hi, ex.lam, 1e-13)
 
 
 @pytest.mark.parametrize("n", [3, 9, 15])

@@ -19,8 +19,11 @@ Speed: a large batch is cut into chunks of ``CHUNK`` problems solved in parallel
 small one is solved serially); each chunk is one serial loop with its scratch
 allocated once, which computes the residual check as well, and keeps the
 Cholesky factors of the free blocks ``D_FF`` it has met (keyed by the free set, for
-``n <= CACHE_N``) until ``D`` changes, so problems that share ``D`` refactor nothing. Everything per problem is
-inlined: no call, allocation or reference count in the inner loop.
+``n <= CACHE_N``) until ``D`` changes, so problems that share ``D`` refactor nothing.
+Everything per problem is inlined: no call, allocation or reference count in the
+inner loop. For ``n <= UNROLL_N`` the kernel is compiled for that ``n`` (selected by
+the type of the ``unroll`` argument, a tuple of ``n`` zeros, so each version is cached
+on disk like the generic one): the compiler then unrolls the loops over rows.
 """
 
 import numpy as np
@@ -36,10 +39,10 @@ STATUS_TEXT = (
     "non-finite data",
     "D is not positive semidefinite",
 )
-CHUNK = 256   #: problems per serial chunk (the unit of parallel work)
+CHUNK = 1024  #: problems per serial chunk (the unit of parallel work)
 PARALLEL_MIN = 8192  #: smallest batch solved in parallel
 CACHE_N = 9   #: largest n whose free-block factors are kept (2^n slots of n x n)
-UNROLL_N = 5  #: largest n with a kernel compiled for its value (about 2x faster at n = 3)
+UNROLL_N = 9  #: largest n with a kernel compiled for its value (n = 3: 1.7x faster, n = 9: 1.3x)
 PIVOT_TOL = 1e-13  #: relative Cholesky pivot below which a free block counts as singular
 
 
@@ -112,17 +115,12 @@ def _matrix_scales(D):
 
 
 @njit(cache=True, inline="always")
-def _factor_free(Dk, mask, n, L, rd, flag, slot):
-    """Cholesky factor ``L`` (reciprocal diagonal ``rd``) of the block of ``Dk`` on the rows in
-    ``mask``; ``flag[slot]`` becomes 1, or 2 if a pivot is below ``PIVOT_TOL`` times max D_ii."""
-    free = np.empty(n, dtype=np.int64)
-    m = 0
+def _factor_free(Dk, free, m, L, rd, flag, slot):
+    """Cholesky factor ``L`` (reciprocal diagonal ``rd``) of the block of ``Dk`` on the rows
+    ``free[:m]``; ``flag[slot]`` becomes 1, or 2 if a pivot is below ``PIVOT_TOL`` times max D_ii."""
     dmax = 0.0
-    for i in range(n):
-        if mask >> i & 1:
-            free[m] = i
-            m += 1
-            dmax = max(dmax, Dk[i, i])
+    for a in range(m):
+        dmax = max(dmax, Dk[free[a], free[a]])
     thresh = PIVOT_TOL * max(dmax, 1e-300)
     flag[slot] = 1
     for j in range(m):
@@ -164,6 +162,8 @@ def _solve_range(D, c, lo, hi, dscale, tol, max_iter, start, stop, x, w, active,
     flag = np.zeros(slots, dtype=np.int8)
     state = np.empty(n, dtype=np.int8)
     free = np.empty(n, dtype=np.int64)
+    bound = np.empty(n, dtype=np.int64)
+    rows = np.arange(n)
     y = np.empty(n)
     kd = start // gd
     kb = start // gb
@@ -200,7 +200,7 @@ def _solve_range(D, c, lo, hi, dscale, tol, max_iter, start, stop, x, w, active,
             # the factor of the full block is cached per matrix like the others.
             full = (1 << n) - 1
             if flag[full] == 0:
-                _factor_free(D[kd], full, n, Lc[full], rdc[full], flag, full)
+                _factor_free(D[kd], rows, n, Lc[full], rdc[full], flag, full)
             if flag[full] == 1:
                 inside = True
                 for i in range(n):
@@ -220,14 +220,27 @@ def _solve_range(D, c, lo, hi, dscale, tol, max_iter, start, stop, x, w, active,
                     status[k] = SOLVED
                     iters[k] = 1
                     valid = False
+                else:  # start from its projection onto the box, the clipped rows held at their bound
+                    for i in range(n):
+                        if state[i] != 2:
+                            if y[i] <= lo[kb, i]:
+                                x[k, i], state[i] = lo[kb, i], -1
+                            elif y[i] >= hi[kb, i]:
+                                x[k, i], state[i] = hi[kb, i], 1
+                            else:
+                                x[k, i], state[i] = y[i], 0
         for it in range(max_iter if valid else 0):
             m = 0
+            nb = 0
             mask = 0
             for i in range(n):
                 if state[i] == 0:
                     free[m] = i
                     m += 1
                     mask |= 1 << i
+                else:
+                    bound[nb] = i
+                    nb += 1
             slot = mask if cached else 0
             if not cached:
                 flag[0] = 0
@@ -235,13 +248,12 @@ def _solve_range(D, c, lo, hi, dscale, tol, max_iter, start, stop, x, w, active,
             for a in range(m):
                 i = free[a]
                 t = -c[k, i]
-                for j in range(n):
-                    if state[j] != 0:
-                        t -= D[kd, i, j] * x[k, j]
+                for b in range(nb):
+                    t -= D[kd, i, bound[b]] * x[k, bound[b]]
                 y[a] = t
             unbounded_ray = False
             if m > 0 and flag[slot] == 0:
-                _factor_free(D[kd], mask, n, Lc[slot], rdc[slot], flag, slot)
+                _factor_free(D[kd], free, m, Lc[slot], rdc[slot], flag, slot)
             if m > 0 and flag[slot] == 1:  # y <- (L L^T)^-1 y
                 for i in range(m):
                     t = y[i]
@@ -293,7 +305,8 @@ def _solve_range(D, c, lo, hi, dscale, tol, max_iter, start, stop, x, w, active,
             thresh = tol * (cscale + dscale[kd] * xscale)
             worst = -1
             worst_v = thresh
-            for i in range(n):
+            for b in range(nb):
+                i = bound[b]
                 if state[i] == -1 or state[i] == 1:
                     wi = c[k, i]
                     for j in range(n):
