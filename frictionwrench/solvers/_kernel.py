@@ -167,29 +167,33 @@ def _solve_range(D, c, lo, hi, dscale, tol, max_iter, start, stop, x, w, active,
     y = np.empty(n)
     kd = start // gd
     kb = start // gb
+    new_bounds = True
+    bstatus = MAX_ITER
     for k in range(start, stop):
         if k == (kd + 1) * gd:  # the next matrix: its free blocks are not factored yet
             kd += 1
             flag[:] = 0
         if k == (kb + 1) * gb:
             kb += 1
+            new_bounds = True
+        if new_bounds:  # checked once for the problems that share them
+            new_bounds = False
+            bstatus = MAX_ITER
+            for i in range(n):
+                if np.isnan(lo[kb, i]) or np.isnan(hi[kb, i]):
+                    bstatus = NOT_FINITE
+                elif lo[kb, i] > hi[kb, i] and bstatus == MAX_ITER:
+                    bstatus = INFEASIBLE
         iters[k] = 0
-        status[k] = MAX_ITER
-        if dscale[kd] < 0.0:
-            status[k] = NOT_FINITE
+        status[k] = NOT_FINITE if dscale[kd] < 0.0 else bstatus
         cscale = 0.0
         for i in range(n):
-            if not (np.isfinite(c[k, i]) and not np.isnan(lo[kb, i]) and not np.isnan(hi[kb, i])):
+            if not np.isfinite(c[k, i]):
                 status[k] = NOT_FINITE
-            elif lo[kb, i] > hi[kb, i]:
-                status[k] = INFEASIBLE
             cscale = max(cscale, abs(c[k, i]))
         valid = status[k] == MAX_ITER
-        if not valid:
-            for i in range(n):
-                x[k, i] = np.nan
-        for i in range(n):  # start at the projection of 0 onto the box
-            t = min(max(0.0, lo[kb, i]), hi[kb, i])
+        for i in range(n):  # start at the projection of 0 onto the box (NaN if the data are bad)
+            t = min(max(0.0, lo[kb, i]), hi[kb, i]) if valid else np.nan
             x[k, i] = t
             if lo[kb, i] == hi[kb, i]:
                 state[i] = 2
