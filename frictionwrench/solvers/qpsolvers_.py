@@ -10,7 +10,11 @@ found); this module passes ``tril(D)`` to ``highs``. HiGHS's QP solver can also 
 with a variable at 0 strictly inside its bounds although its gradient is not zero
 (errors up to 6e-5 in 2 of 5120 benchmark problems); with the variables shifted to
 ``y = lam - a`` (``a`` a finite bound of each row, so the start 0 is a vertex) the
-same problems are exact to 5e-12.
+same problems are exact to 5e-12. What remains is a multiplier tolerance of HiGHS's QP
+solver near 1e-5 that no option (optimality, KKT, dual feasibility or residual
+tolerances, regularization) nor a scaling of the problem changes: a row a few 1e-6 off
+its bound can be returned at it (1 of 4500 benchmark problems at n = 5), which the
+residual check reports as inaccurate.
 """
 
 import contextlib
