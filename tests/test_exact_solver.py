@@ -88,6 +88,29 @@ def test_exact_on_singular_consistent_data():
             np.testing.assert_allclose(res.w, en.w, atol=1e-8)
 
 
+def test_singular_problems_are_solved_exactly_when_enumeration_solves_them():
+    # rank-deficient D, c not necessarily in its range, bounds infinite on one or both sides
+    # (small integers, so that exact minimizers on free sets are common): "unbounded" only
+    # where enumeration finds no solution either
+    rng = np.random.default_rng(71)
+    solved = 0
+    for _ in range(400):
+        n = int(rng.integers(2, 6))
+        A = rng.integers(-2, 3, size=(n, int(rng.integers(1, n))))
+        D, c = (A @ A.T).astype(float), rng.integers(-2, 3, size=n).astype(float)
+        lo = np.where(rng.random(n) < 0.5, -np.inf, -rng.integers(0, 3, size=n))
+        hi = np.where(rng.random(n) < 0.5, np.inf, rng.integers(0, 3, size=n))
+        ex, en = solve_box_lcp(D, c, lo, hi), solve_box_lcp(D, c, lo, hi, solver="enumerate")
+        if en.status == "solved":
+            solved += 1
+            assert ex.status == "solved", (D, c, lo, hi, ex.status)
+            obj = lambda x: 0.5 * x @ D @ x + c @ x  # noqa: E731
+            assert obj(ex.lam) == pytest.approx(obj(en.lam), abs=1e-9)
+        else:
+            assert ex.status.startswith("unbounded")
+    assert solved > 150
+
+
 def test_unbounded_singular_problem_is_reported():
     D = np.array([[1.0, 1.0], [1.0, 1.0]])
     c = np.array([-1.0, 1.0])  # not in the range of D: the QP is unbounded without bounds

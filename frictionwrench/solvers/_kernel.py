@@ -43,7 +43,7 @@ CHUNK = 1024  #: problems per serial chunk (the unit of parallel work)
 PARALLEL_MIN = 8192  #: smallest batch solved in parallel
 CACHE_N = 9   #: largest n whose free-block factors are kept (2^n slots of n x n)
 UNROLL_N = 9  #: largest n with a kernel compiled for its value (n = 3: 1.7x faster, n = 9: 1.3x)
-PIVOT_TOL = 1e-13  #: relative Cholesky pivot below which a free block counts as singular
+PIVOT_TOL = 1e-10  #: relative Cholesky pivot below which a free block counts as singular (eigh instead)
 
 
 @njit(cache=True)
@@ -70,9 +70,12 @@ def _singular_step(D, c, x, free, m, y, dscale):
         return NOT_CONVEX
     step = np.zeros(m)
     null_part = np.zeros(m)
-    gscale = 0.0
-    for a in range(m):
-        gscale = max(gscale, abs(g[a]))
+    scale = 0.0  # of the data, as in the residual: max|c| + max|D| max|x|
+    xscale = 0.0
+    for i in range(c.shape[0]):
+        scale = max(scale, abs(c[i]))
+        xscale = max(xscale, abs(x[i]))
+    scale += dscale * xscale
     for k in range(m):
         proj = 0.0
         for a in range(m):
@@ -86,9 +89,9 @@ def _singular_step(D, c, x, free, m, y, dscale):
     nn = 0.0
     for a in range(m):
         nn = max(nn, abs(null_part[a]))
-    if nn > 1e-10 * max(gscale, 1e-300) and nn > 0.0:
-        for a in range(m):
-            y[a] = x[free[a]] + null_part[a]
+    if nn > 1e-10 * scale and nn > 0.0:  # a null-space gradient above round-off: a descent ray
+        for a in range(m):  # without the eigenvectors' round-off, which would meet far bounds
+            y[a] = x[free[a]] + (null_part[a] if abs(null_part[a]) > 1e-10 * nn else 0.0)
         return UNBOUNDED
     for a in range(m):
         y[a] = x[free[a]] + step[a]
