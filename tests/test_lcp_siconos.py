@@ -73,21 +73,31 @@ def test_bimatrix_game_is_solved_by_lemke_howson(shared_data):
 
 
 def test_lemke_howson_on_random_bimatrix_games():
-    # positive payoffs, half of them small integers (degenerate games), q < 0 scaled per row
+    # positive payoffs, half of them small integers (degenerate games), in units from 1e-12
+    # to 1e12, q < 0 scaled per row: complementary solutions whatever the units
     rng = np.random.default_rng(1964)
     for trial in range(300):
         m, n = rng.integers(1, 6, size=2)
         draw = (lambda s: rng.integers(1, 4, size=s).astype(float)) if trial % 2 else (lambda s: rng.random(s) + 0.01)
         M = np.zeros((m + n, m + n))
         M[:m, m:], M[m:, :m] = draw((m, n)), draw((n, m))
-        q = -rng.uniform(0.1, 2.0, size=m + n)
+        M *= 10.0 ** rng.uniform(-12, 12)
+        q = -rng.uniform(0.1, 2.0, size=m + n) * 10.0 ** rng.uniform(-6, 6)
         res = fw.solve_lcp(M, q)
         assert res.status == "solved" and res.extras["lemke_howson"][0], (trial, res.status)
         z, w = res.lam, M @ res.lam + q
-        assert z.min() >= 0 and w.min() >= -1e-12 and abs(z @ w) < 1e-12 and z.any()
+        scale = np.abs(q).max()
+        assert z.min() >= 0 and w.min() >= -1e-12 * scale and z.any()
+        assert np.abs(z * w).max() <= 1e-12 * z.max() * scale
     # a zero in a block: not a game in this sense, so Lemke's method runs instead
     M[0, -1] = 0.0
     assert not fw.solve_lcp(M, -np.ones(m + n)).extras["lemke_howson"][0]
+    # a failure returns no z, through either method
+    A = np.array([[8.0, 7.0], [4.0, 5.0]])
+    game = np.block([[np.zeros((2, 2)), A], [A.T, np.zeros((2, 2))]])
+    for M_, max_iter in ((game, 1), (M, 0)):
+        res = fw.solve_lcp(M_, -np.ones(len(M_)), max_iter=max_iter)
+        assert res.status == "iteration limit reached" and np.isnan(res.lam).all()
 
 
 def test_lemke_reports_the_iteration_limit(shared_data):

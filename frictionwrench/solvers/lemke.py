@@ -171,7 +171,9 @@ def _lemke_howson(M, q, m, z, tol, max_iter):
     both positive) and ``q < 0``, by the Lemke-Howson method with missing label 0; returns
     ``(status, pivots)``.
 
-    Rows are scaled by ``1 / -q_i`` (``q = -e``). ``z_0`` enters on the row of the second
+    Rows are scaled by ``1 / -q_i`` (``q = -e``) and ``M`` by ``1 / s`` with ``s`` its largest
+    scaled entry (``z`` scales by ``s``), so the tableau and its tolerances do not depend on the
+    units of the payoffs. ``z_0`` enters on the row of the second
     block that makes the block feasible, the complement of the leaving variable enters on the
     first block likewise, and then complementary pivoting (lexicographic ratio test) goes on
     until ``z_0`` or ``w_0`` leaves: every pair is then complementary.
@@ -179,12 +181,14 @@ def _lemke_howson(M, q, m, z, tol, max_iter):
     p = q.size
     T = np.zeros((p, 2 * p + 2))
     basis = np.arange(p)
-    scale = 1.0
+    s = 0.0
+    for i in range(p):
+        for j in range(p):
+            s = max(s, abs(M[i, j] / q[i]))
     for i in range(p):
         T[i, i] = 1.0
         for j in range(p):
-            T[i, p + j] = M[i, j] / q[i]
-            scale = max(scale, abs(T[i, p + j]))
+            T[i, p + j] = M[i, j] / q[i] / s
         T[i, 2 * p + 1] = -1.0
     wzero = np.empty(p, dtype=np.int8)
     r = _restoring_row(T, p, m, p)
@@ -199,9 +203,10 @@ def _lemke_howson(M, q, m, z, tol, max_iter):
     for it in range(2, max_iter + 1):
         if leaving == 0 or leaving == p:  # the pair of label 0 has one basic variable left
             _read_solution(T, basis, 1e-14, z, wzero)
+            z /= s
             return SOLVED, it
         entering = leaving + p if leaving < p else leaving - p
-        r = _ratio_test(T, basis, entering, tol * scale)
+        r = _ratio_test(T, basis, entering, tol)
         if r < 0:
             return RAY, it
         leaving = _pivot(T, basis, r, entering)
@@ -231,6 +236,8 @@ def solve_lcp_batch(M, q, game, tol, max_iter):
             status[k], pivots[k] = _lemke_howson(M[k // g], q[k], m, z[k], tol, max_iter)
         else:
             status[k], pivots[k] = _lemke(M[k // g], q[k], d, z[k], wzero, tol, max_iter)
+        if status[k] != SOLVED:
+            z[k, :] = np.nan
     return z, status, pivots, howson
 
 
@@ -239,11 +246,10 @@ def bimatrix_split(M):
     zero blocks of sizes ``m`` and ``p - m`` and positive ``A``, ``B`` (the LCP of a bimatrix
     game, Cottle-Pang-Stone 2009 section 1.2), else 0."""
     out = np.zeros(M.shape[0], dtype=np.int64)
-    for g, Mg in enumerate(M):
-        for m in range(1, Mg.shape[0]):
-            if not (Mg[:m, :m].any() or Mg[m:, m:].any()) and np.all(Mg[:m, m:] > 0) and np.all(Mg[m:, :m] > 0):
-                out[g] = m
-                break
+    for m in range(1, M.shape[1]):
+        game = ((M[:, :m, :m] == 0).all(axis=(1, 2)) & (M[:, m:, m:] == 0).all(axis=(1, 2))
+                & (M[:, :m, m:] > 0).all(axis=(1, 2)) & (M[:, m:, :m] > 0).all(axis=(1, 2)))
+        out[game] = m
     return out
 
 
@@ -305,8 +311,8 @@ def solve_box_batch(D, c, lo, hi, tol, max_iter):
             x[k, row[u]] += sign[u] * y[u]
             if t_of[u] >= 0 and wzero[P + t_of[u]]:  # hi - x nonbasic: exactly at hi
                 x[k, row[u]] = hik[row[u]]
-        for i in range(n):  # y >= 0 and s <= hi - lo hold up to round-off
-            x[k, i] = min(max(x[k, i], lok[i]), hik[i])
+        for i in range(n):  # y >= 0 and s <= hi - lo hold up to round-off; no answer on failure
+            x[k, i] = min(max(x[k, i], lok[i]), hik[i]) if status[k] == SOLVED else np.nan
     return x, status, pivots
 
 
