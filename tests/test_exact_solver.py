@@ -167,6 +167,8 @@ def test_batch_shapes_and_shared_data_agree_with_single_solves():
     ((np.eye(2), np.zeros(2), [0, 0, 0], 1), "lo must have shape"),
     ((np.eye(2), np.zeros(2), [1, 1], [0, 0]), "lo must be <= hi"),
     ((np.eye(2), [np.nan, 0], 0, 1), "finite"),
+    ((np.eye(2), np.zeros(2), [0, np.inf], np.inf), "lo must be below inf"),
+    ((np.eye(2), np.zeros(2), -np.inf, [-np.inf, 0]), "hi above -inf"),
 ])
 def test_bad_input_is_named(args, word):
     with pytest.raises(InputError, match=word):

@@ -91,3 +91,8 @@ def test_with_derives_the_defaults_again():
     assert fixed.with_(snake=fw.Snake.uniform(5, 0.2, 1.5, 0.003)).wheel_links == (2,)
     with pytest.raises(fw.InputError, match="wheel_links"):
         fixed.with_(contact_link=2)
+    # equal tasks give equal copies, however their fields were given
+    explicit = fw.PushingTask(**{**task.__dict__, "wheel_links": (1, 2)})
+    assert explicit == task
+    copy = explicit.with_(snake=big.snake)
+    assert copy == big and copy.wheel_links == (1, 2, 3, 4)

@@ -13,7 +13,7 @@ replaces the unilateral frictionless contact by a bilateral point contact whose 
 force components along world x and y are free (an arm holding the object).
 """
 
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -24,7 +24,6 @@ from .snake import Snake
 
 SCENARIOS = (1, 2, 3)
 CONTACT_TYPES = ("normal", "point")
-DERIVED = ("contact_position", "wheel_links", "wheel_positions")  #: defaults that depend on the snake
 
 
 def check_scenario(scenario):
@@ -81,12 +80,9 @@ class PushingTask:
     external_wrench: tuple = (0.0, 0.0, 0.0)
     welded_base: bool = False
     contact_type: str = "normal"
-    #: the fields left to their defaults, which depend on the snake and the contact link
-    _defaults: frozenset = field(default=frozenset(), init=False, repr=False, compare=False)
 
     def __post_init__(self):
         set_ = lambda k, v: object.__setattr__(self, k, v)  # noqa: E731 (frozen dataclass)
-        set_("_defaults", frozenset(k for k in DERIVED if getattr(self, k) is None))
         if not isinstance(self.snake, Snake):
             raise InputError(f"snake must be a Snake, got {type(self.snake).__name__}")
         if not isinstance(self.obj, RigidObject):
@@ -107,20 +103,18 @@ class PushingTask:
         if self.contact_type not in CONTACT_TYPES:
             raise InputError(f"contact_type must be one of {CONTACT_TYPES} (unilateral along the normal, "
                              f"bilateral point contact), got {self.contact_type!r}")
-        fixed = {0} if self.welded_base else set()
         if self.wheel_links is None:
-            wheels = tuple(i for i in range(n) if i != c and i not in fixed)
+            wheels = self._default_wheels()
         else:
-            wheels = tuple(self.wheel_links)
-        wheels = tuple(link_index("wheel_links", k, n) for k in wheels)
+            wheels = tuple(link_index("wheel_links", k, n) for k in self.wheel_links)
         if len(set(wheels)) != len(wheels) or c in wheels:
             raise InputError(f"wheel_links must be distinct links other than the contact link {c}, got {list(wheels)}")
-        if fixed & set(wheels):
+        if self.welded_base and 0 in wheels:
             raise InputError(f"wheel_links={list(wheels)}: link 0 is welded to the world (welded_base=True), "
                              "a wheel on it constrains nothing")
         set_("wheel_links", wheels)
         if self.wheel_positions is None:
-            positions = tuple(float(self.snake.com[k]) for k in wheels)
+            positions = self._default_positions(wheels)
         else:
             positions = tuple(as_vector("wheel_positions", self.wheel_positions, len(wheels)))
             for k, p in zip(wheels, positions):
@@ -131,12 +125,23 @@ class PushingTask:
         set_("g", as_scalar("g", self.g, positive=True))
         set_("external_wrench", tuple(as_vector("external_wrench", self.external_wrench, 3)))
 
+    def _default_wheels(self):
+        """Every link but the contact link (and link 0 if it is welded)."""
+        return tuple(i for i in range(self.snake.n_links)
+                     if i != self.contact_link and not (self.welded_base and i == 0))
+
+    def _default_positions(self, wheels):
+        return tuple(float(self.snake.com[k]) for k in wheels)
+
     def with_(self, **changes):
-        """A copy with some fields changed (validated again). Fields left to their defaults
-        (``contact_position``, ``wheel_links``, ``wheel_positions``) are derived again, so
-        ``task.with_(snake=Snake.uniform(5, ...))`` has a wheel on every other link of the new
-        snake."""
-        return replace(self, **({k: None for k in self._defaults} | changes))
+        """A copy with some fields changed (validated again). ``contact_position``,
+        ``wheel_links`` and ``wheel_positions`` equal to their defaults are derived again for
+        the copy, so ``task.with_(snake=Snake.uniform(5, ...))`` has a wheel on every other
+        link of the new snake (and equal tasks give equal copies)."""
+        defaults = {"contact_position": self.snake.lengths[self.contact_link] / 2,
+                    "wheel_links": self._default_wheels(),
+                    "wheel_positions": self._default_positions(self.wheel_links)}
+        return replace(self, **({k: None for k, v in defaults.items() if getattr(self, k) == v} | changes))
 
     def friction_bounds(self, mu=None):
         """``b_k = m_k g mu`` for each wheel (N), eq. 11."""

@@ -4,8 +4,10 @@ Solves ``min 0.5 x^T D x + c^T x  s.t.  lo <= x <= hi`` for symmetric positive
 (semi)definite ``D``, i.e. the box LCP ``w = D x + c``, ``x_i = lo_i => w_i >= 0``,
 ``x_i = hi_i => w_i <= 0``, otherwise ``w_i = 0`` (MODEL.md section 3).
 
-The method starts from the projection of 0 onto the box and keeps a working set of
-variables held at a bound. Each iteration minimizes over the
+The method first tries every row free (``x = -D^-1 c``: the answer when it lies in the
+box), otherwise starts from that point clipped to the box (the projection of 0 when the
+full block is singular or ``n > CACHE_N``) and keeps a working set of variables held at
+a bound. Each iteration minimizes over the
 free variables (a dense Cholesky solve), steps towards that minimizer until a bound
 blocks, and, at a subspace minimizer, frees the bound with the most wrongly signed
 multiplier ``w_i``. For positive definite ``D`` the objective strictly decreases

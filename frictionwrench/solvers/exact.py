@@ -5,8 +5,8 @@ bounds including infinite ones, batches with shared or per-problem ``D`` and
 bounds. Exact: the answer is one linear solve on the final active set, checked
 by its natural-map residual in the same compiled pass. The kernel runs in
 parallel over the batch (numba threads) and is compiled on first use and cached
-on disk, so later processes load it instead of compiling it again; for ``n <= 5``
-(``_kernel.UNROLL_N``) it is compiled for that ``n``, which about halves the time per problem.
+on disk, so later processes load it instead of compiling it again; for ``n <= 9``
+(``_kernel.UNROLL_N``) it is compiled for that ``n`` (1.3x to 1.7x faster per problem).
 """
 
 from ._kernel import STATUS_TEXT, solve_batch

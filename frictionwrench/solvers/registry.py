@@ -105,6 +105,9 @@ def _as_batch(D, c, lo, hi):
     lo, hi = bounds
     if np.any(lo > hi):
         raise InputError(f"lo must be <= hi in every row, got lo={lo.tolist()} hi={hi.tolist()}")
+    if np.any(lo == np.inf) or np.any(hi == -np.inf):
+        raise InputError("lo must be below inf and hi above -inf (no finite lam would lie in the box), "
+                         f"got lo={lo.tolist()} hi={hi.tolist()}")
     if not (np.all(np.isfinite(D)) and np.all(np.isfinite(c))):
         raise InputError("D and c must be finite")
     return np.ascontiguousarray(D), np.ascontiguousarray(c2), lo, hi, single
