@@ -99,6 +99,23 @@ def test_lemke_general_lcp_matches_enumeration():
             assert np.all(le.lam >= 0) and np.all(le.w >= -1e-12) and abs(le.lam @ le.w) < 1e-12
 
 
+@pytest.mark.parametrize("name", [s for s in OTHERS if s != "lemke"])
+def test_qp_backends_solve_random_monotone_lcps(name):
+    # M = S + K (S positive definite, K skew): a unique solution, found by Lemke; the QP
+    # backends solve min z^T (M z + q) s.t. z >= 0, M z + q >= 0 (optimal value 0)
+    backend_or_skip(name)
+    if not hasattr(registry._load(name)[0], "solve_qp"):
+        pytest.skip(f"{name} solves box QPs only")
+    rng = np.random.default_rng(3)  # Clarabel stalled on 2 of these at its box tolerance 1e-12
+    for _ in range(40):
+        n = int(rng.integers(2, 7))
+        A, K = rng.normal(size=(n, n)), rng.normal(size=(n, n))
+        M, q = A @ A.T + K - K.T, rng.normal(size=n)
+        res = fw.solve_lcp(M, q, solver=name)
+        assert res.status == "solved", res.status
+        np.testing.assert_allclose(res.lam, fw.solve_lcp(M, q).lam, atol=1e-6)
+
+
 def test_lemke_batch_shares_m():
     rng = np.random.default_rng(305)
     M = np.array([[2.0, 1.0], [-1.0, 2.0]])

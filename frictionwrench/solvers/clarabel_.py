@@ -47,8 +47,13 @@ def solve(D, c, lo, hi, tol=1e-12, max_iter=200):
     return lam, status, {"iterations": iters}
 
 
-def solve_qp(P, q, G, h, tol=1e-12, max_iter=200):
-    """``min 0.5 x^T P x + q^T x  s.t.  G x <= h, x >= 0`` (one problem): ``(x, status)``."""
+def solve_qp(P, q, G, h, tol=1e-10, max_iter=200):
+    """``min 0.5 x^T P x + q^T x  s.t.  G x <= h, x >= 0`` (one problem): ``(x, status)``.
+
+    The default ``tol`` is looser than for the box QP: the QP of a monotone LCP has optimal
+    value 0 without strict complementarity, and at 1e-12 Clarabel stops on InsufficientProgress
+    for 2 of 40 random monotone LCPs (errors 0.04), which 1e-10 solves to 7e-11.
+    """
     n = q.size
     settings = clarabel.DefaultSettings()
     settings.verbose = False

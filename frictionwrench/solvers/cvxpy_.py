@@ -88,8 +88,9 @@ def solve(D, c, lo, hi, method="CLARABEL", tol=None):
 
 
 def solve_qp(P, q, G, h, method="CLARABEL", tol=None):
-    """``min 0.5 x^T P x + q^T x  s.t.  G x <= h, x >= 0`` (one problem): ``(x, status)``."""
-    tol = DEFAULT_TOL.get(method, 1e-10) if tol is None else tol
+    """``min 0.5 x^T P x + q^T x  s.t.  G x <= h, x >= 0`` (one problem): ``(x, status)``;
+    ``tol`` defaults to ``DEFAULT_TOL``, except 1e-10 for Clarabel (see ``clarabel_.solve_qp``)."""
+    tol = (1e-10 if method == "CLARABEL" else DEFAULT_TOL.get(method, 1e-10)) if tol is None else tol
     x = cp.Variable(q.size)
     prob = cp.Problem(cp.Minimize(0.5 * cp.quad_form(x, cp.psd_wrap(P)) + q @ x), [G @ x <= h, x >= 0])
     try:

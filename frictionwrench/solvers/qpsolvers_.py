@@ -96,8 +96,9 @@ def _shift(lo, hi):
 
 
 def solve_qp(P, q, G, h, method="daqp", tol=None):
-    """``min 0.5 x^T P x + q^T x  s.t.  G x <= h, x >= 0`` (one problem): ``(x, status)``."""
-    tol = DEFAULT_TOL.get(method, 1e-10) if tol is None else tol
+    """``min 0.5 x^T P x + q^T x  s.t.  G x <= h, x >= 0`` (one problem): ``(x, status)``;
+    ``tol`` defaults to ``DEFAULT_TOL``, except 1e-10 for clarabel (see ``clarabel_.solve_qp``)."""
+    tol = (1e-10 if method == "clarabel" else DEFAULT_TOL.get(method, 1e-10)) if tol is None else tol
     n = q.size
     settings = TOLERANCES.get(method, lambda t: {})(float(tol))
     P = _hessian(P, method)
