@@ -15,7 +15,10 @@ between subspace minimizers, so no working set repeats and the method terminates
 finitely many steps; the final ``x`` is the solution of one linear system, exact to
 round-off. Singular ``D`` (dependent rows) is handled by the
 minimum-change least-squares step on the free set, and by a zero-curvature descent
-ray when the free-set system is inconsistent.
+ray when the free-set system is inconsistent. Numerical rank: a free block whose
+Cholesky pivot falls below ``PIVOT_TOL`` times its largest diagonal goes to an
+eigendecomposition, whose eigenvalues below ``1e-11 max|D|`` count as zero (so a
+positive definite ``D`` with condition number above about 1e11 is treated as singular).
 
 Speed: a large batch is cut into chunks of ``CHUNK`` problems solved in parallel (a
 small one is solved serially); each chunk is one serial loop with its scratch
