@@ -334,6 +334,9 @@ def _solve_range(D, c, lo, hi, dscale, tol, max_iter, start, stop, x, w, active,
         else:
             if valid:
                 iters[k] = max_iter
+        if status[k] != SOLVED:  # no answer from a failed solve
+            for i in range(n):
+                x[k, i] = np.nan
         res = 0.0  # the check: w = D x + c, natural-map residual, active bounds
         xscale = 0.0
         finite = True

@@ -20,7 +20,8 @@ class BoxLCPResult:
     Attributes
     ----------
     lam : ndarray, (n,) or (N, n)
-        The multipliers ``lambda`` (contact forces).
+        The multipliers ``lambda`` (contact forces); NaN where ``exact`` or ``lemke`` failed
+        (other backends return what their solver gave, marked failed by ``code``).
     w : ndarray
         ``D lam + c``: the constraint accelerations.
     active : ndarray of int8
