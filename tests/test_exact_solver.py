@@ -111,6 +111,21 @@ def test_singular_problems_are_solved_exactly_when_enumeration_solves_them():
     assert solved > 150
 
 
+def test_ray_is_found_beside_large_bound_rows_and_ill_conditioned_d_is_solved():
+    # the free block [[1, 1], [1, 1]] e6 with a gradient of 1e-4 along its null space is
+    # unbounded, however large D x is on the bound row (which once hid the ray)
+    D = 1e6 * np.array([[1.0, 1, 0], [1, 1, 0], [0, 0, 1]])
+    res = solve_box_lcp(D, [1e-4, 0, 0], [-np.inf, -np.inf, 5.0], [np.inf, np.inf, 6.0])
+    assert res.status.startswith("unbounded") and np.isnan(res.lam).all()
+    # positive definite with condition numbers up to 3e12: solved, not called singular
+    rng = np.random.default_rng(12)
+    for _ in range(50):
+        Q = np.linalg.qr(rng.normal(size=(5, 5)))[0]
+        D = Q @ np.diag(np.logspace(0, -rng.uniform(10, 12.5), 5)) @ Q.T
+        res = solve_box_lcp((D + D.T) / 2, rng.normal(size=5), -np.inf, np.inf)
+        assert res.status == "solved"
+
+
 def test_unbounded_singular_problem_is_reported():
     D = np.array([[1.0, 1.0], [1.0, 1.0]])
     c = np.array([-1.0, 1.0])  # not in the range of D: the QP is unbounded without bounds

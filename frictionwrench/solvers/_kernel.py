@@ -17,8 +17,8 @@ round-off. Singular ``D`` (dependent rows) is handled by the
 minimum-change least-squares step on the free set, and by a zero-curvature descent
 ray when the free-set system is inconsistent. Numerical rank: a free block whose
 Cholesky pivot falls below ``PIVOT_TOL`` times its largest diagonal goes to an
-eigendecomposition, whose eigenvalues below ``1e-11 max|D|`` count as zero (so a
-positive definite ``D`` with condition number above about 1e11 is treated as singular).
+eigendecomposition, whose eigenvalues below ``1e-13 max|D|`` count as zero (so a
+positive definite ``D`` with condition number above about 1e13 is treated as singular).
 
 Speed: a large batch is cut into chunks of ``CHUNK`` problems solved in parallel (a
 small one is solved serially); each chunk is one serial loop with its scratch
@@ -39,7 +39,7 @@ SOLVED, MAX_ITER, UNBOUNDED, INFEASIBLE, NOT_FINITE, NOT_CONVEX = 0, 1, 2, 3, 4,
 STATUS_TEXT = (
     "solved",
     "iteration limit reached",
-    "unbounded: D is singular and c is not in its range on the free set",
+    "unbounded: D is (numerically) singular and c is not in its range on the free set",
     "infeasible bounds: lo > hi",
     "non-finite data",
     "D is not positive semidefinite",
@@ -61,26 +61,24 @@ def _singular_step(D, c, x, free, m, y, dscale):
     """
     M = np.empty((m, m))
     g = np.empty(m)  # gradient of the subspace objective at the current x
+    gscale = 0.0  # the size of its terms, max_a |c_i| + sum_j |D_ij x_j|: its round-off scale
     for a in range(m):
         i = free[a]
         t = c[i]
+        s = abs(c[i])
         for j in range(D.shape[0]):
             t += D[i, j] * x[j]
+            s += abs(D[i, j] * x[j])
         g[a] = t
+        gscale = max(gscale, s)
         for b in range(m):
             M[a, b] = D[i, free[b]]
     evals, evecs = np.linalg.eigh(M)
-    cut = 1e-11 * max(dscale, 1e-300)
-    if evals[0] < -cut:
+    if evals[0] < -1e-11 * max(dscale, 1e-300):
         return NOT_CONVEX
+    cut = 1e-13 * max(dscale, 1e-300)  # eigenvalues at round-off level count as zero
     step = np.zeros(m)
     null_part = np.zeros(m)
-    scale = 0.0  # of the data, as in the residual: max|c| + max|D| max|x|
-    xscale = 0.0
-    for i in range(c.shape[0]):
-        scale = max(scale, abs(c[i]))
-        xscale = max(xscale, abs(x[i]))
-    scale += dscale * xscale
     for k in range(m):
         proj = 0.0
         for a in range(m):
@@ -94,7 +92,7 @@ def _singular_step(D, c, x, free, m, y, dscale):
     nn = 0.0
     for a in range(m):
         nn = max(nn, abs(null_part[a]))
-    if nn > 1e-10 * scale and nn > 0.0:  # a null-space gradient above round-off: a descent ray
+    if nn > 1e-10 * gscale and nn > 0.0:  # a null-space gradient above round-off: a descent ray
         for a in range(m):  # without the eigenvectors' round-off, which would meet far bounds
             y[a] = x[free[a]] + (null_part[a] if abs(null_part[a]) > 1e-10 * nn else 0.0)
         return UNBOUNDED
