@@ -96,3 +96,14 @@ def test_with_derives_the_defaults_again():
     assert explicit == task
     copy = explicit.with_(snake=big.snake)
     assert copy == big and copy.wheel_links == (1, 2, 3, 4)
+
+
+def test_with_keeps_wheels_whose_positions_were_given():
+    task = fw.load_problem("reyes2017").task.with_(wheel_links=(1, 2), wheel_positions=(0.05, 0.10))
+    assert task.with_(mu=0.2).wheel_positions == (0.05, 0.10)
+    with pytest.raises(InputError, match="wheel_links"):
+        task.with_(contact_link=1)  # link 1 carries a wheel: said, not silently moved
+    welded = random_task(np.random.default_rng(2), 3, contact_link=1).with_(wheel_links=(0, 2),
+                                                                           wheel_positions=(0.05, 0.05))
+    with pytest.raises(InputError, match="link 0 is welded"):
+        welded.with_(welded_base=True)

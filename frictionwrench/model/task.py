@@ -137,11 +137,18 @@ class PushingTask:
         """A copy with some fields changed (validated again). ``contact_position``,
         ``wheel_links`` and ``wheel_positions`` equal to their defaults are derived again for
         the copy, so ``task.with_(snake=Snake.uniform(5, ...))`` has a wheel on every other
-        link of the new snake (and equal tasks give equal copies)."""
-        defaults = {"contact_position": self.snake.lengths[self.contact_link] / 2,
-                    "wheel_links": self._default_wheels(),
-                    "wheel_positions": self._default_positions(self.wheel_links)}
-        return replace(self, **({k: None for k, v in defaults.items() if getattr(self, k) == v} | changes))
+        link of the new snake (and equal tasks give equal copies); wheel links with explicit
+        positions are kept."""
+        derive = {}
+        if self.contact_position == self.snake.lengths[self.contact_link] / 2:
+            derive["contact_position"] = None
+        # the wheels move only together with positions at their defaults (the link COMs):
+        # explicit positions belong to the links they were given for
+        if self.wheel_positions == self._default_positions(self.wheel_links) or "wheel_positions" in changes:
+            derive["wheel_positions"] = None
+            if self.wheel_links == self._default_wheels():
+                derive["wheel_links"] = None
+        return replace(self, **(derive | changes))
 
     def friction_bounds(self, mu=None):
         """``b_k = m_k g mu`` for each wheel (N), eq. 11."""
