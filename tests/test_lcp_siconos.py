@@ -136,3 +136,29 @@ def test_monotone_problems_through_qp_backends(shared_data, solver):
         assert siconos_error(M, q, res.lam) < 1e-6, name
         if name in KNOWN:
             np.testing.assert_allclose(res.lam, KNOWN[name], atol=1e-5 * max(1, np.max(KNOWN[name])))
+
+
+def test_lemke_howson_with_payoffs_over_twelve_orders_of_magnitude():
+    # every answer is right in each row's own units, or reported; nearly all are answers
+    rng = np.random.default_rng(8)
+    solved = 0
+    for _ in range(300):
+        m, n = rng.integers(1, 5, size=2)
+        M = np.zeros((m + n, m + n))
+        M[:m, m:], M[m:, :m] = 10.0 ** rng.uniform(-6, 6, size=(m, n)), 10.0 ** rng.uniform(-6, 6, size=(n, m))
+        q = -np.ones(m + n)
+        res = fw.solve_lcp(M, q)
+        if res.status == "solved":
+            solved += 1
+            z, w = res.lam, M @ res.lam + q
+            assert np.max(np.abs(np.minimum(z, w)) / (1 + np.abs(M) @ z)) < 1e-10
+        else:
+            assert np.isnan(res.lam).all()
+    assert solved >= 290
+    # the two-strategy games of the review, equilibria at (0, s, s) for payoff scale s
+    for s, eps in ((1e6, 1e-6), (1.0, 1e-12)):
+        M = np.zeros((3, 3))
+        M[0, 2], M[1, 2], M[2, 0], M[2, 1] = s, eps, s, eps
+        res = fw.solve_lcp(M, -np.ones(3))
+        assert res.status == "solved"
+        np.testing.assert_allclose(res.lam, [0, 1 / eps, 1 / eps], rtol=1e-12)

@@ -33,6 +33,26 @@ def _psd(S):
     return np.linalg.eigvalsh(S).min() >= -1e-12 * max(np.abs(S).max(), 1e-300)
 
 
+def _componentwise_error(M, q, z):
+    """``max_i |min(z_i, w_i)| / (|q_i| + sum_j |M_ij z_j|)``: the error of each row in its own units."""
+    w = M @ z + q
+    return np.max(np.abs(np.minimum(z, w)) / (np.abs(q) + np.abs(M) @ np.abs(z)))
+
+
+def _resolve_support(M, q, z):
+    """``z`` solved again from the data on its support ``S`` (``M_SS z_S = -q_S``): pivoting on
+    games whose payoffs span many orders of magnitude loses digits that one solve restores.
+    The answer with the smaller componentwise error is kept."""
+    S = z > 0
+    try:
+        zS = np.linalg.solve(M[np.ix_(S, S)], -q[S])
+    except np.linalg.LinAlgError:
+        return z
+    new = np.zeros_like(z)
+    new[S] = zS
+    return new if zS.min() > 0 and _componentwise_error(M, q, new) < _componentwise_error(M, q, z) else z
+
+
 def solve_lcp(M, q, solver="lemke", accept_tol=None, **options):
     """Solve ``w = M z + q, z >= 0, w >= 0, z^T w = 0`` (one problem or a batch).
 
@@ -63,6 +83,11 @@ def solve_lcp(M, q, solver="lemke", accept_tol=None, **options):
         opts = {**lemke.OPTIONS, **options}
         z, status, pivots, howson = lemke.solve_lcp_batch(M, q2, lemke.bimatrix_split(M), float(opts["tol"]),
                                                           lemke.max_pivots(q2.shape[1], opts["max_iter"]))
+        for k in np.flatnonzero(howson & (status == lemke.SOLVED)):
+            Mk = M[k * M.shape[0] // len(q2)]
+            z[k] = _resolve_support(Mk, q2[k], z[k])
+            if _componentwise_error(Mk, q2[k], z[k]) > 1e-9:
+                status[k], z[k] = lemke.LOST, np.nan
         extras = {"iterations": pivots, "lemke_howson": howson}
     elif solver in ANY_M or (_symmetric(M) and _psd(M)):
         z, status, extras = backend.solve(M, q2, lo, hi, **fixed, **options)

@@ -15,7 +15,10 @@ for small ``n``. One such class is handled: the LCP of a bimatrix game, ``M = [[
 Siconos ``lcp_CPS_3``), where Lemke's method fails at its second pivot whatever its
 covering vector; it is solved by the Lemke-Howson method (Lemke and Howson, SIAM J.
 Appl. Math. 12, 1964), the same complementary pivoting from a start of its own,
-which always ends at a solution for such data.
+which always ends at a solution for such data. ``solve_lcp`` then solves the answer
+again from the data on its support and reports it as inaccurate when an error above
+1e-9 in some row's own units remains (payoffs spanning many orders of magnitude). The
+pivot tolerance is relative to each entering column.
 
 The box LCP of :func:`frictionwrench.solve_box_lcp` goes through Lemke as well: with
 ``x = a + S y`` (``y >= 0``: ``x_i = lo_i + s_i`` for a finite lower bound,
@@ -35,18 +38,23 @@ from numba import njit
 
 OPTIONS = {"tol": 1e-11, "max_iter": None}
 
-SOLVED, MAX_ITER, RAY = 0, 1, 2
+SOLVED, MAX_ITER, RAY, LOST = 0, 1, 2, 3
 #: message of each status code (index = code)
-STATUS_TEXT = ("solved", "iteration limit reached", "secondary ray: no solution found (infeasible LCP)")
+STATUS_TEXT = ("solved", "iteration limit reached", "secondary ray: no solution found (infeasible LCP)",
+               "inaccurate: pivoting lost the digits of this game (componentwise error above 1e-9)")
 
 
 @njit(cache=True)
-def _ratio_test(T, basis, col, piv_tol):
+def _ratio_test(T, basis, col, tol):
     """Leaving row for entering column ``col``: the minimum ratio ``rhs_i / T_i,col``
-    over ``T_i,col > piv_tol``, ``z0``'s row if it ties, else the lexicographic minimum
+    over ``T_i,col > tol * max_i |T_i,col|``, ``z0``'s row if it ties, else the lexicographic minimum
     of ``B^-1_i / T_i,col`` among the ties; -1 if no row bounds the column."""
     p = T.shape[0]
     rhs = 2 * p + 1
+    piv_tol = 0.0  # relative to the column: pivots at its round-off level count as zero
+    for i in range(p):
+        piv_tol = max(piv_tol, abs(T[i, col]))
+    piv_tol *= tol
     theta = np.inf
     for i in range(p):
         if T[i, col] > piv_tol:
@@ -85,12 +93,10 @@ def _lemke(M, q, d, z, wzero, tol, max_iter):
     p = q.size
     T = np.zeros((p, 2 * p + 2))
     basis = np.arange(p)
-    scale = 1.0
     for i in range(p):
         T[i, i] = 1.0
         for j in range(p):
             T[i, p + j] = -M[i, j]
-            scale = max(scale, abs(M[i, j]))
         T[i, 2 * p] = -d[i]
         T[i, 2 * p + 1] = q[i]
     z[:] = 0.0
@@ -106,10 +112,9 @@ def _lemke(M, q, d, z, wzero, tol, max_iter):
         return SOLVED, 0
     rhs = 2 * p + 1
     entering = 2 * p
-    piv_tol = tol * scale
     for it in range(max_iter + 1):
         if it > 0:
-            r = _ratio_test(T, basis, entering, piv_tol)
+            r = _ratio_test(T, basis, entering, tol)
             if r < 0:
                 return RAY, it
         leaving = _pivot(T, basis, r, entering)
