@@ -198,8 +198,8 @@ def _solve_range(D, c, lo, hi, dscale, tol, max_iter, start, stop, x, w, active,
                 status[k] = NOT_FINITE
             cscale = max(cscale, abs(c[k, i]))
         valid = status[k] == MAX_ITER
-        for i in range(n):  # start at the projection of 0 onto the box (NaN if the data are bad)
-            t = min(max(0.0, lo[kb, i]), hi[kb, i]) if valid else np.nan
+        for i in range(n):  # start at the projection of 0 onto the box
+            t = min(max(0.0, lo[kb, i]), hi[kb, i])
             x[k, i] = t
             if lo[kb, i] == hi[kb, i]:
                 state[i] = 2

@@ -34,6 +34,8 @@ TOLERANCES = {
 
 #: default ``tol`` per solver (1e-10 for the others), as for qpsolvers_.DEFAULT_TOL
 DEFAULT_TOL = {"PROXQP": 1e-12, "PIQP": 1e-12, "CLARABEL": 1e-12}
+#: default ``tol`` on the QP of a monotone LCP (``solve_qp``): Clarabel stalls there at 1e-12
+LCP_TOL = DEFAULT_TOL | {"CLARABEL": 1e-10}
 
 _compiled = {}
 
@@ -89,8 +91,8 @@ def solve(D, c, lo, hi, method="CLARABEL", tol=None):
 
 def solve_qp(P, q, G, h, method="CLARABEL", tol=None):
     """``min 0.5 x^T P x + q^T x  s.t.  G x <= h, x >= 0`` (one problem): ``(x, status)``;
-    ``tol`` defaults to ``DEFAULT_TOL``, except 1e-10 for Clarabel (see ``clarabel_.solve_qp``)."""
-    tol = (1e-10 if method == "CLARABEL" else DEFAULT_TOL.get(method, 1e-10)) if tol is None else tol
+    ``tol`` defaults to ``LCP_TOL`` (see ``clarabel_.solve_qp``)."""
+    tol = LCP_TOL.get(method, 1e-10) if tol is None else tol
     x = cp.Variable(q.size)
     prob = cp.Problem(cp.Minimize(0.5 * cp.quad_form(x, cp.psd_wrap(P)) + q @ x), [G @ x <= h, x >= 0])
     try:

@@ -42,15 +42,17 @@ def _componentwise_error(M, q, z):
 def _resolve_support(M, q, z):
     """``z`` solved again from the data on its support ``S`` (``M_SS z_S = -q_S``): pivoting on
     games whose payoffs span many orders of magnitude loses digits that one solve restores.
-    The answer with the smaller componentwise error is kept."""
+    Returns the answer with the smaller componentwise error, and that error."""
+    err = _componentwise_error(M, q, z)
     S = z > 0
     try:
         zS = np.linalg.solve(M[np.ix_(S, S)], -q[S])
     except np.linalg.LinAlgError:
-        return z
+        return z, err
     new = np.zeros_like(z)
     new[S] = zS
-    return new if zS.min() > 0 and _componentwise_error(M, q, new) < _componentwise_error(M, q, z) else z
+    new_err = _componentwise_error(M, q, new) if zS.min() > 0 else np.inf
+    return (new, new_err) if new_err < err else (z, err)
 
 
 def solve_lcp(M, q, solver="lemke", accept_tol=None, **options):
@@ -85,8 +87,8 @@ def solve_lcp(M, q, solver="lemke", accept_tol=None, **options):
                                                           lemke.max_pivots(q2.shape[1], opts["max_iter"]))
         for k in np.flatnonzero(howson & (status == lemke.SOLVED)):
             Mk = M[k * M.shape[0] // len(q2)]
-            z[k] = _resolve_support(Mk, q2[k], z[k])
-            if _componentwise_error(Mk, q2[k], z[k]) > 1e-9:
+            z[k], err = _resolve_support(Mk, q2[k], z[k])
+            if err > 1e-9:
                 status[k], z[k] = lemke.LOST, np.nan
         extras = {"iterations": pivots, "lemke_howson": howson}
     elif solver in ANY_M or (_symmetric(M) and _psd(M)):

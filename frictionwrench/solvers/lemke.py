@@ -110,7 +110,6 @@ def _lemke(M, q, d, z, wzero, tol, max_iter):
     if q[r] >= 0.0:
         wzero[:] = 0
         return SOLVED, 0
-    rhs = 2 * p + 1
     entering = 2 * p
     for it in range(max_iter + 1):
         if it > 0:

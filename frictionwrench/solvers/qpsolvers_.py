@@ -42,6 +42,8 @@ TOLERANCES = {
 #: default ``tol`` per backend: 1e-10 leaves errors up to 2e-6 in lam with proxqp, piqp and
 #: clarabel on a few of 10^4 benchmark problems, 1e-12 below 3e-8 (benchmarks/solvers.py)
 DEFAULT_TOL = {"proxqp": 1e-12, "piqp": 1e-12, "clarabel": 1e-12}
+#: default ``tol`` on the QP of a monotone LCP (``solve_qp``): Clarabel stalls there at 1e-12
+LCP_TOL = DEFAULT_TOL | {"clarabel": 1e-10}
 
 #: backends that print although asked not to (OSQP's polishing note, HiGHS's banner)
 NOISY = ("osqp", "highs")
@@ -97,8 +99,8 @@ def _shift(lo, hi):
 
 def solve_qp(P, q, G, h, method="daqp", tol=None):
     """``min 0.5 x^T P x + q^T x  s.t.  G x <= h, x >= 0`` (one problem): ``(x, status)``;
-    ``tol`` defaults to ``DEFAULT_TOL``, except 1e-10 for clarabel (see ``clarabel_.solve_qp``)."""
-    tol = (1e-10 if method == "clarabel" else DEFAULT_TOL.get(method, 1e-10)) if tol is None else tol
+    ``tol`` defaults to ``LCP_TOL`` (see ``clarabel_.solve_qp``)."""
+    tol = LCP_TOL.get(method, 1e-10) if tol is None else tol
     n = q.size
     settings = TOLERANCES.get(method, lambda t: {})(float(tol))
     P = _hessian(P, method)
