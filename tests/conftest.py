@@ -1,4 +1,3 @@
-import os
 import sys
 from pathlib import Path
 
@@ -9,11 +8,6 @@ sys.path.insert(0, str(Path(__file__).parent))
 
 @pytest.fixture(scope="session")
 def shared_data():
-    """The peer project's test data in ../shared/data (beside the repository)."""
-    here = Path(__file__).resolve().parents[1]
-    for root in (here.parent / "shared" / "data", here / "shared" / "data"):
-        if root.is_dir():
-            return root
-    if os.environ.get("CI"):
-        pytest.fail("../shared/data must be beside the checkout in CI")
-    pytest.skip("../shared/data is not beside this checkout")
+    """The peer project's test data (Siconos LCPs and 2-D friction-contact problems), kept in
+    ``tests/data`` with their licence notes, so that a clone alone runs every test."""
+    return Path(__file__).parent / "data"
