@@ -57,18 +57,68 @@ def test_mu_crit_map_is_written_and_matches_the_exact_coefficient(run):
     assert "## Friction: the critical coefficient mu_crit" in (out / "summary.md").read_text()
 
 
-def test_summary_states_the_table_and_the_findings(run):
-    out, ctx = run
+def test_summary_table_matches_the_written_sweeps(run):
+    """The statistics in summary.md, parsed back, equal those of the CSV files read back."""
+    from frictionwrench.studies.sweep import read_sweep
+
+    out, _ = run
     text = (out / "summary.md").read_text()
-    for key in ("2joint", "4joint"):
-        table = summary_table([ctx.sweeps[key, s] for s in (1, 2, 3)])
-        assert table in text
-    s1 = ctx.sweeps["2joint", 1]
-    assert f"| 1 | {s1.psi_max.min():.4g} | {s1.psi_max.mean():.4g} | {s1.psi_max.max():.4g} |" in text
-    for finding in ("1. *The passive wheels change", "2. *... but the object's acceleration",
-                    "3. *A COM close to the object", "4. *Fig. 1(d)-(e)*", "6. *Fig. 2(e), 4 joints*"):
-        assert finding in text
-    assert text.count("**supported**") + text.count("**not supported**") == 3
+    assert text.startswith("# Reproduction") and "**A coarse run**" in text   # GRIDS are not the paper's
+    for problem in ("reyes2017", "reyes2017_4joint"):
+        section = text.split(f"## {problem}:")[1].split("##")[0]
+        rows = [line.split("|")[1:-1] for line in section.splitlines() if line.startswith("| 1 ")
+                or line.startswith("| 2 ") or line.startswith("| 3 ")]
+        assert len(rows) == 3
+        for row in rows:
+            cols = read_sweep(out / "sweeps" / f"{problem}_scenario{int(row[0])}.csv")
+            expected = [f(cols[k]) for k in ("psi_max", "omega_max") for f in (np.min, np.mean, np.max)]
+            np.testing.assert_allclose([float(v) for v in row[1:]], expected, rtol=5e-4)
+
+
+def _fake_sweeps(psi_gain, omega_gain, angle_deg):
+    """Three synthetic 2-joint sweeps: scenario k multiplies Psi_max and Omega_max of scenario 1."""
+    from types import SimpleNamespace
+
+    rng = np.random.default_rng(3)
+    n = 200
+    psi1, omega1 = rng.uniform(0.1, 0.5, n), rng.uniform(0.001, 0.005, n)
+    com_r, angle = rng.uniform(0.03, 0.15, n), np.radians(rng.uniform(-180, 180, n))
+    top = np.argsort(omega1)[-20:]
+    com_r[top], angle[top] = 0.03, np.radians(angle_deg)
+    joints = np.column_stack([np.linspace(-135, 135, n), np.zeros(n)])
+    joints[0] = [-135.0, -135.0]
+    return [SimpleNamespace(scenario=k, psi_max=psi1 * g, omega_max=omega1 * h, com_r=com_r, com_angle=angle,
+                            joints_deg=joints)
+            for k, g, h in ((1, 1, 1), (2, 0.5 * (1 + psi_gain), 0.5 * (1 + omega_gain)), (3, psi_gain, omega_gain))]
+
+
+@pytest.mark.parametrize("psi_gain, omega_gain, angle, verdicts", [
+    (2.5, 1.1, 90.0, ["supported", "supported", "supported"]),
+    (1.1, 1.01, 90.0, ["not supported", "supported", "supported"]),    # wheels barely change Psi
+    (2.5, 2.5, 90.0, ["supported", "not supported", "supported"]),     # ... and Omega as much
+    (2.5, 1.1, 0.0, ["supported", "supported", "not supported"]),      # best Omega straight ahead
+])
+def test_findings_verdicts_follow_the_data(psi_gain, omega_gain, angle, verdicts):
+    from frictionwrench import load_problem
+    from frictionwrench.studies.summary import findings
+
+    lines = findings(load_problem("reyes2017"), _fake_sweeps(psi_gain, omega_gain, angle))
+    got = [line.rsplit("**", 2)[-2] for line in lines[:3]]
+    assert got == verdicts
+    assert all(line.rstrip(".").endswith("**") or "Criterion" in line for line in lines)
+
+
+def test_friction_for_psi_brackets_the_target():
+    """Scenario 2's Psi_max crosses the target between the two returned coefficients."""
+    from frictionwrench import ContactSystem, load_problem, maxima
+    from frictionwrench.studies.summary import friction_for_psi
+
+    p = load_problem("reyes2017")
+    q = p.task.snake.configuration(np.radians(p.example_deg))
+    lo, hi = friction_for_psi(p.task, p.example_deg, 0.6, rtol=1e-2)
+    psi = [maxima(ContactSystem.assemble(p.task, q, 2, mu=m)).psi_max for m in (lo, hi)]
+    assert psi[0] <= 0.6 <= psi[1] and 0 < lo < hi < p.task.mu
+    assert friction_for_psi(p.task, p.example_deg, 1.5) is None      # above scenario 3's maximum
 
 
 def test_torque_map_agrees_with_the_maxima():

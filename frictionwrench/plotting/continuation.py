@@ -7,8 +7,7 @@ file (the format follows its suffix: .png, .pdf, .svg) and returns its path.
 import numpy as np
 
 from ._canvas import new_figure, save as _save
-
-
+from .figures import polar_panel
 
 
 def plot_friction_curves(curves, path, mu_s=None, title=None):
@@ -70,21 +69,21 @@ def plot_friction_path(path_result, file, mu_max=None, title=None):
 
 
 def plot_mu_crit_map(result, path, mu_s=None, title=None):
-    """``mu_crit`` against the polar COM coordinates ``(|COM|, angle COM)`` (as Fig. 2).
+    """``mu_crit`` against the polar COM coordinates ``(|COM|, angle COM)`` (m, rad), drawn as Fig. 2.
 
     ``result`` is a :class:`~frictionwrench.studies.mu_crit_map.MuCritMap`; with ``mu_s``
     the configurations whose ``mu_crit`` exceeds it are outlined.
     """
-    fig = new_figure(6, 5.2)
+    fig = new_figure(6.4, 5.0)
     ax = fig.add_subplot(projection="polar")
-    sc = ax.scatter(result.com_angle, result.com_r * 100, c=result.mu_crit, s=14, cmap="viridis")
+    sc = polar_panel(ax, result.com_angle, result.com_r, result.mu_crit, float(np.min(result.mu_crit)),
+                     float(np.max(result.mu_crit)))
     if mu_s is not None:
         above = result.mu_crit > mu_s
-        ax.scatter(result.com_angle[above], result.com_r[above] * 100, s=26, facecolors="none",
-                   edgecolors="r", linewidths=0.6, label=rf"$\mu_{{crit}} > \mu_s$ = {mu_s:g}")
-        ax.legend(loc="lower left", bbox_to_anchor=(-0.1, -0.12), fontsize=8)
-    bar = fig.colorbar(sc, ax=ax, pad=0.1, shrink=0.8)
-    bar.set_label(r"$\mu_{crit}$")
-    ax.set_title(title or r"critical friction $\mu_{crit}$ vs COM (|COM| in cm, angle COM)", fontsize=9)
-    out = _save(fig, path)
-    return out
+        ax.scatter(result.com_angle[above], result.com_r[above], s=22, facecolors="none", edgecolors="r",
+                   linewidths=0.6, label=rf"$\mu_{{crit}} > \mu_s$ = {mu_s:g} ({above.sum()} of {above.size})")
+        fig.legend(loc="outside lower center", fontsize=8)
+    fig.colorbar(sc, ax=ax, shrink=0.8, pad=0.08, label=r"$\mu_{crit}$")
+    fig.suptitle((title or r"Critical wheel friction $\mu_{crit}$ against the COM's polar coordinates")
+                 + "\nradius: |COM| [m], angle: $\\angle$COM (90° towards the object)", fontsize=10)
+    return _save(fig, path)

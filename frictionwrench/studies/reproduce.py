@@ -15,7 +15,7 @@ import numpy as np
 
 from ..io import load_problem
 from ..io.output import run_metadata, write_json, write_text
-from .summary import findings, summary_table
+from .summary import PAPER, findings, friction_for_psi, summary_table
 from .mu_crit_map import mu_crit_map, mu_crit_summary, write_mu_crit_csv
 from .sweep import sweep, write_sweep
 from .torque_map import torque_map
@@ -119,6 +119,11 @@ def step_mu_crit(ctx):
 
 def step_summary(ctx):
     lines = ["# Reproduction of Reyes & Ma (IROS 2017), case study", ""]
+    if ctx.grids:
+        lines += ["**A coarse run** (joint grids " + "; ".join(f"{k}: {np.asarray(v).tolist()} deg" for k, v in
+                                                       ctx.grids.items())
+                  + ", not the paper's): a smoke test; its statistics and verdicts are not the paper's case study.",
+                  ""]
     for key in PROBLEMS:
         if any(k == key for k, _ in ctx.sweeps):
             p = ctx.problem(key)
@@ -128,7 +133,11 @@ def step_summary(ctx):
     two = [ctx.sweeps["2joint", s] for s in SCENARIOS if ("2joint", s) in ctx.sweeps]
     four = [ctx.sweeps["4joint", s] for s in SCENARIOS if ("4joint", s) in ctx.sweeps]
     if len(two) == 3:
-        lines += ["## The paper's findings, checked", ""] + findings(ctx.problem("2joint"), two, four) + [""]
+        problem = ctx.problem("2joint")
+        match = friction_for_psi(problem.task, problem.example_deg, PAPER["fig1d_top"][2][0])
+        match_hi = friction_for_psi(problem.task, problem.example_deg, PAPER["fig1d_top"][2][1])
+        interval = None if match is None or match_hi is None else (match[0], match_hi[1])
+        lines += ["## The paper's findings, checked", ""] + findings(problem, two, four, interval) + [""]
     lines += ctx.summary
     return [write_text(ctx.out / "summary.md", "\n".join(lines) + "\n")]
 

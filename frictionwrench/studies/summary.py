@@ -1,6 +1,6 @@
 """The summary of a reproduction: statistics of the sweeps and the paper's findings, with numbers.
 
-The findings (MODEL.md section 5): the wheels change ``||lambda||^2`` clearly but
+The findings (docs/model.md): the wheels change ``||lambda||^2`` clearly but
 ``||a_obj||^2`` only a little; a COM close to the object at about +-90 deg maximizes the
 object's acceleration. Each is stated with the numbers of the sweeps and a verdict
 from an explicit criterion, so a reader can disagree with the criterion, not the data.
@@ -8,13 +8,15 @@ from an explicit criterion, so a reader can disagree with the criterion, not the
 
 import numpy as np
 
-#: values read from the paper's figures (garbled PDF text, approximate): colour-bar tops of
-#: Fig. 1(d) (||lambda||^2) and 1(e) (||a_obj||^2) per scenario, and axis tick labels of Fig. 2
+#: values read from the paper's figures (garbled PDF text, approximate). Fig. 1(d)-(e): the interval in
+#: which each colour bar ends, from its top tick label and the tick spacing (scenario 2's reading of
+#: Fig. 1(d) is uncertain); Fig. 2: axis tick labels and where its markers lie
 PAPER = {
-    "fig1d_top": {1: "0.5-0.6", 2: "0.6 (uncertain reading)", 3: "0.9"},
-    "fig1e_top": {1: 0.007, 2: 0.008, 3: 0.008},
-    "fig2a_com_ticks": "0.04, 0.08, 0.12",
-    "fig2c_omega_ticks": "0.010, 0.015, 0.020",
+    "fig1d_top": {1: (0.5, 0.6), 2: (0.6, 0.7), 3: (0.9, 1.0)},
+    "fig1e_top": {1: (0.007, 0.008), 2: (0.008, 0.009), 3: (0.008, 0.009)},
+    "fig2a_com_ticks": (0.04, 0.08, 0.12),
+    "fig2c_omega_ticks": (0.010, 0.015, 0.020),
+    "fig2c_omega_markers": 0.010,
 }
 
 
@@ -41,9 +43,11 @@ def _row(sweep, joints_deg):
     return int(hit[0]) if hit.size else None
 
 
-def findings(problem, two, four=()):
+def findings(problem, two, four=(), psi_match=None):
     """Markdown lines checking the paper's findings on the 2-joint sweeps ``two`` (scenarios 1, 2, 3)
-    and, if given, the 4-joint sweeps ``four``."""
+    and, if given, the 4-joint sweeps ``four``; each ends in a verdict from a stated criterion.
+    ``psi_match``: the interval of ``mu_s`` at which scenario 2's ``Psi_max`` of the Fig. 1 configuration
+    matches the paper's colour bar (:func:`friction_for_psi`), or None."""
     s1, s2, s3 = two
     lines = []
     # 1. wheels change ||lambda||^2 clearly, ||a_obj||^2 only a little
@@ -88,23 +92,70 @@ def findings(problem, two, four=()):
     # 3. the values of the paper's figures
     k = _row(s1, problem.example_deg)
     if k is not None:
-        vals = ", ".join(f"scenario {s.scenario}: Psi_max {s.psi_max[k]:.3f} (paper's colour bar ~"
-                         f"{PAPER['fig1d_top'][s.scenario]}), Omega_max {s.omega_max[k]:.4f} (~"
-                         f"{PAPER['fig1e_top'][s.scenario]})" for s in two)
-        lines.append(f"4. *Fig. 1(d)-(e)*, configuration {problem.example_deg.tolist()} deg: {vals} W/s. "
-                     "The paper's colour-bar tops are read from the garbled PDF text and are approximate; "
-                     "a colour bar ends near the largest value drawn.")
+        parts, agree = [], True
+        for s in two:
+            for key, fig, name in (("psi_max", "fig1d_top", "Psi_max"), ("omega_max", "fig1e_top", "Omega_max")):
+                lo, hi = PAPER[fig][s.scenario]
+                v = float(getattr(s, key)[k])
+                inside = lo <= v <= hi
+                agree &= inside or (key, s.scenario) == ("psi_max", 2)
+                off = "" if inside else f", {100 * (v / hi - 1):+.0f}% above its top" if v > hi else \
+                    f", {100 * (v / lo - 1):+.0f}% below its bottom"
+                parts.append(f"scenario {s.scenario} {name} {v:.4g} (paper {lo:g}-{hi:g}{off})")
+        s2_top = PAPER["fig1d_top"][2]
+        match = ("" if psi_match is None else
+                 f" Our scenario 2 Psi_max at this configuration equals the paper's {s2_top[0]:g}-{s2_top[1]:g} "
+                 f"for mu_s between {psi_match[0]:.4g} and {psi_match[1]:.4g} instead of {problem.task.mu:g}: the "
+                 "paper's Fig. 1(d) would be consistent with a smaller wheel friction (a smaller torque region would "
+                 "lower scenarios 1 and 3 too, which agree), or its colour bar is misread.")
+        lines.append(f"4. *Fig. 1(d)-(e)*, configuration {problem.example_deg.tolist()} deg: " + "; ".join(parts)
+                     + " (W/s). Criterion: every value inside the paper's colour-bar interval, scenario 2's "
+                     f"Psi_max aside (its reading is uncertain): {_verdict(agree)}. Scenario 2's Psi_max "
+                     f"{'agrees' if s2_top[0] <= s2.psi_max[k] <= s2_top[1] else 'disagrees'}." + match)
     om = max(float(s.omega_max.max()) for s in two)
-    lines.append(f"5. *Fig. 2 ranges*: |COM| spans {min(s.com_r.min() for s in two):.3f} to "
-                 f"{max(s.com_r.max() for s in two):.3f} m (the paper's Fig. 2(a) |COM| tick labels: "
-                 f"{PAPER['fig2a_com_ticks']} m); the largest Omega_max is {om:.4f} W/s (the paper's Fig. 2(c) "
-                 f"Omega_max tick labels: {PAPER['fig2c_omega_ticks']} W/s, with its markers near 0.010).")
+    r_lo, r_hi = min(s.com_r.min() for s in two), max(s.com_r.max() for s in two)
+    ticks_in = all(r_lo <= t <= r_hi for t in PAPER["fig2a_com_ticks"])
+    near = abs(om / PAPER["fig2c_omega_markers"] - 1) <= 0.15
+    lines.append(f"5. *Fig. 2 ranges*: |COM| spans {r_lo:.3f} to {r_hi:.3f} m (the paper's Fig. 2(a) |COM| tick "
+                 f"labels: {', '.join(map(str, PAPER['fig2a_com_ticks']))} m, "
+                 f"{'all' if ticks_in else 'not all'} inside our span); the largest Omega_max is {om:.4f} W/s, "
+                 f"{100 * (om / PAPER['fig2c_omega_markers'] - 1):+.0f}% from the paper's Fig. 2(c) markers near "
+                 f"{PAPER['fig2c_omega_markers']:g} W/s (its tick labels: "
+                 f"{', '.join(map(str, PAPER['fig2c_omega_ticks']))}). Criterion: the tick labels inside our span "
+                 f"and the largest Omega_max within 15% of the markers: {_verdict(ticks_in and near)}.")
     if len(four) == 3:
         f1, f2, f3 = four
         r = _ratio(f3.omega_max, f1.omega_max)
+        rp = _ratio(f3.psi_max, f1.psi_max)
         lines.append(f"6. *Fig. 2(e), 4 joints*: Omega_max ranges {f1.omega_max.min():.4g} to {f1.omega_max.max():.4g}"
                      f" W/s (scenario 1), {f2.omega_max.min():.4g} to {f2.omega_max.max():.4g} (2), "
                      f"{f3.omega_max.min():.4g} to {f3.omega_max.max():.4g} (3); scenario 3 / scenario 1 median "
-                     f"{med(r):.3f}, so the wheels again change the object's acceleration "
-                     f"{'little' if med(r) < 1.25 else 'clearly'}.")
+                     f"{med(r):.3f} for Omega_max against {med(rp):.3f} for Psi_max. Criterion, as in finding 2 "
+                     "(the relative increase of Omega_max less than half that of Psi_max): "
+                     f"{_verdict(med(r) - 1 < 0.5 * (med(rp) - 1))}.")
     return lines
+
+
+def friction_for_psi(task, joints_deg, target, rtol=1e-3):
+    """The wheel friction coefficients ``(mu_lo, mu_hi)`` between which the scenario 2 ``Psi_max`` of the
+    configuration ``joints_deg`` (deg) crosses ``target`` (W/s), to ``rtol`` of ``mu_crit``; None if
+    ``target`` lies outside the range from scenario 1 to scenario 3.
+
+    ``Psi_max`` is nondecreasing in ``mu_s``: the box of the wheel bounds grows with ``mu_s`` around 0
+    while the contact row's set is a cone, so ``||lambda(tau)||^2``, the norm of a projection onto
+    sets ``s K`` with ``0 in K``, grows with ``s`` (docs/model.md); hence bisection.
+    """
+    from ..contact import ContactSystem
+    from ..metrics import maxima
+    from .continuation import critical_friction
+
+    q = task.snake.configuration(np.radians(joints_deg))
+    low, high = (maxima(ContactSystem.assemble(task, q, s)).psi_max for s in (1, 3))
+    if not low <= target <= high:
+        return None
+    a, b = 0.0, critical_friction(ContactSystem.assemble(task, q, 3)).mu_crit
+    width = rtol * b
+    while b - a > width:
+        m = 0.5 * (a + b)
+        a, b = (m, b) if maxima(ContactSystem.assemble(task, q, 2, mu=m)).psi_max < target else (a, m)
+    return a, b
