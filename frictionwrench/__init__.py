@@ -19,7 +19,7 @@ from .studies.friction_path import FrictionPath, friction_path
 from .studies.mu_crit_map import MuCritMap, mu_crit_map, mu_crit_summary, write_mu_crit_csv
 from .studies import SweepResult, reproduce, sweep, write_sweep
 
-__version__ = "0.1.0"
+from ._version import __version__  # noqa: E402
 
 __all__ = [
     "Snake", "RigidObject", "PushingTask", "ContactSystem", "ContactSolution", "solve_contact",

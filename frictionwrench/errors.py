@@ -13,6 +13,11 @@ class ProblemFileError(InputError):
     """A problem file is missing, unknown or malformed; the message names the key."""
 
 
+class OutputError(FrictionWrenchError, OSError):
+    """An output file cannot be written (bad path, read-only folder, full disk, file-size limit);
+    the message names the file. Nothing is left half-written."""
+
+
 class MissingDependency(FrictionWrenchError, ImportError):
     """An optional package is not installed; the message says which extra installs it."""
 
@@ -28,3 +33,8 @@ class SolverError(FrictionWrenchError, RuntimeError):
         super().__init__(message)
         self.status = status
         self.residual = residual
+
+
+def install_hint(extra):
+    """How to install an optional extra, as the README installs it (from the source folder)."""
+    return f'pip install ".[{extra}]" (in the frictionwrench source folder)'

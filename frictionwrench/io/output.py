@@ -17,8 +17,44 @@ from pathlib import Path
 
 import numpy as np
 
+from .._version import __version__
+from ..errors import FrictionWrenchError, InputError, OutputError
+
 #: packages whose versions are recorded beside every result
 DEPENDENCIES = ("numpy", "scipy", "numba", "matplotlib")
+
+
+def check_output_path(path, name="path", *, folder=False):
+    """``path`` as a Path a file (or, with ``folder``, a folder) can be written to, checked
+    before any computation; otherwise :class:`OutputError` (or :class:`InputError` for an
+    empty name) naming ``name`` and the path.
+
+    A file's path must not be an existing folder or special file (a device, a pipe), and
+    the nearest existing folder above it must accept a new file (tried, so read-only
+    mounts are caught as well as permissions); missing folders are created when writing.
+    """
+    if str(path).strip() == "":
+        raise InputError(f"{name} must be a file name, got an empty string")
+    path = Path(path)
+    if path.exists() or path.is_symlink():
+        if folder and not path.is_dir():
+            raise OutputError(f"{name} {str(path)!r} exists and is not a folder")
+        if not folder and path.is_dir():
+            raise OutputError(f"{name} {str(path)!r} is a folder; give a file name")
+        if not folder and not path.is_file():
+            raise OutputError(f"{name} {str(path)!r} exists and is not a regular file")
+    above = path if folder and path.is_dir() else path.parent
+    while not above.exists() and above != above.parent:
+        above = above.parent
+    if not above.is_dir():
+        raise OutputError(f"{name} {str(path)!r}: {str(above)!r} is not a folder")
+    try:
+        with tempfile.TemporaryFile(dir=above):
+            pass
+    except OSError as exc:
+        raise OutputError(f"{name} {str(path)!r}: cannot write into {str(above)!r}: "
+                          f"{exc.strerror or exc}") from None
+    return path
 
 
 @contextlib.contextmanager
@@ -26,19 +62,26 @@ def atomic_path(path):
     """Yield a temporary path beside ``path``; rename it to ``path`` only if the block succeeds.
 
     On an exception (or an interrupt) the temporary file is removed and ``path`` is
-    left as it was.
+    left as it was. An :class:`OSError` (full disk, file-size limit, read-only folder)
+    becomes an :class:`OutputError` naming ``path``.
     """
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".part", dir=path.parent)
-    os.close(fd)
+    if path.exists() and not path.is_file():
+        raise OutputError(f"cannot write {str(path)!r}: it exists and is not a regular file")
+    tmp = None
     try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".part", dir=path.parent)
+        os.close(fd)
         yield Path(tmp)
         os.chmod(tmp, 0o666 & ~_umask())     # mkstemp makes 0600 files; give the usual permissions
         os.replace(tmp, path)
-    except BaseException:
-        with contextlib.suppress(FileNotFoundError):
-            os.remove(tmp)
+    except BaseException as exc:
+        if tmp is not None:
+            with contextlib.suppress(FileNotFoundError):
+                os.remove(tmp)
+        if isinstance(exc, OSError) and not isinstance(exc, FrictionWrenchError):
+            raise OutputError(f"cannot write {str(path)!r}: {exc.strerror or exc}; nothing was written") from exc
         raise
 
 
@@ -63,8 +106,6 @@ def versions():
             out[name] = metadata.version(name)
         except metadata.PackageNotFoundError:
             out[name] = None
-    from .. import __version__
-
     out["frictionwrench"] = __version__  # the imported copy, which may not be the installed one
     return out
 
@@ -77,7 +118,9 @@ def _jsonable(value):
     if isinstance(value, (list, tuple)):
         return [_jsonable(v) for v in value]
     if isinstance(value, np.generic):
-        return value.item()
+        return _jsonable(value.item())
+    if isinstance(value, float) and not np.isfinite(value):
+        return None                       # strict JSON has no NaN or Infinity
     if isinstance(value, Path):
         return str(value)
     return value
@@ -102,5 +145,10 @@ def run_metadata(problem, options, run_time):
 
 
 def write_json(path, data):
-    """Write ``data`` as indented JSON, atomically."""
-    return write_text(path, json.dumps(_jsonable(data), indent=2) + "\n")
+    """Write ``data`` as indented strict JSON (non-finite numbers as ``null``), atomically."""
+    return write_text(path, dumps(data) + "\n")
+
+
+def dumps(data):
+    """``data`` as indented strict JSON: numpy values as Python ones, NaN and infinities as ``null``."""
+    return json.dumps(_jsonable(data), indent=2, allow_nan=False)

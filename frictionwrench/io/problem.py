@@ -1,11 +1,11 @@
 """Problem files (TOML): a pushing task, its joint grid and an example configuration.
 
-Format (see ``problems/reyes2017.toml``; units m, kg, kg m^2, deg; links 1..n_links
-from the tail, as in the paper)::
+Format (see ``problems/reyes2017.toml``; UTF-8 text; units m, kg, kg m^2, m/s^2, deg;
+links 1..n_links from the tail, as in the paper)::
 
     name, description                 strings
-    [snake]   n_links (int >= 2), length, mass, inertia (one value or a list per link),
-              com (m from each link's tail, optional), base_point (m, optional)
+    [snake]   n_links (integer >= 2), length, mass, inertia (one value or a list per link),
+              com (m from each link's tail, optional), base_point (m from link 1's tail, optional)
     [object]  kappa (mass = kappa * m_1) or mass (kg); inertia (kg m^2);
               com_offset = [along the link, along the normal] (m, optional)
     [contact] link (1..n_links), position (m from the link's tail, optional),
@@ -15,8 +15,15 @@ from the tail, as in the paper)::
     [grid]    start, stop, step (deg): the joint values of each joint
     [example] joints (deg, n_links - 1 values)
 
-Unknown keys are errors: a typo is never silently ignored.
+Reading is strict: unknown keys are errors (a typo is never silently ignored); numbers
+must be TOML numbers (``true`` or ``"10"`` are errors, not 1 or 10), integers where a
+count or a link is meant; every number must lie in its physical range (:data:`LIMITS`,
+positions on their link). Errors name the file and the key. The grid is built only when
+it is used (:attr:`Problem.grid_deg`), and at most :data:`MAX_CONFIGURATIONS`
+configurations are allowed.
 """
+
+import math
 
 try:
     import tomllib
@@ -43,17 +50,49 @@ KEYS = {
 REQUIRED = {"": {"snake", "object", "contact"}, "snake": {"n_links", "length", "mass", "inertia"},
             "object": {"inertia"}, "contact": {"link"}}
 
+#: physical ranges (lowest, highest, unit) of a problem file's numbers; positions (com,
+#: base_point, contact.position, wheels.positions) must lie on their link (0 .. its length)
+LIMITS = {
+    "snake.length": (1e-6, 1e3, "m"),
+    "snake.mass": (1e-6, 1e6, "kg"),
+    "snake.inertia": (1e-12, 1e6, "kg m^2"),
+    "object.kappa": (1e-6, 1e9, ""),
+    "object.mass": (1e-6, 1e9, "kg"),
+    "object.inertia": (1e-12, 1e9, "kg m^2"),
+    "object.com_offset": (-1e3, 1e3, "m"),
+    "wheels.mu": (0.0, 1e6, ""),
+    "wheels.g": (1e-3, 1e3, "m/s^2"),
+    "grid.start": (-360.0, 360.0, "deg"),
+    "grid.stop": (-360.0, 360.0, "deg"),
+    "grid.step": (0.0, 720.0, "deg"),
+    "example.joints": (-360.0, 360.0, "deg"),
+}
+
+#: largest number of configurations of a joint grid (values per joint ** joints)
+MAX_CONFIGURATIONS = 10 ** 6
+
+#: largest problem file read (bytes): problem files are a few kB
+MAX_FILE_BYTES = 1 << 20
+
+GRID_DEFAULT = (-135.0, 135.0, 10.0)
+
 
 @dataclass(frozen=True)
 class Problem:
-    """A loaded problem: ``task``, the per-joint grid values (deg), an example (deg)."""
+    """A loaded problem: ``task``, the per-joint grid ``grid_range = (start, stop, step)``
+    (deg, built on use as :attr:`grid_deg`) and an example configuration (deg)."""
 
     name: str
     description: str
     task: PushingTask
-    grid_deg: np.ndarray
+    grid_range: tuple
     example_deg: np.ndarray
     source: str
+
+    @property
+    def grid_deg(self):
+        """The values of each joint of the grid (deg): ``start, start + step, .. <= stop``."""
+        return grid_values(*self.grid_range, name=f"{self.source}: [grid]")
 
     def with_task(self, task):
         """The same problem with another task (for example another ``mu``)."""
@@ -65,11 +104,35 @@ class Problem:
         return grid_configurations(self.grid_deg if values_deg is None else values_deg, self.task.snake.n_joints)
 
 
-def grid_configurations(values_deg, n_joints):
+def grid_values(start, stop, step, name="grid"):
+    """``start, start + step, .. <= stop`` (deg), at most :data:`MAX_CONFIGURATIONS` values;
+    errors name ``name``."""
+    if not (math.isfinite(start) and math.isfinite(stop) and math.isfinite(step)) or not step > 0 or stop < start:
+        raise InputError(f"{name} needs finite start <= stop and step > 0 (deg), got {start:g}, {stop:g}, {step:g}")
+    count = math.floor((stop - start) / step + 1e-9) + 1
+    if count > MAX_CONFIGURATIONS:
+        raise InputError(f"{name} {start:g}..{stop:g} every {step:g} deg has {count:.3g} values per joint; "
+                         f"at most {MAX_CONFIGURATIONS:.0e} configurations are allowed: use a larger step")
+    return start + step * np.arange(count)
+
+
+def check_grid_size(n_values, n_joints, name="grid"):
+    """The number of configurations ``n_values ** n_joints``, or an :class:`InputError` above
+    :data:`MAX_CONFIGURATIONS` naming ``name``."""
+    count = int(n_values) ** int(n_joints)
+    if count > MAX_CONFIGURATIONS:
+        raise InputError(f"{name}: {n_values} values for each of {n_joints} joints give {float(count):.3g} "
+                         f"configurations; at most {MAX_CONFIGURATIONS:.0e} are allowed: use fewer values "
+                         "(a larger step) or explicit configurations")
+    return count
+
+
+def grid_configurations(values_deg, n_joints, name="grid"):
     """Every combination of ``values_deg`` for ``n_joints`` joints (K, n_a), the first joint slowest."""
     values = np.asarray(values_deg, dtype=float)
     if values.ndim != 1 or values.size == 0 or not np.all(np.isfinite(values)):
-        raise InputError(f"grid values must be a non-empty list of finite angles (deg), got {values_deg!r}")
+        raise InputError(f"{name} values must be a non-empty list of finite angles (deg), got {values_deg!r}")
+    check_grid_size(values.size, n_joints, name)
     mesh = np.meshgrid(*([values] * n_joints), indexing="ij")
     return np.stack([m.ravel() for m in mesh], axis=1)
 
@@ -96,6 +159,8 @@ def known_problems():
 
 def resolve(problem):
     """Path of a problem given by name (``"reyes2017"``) or by a path to a TOML file."""
+    if not isinstance(problem, (str, Path)) or str(problem).strip() == "":
+        raise ProblemFileError(f"problem must be a problem name or a path to a .toml file, got {problem!r}")
     path = Path(problem)
     if path.suffix == ".toml" or path.exists():
         if not path.is_file():
@@ -107,6 +172,29 @@ def resolve(problem):
             return d / f"{problem}.toml"
     raise ProblemFileError(f"unknown problem {problem!r}; known problems: {known_problems()} "
                            "(or give a path to a .toml file)")
+
+
+def read_toml(path):
+    """The tables of the TOML file ``path``; unreadable, non-UTF-8 or invalid files raise
+    :class:`ProblemFileError` naming the file."""
+    where = str(path)
+    try:
+        size = path.stat().st_size
+        if size > MAX_FILE_BYTES:
+            raise ProblemFileError(f"{where}: {size} bytes is too large for a problem file "
+                                   f"(at most {MAX_FILE_BYTES} bytes)")
+        raw = path.read_bytes()
+    except OSError as exc:
+        raise ProblemFileError(f"{where}: cannot read the problem file: {exc.strerror or exc}") from None
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ProblemFileError(f"{where}: not UTF-8 text (byte {raw[exc.start]:#04x} at offset {exc.start}); "
+                               "a problem file is a TOML text file in UTF-8") from None
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ProblemFileError(f"{where}: not valid TOML: {exc}") from None
 
 
 def _check_keys(table, section, where):
@@ -121,70 +209,152 @@ def _check_keys(table, section, where):
         raise ProblemFileError(f"{where}: missing key(s) {sorted(missing)} in [{section or 'top level'}]")
 
 
-def _link(value, n, key, where):
-    if isinstance(value, bool) or not isinstance(value, int) or not 1 <= value <= n:
-        raise ProblemFileError(f"{where}: {key} = {value!r} is not a link; allowed 1..{n}")
-    return value - 1
+class _Reader:
+    """Typed, range-checked values of one problem file; errors name the file and the key."""
+
+    def __init__(self, data, where):
+        self.data, self.where = data, where
+
+    def fail(self, key, message):
+        raise ProblemFileError(f"{self.where}: {key} {message}")
+
+    def get(self, key, default=None):
+        section, _, name = key.rpartition(".")
+        return self.data.get(section, {}).get(name, default) if section else self.data.get(name, default)
+
+    def integer(self, key, lo, hi=None):
+        value = self.get(key)
+        if isinstance(value, bool) or not isinstance(value, int):
+            self.fail(key, f"must be an integer, got {value!r}")
+        if value < lo or (hi is not None and value > hi):
+            self.fail(key, f"= {value} is out of range: allowed {lo}.." + (f"{hi}" if hi is not None else ""))
+        return value
+
+    def number(self, key, value, lo=None, hi=None, unit=None):
+        """One value of ``key``: a finite TOML number in ``[lo, hi]`` (default :data:`LIMITS`)."""
+        limits = LIMITS.get(key, (-math.inf, math.inf, ""))
+        lo, hi = (limits[0] if lo is None else lo), (limits[1] if hi is None else hi)
+        unit = limits[2] if unit is None else unit
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            self.fail(key, f"must be a number{f' ({unit})' if unit else ''}, got {value!r} "
+                           f"({type(value).__name__})")
+        if not math.isfinite(value):
+            self.fail(key, f"must be finite, got {value!r}")
+        if not lo <= value <= hi:
+            self.fail(key, f"= {value!r} is out of range: allowed {lo:g} .. {hi:g}{f' {unit}' if unit else ''}")
+        return float(value)
+
+    def numbers(self, key, n, *, scalar=True, **limits):
+        """``n`` values of ``key``: one number (with ``scalar``: the same for all) or a list of ``n``."""
+        value = self.get(key)
+        if isinstance(value, list):
+            if len(value) != n:
+                self.fail(key, f"needs {'one value or ' if scalar else ''}{n} values, got {len(value)}: {value!r}")
+            return np.array([self.number(key, v, **limits) for v in value])
+        if not scalar:
+            self.fail(key, f"must be a list of {n} numbers, got {value!r}")
+        return np.full(n, self.number(key, value, **limits))
+
+    def link(self, key, value, n):
+        if isinstance(value, bool) or not isinstance(value, int) or not 1 <= value <= n:
+            self.fail(key, f"= {value!r} is not a link; allowed 1..{n}")
+        return value - 1
+
+    def string(self, key, default, choices=None):
+        value = self.get(key, default)
+        if not isinstance(value, str) or (choices is not None and value not in choices):
+            self.fail(key, f"must be {' or '.join(repr(c) for c in choices) if choices else 'a string'}, "
+                           f"got {value!r}")
+        return value
+
+
+def _snake(r):
+    n = r.integer("snake.n_links", 2, 1000)
+    lengths = r.numbers("snake.length", n)
+    com = None
+    if r.get("snake.com") is not None:
+        com = r.numbers("snake.com", n, lo=0.0, hi=math.inf, unit="m")
+        for i, (c, length) in enumerate(zip(com, lengths)):
+            if c > length:
+                r.fail("snake.com", f"= {c:g} m is off link {i + 1} (length {length:g} m)")
+    base = 0.0
+    if r.get("snake.base_point") is not None:
+        base = r.number("snake.base_point", r.get("snake.base_point"), 0.0, lengths[0], "m")
+    return Snake(lengths, r.numbers("snake.mass", n), r.numbers("snake.inertia", n), com=com, base_point=base)
+
+
+def _object(r, snake):
+    has_kappa, has_mass = r.get("object.kappa") is not None, r.get("object.mass") is not None
+    if has_kappa == has_mass:
+        raise ProblemFileError(f"{r.where}: [object] needs exactly one of 'kappa' or 'mass'")
+    if has_kappa:
+        mass = r.number("object.kappa", r.get("object.kappa")) * snake.masses[0]
+    else:
+        mass = r.number("object.mass", r.get("object.mass"))
+    offset = (0.0, 0.1) if r.get("object.com_offset") is None else r.numbers("object.com_offset", 2, scalar=False)
+    return RigidObject(mass, r.number("object.inertia", r.get("object.inertia")), tuple(offset))
+
+
+def _task(r, snake, obj):
+    n = snake.n_links
+    c = r.link("contact.link", r.get("contact.link"), n)
+    position = None
+    if r.get("contact.position") is not None:
+        position = r.number("contact.position", r.get("contact.position"), 0.0, snake.lengths[c],
+                            f"m, on link {c + 1}")
+    side = r.string("contact.side", "left", ("left", "right"))
+    wheels = None
+    if r.get("wheels.links") is not None:
+        links = r.get("wheels.links")
+        if not isinstance(links, list):
+            r.fail("wheels.links", f"must be a list of link numbers 1..{n}, got {links!r}")
+        wheels = tuple(r.link("wheels.links", k, n) for k in links)
+        if len(set(wheels)) != len(wheels) or c in wheels:
+            r.fail("wheels.links", f"= {links!r}: the links must be distinct and not the contact link {c + 1}")
+    positions = None
+    if r.get("wheels.positions") is not None:
+        on = wheels if wheels is not None else tuple(k for k in range(n) if k != c)
+        positions = r.numbers("wheels.positions", len(on), scalar=False, lo=0.0, hi=math.inf, unit="m")
+        for k, p in zip(on, positions):
+            if p > snake.lengths[k]:
+                r.fail("wheels.positions", f"= {p:g} m is off link {k + 1} (length {snake.lengths[k]:g} m)")
+        positions = tuple(positions)
+    mu = r.number("wheels.mu", r.get("wheels.mu", 0.1))
+    g = r.number("wheels.g", r.get("wheels.g", 9.81))
+    return PushingTask(snake, obj, c, position, 1 if side == "left" else -1, wheels, positions, mu, g)
 
 
 def load_problem(problem):
-    """Load a problem by name or path; errors name the file and the key."""
+    """Load a problem by name or path; errors name the file and the key (see the module docstring)."""
     path = resolve(problem)
     where = str(path)
-    try:
-        data = tomllib.loads(path.read_text())
-    except tomllib.TOMLDecodeError as exc:
-        raise ProblemFileError(f"{where}: not valid TOML: {exc}") from None
+    data = read_toml(path)
     _check_keys(data, "", where)
     for section in KEYS:
         if section and section in data:
             _check_keys(data[section], section, where)
-    sn, ob, co = data["snake"], data["object"], data["contact"]
-    wh, gr = data.get("wheels", {}), data.get("grid", {})
-    key = "snake"
+    r = _Reader(data, where)
+    section = "snake"
     try:
-        n = sn["n_links"]
-        if isinstance(n, bool) or not isinstance(n, int) or n < 2:
-            raise ProblemFileError(f"{where}: snake.n_links must be an integer >= 2, got {n!r}")
-        per_link = {}
-        for k in ("length", "mass", "inertia", "com"):
-            if k in sn and np.ndim(sn[k]) != 0 and np.size(sn[k]) != n:
-                raise ProblemFileError(f"{where}: snake.{k} must be one value or n_links = {n} values, "
-                                       f"got {np.size(sn[k])}")
-            if k in sn:
-                per_link[k] = np.broadcast_to(np.asarray(sn[k], dtype=float), (n,))
-        snake = Snake(per_link["length"], per_link["mass"], per_link["inertia"], com=per_link.get("com"),
-                      base_point=sn.get("base_point", 0.0))
-        key = "object"
-        if ("kappa" in ob) == ("mass" in ob):
-            raise ProblemFileError(f"{where}: [object] needs exactly one of 'kappa' or 'mass'")
-        mass = ob["kappa"] * snake.masses[0] if "kappa" in ob else ob["mass"]
-        obj = RigidObject(mass, ob["inertia"], tuple(ob.get("com_offset", (0.0, 0.1))))
-        key = "contact"
-        side = co.get("side", "left")
-        if side not in ("left", "right"):
-            raise ProblemFileError(f"{where}: contact.side must be 'left' or 'right', got {side!r}")
-        c = _link(co["link"], n, "contact.link", where)
-        key = "wheels"
-        wheels = None
-        if "links" in wh:
-            if not isinstance(wh["links"], list):
-                raise ProblemFileError(f"{where}: wheels.links must be a list of link numbers")
-            wheels = tuple(_link(k, n, "wheels.links", where) for k in wh["links"])
-        task = PushingTask(snake, obj, c, co.get("position"), 1 if side == "left" else -1, wheels,
-                           wh.get("positions"), wh.get("mu", 0.1), wh.get("g", 9.81))
-        key = "grid"
-        start, stop, step = (float(gr.get(k, d)) for k, d in (("start", -135.0), ("stop", 135.0), ("step", 10.0)))
+        snake = _snake(r)
+        section = "object"
+        obj = _object(r, snake)
+        section = "contact"
+        task = _task(r, snake, obj)
+        section = "grid"
+        start, stop, step = (r.number(f"grid.{k}", r.get(f"grid.{k}", d))
+                             for k, d in zip(("start", "stop", "step"), GRID_DEFAULT))
         if not step > 0 or stop < start:
-            raise ProblemFileError(f"{where}: grid needs step > 0 and stop >= start, got {start}, {stop}, {step}")
-        grid = np.arange(start, stop + 1e-9 * step, step)
-        key = "example"
-        example = np.asarray(data.get("example", {}).get("joints", [0.0] * (n - 1)), float)
-        if example.shape != (n - 1,):
-            raise ProblemFileError(f"{where}: example.joints needs {n - 1} values, got {example.tolist()}")
+            raise ProblemFileError(f"{where}: [grid] needs step > 0 and stop >= start, got start = {start:g}, "
+                                   f"stop = {stop:g}, step = {step:g} (deg)")
+        section = "example"
+        n_a = snake.n_joints
+        example = (np.zeros(n_a) if r.get("example.joints") is None
+                   else r.numbers("example.joints", n_a, scalar=False))
+        name = r.string("name", path.stem)
+        description = r.string("description", "")
     except ProblemFileError:
         raise
-    except (FrictionWrenchError, TypeError, ValueError) as exc:
-        raise ProblemFileError(f"{where}: in [{key}]: {exc}") from None
-    return Problem(str(data.get("name", path.stem)), str(data.get("description", "")), task, grid,
-                   example, where)
+    except (FrictionWrenchError, TypeError, ValueError) as exc:   # a check of the model the reader lacks
+        raise ProblemFileError(f"{where}: in [{section}]: {exc}") from None
+    return Problem(name, description, task, (start, stop, step), example, where)
