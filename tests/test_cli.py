@@ -39,9 +39,17 @@ def test_negative_values_in_both_forms(capsys):
 
 
 def test_maxima_json_contract(capsys):
+    """One shape with or without --scenario: {"scenarios": {"1": {...}, ...}} plus the configuration."""
     code, out, _ = run(capsys, "maxima", "--problem", "reyes2017", "--joints=-135,-135", "--scenario", "1", "--json")
-    data = json.loads(out)
-    assert code == 0 and data["method"] == "eigen"
+    one = json.loads(out)
+    code_all, out, _ = run(capsys, "maxima", "--problem", "reyes2017", "--joints=-135,-135", "--json")
+    every = json.loads(out)
+    assert code == code_all == 0 and set(one) == set(every) == {"problem", "joints_deg", "mu", "scenarios"}
+    assert list(one["scenarios"]) == ["1"] and list(every["scenarios"]) == ["1", "2", "3"]
+    assert one["scenarios"]["1"] == every["scenarios"]["1"]
+    assert one["joints_deg"] == [-135.0, -135.0] and one["mu"] == 0.1
+    data = one["scenarios"]["1"]
+    assert data["method"] == "eigen"
     task = reyes_task()
     m = exact_maxima(ContactSystem.assemble(task, task.snake.configuration(np.radians([-135, -135])), 1))
     assert data["psi_max"] == pytest.approx(m.psi_max, rel=1e-15)
@@ -59,6 +67,11 @@ def test_human_readable_summaries(capsys):
 @pytest.mark.parametrize("argv, words", [
     (["solve", "--tau", "0.1"], ["--tau", "2"]),
     (["solve", "--tau", "0.1,nan"], ["--tau", "finite"]),
+    (["solve", "--tau", "0.1,0.1", "--joints=1_0,0"], ["--joints", "'1_0' is not one"]),
+    (["solve", "--tau", "0x10,0"], ["--tau", "'0x10' is not one"]),
+    (["solve", "--tau", "0.1,0.1", "--mu", "0.1,0.2"], ["--mu", "one value"]),
+    (["solve", "--tau", "0.1,0.1", "--joints=400,0"], ["--joints", "-360 .. 360 deg"]),
+    (["solve", "--tau", "0.1,0.1", "--problem", ""], ["problem", "name or a path"]),
     (["solve", "--tau", "0.1,0.1", "--joints", "1,2,3"], ["--joints", "2"]),
     (["solve", "--tau", "0.1,x"], ["--tau", "numbers"]),
     (["solve", "--tau", "0.1,0.1", "--mu=-1"], ["--mu", ">= 0"]),

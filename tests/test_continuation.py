@@ -237,11 +237,14 @@ def test_mu_crit_map_csv_and_summary(tmp_path):
         q = task.snake.configuration(np.radians(j))
         assert mu == critical_friction(ContactSystem.assemble(task, q, 2)).mu_crit
     path = write_mu_crit_csv(result, tmp_path / "mu_crit.csv")
+    assert path.read_text().startswith("phi_1_deg,phi_2_deg,com_r_m,com_angle_deg,mu_crit,wheel_link,contact\n")
     assert sorted(p.name for p in tmp_path.iterdir()) == ["mu_crit.csv"]   # no temporary file left
     rows = list(csv.DictReader(path.open()))
     assert len(rows) == len(joints)
     np.testing.assert_allclose([float(r["mu_crit"]) for r in rows], result.mu_crit, rtol=1e-11)
     np.testing.assert_allclose([float(r["com_angle_deg"]) for r in rows], np.degrees(result.com_angle), rtol=1e-8)
+    assert [int(r["wheel_link"]) for r in rows] == (result.wheel_link + 1).tolist()   # as problem files count
+    assert {int(r["wheel_link"]) for r in rows} <= {2, 3}          # [wheels] of reyes2017: links 2 and 3
     text = mu_crit_summary(result, 0.1)
     assert f"{int(np.sum(result.mu_crit <= 0.1))} of {len(joints)}" in text
     assert f"{result.mu_crit.min():.4g}" in text and f"{result.mu_crit.max():.4g}" in text
@@ -268,7 +271,7 @@ def run(capsys, *argv):
 
 
 def test_cli_contract(capsys, tmp_path):
-    code, out, _ = run(capsys, "continuation", "--problem", "reyes2017", "--joints=-135,-135", "--mu", "0,0.05,1",
+    code, out, _ = run(capsys, "continuation", "--problem", "reyes2017", "--joints=-135,-135", "--mu-grid", "0,0.05,1",
                        "--json")
     data = json.loads(out)
     assert code == 0
@@ -288,16 +291,17 @@ def test_cli_contract(capsys, tmp_path):
     assert code == 0 and data["breakpoints"] == path.breakpoints.tolist()
     assert data["lambda_at_breakpoints"] == path.lam.tolist()
     assert (tmp_path / "path.png").stat().st_size > 0
-    code, out, _ = run(capsys, "continuation", "--mu", "0,0.2")
+    code, out, _ = run(capsys, "continuation", "--mu-grid", "0,0.2")
     assert code == 0 and "mu_crit" in out and "eigen" in out
     code, out, _ = run(capsys, "continuation", "--tau", "0.01,0.02")
     assert code == 0 and "breakpoints" in out
 
 
 @pytest.mark.parametrize("argv, words", [
-    (["--mu", "0,-1"], ["--mu", ">= 0"]),
+    (["--mu-grid", "0,-1"], ["--mu-grid", ">= 0"]),
+    (["--mu", "0,0.1"], ["--mu", "one value"]),
     (["--tau", "1"], ["--tau", "2"]),
-    (["--tau", "1,1", "--mu", "0.1"], ["--mu", "--tau"]),
+    (["--tau", "1,1", "--mu-grid", "0.1"], ["--mu-grid", "--tau"]),
     (["--joints", "1,2,3"], ["--joints", "2"]),
 ])
 def test_cli_errors(capsys, argv, words):

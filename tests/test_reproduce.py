@@ -48,7 +48,7 @@ def test_mu_crit_map_is_written_and_matches_the_exact_coefficient(run):
 
     out, _ = run
     rows = (out / "mu_crit.csv").read_text().splitlines()
-    assert rows[0].startswith("joint_1_deg,joint_2_deg,com_r_m,com_angle_deg,mu_crit") and len(rows) == 1 + 9
+    assert rows[0].startswith("phi_1_deg,phi_2_deg,com_r_m,com_angle_deg,mu_crit") and len(rows) == 1 + 9
     task = load_problem("reyes2017").task
     for row in rows[1:]:
         j1, j2, _, _, mu = (float(v) for v in row.split(",")[:5])
@@ -109,5 +109,5 @@ def test_missing_matplotlib_is_a_clear_error_before_any_work(tmp_path, capsys, m
     monkeypatch.setattr(builtins, "__import__", no_matplotlib)
     code = main(["reproduce", "--out", str(tmp_path / "r"), "--quick", "--no-progress"])
     assert code == 2
-    assert "frictionwrench[plot]" in capsys.readouterr().err
+    assert 'pip install ".[plot]"' in capsys.readouterr().err     # as the README installs it
     assert not (tmp_path / "r").exists()

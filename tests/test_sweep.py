@@ -76,11 +76,11 @@ def test_csv_and_json_contract(tmp_path, capsys, problem):
     out = tmp_path / "results.csv"
     code = main(["sweep", "--problem", "reyes2017", "--scenario", "3", "--grid", "-135,135,90", "--out", str(out),
                  "--mu", "0.2", "--no-progress"])
-    assert code == 0 and "wrote" in capsys.readouterr().out
+    assert code == 0 and f"wrote {out}, {out.with_suffix('.json')}" in capsys.readouterr().err
     with open(out, newline="") as f:
         rows = list(csv.reader(f))
-    assert rows[0] == ["phi_1", "phi_2", "com_r", "com_angle", "psi_max", "omega_max", "tau_psi_max_1",
-                       "tau_psi_max_2", "tau_omega_max_1", "tau_omega_max_2"]
+    assert rows[0] == ["phi_1_deg", "phi_2_deg", "com_r_m", "com_angle_deg", "psi_max_W_per_s", "omega_max_W_per_s",
+                       "tau_psi_max_1_Nm", "tau_psi_max_2_Nm", "tau_omega_max_1_Nm", "tau_omega_max_2_Nm"]
     assert len(rows) == 1 + 16
     cols = read_sweep(out)
     api = sweep(problem, 3, grid_deg=[-135, -45, 45, 135])
@@ -92,7 +92,7 @@ def test_csv_and_json_contract(tmp_path, capsys, problem):
     assert meta["options"]["scenario"] == 3 and meta["options"]["mu"] == 0.2
     assert meta["options"]["grid_deg"] == [-135.0, -45.0, 45.0, 135.0] and meta["options"]["configurations"] == 16
     assert meta["versions"]["numpy"] == np.__version__ and meta["versions"]["frictionwrench"] == fw.__version__
-    assert meta["run_time"] > 0 and meta["columns"]["psi_max"] == "W/s" and meta["columns"]["phi_1"] == "deg"
+    assert meta["run_time"] > 0 and meta["columns"]["psi_max_W_per_s"] == "W/s" and meta["columns"]["phi_1_deg"] == "deg"
 
 
 def test_interrupted_sweep_leaves_no_file(tmp_path, capsys):

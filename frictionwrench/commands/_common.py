@@ -1,22 +1,42 @@
 """Options and parsing shared by the subcommands."""
 
+import re
+
 import numpy as np
 
 from ..errors import InputError
 from ..io import load_problem
+from ..io.problem import LIMITS
+
+#: a decimal number as written on a command line: no ``1_0``, hexadecimal, ``nan`` or ``inf``
+NUMBER = re.compile(r"[+-]?(?:\d+(?:\.\d*)?|\.\d+)(?:[eE][+-]?\d+)?")
+
+#: ``--mu`` in every subcommand
+MU_HELP = "friction coefficient mu_s of the wheels, >= 0 (default: the problem's [wheels] mu)"
 
 
 def numbers(name, text, count=None):
-    """Comma-separated finite numbers, ``count`` of them if given."""
-    try:
-        values = [float(v) for v in text.split(",")]
-    except ValueError:
-        raise InputError(f"{name} must be comma-separated numbers, got {text!r}") from None
+    """Comma-separated finite decimal numbers, ``count`` of them if given."""
+    parts = [v.strip() for v in text.split(",")]
+    bad = [v for v in parts if not NUMBER.fullmatch(v)]
+    if bad:
+        raise InputError(f"{name} must be comma-separated finite decimal numbers, got {text!r} ({bad[0]!r} is not one)")
+    values = np.array([float(v) for v in parts])
     if count is not None and len(values) != count:
-        raise InputError(f"{name} needs {count} comma-separated values, got {len(values)}: {text!r}")
+        raise InputError(f"{name} needs " + ("one value" if count == 1 else f"{count} comma-separated values")
+                         + f", got {len(values)}: {text!r}")
     if not np.all(np.isfinite(values)):
         raise InputError(f"{name} must be finite, got {text!r}")
-    return np.array(values)
+    return values
+
+
+def angles(name, text, count=None):
+    """Comma-separated joint angles (deg) within the range of problem files' ``example.joints``."""
+    values = numbers(name, text, count)
+    lo, hi, _ = LIMITS["example.joints"]
+    if np.any(values < lo) or np.any(values > hi):
+        raise InputError(f"{name} joint angles must lie in {lo:g} .. {hi:g} deg, got {text!r}")
+    return values
 
 
 def scenario(text):
@@ -29,13 +49,15 @@ def scenario(text):
 
 def add_problem_options(p, scenario_default=2, joints=True):
     """``--problem``, ``--mu``, ``--json``, ``--scenario`` and, with ``joints``, ``--joints``, ``--base``."""
-    p.add_argument("--problem", default="reyes2017", help="problem name or path to a TOML file")
+    p.add_argument("--problem", default="reyes2017", help="problem name or path to a TOML file "
+                   "(default: %(default)s)")
     if joints:
         p.add_argument("--joints", help="joint angles in deg, comma-separated (default: the problem's example)")
-        p.add_argument("--base", default="0,0,0", help="base pose x,y,theta_deg (m, m, deg)")
+        p.add_argument("--base", default="0,0,0", help="base pose x,y,theta_deg (m, m, deg; default: %(default)s)")
     p.add_argument("--scenario", type=scenario, default=scenario_default,
-                   help="1 no friction, 2 bounded wheels, 3 ideal wheels")
-    p.add_argument("--mu", help="friction coefficient, overrides the problem's mu_s")
+                   help="1 no friction, 2 bounded wheels, 3 ideal wheels (default: "
+                        + ("all three" if scenario_default is None else "%(default)s") + ")")
+    p.add_argument("--mu", help=MU_HELP)
     p.add_argument("--json", action="store_true", help="print JSON")
 
 
@@ -43,16 +65,29 @@ def load(args):
     """The problem, with ``--mu`` applied to its task."""
     problem = load_problem(args.problem)
     if args.mu is not None:
-        mu = numbers("--mu", args.mu, 1)[0]
-        if mu < 0:
-            raise InputError(f"--mu must be >= 0, got {mu}")
-        problem = problem.with_task(problem.task.with_(mu=mu))
+        problem = problem.with_task(problem.task.with_(mu=friction(args.mu)))
     return problem
+
+
+def friction(text):
+    """The value of ``--mu``: one friction coefficient in the range of problem files' ``wheels.mu``."""
+    mu = numbers("--mu", text, 1)[0]
+    lo, hi, _ = LIMITS["wheels.mu"]
+    if not lo <= mu <= hi:
+        raise InputError(f"--mu must be >= 0 (at most {hi:g}), got {text!r}")
+    return mu
 
 
 def configuration(args, problem):
     """Joint angles (deg) and ``q`` from ``--joints`` and ``--base``."""
     snake = problem.task.snake
-    joints = problem.example_deg if args.joints is None else numbers("--joints", args.joints, snake.n_joints)
+    joints = problem.example_deg if args.joints is None else angles("--joints", args.joints, snake.n_joints)
     base = numbers("--base", args.base, 3)
     return joints, snake.configuration(np.radians(joints), [base[0], base[1], np.radians(base[2])])
+
+
+def wrote(*paths):
+    """Say on stderr which files a command wrote."""
+    import sys
+
+    print("frictionwrench: wrote " + ", ".join(str(p) for p in paths), file=sys.stderr)

@@ -4,11 +4,11 @@ import numpy as np
 
 from ..contact import ContactSystem
 from ..errors import InputError
-from ..io import load_problem
+from ..io.output import check_output_path
 from ..studies.continuation import friction_curves
 from ..studies.friction_path import friction_path
 from ..plotting._canvas import check_figure_path
-from ._common import configuration, numbers
+from ._common import MU_HELP, configuration, load, numbers, wrote
 
 
 def add_parser(sub):
@@ -19,8 +19,9 @@ def add_parser(sub):
     p.add_argument("--problem", default="reyes2017", help="problem name or path to a TOML file")
     p.add_argument("--joints", help="joint angles in deg, comma-separated (default: the problem's example)")
     p.add_argument("--base", default="0,0,0", help="base pose x,y,theta_deg (m, m, deg)")
-    p.add_argument("--mu", help="friction coefficients of the curves, comma-separated, >= 0 "
-                                "(default: an adaptive grid from 0 to mu_crit)")
+    p.add_argument("--mu", help=MU_HELP + "; marked on the curves and compared with mu_crit")
+    p.add_argument("--mu-grid", help="friction coefficients of the curves, comma-separated, >= 0 "
+                                     "(default: an adaptive grid from 0 to mu_crit)")
     p.add_argument("--tau", help="joint torques in N m: print the exact path lambda(mu_s) of this torque")
     p.add_argument("--plot", metavar="FILE", help="draw the curves (or, with --tau, the path) into FILE (.png, .pdf)")
     p.add_argument("--json", action="store_true", help="print JSON")
@@ -28,9 +29,9 @@ def add_parser(sub):
 
 
 def _path(args, problem, joints, q):
-    if args.mu is not None:
-        raise InputError("--mu sets the grid of the curves; with --tau the path is exact for every mu_s, "
-                         "drop --mu")
+    if args.mu_grid is not None:
+        raise InputError("--mu-grid sets the grid of the curves; with --tau the path is exact for every mu_s, "
+                         "drop --mu-grid")
     tau = numbers("--tau", args.tau, problem.task.snake.n_joints)
     path = friction_path(ContactSystem.assemble(problem.task, q, 2), tau)
     if args.plot:
@@ -38,6 +39,7 @@ def _path(args, problem, joints, q):
 
         plot_friction_path(path, args.plot, title=f"{problem.name}, joints {joints.tolist()} deg, "
                                                   f"tau {tau.tolist()} N m")
+        wrote(args.plot)
     if args.json:
         return path.to_dict()
     lines = [f"{problem.name}: exact friction path, joints {joints.tolist()} deg, tau {tau.tolist()} N m",
@@ -50,27 +52,31 @@ def _path(args, problem, joints, q):
 
 def run(args):
     if args.plot:
-        check_figure_path(args.plot, "--plot")  # before any computation
-    problem = load_problem(args.problem)
+        check_output_path(check_figure_path(args.plot, "--plot"), "--plot")  # before any computation
+    problem = load(args)
     joints, q = configuration(args, problem)
     if args.tau is not None:
         return _path(args, problem, joints, q)
     mu = None
-    if args.mu is not None:
-        mu = numbers("--mu", args.mu)
+    if args.mu_grid is not None:
+        mu = numbers("--mu-grid", args.mu_grid)
         if np.any(mu < 0):
-            raise InputError(f"--mu values must be >= 0, got {args.mu!r}")
+            raise InputError(f"--mu-grid values must be >= 0, got {args.mu_grid!r}")
     curves = friction_curves(problem.task, q, mu)
     if args.plot:
         from ..plotting.continuation import plot_friction_curves
 
         plot_friction_curves(curves, args.plot, mu_s=problem.task.mu,
                              title=f"{problem.name}, joints {joints.tolist()} deg")
+        wrote(args.plot)
     if args.json:
-        return curves.to_dict()
+        out = curves.to_dict()
+        if out["critical_wheel_link"] is not None:   # the link number as problem files count it
+            out["critical_wheel_link"] += 1
+        return out
     crit = curves.critical
     lines = [f"{problem.name}: friction continuation, joints {joints.tolist()} deg",
-             f"mu_crit = {crit.mu_crit:.6g} (reached by wheel {crit.wheel_link} (0-based link), contact {crit.contact}, tau {np.array2string(crit.tau, precision=5)} N m); "
+             f"mu_crit = {crit.mu_crit:.6g} (reached by the wheel on link {crit.wheel_link + 1 if crit.wheel_link is not None else '-'}, contact {crit.contact}, tau {np.array2string(crit.tau, precision=5)} N m); "
              f"the problem's mu_s = {problem.task.mu:g}",
              f"scenario 1: Psi_max {curves.s1.psi_max:.6g}, Omega_max {curves.s1.omega_max:.6g} W/s; "
              f"scenario 3: Psi_max {curves.s3.psi_max:.6g}, Omega_max {curves.s3.omega_max:.6g} W/s",

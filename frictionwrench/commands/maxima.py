@@ -18,11 +18,10 @@ def run(args):
     joints, q = configuration(args, problem)
     scenarios = (1, 2, 3) if args.scenario is None else (args.scenario,)
     results = {s: maxima(ContactSystem.assemble(problem.task, q, s)) for s in scenarios}
-    if args.json:
-        out = {s: {k: v for k, v in m.to_dict().items() if k != "evaluations"} for s, m in results.items()}
-        if args.scenario is not None:
-            return out[args.scenario]
-        return {"scenarios": {str(s): v for s, v in out.items()}}
+    if args.json:   # one shape, with or without --scenario
+        return {"problem": problem.name, "joints_deg": joints.tolist(), "mu": problem.task.mu,
+                "scenarios": {str(s): {k: v for k, v in m.to_dict().items() if k != "evaluations"}
+                              for s, m in results.items()}}
     lines = [f"{problem.name}: maxima over the torque ellipsoid, joints {joints.tolist()} deg, "
              f"mu_s = {problem.task.mu}",
              f"{'scenario':>9} {'Psi_max [W/s]':>14} {'Omega_max [W/s]':>16}  method   tau at Psi_max [N m]"]

@@ -2,7 +2,9 @@
 
 import numpy as np
 
+from ..io.output import check_output_path
 from ..studies import reproduce
+from ._common import wrote
 from ._progress import ProgressBar
 
 #: joint values (deg) of ``--quick``: a smoke test, not the paper's grids
@@ -20,12 +22,14 @@ def add_parser(sub):
 
 
 def run(args):
+    check_output_path(args.out, "--out", folder=True)
     progress = None
     if not args.no_progress:
         bar = ProgressBar()
         progress = lambda label, done, total: bar(done, total, label)  # noqa: E731
     ctx = reproduce(args.out, grids=QUICK_GRIDS if args.quick else None, progress=progress)
     files = [str(f) for f in ctx.files]
+    wrote(f"{len(files)} files to {ctx.out}/")
     if args.json:
         return {"out": str(ctx.out), "files": files, "timings": ctx.timings}
     steps = ", ".join(f"{k} {v:.1f} s" for k, v in ctx.timings.items() if k != "total")

@@ -17,14 +17,15 @@ def add_parser(sub):
 def run(args):
     problem = load(args)
     joints, q = configuration(args, problem)
-    system = ContactSystem.assemble(problem.task, q, args.scenario)
     tau = numbers("--tau", args.tau, problem.task.snake.n_joints)
+    system = ContactSystem.assemble(problem.task, q, args.scenario)
     sol = solve_contact(system, tau, solver=args.solver)
     if args.json:
         return sol.to_dict()
     return "\n".join([
         f"{problem.name}, joints {joints.tolist()} deg, scenario {args.scenario}, tau {tau.tolist()} N m",
-        f"  contact {sol.contact}, wheels {', '.join(sol.wheels) or '(none)'}",
+        f"  contact {sol.contact}, wheels "
+        + (", ".join(f"link {k + 1} {w}" for k, w in zip(problem.task.wheel_links, sol.wheels)) or "(none)"),
         f"  lambda = {np.array2string(sol.lam, precision=6)} N",
         f"  a_obj  = {np.array2string(sol.a_obj, precision=6)} (m/s^2, m/s^2, rad/s^2)",
         f"  ||lambda||^2 = {sol.lambda_norm2:.6g}, ||a_obj||^2 = {sol.a_obj_norm2:.6g}, "

@@ -1,10 +1,11 @@
 """``frictionwrench sweep``: Psi_max and Omega_max of every configuration of a joint grid (CSV + JSON)."""
 
-import numpy as np
-
 from ..errors import InputError
+from ..io.output import check_output_path
+from ..io.problem import LIMITS, check_grid_size, grid_values
 from ..studies import sweep, write_sweep
-from ._common import add_problem_options, load, numbers
+from ..studies.sweep import metadata_path
+from ._common import add_problem_options, load, numbers, wrote
 from ._progress import ProgressBar
 
 
@@ -17,21 +18,26 @@ def add_parser(sub):
     p.set_defaults(func=run)
 
 
-def grid_values(text):
+def grid_from(text):
     """``START,STOP,STEP`` (deg) -> the values ``START, START + STEP, .. <= STOP``."""
     start, stop, step = numbers("--grid", text, 3)
-    if not step > 0 or stop < start:
-        raise InputError(f"--grid needs STEP > 0 and STOP >= START (deg), got {text!r}")
-    return np.arange(start, stop + 1e-9 * step, step)
+    lo, hi, _ = LIMITS["grid.start"]
+    if not (lo <= start <= hi and lo <= stop <= hi):
+        raise InputError(f"--grid START and STOP must lie in {lo:g} .. {hi:g} deg, got {text!r}")
+    return grid_values(start, stop, step, name="--grid")
 
 
 def run(args, progress=None):
+    csv_path = check_output_path(args.out, "--out")
+    check_output_path(metadata_path(csv_path), "--out (its .json metadata)")
     problem = load(args)
-    grid = None if args.grid is None else grid_values(args.grid)
+    grid = problem.grid_deg if args.grid is None else grid_from(args.grid)
+    check_grid_size(len(grid), problem.task.snake.n_joints, "--grid" if args.grid else f"{problem.source}: [grid]")
     if progress is None and not args.no_progress:
         progress = ProgressBar(f"sweep {problem.name} scenario {args.scenario}")
     result = sweep(problem, args.scenario, grid_deg=grid, progress=progress)
-    csv_path, json_path = write_sweep(result, args.out)
+    csv_path, json_path = write_sweep(result, csv_path)
+    wrote(csv_path, json_path)
     if args.json:
         return {"csv": str(csv_path), "metadata": str(json_path), "configurations": len(result),
                 "psi_max": {"min": float(result.psi_max.min()), "mean": float(result.psi_max.mean()),
@@ -41,4 +47,4 @@ def run(args, progress=None):
                 "run_time": result.run_time}
     return (f"{problem.name}, scenario {args.scenario}: {len(result)} configurations in {result.run_time:.1f} s; "
             f"Psi_max {result.psi_max.min():.4g}..{result.psi_max.max():.4g} W/s, Omega_max "
-            f"{result.omega_max.min():.4g}..{result.omega_max.max():.4g} W/s\nwrote {csv_path} and {json_path}")
+            f"{result.omega_max.min():.4g}..{result.omega_max.max():.4g} W/s")

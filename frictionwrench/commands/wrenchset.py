@@ -6,10 +6,15 @@ from ..contact import ContactSystem
 from ..errors import InputError
 from ..wrenchsets import MAPS, compute_ellipsoid, compute_static_polytope, compute_torque_polytope
 from ..wrenchsets.maps import coordinate_names
+from ..io.output import check_output_path
 from ..plotting._canvas import check_figure_path
-from ._common import add_problem_options, configuration, load, numbers
+from ._common import add_problem_options, configuration, load, numbers, wrote
 
 SETS = ("ellipsoid", "polytope", "static")
+
+#: most joints of ``--set polytope``: it solves up to 2 * 3^n_wheels LPs and enumerates the
+#: vertices of each pattern's torque region in n_a dimensions (7 joints fail in pycddlib)
+MAX_POLYTOPE_JOINTS = 6
 
 
 def add_parser(sub):
@@ -58,16 +63,21 @@ def compute(kind, system, map, pattern="active", **limits):
 
 def run(args):
     if args.plot:
-        check_figure_path(args.plot, "--plot")  # before any computation
+        check_output_path(check_figure_path(args.plot, "--plot"), "--plot")  # before any computation
     problem = load(args)
     joints, q = configuration(args, problem)
     task = problem.task
+    if args.set == "polytope" and task.snake.n_joints > MAX_POLYTOPE_JOINTS:
+        raise InputError(f"--set polytope supports up to {MAX_POLYTOPE_JOINTS} joints (up to 2 * 3^n_wheels linear "
+                         f"programs and a vertex enumeration in n_a dimensions per pattern); {problem.source} has "
+                         f"{task.snake.n_joints}: use --set static or --set ellipsoid")
     limits = _limits(args, task.snake.n_joints)
     system = ContactSystem.assemble(task, q, args.scenario)
     result = compute(args.set, system, args.map, args.pattern, **limits)
     names = coordinate_names(system, args.map)
     if args.plot:
         _plot(args, joints, task, q, system, result, names, limits)
+        wrote(args.plot)
     out = result.to_dict()
     out["set"] = args.set
     out.update(map=args.map, scenario=args.scenario, coordinates=names)
@@ -86,8 +96,6 @@ def run(args):
         lines += [f"    {[float(f'{x:.6g}') for x in v]}" for v in out["vertices"]]
     if "pieces" in out:
         lines.append(f"  union of {len(out['pieces'])} pieces: " + "; ".join(p["pattern"] for p in out["pieces"]))
-    if args.plot:
-        lines.append(f"  figure written to {args.plot}")
     return "\n".join(lines)
 
 

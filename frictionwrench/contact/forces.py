@@ -77,7 +77,7 @@ def solve_contact(system: ContactSystem, tau, solver="exact", *, fallback=True, 
         bad = np.flatnonzero(~np.atleast_1d(res.success))
         first = bad[0]
         raise SolverError(f"solver {res.solver!r} failed on {bad.size} problem(s), first: status "
-                          f"{np.atleast_1d(res.status)[first]!r}, natural-map residual "
+                          f"'{np.atleast_1d(res.status)[first]}', natural-map residual "
                           f"{np.atleast_1d(res.residual)[first]:.3g}",
                           status=res.status, residual=res.residual)
     lam, w = res.lam, res.w

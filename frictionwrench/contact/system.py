@@ -113,8 +113,9 @@ class ContactSystem:
 
     @property
     def row_names(self):
-        """``"contact"`` (or ``"contact x"``, ``"contact y"``) then ``"wheel <link>"`` (0-based links)."""
-        wheels = [f"wheel {k}" for k in self.task.wheel_links] if self.scenario != 1 else []
+        """``"contact"`` (or ``"contact x"``, ``"contact y"``) then ``"wheel <link>"``, the link
+        numbered as problem files count it (1..n_links; ``task.wheel_links`` are 0-based)."""
+        wheels = [f"wheel {k + 1}" for k in self.task.wheel_links] if self.scenario != 1 else []
         contact = ["contact x", "contact y"] if self.n_contact_rows == 2 else ["contact"]
         return contact + wheels
 

@@ -108,7 +108,8 @@ def grid_values(start, stop, step, name="grid"):
     """``start, start + step, .. <= stop`` (deg), at most :data:`MAX_CONFIGURATIONS` values;
     errors name ``name``."""
     if not (math.isfinite(start) and math.isfinite(stop) and math.isfinite(step)) or not step > 0 or stop < start:
-        raise InputError(f"{name} needs finite start <= stop and step > 0 (deg), got {start:g}, {stop:g}, {step:g}")
+        raise InputError(f"{name} needs STEP > 0 and STOP >= START (deg), got START = {start:g}, STOP = {stop:g}, "
+                         f"STEP = {step:g}")
     count = math.floor((stop - start) / step + 1e-9) + 1
     if count > MAX_CONFIGURATIONS:
         raise InputError(f"{name} {start:g}..{stop:g} every {step:g} deg has {count:.3g} values per joint; "
@@ -122,8 +123,8 @@ def check_grid_size(n_values, n_joints, name="grid"):
     count = int(n_values) ** int(n_joints)
     if count > MAX_CONFIGURATIONS:
         raise InputError(f"{name}: {n_values} values for each of {n_joints} joints give {float(count):.3g} "
-                         f"configurations; at most {MAX_CONFIGURATIONS:.0e} are allowed: use fewer values "
-                         "(a larger step) or explicit configurations")
+                         f"configurations; at most {MAX_CONFIGURATIONS:.0e} are allowed: use fewer values per joint "
+                         "(a larger step)")
     return count
 
 

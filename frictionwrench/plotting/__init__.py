@@ -1,7 +1,7 @@
 """Figures of the paper (matplotlib, Agg backend: no display needed).
 
 matplotlib is imported only when a figure is drawn; it is installed by the ``plot``
-extra (``pip install "frictionwrench[plot]"``).
+extra (``pip install ".[plot]"``).
 """
 
 from .figures import plot_com_polar, plot_com_scatter, plot_torque_maps

@@ -1,13 +1,13 @@
 """One way to make and write figures: matplotlib's object API on an Agg canvas, atomic files.
 
-matplotlib is imported only here, when a figure is drawn (``pip install "frictionwrench[plot]"``);
+matplotlib is imported only here, when a figure is drawn (``pip install ".[plot]"``);
 no pyplot state and no display are involved. Files are written under a temporary name
 and renamed when complete; the format follows the suffix (.png, .pdf, .svg).
 """
 
 from pathlib import Path
 
-from ..errors import InputError, MissingDependency
+from ..errors import InputError, MissingDependency, install_hint
 from ..io.output import atomic_path
 
 #: file types matplotlib's Agg canvas writes
@@ -30,7 +30,7 @@ def require_matplotlib():
         from matplotlib.figure import Figure
     except ImportError as exc:
         raise MissingDependency(f"figures need matplotlib ({exc}); install it with: "
-                                "pip install 'frictionwrench[plot]'") from exc
+                                f"{install_hint('plot')}") from exc
     return FigureCanvasAgg, Figure
 
 

@@ -1,6 +1,6 @@
 """Figures of the friction continuation (matplotlib, imported lazily, Agg backend).
 
-``pip install "frictionwrench[plot]"`` installs matplotlib. Every function writes one
+``pip install ".[plot]"`` installs matplotlib. Every function writes one
 file (the format follows its suffix: .png, .pdf, .svg) and returns its path.
 """
 

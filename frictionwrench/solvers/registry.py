@@ -16,7 +16,7 @@ import time
 
 import numpy as np
 
-from ..errors import InputError, SolverNotAvailable
+from ..errors import InputError, SolverNotAvailable, install_hint
 from ._kernel import check_batch
 from .result import BoxLCPResult
 
@@ -53,7 +53,7 @@ def _load(name):
     if name not in BACKENDS:
         raise InputError(f"solver={name!r} is unknown; known solvers: {sorted(BACKENDS)}")
     module, package, extra, fixed = BACKENDS[name]
-    hint = f"pip install 'frictionwrench[{extra}]'" if extra else f"pip install {package}"
+    hint = install_hint(extra) if extra else f"pip install {package}"
     try:
         mod = importlib.import_module(module)
     except ImportError as exc:

@@ -69,18 +69,19 @@ def mu_crit_map(problem, joints=None, base=(0.0, 0.0, 0.0)):
 def write_mu_crit_csv(result: MuCritMap, path):
     """Write the map as CSV (atomically: a temporary file in the same folder, then a rename).
 
-    Columns: ``joint_1_deg .. joint_na_deg, com_r_m, com_angle_deg, mu_crit, wheel_link``
-    (0-based, as in the Python API and the row names; -1 without wheels), ``contact``.
+    Columns, named as in the sweep CSVs (the unit ends the name): ``phi_1_deg .. phi_na_deg,
+    com_r_m, com_angle_deg, mu_crit, wheel_link`` (the link number as problem files count
+    it, 1..n_links; 0 without wheels), ``contact``.
     """
     n_a = result.joints.shape[1]
-    header = [f"joint_{i + 1}_deg" for i in range(n_a)] + ["com_r_m", "com_angle_deg", "mu_crit", "wheel_link",
-                                                          "contact"]
+    header = [f"phi_{i + 1}_deg" for i in range(n_a)] + ["com_r_m", "com_angle_deg", "mu_crit", "wheel_link",
+                                                        "contact"]
     with atomic_path(path) as tmp, open(tmp, "w", newline="") as f:
         writer = csv.writer(f)
         writer.writerow(header)
         for j, r, a, m, k, c in zip(result.joints, result.com_r, result.com_angle, result.mu_crit,
                                     result.wheel_link, result.contact):
-            writer.writerow([f"{x:g}" for x in j] + [f"{r:.9g}", f"{np.degrees(a):.9g}", f"{m:.12g}", int(k), c])
+            writer.writerow([f"{x:g}" for x in j] + [f"{r:.9g}", f"{np.degrees(a):.9g}", f"{m:.12g}", int(k) + 1, c])
     return Path(path)
 
 

@@ -61,12 +61,14 @@ class SweepResult:
         return self.joints_deg.shape[0]
 
     def columns(self):
-        """The CSV columns, name -> (K,) array, in file order."""
+        """The CSV columns, name -> (K,) array, in file order; the unit ends each name
+        (:data:`COLUMN_UNITS`), angles in deg as everywhere a user reads them."""
         n_a = self.joints_deg.shape[1]
-        cols = {f"phi_{i + 1}": self.joints_deg[:, i] for i in range(n_a)}
-        cols.update(com_r=self.com_r, com_angle=self.com_angle, psi_max=self.psi_max, omega_max=self.omega_max)
-        cols.update({f"tau_psi_max_{i + 1}": self.tau_psi_max[:, i] for i in range(n_a)})
-        cols.update({f"tau_omega_max_{i + 1}": self.tau_omega_max[:, i] for i in range(n_a)})
+        cols = {f"phi_{i + 1}_deg": self.joints_deg[:, i] for i in range(n_a)}
+        cols.update(com_r_m=self.com_r, com_angle_deg=np.degrees(self.com_angle), psi_max_W_per_s=self.psi_max,
+                    omega_max_W_per_s=self.omega_max)
+        cols.update({f"tau_psi_max_{i + 1}_Nm": self.tau_psi_max[:, i] for i in range(n_a)})
+        cols.update({f"tau_omega_max_{i + 1}_Nm": self.tau_omega_max[:, i] for i in range(n_a)})
         return cols
 
     def options(self):
@@ -164,17 +166,18 @@ def write_sweep(result, path):
         writer.writerow(cols)
         writer.writerows(zip(*[[repr(float(v)) for v in col] for col in cols.values()]))
     meta = run_metadata(result.problem, result.options(), result.run_time)
-    meta["columns"] = {name: unit for name, unit in _units(result.joints_deg.shape[1]).items()}
+    meta["columns"] = {name: column_unit(name) for name in cols}
     write_json(json_path, meta)
     return path, json_path
 
 
-def _units(n_a):
-    units = {f"phi_{i + 1}": "deg" for i in range(n_a)}
-    units.update(com_r="m", com_angle="rad", psi_max="W/s", omega_max="W/s")
-    units.update({f"tau_psi_max_{i + 1}": "N m" for i in range(n_a)})
-    units.update({f"tau_omega_max_{i + 1}": "N m" for i in range(n_a)})
-    return units
+#: the unit of a CSV column, from the end of its name (sweep and mu_crit CSVs); no suffix: no unit
+COLUMN_UNITS = {"_deg": "deg", "_m": "m", "_W_per_s": "W/s", "_Nm": "N m"}
+
+
+def column_unit(name):
+    """The unit of a CSV column named with :data:`COLUMN_UNITS` (``""`` for none)."""
+    return next((unit for suffix, unit in COLUMN_UNITS.items() if name.endswith(suffix)), "")
 
 
 def read_sweep(path):

@@ -10,10 +10,10 @@ convex hull (scipy's qhull) is taken in its coordinates, so segments, polygons i
 """
 
 import numpy as np
-from scipy.spatial import ConvexHull
+from scipy.spatial import ConvexHull, QhullError
 
 from ._set import RANK_TOL, ConvexSet
-from ..errors import InputError, MissingDependency
+from ..errors import InputError, MissingDependency, SolverError, install_hint
 
 #: relative tolerance (to the set's extent) for rank decisions and merging facets
 
@@ -70,7 +70,11 @@ class Polytope(ConvexSet):
             Az, bz = np.array([[1.0], [-1.0]]), np.array([Z[idx[1], 0], -Z[idx[0], 0]])
             rel = float(Z[idx[1], 0] - Z[idx[0], 0])
         else:
-            hull = ConvexHull(Z)
+            try:
+                hull = ConvexHull(Z)
+            except QhullError as exc:
+                raise SolverError(f"the convex hull of {k} points in {r} dimensions failed (qhull: "
+                                  f"{str(exc).strip().splitlines()[0]})") from None
             idx, Az, bz, rel = hull.vertices, hull.equations[:, :-1], -hull.equations[:, -1], float(hull.volume)
         self.vertices = X[idx]
         A = Az @ U.T
@@ -90,7 +94,7 @@ class Polytope(ConvexSet):
             import cdd
         except ImportError as exc:
             raise MissingDependency(f"vertex enumeration needs pycddlib ({exc}); install it with: "
-                                     "pip install 'frictionwrench[wrench]'") from exc
+                                    f"{install_hint('wrench')}") from exc
 
         A = np.atleast_2d(np.asarray(A, dtype=float))
         b = np.asarray(b, dtype=float).reshape(-1)
@@ -102,7 +106,11 @@ class Polytope(ConvexSet):
             n_eq = E.shape[0]
         H = np.vstack(rows)
         mat = cdd.matrix_from_array(H, lin_set=set(range(n_eq)), rep_type=cdd.RepType.INEQUALITY)
-        gen = cdd.copy_generators(cdd.polyhedron_from_matrix(mat))
+        try:
+            gen = cdd.copy_generators(cdd.polyhedron_from_matrix(mat))
+        except RuntimeError as exc:
+            raise SolverError(f"vertex enumeration of {H.shape[0]} inequalities in {A.shape[1]} dimensions failed "
+                              f"(pycddlib: {str(exc).strip()})") from None
         G = np.array(gen.array, dtype=float).reshape(-1, A.shape[1] + 1)
         if G.shape[0] == 0:
             raise InputError("the polytope is empty: the inequalities have no common point")
