@@ -186,7 +186,7 @@ def test_missing_backend_says_how_to_install():
                       method="NOSUCHSOLVER")
     try:
         assert "cvxpy-nosuchsolver" not in fw.available_solvers()
-        with pytest.raises(SolverNotAvailable, match=r"pip install 'frictionwrench\[solvers\]'"):
+        with pytest.raises(SolverNotAvailable, match=r'pip install "\.\[solvers\]"'):
             fw.solve_box_lcp(np.eye(2), [1.0, 1.0], 0, 1, solver="cvxpy-nosuchsolver")
     finally:
         del registry.BACKENDS["cvxpy-nosuchsolver"], registry.ACCEPT_TOL["cvxpy-nosuchsolver"]
