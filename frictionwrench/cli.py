@@ -12,6 +12,7 @@ import sys
 
 from ._version import __version__
 from .commands import continuation, maxima, reproduce, solve, sweep, wrenchset
+from .commands._progress import ProgressBar
 from .errors import FrictionWrenchError, SolverError
 from .io.output import dumps
 
@@ -87,6 +88,8 @@ def main(argv=None):
         sys.stdout.write((dumps(out) if args.json else str(out)) + "\n")
         sys.stdout.flush()
     except KeyboardInterrupt:
+        if ProgressBar.open_line:          # end the progress bar's line first
+            sys.stderr.write("\n")
         _error("interrupted")
         return 130
     except BrokenPipeError:

@@ -194,8 +194,9 @@ def test_commands_say_on_stderr_what_they_wrote(capsys, tmp_path):
 
 # -- interrupts, pipes, bugs ----------------------------------------------------------------------------
 def test_ctrl_c_exits_130_without_traceback_or_files(tmp_path):
-    """SIGINT while a sweep computes (after its first progress report)."""
-    proc = spawn("sweep", "--problem", "reyes2017_4joint", "--scenario", "2", "--out", str(tmp_path / "s.csv"),
+    """SIGINT while a sweep computes (after its first progress report, 1000 of 19^4 configurations)."""
+    proc = spawn("sweep", "--problem", "reyes2017_4joint", "--scenario", "2", "--grid=-135,135,15",
+                 "--out", str(tmp_path / "s.csv"),
                  stdout=subprocess.PIPE, stderr=subprocess.PIPE)
     seen = b""
     while b"sweep reyes2017_4joint" not in seen:      # the progress bar: the sweep is computing
@@ -205,7 +206,7 @@ def test_ctrl_c_exits_130_without_traceback_or_files(tmp_path):
     proc.send_signal(signal.SIGINT)
     out, err = proc.communicate()
     err = (seen + err).decode()
-    assert proc.returncode == 130 and "frictionwrench: interrupted" in err and "Traceback" not in err
+    assert proc.returncode == 130 and "\nfrictionwrench: interrupted\n" in err and "Traceback" not in err
     assert list(tmp_path.iterdir()) == []
 
 
