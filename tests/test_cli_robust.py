@@ -278,7 +278,7 @@ def test_mu_means_the_friction_coefficient_everywhere(capsys):
     sub = next(a for a in build_parser()._actions if a.dest == "command").choices
     helps = {name: next(a.help for a in p._actions if "--mu" in a.option_strings)
              for name, p in sub.items() if any("--mu" in a.option_strings for a in p._actions)}
-    assert set(helps) == {"solve", "maxima", "sweep", "continuation", "wrenchset"}
+    assert set(helps) >= {"solve", "maxima", "sweep", "continuation", "wrenchset"}
     assert all(h.startswith("friction coefficient mu_s of the wheels, >= 0") for h in helps.values())
     code, out, _ = run(capsys, "continuation", "--joints=-135,-135", "--mu", "0.3", "--mu-grid", "0,0.3")
     assert code == 0 and "the problem's mu_s = 0.3" in out

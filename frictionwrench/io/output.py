@@ -34,7 +34,7 @@ def check_output_path(path, name="path", *, folder=False):
     mounts are caught as well as permissions); missing folders are created when writing.
     """
     if str(path).strip() == "":
-        raise InputError(f"{name} must be a file name, got an empty string")
+        raise InputError(f"{name} must be a {'folder' if folder else 'file'} name, got an empty string")
     path = Path(path)
     if path.exists() or path.is_symlink():
         if folder and not path.is_dir():

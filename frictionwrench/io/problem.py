@@ -4,7 +4,7 @@ Format (see ``problems/reyes2017.toml``; UTF-8 text; units m, kg, kg m^2, m/s^2,
 links 1..n_links from the tail, as in the paper)::
 
     name, description                 strings
-    [snake]   n_links (integer >= 2), length, mass, inertia (one value or a list per link),
+    [snake]   n_links (integer 2..1000), length, mass, inertia (one value or a list per link),
               com (m from each link's tail, optional), base_point (m from link 1's tail, optional)
     [object]  kappa (mass = kappa * m_1) or mass (kg); inertia (kg m^2);
               com_offset = [along the link, along the normal] (m, optional)
