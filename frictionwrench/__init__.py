@@ -18,6 +18,8 @@ from .studies.continuation import CriticalFriction, FrictionCurves, critical_fri
 from .studies.friction_path import FrictionPath, friction_path
 from .studies.mu_crit_map import MuCritMap, mu_crit_map, mu_crit_summary, write_mu_crit_csv
 from .studies import SweepResult, reproduce, sweep, write_sweep
+from .solvers.fc2d import FrictionContactResult, solve_friction_contact
+from .io.siconos import FrictionContactFile, read_siconos_friction_contact
 
 __version__ = "0.1.0"
 
@@ -32,4 +34,5 @@ __all__ = [
     "compute_static_polytope",
     "friction_path", "FrictionPath", "critical_friction", "CriticalFriction", "friction_curves",
     "FrictionCurves", "mu_crit_map", "MuCritMap", "write_mu_crit_csv", "mu_crit_summary",
+    "solve_friction_contact", "FrictionContactResult", "read_siconos_friction_contact", "FrictionContactFile",
 ]

@@ -64,3 +64,30 @@ def pinocchio_model(snake, obj=None):
         obj_joint = planar_base("object")
         model.appendBodyToJoint(obj_joint, body(obj.mass, 0.0, obj.inertia), pin.SE3.Identity())
     return model, link_joints, obj_joint
+
+
+def random_friction_contact(rng, n_contacts, mu=0.5, sparse=True):
+    """A 2-D friction-contact problem ``(M, q, mu)`` of a chain of ``n_contacts + 1`` rigid
+    bodies, contact ``k`` between bodies ``k`` and ``k + 1``: ``M = J M_b^-1 J^T`` (block
+    tridiagonal, positive definite for the generic ``J`` of full row rank), ``q = J v`` with random
+    body velocities ``v`` (so some contacts approach, some separate)."""
+    import scipy.sparse as sp
+
+    n_bodies = n_contacts + 1
+    rows, cols, vals = [], [], []
+    for k in range(n_contacts):
+        angle = rng.uniform(-0.6, 0.6) + np.pi / 2
+        n, t = np.array([np.cos(angle), np.sin(angle)]), np.array([np.sin(angle), -np.cos(angle)])
+        for body, sign in ((k + 1, 1.0), (k, -1.0)):
+            arm = rng.uniform(-1, 1, 2)
+            perp = np.array([-arm[1], arm[0]])
+            for row, d in ((2 * k, n), (2 * k + 1, t)):
+                rows += [row] * 3
+                cols += [3 * body, 3 * body + 1, 3 * body + 2]
+                vals += list(sign * np.array([d[0], d[1], d @ perp]))
+    J = sp.csr_matrix((vals, (rows, cols)), shape=(2 * n_contacts, 3 * n_bodies))
+    mass = rng.uniform(0.5, 2.0, n_bodies)
+    inv = sp.diags(1.0 / np.repeat(mass, 3) * np.tile([1.0, 1.0, 2.0], n_bodies))
+    M = (J @ inv @ J.T).tocsr()
+    q = J @ rng.normal(size=3 * n_bodies)
+    return (M if sparse else M.toarray()), q, np.full(n_contacts, mu)

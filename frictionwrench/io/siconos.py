@@ -1,0 +1,212 @@
+"""Reading Siconos' friction-contact problem files (``FrictionContactProblem`` text dumps).
+
+The format is described in ``tests/data/fc2d-siconos/README.md``: ``dimension``,
+``n_contacts``, then the matrix ``M`` in one of three storages (0 dense column-major,
+1 sparse block, 2 CSparse text dump), then ``q`` and ``mu``. Siconos writes one optional
+integer after ``mu`` (some files end with ``1``); it is ignored. Anything else malformed
+raises :class:`~frictionwrench.errors.ProblemFileError` naming the file and the fault.
+"""
+
+import re
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import scipy.sparse as sp
+
+from ..errors import ProblemFileError
+
+STORAGES = {0: "dense", 1: "sparse block", 2: "sparse"}
+
+_COL = re.compile(r"^\s*col\s+(\d+)\s*:\s*locations\s+(\d+)\s+to\s+(-?\d+)\s*$")
+_ENTRY = re.compile(r"^\s*(\d+)\s*:\s*(\S+)\s*$")
+
+
+@dataclass
+class FrictionContactFile:
+    """A friction-contact problem ``u = M r + q`` read from a Siconos file.
+
+    Attributes
+    ----------
+    M : ndarray or scipy.sparse.csr_matrix, (dimension * n_contacts, same)
+        Delassus matrix in the contact frames, rows ``d i .. d i + d - 1`` of contact ``i``
+        (normal first). Dense for storage 0, sparse otherwise.
+    q : ndarray, (dimension * n_contacts,)
+    mu : ndarray, (n_contacts,)
+        Friction coefficient of each contact.
+    dimension : int
+        2 (planar: normal, tangential) or 3.
+    n_contacts : int
+    storage : str
+        ``"dense"``, ``"sparse block"`` or ``"sparse"`` (as stored in the file).
+    path : pathlib.Path
+    """
+
+    M: object
+    q: np.ndarray
+    mu: np.ndarray
+    dimension: int
+    n_contacts: int
+    storage: str
+    path: Path
+
+
+class _Tokens:
+    """Whitespace-separated tokens of a file, read in order with errors naming the file."""
+
+    def __init__(self, path, tokens):
+        self.path, self.tokens, self.pos = path, tokens, 0
+
+    def fail(self, what):
+        raise ProblemFileError(f"{self.path}: {what}")
+
+    def take(self, count, what, kind=float):
+        if self.pos + count > len(self.tokens):
+            self.fail(f"file ends while reading {what}: needs {count} values, "
+                      f"{len(self.tokens) - self.pos} left")
+        chunk = self.tokens[self.pos:self.pos + count]
+        self.pos += count
+        try:
+            if kind is int:
+                return np.array([int(t) for t in chunk], dtype=np.int64)
+            values = np.array(chunk, dtype=float)
+        except ValueError:
+            self.fail(f"{what} must be {'integers' if kind is int else 'numbers'}, got {' '.join(chunk[:4])!r}")
+        if not np.all(np.isfinite(values)):
+            self.fail(f"{what} must be finite")
+        return values
+
+    def integer(self, what, lo=None):
+        value = int(self.take(1, what, int)[0])
+        if lo is not None and value < lo:
+            self.fail(f"{what} must be >= {lo}, got {value}")
+        return value
+
+
+def _dense(tok, rows, cols):
+    shape = tuple(tok.take(2, "the dense matrix's 'rows columns' line", int))
+    if shape != (rows, cols):
+        tok.fail(f"dense matrix size {shape} differs from the header's {(rows, cols)}")
+    return tok.take(rows * cols, f"the {rows}x{cols} dense matrix").reshape((rows, cols), order="F")
+
+
+def _sparse_block(tok, rows, cols):
+    n_blocks = tok.integer("n_blocks", 0)
+    n_brows, n_bcols = tok.integer("n_block_rows", 1), tok.integer("n_block_cols", 1)
+    row_end = tok.take(n_brows, "the cumulative block-row sizes", int)
+    col_end = tok.take(n_bcols, "the cumulative block-column sizes", int)
+    for name, ends, size in (("block-row", row_end, rows), ("block-column", col_end, cols)):
+        if np.any(np.diff(np.concatenate([[0], ends])) <= 0) or ends[-1] != size:
+            tok.fail(f"cumulative {name} sizes must increase to {size}, got {ends.tolist()}")
+    filled1, filled2 = tok.integer("filled1", 1), tok.integer("filled2", 0)
+    ptr = tok.take(filled1, "the block-row pointers", int)
+    idx = tok.take(filled2, "the block-column indices", int)
+    if (filled1 != n_brows + 1 or ptr[0] != 0 or np.any(np.diff(ptr) < 0) or ptr[-1] != n_blocks
+            or filled2 != n_blocks):
+        tok.fail(f"block pointers do not describe {n_blocks} blocks in {n_brows} block rows "
+                 f"(filled1 = {filled1}, filled2 = {filled2}, pointers {ptr.tolist()[:8]}...)")
+    if np.any((idx < 0) | (idx >= n_bcols)):
+        tok.fail(f"block-column indices must be in 0..{n_bcols - 1}")
+    row0, col0 = np.concatenate([[0], row_end]), np.concatenate([[0], col_end])
+    M = sp.lil_matrix((rows, cols))
+    for br in range(n_brows):
+        for b in range(ptr[br], ptr[br + 1]):
+            number = tok.integer(f"the number of block {b}")
+            if number != b:
+                tok.fail(f"block {b} is numbered {number}")
+            bc = idx[b]
+            h, w = row0[br + 1] - row0[br], col0[bc + 1] - col0[bc]
+            M[row0[br]:row0[br + 1], col0[bc]:col0[bc + 1]] = tok.take(h * w, f"block {b}").reshape(
+                (h, w), order="F")
+    return M.tocsr()
+
+
+def _csparse(path, tok, rows, cols):
+    """The CSparse ``cs_print`` dump (compressed columns) that follows the origin integer."""
+    tok.integer("the sparse matrix's origin")
+    text = path.read_text().splitlines()
+    # find the dump's header, then read its lines; the tokens after the dump are q and mu
+    start = next((i for i, line in enumerate(text) if line.startswith("CSparse")), None)
+    if start is None or start + 1 >= len(text):
+        tok.fail("storage 2 needs a CSparse dump ('CSparse Version ...' line)")
+    head = re.match(r"^\s*(\d+)-by-(\d+), nzmax: (\d+) nnz: (\d+)", text[start + 1])
+    if head is None:
+        tok.fail(f"the CSparse dump must be compressed columns ('m-by-n, nzmax: ... nnz: ...'), "
+                 f"got {text[start + 1].strip()!r}")
+    if (int(head[1]), int(head[2])) != (rows, cols):
+        tok.fail(f"CSparse size {head[1]}x{head[2]} differs from the header's {rows}x{cols}")
+    nnz = int(head[4])
+    ri, ci, vals = [], [], []
+    col, line_no = -1, start + 2
+    while line_no < len(text):
+        line = text[line_no]
+        if m := _COL.match(line):
+            col = int(m[1])
+        elif (m := _ENTRY.match(line)) and col >= 0:
+            try:
+                vals.append(float(m[2]))
+            except ValueError:
+                tok.fail(f"line {line_no + 1}: value {m[2]!r} is not a number")
+            ri.append(int(m[1]))
+            ci.append(col)
+        else:
+            break
+        line_no += 1
+    if len(vals) != nnz:
+        tok.fail(f"the CSparse dump lists {len(vals)} entries, its header says nnz: {nnz}")
+    if ri and (max(ri) >= rows or max(ci) >= cols):
+        tok.fail("a CSparse entry lies outside the matrix")
+    # continue the token stream after the dump
+    tok.tokens = " ".join(text[line_no:]).split()
+    tok.pos = 0
+    return sp.csr_matrix((vals, (ri, ci)), shape=(rows, cols))
+
+
+def read_siconos_friction_contact(path):
+    """Read a Siconos friction-contact problem file.
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+
+    Returns
+    -------
+    FrictionContactFile
+        ``M``, ``q``, ``mu``, ``dimension``, ``n_contacts``, ``storage``, ``path``.
+
+    Raises
+    ------
+    ProblemFileError
+        Missing file, or a malformed one (the message names the file and what is wrong).
+    """
+    path = Path(path)
+    try:
+        tokens = path.read_text().split()
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ProblemFileError(f"{path}: cannot read the friction-contact file ({exc})") from None
+    tok = _Tokens(path, tokens)
+    dimension = tok.integer("dimension")
+    if dimension not in (2, 3):
+        tok.fail(f"dimension must be 2 or 3, got {dimension}")
+    n_contacts = tok.integer("n_contacts", 1)
+    storage = tok.integer("storage type")
+    if storage not in STORAGES:
+        tok.fail(f"storage type must be 0 (dense), 1 (sparse block) or 2 (sparse), got {storage}")
+    rows, cols = tok.integer("rows", 1), tok.integer("columns", 1)
+    if rows != cols or rows != dimension * n_contacts:
+        tok.fail(f"M must be {dimension * n_contacts}x{dimension * n_contacts} "
+                 f"(dimension {dimension} x {n_contacts} contacts), got {rows}x{cols}")
+    if storage == 0:
+        M = _dense(tok, rows, cols)
+    elif storage == 1:
+        M = _sparse_block(tok, rows, cols)
+    else:
+        M = _csparse(path, tok, rows, cols)
+    q = tok.take(rows, "q")
+    mu = tok.take(n_contacts, "mu")
+    if np.any(mu < 0):
+        tok.fail(f"mu must be >= 0, got {mu[mu < 0][:4].tolist()}")
+    rest = tok.tokens[tok.pos:]
+    if len(rest) > 1 or (rest and not re.fullmatch(r"-?\d+", rest[0])):
+        tok.fail(f"unexpected values after mu: {' '.join(rest[:4])!r}")
+    return FrictionContactFile(M, q, mu, dimension, n_contacts, STORAGES[storage], path)

@@ -1,0 +1,179 @@
+"""What every 2-D friction-contact backend shares: input checks, the natural-map error,
+contact states and the linear system of a state pattern (the exact answer of a pattern).
+
+The problem (Siconos' form, ``tests/data/fc2d-siconos/README.md``): ``u = M r + q`` with
+contact ``i`` at rows ``2i`` (normal) and ``2i + 1`` (tangential), and per contact
+
+    0 <= u_n  _|_  r_n >= 0,   |r_t| <= mu r_n,
+    u_t < 0  =>  r_t = +mu r_n,   u_t > 0  =>  r_t = -mu r_n,   |r_t| < mu r_n  =>  u_t = 0.
+
+States (codes): ``separated`` (0: ``r = 0``, ``u_n >= 0``), ``stick`` (1: ``u_n = u_t = 0``,
+``|r_t| <= mu r_n``), ``slide+`` (2: ``u_n = 0``, ``r_t = +mu r_n``, ``u_t <= 0``: the force
+pushes along +t, the contact slides along -t), ``slide-`` (3: ``r_t = -mu r_n``, ``u_t >= 0``).
+"""
+
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+from ...errors import InputError
+from ..._checks import as_vector
+
+SEPARATED, STICK, SLIDE_PLUS, SLIDE_MINUS = 0, 1, 2, 3
+STATE_NAMES = ("separated", "stick", "slide+", "slide-")
+
+
+def check_problem(M, q, mu):
+    """``(M, q, mu)`` checked: ``M`` a float ndarray or scipy CSR matrix of shape ``(2n, 2n)``,
+    ``q`` a finite vector of ``2n`` values, ``mu`` one value or ``n`` values ``>= 0``."""
+    q = as_vector("q", q)
+    if q.size == 0 or q.size % 2:
+        raise InputError(f"q must have 2 n values (normal, tangential per contact), got {q.size}")
+    n = q.size // 2
+    if sp.issparse(M):
+        M = sp.csr_matrix(M, dtype=float)
+        data = M.data
+    else:
+        try:
+            M = np.asarray(M, dtype=float)
+        except (TypeError, ValueError):
+            raise InputError(f"M must be a matrix of numbers, got {type(M).__name__}") from None
+        data = M
+    if M.shape != (2 * n, 2 * n):
+        raise InputError(f"M must be {2 * n}x{2 * n} (q has {2 * n} values), got shape {M.shape}")
+    if not np.all(np.isfinite(data)):
+        raise InputError("M must be finite")
+    mu = as_vector("mu", mu, nonnegative=True)
+    if mu.size == 1:
+        mu = np.full(n, mu[0])
+    elif mu.size != n:
+        raise InputError(f"mu must have 1 or {n} values (one per contact), got {mu.size}")
+    return M, q, mu
+
+
+def project_cone(v_n, v_t, mu):
+    """Euclidean projection of ``(v_n, v_t)`` on the cone ``|r_t| <= mu r_n`` (per contact)."""
+    inside = np.abs(v_t) <= mu * v_n
+    polar = mu * np.abs(v_t) <= -v_n
+    a = np.maximum(v_n + mu * np.abs(v_t), 0.0) / (1.0 + mu * mu)
+    p_n = np.where(inside, v_n, np.where(polar, 0.0, a))
+    p_t = np.where(inside, v_t, np.where(polar, 0.0, mu * a * np.sign(v_t)))
+    return p_n, p_t
+
+
+def natural_map_error(M, q, mu, r):
+    """De Saxce's natural-map error ``||r - P_C(r - (u + [mu |u_t|, 0]))||_2 / (1 + ||q||_2)``.
+
+    Zero exactly at the solutions of the Coulomb problem; the measure Siconos' tests use
+    (there with a tolerance of 1e-5). ``inf`` when ``r`` is not finite.
+    """
+    if not np.all(np.isfinite(r)):
+        return np.inf
+    u = M @ r + q
+    r_n, r_t, u_n, u_t = r[0::2], r[1::2], u[0::2], u[1::2]
+    p_n, p_t = project_cone(r_n - u_n - mu * np.abs(u_t), r_t - u_t, mu)
+    return float(np.hypot(np.linalg.norm(r_n - p_n), np.linalg.norm(r_t - p_t)) / (1.0 + np.linalg.norm(q)))
+
+
+def diagonal_blocks(M, n):
+    """The 2x2 blocks ``W_ii`` of ``M`` (n, 2, 2)."""
+    rows = np.arange(2 * n)
+    W = np.empty((n, 2, 2))
+    for a in range(2):
+        for b in range(2):
+            idx = rows[a::2], rows[b::2]
+            W[:, a, b] = np.asarray(M[idx[0], idx[1]]).ravel()
+    return W
+
+
+def identify(M, q, mu, r):
+    """The state pattern (codes, (n,)) an approximate solution ``r`` points to.
+
+    A contact separates where ``r_n W_nn <= u_n`` (the smaller side of the complementarity,
+    both in velocity units); else it sticks where the cone's slack ``(mu r_n - |r_t|) W_tt``
+    exceeds ``|u_t|``, and slides against ``u_t`` otherwise (along ``r_t`` if ``u_t = 0``).
+    """
+    n = q.size // 2
+    u = M @ r + q
+    W = diagonal_blocks(M, n)
+    wn, wt = np.abs(W[:, 0, 0]) + 1e-300, np.abs(W[:, 1, 1]) + 1e-300
+    r_n, r_t, u_n, u_t = r[0::2], r[1::2], u[0::2], u[1::2]
+    slide_dir = np.where(u_t != 0, -u_t, r_t)
+    codes = np.where(slide_dir >= 0, SLIDE_PLUS, SLIDE_MINUS)
+    codes = np.where((mu * r_n - np.abs(r_t)) * wt > np.abs(u_t), STICK, codes)
+    return np.where(r_n * wn <= u_n, SEPARATED, codes).astype(np.int8)
+
+
+def pattern_rows(q, mu, codes):
+    """The linear system of a pattern: which rows are ``u_k = 0`` (``eq_u``, (2n,) bool) and the
+    ``r`` rows (``rows, cols, vals`` of ``C``): ``r_n = r_t = 0`` separated, ``r_t -+ mu r_n = 0``
+    sliding. ``A = diag(eq_u) M + C``, right-hand side ``-q`` on the ``u`` rows, 0 elsewhere."""
+    n = q.size // 2
+    eq_u = np.zeros(2 * n, dtype=bool)
+    sep, stick, plus, minus = (codes == s for s in range(4))
+    eq_u[0::2] = ~sep
+    eq_u[1::2] = stick
+    i = np.arange(n)
+    rows = [2 * i[sep], 2 * i[sep] + 1]
+    cols = [2 * i[sep], 2 * i[sep] + 1]
+    vals = [np.ones(sep.sum()), np.ones(sep.sum())]
+    slide = plus | minus
+    s = np.where(plus, 1.0, -1.0)[slide]
+    rows += [2 * i[slide] + 1, 2 * i[slide] + 1]
+    cols += [2 * i[slide] + 1, 2 * i[slide]]
+    vals += [np.ones(slide.sum()), -s * mu[slide]]
+    return eq_u, np.concatenate(rows), np.concatenate(cols), np.concatenate(vals)
+
+
+def solve_pattern(M, q, mu, codes):
+    """``r`` solving the pattern's linear system (see :func:`pattern_rows`), or None where it is
+    singular. Sparse ``M``: a sparse LU; dense: LAPACK."""
+    eq_u, rows, cols, vals = pattern_rows(q, mu, codes)
+    b = np.where(eq_u, -q, 0.0)
+    m = q.size
+    if sp.issparse(M):
+        A = (sp.diags(eq_u.astype(float)) @ M + sp.csr_matrix((vals, (rows, cols)), shape=(m, m))).tocsc()
+        try:
+            return spla.splu(A).solve(b)
+        except RuntimeError:  # exactly singular
+            return None
+    A = np.where(eq_u[:, None], M, 0.0)
+    np.add.at(A, (rows, cols), vals)
+    try:
+        r = np.linalg.solve(A, b)
+    except np.linalg.LinAlgError:
+        return None
+    return r if np.all(np.isfinite(r)) else None
+
+
+def polish(M, q, mu, r, tol):
+    """The exact answer of the pattern ``r`` points to, when it solves the problem better
+    (natural-map error) than ``r``: ``(r, error, polished)``."""
+    err = natural_map_error(M, q, mu, r)
+    if not np.all(np.isfinite(r)):
+        return r, err, False
+    new = solve_pattern(M, q, mu, identify(M, q, mu, r))
+    if new is None:
+        return r, err, False
+    new_err = natural_map_error(M, q, mu, new)
+    return (new, new_err, True) if new_err < err or new_err <= tol else (r, err, False)
+
+
+def states(M, q, mu, r):
+    """State name of each contact at the answer ``r`` (see the module docstring).
+
+    Separated where ``r_n`` is at round-off (``<= 1e-12 max|r|``), else stick where
+    ``|u_t| <= 1e-10 (|q|_inf + |M|_inf |r|_inf)``, else ``slide+`` (``u_t < 0``) or
+    ``slide-`` (``u_t > 0``).
+    """
+    if not np.all(np.isfinite(r)):
+        return []
+    u = M @ r + q
+    r_abs = np.abs(r).max(initial=0.0)
+    m_abs = abs(M).max() if sp.issparse(M) else np.abs(M).max(initial=0.0)
+    u_scale = np.abs(q).max() + m_abs * r_abs
+    r_n, u_t = r[0::2], u[1::2]
+    codes = np.where(u_t < 0, SLIDE_PLUS, SLIDE_MINUS)
+    codes = np.where(np.abs(u_t) <= 1e-10 * u_scale, STICK, codes)
+    codes = np.where(r_n <= 1e-12 * r_abs, SEPARATED, codes)
+    return [STATE_NAMES[c] for c in codes]

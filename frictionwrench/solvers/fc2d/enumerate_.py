@@ -1,0 +1,107 @@
+"""``enumerate``: every state pattern of a small problem, hence every solution.
+
+Each of the ``4^n`` patterns (separated, stick, slide+, slide- per contact) fixes ``2 n``
+linear equations (``_core.pattern_rows``); their solution is kept where it satisfies the
+Coulomb conditions (natural-map error at most ``tol``). Distinct solutions are collected
+(``extras["solutions"]``), so the answer says whether the solution is unique and proves that
+none exists when none is found. A singular pattern is solved by least squares; where its
+solution set is a segment of solutions (a step along the null space keeps the error at
+round-off), the problem has infinitely many solutions (``unique`` False); where only the
+point is checked, uniqueness is unknown (None). Dense or sparse ``M`` (made dense); at most
+``max_contacts`` contacts (default 8: 65536 patterns).
+"""
+
+import itertools
+
+import numpy as np
+import scipy.sparse as sp
+
+from ...errors import InputError
+from ._core import natural_map_error, pattern_rows
+
+OPTIONS = {"tol": 1e-10, "max_contacts": 8}
+CHUNK = 4096
+
+
+def _batch_errors(M, q, mu, R):
+    """Natural-map error of each row of ``R`` (P, 2n)."""
+    U = R @ M.T + q
+    rn, rt, un, ut = R[:, 0::2], R[:, 1::2], U[:, 0::2], U[:, 1::2]
+    vn, vt = rn - un - mu * np.abs(ut), rt - ut
+    inside, polar = np.abs(vt) <= mu * vn, mu * np.abs(vt) <= -vn
+    a = np.maximum(vn + mu * np.abs(vt), 0.0) / (1 + mu * mu)
+    pn = np.where(inside, vn, np.where(polar, 0.0, a))
+    pt = np.where(inside, vt, np.where(polar, 0.0, mu * a * np.sign(vt)))
+    return np.sqrt(((rn - pn) ** 2).sum(1) + ((rt - pt) ** 2).sum(1)) / (1 + np.linalg.norm(q))
+
+
+def _systems(M, q, mu, codes):
+    """Stacked pattern systems ``(A (P, m, m), b (P, m))``."""
+    P, m = len(codes), q.size
+    A = np.zeros((P, m, m))
+    b = np.zeros((P, m))
+    for k, c in enumerate(codes):
+        eq_u, rows, cols, vals = pattern_rows(q, mu, c)
+        A[k][eq_u] = M[eq_u]
+        np.add.at(A[k], (rows, cols), vals)
+        b[k][eq_u] = -q[eq_u]
+    return A, b
+
+
+def _singular(M, q, mu, A, b, tol):
+    """Least-squares point of a singular pattern: ``(r or None, continuum: bool)``."""
+    r, *_ = np.linalg.lstsq(A, b, rcond=None)
+    if natural_map_error(M, q, mu, r) > tol or np.linalg.norm(A @ r - b) > 1e-12 * (1 + np.linalg.norm(b)):
+        return None, False
+    _, s, Vt = np.linalg.svd(A)
+    null = Vt[s <= 1e-12 * s[0]] if s[0] > 0 else Vt
+    step = 1e-6 * (1 + np.abs(r).max())
+    for v in null:
+        for sign in (1.0, -1.0):
+            if natural_map_error(M, q, mu, r + sign * step * v) <= tol:
+                return r, True
+    return r, False
+
+
+def solve(M, q, mu, tol=1e-10, max_contacts=8):
+    """``(r, status, extras, unique)``: the first solution found (smallest ``||r||``) and all."""
+    n = mu.size
+    if n > max_contacts:
+        raise InputError(f"solver 'enumerate' checks 4^n state patterns: n = {n} contacts is above "
+                         f"max_contacts = {max_contacts}; use another solver or raise max_contacts")
+    M = M.toarray() if sp.issparse(M) else M
+    found, continuum, unknown, singular = [], False, False, 0
+    patterns = itertools.product(range(4), repeat=n)
+    while True:
+        codes = np.array(list(itertools.islice(patterns, CHUNK)), dtype=np.int8).reshape(-1, n)
+        if not len(codes):
+            break
+        A, b = _systems(M, q, mu, codes)
+        cond_ok = np.linalg.cond(A) < 1e13
+        R = np.full(b.shape, np.nan)
+        if cond_ok.any():
+            R[cond_ok] = np.linalg.solve(A[cond_ok], b[cond_ok][..., None])[..., 0]
+        err = np.full(len(codes), np.inf)
+        err[cond_ok] = _batch_errors(M, q, mu, R[cond_ok])
+        for k in np.flatnonzero(err <= tol):
+            found.append(R[k])
+        for k in np.flatnonzero(~cond_ok):
+            singular += 1
+            r, cont = _singular(M, q, mu, A[k], b[k], tol)
+            if r is not None:
+                found.append(r)
+                continuum |= cont
+                unknown |= not cont
+    distinct = []
+    for r in sorted(found, key=lambda r: np.linalg.norm(r)):
+        if all(np.abs(r - s).max() > 1e-8 * (1 + np.abs(s).max()) for s in distinct):
+            distinct.append(r)
+    extras = {"patterns": 4 ** n, "singular_patterns": singular, "solutions": distinct,
+              "continuum": continuum}
+    if not distinct:
+        return np.full(q.size, np.nan), f"no solution: none of the 4^{n} state patterns solves the problem", \
+            extras, None
+    unique = False if (len(distinct) > 1 or continuum) else (None if unknown else True)
+    status = "solved" if len(distinct) == 1 and not continuum else \
+        f"solved: one of {'infinitely many' if continuum else len(distinct)} solutions"
+    return distinct[0], status, extras, unique
