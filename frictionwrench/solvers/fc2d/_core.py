@@ -134,16 +134,31 @@ def solve_pattern(M, q, mu, codes):
     if sp.issparse(M):
         A = (sp.diags(eq_u.astype(float)) @ M + sp.csr_matrix((vals, (rows, cols)), shape=(m, m))).tocsc()
         try:
-            return spla.splu(A).solve(b)
+            r = spla.splu(A).solve(b)
         except RuntimeError:  # exactly singular
             return None
-    A = np.where(eq_u[:, None], M, 0.0)
-    np.add.at(A, (rows, cols), vals)
-    try:
-        r = np.linalg.solve(A, b)
-    except np.linalg.LinAlgError:
+    else:
+        A = np.where(eq_u[:, None], M, 0.0)
+        np.add.at(A, (rows, cols), vals)
+        try:
+            r = np.linalg.solve(A, b)
+        except np.linalg.LinAlgError:
+            return None
+    if not np.all(np.isfinite(r)):
         return None
-    return r if np.all(np.isfinite(r)) else None
+    return exact_rows(r, mu, codes)
+
+
+def exact_rows(r, mu, codes):
+    """``r`` with the pattern's ``r`` rows made exact: ``r = 0`` separated, ``r_t = +-mu r_n``
+    sliding (the linear solve leaves round-off there)."""
+    r = r.copy()
+    sep = np.repeat(codes == SEPARATED, 2)
+    r[sep] = 0.0
+    plus, minus = codes == SLIDE_PLUS, codes == SLIDE_MINUS
+    r[1::2][plus] = mu[plus] * r[0::2][plus]
+    r[1::2][minus] = -mu[minus] * r[0::2][minus]
+    return r
 
 
 def polish(M, q, mu, r, tol):

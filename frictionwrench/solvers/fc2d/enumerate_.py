@@ -17,7 +17,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from ...errors import InputError
-from ._core import natural_map_error, pattern_rows
+from ._core import exact_rows, natural_map_error, pattern_rows
 
 OPTIONS = {"tol": 1e-10, "max_contacts": 8}
 CHUNK = 4096
@@ -81,6 +81,8 @@ def solve(M, q, mu, tol=1e-10, max_contacts=8):
         R = np.full(b.shape, np.nan)
         if cond_ok.any():
             R[cond_ok] = np.linalg.solve(A[cond_ok], b[cond_ok][..., None])[..., 0]
+            for k in np.flatnonzero(cond_ok):
+                R[k] = exact_rows(R[k], mu, codes[k])
         err = np.full(len(codes), np.inf)
         err[cond_ok] = _batch_errors(M, q, mu, R[cond_ok])
         for k in np.flatnonzero(err <= tol):

@@ -1,0 +1,273 @@
+"""The 2-D friction-contact solver (issue 12): Siconos' problems, agreement of the backends,
+Coulomb's law row by row, limits mu = 0 and mu large, several solutions and none, the reader."""
+
+import json
+
+import numpy as np
+import pytest
+import scipy.sparse as sp
+
+from frictionwrench import (InputError, ProblemFileError, read_siconos_friction_contact,
+                            solve_friction_contact, solve_lcp)
+from frictionwrench.cli import main
+from helpers import random_friction_contact
+
+FILES = {  # name: contacts
+    "FC2D_SliderCrankLagrangian00000.dat": 2,
+    "FrictionContactProblem00031.dat": 11,
+    "FrictionContactProblem00071.dat": 89,
+    "FrictionContactProblem00394.dat": 6,
+    "fc2d_granularflowonwall_00667_00000.dat": 667,
+}
+
+
+def dense(M):
+    return M.toarray() if sp.issparse(M) else np.asarray(M)
+
+
+def assert_coulomb(M, q, mu, r, rel=1e-9):
+    """Signorini and Coulomb's 2-D law checked row by row, independently of the solver's error."""
+    M = dense(M)
+    u = M @ r + q
+    tr = rel * (1 + np.abs(r).max())
+    tu = rel * (1 + np.abs(q).max() + np.abs(M).max() * np.abs(r).max())
+    for i, m in enumerate(np.broadcast_to(mu, q.size // 2)):
+        rn, rt, un, ut = r[2 * i], r[2 * i + 1], u[2 * i], u[2 * i + 1]
+        assert rn >= -tr and un >= -tu, (i, rn, un)
+        assert min(abs(rn) / tr, abs(un) / tu) <= 1, (i, rn, un)         # complementarity
+        assert abs(rt) <= m * rn + tr, (i, rt, rn)                        # in the cone
+        if ut > tu:
+            assert abs(rt + m * rn) <= tr, (i, ut, rt, rn)                # slides along +t: r_t = -mu r_n
+        if ut < -tu:
+            assert abs(rt - m * rn) <= tr, (i, ut, rt, rn)                # slides along -t: r_t = +mu r_n
+
+
+def solvers_for(n):
+    out = [None, "nsgs", "lemke"]
+    return out + ["enumerate"] if n <= 6 else out
+
+
+@pytest.mark.parametrize("name", FILES)
+def test_siconos_problems_solve_to_round_off(shared_data, name):
+    p = read_siconos_friction_contact(shared_data / "fc2d-siconos" / name)
+    assert (p.dimension, p.n_contacts) == (2, FILES[name])
+    answers = {}
+    for solver in solvers_for(p.n_contacts):
+        res = solve_friction_contact(p.M, p.q, p.mu, solver)
+        assert res.success and res.status.startswith("solved"), (solver, res.status)
+        assert res.error <= 1e-10, (solver, res.error)
+        assert_coulomb(p.M, p.q, p.mu, res.r)
+        np.testing.assert_allclose(res.u, p.M @ res.r + p.q, rtol=0, atol=1e-12 * (1 + np.abs(res.u).max()))
+        assert len(res.states) == p.n_contacts
+        answers[res.solver] = res
+    if "enumerate" in answers:
+        assert answers["enumerate"].unique is True
+    # the solution is unique where enumeration says so; elsewhere lemke and nsgs agree here too
+    scale = 1 + np.abs(answers["lemke"].r).max()
+    for solver, res in answers.items():
+        np.testing.assert_allclose(res.r, answers["lemke"].r, rtol=0, atol=1e-9 * scale, err_msg=solver)
+
+
+def test_siconos_convex_relaxation_is_labelled_a_different_model(shared_data):
+    p = read_siconos_friction_contact(shared_data / "fc2d-siconos" / "FrictionContactProblem00071.dat")
+    res = solve_friction_contact(p.M, p.q, p.mu, "convex")
+    exact = solve_friction_contact(p.M, p.q, p.mu, "nsgs")
+    # sliding contacts separate in the relaxation: it is not a Coulomb solution, and says so
+    assert "slide+" in exact.states or "slide-" in exact.states
+    assert not res.success and "not a Coulomb solution" in res.status and res.error > 1e-3
+    assert res.extras["model"] == "convex relaxation" and res.extras["relaxation_error"] < 1e-5  # an interior point: not to round-off
+    # ... but it is a good warm start
+    warm = solve_friction_contact(p.M, p.q, p.mu, "nsgs", r0=res.r)
+    assert warm.success and np.allclose(warm.r, exact.r, atol=1e-9)
+
+
+@pytest.mark.parametrize("seed", range(12))
+def test_random_problems_satisfy_coulomb_and_backends_agree(seed):
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(1, 6))
+    M, q, mu = random_friction_contact(rng, n, mu=rng.uniform(0.05, 1.5), sparse=bool(seed % 2))
+    results = {s: solve_friction_contact(M, q, mu, s) for s in ("enumerate", "nsgs", "lemke", None)}
+    for solver, res in results.items():
+        assert res.success, (solver, res.status)
+        assert_coulomb(M, q, mu, res.r)
+    if results["enumerate"].unique:
+        for solver, res in results.items():
+            np.testing.assert_allclose(res.r, results["enumerate"].r, rtol=0,
+                                       atol=1e-9 * (1 + np.abs(res.r).max()), err_msg=solver)
+            assert res.states == results["enumerate"].states, solver
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_random_nonsymmetric_problems(seed):
+    # nonsymmetric M (not a Delassus matrix): whatever a backend returns as solved obeys Coulomb's law
+    rng = np.random.default_rng(100 + seed)
+    n = int(rng.integers(1, 4))
+    M = rng.normal(size=(2 * n, 2 * n)) + 3 * np.eye(2 * n)
+    q, mu = rng.normal(size=2 * n), rng.uniform(0, 1, n)
+    enum = solve_friction_contact(M, q, mu, "enumerate")
+    for solver in ("nsgs", "lemke", None):
+        res = solve_friction_contact(M, q, mu, solver)
+        if res.success:
+            assert_coulomb(M, q, mu, res.r)
+            assert any(np.allclose(res.r, s, atol=1e-9) for s in enum.extras["solutions"]), solver
+        else:
+            assert res.error > 1e-10 and not res.status.startswith("solved")
+    assert enum.success == bool(enum.extras["solutions"])
+
+
+def test_large_synthetic_problem_nsgs():
+    rng = np.random.default_rng(7)
+    M, q, mu = random_friction_contact(rng, 2500, mu=0.5)
+    res = solve_friction_contact(M, q, mu)
+    assert res.success and res.solver == "nsgs" and res.error <= 1e-10
+    assert res.extras["polished"]
+    assert_coulomb(M, q, mu, res.r)
+    assert {"separated", "stick", "slide+", "slide-"} <= set(res.states)
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_mu_zero_is_the_frictionless_lcp(seed):
+    rng = np.random.default_rng(200 + seed)
+    M, q, _ = random_friction_contact(rng, int(rng.integers(2, 7)), sparse=False)
+    lcp = solve_lcp(M[0::2, 0::2], q[0::2])
+    for solver in (None, "nsgs", "lemke", "enumerate"):
+        res = solve_friction_contact(M, q, 0.0, solver)
+        assert res.success, solver
+        np.testing.assert_allclose(res.r[0::2], lcp.lam, rtol=0, atol=1e-12 * (1 + lcp.lam.max()))
+        assert np.all(res.r[1::2] == 0)
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_large_mu_is_the_sticking_contact(seed):
+    # q = -M r* with r*_n > 0: r* is the bilateral (sticking) solution u = 0, a Coulomb solution
+    # once mu >= max |r*_t| / r*_n; with mu far above that, every backend finds it
+    rng = np.random.default_rng(300 + seed)
+    n = int(rng.integers(2, 7))
+    M, _, _ = random_friction_contact(rng, n, sparse=False)
+    r_star = np.ravel(np.column_stack([rng.uniform(0.5, 2, n), rng.uniform(-2, 2, n)]))
+    q = -M @ r_star
+    mu = 1e3 * np.max(np.abs(r_star[1::2]) / r_star[0::2])
+    for solver in (None, "nsgs", "lemke", "enumerate"):
+        res = solve_friction_contact(M, q, mu, solver)
+        assert res.success, solver
+        np.testing.assert_allclose(res.r, r_star, rtol=0, atol=1e-10 * np.abs(r_star).max())
+        assert res.states == ["stick"] * n
+
+
+def test_several_solutions_reported_not_unique():
+    # one contact, W = [[1, -4], [0, 1]], q = (1, -1), mu = 0.5 (Painleve-like coupling W_nt < 0):
+    # separated r = 0 (u_n = 1), slide+ r = (1, 0.5) (u_t = -0.5), stick r = -W^-1 q = (3, 1)
+    W, q, mu = np.array([[1.0, -4.0], [0.0, 1.0]]), np.array([1.0, -1.0]), 0.5
+    for solver in ("enumerate", None):
+        res = solve_friction_contact(W, q, mu, solver)
+        assert res.success and res.unique is False and "one of 3 solutions" in res.status
+        found = sorted(map(tuple, res.extras["solutions"]))
+        np.testing.assert_allclose(found, [(0, 0), (1, 0.5), (3, 1)], atol=1e-15)
+    for solver in ("nsgs", "lemke"):  # each finds one of them, uniqueness undecided
+        res = solve_friction_contact(W, q, mu, solver)
+        assert res.success and res.unique is None
+        assert min(np.abs(res.r - s).max() for s in [(0, 0), (1, 0.5), (3, 1)]) < 1e-14
+
+
+def test_no_solution_fails_clearly():
+    # W = [[3, -3], [-4, 3]], q = (-3, 0), mu = 1: q_n < 0 (no separation); stick r = -W^-1 q = (-3, -4)
+    # has r_n < 0; slide+ needs (3 - 3) r_n = 3; slide- gives r_n = 0.5, u_t = -3.5 < 0: no solution
+    W, q = np.array([[3.0, -3.0], [-4.0, 3.0]]), np.array([-3.0, 0.0])
+    for solver in (None, "enumerate", "lemke", "nsgs"):
+        res = solve_friction_contact(W, q, 1.0, solver)
+        assert not res.success and not res.status.startswith("solved"), solver
+        assert not res.error <= 1e-10
+    res = solve_friction_contact(W, q, 1.0)
+    assert res.status.startswith("no solution") and res.extras["tried"][-1]["solver"] == "enumerate"
+
+
+def test_states_and_their_signs():
+    # decoupled contacts (M = I): q_n < 0 with |q_t| small sticks, large q_t slides against it
+    M = np.eye(8)
+    q = np.array([1.0, 5.0, -1.0, 0.2, -1.0, 2.0, -1.0, -2.0])
+    res = solve_friction_contact(M, q, 0.5, "nsgs")
+    assert res.states == ["separated", "stick", "slide-", "slide+"]
+    np.testing.assert_allclose(res.r, [0, 0, 1, -0.2, 1, -0.5, 1, 0.5], atol=1e-15)
+    assert res.u[5] > 0 and res.u[7] < 0  # slide-: u_t > 0, r_t = -mu r_n; slide+: the reverse
+
+
+def test_bad_input_is_named():
+    with pytest.raises(InputError, match="q must have 2 n values"):
+        solve_friction_contact(np.eye(3), np.ones(3), 0.5)
+    with pytest.raises(InputError, match="M must be 4x4"):
+        solve_friction_contact(np.eye(3), np.ones(4), 0.5)
+    with pytest.raises(InputError, match="mu must be >= 0"):
+        solve_friction_contact(np.eye(2), np.ones(2), -0.1)
+    with pytest.raises(InputError, match="solver must be"):
+        solve_friction_contact(np.eye(2), np.ones(2), 0.1, "pgs")
+    with pytest.raises(InputError, match="no option"):
+        solve_friction_contact(np.eye(2), np.ones(2), 0.1, "nsgs", omega=1.0)
+    with pytest.raises(InputError, match="max_contacts"):
+        solve_friction_contact(np.eye(20), np.ones(20), 0.1, "enumerate")
+    with pytest.raises(InputError, match="symmetric"):
+        solve_friction_contact(np.array([[1.0, 1.0], [0.0, 1.0]]), np.ones(2), 0.1, "convex")
+
+
+def test_reader_storages_agree(shared_data, tmp_path):
+    # the same problem written in the three storages reads back identically
+    src = read_siconos_friction_contact(shared_data / "fc2d-siconos" / "FrictionContactProblem00031.dat")
+    assert src.storage == "sparse block" and sp.issparse(src.M)
+    M = src.M.toarray()
+    m = M.shape[0]
+    tail = " ".join(f"{v:.17g}" for v in src.q) + "\n" + " ".join(f"{v:.17g}" for v in src.mu) + "\n"
+    head = f"2\n{src.n_contacts}\n"
+    (tmp_path / "dense.dat").write_text(head + f"0\n{m}\n{m}\n{m}\t{m}\n"
+                                        + " ".join(f"{v:.17g}" for v in M.ravel(order="F")) + "\n" + tail)
+    C = sp.csc_matrix(M)
+    lines = ["CSparse Version 3.1.9, May 4, 2016.", f"{m}-by-{m}, nzmax: {C.nnz} nnz: {C.nnz}, 1-norm: 1"]
+    for j in range(m):
+        lines.append(f"    col {j} : locations {C.indptr[j]} to {C.indptr[j + 1] - 1}")
+        lines += [f"      {i} : {v:.17g}" for i, v in zip(C.indices[C.indptr[j]:C.indptr[j + 1]],
+                                                      C.data[C.indptr[j]:C.indptr[j + 1]])]
+    (tmp_path / "sparse.dat").write_text(head + f"2\n{m}\n{m}\n2\n" + "\n".join(lines) + "\n" + tail)
+    for name, storage in (("dense.dat", "dense"), ("sparse.dat", "sparse")):
+        p = read_siconos_friction_contact(tmp_path / name)
+        assert p.storage == storage and p.n_contacts == 11
+        np.testing.assert_array_equal(dense(p.M), M)
+        np.testing.assert_array_equal(p.q, src.q)
+        np.testing.assert_array_equal(p.mu, src.mu)
+
+
+def test_csparse_file_is_nearly_symmetric(shared_data):
+    p = read_siconos_friction_contact(shared_data / "fc2d-siconos" / "fc2d_granularflowonwall_00667_00000.dat")
+    assert p.storage == "sparse" and p.M.shape == (1334, 1334) and p.M.nnz == 3822
+    assert abs(p.M - p.M.T).max() <= 1e-5 * abs(p.M).max()
+    np.testing.assert_array_equal(p.mu, 0.5)
+
+
+@pytest.mark.parametrize("edit, message", [
+    (lambda t: t.replace("2\n11\n1\n", "2\n11\n7\n", 1), "storage type must be"),
+    (lambda t: t.replace("2\n11\n1\n22\n22", "2\n11\n1\n22\n20", 1), "M must be 22x22"),
+    (lambda t: t.rsplit("9.000000000000000222044605e-01", 3)[0], "file ends while reading mu"),
+    (lambda t: t.replace("4.435920e-01", "abc", 1), "must be numbers"),
+    (lambda t: t + " 3.5 7\n", "unexpected values after mu"),
+])
+def test_malformed_files_raise_naming_the_fault(shared_data, tmp_path, edit, message):
+    text = (shared_data / "fc2d-siconos" / "FrictionContactProblem00031.dat").read_text()
+    bad = tmp_path / "bad.dat"
+    bad.write_text(edit(text))
+    with pytest.raises(ProblemFileError, match=message) as info:
+        read_siconos_friction_contact(bad)
+    assert "bad.dat" in str(info.value)
+    with pytest.raises(ProblemFileError, match="cannot read"):
+        read_siconos_friction_contact(tmp_path / "missing.dat")
+
+
+def test_cli_fc2d_json(shared_data, capsys):
+    path = shared_data / "fc2d-siconos" / "FC2D_SliderCrankLagrangian00000.dat"
+    assert main(["fc2d", str(path), "--solver", "lemke", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    p = read_siconos_friction_contact(path)
+    ref = solve_friction_contact(p.M, p.q, p.mu, "enumerate")
+    assert out["solver"] == "lemke" and out["status"] == "solved" and out["error"] <= 1e-10
+    np.testing.assert_allclose(out["r"], ref.r, atol=1e-12)
+    assert out["states"] == ref.states and set(out) >= {"r", "u", "error", "status", "solver", "seconds",
+                                                        "unique", "states"}
+    assert main(["fc2d", str(path)]) == 0
+    assert "unique True" in capsys.readouterr().out
+    assert main(["fc2d", str(path.with_name("nope.dat"))]) == 2
