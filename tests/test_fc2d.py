@@ -268,6 +268,7 @@ def test_cli_fc2d_json(shared_data, capsys):
     np.testing.assert_allclose(out["r"], ref.r, atol=1e-12)
     assert out["states"] == ref.states and set(out) >= {"r", "u", "error", "status", "solver", "seconds",
                                                         "unique", "states"}
-    assert main(["fc2d", str(path)]) == 0
-    assert "unique True" in capsys.readouterr().out
+    assert main(["fc2d", str(path), "--solver", "enumerate"]) == 0
+    text = capsys.readouterr().out
+    assert "unique True" in text and "2 slide+" in text
     assert main(["fc2d", str(path.with_name("nope.dat"))]) == 2

@@ -19,12 +19,15 @@ from . import convex, enumerate_, lemke, nsgs
 from ._core import STATE_NAMES, check_problem, natural_map_error, states
 
 BACKENDS = {"lemke": lemke, "nsgs": nsgs, "enumerate": enumerate_, "convex": convex}
-#: largest problems (contacts) the default hands to each exact backend, by measurement
-#: (benchmarks/fc2d.py): enumeration first up to DEFAULT_ENUMERATE contacts (it also decides
-#: uniqueness), then nsgs, then Lemke up to DEFAULT_LEMKE contacts, nsgs warm-started by the
-#: convex relaxation, and enumeration again (to prove that no solution exists) up to 8.
-DEFAULT_ENUMERATE = 3
-DEFAULT_LEMKE = 200
+#: the default's order, by measurement (benchmarks/results/fc2d.md, median times): enumeration for
+#: one contact (as fast as Lemke, 0.4 ms, and it decides uniqueness and proves that no solution
+#: exists), Lemke first up to DEFAULT_LEMKE_FIRST contacts (0.2-0.5 ms to 6 contacts, where nsgs
+#: takes 1-2 ms; equal near 11), nsgs first above (7 ms at 89 and 667 contacts where Lemke takes 0.15
+#: and 0.8 s). The fallbacks: the other of the two (Lemke up to DEFAULT_LEMKE_MAX contacts, its
+#: dense tableau), nsgs warm-started by the convex relaxation, enumeration up to 8 contacts.
+DEFAULT_ENUMERATE = 1
+DEFAULT_LEMKE_FIRST = 10
+DEFAULT_LEMKE_MAX = 700
 
 
 @dataclass
@@ -82,13 +85,12 @@ def _run(name, M, q, mu, tol, options):
     return r, status, extras, unique, error, status.startswith("solved") and error <= tol
 
 
-def _default_chain(M, n):
-    chain = ["enumerate"] if n <= DEFAULT_ENUMERATE else []
-    chain.append("nsgs")
-    if n <= DEFAULT_LEMKE:
-        chain.append("lemke")
+def _default_chain(n):
+    if n <= DEFAULT_ENUMERATE:
+        return ["enumerate"]
+    chain = ["lemke", "nsgs"] if n <= DEFAULT_LEMKE_FIRST else ["nsgs"] + (["lemke"] if n <= DEFAULT_LEMKE_MAX else [])
     chain.append("convex+nsgs")
-    if DEFAULT_ENUMERATE < n <= enumerate_.OPTIONS["max_contacts"]:
+    if n <= enumerate_.OPTIONS["max_contacts"]:
         chain.append("enumerate")
     return chain
 
@@ -130,7 +132,7 @@ def solve_friction_contact(M, q, mu, solver=None, *, tol=1e-10, **options):
         if options:
             raise InputError(f"options {sorted(options)} need a named solver (solver=None picks one)")
         tried, unique = [], None
-        for name in _default_chain(M, n):
+        for name in _default_chain(n):
             try:
                 if name == "convex+nsgs":
                     r0 = _run("convex", M, q, mu, tol, {})[0]
@@ -144,7 +146,7 @@ def solve_friction_contact(M, q, mu, solver=None, *, tol=1e-10, **options):
             unique = unique_k if unique_k is not None else unique
             tried.append({"solver": name, "status": status, "error": error})
             solver = name
-            if ok or (name == "enumerate" and n <= DEFAULT_ENUMERATE) or status.startswith("no solution"):
+            if ok or name == "enumerate":
                 break
         extras = {**extras, "tried": tried}
     u = M @ r + q
