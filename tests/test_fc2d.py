@@ -233,6 +233,50 @@ def test_reader_storages_agree(shared_data, tmp_path):
         np.testing.assert_array_equal(p.mu, src.mu)
 
 
+def test_sparse_block_layout(tmp_path):
+    # 2 contacts, blocks (0, 0), (0, 1), (1, 1) with distinct values, each stored column-major
+    text = """2
+2
+1
+4
+4
+3
+2
+2
+2 4
+2 4
+3
+3
+0 2 3
+0 1 1
+0
+1 2 3 4
+1
+5 6 7 8
+2
+9 10 11 12
+-1 0 -2 0.5
+0.3 0.7
+"""
+    (tmp_path / "block.dat").write_text(text)
+    p = read_siconos_friction_contact(tmp_path / "block.dat")
+    np.testing.assert_array_equal(p.M.toarray(), [[1, 3, 5, 7], [2, 4, 6, 8], [0, 0, 9, 11], [0, 0, 10, 12]])
+    np.testing.assert_array_equal(p.q, [-1, 0, -2, 0.5])
+    np.testing.assert_array_equal(p.mu, [0.3, 0.7])
+    (tmp_path / "renumbered.dat").write_text(text.replace("\n1\n5 6", "\n4\n5 6"))
+    with pytest.raises(ProblemFileError, match="block 1 is numbered 4"):
+        read_siconos_friction_contact(tmp_path / "renumbered.dat")
+
+
+@pytest.mark.parametrize("name", ["FrictionContactProblem00031.dat", "FrictionContactProblem00071.dat"])
+def test_block_files_read_as_delassus_matrices(shared_data, name):
+    # misplaced blocks (wrong pointers, indices or sizes) would break the symmetry of J M^-1 J^T
+    p = read_siconos_friction_contact(shared_data / "fc2d-siconos" / name)
+    M = p.M.toarray()
+    assert np.abs(M - M.T).max() <= 1e-15 * np.abs(M).max()
+    assert np.linalg.eigvalsh(M).min() > 0
+
+
 def test_csparse_file_is_nearly_symmetric(shared_data):
     p = read_siconos_friction_contact(shared_data / "fc2d-siconos" / "fc2d_granularflowonwall_00667_00000.dat")
     assert p.storage == "sparse" and p.M.shape == (1334, 1334) and p.M.nnz == 3822

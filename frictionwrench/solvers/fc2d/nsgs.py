@@ -15,6 +15,7 @@ import numpy as np
 import scipy.sparse as sp
 from numba import njit
 
+from ..._checks import as_vector
 from ._core import diagonal_blocks, identify, natural_map_error, polish
 
 OPTIONS = {"tol": 1e-10, "max_sweeps": 2000, "polish_below": 1e-5, "r0": None}
@@ -86,7 +87,7 @@ def solve(M, q, mu, tol=1e-10, max_sweeps=2000, polish_below=1e-5, r0=None):
     A = M if sp.issparse(M) else sp.csr_matrix(M)
     A.sort_indices()
     W = diagonal_blocks(A, n)
-    r = np.zeros(2 * n) if r0 is None else np.array(r0, dtype=float)
+    r = np.zeros(2 * n) if r0 is None else as_vector("r0", r0, 2 * n).copy()
     done, chunk, tries, pattern = 0, 1, 0, None
     while done < max_sweeps:
         step = min(chunk, max_sweeps - done)
