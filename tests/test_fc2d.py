@@ -181,6 +181,21 @@ def test_no_solution_fails_clearly():
     assert res.status.startswith("no solution") and res.extras["tried"][-1]["solver"] == "enumerate"
 
 
+def test_default_falls_back_until_a_backend_solves():
+    # nonsymmetric M: Lemke ends on a secondary ray, nsgs does not converge, convex needs a symmetric M;
+    # enumeration finds the one solution
+    M = np.array([[2.0, 0, -1, -3], [2, -1, 2, -2], [1, -1, 0, 3], [0, 3, -2, 2]])
+    q = np.array([-1.0, 0, -3, 1])
+    res = solve_friction_contact(M, q, 0.5)
+    assert [t["solver"] for t in res.extras["tried"]] == ["lemke", "nsgs", "convex+nsgs", "enumerate"]
+    assert [t["error"] > 1e-10 for t in res.extras["tried"]] == [True, True, True, False]
+    assert res.success and res.solver == "enumerate" and res.unique is True
+    assert_coulomb(M, q, 0.5, res.r)
+    for solver in ("lemke", "nsgs"):
+        alone = solve_friction_contact(M, q, 0.5, solver)
+        assert not alone.success and not alone.status.startswith("solved") and not alone.error <= 1e-10
+
+
 def test_states_and_their_signs():
     # decoupled contacts (M = I): q_n < 0 with |q_t| small sticks, large q_t slides against it
     M = np.eye(8)

@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ...errors import InputError
+from ...errors import InputError, MissingDependency
 from . import convex, enumerate_, lemke, nsgs
 from ._core import STATE_NAMES, check_problem, natural_map_error, states
 
@@ -140,7 +140,7 @@ def solve_friction_contact(M, q, mu, solver=None, *, tol=1e-10, **options):
                                                                   {"r0": r0} if np.all(np.isfinite(r0)) else {})
                 else:
                     r, status, extras, unique_k, error, ok = _run(name, M, q, mu, tol, {})
-            except InputError as exc:  # convex on a nonsymmetric or indefinite M
+            except (InputError, MissingDependency) as exc:  # convex: nonsymmetric M, or no clarabel
                 tried.append({"solver": name, "status": str(exc), "error": np.inf})
                 continue
             unique = unique_k if unique_k is not None else unique

@@ -69,10 +69,12 @@ def natural_map_error(M, q, mu, r):
     """
     if not np.all(np.isfinite(r)):
         return np.inf
-    u = M @ r + q
-    r_n, r_t, u_n, u_t = r[0::2], r[1::2], u[0::2], u[1::2]
-    p_n, p_t = project_cone(r_n - u_n - mu * np.abs(u_t), r_t - u_t, mu)
-    return float(np.hypot(np.linalg.norm(r_n - p_n), np.linalg.norm(r_t - p_t)) / (1.0 + np.linalg.norm(q)))
+    with np.errstate(over="ignore", invalid="ignore"):  # a diverging iterate gives inf, not a warning
+        u = M @ r + q
+        r_n, r_t, u_n, u_t = r[0::2], r[1::2], u[0::2], u[1::2]
+        p_n, p_t = project_cone(r_n - u_n - mu * np.abs(u_t), r_t - u_t, mu)
+        err = float(np.hypot(np.linalg.norm(r_n - p_n), np.linalg.norm(r_t - p_t)) / (1.0 + np.linalg.norm(q)))
+    return err if np.isfinite(err) else np.inf
 
 
 def diagonal_blocks(M, n):

@@ -8,7 +8,8 @@ forces of the other contacts) exactly: of the four states of ``_core`` the valid
 problems are not monotone); the error is computed every sweep. Once it is below
 ``polish_below``, the state pattern of the iterate is solved exactly (:func:`_core.polish`)
 and kept if its natural-map error is at most ``tol``; else the sweeps go on (polish again
-each time the pattern changes). Status: solved, or the sweep limit with the error reached.
+each time the pattern changes). Status: solved, the sweep limit (with the error reached), or
+divergence (``r`` NaN).
 """
 
 import numpy as np
@@ -19,7 +20,7 @@ from ..._checks import as_vector
 from ._core import diagonal_blocks, identify, natural_map_error, polish
 
 OPTIONS = {"tol": 1e-10, "max_sweeps": 2000, "polish_below": 1e-5, "r0": None}
-STATUS_TEXT = ("solved", "sweep limit reached")
+STATUS_TEXT = ("solved", "sweep limit reached", "diverged (forces above 1e100)")
 
 
 @njit(cache=True)
@@ -95,6 +96,8 @@ def solve(M, q, mu, tol=1e-10, max_sweeps=2000, polish_below=1e-5, r0=None):
         done += step
         chunk = min(2 * chunk, 64)
         err = natural_map_error(A, q, mu, r)
+        if err == np.inf or np.abs(r).max() > 1e100:
+            return np.full(r.size, np.nan), STATUS_TEXT[2], {"sweeps": done, "polished": False, "polishes": tries}
         if err <= polish_below:
             codes = identify(A, q, mu, r)
             if pattern is None or np.any(codes != pattern):
