@@ -75,7 +75,8 @@ def test_siconos_convex_relaxation_is_labelled_a_different_model(shared_data):
     # sliding contacts separate in the relaxation: it is not a Coulomb solution, and says so
     assert "slide+" in exact.states or "slide-" in exact.states
     assert not res.success and "not a Coulomb solution" in res.status and res.error > 1e-3
-    assert res.extras["model"] == "convex relaxation" and res.extras["relaxation_error"] < 1e-5  # an interior point: not to round-off
+    # an interior point: its own model solved to 1e-5, not to round-off
+    assert res.extras["model"] == "convex relaxation" and res.extras["relaxation_error"] < 1e-5
     # ... but it is a good warm start
     warm = solve_friction_contact(p.M, p.q, p.mu, "nsgs", r0=res.r)
     assert warm.success and np.allclose(warm.r, exact.r, atol=1e-9)

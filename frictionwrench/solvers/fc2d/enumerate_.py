@@ -1,10 +1,10 @@
 """``enumerate``: every state pattern of a small problem, hence every solution.
 
 Each of the ``4^n`` patterns (separated, stick, slide+, slide- per contact) fixes ``2 n``
-linear equations (``_core.pattern_rows``); their solution is kept where it satisfies the
-Coulomb conditions (natural-map error at most ``tol``). Distinct solutions are collected
-(``extras["solutions"]``), so the answer says whether the solution is unique and proves that
-none exists when none is found. A singular pattern is solved by least squares; where its
+linear equations (``_core.pattern_rows``, built here for a batch of patterns); their solution
+is kept where it satisfies the Coulomb conditions (natural-map error at most ``tol``).
+Distinct solutions are collected (``extras["solutions"]``), so the answer says whether the
+solution is unique and proves that none exists when none is found. A singular pattern is solved by least squares; where its
 solution set is a segment of solutions (a step along the null space keeps the error at
 round-off), the problem has infinitely many solutions (``unique`` False); where only the
 point is checked, uniqueness is unknown (None). Dense or sparse ``M`` (made dense); at most
@@ -17,7 +17,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from ...errors import InputError
-from ._core import exact_rows, natural_map_error, pattern_rows
+from ._core import SEPARATED, SLIDE_MINUS, SLIDE_PLUS, STICK, natural_map_error
 
 OPTIONS = {"tol": 1e-10, "max_contacts": 8}
 CHUNK = 4096
@@ -36,16 +36,30 @@ def _batch_errors(M, q, mu, R):
 
 
 def _systems(M, q, mu, codes):
-    """Stacked pattern systems ``(A (P, m, m), b (P, m))``."""
-    P, m = len(codes), q.size
-    A = np.zeros((P, m, m))
-    b = np.zeros((P, m))
-    for k, c in enumerate(codes):
-        eq_u, rows, cols, vals = pattern_rows(q, mu, c)
-        A[k][eq_u] = M[eq_u]
-        np.add.at(A[k], (rows, cols), vals)
-        b[k][eq_u] = -q[eq_u]
+    """Stacked pattern systems ``(A (P, m, m), b (P, m))`` (``_core.pattern_rows`` for a batch)."""
+    P, n = codes.shape
+    eq_u = np.empty((P, 2 * n), dtype=bool)
+    eq_u[:, 0::2] = codes != SEPARATED
+    eq_u[:, 1::2] = codes == STICK
+    A = np.where(eq_u[:, :, None], M[None], 0.0)
+    b = np.where(eq_u, -q, 0.0)
+    p, i = np.nonzero(codes == SEPARATED)
+    A[p, 2 * i, 2 * i] = 1.0
+    A[p, 2 * i + 1, 2 * i + 1] = 1.0
+    for state, sign in ((SLIDE_PLUS, 1.0), (SLIDE_MINUS, -1.0)):
+        p, i = np.nonzero(codes == state)
+        A[p, 2 * i + 1, 2 * i + 1] = 1.0
+        A[p, 2 * i + 1, 2 * i] = -sign * mu[i]
     return A, b
+
+
+def _exact_rows(R, mu, codes):
+    """:func:`_core.exact_rows` for a batch, in place."""
+    sep = codes == SEPARATED
+    R[:, 0::2][sep] = 0.0
+    R[:, 1::2][sep] = 0.0
+    rn = R[:, 0::2]
+    R[:, 1::2] = np.where(codes == SLIDE_PLUS, mu * rn, np.where(codes == SLIDE_MINUS, -mu * rn, R[:, 1::2]))
 
 
 def _singular(M, q, mu, A, b, tol):
@@ -81,8 +95,7 @@ def solve(M, q, mu, tol=1e-10, max_contacts=8):
         R = np.full(b.shape, np.nan)
         if cond_ok.any():
             R[cond_ok] = np.linalg.solve(A[cond_ok], b[cond_ok][..., None])[..., 0]
-            for k in np.flatnonzero(cond_ok):
-                R[k] = exact_rows(R[k], mu, codes[k])
+            _exact_rows(R, mu, codes)
         err = np.full(len(codes), np.inf)
         err[cond_ok] = _batch_errors(M, q, mu, R[cond_ok])
         for k in np.flatnonzero(err <= tol):
