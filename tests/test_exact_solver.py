@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from frictionwrench import InputError, solve_box_lcp
+from frictionwrench.io.siconos import read_siconos_lcp
 
 
 def random_box_lcp(rng, n, psd_rank=None):
@@ -196,11 +197,7 @@ def test_unknown_solver_lists_known_ones():
 
 
 def read_siconos(path):
-    tok = open(path).read().split()
-    s0, s1 = int(tok[2]), int(tok[3])
-    M = np.array(tok[6:6 + s0 * s1], float).reshape((s0, s1), order="F")
-    q = np.array(tok[6 + s0 * s1:6 + s0 * s1 + s0], float)
-    return M, q
+    return read_siconos_lcp(path)
 
 
 @pytest.mark.parametrize("name, expected", [

@@ -332,3 +332,18 @@ def test_cli_fc2d_json(shared_data, capsys):
     text = capsys.readouterr().out
     assert "unique True" in text and "2 slide+" in text
     assert main(["fc2d", str(path.with_name("nope.dat"))]) == 2
+
+
+def test_lcp_reader(shared_data, tmp_path):
+    from frictionwrench.io.siconos import read_siconos_lcp
+
+    M, q = read_siconos_lcp(shared_data / "lcp-siconos" / "lcp_deudeu.dat")
+    np.testing.assert_array_equal(M, [[2, 1], [1, 2]])
+    np.testing.assert_array_equal(q, [-5, -6])
+    for path in sorted((shared_data / "lcp-siconos").glob("*.dat")):  # free text after q is allowed
+        M, q = read_siconos_lcp(path)
+        assert M.shape == (q.size, q.size) and np.all(np.isfinite(M))
+    text = (shared_data / "lcp-siconos" / "lcp_deudeu.dat").read_text()
+    (tmp_path / "short.dat").write_text(text.rsplit("-6.0", 1)[0].rsplit("-5.0", 1)[0])
+    with pytest.raises(ProblemFileError, match="short.dat: file ends while reading q"):
+        read_siconos_lcp(tmp_path / "short.dat")

@@ -1,10 +1,11 @@
-"""Reading Siconos' friction-contact problem files (``FrictionContactProblem`` text dumps).
+"""Reading Siconos' problem files: friction-contact problems and LCPs (text dumps).
 
 The format is described in ``tests/data/fc2d-siconos/README.md``: ``dimension``,
 ``n_contacts``, then the matrix ``M`` in one of three storages (0 dense column-major,
 1 sparse block, 2 CSparse text dump), then ``q`` and ``mu``. Siconos writes one optional
 integer after ``mu`` (some files end with ``1``); it is ignored. Anything else malformed
-raises :class:`~frictionwrench.errors.ProblemFileError` naming the file and the fault.
+raises :class:`~frictionwrench.errors.ProblemFileError` naming the file and the fault. An LCP
+file (``tests/data/lcp-siconos``) is ``n``, the matrix in the same storages, ``q``, then free text.
 """
 
 import re
@@ -162,6 +163,42 @@ def _csparse(path, tok, rows, cols):
     return sp.csr_matrix((vals, (ri, ci)), shape=(rows, cols))
 
 
+def _matrix(path, tok, rows, cols, storage):
+    if storage not in STORAGES:
+        tok.fail(f"storage type must be 0 (dense), 1 (sparse block) or 2 (sparse), got {storage}")
+    if storage == 0:
+        return _dense(tok, rows, cols)
+    if storage == 1:
+        return _sparse_block(tok, rows, cols)
+    return _csparse(path, tok, rows, cols)
+
+
+def _tokens(path):
+    path = Path(path)
+    try:
+        return path, _Tokens(path, path.read_text().split())
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ProblemFileError(f"{path}: cannot read the file ({exc})") from None
+
+
+def read_siconos_lcp(path):
+    """Read a Siconos LCP file ``w = M z + q``: ``(M, q)``, ``M`` a dense ndarray (n, n).
+
+    Raises
+    ------
+    ProblemFileError
+        Missing or malformed file (the message names the file and what is wrong).
+    """
+    path, tok = _tokens(path)
+    n = tok.integer("the LCP size n", 1)
+    storage = tok.integer("storage type")
+    rows, cols = tok.integer("rows", 1), tok.integer("columns", 1)
+    if (rows, cols) != (n, n):
+        tok.fail(f"M must be {n}x{n}, got {rows}x{cols}")
+    M = _matrix(path, tok, n, n, storage)
+    return (M.toarray() if sp.issparse(M) else M), tok.take(n, "q")
+
+
 def read_siconos_friction_contact(path):
     """Read a Siconos friction-contact problem file.
 
@@ -179,12 +216,7 @@ def read_siconos_friction_contact(path):
     ProblemFileError
         Missing file, or a malformed one (the message names the file and what is wrong).
     """
-    path = Path(path)
-    try:
-        tokens = path.read_text().split()
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ProblemFileError(f"{path}: cannot read the friction-contact file ({exc})") from None
-    tok = _Tokens(path, tokens)
+    path, tok = _tokens(path)
     dimension = tok.integer("dimension")
     if dimension not in (2, 3):
         tok.fail(f"dimension must be 2 or 3, got {dimension}")
@@ -196,12 +228,7 @@ def read_siconos_friction_contact(path):
     if rows != cols or rows != dimension * n_contacts:
         tok.fail(f"M must be {dimension * n_contacts}x{dimension * n_contacts} "
                  f"(dimension {dimension} x {n_contacts} contacts), got {rows}x{cols}")
-    if storage == 0:
-        M = _dense(tok, rows, cols)
-    elif storage == 1:
-        M = _sparse_block(tok, rows, cols)
-    else:
-        M = _csparse(path, tok, rows, cols)
+    M = _matrix(path, tok, rows, cols, storage)
     q = tok.take(rows, "q")
     mu = tok.take(n_contacts, "mu")
     if np.any(mu < 0):
