@@ -79,12 +79,16 @@ def natural_map_error(M, q, mu, r):
 
 def diagonal_blocks(M, n):
     """The 2x2 blocks ``W_ii`` of ``M`` (n, 2, 2)."""
-    rows = np.arange(2 * n)
-    W = np.empty((n, 2, 2))
+    W = np.zeros((n, 2, 2))
+    if sp.issparse(M):
+        C = M.tocoo()
+        own = C.row // 2 == C.col // 2
+        np.add.at(W, (C.row[own] // 2, C.row[own] % 2, C.col[own] % 2), C.data[own])
+        return W
+    i = np.arange(n)
     for a in range(2):
         for b in range(2):
-            idx = rows[a::2], rows[b::2]
-            W[:, a, b] = np.asarray(M[idx[0], idx[1]]).ravel()
+            W[:, a, b] = M[2 * i + a, 2 * i + b]
     return W
 
 
