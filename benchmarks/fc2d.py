@@ -6,9 +6,10 @@ with 2000 and 5000 contacts. Every backend that applies solves each problem (``e
 6 contacts, ``lemke``'s dense tableau up to 700); the time is the median of up to 7 repeats after
 one untimed call (numba compilation excluded), the error the natural-map error computed by
 frictionwrench, beside Siconos' own test tolerance (1e-5). A second table times the exact backends
-on small random problems (1 to 6 contacts, 20 each), the measurement behind the default's choice.
+on random chains of 1 to 80 contacts (20 problems each up to 6 contacts, then 8), the measurement
+behind the default's choice.
 
-Writes ``benchmarks/results/fc2d.md``. Run: ``python benchmarks/fc2d.py`` (about a minute).
+Writes ``benchmarks/results/fc2d.md``. Run: ``python benchmarks/fc2d.py`` (about two minutes).
 """
 
 import os
@@ -64,16 +65,17 @@ def problem_table():
 
 def small_table():
     rng = np.random.default_rng(7)
-    lines = ["| contacts | backend | median time (s) | solved (of 20) |", "|---|---|---|---|"]
-    for n in range(1, 7):
-        problems = [random_friction_contact(rng, n, mu=rng.uniform(0.1, 1.0), sparse=False) for _ in range(20)]
-        for solver in ("enumerate", "nsgs", "lemke"):
+    lines = ["| contacts | backend | median time (s) | solved |", "|---|---|---|---|"]
+    for n in (1, 2, 3, 4, 5, 6, 10, 20, 40, 80):
+        count = 20 if n <= 6 else 8
+        problems = [random_friction_contact(rng, n, mu=rng.uniform(0.1, 1.0), sparse=False) for _ in range(count)]
+        for solver in ("enumerate", "nsgs", "lemke") if n <= 6 else ("nsgs", "lemke"):
             times, solved = [], 0
             for M, q, mu in problems:
                 t, res = timed(M, q, mu, solver, {})
                 times.append(t)
                 solved += res.success
-            lines.append(f"| {n} | {solver} | {np.median(times):.2e} | {solved} |")
+            lines.append(f"| {n} | {solver} | {np.median(times):.2e} | {solved} of {count} |")
             print(lines[-1], flush=True)
     return lines
 
@@ -90,7 +92,7 @@ def main():
     body = problem_table()
     small = small_table()
     out = head + ["## Siconos problems and large synthetic problems", ""] + body + [
-        "", "## Small random problems (the default's choice by size)", ""] + small + [
+        "", "## Random chains by size (the default's choice)", ""] + small + [
         "", f"Load average after the run: {', '.join(f'{x:.2f}' for x in os.getloadavg())}.", ""]
     path = ROOT / "benchmarks" / "results" / "fc2d.md"
     path.write_text("\n".join(out))

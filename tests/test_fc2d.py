@@ -185,8 +185,9 @@ def test_no_solution_fails_clearly():
 def test_default_falls_back_until_a_backend_solves():
     # nonsymmetric M: Lemke ends on a secondary ray, nsgs does not converge, convex needs a symmetric M;
     # enumeration finds the one solution
-    M = np.array([[2.0, 0, -1, -3], [2, -1, 2, -2], [1, -1, 0, 3], [0, 3, -2, 2]])
-    q = np.array([-1.0, 0, -3, 1])
+    M = np.array([[2.0, 3, 2, -2, -1, 1], [2, 5, 0, -3, 3, 2], [1, -1, -1, 2, -2, -1], [3, 1, -1, 2, 1, -3],
+                  [-2, 2, 1, 2, 4, 0], [-1, -1, -2, 3, -3, 1]])
+    q = np.array([-3.0, 3, 1, -1, 2, -1])
     res = solve_friction_contact(M, q, 0.5)
     assert [t["solver"] for t in res.extras["tried"]] == ["lemke", "nsgs", "convex+nsgs", "enumerate"]
     assert [t["error"] > 1e-10 for t in res.extras["tried"]] == [True, True, True, False]

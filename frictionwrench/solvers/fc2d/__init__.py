@@ -19,14 +19,15 @@ from . import convex, enumerate_, lemke, nsgs
 from ._core import STATE_NAMES, check_problem, natural_map_error, states
 
 BACKENDS = {"lemke": lemke, "nsgs": nsgs, "enumerate": enumerate_, "convex": convex}
-#: the default's order, by measurement (benchmarks/results/fc2d.md, median times): enumeration for
-#: one contact (as fast as Lemke, 0.4 ms, and it decides uniqueness and proves that no solution
-#: exists), Lemke first up to DEFAULT_LEMKE_FIRST contacts (0.2-0.5 ms to 6 contacts, where nsgs
-#: takes 1-2 ms; equal near 11), nsgs first above (7 ms at 89 and 667 contacts where Lemke takes 0.15
-#: and 0.8 s). The fallbacks: the other of the two (Lemke up to DEFAULT_LEMKE_MAX contacts, its
-#: dense tableau), nsgs warm-started by the convex relaxation, enumeration up to 8 contacts.
-DEFAULT_ENUMERATE = 1
-DEFAULT_LEMKE_FIRST = 10
+#: the default's order, by measurement (benchmarks/results/fc2d.md, median times on random chains):
+#: enumeration up to DEFAULT_ENUMERATE contacts (0.2-0.3 ms, as fast as Lemke, and it decides
+#: uniqueness and proves that no solution exists), Lemke first up to DEFAULT_LEMKE_FIRST contacts
+#: (0.3-1 ms up to 20 contacts, where nsgs takes 1-6 ms), nsgs first above (1.4 ms at 40 contacts,
+#: Lemke 6 ms; 4 ms at 80, Lemke 0.2 s). The fallbacks: the other of the two (Lemke up to
+#: DEFAULT_LEMKE_MAX contacts, its dense tableau), nsgs warm-started by the convex relaxation,
+#: enumeration up to 8 contacts.
+DEFAULT_ENUMERATE = 2
+DEFAULT_LEMKE_FIRST = 25
 DEFAULT_LEMKE_MAX = 700
 
 
