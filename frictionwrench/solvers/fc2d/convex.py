@@ -19,6 +19,7 @@ program through cvxpy, solved by Clarabel).
 
 import numpy as np
 import scipy.sparse as sp
+import scipy.sparse.linalg as spla
 
 from ...errors import InputError, MissingDependency
 from ._core import natural_map_error, project_cone
@@ -35,6 +36,17 @@ def _symmetric_part(M):
         raise InputError(f"solver 'convex' needs a symmetric M (the relaxation is a convex program): "
                          f"max|M - M^T| = {asym:.3g} is above 1e-6 max|M| = {1e-6 * scale:.3g}")
     return sp.csc_matrix(S)
+
+
+def _smallest_eigenvalue(S):
+    """Smallest eigenvalue of the symmetric ``S`` (ARPACK above 400 rows; 0 if it does not converge,
+    leaving the verdict to the solver)."""
+    if S.shape[0] <= 400:
+        return np.linalg.eigvalsh(S.toarray()).min()
+    try:
+        return spla.eigsh(S, k=1, which="SA", return_eigenvectors=False)[0]
+    except spla.ArpackNoConvergence:
+        return 0.0
 
 
 def relaxation_error(M, q, mu, r):
@@ -88,11 +100,7 @@ def solve(M, q, mu, tol=1e-10, engine="clarabel", ipm_tol=1e-10, max_iter=200):
     if engine not in ENGINES:
         raise InputError(f"engine must be one of {ENGINES}, got {engine!r}")
     S = _symmetric_part(M)
-    if sp.issparse(M):
-        lo = sp.linalg.eigsh(S, k=1, which="SA", return_eigenvectors=False)[0] if S.shape[0] > 400 else \
-            np.linalg.eigvalsh(S.toarray()).min()
-    else:
-        lo = np.linalg.eigvalsh(S.toarray()).min()
+    lo = _smallest_eigenvalue(S)
     if lo < -1e-10 * abs(S).max():
         raise InputError(f"solver 'convex' needs a positive semidefinite M: its smallest eigenvalue is {lo:.3g}")
     r, raw, iters = (_clarabel if engine == "clarabel" else _cvxpy)(S, q, mu, float(ipm_tol), int(max_iter))
