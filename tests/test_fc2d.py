@@ -348,3 +348,13 @@ def test_lcp_reader(shared_data, tmp_path):
     (tmp_path / "short.dat").write_text(text.rsplit("-6.0", 1)[0].rsplit("-5.0", 1)[0])
     with pytest.raises(ProblemFileError, match="short.dat: file ends while reading q"):
         read_siconos_lcp(tmp_path / "short.dat")
+
+
+def test_cli_fc2d_reports_no_solution(tmp_path, capsys):
+    # the one-contact problem of test_no_solution_fails_clearly, as a dense Siconos file
+    path = tmp_path / "none.dat"
+    path.write_text("2\n1\n0\n2\n2\n2 2\n3 -4 -3 3\n-3 0\n1\n")
+    assert main(["fc2d", str(path), "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["success"] is False and out["status"].startswith("no solution") and out["error"] is None
+    assert out["r"] == [None, None] and out["solver"] == "enumerate"
