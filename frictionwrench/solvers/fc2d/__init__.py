@@ -20,15 +20,16 @@ from ._core import STATE_NAMES, check_problem, natural_map_error, states
 
 BACKENDS = {"lemke": lemke, "nsgs": nsgs, "enumerate": enumerate_, "convex": convex}
 #: the default's order, by measurement (benchmarks/results/fc2d.md, median times on random chains):
-#: enumeration up to DEFAULT_ENUMERATE contacts (0.2-0.3 ms, as fast as Lemke, and it decides
+#: enumeration up to DEFAULT_ENUMERATE contacts (0.2 ms, as fast as Lemke, and it decides
 #: uniqueness and proves that no solution exists), Lemke first up to DEFAULT_LEMKE_FIRST contacts
-#: (0.3-1 ms up to 20 contacts, where nsgs takes 1-6 ms), nsgs first above (1.4 ms at 40 contacts,
-#: Lemke 6 ms; 4 ms at 80, Lemke 0.2 s). The fallbacks: the other of the two (Lemke up to
-#: DEFAULT_LEMKE_MAX contacts, its dense tableau), nsgs warm-started by the convex relaxation,
-#: enumeration up to 8 contacts.
+#: (0.2-0.7 ms up to 20 contacts, where nsgs takes 0.9-2.7 ms), nsgs first above (2.9 ms at 40
+#: contacts, Lemke 11 ms; 6 ms at 80, Lemke 0.5 s). The fallbacks: the other of the two (Lemke up
+#: to DEFAULT_LEMKE_MAX contacts: its dense tableau of 4n rows grows as n^3 with the pivots; one
+#: trial with 1000 contacts took 230 s), nsgs warm-started by the convex relaxation, enumeration
+#: up to 8 contacts.
 DEFAULT_ENUMERATE = 2
 DEFAULT_LEMKE_FIRST = 25
-DEFAULT_LEMKE_MAX = 700
+DEFAULT_LEMKE_MAX = 200
 
 
 @dataclass

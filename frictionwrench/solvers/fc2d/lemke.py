@@ -14,7 +14,8 @@ with ``u = M r + q``. Their solutions are exactly the Coulomb solutions (``l > 0
 The LCP matrix is not copositive-plus in general, so Lemke's method can end on a secondary
 ray although a solution exists: reported as failure, never as an answer. The answer is then
 solved again exactly on its state pattern (``_core.polish``). Supports dense or sparse ``M``
-(converted to a dense tableau of size ``4 n``: up to a few hundred contacts).
+(converted to a dense tableau of ``4 n`` rows: 0.5 s at 80 contacts, 0.9 s for the 2 pivots of
+Siconos' 667-contact problem, 230 s in one trial with 1000 contacts and many pivots).
 """
 
 import numpy as np
