@@ -11,13 +11,13 @@ import os
 import sys
 
 from ._version import __version__
-from .commands import continuation, maxima, reproduce, solve, sweep, wrenchset
+from .commands import continuation, fc2d, maxima, reproduce, solve, sweep, wrenchset
 from .commands._progress import ProgressBar
 from .errors import FrictionWrenchError, SolverError
 from .io.output import dumps
 
 #: subcommand modules, in the order of ``frictionwrench --help``
-COMMANDS = [solve, maxima, sweep, reproduce, continuation, wrenchset]
+COMMANDS = [solve, maxima, sweep, reproduce, continuation, wrenchset, fc2d]
 
 #: options whose value may start with a minus sign (``--tau -0.05,0.01``)
 VALUE_OPTIONS = {"--joints", "--tau", "--base", "--mu", "--tau-max", "--tau-min", "--grid", "--mu-grid"}
@@ -108,7 +108,7 @@ def main(argv=None):
                f"please report it with the command line. Rerun with --traceback (or {TRACEBACK_ENV}=1) "
                "to see where it happened.")
         return 1
-    return 0
+    return getattr(args, "exit_code", 0)   # a command that printed a failed result sets 3
 
 
 if __name__ == "__main__":
