@@ -1,0 +1,280 @@
+"""Large studies: a sweep split into chunks of configurations, in process or on a Dask cluster.
+
+A study runs :func:`~frictionwrench.sweep` on chunks ``[i * chunk_size, (i + 1) *
+chunk_size)`` of a configuration source (:mod:`~frictionwrench.studies.sampling`),
+each chunk generated from its index range where it is computed. A configuration's
+numbers do not depend on the chunk it is computed in (the maxima are per
+configuration; tested for chunk sizes 1 .. all), so any scheduler and chunk size give
+the same table.
+
+* ``scheduler=None``: the chunks run one after the other in this process (no Dask).
+* ``scheduler="local"``: a :class:`distributed.LocalCluster` of ``workers`` processes
+  with one thread each (numba and BLAS limited to one thread too).
+* ``scheduler="tcp://host:8786"``: an existing cluster (``dask scheduler`` /
+  ``dask worker``); a :class:`distributed.Client` may be passed as ``client``.
+
+On Dask, a chunk whose worker dies is recomputed on another (Dask reschedules the
+tasks of a lost worker), so a dead worker costs its chunk only. With ``out``, every
+finished chunk is saved at once (:class:`~frictionwrench.io.chunks.ChunkStore`, keyed
+by the hash of the inputs) and the table is written when all are done (Parquet or
+CSV, :mod:`~frictionwrench.io.tables`): a rerun after a kill recomputes only the
+missing chunks.
+"""
+
+import contextlib
+import os
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import InputError
+from ..io.chunks import ChunkStore, inputs_key
+from ..io.output import run_metadata, versions
+from ..io.tables import write_csv, write_parquet
+from ..model.task import check_scenario
+from .sampling import GridSource
+from .sweep import sweep
+
+#: default configurations per chunk: scenario 2 (sampled maxima, ~60 configurations/s) and exact
+CHUNK_SIZE = {"sampled": 256, "exact": 16384}
+
+#: environment of local Dask workers: one thread for numba, BLAS and OpenMP
+WORKER_ENV = {"NUMBA_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1",
+              "MKL_NUM_THREADS": "1"}
+
+#: units of the sweep columns by name prefix (the longest matching prefix wins)
+UNITS = {"phi_": "deg", "com_r": "m", "com_angle": "rad", "psi_max": "W/s", "omega_max": "W/s", "tau_": "N m"}
+
+
+@dataclass
+class StudyResult:
+    """What a study did: ``out`` (path or None), sizes, reuse, wall time (s) and the scheduler.
+
+    ``columns`` holds the table (name -> (K,) array) when the study had no ``out``.
+    """
+
+    out: object
+    configurations: int
+    chunks: int
+    chunks_reused: int
+    seconds: float
+    scheduler: str
+    columns: dict = field(default=None, repr=False)
+    metadata: dict = field(default=None, repr=False)
+
+    def summary(self):
+        """The JSON summary of ``frictionwrench sweep --json``."""
+        return {"out": None if self.out is None else str(self.out), "configurations": self.configurations,
+                "chunks": self.chunks, "chunks_reused": self.chunks_reused, "seconds": self.seconds,
+                "scheduler": self.scheduler}
+
+
+def compute_chunk(problem, scenario, mu, source, start, stop):
+    """The sweep columns (name -> float array) of configurations ``start .. stop - 1`` of ``source``."""
+    result = sweep(problem, scenario, mu=mu, configurations=source.configurations(start, stop))
+    return {name: np.asarray(col, dtype=float) for name, col in result.columns().items()}
+
+
+def default_chunk_size(problem, scenario, mu=None):
+    """:data:`CHUNK_SIZE` for the maxima method the scenario uses."""
+    mu = problem.task.mu if mu is None else mu
+    exact = check_scenario(scenario) != 2 or mu == 0
+    return CHUNK_SIZE["exact" if exact else "sampled"]
+
+
+def chunk_ranges(n, chunk_size):
+    """``[(start, stop), ..]`` of the chunks of ``n`` configurations."""
+    return [(a, min(a + chunk_size, n)) for a in range(0, n, chunk_size)]
+
+
+def _check_count(name, value):
+    if value is not None and (isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1):
+        raise InputError(f"{name} must be a positive integer, got {value!r}")
+
+
+def study_inputs(problem, scenario, mu, source, chunk_size):
+    """Everything the numbers of a study depend on (hashed into the chunk keys)."""
+    source_path = Path(problem.source)
+    vers = versions()
+    return {"problem_file": source_path.read_text() if source_path.is_file() else None,
+            "task": problem.task, "scenario": scenario, "mu": mu, "source": source.spec(),
+            "chunk_size": chunk_size,
+            "versions": {k: vers.get(k) for k in ("python", "frictionwrench", "numpy", "scipy", "numba")}}
+
+
+@contextlib.contextmanager
+def dask_client(scheduler, workers=None):
+    """A :class:`distributed.Client` of a new local cluster (``"local"``) or of the scheduler at an address."""
+    try:
+        from distributed import Client, LocalCluster
+    except ModuleNotFoundError:
+        from ..errors import MissingDependency
+
+        raise MissingDependency("--scheduler needs Dask: pip install 'frictionwrench[dask]'") from None
+    _check_count("workers", workers)
+    if scheduler == "local":
+        n = workers or os.cpu_count() or 1
+        with LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
+                          env=WORKER_ENV) as cluster, Client(cluster) as client:
+            yield client
+        return
+    if workers is not None:
+        raise InputError(f"workers={workers} applies to scheduler='local' only; the cluster at {scheduler!r} "
+                         "has the workers started with `dask worker`")
+    if not isinstance(scheduler, str) or not scheduler:
+        raise InputError(f"scheduler must be 'local' or an address such as 'tcp://host:8786', got {scheduler!r}")
+    with Client(scheduler) as client:
+        yield client
+
+
+def _serial(problem, scenario, mu, source, todo):
+    for index, (a, b) in todo:
+        yield index, compute_chunk(problem, scenario, mu, source, a, b)
+
+
+def _on_dask(client, key, problem, scenario, mu, source, todo):
+    from distributed import as_completed
+
+    [problem_f] = client.scatter([problem], broadcast=True, hash=False)
+    futures = {client.submit(compute_chunk, problem_f, scenario, mu, source, a, b, retries=2,
+                             key=f"frictionwrench-chunk-{key[:16]}-{index}"): index for index, (a, b) in todo}
+    for future in as_completed(futures):
+        index = futures.pop(future)
+        yield index, future.result()
+        future.release()
+
+
+def study(problem, scenario, *, mu=None, source=None, out=None, scheduler=None, workers=None, chunk_size=None,
+          client=None, progress=None):
+    """``Psi_max``, ``Omega_max`` of every configuration of ``source``, chunk by chunk (see module doc).
+
+    Parameters
+    ----------
+    problem : Problem
+    scenario : {1, 2, 3}
+    mu : float, optional
+        Overrides the problem's friction coefficient.
+    source : GridSource or SampleSource, optional
+        The configurations (default the problem's grid).
+    out : path, optional
+        ``.parquet`` or ``.csv`` file; without it the table is returned in ``columns``.
+    scheduler : {None, "local"} or str
+        None: in process; ``"local"``: a local cluster of ``workers`` processes; else a
+        Dask scheduler address.
+    workers : int, optional
+        Worker processes of the local cluster (default the CPU count).
+    chunk_size : int, optional
+        Configurations per chunk (default :func:`default_chunk_size`).
+    client : distributed.Client, optional
+        Use this client instead of ``scheduler``.
+    progress : callable, optional
+        ``progress(chunks_done, chunks, configurations_computed, configurations_left)``
+        after each chunk; an exception it raises stops the study (finished chunks stay).
+
+    Returns
+    -------
+    StudyResult
+    """
+    t0 = time.perf_counter()
+    scenario = check_scenario(scenario)
+    mu = float(problem.task.mu if mu is None else mu)
+    source = GridSource(problem.grid_deg, problem.task.snake.n_joints) if source is None else source
+    if source.n_joints != problem.task.snake.n_joints:
+        raise InputError(f"the source has {source.n_joints} joints, the problem {problem.task.snake.n_joints}")
+    _check_count("chunk_size", chunk_size)
+    chunk_size = int(chunk_size or default_chunk_size(problem, scenario, mu))
+    if out is not None and Path(out).suffix.lower() not in (".parquet", ".csv"):
+        raise InputError(f"out must end in .parquet or .csv, got {str(out)!r}")
+    n = len(source)
+    ranges = chunk_ranges(n, chunk_size)
+    inputs = study_inputs(problem, scenario, mu, source, chunk_size)
+    key = inputs_key(inputs)
+    store = None if out is None else ChunkStore(out, key)
+    reused = set() if store is None else store.finished() & set(range(len(ranges)))
+    todo = [(i, r) for i, r in enumerate(ranges) if i not in reused]
+    kept = {}
+    label = "in-process" if client is None and scheduler is None else None
+
+    def run(chunks):
+        done, computed, left = len(reused), 0, sum(b - a for _, (a, b) in todo)
+        for index, columns in chunks:
+            if store is None:
+                kept[index] = columns
+            else:
+                store.save(index, columns)
+            done += 1
+            a, b = ranges[index]
+            computed, left = computed + b - a, left - (b - a)
+            if progress is not None:
+                progress(done, len(ranges), computed, left)
+
+    if client is not None:
+        label = f"client:{client.scheduler.address}"
+        run(_on_dask(client, key, problem, scenario, mu, source, todo))
+    elif scheduler is not None:
+        with dask_client(scheduler, workers) as c:
+            label = f"local:{len(c.scheduler_info()['workers'])}" if scheduler == "local" else scheduler
+            run(_on_dask(c, key, problem, scenario, mu, source, todo))
+    else:
+        run(_serial(problem, scenario, mu, source, todo))
+    options = {"scenario": scenario, "mu": mu, "configurations": n, "source": source.spec(),
+               "chunk_size": chunk_size, "chunks": len(ranges), "inputs_sha256": key}
+    meta = run_metadata(problem, options, time.perf_counter() - t0)
+    meta["versions"].update({k: v for k, v in versions_of("dask", "distributed", "pyarrow").items() if v})
+    columns = None
+    if store is None:
+        parts = [kept[i] for i in range(len(ranges))]
+        columns = {name: np.concatenate([p[name] for p in parts]) for name in parts[0]}
+    else:
+        chunks = (store.load(i) for i in range(len(ranges)))
+        first = store.load(0)
+        meta["columns"] = {name: column_unit(name) for name in first}
+        if Path(out).suffix.lower() == ".parquet":
+            write_parquet(out, chunks, meta)
+        else:
+            write_csv(out, chunks, meta)
+        store.remove()
+        store.remove_others()
+    return StudyResult(None if out is None else Path(out), n, len(ranges), len(reused),
+                       time.perf_counter() - t0, label, columns, meta)
+
+
+def column_unit(name):
+    """The unit of a sweep column (:data:`UNITS`, by the longest matching prefix), or None."""
+    matches = [p for p in UNITS if name.startswith(p)]
+    return UNITS[max(matches, key=len)] if matches else None
+
+
+def versions_of(*names):
+    """Installed versions of ``names`` (None if absent)."""
+    from importlib import metadata
+
+    out = {}
+    for name in names:
+        try:
+            out[name] = metadata.version(name)
+        except metadata.PackageNotFoundError:
+            out[name] = None
+    return out
+
+
+def pilot_rate(problem, scenario, *, mu=None, source=None, budget=0.5, largest=256):
+    """Configurations per second of one process, timed on a short pilot chunk of ``source``.
+
+    One configuration is computed first (compilation, caches), then ``4, 8, ..`` evenly
+    spread configurations until a run lasts ``budget`` s or has ``largest`` of them.
+    """
+    source = GridSource(problem.grid_deg, problem.task.snake.n_joints) if source is None else source
+    n = len(source)
+    sweep(problem, scenario, mu=mu, configurations=source.at([0]))
+    m = 4
+    while True:
+        idx = np.unique(np.linspace(0, n - 1, min(m, n)).astype(np.int64))
+        t = time.perf_counter()
+        sweep(problem, scenario, mu=mu, configurations=source.at(idx))
+        t = time.perf_counter() - t
+        if t >= budget or len(idx) >= min(largest, n):
+            return len(idx) / max(t, 1e-9)
+        m *= 2
