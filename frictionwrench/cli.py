@@ -6,10 +6,12 @@ import sys
 
 from . import __version__
 from .commands import continuation, maxima, reproduce, solve, sweep, wrenchset
+from .commands import optimize
 from .errors import FrictionWrenchError, SolverError
 
 #: subcommand modules, in the order of ``frictionwrench --help``
 COMMANDS = [solve, maxima, sweep, reproduce, continuation, wrenchset]
+COMMANDS.append(optimize)
 
 #: options whose value may start with a minus sign (``--tau -0.05,0.01``)
 VALUE_OPTIONS = {"--joints", "--tau", "--base", "--mu", "--tau-max", "--tau-min", "--grid"}

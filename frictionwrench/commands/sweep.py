@@ -6,6 +6,7 @@ from ..errors import InputError
 from ..studies import sweep, write_sweep
 from ._common import add_problem_options, load, numbers
 from ._progress import ProgressBar
+from ._study import add_study_options, guard_plain, is_study, run_study
 
 
 def add_parser(sub):
@@ -14,6 +15,7 @@ def add_parser(sub):
     p.add_argument("--out", default="sweep.csv", help="CSV file to write; the metadata go beside it (.json)")
     p.add_argument("--grid", help="joint values START,STOP,STEP in deg for every joint (default: the problem's)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
+    add_study_options(p)
     p.set_defaults(func=run)
 
 
@@ -28,6 +30,9 @@ def grid_values(text):
 def run(args, progress=None):
     problem = load(args)
     grid = None if args.grid is None else grid_values(args.grid)
+    if is_study(args):
+        return run_study(args, problem, grid, progress)
+    guard_plain(args, problem, grid)
     if progress is None and not args.no_progress:
         progress = ProgressBar(f"sweep {problem.name} scenario {args.scenario}")
     result = sweep(problem, args.scenario, grid_deg=grid, progress=progress)
@@ -38,7 +43,8 @@ def run(args, progress=None):
                             "max": float(result.psi_max.max())},
                 "omega_max": {"min": float(result.omega_max.min()), "mean": float(result.omega_max.mean()),
                               "max": float(result.omega_max.max())},
-                "run_time": result.run_time}
+                "run_time": result.run_time, "out": str(csv_path), "chunks": 1, "chunks_reused": 0,
+                "seconds": result.run_time, "scheduler": "in-process"}
     return (f"{problem.name}, scenario {args.scenario}: {len(result)} configurations in {result.run_time:.1f} s; "
             f"Psi_max {result.psi_max.min():.4g}..{result.psi_max.max():.4g} W/s, Omega_max "
             f"{result.omega_max.min():.4g}..{result.omega_max.max():.4g} W/s\nwrote {csv_path} and {json_path}")

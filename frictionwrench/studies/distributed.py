@@ -168,7 +168,7 @@ def study(problem, scenario, *, mu=None, source=None, out=None, scheduler=None, 
     chunk_size : int, optional
         Configurations per chunk (default :func:`default_chunk_size`).
     client : distributed.Client, optional
-        Use this client instead of ``scheduler``.
+        Use this client (``scheduler`` then only names it in the summary).
     progress : callable, optional
         ``progress(chunks_done, chunks, configurations_computed, configurations_left)``
         after each chunk; an exception it raises stops the study (finished chunks stay).
@@ -211,11 +211,11 @@ def study(problem, scenario, *, mu=None, source=None, out=None, scheduler=None, 
                 progress(done, len(ranges), computed, left)
 
     if client is not None:
-        label = f"client:{client.scheduler.address}"
+        label = scheduler_label(client, scheduler)
         run(_on_dask(client, key, problem, scenario, mu, source, todo))
     elif scheduler is not None:
         with dask_client(scheduler, workers) as c:
-            label = f"local:{len(c.scheduler_info()['workers'])}" if scheduler == "local" else scheduler
+            label = scheduler_label(c, scheduler)
             run(_on_dask(c, key, problem, scenario, mu, source, todo))
     else:
         run(_serial(problem, scenario, mu, source, todo))
@@ -239,6 +239,13 @@ def study(problem, scenario, *, mu=None, source=None, out=None, scheduler=None, 
         store.remove_others()
     return StudyResult(None if out is None else Path(out), n, len(ranges), len(reused),
                        time.perf_counter() - t0, label, columns, meta)
+
+
+def scheduler_label(client, scheduler=None):
+    """``local:N`` (N workers), the scheduler's address, or ``client:ADDRESS``."""
+    if scheduler == "local":
+        return f"local:{len(client.scheduler_info()['workers'])}"
+    return scheduler or f"client:{client.scheduler.address}"
 
 
 def column_unit(name):

@@ -11,6 +11,7 @@ with the settings of :data:`SAMPLING` (their accuracy is measured by
 """
 
 import csv
+import os
 import time
 from dataclasses import dataclass, field
 
@@ -20,6 +21,7 @@ from ..contact import assemble_batch, com_polar_batch
 from ..errors import InputError
 from ..io.output import atomic_path, run_metadata, write_json
 from ..io.problem import grid_configurations
+from ..io.tables import file_sha256
 from ..metrics import exact_maxima, sampled_maxima
 from ..model.task import check_scenario
 
@@ -154,7 +156,9 @@ def metadata_path(csv_path):
 def write_sweep(result, path):
     """Write ``result`` as CSV (one row per configuration, grid order) and its JSON metadata.
 
-    Both files are written under temporary names and renamed when complete. Returns
+    Both files are written under temporary names and renamed when complete, the CSV
+    first; the JSON records the CSV's SHA-256 (``csv_sha256``), so a CSV and a JSON of
+    different runs are told apart (:func:`~frictionwrench.io.tables.check_csv`). Returns
     ``(csv_path, json_path)``.
     """
     json_path = metadata_path(path)
@@ -165,6 +169,7 @@ def write_sweep(result, path):
         writer.writerows(zip(*[[repr(float(v)) for v in col] for col in cols.values()]))
     meta = run_metadata(result.problem, result.options(), result.run_time)
     meta["columns"] = {name: unit for name, unit in _units(result.joints_deg.shape[1]).items()}
+    meta.update(csv=os.path.basename(path), csv_sha256=file_sha256(path))   # the CSV this JSON describes
     write_json(json_path, meta)
     return path, json_path
 

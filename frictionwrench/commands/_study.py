@@ -1,0 +1,171 @@
+"""Options and guards of large studies (``sweep``, ``optimize``): Dask, chunks, samples, time estimates."""
+
+import contextlib
+import os
+import sys
+import time
+
+from ..errors import InputError
+
+#: default largest estimated run time (s) started without ``--yes``
+MAX_TIME = 3600.0
+
+
+def positive_int(text):
+    import argparse
+
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a positive integer, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be a positive integer, got {text!r}")
+    return value
+
+
+def non_negative_int(text):
+    import argparse
+
+    try:
+        value = int(text)
+    except ValueError:
+        value = -1
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"must be a non-negative integer, got {text!r}")
+    return value
+
+
+def add_scheduler_options(p):
+    """``--scheduler``, ``--workers``, ``--yes``, ``--max-time``."""
+    p.add_argument("--scheduler", help="run on Dask: 'local' (a local cluster of worker processes) or the "
+                                       "address of a running scheduler (tcp://host:8786)")
+    p.add_argument("--workers", type=positive_int, help="worker processes of --scheduler local (default: CPUs)")
+    p.add_argument("--yes", action="store_true", help="start even if the estimated time exceeds --max-time")
+    p.add_argument("--max-time", type=float, default=MAX_TIME,
+                   help=f"largest estimated run time (s) started without --yes (default {MAX_TIME:.0f})")
+
+
+@contextlib.contextmanager
+def client_for(args):
+    """A Dask client for ``--scheduler`` (None without it) and its number of workers."""
+    if args.scheduler is None:
+        if args.workers is not None:
+            raise InputError(f"--workers {args.workers} needs --scheduler local")
+        yield None, 1
+        return
+    from ..studies.distributed import dask_client
+
+    with dask_client(args.scheduler, args.workers) as client:
+        yield client, max(1, len(client.scheduler_info()["workers"]))
+
+
+def duration(seconds):
+    """``seconds`` as ``12 s``, ``3.4 min`` or ``2.1 h``."""
+    if seconds < 90:
+        return f"{seconds:.0f} s"
+    if seconds < 5400:
+        return f"{seconds / 60:.1f} min"
+    return f"{seconds / 3600:.1f} h"
+
+
+def guard(args, what, estimate, stream=None):
+    """Print ``what`` and the estimated time on stderr; refuse beyond ``--max-time`` without ``--yes``."""
+    stream = stream or sys.stderr
+    stream.write(f"{what}: estimated {duration(estimate)}\n")
+    stream.flush()
+    if not args.max_time > 0:
+        raise InputError(f"--max-time must be > 0 s, got {args.max_time}")
+    if estimate > args.max_time and not args.yes:
+        raise InputError(f"{what} is estimated at {duration(estimate)}, beyond --max-time {args.max_time:.0f} s: "
+                         "pass --yes to start it, or use fewer configurations or more workers")
+
+
+class StudyProgress:
+    """``progress(done, chunks, computed, left)`` -> ``label: chunks 3/40, 120 configurations/s, 5.2 min left``."""
+
+    def __init__(self, label, stream=None, every=0.5):
+        self.label, self.stream, self.every = label, stream or sys.stderr, every
+        self.t0 = time.perf_counter()
+        self.last = -1.0
+
+    def __call__(self, done, chunks, computed, left):
+        now = time.perf_counter() - self.t0
+        if now - self.last < self.every and done < chunks:
+            return
+        self.last = now
+        rate = computed / now if now > 0 else 0.0
+        eta = duration(left / rate) if rate > 0 else "?"
+        self.stream.write(f"\r{self.label}: chunks {done}/{chunks}, {rate:.0f} configurations/s, {eta} left ")
+        if done >= chunks:
+            self.stream.write("\n")
+        self.stream.flush()
+
+
+def cpu_count():
+    return os.cpu_count() or 1
+
+
+def add_study_options(p):
+    """The options of a chunked ``sweep``: Dask, chunks, samples, guards."""
+    add_scheduler_options(p)
+    p.add_argument("--chunk-size", type=positive_int, help="configurations per chunk (default: 256 in "
+                                                            "scenario 2, 16384 otherwise)")
+    p.add_argument("--samples", type=positive_int, help="sample this many configurations in the joint range "
+                                                         "instead of the grid")
+    p.add_argument("--sampler", choices=("sobol", "halton", "random"), help="sampler of --samples (default sobol)")
+    p.add_argument("--seed", type=non_negative_int, help="seed of --samples (default 0)")
+
+
+def is_study(args):
+    """Whether a ``sweep`` runs chunked (Dask, samples, chunks or Parquet output) rather than in one piece."""
+    return (args.scheduler is not None or args.samples is not None or args.chunk_size is not None
+            or str(args.out).lower().endswith(".parquet"))
+
+
+def _source(args, problem, grid):
+    from ..studies.sampling import problem_source
+
+    if args.samples is None and (args.sampler is not None or args.seed is not None):
+        raise InputError("--sampler and --seed need --samples")
+    return problem_source(problem, grid_deg=grid, samples=args.samples, sampler=args.sampler or "sobol",
+                          seed=0 if args.seed is None else args.seed)
+
+
+def _estimate(args, problem, source, workers, chunk_size):
+    from ..studies.distributed import pilot_rate
+
+    rate = pilot_rate(problem, args.scenario, source=source)
+    chunks = -(-len(source) // chunk_size)
+    what = (f"sweep of {len(source)} configurations in {chunks} chunk(s) on {workers} worker(s) "
+            f"(pilot: {rate:.0f} configurations/s in one process)")
+    guard(args, what, len(source) / (rate * min(workers, chunks)))
+
+
+def guard_plain(args, problem, grid):
+    """The guard of an in-process sweep in one piece."""
+    from ..studies.sampling import GridSource
+
+    source = GridSource(problem.grid_deg if grid is None else grid, problem.task.snake.n_joints)
+    _estimate(args, problem, source, 1, len(source))
+
+
+def run_study(args, problem, grid, progress=None):
+    """``frictionwrench sweep`` in chunks (:func:`~frictionwrench.studies.distributed.study`)."""
+    from ..studies.distributed import default_chunk_size, study
+
+    source = _source(args, problem, grid)
+    chunk_size = args.chunk_size or default_chunk_size(problem, args.scenario)
+    if args.scheduler is None or args.scheduler == "local":   # the workers are known before starting
+        _estimate(args, problem, source, args.workers or cpu_count() if args.scheduler else 1, chunk_size)
+    with client_for(args) as (client, workers):
+        if args.scheduler not in (None, "local"):
+            _estimate(args, problem, source, workers, chunk_size)
+        if progress is None and not args.no_progress:
+            progress = StudyProgress(f"sweep {problem.name} scenario {args.scenario}")
+        result = study(problem, args.scenario, source=source, out=args.out, scheduler=args.scheduler,
+                       client=client, chunk_size=chunk_size, progress=progress)
+    if args.json:
+        return result.summary()
+    return (f"{problem.name}, scenario {args.scenario}: {result.configurations} configurations in "
+            f"{result.chunks} chunks ({result.chunks_reused} reused) in {result.seconds:.1f} s on "
+            f"{result.scheduler}\nwrote {result.out}")

@@ -1,0 +1,58 @@
+"""``frictionwrench optimize``: the posture within the joint range that maximizes Psi_max or Omega_max."""
+
+import time
+
+import numpy as np
+
+from ._common import add_problem_options, load
+from ._study import add_scheduler_options, client_for, cpu_count, guard, non_negative_int, positive_int
+
+
+def add_parser(sub):
+    p = sub.add_parser("optimize", help="the posture maximizing Psi_max or Omega_max (multi-start local search)")
+    add_problem_options(p, scenario_default=2, joints=False)
+    p.add_argument("--objective", choices=("psi", "omega"), default="psi", help="the maximum to maximize")
+    p.add_argument("--starts", type=positive_int, default=8, help="local searches (default 8)")
+    p.add_argument("--design", type=positive_int, help="Sobol samples whose best start the searches "
+                                                        "(default max(64, 16 starts))")
+    p.add_argument("--seed", type=non_negative_int, default=0, help="seed of the Sobol design (default 0)")
+    add_scheduler_options(p)
+    p.set_defaults(func=run)
+
+
+def _estimate(args, problem, workers):
+    """Upper estimate (s): the design in one batch plus every search at its evaluation limit."""
+    from ..studies.distributed import pilot_rate
+    from ..studies.sampling import SampleSource, joint_limits
+    from ..studies.sweep import sweep
+
+    n_a = problem.task.snake.n_joints
+    design = args.design or max(64, 16 * args.starts)
+    source = SampleSource(design, "sobol", args.seed, *joint_limits(problem))
+    rate = pilot_rate(problem, args.scenario, source=source)
+    x = source.configurations(0, 1)
+    t = time.perf_counter()
+    for _ in range(3):
+        sweep(problem, args.scenario, configurations=x)
+    single = (time.perf_counter() - t) / 3
+    searches = -(-args.starts // workers) * 200 * n_a * single
+    guard(args, f"optimization: {design} design samples, {args.starts} local searches of at most {200 * n_a} "
+                f"evaluations on {workers} worker(s)", design / rate + searches)
+
+
+def run(args):
+    from ..studies.optimize import optimize_posture
+
+    problem = load(args)
+    if args.scheduler is None or args.scheduler == "local":
+        _estimate(args, problem, (args.workers or cpu_count()) if args.scheduler else 1)
+    with client_for(args) as (client, workers):
+        if args.scheduler not in (None, "local"):
+            _estimate(args, problem, workers)
+        result = optimize_posture(problem, args.scenario, args.objective, starts=args.starts, design=args.design,
+                                  seed=args.seed, client=client)
+    if args.json:
+        return result.to_dict()
+    return (f"{problem.name}, scenario {args.scenario}: {args.objective}_max = {result.value:.6g} W/s at joints "
+            f"{np.round(result.joints_deg, 4).tolist()} deg (Psi_max {result.psi_max:.6g}, Omega_max "
+            f"{result.omega_max:.6g} W/s; {result.evaluations} evaluations)")
