@@ -118,8 +118,8 @@ def add_study_options(p):
 
 def is_study(args):
     """Whether a ``sweep`` runs chunked (Dask, samples, chunks or Parquet output) rather than in one piece."""
-    return (args.scheduler is not None or args.samples is not None or args.chunk_size is not None
-            or str(args.out).lower().endswith(".parquet"))
+    return (args.scheduler is not None or args.chunk_size is not None or str(args.out).lower().endswith(".parquet")
+            or any(v is not None for v in (args.samples, args.sampler, args.seed)))
 
 
 def _source(args, problem, grid):

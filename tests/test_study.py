@@ -1,0 +1,172 @@
+"""Chunked studies in process: chunk independence, Parquet and CSV output, resume, changed inputs, guards."""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import frictionwrench as fw
+from frictionwrench.cli import main
+from frictionwrench.errors import InputError
+from frictionwrench.io.tables import check_csv, parquet_metadata, read_parquet
+from frictionwrench.studies import read_sweep, write_sweep
+from frictionwrench.studies.distributed import study
+from frictionwrench.studies.sampling import GridSource, SampleSource
+
+GRID = [-135.0, -60.0, 15.0, 90.0]
+ROOT = Path(__file__).resolve().parents[1]
+
+
+@pytest.fixture(scope="module")
+def problem():
+    return fw.load_problem("reyes2017")
+
+
+@pytest.fixture(scope="module")
+def reference(problem):
+    return fw.sweep(problem, 2, grid_deg=GRID).columns()
+
+
+def assert_same(got, want):
+    assert list(got) == list(want)
+    for name in want:
+        np.testing.assert_array_equal(got[name], want[name], err_msg=name)
+
+
+@pytest.mark.parametrize("chunk_size", [1, 5, 16])
+def test_chunks_do_not_change_the_numbers(problem, reference, chunk_size):
+    """Scenario 2 (sampled maxima, batched solves) gives bit-identical columns in any chunks."""
+    r = study(problem, 2, source=GridSource(GRID, 2), chunk_size=chunk_size)
+    assert (r.configurations, r.chunks, r.chunks_reused) == (16, -(-16 // chunk_size), 0)
+    assert r.scheduler == "in-process"
+    assert_same(r.columns, reference)
+
+
+def test_samples_have_the_grid_columns():
+    p = fw.load_problem("reyes2017_4joint")
+    src = SampleSource(40, "halton", 2, [-135.0] * 4, [135.0] * 4)
+    r = study(p, 1, source=src, chunk_size=9)
+    assert_same(r.columns, fw.sweep(p, 1, configurations=src.configurations(0, 40)).columns())
+
+
+def test_parquet_holds_table_and_metadata(problem, reference, tmp_path):
+    out = tmp_path / "s.parquet"
+    r = study(problem, 2, source=GridSource(GRID, 2), chunk_size=6, out=out)
+    assert r.out == out and os.listdir(tmp_path) == ["s.parquet"]          # the work directory is gone
+    assert_same(read_parquet(out), reference)
+    meta = parquet_metadata(out)
+    assert meta["problem"]["toml"] == Path(problem.source).read_text()
+    assert meta["options"]["scenario"] == 2 and meta["options"]["mu"] == problem.task.mu
+    assert meta["options"]["source"] == {"kind": "grid", "values_deg": GRID, "n_joints": 2}
+    assert meta["options"]["chunks"] == 3 and meta["versions"]["pyarrow"]
+    assert meta["columns"]["psi_max"] == "W/s" and meta["columns"]["phi_1"] == "deg"
+    assert meta["columns"]["tau_psi_max_2"] == "N m"
+
+
+def test_csv_and_json_cannot_be_mistaken(problem, reference, tmp_path):
+    a, b = tmp_path / "a.csv", tmp_path / "b.csv"
+    study(problem, 2, source=GridSource(GRID, 2), chunk_size=7, out=a)
+    assert_same(read_sweep(a), reference)
+    assert check_csv(a)["options"]["chunk_size"] == 7
+    write_sweep(fw.sweep(problem, 1, grid_deg=GRID), b)
+    assert check_csv(b)["options"]["scenario"] == 1
+    (tmp_path / "b.json").write_text((tmp_path / "a.json").read_text())   # a JSON of another run
+    with pytest.raises(InputError, match="different runs"):
+        check_csv(b)
+
+
+class Stop(Exception):
+    pass
+
+
+def stop_after(n):
+    def progress(done, chunks, computed, left):
+        if computed >= n:
+            raise Stop
+    return progress
+
+
+def test_interrupted_run_resumes_and_changed_inputs_reuse_nothing(problem, reference, tmp_path):
+    out = tmp_path / "s.parquet"
+    with pytest.raises(Stop):
+        study(problem, 2, source=GridSource(GRID, 2), chunk_size=3, out=out, progress=stop_after(6))
+    assert not out.exists()
+    [work] = [d for d in tmp_path.iterdir()]
+    assert len(list(work.glob("*.npz"))) == 2
+    # another mu: other inputs, another work directory, nothing reused
+    other = study(problem, 2, mu=0.3, source=GridSource(GRID, 2), chunk_size=3, out=out)
+    assert other.chunks_reused == 0
+    assert not np.array_equal(read_parquet(out)["psi_max"], reference["psi_max"])
+    assert os.listdir(tmp_path) == ["s.parquet"]      # the completed run removes the stale work directory
+    with pytest.raises(Stop):
+        study(problem, 2, source=GridSource(GRID, 2), chunk_size=3, out=out, progress=stop_after(6))
+    again = study(problem, 2, source=GridSource(GRID, 2), chunk_size=3, out=out)
+    assert (again.chunks, again.chunks_reused) == (6, 2)
+    assert_same(read_parquet(out), reference)
+
+
+def test_killed_process_resumes_with_the_same_result(tmp_path):
+    """A sweep process killed with SIGKILL mid-run; the same command reuses its finished chunks."""
+    p = fw.load_problem("reyes2017")
+    argv = ["sweep", "--scenario", "2", "--grid=-135,135,25", "--chunk-size", "4", "--out", "k.parquet",
+            "--no-progress", "--json"]
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    proc = subprocess.Popen([sys.executable, "-m", "frictionwrench.cli", *argv], cwd=tmp_path, env=env,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    chunks = lambda: list(tmp_path.glob(".k.parquet.*.chunks/*.npz"))  # noqa: E731
+    while len(chunks()) < 3 and proc.poll() is None:
+        time.sleep(0.01)
+    assert proc.poll() is None, "the run ended before it could be killed"
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.wait()
+    finished = len(chunks())
+    assert not (tmp_path / "k.parquet").exists() and finished >= 3
+    cwd = os.getcwd()
+    try:
+        os.chdir(tmp_path)
+        assert main(argv) == 0
+    finally:
+        os.chdir(cwd)
+    values = np.arange(-135.0, 136.0, 25.0)
+    want = fw.sweep(p, 2, grid_deg=values).columns()
+    assert_same(read_parquet(tmp_path / "k.parquet"), want)
+    assert parquet_metadata(tmp_path / "k.parquet")["options"]["configurations"] == len(values) ** 2
+
+
+def test_cli_summary_and_guard(capsys, tmp_path):
+    out = tmp_path / "g.parquet"
+    code = main(["sweep", "--problem", "reyes2017_4joint", "--scenario", "1", "--samples", "300", "--seed", "5",
+                 "--chunk-size", "64", "--out", str(out), "--json"])
+    o, err = capsys.readouterr()
+    assert code == 0
+    data = json.loads(o)
+    assert set(data) == {"out", "configurations", "chunks", "chunks_reused", "seconds", "scheduler"}
+    assert (data["configurations"], data["chunks"], data["chunks_reused"]) == (300, 5, 0)
+    assert "sweep of 300 configurations in 5 chunk(s)" in err and "estimated" in err
+    assert "chunks 5/5" in err and "configurations/s" in err and "left" in err
+    assert read_parquet(out)["phi_1"].shape == (300,)
+    # beyond --max-time: refused without --yes, before anything is written
+    code = main(["sweep", "--scenario", "2", "--out", str(tmp_path / "r.csv"), "--max-time", "1e-6"])
+    _, err = capsys.readouterr()
+    assert code == 2 and "--yes" in err and not (tmp_path / "r.csv").exists()
+    code = main(["sweep", "--scenario", "1", "--grid=-135,135,90", "--out", str(tmp_path / "r.csv"),
+                 "--max-time", "1e-6", "--yes"])
+    assert code == 0 and (tmp_path / "r.csv").exists()
+    capsys.readouterr()
+    code = main(["sweep", "--scenario", "1", "--seed", "3", "--out", str(tmp_path / "x.csv")])
+    assert code == 2 and "--samples" in capsys.readouterr().err
+
+
+def test_no_dask_without_scheduler(tmp_path):
+    code = ("import sys; from frictionwrench.cli import main; "
+            f"main(['sweep', '--scenario', '2', '--grid=-135,135,90', '--out', {str(tmp_path / 'p.csv')!r}]); "
+            "print(sorted(m for m in ('dask', 'distributed', 'pyarrow') if m in sys.modules))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
+                         env={**os.environ, "PYTHONPATH": str(ROOT)}).stdout
+    assert out.strip().splitlines()[-1] == "[]"
