@@ -1,0 +1,80 @@
+"""Studies on a real Dask cluster (two worker processes): the same numbers as in process, a killed worker."""
+
+import json
+import os
+import signal
+
+import numpy as np
+import pytest
+
+import frictionwrench as fw
+from frictionwrench.cli import main
+from frictionwrench.io.tables import read_parquet
+from frictionwrench.studies.distributed import WORKER_ENV, study
+from frictionwrench.studies.optimize import optimize_posture
+from frictionwrench.studies.sampling import GridSource, SampleSource
+
+distributed = pytest.importorskip("distributed")
+
+
+@pytest.fixture(scope="module")
+def client():
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None,
+                                  env=WORKER_ENV) as cluster, distributed.Client(cluster) as c:
+        yield c
+
+
+def assert_same(got, want):
+    assert list(got) == list(want)
+    for name in want:
+        np.testing.assert_array_equal(got[name], want[name], err_msg=name)
+
+
+def test_distributed_equals_serial(client):
+    p = fw.load_problem("reyes2017")
+    grid = np.arange(-135.0, 136.0, 45.0)
+    r = study(p, 2, source=GridSource(grid, 2), chunk_size=5, client=client)
+    assert r.chunks == 10 and r.scheduler.startswith("client:")
+    assert_same(r.columns, fw.sweep(p, 2, grid_deg=grid).columns())
+    p4 = fw.load_problem("reyes2017_4joint")
+    src = SampleSource(200, "sobol", 1, [-135.0] * 4, [135.0] * 4)
+    r = study(p4, 3, source=src, chunk_size=32, client=client)
+    assert_same(r.columns, fw.sweep(p4, 3, configurations=src.configurations(0, 200)).columns())
+
+
+def test_cli_joins_a_running_scheduler(client, tmp_path, capsys):
+    address = client.scheduler.address
+    out = tmp_path / "d.parquet"
+    assert main(["sweep", "--scenario", "1", "--grid=-135,135,30", "--chunk-size", "20", "--scheduler", address,
+                 "--out", str(out), "--json"]) == 0
+    o, err = capsys.readouterr()
+    data = json.loads(o)
+    assert data["scheduler"] == address and data["chunks"] == 5 and "on 2 worker(s)" in err
+    p = fw.load_problem("reyes2017")
+    assert_same(read_parquet(out), fw.sweep(p, 1, grid_deg=np.arange(-135.0, 136.0, 30.0)).columns())
+
+
+def test_optimize_on_dask_equals_in_process(client):
+    p = fw.load_problem("reyes2017")
+    a = optimize_posture(p, 1, "omega", starts=3, client=client)
+    b = optimize_posture(p, 1, "omega", starts=3)
+    np.testing.assert_array_equal(a.joints_deg, b.joints_deg)
+    assert (a.value, a.evaluations) == (b.value, b.evaluations)
+
+
+def test_killed_worker_costs_only_its_chunk(client):
+    """SIGKILL a worker process that is computing a chunk; Dask recomputes it elsewhere, same numbers."""
+    p = fw.load_problem("reyes2017")
+    grid = np.arange(-135.0, 136.0, 30.0)
+    pids = client.run(os.getpid)
+    killed = []
+
+    def progress(done, chunks, computed, left):
+        if not killed:
+            busy = [w for w, keys in client.processing().items() if keys]
+            os.kill(pids[busy[0]], signal.SIGKILL)
+            killed.append(pids[busy[0]])
+
+    r = study(p, 2, source=GridSource(grid, 2), chunk_size=4, client=client, progress=progress)
+    assert killed and killed[0] not in client.run(os.getpid).values()
+    assert_same(r.columns, fw.sweep(p, 2, grid_deg=grid).columns())

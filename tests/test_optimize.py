@@ -1,0 +1,63 @@
+"""Posture optimization against the grid maxima of the paper's robots, and the maxima command's value."""
+
+import json
+
+import numpy as np
+import pytest
+
+import frictionwrench as fw
+from frictionwrench.cli import main
+from frictionwrench.errors import InputError
+from frictionwrench.studies.optimize import diverse_best, optimize_posture
+
+
+@pytest.mark.parametrize("name, scenario, objective", [
+    ("reyes2017", 1, "psi"), ("reyes2017", 1, "omega"), ("reyes2017", 3, "psi"), ("reyes2017", 3, "omega"),
+    ("reyes2017_4joint", 1, "psi")])
+def test_optimum_reaches_the_best_grid_point(name, scenario, objective):
+    """The grid (10 deg for 2 joints, 30 deg for 4) is an independent search of the same range."""
+    p = fw.load_problem(name)
+    grid = fw.sweep(p, scenario)
+    best = (grid.psi_max if objective == "psi" else grid.omega_max).max()
+    o = optimize_posture(p, scenario, objective)
+    assert o.value >= best * (1 - 1e-12)
+    assert np.all(np.abs(o.joints_deg) <= 135.0)
+    assert o.value == (o.psi_max if objective == "psi" else o.omega_max)
+
+
+def test_scenario_2_reaches_the_coarse_grid():
+    p = fw.load_problem("reyes2017")
+    values = np.arange(-135.0, 136.0, 30.0)
+    best = fw.sweep(p, 2, grid_deg=values).omega_max.max()
+    o = optimize_posture(p, 2, "omega", starts=3, design=32)
+    assert o.value >= best
+
+
+def test_cli_value_is_the_maxima_command_value(capsys):
+    assert main(["optimize", "--scenario", "3", "--objective", "omega", "--starts", "2", "--json"]) == 0
+    o, err = capsys.readouterr()
+    data = json.loads(o)
+    assert set(data) == {"joints", "value", "objective", "psi_max", "omega_max", "evaluations"}
+    assert "optimization: 64 design samples, 2 local searches" in err and "estimated" in err
+    joints = ",".join(repr(v) for v in data["joints"])
+    assert main(["maxima", "--scenario", "3", f"--joints={joints}", "--json"]) == 0
+    m = json.loads(capsys.readouterr()[0])
+    assert (data["value"], data["psi_max"], data["omega_max"]) == (m["omega_max"], m["psi_max"], m["omega_max"])
+    assert data["objective"] == "omega" and data["evaluations"] > 64
+
+
+def test_starts_are_spread_out():
+    pts = np.array([[0.0, 0.0], [0.1, 0.0], [1.0, 1.0], [0.0, 1.0]])
+    vals = np.array([4.0, 3.0, 2.0, 1.0])
+    np.testing.assert_array_equal(diverse_best(pts, vals, 3, np.zeros(2), np.ones(2)), [0, 2, 3])
+    np.testing.assert_array_equal(diverse_best(pts, vals, 4, np.zeros(2), np.ones(2)), [0, 2, 3, 1])
+
+
+def test_bad_arguments():
+    p = fw.load_problem("reyes2017")
+    with pytest.raises(InputError, match="objective"):
+        optimize_posture(p, 1, "force")
+    with pytest.raises(InputError, match="starts"):
+        optimize_posture(p, 1, starts=0)
+    with pytest.raises(InputError, match="within"):
+        optimize_posture(p, 1, design=[[0.0, 200.0]])
