@@ -134,3 +134,28 @@ def problem_source(problem, *, grid_deg=None, samples=None, sampler="sobol", see
             raise InputError("give either grid values or samples, not both")
         return SampleSource(samples, sampler, seed, *joint_limits(problem))
     return GridSource(problem.grid_deg if grid_deg is None else grid_deg, n_a)
+
+
+class SubsetSource:
+    """The configurations of ``base`` with the given indices, in that order (a fixed subset of a grid)."""
+
+    def __init__(self, base, indices):
+        idx = np.asarray(indices, dtype=np.int64)
+        if idx.ndim != 1 or idx.size == 0 or idx.min() < 0 or idx.max() >= len(base):
+            raise InputError(f"subset indices must be a non-empty list within 0..{len(base) - 1}")
+        self.base, self.indices, self.n_joints = base, idx, base.n_joints
+
+    def __len__(self):
+        return self.indices.size
+
+    def configurations(self, start, stop):
+        return self.base.at(self.indices[start:stop])
+
+    def at(self, indices):
+        return self.base.at(self.indices[np.asarray(indices, dtype=np.int64)])
+
+    def spec(self):
+        import hashlib
+
+        return {"kind": "subset", "base": self.base.spec(), "size": int(self.indices.size),
+                "indices_sha256": hashlib.sha256(self.indices.tobytes()).hexdigest()}
