@@ -18,7 +18,7 @@ projected for N workers as ``configurations / (N x rate of one 1-thread worker)`
 (linear scaling; the 2-worker efficiency measured above says how far that holds here).
 
 Writes ``benchmarks/results/distributed.md``. Run: ``python benchmarks/distributed.py``
-(``--subset 1536`` for scenario 2, ``--quick`` for a small smoke run).
+(``--subset 24576`` for scenario 2, ``--quick`` for a small smoke run).
 """
 
 import argparse
@@ -65,6 +65,10 @@ def source_for(problem, values, subset, seed=0):
         return grid
     idx = np.sort(np.random.default_rng(seed).choice(len(grid), size=subset, replace=False))
     return SubsetSource(grid, idx)
+
+
+def _fmt(value, spec):
+    return "-" if value is None else format(value, spec)
 
 
 def peak_mb():
@@ -123,7 +127,7 @@ def measure(mode, scenario, subset, name="reyes2017_4joint"):
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--one", nargs=4, help=argparse.SUPPRESS)
-    ap.add_argument("--subset", type=int, default=1536, help="scenario 2 configurations (seeded subset)")
+    ap.add_argument("--subset", type=int, default=24576, help="scenario 2 configurations (seeded subset)")
     ap.add_argument("--quick", action="store_true", help="small subsets everywhere (smoke run, not written)")
     args = ap.parse_args()
     if args.one:
@@ -131,7 +135,7 @@ def main():
         one(mode, int(scenario), int(subset) or None, name)
         return
     subsets = {1: 2000, 2: 48, 3: 2000} if args.quick else {1: None, 2: args.subset, 3: None}
-    t_all = time.perf_counter()
+    t_all, load = time.perf_counter(), os.getloadavg()[0]
     rows = []
     for scenario in (1, 2, 3):
         for mode in ("in-process", "dask 1", "dask 2"):
@@ -139,34 +143,40 @@ def main():
     # the 5-joint 15-deg grid: rates of one process on seeded subsets, projected to N workers
     five = {s: measure("in-process", s, {1: 4096, 2: 64, 3: 4096}[s] // (8 if args.quick else 1), "5joint")
             for s in (1, 2, 3)}
+    from frictionwrench.commands._study import duration
+
+    rate2 = next(r["rate"] for r in rows if r["scenario"] == 2 and r["mode"] == "in-process")
     lines = ["# Large studies: in-process sweep against local Dask workers", "",
              machine_report(("numpy", "scipy", "numba", "dask", "distributed", "pyarrow")),
-             "The machine is shared with other jobs; each row is one run (a fresh process).", "",
+             f"Load average at start {load:.1f}: the machine is shared with other jobs, so times "
+             "vary between runs; each row is one run (a fresh process).", "",
              "Command: `python benchmarks/distributed.py" + (f" --subset {args.subset}`" if not args.quick else
                                                             " --quick`"), "",
              "## 4-joint snake, 10-deg grid (28^4 = 614,656 configurations)", "",
              "Scenarios 1 and 3: the whole grid. Scenario 2: a seeded subset of the grid "
-             f"({subsets[2]} configurations drawn without replacement with `numpy.random.default_rng(0)`), "
-             "because the whole grid takes hours per process; its rate is per configuration of that subset.", "",
+             f"({subsets[2]} configurations drawn without replacement with `numpy.random.default_rng(0)`; "
+             f"the whole grid would take {duration(614656 / rate2)} in one process at the rate measured), "
+             "its rate is per configuration of that subset. Speed-up: configurations/s against the in-process "
+             "sweep. Peak memory: of the process running the sweep or the Dask client, and of the largest "
+             "worker.", "",
              "| scenario | run | configurations | chunks | seconds | configurations/s | speed-up | "
-             "peak memory (MB): client | largest worker | cluster start (s) |",
+             "peak memory (MB) | worker peak memory (MB) | cluster start (s) |",
              "|---|---|---|---|---|---|---|---|---|---|"]
     for scenario in (1, 2, 3):
         base = next(r for r in rows if r["scenario"] == scenario and r["mode"] == "in-process")
         for r in (r for r in rows if r["scenario"] == scenario):
             lines.append(f"| {scenario} | {r['mode']} | {r['configurations']} | {r.get('chunks', 1)} | "
                          f"{r['seconds']:.1f} | {r['rate']:.0f} | {r['rate'] / base['rate']:.2f} | "
-                         f"{r['peak_mb']:.0f} | {r.get('worker_peak_mb', float('nan')):.0f} | "
-                         f"{r.get('startup', float('nan')):.1f} |")
+                         f"{r['peak_mb']:.0f} | {_fmt(r.get('worker_peak_mb'), '.0f')} | "
+                         f"{_fmt(r.get('startup'), '.1f')} |")
     n5 = len(VALUES_5) ** 5
     lines += ["", f"## Projection: 5-joint snake, 15-deg grid (19^5 = {n5:,} configurations)", "",
-              "Rate of one process on a seeded subset of that grid (scenario 2 uses the default sampled-maxima "
-              "settings: `SAMPLING` has none for 5 joints); projected wall time on N workers = "
-              "configurations / (N x rate), assuming linear scaling.", "",
+              "Rate of one in-process sweep on a seeded subset of that grid (scenario 2 uses the default "
+              "sampled-maxima settings: `SAMPLING` has none for 5 joints); projected wall time on N workers = "
+              "configurations / (N x rate), assuming each worker as fast as that process and linear scaling "
+              "(which needs a free core per worker: the 2-worker rows above show what a shared machine gives).", "",
               "| scenario | subset | configurations/s (1 process) | 1 worker | 8 workers | 64 workers | 256 workers |",
               "|---|---|---|---|---|---|---|"]
-    from frictionwrench.commands._study import duration
-
     for s, r in five.items():
         proj = " | ".join(duration(n5 / (w * r["rate"])) for w in (1, 8, 64, 256))
         lines.append(f"| {s} | {r['configurations']} | {r['rate']:.1f} | {proj} |")

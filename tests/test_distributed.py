@@ -78,3 +78,15 @@ def test_killed_worker_costs_only_its_chunk(client):
     r = study(p, 2, source=GridSource(grid, 2), chunk_size=4, client=client, progress=progress)
     assert killed and killed[0] not in client.run(os.getpid).values()
     assert_same(r.columns, fw.sweep(p, 2, grid_deg=grid).columns())
+
+
+def test_cli_local_cluster_and_unreachable_scheduler(tmp_path, capsys):
+    out = tmp_path / "l.csv"
+    assert main(["sweep", "--scenario", "3", "--grid=-135,135,90", "--scheduler", "local", "--workers", "1",
+                 "--out", str(out), "--json", "--no-progress"]) == 0
+    data = json.loads(capsys.readouterr()[0])
+    assert data["scheduler"] == "local:1" and data["configurations"] == 16
+    p = fw.load_problem("reyes2017")
+    assert_same(fw.studies.read_sweep(out), fw.sweep(p, 3, grid_deg=[-135.0, -45.0, 45.0, 135.0]).columns())
+    assert main(["sweep", "--scenario", "1", "--scheduler", "tcp://127.0.0.1:9", "--out", str(tmp_path / "u.csv")]) == 2
+    assert "cannot reach the Dask scheduler at 'tcp://127.0.0.1:9'" in capsys.readouterr().err

@@ -48,6 +48,14 @@ def test_chunks_do_not_change_the_numbers(problem, reference, chunk_size):
     assert_same(r.columns, reference)
 
 
+def test_chunks_do_not_change_the_numbers_with_4_joints():
+    p = fw.load_problem("reyes2017_4joint")
+    src = SampleSource(12, "random", 9, [-135.0] * 4, [135.0] * 4)
+    whole = fw.sweep(p, 2, configurations=src.configurations(0, 12)).columns()
+    for chunk_size in (1, 5):
+        assert_same(study(p, 2, source=src, chunk_size=chunk_size).columns, whole)
+
+
 def test_samples_have_the_grid_columns():
     p = fw.load_problem("reyes2017_4joint")
     src = SampleSource(40, "halton", 2, [-135.0] * 4, [135.0] * 4)

@@ -24,6 +24,7 @@ missing chunks.
 import contextlib
 import os
 import time
+from importlib import import_module
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -43,6 +44,9 @@ CHUNK_SIZE = {"sampled": 256, "exact": 16384}
 #: environment of local Dask workers: one thread for numba, BLAS and OpenMP
 WORKER_ENV = {"NUMBA_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1",
               "MKL_NUM_THREADS": "1"}
+
+#: seconds to wait for a Dask scheduler at an address
+CONNECT_TIMEOUT = 10
 
 #: units of the sweep columns by name prefix (the longest matching prefix wins)
 UNITS = {"phi_": "deg", "com_r": "m", "com_angle": "rad", "psi_max": "W/s", "omega_max": "W/s", "tau_": "N m"}
@@ -100,7 +104,7 @@ def study_inputs(problem, scenario, mu, source, chunk_size):
     vers = versions()
     return {"problem_file": source_path.read_text() if source_path.is_file() else None,
             "task": problem.task, "scenario": scenario, "mu": mu, "source": source.spec(),
-            "chunk_size": chunk_size,
+            "chunk_size": chunk_size, "sampling": getattr(import_module(sweep.__module__), "SAMPLING", None),
             "versions": {k: vers.get(k) for k in ("python", "frictionwrench", "numpy", "scipy", "numba")}}
 
 
@@ -125,7 +129,12 @@ def dask_client(scheduler, workers=None):
                          "has the workers started with `dask worker`")
     if not isinstance(scheduler, str) or not scheduler:
         raise InputError(f"scheduler must be 'local' or an address such as 'tcp://host:8786', got {scheduler!r}")
-    with Client(scheduler) as client:
+    try:
+        client = Client(scheduler, timeout=CONNECT_TIMEOUT)
+    except (OSError, TimeoutError, ValueError) as exc:
+        raise InputError(f"cannot reach the Dask scheduler at {scheduler!r} (give 'local' or the address "
+                         f"printed by `dask scheduler`, e.g. tcp://host:8786): {exc}") from None
+    with client:
         yield client
 
 
