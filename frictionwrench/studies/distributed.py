@@ -120,7 +120,7 @@ def dask_client(scheduler, workers=None):
     _check_count("workers", workers)
     if scheduler == "local":
         n = workers or os.cpu_count() or 1
-        with LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
+        with LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0",
                           env=WORKER_ENV) as cluster, Client(cluster) as client:
             yield client
         return
