@@ -7,6 +7,7 @@ from ..studies import sweep, write_sweep
 from ..studies.sweep import metadata_path
 from ._common import add_problem_options, load, numbers, wrote
 from ._progress import ProgressBar
+from ._study import add_study_options, guard_plain, is_study, run_study
 
 
 def add_parser(sub):
@@ -15,6 +16,7 @@ def add_parser(sub):
     p.add_argument("--out", default="sweep.csv", help="CSV file to write; the metadata go beside it (.json)")
     p.add_argument("--grid", help="joint values START,STOP,STEP in deg for every joint (default: the problem's)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
+    add_study_options(p)
     p.set_defaults(func=run)
 
 
@@ -31,8 +33,13 @@ def run(args, progress=None):
     csv_path = check_output_path(args.out, "--out")
     check_output_path(metadata_path(csv_path), "--out (its .json metadata)")
     problem = load(args)
-    grid = problem.grid_deg if args.grid is None else grid_from(args.grid)
-    check_grid_size(len(grid), problem.task.snake.n_joints, "--grid" if args.grid else f"{problem.source}: [grid]")
+    grid = None if args.grid is None else grid_from(args.grid)
+    if is_study(args):      # chunked, streamed to disk: the configurations are never all in memory
+        return run_study(args, problem, grid, progress)
+    # the in-process sweep holds every configuration at once
+    check_grid_size(len(problem.grid_deg if grid is None else grid), problem.task.snake.n_joints,
+                    "--grid" if args.grid else f"{problem.source}: [grid]")
+    guard_plain(args, problem, grid)
     if progress is None and not args.no_progress:
         progress = ProgressBar(f"sweep {problem.name} scenario {args.scenario}")
     result = sweep(problem, args.scenario, grid_deg=grid, progress=progress)
@@ -44,7 +51,8 @@ def run(args, progress=None):
                             "max": float(result.psi_max.max())},
                 "omega_max": {"min": float(result.omega_max.min()), "mean": float(result.omega_max.mean()),
                               "max": float(result.omega_max.max())},
-                "run_time": result.run_time}
+                "run_time": result.run_time, "out": str(csv_path), "chunks": 1, "chunks_reused": 0,
+                "seconds": result.run_time, "scheduler": "in-process"}
     return (f"{problem.name}, scenario {args.scenario}: {len(result)} configurations in {result.run_time:.1f} s; "
             f"Psi_max {result.psi_max.min():.4g}..{result.psi_max.max():.4g} W/s, Omega_max "
             f"{result.omega_max.min():.4g}..{result.omega_max.max():.4g} W/s")
