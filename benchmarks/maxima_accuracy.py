@@ -1,6 +1,6 @@
 """Accuracy of the scenario 2 maxima on the 2-joint case study (784 configurations).
 
-Compares the default ``sampled_maxima`` with a reference: the larger of a brute-force
+Compares the default ``maxima(system, method="sampled")`` with a reference: the larger of a brute-force
 grid (2048 angles x 64 rings over the torque ellipse, no refinement) and a dense run of
 the same method (1440 directions x 32 rings, 8 refined starts). Writes
 ``benchmarks/results/maxima_accuracy.md``. Run: ``python benchmarks/maxima_accuracy.py``.
@@ -37,11 +37,13 @@ def brute_grid(systems, n_ang=2048, n_rad=64, chunk=8):
 def main():
     problem = fw.load_problem("reyes2017")
     task = problem.task
-    systems = [fw.ContactSystem.assemble(task, task.snake.configuration(np.radians(j)), 2) for j in problem.grid()]
+    q = np.hstack([np.zeros((len(problem.grid()), 3)), np.radians(problem.grid())])
+    batch = fw.ContactSystem.assemble(task, q, 2)
+    systems = [batch[k] for k in range(len(batch))]
     t0 = time.perf_counter()
-    default = fw.sampled_maxima(systems)
+    default = fw.maxima(batch, method="sampled")
     t_default = time.perf_counter() - t0
-    dense = fw.sampled_maxima(systems, n_directions=1440, n_radii=32, refine=8)
+    dense = fw.maxima(batch, method="sampled", n_directions=1440, n_radii=32, refine=8)
     t1 = time.perf_counter()
     gp, go = brute_grid(systems)
     t_grid = time.perf_counter() - t1

@@ -6,7 +6,7 @@
    assemble the contact system, build and solve one cvxpy QP (Clarabel) per torque sample
    of the ellipsoid, keep the largest ``||lambda||^2`` and ``||a_obj||^2``. Timed on a few
    configurations and samples, then extrapolated per configuration to the whole case study
-   with the sample counts of ``sampled_maxima``'s defaults (2 joints: 180 directions x 8
+   with the sample counts of the defaults of ``maxima``'s method ``"sampled"`` (2 joints: 180 directions x 8
    rings = 1440 samples; 4 joints: 800 x 8 = 6400), which without refinement is still
    less accurate than the reproduction's maxima.
 Writes ``benchmarks/results/reproduce.md``. Run: ``python benchmarks/reproduce.py``.

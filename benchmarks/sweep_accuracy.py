@@ -47,13 +47,13 @@ def main():
         if n_conf is not None:
             joints = joints[np.sort(np.random.default_rng(0).choice(len(joints), n_conf, replace=False))]
         q = np.hstack([np.zeros((len(joints), 3)), np.radians(joints)])
-        batch = fw.assemble_batch(p.task, q, 2)
+        batch = fw.ContactSystem.assemble(p.task, q, 2)
         n_a = joints.shape[1]
-        fw.sampled_maxima(fw.assemble_batch(p.task, q[:2], 2), **SAMPLING[n_a])   # compile
+        fw.maxima(fw.ContactSystem.assemble(p.task, q[:2], 2), method="sampled", **SAMPLING[n_a])   # compile
         t0 = time.perf_counter()
-        got = fw.sampled_maxima(batch, **SAMPLING[n_a])
+        got = fw.maxima(batch, method="sampled", **SAMPLING[n_a])
         t = time.perf_counter() - t0
-        ref = fw.sampled_maxima(batch, **dense)
+        ref = fw.maxima(batch, method="sampled", **dense)
         grid = brute_grid(batch) if n_a == 2 else (ref.psi_max, ref.omega_max)
         for metric, g in (("psi_max", grid[0]), ("omega_max", grid[1])):
             mine = getattr(got, metric)

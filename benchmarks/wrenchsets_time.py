@@ -2,7 +2,7 @@
 
 Medians of repeated calls (the contact system assembled once per scenario, outside the
 timing), each set checked against an independent value in the same run: ellipsoid
-maxima against ``exact_maxima``, polytope vertices attained by box-LCP solves, the
+maxima against ``maxima(system, method="eigen")``, polytope vertices attained by box-LCP solves, the
 static support in the normal direction against a HiGHS linear program. Writes
 ``benchmarks/results/wrenchsets_time.md``. Run: ``python benchmarks/wrenchsets_time.py``.
 """
@@ -37,7 +37,7 @@ def main(repeat=21):
     for s in (1, 3):
         sys_ = systems[s]
         t, E = median_time(lambda: fw.compute_ellipsoid(sys_, "object-wrench"), repeat, warmup=True)
-        err = abs(E.max_norm2(np.linalg.inv(sys_.I_obj)) / fw.exact_maxima(sys_).omega_max - 1)
+        err = abs(E.max_norm2(np.linalg.inv(sys_.I_obj)) / fw.maxima(sys_, method="eigen").omega_max - 1)
         rows.append((f"ellipsoid, object-wrench, scenario {s}", t, f"dimension {E.dimension}",
                      f"max ||w||^2 vs Omega_max: rel. diff {err:.1e}"))
     for tau_max in (0.05, 0.3):

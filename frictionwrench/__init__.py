@@ -5,11 +5,11 @@ box-LCP solvers (``solvers``) -> metrics (``metrics``), reachable sets (``wrench
 studies and command line.
 """
 
-from .contact import ContactSolution, ContactSystem, SystemBatch, assemble_batch, solve_contact
+from .contact import ContactSolution, ContactSystem, solve_contact
 from .errors import (FrictionWrenchError, InputError, MissingDependency, ProblemFileError, SolverError,
                      SolverNotAvailable)
 from .io import Problem, known_problems, load_problem
-from .metrics import Maxima, MaximaBatch, exact_maxima, maxima, sampled_maxima, torque_region
+from .metrics import Maxima, MaximaBatch, maxima, torque_region
 from .model import PushingTask, RigidObject, Snake
 from .solvers import BoxLCPResult, available_solvers, solve_box_lcp, solve_lcp
 from .wrenchsets import (Ellipsoid, Polytope, PolytopeUnion, TorqueLimitSet, compute_ellipsoid,
@@ -23,8 +23,8 @@ __version__ = "0.1.0"
 
 __all__ = [
     "Snake", "RigidObject", "PushingTask", "ContactSystem", "ContactSolution", "solve_contact",
-    "solve_box_lcp", "solve_lcp", "available_solvers", "BoxLCPResult", "maxima", "exact_maxima",
-    "sampled_maxima", "torque_region", "Maxima", "MaximaBatch", "SystemBatch", "assemble_batch",
+    "solve_box_lcp", "solve_lcp", "available_solvers", "BoxLCPResult", "maxima",
+    "torque_region", "Maxima", "MaximaBatch",
     "sweep", "write_sweep", "SweepResult", "reproduce", "Problem", "load_problem", "known_problems",
     "FrictionWrenchError", "InputError", "MissingDependency", "ProblemFileError", "SolverError",
     "SolverNotAvailable",

@@ -1,162 +1,267 @@
-"""Batched contact assembly and batched maxima against the per-configuration code and closed forms."""
+"""One ContactSystem for one or many configurations: the vectorized assembly against Pinocchio and
+against single assemblies (point contacts, welded bases, sides, contact links), batch indexing and
+stacking, batched solves, and translation invariance (issue 11 item 4)."""
 
 import numpy as np
 import pytest
 
-from frictionwrench import ContactSystem, exact_maxima, sampled_maxima, solve_box_lcp, solve_contact
-from frictionwrench.contact import SystemBatch, assemble_batch, com_polar_batch
-from helpers import random_q, random_task, reyes_task
+from frictionwrench import ContactSystem, InputError, solve_contact
+from helpers import pinocchio_model, random_q, random_task, reyes_task
 
-FIELDS = ("J_s", "G", "M_s", "D", "C", "c_ext", "lo", "hi", "W")
-
-
-def assert_same(batch, systems):
-    for k, s in enumerate(systems):
-        for name in FIELDS:
-            got, want = getattr(batch, name)[k], getattr(s, name)
-            scale = np.abs(want[np.isfinite(want)]).max(initial=1.0)
-            np.testing.assert_allclose(got, want, rtol=1e-12, atol=1e-13 * scale, err_msg=name)
+FIELDS = ("q", "A", "J_s", "G", "M_s", "D", "C", "c_ext", "lo", "hi", "W", "Minv_B", "Minv_Js")
 
 
-@pytest.mark.parametrize("n_links", [2, 3, 5])
+def variant(rng, n_links, kind):
+    """A random task: the paper's contact, a point contact, or a welded base (with or without a point contact)."""
+    if kind == "normal":
+        return random_task(rng, n_links, mu=rng.uniform(0.05, 1.0))
+    c = n_links - 1 if kind != "point" else int(rng.integers(n_links))
+    base = random_task(rng, n_links, mu=rng.uniform(0.05, 1.0), contact_link=c)
+    return base.with_(contact_type="point" if kind != "welded" else "normal", welded_base=kind != "point",
+                      wheel_links=None, wheel_positions=None)
+
+
+def configurations(rng, snake, K):
+    return np.stack([random_q(rng, snake) for _ in range(K)])
+
+
+def assert_close(got, want, name, rtol=1e-12):
+    finite = np.isfinite(want)
+    assert np.array_equal(finite, np.isfinite(got)) and np.array_equal(got[~finite], want[~finite]), name
+    scale = np.abs(want[finite]).max(initial=1.0)
+    np.testing.assert_allclose(got[finite], want[finite], rtol=rtol, atol=1e-14 * scale, err_msg=name)
+
+
+# -- the vectorized assembly against Pinocchio -----------------------------------------------
+def pinocchio_system(task, q):
+    """``A``, ``I = blockdiag(M_s, I_obj)`` and ``B`` built from Pinocchio's kinematics and CRBA alone.
+
+    Rows in frictionwrench's conventions (docs/model.md section 2): the contact ``n . (v_obj - v_link)``
+    (or its world x, y components for a point contact), the wheels ``-t_k . v_k``; a welded base keeps
+    the joint coordinates only."""
+    import pinocchio as pin
+
+    snake, obj = task.snake, task.obj
+    model, joints, obj_joint = pinocchio_model(snake, obj)
+    theta = snake.link_angles(q)
+    c = task.contact_link
+    t_vec = np.array([np.cos(theta[c]), np.sin(theta[c])])
+    n_vec = task.side * np.array([-t_vec[1], t_vec[0]])
+    data = model.createData()
+    pin.forwardKinematics(model, data, np.concatenate([q, np.zeros(3)]))
+    # the contact point from Pinocchio's placement of the contact link's joint
+    x_c = task.contact_position - (snake.base_point if c == 0 else 0.0)
+    p = (data.oMi[joints[c]].act(np.array([x_c, 0.0, 0.0])))[:2]
+    com_obj = p + obj.com_offset[0] * t_vec + obj.com_offset[1] * n_vec
+    q_full = np.concatenate([q, [com_obj[0], com_obj[1], 0.0]])
+
+    def frame(name, joint, xy):
+        return model.addFrame(pin.Frame(name, joint, pin.SE3(np.eye(3), np.array([xy[0], xy[1], 0.0])),
+                                        pin.FrameType.OP_FRAME))
+    f_link, f_obj = frame("link", joints[c], (x_c, 0.0)), frame("obj", obj_joint, p - com_obj)
+    f_wheels = [frame(f"w{k}", joints[k], (s_k - (snake.base_point if k == 0 else 0.0), 0.0))
+                for k, s_k in zip(task.wheel_links, task.wheel_positions)]
+    data = model.createData()
+    pin.computeJointJacobians(model, data, q_full)
+    pin.updateFramePlacements(model, data)
+    Jw = lambda f: pin.getFrameJacobian(model, data, f, pin.LOCAL_WORLD_ALIGNED)[:2]  # noqa: E731
+    rel = Jw(f_obj) - Jw(f_link)
+    rows = list(rel) if task.contact_type == "point" else [n_vec @ rel]
+    wheels = [-np.array([-np.sin(theta[k]), np.cos(theta[k])]) @ Jw(f) for k, f in zip(task.wheel_links, f_wheels)]
+    I = pin.crba(model, data, q_full)
+    I = np.triu(I) + np.triu(I, 1).T
+    B = np.vstack([np.zeros((3, snake.n_joints)), np.eye(snake.n_joints), np.zeros((3, snake.n_joints))])
+    A_contact, A_wheels = np.array(rows), np.array(wheels).reshape(-1, len(q_full))
+    if task.welded_base:   # drop the base coordinates
+        keep = np.r_[3:len(q_full)]
+        A_contact, A_wheels, I, B = A_contact[:, keep], A_wheels[:, keep], I[np.ix_(keep, keep)], B[keep]
+    return A_contact, A_wheels, I, B
+
+
+@pytest.mark.parametrize("n_links", range(2, 10))
+def test_vectorized_assembly_matches_pinocchio(n_links):
+    """Mass matrix, Jacobians (the rows of A) and the Delassus matrix D = A I^-1 A^T, the torque map C
+    and the torque metric W of a batch, for every task variant, against Pinocchio one by one."""
+    pytest.importorskip("pinocchio")
+    rng = np.random.default_rng(1000 + n_links)
+    for kind in ("normal", "point", "welded", "welded+point"):
+        task = variant(rng, n_links, kind)
+        q = configurations(rng, task.snake, 3)
+        for scenario in (1, 2):
+            batch = ContactSystem.assemble(task, q, scenario)
+            assert batch.is_batch and len(batch) == 3
+            for k in range(3):
+                A_c, A_w, I, B = pinocchio_system(task, q[k])
+                A = A_c if scenario == 1 else np.vstack([A_c, A_w])
+                n_s = batch.M_s.shape[-1]
+                np.testing.assert_allclose(batch.M_s[k], I[:n_s, :n_s], rtol=1e-12, atol=1e-14, err_msg=kind)
+                np.testing.assert_allclose(batch.A[k], A, rtol=1e-12, atol=1e-13, err_msg=kind)
+                Iinv = np.linalg.inv(I)
+                for got, want, name in ((batch.D[k], A @ Iinv @ A.T, "D"), (batch.C[k], A @ Iinv @ B, "C"),
+                                        (batch.W[k], B.T @ Iinv @ B, "W")):
+                    np.testing.assert_allclose(got, want, rtol=1e-9, atol=1e-11 * np.abs(want).max(),
+                                               err_msg=f"{kind} {name}")
+
+
+def test_vectorized_snake_kinematics_match_pinocchio():
+    """Snake methods on a batch of configurations: link Jacobians, COM positions, mass matrices."""
+    pin = pytest.importorskip("pinocchio")
+    rng = np.random.default_rng(77)
+    for n_links in (2, 4, 9):
+        task = random_task(rng, n_links)
+        snake = task.snake
+        q = configurations(rng, snake, 4)
+        M, J, com = snake.mass_matrix(q), snake.link_jacobians(q), snake.com_positions(q)
+        assert M.shape == (4, n_links + 2, n_links + 2) and J.shape == (4, n_links, 3, n_links + 2)
+        model, joints, _ = pinocchio_model(snake)
+        for i, jid in enumerate(joints):
+            model.addFrame(pin.Frame(f"com{i}", jid, pin.SE3(np.eye(3), np.array(
+                [snake.com[i] - (snake.base_point if i == 0 else 0.0), 0, 0])), pin.FrameType.OP_FRAME))
+        for k in range(4):
+            data = model.createData()
+            M_pin = pin.crba(model, data, q[k])
+            np.testing.assert_allclose(M[k], np.triu(M_pin) + np.triu(M_pin, 1).T, rtol=1e-12, atol=1e-14)
+            pin.computeJointJacobians(model, data, q[k])
+            pin.updateFramePlacements(model, data)
+            for i in range(n_links):
+                fid = model.getFrameId(f"com{i}")
+                Jf = pin.getFrameJacobian(model, data, fid, pin.LOCAL_WORLD_ALIGNED)
+                np.testing.assert_allclose(J[k, i, :2], Jf[:2], atol=1e-13)
+                np.testing.assert_allclose(J[k, i, 2], Jf[5], atol=1e-13)
+                np.testing.assert_allclose(com[k, i], data.oMf[fid].translation[:2], atol=1e-13)
+
+
+# -- batch against single assemblies ---------------------------------------------------------
+@pytest.mark.parametrize("kind", ["normal", "point", "welded", "welded+point"])
 @pytest.mark.parametrize("scenario", [1, 2, 3])
-def test_batch_assembly_equals_per_configuration_assembly(n_links, scenario):
-    rng = np.random.default_rng(100 * n_links + scenario)
-    task = random_task(rng, n_links, mu=rng.uniform(0.05, 1.0))
-    q = np.stack([random_q(rng, task.snake) for _ in range(6)])
-    assert_same(assemble_batch(task, q, scenario), [ContactSystem.assemble(task, qk, scenario) for qk in q])
-    # one assembly of all rows gives the other scenarios by row selection
-    full = assemble_batch(task, q, 3)
-    assert_same(full.for_scenario(scenario, mu=0.4), [ContactSystem.assemble(task, qk, scenario, mu=0.4) for qk in q])
+def test_batch_equals_single_assemblies(kind, scenario):
+    rng = np.random.default_rng(10 * len(kind) + scenario)
+    for n_links in (2, 3, 5):
+        task = variant(rng, n_links, kind)
+        q = configurations(rng, task.snake, 5)
+        batch = ContactSystem.assemble(task, q, scenario, mu=0.4)
+        for k in range(5):
+            single = ContactSystem.assemble(task, q[k], scenario, mu=0.4)
+            assert not single.is_batch and single.mu == batch[k].mu == 0.4
+            for name in FIELDS:
+                assert_close(getattr(batch[k], name), getattr(single, name), name)
+            assert batch[k].row_names == single.row_names == batch.row_names
+        if scenario == 2:
+            np.testing.assert_array_equal(batch.hi[:, batch.n_contact_rows:],
+                                          np.broadcast_to(task.friction_bounds(0.4), (5, batch.n_rows - batch.n_contact_rows)))
 
 
-def test_com_polar_batch_equals_per_configuration():
+def test_indexing_stacking_and_errors():
+    task = reyes_task()
+    q = configurations(np.random.default_rng(3), task.snake, 6)
+    batch = ContactSystem.assemble(task, q, 2)
+    assert len(batch) == 6 and batch[-1].q.tolist() == q[-1].tolist()
+    sub = batch[1:4]
+    assert sub.is_batch and len(sub) == 3 and np.array_equal(sub.D, batch.D[1:4])
+    assert np.array_equal(batch[[5, 0]].q, q[[5, 0]])
+    with pytest.raises(IndexError):
+        batch[6]
+    single = batch[0]
+    with pytest.raises(TypeError, match="no len"):
+        len(single)
+    with pytest.raises(TypeError, match="cannot be indexed"):
+        single[0]
+    # stacking systems of other friction coefficients keeps each one's bounds
+    mus = [0.0, 0.05, 0.3]
+    stack = ContactSystem.stack([ContactSystem.assemble(task, q[0], 2, mu=m) for m in mus] + [batch[2:4]])
+    assert len(stack) == 5 and np.array_equal(stack.mu, mus + [task.mu] * 2)
+    np.testing.assert_allclose(stack.hi[:3, 1], [task.snake.masses[1] * task.g * m for m in mus])
+    assert stack[1].mu == 0.05 and np.array_equal(stack[3].D, batch[2].D)
+    with pytest.raises(InputError, match="row layout"):
+        ContactSystem.stack([batch[0], ContactSystem.assemble(task, q[0], 1)])
+    with pytest.raises(InputError, match="non-empty list"):
+        ContactSystem.stack([])
+    with pytest.raises(InputError, match=r"q must have shape \(5,\) or \(K, 5\)"):
+        ContactSystem.assemble(task, np.zeros((3, 4)), 2)
+    with pytest.raises(InputError, match="q must be finite"):
+        ContactSystem.assemble(task, np.full((2, 5), np.nan), 2)
+    with pytest.raises(InputError, match="scenario"):
+        ContactSystem.assemble(task, q, 4)
+    with pytest.raises(InputError, match=r"tau must have shape \(6, 2\) or \(6, N, 2\)"):
+        batch.c(np.zeros(2))
+
+
+@pytest.mark.parametrize("kind", ["normal", "point", "welded"])
+def test_batched_solves_equal_single_solves(kind):
+    """solve_contact on a batch: one torque per configuration (K, n_a) or N of them (K, N, n_a)."""
+    rng = np.random.default_rng(len(kind))
+    task = variant(rng, 4, kind)
+    q = configurations(rng, task.snake, 4)
+    batch = ContactSystem.assemble(task, q, 2)
+    tau = rng.normal(scale=0.3, size=(4, 5, 3))
+    many = solve_contact(batch, tau)
+    one = solve_contact(batch, tau[:, 0])
+    assert many.lam.shape == (4, 5, batch.n_rows) and one.lam.shape == (4, batch.n_rows)
+    for k in range(4):
+        ref = solve_contact(batch[k], tau[k])
+        for name in ("lam", "w", "qdd", "a_obj", "lambda_norm2", "a_obj_norm2", "f_norm2"):
+            np.testing.assert_allclose(getattr(many, name)[k], getattr(ref, name), rtol=1e-12, atol=1e-14)
+            np.testing.assert_allclose(getattr(one, name)[k], getattr(ref, name)[0], rtol=1e-12, atol=1e-14)
+        assert many.contact[k].tolist() == list(ref.contact) and many.wheels[k].tolist() == ref.wheels.tolist()
+        # equations of motion I a = f + A^T lambda (eq. 14) on each configuration
+        s = batch[k]
+        f = np.concatenate([s.B @ tau[k, 0], task.external_wrench])
+        n_s = s.M_s.shape[0]
+        I = np.block([[s.M_s, np.zeros((n_s, 3))], [np.zeros((3, n_s)), s.I_obj]])
+        np.testing.assert_allclose(I @ np.concatenate([one.qdd[k], one.a_obj[k]]), f + s.A.T @ one.lam[k],
+                                   atol=1e-10)
+
+
+def test_com_polar_of_a_batch_equals_single():
     rng = np.random.default_rng(7)
     for n_links in (2, 4):
         task = random_task(rng, n_links)
-        q = np.stack([random_q(rng, task.snake) for _ in range(8)])
-        r, a = com_polar_batch(task, q)
+        q = configurations(rng, task.snake, 8)
+        r, a = task.com_polar(q)
         want = np.array([task.com_polar(qk) for qk in q])
-        np.testing.assert_allclose(r, want[:, 0], rtol=1e-12)
-        np.testing.assert_allclose(np.exp(1j * a), np.exp(1j * want[:, 1]), atol=1e-12)
+        np.testing.assert_allclose(r, want[:, 0], rtol=1e-13)
+        np.testing.assert_allclose(np.exp(1j * a), np.exp(1j * want[:, 1]), atol=1e-13)
+        assert np.all((a > -np.pi) & (a <= np.pi))
 
 
-def test_other_tasks_fall_back_to_per_configuration_assembly():
-    """A task the vectorized code does not cover (here marked with welded_base) is assembled one by one."""
-    task = reyes_task()
-    object.__setattr__(task, "welded_base", True)   # what a task with a welded base reports
-    q = np.stack([task.snake.configuration(np.radians(j)) for j in ((10, 20), (-135, 90))])
-    batch = assemble_batch(task, q, 2)
-    assert isinstance(batch, SystemBatch) and len(batch) == 2
-    assert_same(batch, [ContactSystem.assemble(task, qk, 2) for qk in q])
-
-
-def test_bad_configurations_are_rejected():
-    task = reyes_task()
-    with pytest.raises(ValueError, match=r"q must be finite with shape \(K, 5\)"):
-        assemble_batch(task, np.zeros((3, 4)), 2)
-    with pytest.raises(ValueError, match="scenario"):
-        assemble_batch(task, np.zeros((3, 5)), 4)
-
-
-def test_scenario_1_maxima_equal_the_closed_form():
-    """Scenario 1: lambda_c = max(0, -C_0 tau) / D_00, so Psi_max = C_0 W^-1 C_0^T / D_00 (Cauchy-Schwarz)
-    and Omega_max = Psi_max * G_0^T I_obj^-1 G_0 / D_00."""
+def test_scenario_1_closed_form():
+    """Scenario 1 has one row: D_00 = ||row||^2_{I^-1}; C_0 tau is the acceleration of the contact by tau.
+    lambda_c = max(0, -C_0 tau) / D_00 solves the one-row LCP; checked on a batch."""
     rng = np.random.default_rng(3)
     task = random_task(rng, 5)
-    q = np.stack([random_q(rng, task.snake) for _ in range(20)])
-    b = assemble_batch(task, q, 1)
-    m = exact_maxima(b)
-    c0, d00, g0 = b.C[:, 0], b.D[:, 0, 0], b.G[:, :, 0]
-    psi = np.einsum("ka,ka->k", c0, np.linalg.solve(b.W, c0[..., None])[..., 0]) / d00
-    np.testing.assert_allclose(m.psi_max, psi, rtol=1e-12)
-    np.testing.assert_allclose(m.omega_max, psi * np.einsum("kr,rt,kt->k", g0, np.linalg.inv(b.I_obj), g0) / d00,
-                               rtol=1e-12)
+    batch = ContactSystem.assemble(task, configurations(rng, task.snake, 20), 1)
+    tau = rng.normal(scale=0.2, size=(20, 4))
+    sol = solve_contact(batch, tau)
+    c0 = np.einsum("ka,ka->k", batch.C[:, 0], tau)
+    np.testing.assert_allclose(sol.lam[:, 0], np.maximum(0, -c0) / batch.D[:, 0, 0], rtol=1e-12, atol=1e-15)
 
 
-@pytest.mark.parametrize("scenario", [1, 3])
-def test_batched_exact_maxima_are_attained_and_bound_random_torques(scenario):
-    rng = np.random.default_rng(11 + scenario)
-    task = random_task(rng, 4, decoupled=True)
-    q = np.stack([random_q(rng, task.snake) for _ in range(10)])
-    b = assemble_batch(task, q, scenario)
-    m = exact_maxima(b)
-    for k, qk in enumerate(q):
-        s = ContactSystem.assemble(task, qk, scenario)
-        for tau, value, key in ((m.tau_psi_max[k], m.psi_max[k], "lambda_norm2"),
-                                (m.tau_omega_max[k], m.omega_max[k], "a_obj_norm2")):
-            assert tau @ s.W @ tau == pytest.approx(1.0, rel=1e-12)
-            assert getattr(solve_contact(s, tau), key) == pytest.approx(value, rel=1e-10, abs=1e-15)
-        x = rng.normal(size=(2000, 3))
-        x /= np.linalg.norm(x, axis=1, keepdims=True)
-        sol = solve_contact(s, np.linalg.solve(np.linalg.cholesky(s.W).T, x.T).T)
-        assert sol.lambda_norm2.max() <= m.psi_max[k] * (1 + 1e-12)
-        assert sol.a_obj_norm2.max() <= m.omega_max[k] * (1 + 1e-12)
-
-
-def test_psi_does_not_decrease_along_rays():
-    """The property behind searching Psi on the ellipsoid's boundary (scenario 2, no external wrench)."""
-    rng = np.random.default_rng(5)
-    for n_links in (3, 5):
-        task = random_task(rng, n_links, mu=rng.uniform(0.05, 0.5))
-        s = ContactSystem.assemble(task, random_q(rng, task.snake), 2)
-        d = rng.normal(size=(40, n_links - 1))
-        t = np.linspace(0.0, 1.0, 200)
-        tau = (t[None, :, None] * d[:, None, :]).reshape(-1, n_links - 1) * 0.2
-        res = solve_box_lcp(s.D, s.c(tau), s.lo, s.hi)
-        psi = np.einsum("si,ij,sj->s", res.lam, s.D, res.lam).reshape(40, 200)
-        assert np.all(np.diff(psi, axis=1) >= -1e-12 * psi.max())
-
-
-def test_sampled_maxima_of_a_batch_equal_those_of_a_list():
-    task = reyes_task()
-    q = np.stack([task.snake.configuration(np.radians(j)) for j in ((-135, -135), (40, -70), (100, 10))])
-    batch = assemble_batch(task, q, 2)
-    from_batch = sampled_maxima(batch, n_directions=60, n_radii=3)
-    from_list = sampled_maxima([ContactSystem.assemble(task, qk, 2) for qk in q], n_directions=60, n_radii=3)
-    np.testing.assert_allclose(from_batch.psi_max, [m.psi_max for m in from_list], rtol=1e-13)
-    np.testing.assert_allclose(from_batch.omega_max, [m.omega_max for m in from_list], rtol=1e-13)
-
-
-def test_systems_with_different_mu_stack_with_their_own_bounds():
-    """One configuration at several friction coefficients (as the friction continuation does)."""
-    task = reyes_task()
-    q = task.snake.configuration(np.radians([-135, -135]))
-    mus = [0.0, 0.05, 0.3]
-    systems = [ContactSystem.assemble(task, q, 2, mu=m) for m in mus]
-    batch = SystemBatch.from_systems(systems)
-    assert batch.mu is None
-    np.testing.assert_allclose(batch.hi[:, 1], [task.snake.masses[1] * task.g * m for m in mus])
-    stacked = sampled_maxima(systems, n_directions=60, n_radii=3)
-    single = [sampled_maxima([s], n_directions=60, n_radii=3)[0] for s in systems]
-    np.testing.assert_allclose([m.psi_max for m in stacked], [m.psi_max for m in single], rtol=1e-13)
-    with pytest.raises(ValueError, match="scenarios 1 and 3"):
-        exact_maxima(batch)
-    assert exact_maxima(systems[0]).psi_max == pytest.approx(
-        exact_maxima(ContactSystem.assemble(task, q, 1)).psi_max, rel=1e-14)
-
-
-def test_exact_maxima_with_a_bilateral_contact_row():
-    """A contact row without the unilateral bound (as a bilateral point contact has) gives one pattern,
-    all rows held: the maxima are attained and bound dense samples solved with those bounds."""
-    import dataclasses
-
-    rng = np.random.default_rng(21)
-    task = random_task(rng, 3, decoupled=True)
-    q = np.stack([random_q(rng, task.snake) for _ in range(4)])
-    b3 = assemble_batch(task, q, 3)
-    lo = b3.lo.copy()
-    lo[:, 0] = -np.inf
-    b = dataclasses.replace(b3, lo=lo)
-    m = exact_maxima(b)
-    ang = 2 * np.pi * np.arange(2000) / 2000
-    for k in range(len(b)):
-        ring = np.linalg.solve(np.linalg.cholesky(b.W[k]).T, np.stack([np.cos(ang), np.sin(ang)])).T
-        for tau, value in ((ring, None), (m.tau_psi_max[k][None], m.psi_max[k])):
-            res = solve_box_lcp(b.D[k], tau @ b.C[k].T, b.lo[k], b.hi[k])
-            psi = np.einsum("si,ij,sj->s", res.lam, b.D[k], res.lam)
-            if value is None:
-                assert psi.max() <= m.psi_max[k] * (1 + 1e-12) and psi.max() >= m.psi_max[k] * (1 - 1e-4)
-            else:
-                assert psi[0] == pytest.approx(value, rel=1e-10)
-        assert m.psi_max[k] >= exact_maxima(b3).psi_max[k] * (1 - 1e-12)   # fewer patterns, no separation
+# -- translation invariance (issue 11 item 4) ------------------------------------------------
+@pytest.mark.parametrize("scenario", [1, 2, 3])
+def test_far_base_gives_the_same_system_and_forces(scenario):
+    """A base at 1e10, 1e12, 1e15 m gives the matrices and forces of a base at 0 to round-off (here:
+    exactly, since the kinematics are relative to the base point); before, lambda drifted by 2e-5 at
+    1e10 m and the contact separated at 1e15 m."""
+    rng = np.random.default_rng(40 + scenario)
+    task = reyes_task(mu=0.1)
+    q0 = np.hstack([np.zeros((6, 3)), rng.uniform(-2.3, 2.3, (6, 2))])
+    q0[:, 2] = rng.uniform(-np.pi, np.pi, 6)
+    tau = rng.normal(scale=0.05, size=(6, 8, 2))
+    ref = ContactSystem.assemble(task, q0, scenario)
+    ref_sol = solve_contact(ref, tau)
+    ref_polar = task.com_polar(q0)
+    for far in (1e10, 1e12, 1e15, -3e15):
+        q = q0.copy()
+        q[:, 0] += far
+        q[:, 1] -= 0.7 * far
+        s = ContactSystem.assemble(task, q, scenario)
+        for name in ("A", "D", "C", "W", "M_s", "c_ext"):
+            np.testing.assert_allclose(getattr(s, name), getattr(ref, name), rtol=1e-14, atol=1e-15, err_msg=name)
+        sol = solve_contact(s, tau)
+        np.testing.assert_allclose(sol.lam, ref_sol.lam, rtol=1e-13, atol=1e-15)
+        np.testing.assert_allclose(sol.lambda_norm2, ref_sol.lambda_norm2, rtol=1e-13, atol=1e-18)
+        np.testing.assert_array_equal(sol.contact, ref_sol.contact)
+        np.testing.assert_allclose(task.com_polar(q), ref_polar, rtol=1e-13, atol=1e-15)
+        # the absolute positions still are where the base says
+        np.testing.assert_allclose(task.snake.joint_positions(q)[:, 0] - q[:, :2],
+                                   task.snake.joint_offsets(q0)[:, 0], atol=1e-15 * far)

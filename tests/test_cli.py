@@ -5,7 +5,7 @@ import json
 import numpy as np
 import pytest
 
-from frictionwrench import ContactSystem, exact_maxima, solve_contact
+from frictionwrench import ContactSystem, maxima, solve_contact
 from frictionwrench.cli import main
 from helpers import reyes_task
 
@@ -43,7 +43,7 @@ def test_maxima_json_contract(capsys):
     data = json.loads(out)
     assert code == 0 and data["method"] == "eigen"
     task = reyes_task()
-    m = exact_maxima(ContactSystem.assemble(task, task.snake.configuration(np.radians([-135, -135])), 1))
+    m = maxima(ContactSystem.assemble(task, task.snake.configuration(np.radians([-135, -135])), 1))
     assert data["psi_max"] == pytest.approx(m.psi_max, rel=1e-15)
     assert data["omega_max"] == pytest.approx(m.omega_max, rel=1e-15)
     assert len(data["tau_psi_max"]) == 2 and len(data["tau_omega_max"]) == 2

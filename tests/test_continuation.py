@@ -6,7 +6,7 @@ import json
 import numpy as np
 import pytest
 
-from frictionwrench import ContactSystem, exact_maxima, load_problem, sampled_maxima, solve_box_lcp, solve_contact
+from frictionwrench import ContactSystem, load_problem, maxima, solve_box_lcp, solve_contact
 from frictionwrench.cli import main
 from frictionwrench.errors import InputError
 from frictionwrench.studies.continuation import critical_friction, friction_curves
@@ -138,8 +138,8 @@ def test_mu_crit_is_exact(case):
     taus_all = np.concatenate([taus, crit.tau[None], 0.5 * taus[:500]])
     np.testing.assert_allclose(solve_contact(above, taus_all).lam, solve_contact(s3, taus_all).lam,
                                rtol=0, atol=1e-12 * np.abs(lam3).max())
-    m3 = exact_maxima(s3)
-    m2 = sampled_maxima([above])[0]
+    m3 = maxima(s3, method="eigen")
+    m2 = maxima(above, method="sampled")
     assert m2.psi_max == pytest.approx(m3.psi_max, rel=1e-9)
     assert m2.omega_max == pytest.approx(m3.omega_max, rel=1e-9)
     # just below: at the critical torque the wheel slides, so scenario 2 differs from scenario 3
@@ -161,8 +161,8 @@ def test_mu_crit_is_frame_invariant():
 def test_curve_endpoints_and_interior_values():
     task = reyes_task()
     q = task.snake.configuration(np.radians(FIG1))
-    s1 = exact_maxima(ContactSystem.assemble(task, q, 1))
-    s3 = exact_maxima(ContactSystem.assemble(task, q, 3))
+    s1 = maxima(ContactSystem.assemble(task, q, 1), method="eigen")
+    s3 = maxima(ContactSystem.assemble(task, q, 3), method="eigen")
     crit = critical_friction(ContactSystem.assemble(task, q, 3))
     mus = [0.0, 0.3 * crit.mu_crit, 0.8 * crit.mu_crit, crit.mu_crit, 2 * crit.mu_crit]
     curves = friction_curves(task, q, mus)
@@ -172,8 +172,8 @@ def test_curve_endpoints_and_interior_values():
     assert curves.omega_max[0] == pytest.approx(s1.omega_max, rel=1e-14)
     assert curves.psi_max[3] == pytest.approx(s3.psi_max, rel=1e-14)
     # independent: sampled scenario 2 at mu_crit and at mu_s -> 0 reproduces the endpoint values
-    at_crit = sampled_maxima([ContactSystem.assemble(task, q, 2, mu=crit.mu_crit)])[0]
-    near0 = sampled_maxima([ContactSystem.assemble(task, q, 2, mu=1e-12)])[0]
+    at_crit = maxima(ContactSystem.assemble(task, q, 2, mu=crit.mu_crit))
+    near0 = maxima(ContactSystem.assemble(task, q, 2, mu=1e-12))
     assert at_crit.psi_max == pytest.approx(curves.psi_max[3], rel=1e-9)
     assert at_crit.omega_max == pytest.approx(curves.omega_max[3], rel=1e-9)
     assert near0.psi_max == pytest.approx(curves.psi_max[0], rel=1e-9)
@@ -276,7 +276,7 @@ def test_cli_contract(capsys, tmp_path):
         assert key in data
     task = reyes_task()
     q = task.snake.configuration(np.radians(FIG1))
-    s1, s3 = (exact_maxima(ContactSystem.assemble(task, q, s)) for s in (1, 3))
+    s1, s3 = (maxima(ContactSystem.assemble(task, q, s), method="eigen") for s in (1, 3))
     assert data["mu"] == [0.0, 0.05, 1.0]
     assert data["psi_max"][0] == data["psi_max_s1"] == pytest.approx(s1.psi_max, rel=1e-15)
     assert data["omega_max"][2] == data["omega_max_s3"] == pytest.approx(s3.omega_max, rel=1e-15)

@@ -1,10 +1,14 @@
-"""Maxima over the torque ellipsoid: eigenvalue forms against sampling and direct solves."""
+"""maxima(system, method=None): the methods against each other, closed forms and direct solves; the
+method choice; a batch against its single systems."""
 
 import numpy as np
 import pytest
 
-from frictionwrench import ContactSystem, exact_maxima, maxima, sampled_maxima, solve_contact
+from frictionwrench import ContactSystem, InputError, maxima, solve_box_lcp, solve_contact
+from frictionwrench.metrics import choose_method
 from helpers import random_q, random_task, reyes_task
+
+SMALL = {"n_directions": 60, "n_radii": 3}
 
 
 def ring(system, n=720):
@@ -14,40 +18,160 @@ def ring(system, n=720):
     return np.linalg.solve(L.T, np.stack([np.cos(ang), np.sin(ang)])).T
 
 
+def in_ellipsoid(rng, system, count):
+    n_a = system.n_joints
+    x = rng.normal(size=(count, n_a))
+    x *= (rng.random((count, 1)) ** (1 / n_a)) / np.linalg.norm(x, axis=1, keepdims=True)
+    return np.linalg.solve(np.linalg.cholesky(system.W).T, x.T).T
+
+
+def homogeneous_task(rng, n_links, kind):
+    """Tasks where lambda is homogeneous in tau in scenarios 1 and 3: the paper's, a point contact, a welded base."""
+    if kind == "normal":
+        return random_task(rng, n_links)
+    base = random_task(rng, n_links, contact_link=n_links - 1)
+    return base.with_(contact_type="point" if kind == "point" else "normal", welded_base=kind == "welded",
+                      wheel_links=None, wheel_positions=None)
+
+
+@pytest.mark.parametrize("kind", ["normal", "point", "welded"])
 @pytest.mark.parametrize("scenario", [1, 3])
 @pytest.mark.parametrize("n_links", [2, 3, 5])
-def test_exact_maxima_are_attained_and_not_exceeded(scenario, n_links):
-    rng = np.random.default_rng(10 * scenario + n_links)
-    for _ in range(6):
-        task = random_task(rng, n_links)
+def test_eigen_maxima_are_attained_not_exceeded_and_found_by_sampling(scenario, n_links, kind):
+    rng = np.random.default_rng(100 * scenario + 10 * n_links + len(kind))
+    for _ in range(3):
+        task = homogeneous_task(rng, n_links, kind)
         s = ContactSystem.assemble(task, random_q(rng, task.snake), scenario)
-        m = exact_maxima(s)
+        m = maxima(s)
+        assert m.method == "eigen" == choose_method(s)
         for key, tau in (("psi", m.tau_psi_max), ("omega", m.tau_omega_max)):
             assert tau @ s.W @ tau == pytest.approx(1.0, rel=1e-12)
             sol = solve_contact(s, tau)
             value = sol.lambda_norm2 if key == "psi" else sol.a_obj_norm2
             assert value == pytest.approx(m.psi_max if key == "psi" else m.omega_max, rel=1e-10, abs=1e-15)
         # random torques in the ellipsoid never exceed the maxima
-        x = rng.normal(size=(500, n_links - 1))
-        x *= (rng.random((500, 1)) ** (1 / x.shape[1])) / np.linalg.norm(x, axis=1, keepdims=True)
-        tau = np.linalg.solve(np.linalg.cholesky(s.W).T, x.T).T
-        sol = solve_contact(s, tau)
+        sol = solve_contact(s, in_ellipsoid(rng, s, 500))
         assert np.all(sol.lambda_norm2 <= m.psi_max * (1 + 1e-12))
         assert np.all(sol.a_obj_norm2 <= m.omega_max * (1 + 1e-12))
-        # the sampling method finds the same maxima in these piecewise-linear scenarios
-        sm = sampled_maxima([s])[0]
+        # the other method finds the same maxima in these piecewise-linear scenarios
+        sm = maxima(s, method="sampled")
+        assert sm.method == "sampled"
         assert sm.psi_max == pytest.approx(m.psi_max, rel=1e-8)
         assert sm.omega_max == pytest.approx(m.omega_max, rel=1e-8)
+
+
+def test_scenario_1_maxima_equal_the_closed_form():
+    """Scenario 1: lambda_c = max(0, -C_0 tau) / D_00, so Psi_max = C_0 W^-1 C_0^T / D_00 (Cauchy-Schwarz)
+    and Omega_max = Psi_max * G_0^T I_obj^-1 G_0 / D_00; on a batch."""
+    rng = np.random.default_rng(3)
+    task = random_task(rng, 5)
+    b = ContactSystem.assemble(task, np.stack([random_q(rng, task.snake) for _ in range(20)]), 1)
+    m = maxima(b)
+    assert m.method == "eigen" and len(m) == 20
+    c0, d00, g0 = b.C[:, 0], b.D[:, 0, 0], b.G[:, :, 0]
+    psi = np.einsum("ka,ka->k", c0, np.linalg.solve(b.W, c0[..., None])[..., 0]) / d00
+    np.testing.assert_allclose(m.psi_max, psi, rtol=1e-12)
+    np.testing.assert_allclose(m.omega_max, psi * np.einsum("kr,rt,kt->k", g0, np.linalg.inv(b.I_obj), g0) / d00,
+                               rtol=1e-12)
+
+
+def test_point_contact_maxima_bound_a_dense_ring():
+    """A bilateral point contact has no separated pattern: one linear map, the eigenvalue is the maximum."""
+    rng = np.random.default_rng(21)
+    for scenario in (1, 3):
+        task = homogeneous_task(rng, 3, "point")
+        b = ContactSystem.assemble(task, np.stack([random_q(rng, task.snake) for _ in range(4)]), scenario)
+        m = maxima(b)
+        for k in range(len(b)):
+            sol = solve_contact(b[k], ring(b[k], 2000))
+            assert sol.lambda_norm2.max() <= m.psi_max[k] * (1 + 1e-12)
+            assert sol.lambda_norm2.max() >= m.psi_max[k] * (1 - 1e-4)
+
+
+@pytest.mark.parametrize("method, options", [("eigen", {}), ("sampled", SMALL)])
+def test_a_batch_gives_the_maxima_of_its_systems(method, options):
+    rng = np.random.default_rng(5 if method == "eigen" else 6)
+    for kind in ("normal", "point", "welded"):
+        task = homogeneous_task(rng, 4, kind)
+        b = ContactSystem.assemble(task, np.stack([random_q(rng, task.snake) for _ in range(3)]), 3)
+        mb = maxima(b, method, **options)
+        assert mb.method == method and len(mb) == 3
+        for k in range(3):
+            mk = maxima(b[k], method, **options)
+            assert mk.psi_max == pytest.approx(mb.psi_max[k], rel=1e-12)
+            assert mk.omega_max == pytest.approx(mb.omega_max[k], rel=1e-12)
+            np.testing.assert_allclose(mb[k].tau_psi_max, mk.tau_psi_max, rtol=1e-9, atol=1e-12)
+
+
+def test_a_stack_of_friction_coefficients_gives_each_ones_maxima():
+    """One configuration at several friction coefficients (as the friction continuation does)."""
+    task = reyes_task()
+    q = task.snake.configuration(np.radians([-135, -135]))
+    systems = [ContactSystem.assemble(task, q, 2, mu=m) for m in (0.0, 0.05, 0.3)]
+    stack = ContactSystem.stack(systems)
+    assert choose_method(stack) == "sampled" and choose_method(systems[0]) == "eigen"
+    stacked = maxima(stack, **SMALL)
+    for k, s in enumerate(systems):
+        assert stacked.psi_max[k] == pytest.approx(maxima(s, "sampled", **SMALL).psi_max, rel=1e-13)
+    # mu = 0 is scenario 1, exactly (eigen) and by sampling (in the stack)
+    s1 = maxima(ContactSystem.assemble(task, q, 1))
+    assert maxima(systems[0]).psi_max == pytest.approx(s1.psi_max, rel=1e-14)
+    assert stacked.psi_max[0] == pytest.approx(s1.psi_max, rel=1e-8)
+    with pytest.raises(InputError, match="finite nonzero bounds"):
+        maxima(stack, method="eigen")
+
+
+def test_the_method_choice():
+    task = reyes_task()
+    q = task.snake.configuration(np.radians([-135, -135]))
+    assert choose_method(ContactSystem.assemble(task, q, 2)) == "sampled"
+    assert choose_method(ContactSystem.assemble(task, q, 2, mu=0.0)) == "eigen"
+    pushed = task.with_(external_wrench=(0.5, 0.0, 0.0))
+    for scenario in (1, 3):      # an external wrench: lambda is affine in tau, not homogeneous
+        s = ContactSystem.assemble(pushed, q, scenario)
+        assert choose_method(s) == "sampled"
+        with pytest.raises(InputError, match="external wrench"):
+            maxima(s, method="eigen")
+    s = ContactSystem.assemble(task, q, 1)
+    with pytest.raises(InputError, match="method must be None or one of"):
+        maxima(s, method="exact")
+    with pytest.raises(InputError, match="no options"):
+        maxima(s, method="eigen", n_radii=3)
+    with pytest.raises(InputError, match=r"unknown option\(s\) \['radii'\]"):
+        maxima(s, radii=3)
+    with pytest.raises(InputError, match="n_radii .* integer >= 1"):
+        maxima(s, method="sampled", n_radii=0)
+    with pytest.raises(InputError, match="must be a ContactSystem"):
+        maxima([s])
+    # options of "sampled" with method=None: checked, used only where "sampled" is chosen
+    assert maxima(s, n_radii=3).method == "eigen"
+
+
+def test_external_wrench_maxima_are_attained_and_beat_a_dense_grid():
+    """With an external wrench on the object (any scenario) the sampled method is used; its maxima are
+    attained and not below a dense grid of the ellipse."""
+    task = reyes_task().with_(external_wrench=(0.3, -0.2, 0.01))
+    q = task.snake.configuration(np.radians([40, -70]))
+    for scenario in (1, 3):
+        s = ContactSystem.assemble(task, q, scenario)
+        m = maxima(s)
+        assert m.method == "sampled"
+        assert solve_contact(s, m.tau_psi_max).lambda_norm2 == pytest.approx(m.psi_max, rel=1e-12)
+        dense = np.concatenate([r * ring(s, 1440) for r in np.linspace(0.025, 1, 40)])
+        sol = solve_contact(s, dense)
+        assert m.psi_max >= sol.lambda_norm2.max() * (1 - 1e-9)
+        assert m.omega_max >= sol.a_obj_norm2.max() * (1 - 1e-9)
 
 
 def test_scenario_2_maxima_limits():
     task = reyes_task()
     q = task.snake.configuration(np.radians([-135, -135]))
-    m1 = exact_maxima(ContactSystem.assemble(task, q, 1))
+    m1 = maxima(ContactSystem.assemble(task, q, 1))
     m0 = maxima(ContactSystem.assemble(task, q, 2, mu=0.0))
     assert m0.method == "eigen" and m0.psi_max == pytest.approx(m1.psi_max, rel=1e-14)
-    m3 = exact_maxima(ContactSystem.assemble(task, q, 3))
-    big = sampled_maxima([ContactSystem.assemble(task, q, 2, mu=1e3)])[0]
+    m3 = maxima(ContactSystem.assemble(task, q, 3))
+    big = maxima(ContactSystem.assemble(task, q, 2, mu=1e3))
+    assert big.method == "sampled"
     assert big.psi_max == pytest.approx(m3.psi_max, rel=1e-9)
     assert big.omega_max == pytest.approx(m3.omega_max, rel=1e-9)
 
@@ -69,6 +193,20 @@ def test_scenario_2_maxima_beat_a_dense_grid_and_are_attained(joints):
     assert m.psi_max >= sol.lambda_norm2.max() * (1 - 1e-9)
     assert m.omega_max >= sol.a_obj_norm2.max() * (1 - 1e-9)
     assert m.psi_max <= sol.lambda_norm2.max() * (1 + 1e-3)  # the grid is already close
+
+
+def test_psi_does_not_decrease_along_rays():
+    """The property behind searching Psi on the ellipsoid's boundary (scenario 2, no external wrench)."""
+    rng = np.random.default_rng(5)
+    for n_links in (3, 5):
+        task = random_task(rng, n_links, mu=rng.uniform(0.05, 0.5))
+        s = ContactSystem.assemble(task, random_q(rng, task.snake), 2)
+        d = rng.normal(size=(40, n_links - 1))
+        t = np.linspace(0.0, 1.0, 200)
+        tau = (t[None, :, None] * d[:, None, :]).reshape(-1, n_links - 1) * 0.2
+        res = solve_box_lcp(s.D, s.c(tau), s.lo, s.hi)
+        psi = np.einsum("si,ij,sj->s", res.lam, s.D, res.lam).reshape(40, 200)
+        assert np.all(np.diff(psi, axis=1) >= -1e-12 * psi.max())
 
 
 def test_case_study_fig1_values():

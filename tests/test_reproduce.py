@@ -73,12 +73,12 @@ def test_summary_states_the_table_and_the_findings(run):
 
 def test_torque_map_agrees_with_the_maxima():
     """The largest value on the Fig. 1 grid is below the exact maximum and close to it."""
-    from frictionwrench import ContactSystem, exact_maxima, load_problem
+    from frictionwrench import ContactSystem, load_problem, maxima
 
     p = load_problem("reyes2017")
     for scenario in (1, 3):
         m = torque_map(p.task, p.example_deg, scenario, n=161)
-        exact = exact_maxima(ContactSystem.assemble(p.task, p.task.snake.configuration(np.radians(p.example_deg)),
+        exact = maxima(ContactSystem.assemble(p.task, p.task.snake.configuration(np.radians(p.example_deg)),
                                                     scenario))
         assert np.nanmax(m.lambda_norm2) <= exact.psi_max * (1 + 1e-12)
         assert np.nanmax(m.lambda_norm2) == pytest.approx(exact.psi_max, rel=0.05)

@@ -55,7 +55,8 @@ def test_scenario_2_sweep_agrees_with_refined_sampling(name, tol):
                np.linspace(-105, 75, p.task.snake.n_joints).round()]
     r = sweep(p, 2, configurations=configs)
     q = np.hstack([np.zeros((3, 3)), np.radians(configs)])
-    ref = fw.sampled_maxima(fw.assemble_batch(p.task, q, 2), n_directions=400 if name == "reyes2017" else 1600)
+    ref = fw.maxima(fw.ContactSystem.assemble(p.task, q, 2), method="sampled",
+                    n_directions=400 if name == "reyes2017" else 1600)
     for got, want in ((r.psi_max, ref.psi_max), (r.omega_max, ref.omega_max)):
         np.testing.assert_allclose(got, want, rtol=tol)
     for k, c in enumerate(configs):      # attained: the LCP at the reported torque gives the value

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from scipy.optimize import linprog
 
-from frictionwrench import ContactSystem, InputError, PushingTask, RigidObject, exact_maxima, solve_contact
+from frictionwrench import ContactSystem, InputError, PushingTask, RigidObject, maxima, solve_contact
 from frictionwrench.wrenchsets import compute_ellipsoid, compute_static_polytope, compute_torque_polytope
 from frictionwrench.wrenchsets.maps import linear_patterns, output_map, output_metric
 from helpers import random_q, random_snake, random_task, reyes_task
@@ -34,7 +34,7 @@ def outputs(system, lam, map):
 def test_ellipsoid_maxima_are_the_cores_psi_and_omega(scenario):
     systems = [fig1_system(scenario)] + [s for _, s in random_systems(40 + scenario, scenario, 12)]
     for s in systems:
-        m = exact_maxima(s)
+        m = maxima(s, method="eigen")
         patterns = linear_patterns(s)
         psi = max(compute_ellipsoid(s, "lambda", p).max_norm2(s.D) for p in patterns)
         assert psi == pytest.approx(m.psi_max, rel=1e-9)
@@ -235,7 +235,7 @@ def test_static_set_errors():
 
 
 def test_sets_do_not_depend_on_the_world_frame():
-    """MODEL.md section 6: moving and rotating the base pose (the world frame) leaves the lambda
+    """docs/model.md section 6: moving and rotating the base pose (the world frame) leaves the lambda
     sets unchanged and rotates the force part of the object-wrench sets."""
     rng = np.random.default_rng(60)
     for _ in range(3):
@@ -249,15 +249,17 @@ def test_sets_do_not_depend_on_the_world_frame():
         q2[2] += alpha
         R = np.eye(3)
         R[:2, :2] = R2
-        same = lambda X, Y: np.linalg.norm(X[:, None] - Y[None], axis=-1).min(axis=1).max()  # noqa: E731
+        # two polytopes are equal when each contains the other's vertices (a vertex list alone is not
+        # robust: a point on an edge of the hull may be listed as a vertex or not, by round-off)
+        same = lambda P, Q, R=np.eye(3): (np.all(P.contains(Q.vertices @ R, tol=1e-9))  # noqa: E731
+                                          and np.all(Q.contains(P.vertices @ R.T, tol=1e-9)))
         for scenario in (2, 3):
             a, b = ContactSystem.assemble(task, q, scenario), ContactSystem.assemble(task, q2, scenario)
             Ta = compute_torque_polytope(a, tau_max=0.4, map="lambda")
             Tb = compute_torque_polytope(b, tau_max=0.4, map="lambda")
             assert sorted(Ta.union.labels) == sorted(Tb.union.labels)
-            assert same(Ta.hull.vertices, Tb.hull.vertices) < 1e-9 and same(Tb.hull.vertices, Ta.hull.vertices) < 1e-9
-            Wa = compute_torque_polytope(a, tau_max=0.4).hull.vertices @ R.T
-            Wb = compute_torque_polytope(b, tau_max=0.4).hull.vertices
-            assert same(Wa, Wb) < 1e-9 and same(Wb, Wa) < 1e-9
+            assert same(Ta.hull, Tb.hull, np.eye(a.n_rows))
+            Wa, Wb = (compute_torque_polytope(s, tau_max=0.4).hull for s in (a, b))
+            assert same(Wa, Wb, R)      # Wb = R Wa
         Ea, Eb = (compute_ellipsoid(ContactSystem.assemble(task, x, 3), "object-wrench") for x in (q, q2))
         np.testing.assert_allclose(R @ Ea.shape @ R.T, Eb.shape, atol=1e-12)

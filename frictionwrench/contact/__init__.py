@@ -1,8 +1,6 @@
-"""Contact assembly (A, G, J_s, Delassus matrix) and contact-force solves."""
+"""Contact assembly (A, G, J_s, Delassus matrix) for one configuration or a batch, and contact-force solves."""
 
-from .batch import SystemBatch, assemble_batch, com_polar_batch
 from .forces import ContactSolution, solve_contact
 from .system import ContactSystem
 
-__all__ = ["ContactSystem", "ContactSolution", "solve_contact", "SystemBatch", "assemble_batch",
-           "com_polar_batch"]
+__all__ = ["ContactSystem", "ContactSolution", "solve_contact"]

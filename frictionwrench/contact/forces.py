@@ -1,4 +1,4 @@
-"""Contact forces of a ContactSystem for given joint torques (MODEL.md section 3).
+"""Contact forces of a ContactSystem for given joint torques (docs/model.md section 3).
 
 The box LCP ``w = D lambda + c``, ``0 <= lambda_c _|_ w_c >= 0``, wheels in
 ``[-b_k, b_k]`` (scenario 2) or free (scenario 3), is solved by
@@ -9,14 +9,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import SolverError
+from ..errors import InputError, SolverError
 from ..solvers import solve_box_lcp
 from .system import ContactSystem
 
 
 @dataclass
 class ContactSolution:
-    """Contact forces and motion for one torque, or a batch (leading axis N).
+    """Contact forces and motion for one torque, or many (the leading axes of the torques).
 
     ``lam`` (N), ``w`` (constraint accelerations), ``qdd`` (snake), ``a_obj`` (object,
     ``[ax, ay, alpha]`` at its COM in {N}), the invariant lengths (W/s), ``contact``
@@ -62,17 +62,27 @@ def _wheel_states(lam, w, lo, hi, scale):
 
 
 def solve_contact(system: ContactSystem, tau, solver="exact", *, fallback=True, **options):
-    """Contact forces for torques ``tau`` (N m), shape (n_a,) or (N, n_a).
+    """Contact forces for torques ``tau`` (N m), docs/model.md section 3.
 
+    ``tau``: (n_a,) or (N, n_a) for one system; (K, n_a) or (K, N, n_a) for a batch of K
+    (one or N torques per configuration). The results have the leading axes of ``tau``.
     A backend whose answer is not accepted (status not ``"solved"``) is replaced by
     ``exact`` when ``fallback`` is true; if that fails too, :class:`SolverError` is raised
     with the status and residual, so a wrong answer is never returned silently.
     """
+    if not isinstance(system, ContactSystem):
+        raise InputError(f"system must be a ContactSystem, got {type(system).__name__}")
     tau = system.check_tau(tau)
     c = system.c(tau)
-    res = solve_box_lcp(system.D, c, system.lo, system.hi, solver=solver, **options)
+    n = system.n_rows
+    lead = c.shape[:-1]
+    per = system.is_batch and tau.ndim == 3          # N torques per configuration: share D and bounds
+    D = system.D
+    lo, hi = system.lo, system.hi
+    c2 = c.reshape(-1, n) if per else c
+    res = solve_box_lcp(D, c2, lo, hi, solver=solver, **options)
     if not res.found and fallback and solver != "exact":
-        res = solve_box_lcp(system.D, c, system.lo, system.hi, solver="exact")
+        res = solve_box_lcp(D, c2, lo, hi, solver="exact")
     if not res.found:
         bad = np.flatnonzero(~np.atleast_1d(res.success))
         first = bad[0]
@@ -80,18 +90,21 @@ def solve_contact(system: ContactSystem, tau, solver="exact", *, fallback=True, 
                           f"{np.atleast_1d(res.status)[first]!r}, natural-map residual "
                           f"{np.atleast_1d(res.residual)[first]:.3g}",
                           status=res.status, residual=res.residual)
-    lam, w = res.lam, res.w
+    lam, w = res.lam.reshape(lead + (n,)), res.w.reshape(lead + (n,))
+    residual, status = np.reshape(res.residual, lead), np.reshape(res.status, lead)
     qdd, a_obj = system.accelerations(tau, lam)
-    scale = np.max(np.abs(c), axis=-1, initial=0.0) + 1e-300
-    scale = scale if np.ndim(scale) == 0 else scale[:, None]
+    scale = np.max(np.abs(c), axis=-1, initial=0.0)[..., None] + 1e-300
     k = system.n_contact_rows
-    wheels = _wheel_states(lam[..., k:], w[..., k:], system.lo[k:], system.hi[k:], scale)
-    contact = np.where(lam[..., 0] > 0, "active", "separated") if k == 1 else np.full(lam.shape[:-1], "bilateral")
-    single = tau.ndim == 1
+    bounds_lo = system.lo[:, None, k:] if per else system.lo[..., k:]
+    bounds_hi = system.hi[:, None, k:] if per else system.hi[..., k:]
+    wheels = _wheel_states(lam[..., k:], w[..., k:], bounds_lo, bounds_hi, scale)
+    contact = np.where(lam[..., 0] > 0, "active", "separated") if k == 1 else np.full(lead, "bilateral")
+    single = len(lead) == 0
     return ContactSolution(
         lam=lam, w=w, qdd=qdd, a_obj=a_obj,
         lambda_norm2=system.lambda_norm2(lam), a_obj_norm2=system.a_obj_norm2(a_obj),
         f_norm2=system.f_norm2(tau),
         contact=str(contact) if single else contact,
         wheels=list(map(str, wheels)) if single else wheels,
-        kkt_residual=res.residual, status=res.status, solver=res.solver)
+        kkt_residual=float(residual) if single else residual, status=str(status) if single else status,
+        solver=res.solver)

@@ -1,110 +1,214 @@
-"""The coupled snake-object contact system at one configuration (MODEL.md sections 2-3).
+"""The coupled snake-object contact system, for one configuration or a batch (docs/model.md sections 2-3).
 
 Assembles the constraint matrix ``A = [-J_s, G^T]`` (eq. 12), the stacked inertia
 ``I = blockdiag(M_s, I_obj)`` (eq. 14), the Delassus matrix ``D = A I^-1 A^T`` (the
 metric tensor of the constraint basis, eq. 20) and the torque map
 ``C = A I^-1 [B; 0]``, so that the constraint accelerations are
-``w = D lambda + C tau + c_ext``. Rows: the object contact first, then the wheels in
-link order (scenario 1 has no wheel rows). Units: forces N, torques N m,
+``w = D lambda + C tau + c_ext`` (docs/model.md section 3). Rows: the object contact
+first (one row along the normal, or world x then y for a point contact), then the
+wheels in link order (scenario 1 has no wheel rows). Units: forces N, torques N m,
 accelerations m/s^2 and rad/s^2, all vectors in the world frame {N}.
 
-Options of the task (:class:`PushingTask`): ``contact_type = "point"`` gives the
-contact two bilateral rows (world x, then y; ``lambda`` free) instead of one
-unilateral row along the normal. ``welded_base = True`` fixes the base coordinates
-``q[:3]``: the system is written in the joint coordinates only, i.e. the first three
-columns of ``J_s``, rows of ``B`` and rows and columns of ``M_s`` are dropped
-(``n_s = n_a``, ``B = 1``, ``A`` has ``n_a + 3`` columns).
+One implementation serves one configuration ``q`` (n_s,) and a batch ``q`` (K, n_s):
+the batch has a leading axis ``K`` on every configuration-dependent field, a single
+system is the batch of one with that axis removed (docs/model.md section 7). The
+kinematics are taken relative to the base point, so the matrices do not depend on the
+base position at all (docs/model.md section 6).
+
+Options of the task (:class:`PushingTask`, docs/model.md section 2): ``contact_type =
+"point"`` gives the contact two bilateral rows (world x, then y; ``lambda`` free)
+instead of one unilateral row along the normal. ``welded_base = True`` fixes the base
+coordinates ``q[:3]``: the system is written in the joint coordinates only, i.e. the
+first three columns of ``J_s``, rows of ``B`` and rows and columns of ``M_s`` are
+dropped (``n_s = n_a``, ``B = 1``, ``A`` has ``n_a + 3`` columns).
 """
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
-from scipy.linalg import cho_factor, cho_solve
 
-from .._checks import as_vector
+from .._checks import as_scalar
 from ..errors import InputError
 from ..model.snake import perp, unit
 from ..model.task import PushingTask, check_scenario
 
+#: the fields with a leading batch axis in a batch
+_BATCHED = ("q", "A", "J_s", "G", "M_s", "D", "C", "c_ext", "lo", "hi", "W", "Minv_B", "Minv_Js")
 
-@dataclass(frozen=True)
+
+@dataclass(frozen=True, eq=False)
 class ContactSystem:
-    """Matrices of the contact-force problem for one task, configuration and scenario."""
+    """Matrices of the contact-force problem for one task and scenario, at one configuration or K.
+
+    A batch (``q`` of shape (K, n_s)) has a leading axis K on every field below marked
+    ``(...)``; ``len(system)`` is K and ``system[k]`` the system of configuration k.
+    """
 
     task: PushingTask
-    q: np.ndarray
+    q: np.ndarray        #: (..., n_s) configuration(s) (m, m, rad, rad ...)
     scenario: int
-    mu: float
-    A: np.ndarray        #: (n_c, n_s + 3) constraint matrix, eq. 12 (n_s = n_a for a welded base)
-    J_s: np.ndarray      #: (n_c, n_s) robot (hand) Jacobian
-    G: np.ndarray        #: (3, n_c) grasp matrix, zero columns for the wheels
-    M_s: np.ndarray      #: (n_s, n_s) snake mass matrix
+    mu: object           #: float, or (K,) for a stack of systems with different friction coefficients
+    A: np.ndarray        #: (..., n_c, n_s + 3) constraint matrix, eq. 12 (n_s = n_a for a welded base)
+    J_s: np.ndarray      #: (..., n_c, n_s) robot (hand) Jacobian
+    G: np.ndarray        #: (..., 3, n_c) grasp matrix, zero columns for the wheels
+    M_s: np.ndarray      #: (..., n_s, n_s) snake mass matrix, eq. 4
     I_obj: np.ndarray    #: (3, 3) object inertia, eq. 6
     B: np.ndarray        #: (n_s, n_a) actuation matrix, eq. 5
-    D: np.ndarray        #: (n_c, n_c) Delassus matrix A I^-1 A^T
-    C: np.ndarray        #: (n_c, n_a) torque map A I^-1 [B; 0]
-    c_ext: np.ndarray    #: (n_c,) A I^-1 [0; f_obj]
-    lo: np.ndarray       #: (n_c,) lower bounds of lambda
-    hi: np.ndarray       #: (n_c,) upper bounds of lambda
-    W: np.ndarray        #: (n_a, n_a) torque-region metric B^T M_s^-1 B, eq. 34
-    Minv_B: np.ndarray   #: (n_s, n_a) M_s^-1 B
-    Minv_Js: np.ndarray  #: (n_s, n_c) M_s^-1 J_s^T
+    D: np.ndarray        #: (..., n_c, n_c) Delassus matrix A I^-1 A^T
+    C: np.ndarray        #: (..., n_c, n_a) torque map A I^-1 [B; 0]
+    c_ext: np.ndarray    #: (..., n_c) A I^-1 [0; f_obj]
+    lo: np.ndarray       #: (..., n_c) lower bounds of lambda
+    hi: np.ndarray       #: (..., n_c) upper bounds of lambda
+    W: np.ndarray        #: (..., n_a, n_a) torque-region metric B^T M_s^-1 B, eq. 34
+    Minv_B: np.ndarray   #: (..., n_s, n_a) M_s^-1 B
+    Minv_Js: np.ndarray  #: (..., n_s, n_c) M_s^-1 J_s^T
 
+    # -- assembly ------------------------------------------------------------------------
     @classmethod
     def assemble(cls, task, q, scenario, mu=None):
-        """Build the system for ``task`` at configuration ``q`` (n_s,) in ``scenario`` 1, 2 or 3.
+        """Build the system of ``task`` at ``q`` in ``scenario`` 1, 2 or 3 (docs/model.md sections 2-3).
 
-        ``mu`` overrides ``task.mu`` (scenario 2 only).
+        Parameters
+        ----------
+        task : PushingTask
+        q : array_like, (n_s,) or (K, n_s)
+            One configuration, or K of them (a batch, assembled together).
+        scenario : {1, 2, 3}
+        mu : float, optional
+            Overrides ``task.mu`` (the wheel bounds of scenario 2).
         """
+        if not isinstance(task, PushingTask):
+            raise InputError(f"task must be a PushingTask, got {type(task).__name__}")
         scenario = check_scenario(scenario)
         snake = task.snake
         q = snake.check_q(q)
-        mu = task.mu if mu is None else float(as_vector("mu", mu, 1, nonnegative=True)[0])
-        theta = snake.link_angles(q)
-        # object contact row: n . (v_obj,p - v_link,p) >= 0
-        c_link, s_c = task.contact_link, task.contact_position
-        n_vec = task.side * perp(unit(theta[c_link]))
-        t_vec = unit(theta[c_link])
-        p = snake.point_position(q, c_link, s_c)
-        com_obj = p + task.obj.com_offset[0] * t_vec + task.obj.com_offset[1] * n_vec
-        r = p - com_obj
-        if task.contact_type == "point":  # bilateral: world x and y components, both free
-            rows_J = list(snake.point_jacobian(q, c_link, s_c))
-            rows_G = [np.array([1.0, 0.0, -r[1]]), np.array([0.0, 1.0, r[0]])]
+        mu = task.mu if mu is None else as_scalar("mu", mu, nonnegative=True)
+        Q = q[None] if q.ndim == 1 else q
+        K = Q.shape[0]
+        u = unit(snake.link_angles(Q))                                      # (K, n_l, 2)
+        c = task.contact_link
+        t_vec = u[:, c]
+        n_vec = task.side * perp(t_vec)
+        off = task.obj.com_offset
+        r = -(off[0] * t_vec + off[1] * n_vec)                              # contact point - object COM
+        wheels = list(task.wheel_links) if scenario != 1 else []
+        Jp = snake.point_jacobians(Q, [c] + wheels,
+                                   [task.contact_position] + list(task.wheel_positions)[:len(wheels)])
+        if task.contact_type == "point":    # bilateral: world x and y components, both free
+            J_c = Jp[:, 0]
+            G_c = np.zeros((K, 3, 2))
+            G_c[:, 0, 0] = G_c[:, 1, 1] = 1.0
+            G_c[:, 2, 0], G_c[:, 2, 1] = -r[:, 1], r[:, 0]
             lo, hi = [-np.inf, -np.inf], [np.inf, np.inf]
-        else:
-            rows_J = [n_vec @ snake.point_jacobian(q, c_link, s_c)]
-            rows_G = [np.array([n_vec[0], n_vec[1], r[0] * n_vec[1] - r[1] * n_vec[0]])]
+        else:                               # n . (v_obj,p - v_link,p) >= 0, eqs. 7-9
+            J_c = np.einsum("kr,kra->ka", n_vec, Jp[:, 0])[:, None]
+            G_c = np.stack([n_vec[:, 0], n_vec[:, 1], r[:, 0] * n_vec[:, 1] - r[:, 1] * n_vec[:, 0]], 1)[..., None]
             lo, hi = [0.0], [np.inf]
-        if scenario != 1:  # wheel rows: no lateral slip t_k . v_k = 0 (eq. 10)
-            b = task.friction_bounds(mu) if scenario == 2 else np.full(len(task.wheel_links), np.inf)
-            for k, s_k, b_k in zip(task.wheel_links, task.wheel_positions, b):
-                rows_J.append(perp(unit(theta[k])) @ snake.point_jacobian(q, k, s_k))
-                rows_G.append(np.zeros(3))
-                lo.append(-b_k)
-                hi.append(b_k)
-        J_s = np.array(rows_J)
-        G = np.array(rows_G).T
-        M_s = snake.mass_matrix(q)
+        if wheels:                          # no lateral slip t_k . v_k = 0, eq. 10; |lambda_k| <= b_k, eq. 11
+            J_w = np.einsum("kmr,kmra->kma", perp(u[:, wheels]), Jp[:, 1:])
+            J_s = np.concatenate([J_c, J_w], axis=1)
+            G = np.concatenate([G_c, np.zeros((K, 3, len(wheels)))], axis=2)
+            b = task.friction_bounds(mu) if scenario == 2 else np.full(len(wheels), np.inf)
+            lo, hi = lo + list(-b), hi + list(b)
+        else:
+            J_s, G = J_c, G_c
+        M_s = snake.mass_matrix(Q)
         B = snake.actuation()
-        if task.welded_base:  # base coordinates fixed: keep the joint coordinates only
-            J_s, M_s, B = J_s[:, 3:], M_s[3:, 3:], B[3:]
-        A = np.hstack([-J_s, G.T])
+        if task.welded_base:                # base coordinates fixed: keep the joint coordinates only
+            J_s, M_s, B = J_s[..., 3:], M_s[:, 3:, 3:], B[3:]
+        n_s, n_a = B.shape
+        n_c = J_s.shape[1]
+        Gt = np.swapaxes(G, 1, 2)
+        Jt = np.swapaxes(J_s, 1, 2)
+        sol = np.linalg.solve(M_s, np.concatenate([np.broadcast_to(B, (K, n_s, n_a)), Jt], axis=2))
+        Minv_B, Minv_Js = sol[..., :n_a], sol[..., n_a:]
         I_obj = task.obj.inertia_matrix
-        chol = cho_factor(M_s)
-        Minv_B = cho_solve(chol, B)
-        Minv_Js = cho_solve(chol, J_s.T)
-        D = J_s @ Minv_Js + G.T @ np.linalg.solve(I_obj, G)
-        D = 0.5 * (D + D.T)
-        C = -J_s @ Minv_B
-        c_ext = G.T @ np.linalg.solve(I_obj, np.asarray(task.external_wrench))
+        Ioi = np.linalg.inv(I_obj)
+        D = J_s @ Minv_Js + Gt @ Ioi @ G
         W = B.T @ Minv_B
-        return cls(task, q, scenario, mu, A, J_s, G, M_s, I_obj, B, D, C, c_ext,
-                   np.array(lo), np.array(hi), 0.5 * (W + W.T), Minv_B, Minv_Js)
+        out = cls(task, Q, scenario, mu, np.concatenate([-J_s, Gt], axis=2), J_s, G, M_s, I_obj, B,
+                  0.5 * (D + np.swapaxes(D, 1, 2)), -J_s @ Minv_B,
+                  Gt @ (Ioi @ np.asarray(task.external_wrench, dtype=float)),
+                  np.broadcast_to(np.array(lo), (K, n_c)).copy(), np.broadcast_to(np.array(hi), (K, n_c)).copy(),
+                  0.5 * (W + np.swapaxes(W, 1, 2)), Minv_B, Minv_Js)
+        return out[0] if q.ndim == 1 else out
 
+    @classmethod
+    def stack(cls, systems):
+        """One batch from systems (single or batches) of one task layout, scenario and object.
+
+        The systems may differ in configuration and in ``mu`` (their bounds are kept per
+        system; ``mu`` of the stack is then an array (K,), and ``task`` is the first's), as
+        the friction continuation needs.
+        """
+        systems = list(systems)
+        if not systems or not all(isinstance(s, ContactSystem) for s in systems):
+            raise InputError(f"systems must be a non-empty list of ContactSystem, got "
+                             f"{[type(s).__name__ for s in systems]}")
+        first = systems[0]
+        for s in systems[1:]:
+            if s._layout() != first._layout():
+                raise InputError("systems must share one scenario, object, external wrench and row layout "
+                                 f"to be stacked, got {first._layout()} and {s._layout()}")
+        parts = [s if s.is_batch else s._as_batch() for s in systems]
+        fields = {name: np.concatenate([getattr(p, name) for p in parts]) for name in _BATCHED}
+        mu = np.concatenate([np.broadcast_to(np.asarray(p.mu, dtype=float), (len(p),)) for p in parts])
+        return replace(first, **fields, mu=float(mu[0]) if np.all(mu == mu[0]) else mu)
+
+    def _layout(self):
+        t = self.task
+        return (self.scenario, t.contact_type, t.welded_base, t.wheel_links, t.external_wrench, t.snake.n_dof,
+                tuple(np.diag(self.I_obj)))
+
+    def _as_batch(self):
+        return replace(self, **{name: getattr(self, name)[None] for name in _BATCHED})
+
+    # -- batch protocol ----------------------------------------------------------------
+    @property
+    def is_batch(self):
+        """True for a batch of configurations (leading axis K), False for one configuration."""
+        return self.q.ndim == 2
+
+    def __len__(self):
+        if not self.is_batch:
+            raise TypeError("a single ContactSystem has no len(); a batch is assembled from q of shape (K, n_s)")
+        return self.q.shape[0]
+
+    def __getitem__(self, k):
+        """``system[k]``: the system of configuration k; a slice or index array gives a batch."""
+        if not self.is_batch:
+            raise TypeError("a single ContactSystem cannot be indexed; a batch is assembled from q of shape (K, n_s)")
+        if isinstance(k, (int, np.integer)) and not isinstance(k, bool):
+            k = range(len(self))[k]     # IndexError out of range; negative from the end
+        elif isinstance(k, slice):
+            k = np.arange(len(self))[k]
+        else:
+            k = np.asarray(k)
+            if k.ndim != 1 or k.dtype.kind not in "iub" or k.size == 0:
+                raise InputError(f"a batch is indexed by an integer, a slice or a non-empty 1-D integer or "
+                                 f"boolean array, got {k!r}")
+            k = np.arange(len(self))[k]
+        if np.ndim(k) == 1 and len(k) == 0:
+            raise InputError("the selection holds no configuration")
+        mu = self.mu if np.ndim(self.mu) == 0 else self.mu[k]
+        mu = float(mu) if np.ndim(mu) == 0 else (float(mu[0]) if np.all(mu == mu[0]) else mu)
+        return replace(self, **{name: getattr(self, name)[k] for name in _BATCHED}, mu=mu)
+
+    def require_single(self, what):
+        """Raise InputError if this is a batch: ``what`` (a function name) takes one configuration."""
+        if self.is_batch:
+            raise InputError(f"{what} takes one ContactSystem (one configuration), got a batch of {len(self)}; "
+                             "pass system[k]")
+
+    # -- rows --------------------------------------------------------------------------
     @property
     def n_rows(self):
-        return self.D.shape[0]
+        return self.D.shape[-1]
+
+    @property
+    def n_joints(self):
+        """Number of joint torques ``n_a``."""
+        return self.B.shape[1]
 
     @property
     def n_contact_rows(self):
@@ -118,33 +222,55 @@ class ContactSystem:
         contact = ["contact x", "contact y"] if self.n_contact_rows == 2 else ["contact"]
         return contact + wheels
 
+    # -- torques, accelerations, norms ---------------------------------------------------
     def check_tau(self, tau):
-        """Validate joint torques (N m), shape (n_a,) or (N, n_a)."""
-        tau = np.asarray(tau, dtype=float)
-        n_a = self.B.shape[1]
-        if tau.ndim == 1:
-            return as_vector("tau", tau, n_a)
-        if tau.ndim != 2 or tau.shape[1] != n_a or not np.all(np.isfinite(tau)):
-            raise InputError(f"tau must be finite with shape ({n_a},) or (N, {n_a}), got {tau.shape}")
+        """Validate joint torques (N m): (n_a,) or (N, n_a) for one system; (K, n_a) (one per
+        configuration) or (K, N, n_a) (N per configuration) for a batch of K."""
+        n_a = self.n_joints
+        try:
+            tau = np.asarray(tau, dtype=float)
+        except (TypeError, ValueError):
+            raise InputError(f"tau must be numbers (N m), got {tau!r}") from None
+        if self.is_batch:
+            K = len(self)
+            ok = tau.ndim in (2, 3) and tau.shape[0] == K and tau.shape[-1] == n_a
+            allowed = f"({K}, {n_a}) or ({K}, N, {n_a}) for a batch of {K}"
+        else:
+            ok = tau.ndim in (1, 2) and tau.shape[-1] == n_a
+            allowed = f"({n_a},) or (N, {n_a})"
+        if not ok:
+            raise InputError(f"tau must have shape {allowed}, got {tau.shape}")
+        if not np.all(np.isfinite(tau)):
+            raise InputError(f"tau must be finite, got {tau.tolist() if tau.size <= 12 else 'a non-finite value'}")
         return tau
 
+    def _per(self, M, x):
+        """``M`` with singleton axes so that its batch axis lines up with ``x``'s first axis."""
+        if not self.is_batch:
+            return M
+        return M.reshape(M.shape[:1] + (1,) * (np.ndim(x) - 2) + M.shape[1:])
+
+    def _apply(self, M, x):
+        """``M x`` along the last axis of ``x``, batch axes aligned."""
+        return np.einsum("...ij,...j->...i", self._per(M, x), x)
+
     def c(self, tau):
-        """``c = A I^-1 f`` for torques ``tau`` (n_a,) or (N, n_a) (m/s^2)."""
-        return self.check_tau(tau) @ self.C.T + self.c_ext
+        """``c = A I^-1 f = C tau + c_ext`` for torques ``tau`` (see :meth:`check_tau`), m/s^2."""
+        tau = self.check_tau(tau)
+        return self._apply(self.C, tau) + (self.c_ext[:, None] if self.is_batch and tau.ndim == 3 else self.c_ext)
 
     def accelerations(self, tau, lam):
-        """``a = I^-1 (f + A^T lambda)`` (eq. 14): returns ``(qddot_s, a_obj)`` (batched on the first axis)."""
+        """``a = I^-1 (f + A^T lambda)`` (eq. 14): returns ``(qddot_s, a_obj)`` with the leading axes of ``tau``."""
         tau = np.asarray(tau, dtype=float)
         lam = np.asarray(lam, dtype=float)
-        qdd = tau @ self.Minv_B.T - lam @ self.Minv_Js.T
-        f_obj = np.asarray(self.task.external_wrench)
-        a_obj = np.linalg.solve(self.I_obj, (f_obj + lam @ self.G.T).T).T
-        return qdd, a_obj
+        qdd = self._apply(self.Minv_B, tau) - self._apply(self.Minv_Js, lam)
+        f = self._apply(self.G, lam) + np.asarray(self.task.external_wrench)
+        return qdd, f @ np.linalg.inv(self.I_obj).T
 
     def lambda_norm2(self, lam):
         """``||lambda||^2 = lambda^T D lambda`` (eq. 20), W/s."""
         lam = np.asarray(lam, dtype=float)
-        return np.einsum("...i,ij,...j->...", lam, self.D, lam)
+        return np.einsum("...i,...i->...", lam, self._apply(self.D, lam))
 
     def a_obj_norm2(self, a_obj):
         """``||a_obj||^2 = a_obj^T I_obj a_obj`` (eq. 30), W/s."""
@@ -155,4 +281,4 @@ class ContactSystem:
         """``||f||^2 = f^T I^-1 f`` of the input (W/s); ``tau^T W tau`` plus the object's part."""
         tau = np.asarray(tau, dtype=float)
         f_obj = np.asarray(self.task.external_wrench)
-        return np.einsum("...i,ij,...j->...", tau, self.W, tau) + f_obj @ np.linalg.solve(self.I_obj, f_obj)
+        return np.einsum("...i,...i->...", tau, self._apply(self.W, tau)) + f_obj @ np.linalg.solve(self.I_obj, f_obj)

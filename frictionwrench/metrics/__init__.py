@@ -1,5 +1,5 @@
 """Invariant metrics: maxima over the torque region and the paper's closed-form projectors."""
 
-from .maxima import Maxima, MaximaBatch, exact_maxima, maxima, sampled_maxima, torque_region
+from .maxima import SAMPLED_OPTIONS, Maxima, MaximaBatch, choose_method, maxima, torque_region
 
-__all__ = ["Maxima", "MaximaBatch", "maxima", "exact_maxima", "sampled_maxima", "torque_region"]
+__all__ = ["Maxima", "MaximaBatch", "maxima", "choose_method", "SAMPLED_OPTIONS", "torque_region"]

@@ -1,42 +1,45 @@
-"""Maxima of the invariant lengths over the torque region (eqs. 32-34).
+"""Maxima of the invariant lengths over the torque region (eqs. 32-34, docs/model.md section 4).
 
 ``Psi_max = max ||lambda||^2`` and ``Omega_max = max ||a_obj||^2`` over
-``tau_bar = {tau : tau^T W tau <= 1}``, ``W = B^T M_s^-1 B`` (W/s).
+``tau_bar = {tau : tau^T W tau <= 1}``, ``W = B^T M_s^-1 B`` (W/s), for one
+:class:`~frictionwrench.contact.ContactSystem` or a batch, by one entry point
+:func:`maxima` with a ``method`` (like ``scipy.optimize.minimize``):
 
-* Scenarios 1 and 3 (and scenario 2 with ``mu = 0``), no external wrench:
-  ``lambda(tau)`` is linear on each half of ``tau_bar`` (contact active or separated),
-  so each maximum is the largest generalized eigenvalue of a quadratic form against
-  ``W``, per contact pattern. Exact (``method = "eigen"``).
-* Scenario 2: ``lambda(tau)`` is piecewise affine and not homogeneous, so the box LCP
-  is solved at torque samples over the whole ellipsoid (rings of radii ``1/n_radii ..
-  1`` in the metric of ``W``, interior included); the best samples climb by the exact
-  quadratic of their region (with a backtracking line search), and the best of those
-  are polished by a compass search that halves its step down to ``min_step``
-  (``method = "sampled"``). Without an external wrench, ``lambda(tau)`` is the
-  D-metric projection of the linear ``-D^-1 C tau`` onto the box of bounds, a convex
-  set containing 0, so ``||lambda||^2`` does not decrease along any ray from 0 (the
-  norm of the projection of ``t y`` onto such a set grows with ``t``; tested): Psi is
-  then searched on the boundary of the ellipsoid only. ``Omega`` has no such property
-  (interior maxima occur with 4 joints) and is searched in the whole ellipsoid.
-  Accuracy: ``benchmarks/maxima_accuracy.py`` (2 joints, defaults) and
-  ``benchmarks/sweep_accuracy.py`` (the sweep settings).
-* All functions take a list of systems or a :class:`~frictionwrench.contact.SystemBatch`
-  and work on all configurations at once.
+* ``"eigen"``: where ``lambda(tau)`` is positively homogeneous in ``tau`` (no external
+  wrench, every bound 0 or infinite: scenarios 1 and 3, scenario 2 with ``mu = 0``,
+  point contacts) and there is at most one unilateral row, ``lambda(tau)`` is linear on
+  each half of ``tau_bar`` (contact active or separated), so each maximum is the largest
+  generalized eigenvalue of a quadratic form against ``W``, per contact pattern. Exact.
+* ``"sampled"``: any system. ``lambda(tau)`` is piecewise affine, so the box LCP is
+  solved at torque samples over the whole ellipsoid (rings of radii ``1/n_radii .. 1`` in
+  the metric of ``W``, interior included); the best samples climb by the exact quadratic
+  of their region (with a backtracking line search), and the best of those are polished
+  by a compass search that halves its step down to ``min_step``. Without an external
+  wrench, ``lambda(tau)`` is the D-metric projection of the linear ``-D^-1 C tau`` onto
+  the box of bounds, a convex set containing 0, so ``||lambda||^2`` does not decrease
+  along any ray from 0 (tested): Psi is then searched on the boundary of the ellipsoid
+  only. ``Omega`` has no such property (interior maxima occur with 4 joints) and is
+  searched in the whole ellipsoid. Accuracy: ``benchmarks/maxima_accuracy.py`` (2
+  joints, defaults) and ``benchmarks/sweep_accuracy.py`` (the sweep settings).
+
+``method=None`` chooses ``"eigen"`` where it applies, else ``"sampled"``, in
+:func:`choose_method`. Each method is a private function of the batched arrays
+(:class:`_Arrays`), so a method is added by one entry of ``_METHODS``.
 """
 
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
-from ..contact.batch import SystemBatch
 from ..contact.system import ContactSystem
-from ..solvers import solve_box_lcp
 from ..errors import InputError, SolverError
+from ..solvers import solve_box_lcp
 
 
 @dataclass
 class Maxima:
-    """``psi_max``, ``omega_max`` (W/s) and the torques (N m) that attain them."""
+    """``psi_max``, ``omega_max`` (W/s) of one system and the torques (N m) that attain them."""
 
     psi_max: float
     omega_max: float
@@ -54,8 +57,9 @@ class Maxima:
 
 @dataclass
 class MaximaBatch:
-    """Maxima of ``K`` configurations: ``psi_max``, ``omega_max`` (K,) in W/s and the
-    maximizing torques ``tau_psi_max``, ``tau_omega_max`` (K, n_a) in N m."""
+    """Maxima of a batch of ``K`` systems: ``psi_max``, ``omega_max`` (K,) in W/s and the
+    maximizing torques ``tau_psi_max``, ``tau_omega_max`` (K, n_a) in N m; ``evaluations``
+    are box-LCP solves per configuration."""
 
     psi_max: np.ndarray
     omega_max: np.ndarray
@@ -72,9 +76,71 @@ class MaximaBatch:
                       self.tau_omega_max[k], self.method, self.evaluations)
 
 
+class _Arrays(NamedTuple):
+    """What a method sees: the batched arrays of a system (leading axis K) and the object's data.
+
+    ``D`` (K, n, n), ``C`` (K, n, n_a), ``c_ext``, ``lo``, ``hi`` (K, n), ``G`` (K, 3, n),
+    ``W`` (K, n_a, n_a), ``I_obj`` (3, 3), ``f_obj`` (3,) the external wrench (N, N, N m).
+    """
+
+    D: np.ndarray
+    C: np.ndarray
+    c_ext: np.ndarray
+    lo: np.ndarray
+    hi: np.ndarray
+    G: np.ndarray
+    W: np.ndarray
+    I_obj: np.ndarray
+    f_obj: np.ndarray
+
+    @classmethod
+    def of(cls, system):
+        batch = system if system.is_batch else system._as_batch()
+        return cls(batch.D, batch.C, batch.c_ext, batch.lo, batch.hi, batch.G, batch.W, system.I_obj,
+                   np.asarray(system.task.external_wrench, dtype=float))
+
+
+class _Result(NamedTuple):
+    """What a method returns: ``psi``, ``omega`` (K,), ``tau_psi``, ``tau_omega`` (K, n_a), solves per system."""
+
+    psi: np.ndarray
+    omega: np.ndarray
+    tau_psi: np.ndarray
+    tau_omega: np.ndarray
+    evaluations: int
+
+
 def torque_region(system: ContactSystem):
     """The metric ``W = B^T M_s^-1 B`` of the torque ellipsoid ``tau^T W tau <= 1`` (eq. 34)."""
     return system.W
+
+
+# -- method "eigen" -------------------------------------------------------------------------
+def _row_kinds(lo, hi):
+    """Per row of a batch: free (-inf, inf), unilateral (0, inf), zero (0, 0), each (n,) bool over all K."""
+    free = np.all(np.isneginf(lo) & np.isposinf(hi), axis=0)
+    unilateral = np.all((lo == 0) & np.isposinf(hi), axis=0)
+    zero = np.all((lo == 0) & (hi == 0), axis=0)
+    return free, unilateral, zero
+
+
+def _eigen_reason(arrays):
+    """None where the method "eigen" applies to every system of ``arrays``, else why not."""
+    if np.any(arrays.f_obj != 0):
+        return "an external wrench on the object makes lambda affine, not homogeneous, in tau"
+    free, unilateral, zero = _row_kinds(arrays.lo, arrays.hi)
+    if not np.all(free | unilateral | zero):
+        return "finite nonzero bounds (scenario 2 with mu > 0) make lambda not homogeneous in tau"
+    if unilateral.sum() > 1:
+        return "more than one unilateral row: the contact patterns are not two half-spaces"
+    return None
+
+
+def choose_method(system):
+    """The method :func:`maxima` uses with ``method=None``: ``"eigen"`` where ``lambda`` is
+    positively homogeneous in ``tau`` and the patterns allow it (for every system of a
+    batch), else ``"sampled"``."""
+    return "eigen" if _eigen_reason(_Arrays.of(system)) is None else "sampled"
 
 
 def _top_eig(Q, W):
@@ -87,76 +153,53 @@ def _top_eig(Q, W):
     return np.maximum(vals[..., -1], 0.0), v
 
 
-def _as_batch(systems):
-    """(SystemBatch, single?) from a ContactSystem, a SystemBatch or a list of systems."""
-    if isinstance(systems, SystemBatch):
-        return systems, False
-    if isinstance(systems, ContactSystem):
-        return SystemBatch.from_systems([systems]), True
-    return SystemBatch.from_systems(systems), False
-
-
-def exact_maxima(system):
-    """Exact maxima by generalized eigenvalues per contact pattern (scenarios 1, 3; 2 with mu = 0).
-
-    ``system`` is a :class:`ContactSystem` (returns :class:`Maxima`) or a
-    :class:`~frictionwrench.contact.SystemBatch` (returns :class:`MaximaBatch`, the
-    eigenproblems of all configurations solved together).
-    """
-    batch, single = _as_batch(system)
-    if np.any(np.asarray(batch.task.external_wrench) != 0):
-        raise InputError("exact maxima need external_wrench = 0 (lambda is then homogeneous in tau); "
-                         "use sampled_maxima")
-    lo, hi = batch.lo, batch.hi
-    free = np.all(np.isneginf(lo) & np.isposinf(hi), axis=0)       # bilateral rows (ideal wheels)
-    unilateral = np.all((lo == 0) & np.isposinf(hi), axis=0)         # the object contact
-    zero = np.all((lo == 0) & (hi == 0), axis=0)                      # wheels with mu = 0
-    if not np.all(free | unilateral | zero) or unilateral.sum() > 1:
-        raise InputError("exact maxima apply to scenarios 1 and 3 (or scenario 2 with mu = 0): rows free, "
-                         "zero or at most one unilateral contact")
-    n, (K, n_a) = batch.n_rows, batch.W.shape[:2]
+def _eigen(arrays):
+    """Exact maxima by generalized eigenvalues per contact pattern (see the module doc)."""
+    free, unilateral, _ = _row_kinds(arrays.lo, arrays.hi)
+    D, C, G, W = arrays.D, arrays.C, arrays.G, arrays.W
+    (K, n, n_a) = C.shape
     rows = np.arange(n)
     # patterns: the unilateral row active (lambda_u >= 0) or separated (w_u >= 0), free rows always held
-    patterns = [rows[free | unilateral]] + ([rows[free]] if unilateral.any() and free.any() else [])
+    patterns = [rows[free | unilateral]] + ([rows[free]] if unilateral.any() else [])
     u = int(np.flatnonzero(unilateral)[0]) if unilateral.any() else None
     best = {key: (np.zeros(K), np.zeros((K, n_a))) for key in ("psi", "omega")}
-    Ioi = np.linalg.inv(batch.I_obj)
+    Ioi = np.linalg.inv(arrays.I_obj)
     for S in patterns:
-        D_SS = batch.D[:, S[:, None], S]
-        C_S = batch.C[:, S]
-        Kmat = np.linalg.pinv(D_SS) @ C_S                        # lambda_S = -K tau
-        GK = batch.G[:, :, S] @ Kmat
-        forms = {"psi": np.swapaxes(C_S, 1, 2) @ Kmat, "omega": np.swapaxes(GK, 1, 2) @ Ioi @ GK}
+        if S.size == 0:     # nothing held: lambda = 0
+            continue
+        Kmat = np.linalg.pinv(D[:, S[:, None], S]) @ C[:, S]         # lambda_S = -K tau
+        GK = G[:, :, S] @ Kmat
+        forms = {"psi": np.swapaxes(C[:, S], 1, 2) @ Kmat, "omega": np.swapaxes(GK, 1, 2) @ Ioi @ GK}
         for key, Q in forms.items():
-            val, v = _top_eig(Q, batch.W)
+            val, v = _top_eig(Q, W)
             if u is None:   # no unilateral row: the value is even in tau
                 sign = np.ones(K)
             elif u in S:    # contact active: needs lambda_u = -(K tau)_u >= 0
                 sign = -np.einsum("ka,ka->k", Kmat[:, list(S).index(u)], v)
             else:           # separated: needs w_u = C_u tau + D_uS lambda_S >= 0
-                sign = (np.einsum("ka,ka->k", batch.C[:, u], v)
-                        - np.einsum("ki,ki->k", batch.D[:, u, S], np.einsum("kia,ka->ki", Kmat, v)))
+                sign = (np.einsum("ka,ka->k", C[:, u], v)
+                        - np.einsum("ki,ki->k", D[:, u, S], np.einsum("kia,ka->ki", Kmat, v)))
             v = np.where((sign >= 0)[:, None], v, -v)
             better = val > best[key][0]
             best[key] = (np.where(better, val, best[key][0]), np.where(better[:, None], v, best[key][1]))
-    out = MaximaBatch(best["psi"][0], best["omega"][0], best["psi"][1], best["omega"][1], "eigen")
-    return out[0] if single else out
+    return _Result(best["psi"][0], best["omega"][0], best["psi"][1], best["omega"][1], 0)
 
 
+# -- method "sampled" -----------------------------------------------------------------------
 class _Stack:
     """The systems of a batch, evaluated together on torque samples."""
 
-    def __init__(self, batch, solver):
+    def __init__(self, arrays, solver):
         self.solver = solver
-        self.D, self.C, self.c_ext, self.lo, self.hi, self.G = (batch.D, batch.C, batch.c_ext, batch.lo,
-                                                                batch.hi, batch.G)
+        self.D, self.C, self.c_ext, self.lo, self.hi, self.G = (arrays.D, arrays.C, arrays.c_ext, arrays.lo,
+                                                                arrays.hi, arrays.G)
         # tau = T x maps the unit ball onto the ellipsoid: T = L^-T with W = L L^T
-        self.T = np.swapaxes(np.linalg.inv(np.linalg.cholesky(batch.W)), 1, 2)
+        self.T = np.swapaxes(np.linalg.inv(np.linalg.cholesky(arrays.W)), 1, 2)
         self.CT_t = np.swapaxes(self.C @ self.T, 1, 2)          # (K, n_a, n): x @ CT_t = (C T x)^T
         self.G_t = np.swapaxes(self.G, 1, 2)
-        self.I_obj = batch.I_obj
-        self.Ioi = np.linalg.inv(batch.I_obj)
-        self.f_obj = np.asarray(batch.task.external_wrench, dtype=float)
+        self.I_obj = arrays.I_obj
+        self.Ioi = np.linalg.inv(arrays.I_obj)
+        self.f_obj = arrays.f_obj
         self.evaluations = 0
 
     def evaluate(self, x, patterns=False):
@@ -315,14 +358,17 @@ def _refine(stack, which, x0, f0, step, min_step=1e-10, max_iter=400, sphere=Fal
     return x, f
 
 
-def sampled_maxima(systems, *, n_directions=None, n_radii=8, refine=3, polish=None, min_step=1e-10,
-                   polish_iterations=400, ascent_iterations=8, solver="exact"):
-    """Maxima by sampling and refinement, for several systems of one task and scenario.
+#: options of the method "sampled" and their defaults
+SAMPLED_OPTIONS = {"n_directions": None, "n_radii": 8, "refine": 3, "polish": None, "min_step": 1e-10,
+                   "polish_iterations": 400, "ascent_iterations": 8, "solver": "exact"}
+
+
+def _sampled(arrays, *, n_directions=None, n_radii=8, refine=3, polish=None, min_step=1e-10,
+             polish_iterations=400, ascent_iterations=8, solver="exact"):
+    """Maxima by sampling and refinement (see the module doc), all systems of ``arrays`` together.
 
     Parameters
     ----------
-    systems : list of ContactSystem, or SystemBatch
-        A list gives a list of :class:`Maxima`, a batch a :class:`MaximaBatch`.
     n_directions : int, optional
         Directions in the ball (default 180 for 2 joints, ``200 * n_a`` otherwise).
     n_radii : int
@@ -338,16 +384,13 @@ def sampled_maxima(systems, *, n_directions=None, n_radii=8, refine=3, polish=No
         Largest number of compass-search iterations.
     ascent_iterations : int
         Largest number of region-quadratic ascent steps.
+    solver : str
+        Box-LCP backend (:func:`frictionwrench.available_solvers`).
     """
-    if not isinstance(systems, SystemBatch):
-        systems = list(systems)
-        if not systems:
-            return []
-    batch, _ = _as_batch(systems)
-    K, n_a = batch.W.shape[:2]
+    K, n_a = arrays.W.shape[:2]
     if n_directions is None:
         n_directions = 180 if n_a == 2 else 200 * n_a
-    stack = _Stack(batch, solver)
+    stack = _Stack(arrays, solver)
     samples = _ball_samples(n_a, n_directions, n_radii)
     on_sphere = np.isclose(np.linalg.norm(samples, axis=1), 1.0)
     x = np.broadcast_to(samples, (K,) + samples.shape)
@@ -371,15 +414,65 @@ def sampled_maxima(systems, *, n_directions=None, n_radii=8, refine=3, polish=No
         xr, fr = _refine(stack, which, xm, fm, step, min_step=min_step, max_iter=polish_iterations, sphere=sphere)
         j = np.argmax(fr, axis=1)
         best[which] = (fr[np.arange(K), j], np.einsum("kab,kb->ka", stack.T, xr[np.arange(K), j]))
-    out = MaximaBatch(best[0][0], best[1][0], best[0][1], best[1][1], "sampled", stack.evaluations // K)
-    return out if isinstance(systems, SystemBatch) else [out[k] for k in range(K)]
+    return _Result(best[0][0], best[1][0], best[0][1], best[1][1], stack.evaluations // K)
 
 
-def maxima(system: ContactSystem, **options):
-    """``Psi_max``, ``Omega_max`` of one system: exact where possible, else sampled (see module doc)."""
-    exact_ok = (system.scenario in (1, 3) or system.mu == 0) and not np.any(np.asarray(system.task.external_wrench))
-    if exact_ok:
-        if options:
-            raise InputError(f"options {sorted(options)} apply to sampled maxima only (scenario 2)")
-        return exact_maxima(system)
-    return sampled_maxima([system], **options)[0]
+def _check_sampled_options(options):
+    unknown = set(options) - set(SAMPLED_OPTIONS)
+    if unknown:
+        raise InputError(f"unknown option(s) {sorted(unknown)} of maxima's method 'sampled'; "
+                         f"allowed: {sorted(SAMPLED_OPTIONS)}")
+    for name in ("n_directions", "n_radii", "refine", "polish", "polish_iterations", "ascent_iterations"):
+        value = options.get(name)
+        if value is None and name in ("n_directions", "polish"):
+            continue
+        if name in options and (isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1):
+            raise InputError(f"option {name} of maxima's method 'sampled' must be an integer >= 1, got {value!r}")
+    if "min_step" in options:
+        value = options["min_step"]
+        if isinstance(value, bool) or not isinstance(value, (int, float, np.floating)) or not 0 < value < 1:
+            raise InputError(f"option min_step of maxima's method 'sampled' must be a number in (0, 1), "
+                             f"got {value!r}")
+
+
+# -- the entry point ------------------------------------------------------------------------
+#: method name -> function of the batched arrays (and the method's options) returning a _Result
+_METHODS = {"eigen": _eigen, "sampled": _sampled}
+
+
+def maxima(system, method=None, **options):
+    """``Psi_max`` and ``Omega_max`` over the torque ellipsoid (eqs. 32-34) of one system or a batch.
+
+    Parameters
+    ----------
+    system : ContactSystem
+        One configuration (gives :class:`Maxima`) or a batch (gives :class:`MaximaBatch`,
+        all configurations computed together).
+    method : {None, "eigen", "sampled"}
+        ``None`` chooses ``"eigen"`` where it applies (:func:`choose_method`), else
+        ``"sampled"``; see the module doc. ``"eigen"`` where it does not apply raises
+        :class:`InputError` saying why.
+    **options
+        Options of the method ``"sampled"`` (:data:`SAMPLED_OPTIONS`: ``n_directions``,
+        ``n_radii``, ``refine``, ``polish``, ``min_step``, ``polish_iterations``,
+        ``ascent_iterations``, ``solver``). With ``method=None`` they are checked, and used
+        only when ``"sampled"`` is chosen (``"eigen"`` has no options; ``method`` of the
+        result says which ran).
+    """
+    if not isinstance(system, ContactSystem):
+        raise InputError(f"system must be a ContactSystem (one configuration or a batch; ContactSystem.stack "
+                         f"joins several), got {type(system).__name__}")
+    if method is not None and method not in _METHODS:
+        raise InputError(f"method must be None or one of {sorted(_METHODS)}, got {method!r}")
+    arrays = _Arrays.of(system)
+    why_not = _eigen_reason(arrays)
+    if method == "eigen" and why_not is not None:
+        raise InputError(f"maxima method 'eigen' does not apply: {why_not}; use method='sampled' or None")
+    if method == "eigen" and options:
+        raise InputError(f"maxima method 'eigen' has no options, got {sorted(options)}")
+    _check_sampled_options(options)
+    if method is None:
+        method = "eigen" if why_not is None else "sampled"
+    out = _METHODS[method](arrays, **options) if method == "sampled" else _METHODS[method](arrays)
+    batch = MaximaBatch(out.psi, out.omega, out.tau_psi, out.tau_omega, method, out.evaluations)
+    return batch if system.is_batch else batch[0]

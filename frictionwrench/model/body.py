@@ -1,4 +1,4 @@
-"""The pushed object: a rigid planar body (MODEL.md section 2, eq. 6)."""
+"""The pushed object: a rigid planar body (docs/model.md section 2, eq. 6)."""
 
 from dataclasses import dataclass
 

@@ -1,4 +1,4 @@
-"""Planar snake robot: a floating-base chain of rigid links (MODEL.md section 1).
+"""Planar snake robot: a floating-base chain of rigid links (docs/model.md section 1).
 
 Frames and units: the inertial frame {N} is the plane's world frame; lengths in m,
 masses in kg, rotational inertias in kg m^2 about each link's centre of mass (COM),
@@ -41,7 +41,7 @@ class Snake:
         the middle, ``lengths / 2``.
     base_point : float
         Distance (m) from the tail end of link 1 to the point whose position is
-        ``(x_1, y_1)``. A convention: no metric depends on it (MODEL.md section 6).
+        ``(x_1, y_1)``. A convention: no metric depends on it (docs/model.md section 6).
     """
 
     lengths: np.ndarray
@@ -89,8 +89,18 @@ class Snake:
         return self.n_links + 2
 
     def check_q(self, q, name="q"):
-        """Validate a configuration vector of length ``n_s``."""
-        return as_vector(name, q, self.n_dof)
+        """Validate configurations: shape (n_s,) or (K, n_s) with K >= 1, finite (m, m, rad, rad ...)."""
+        try:
+            arr = np.asarray(q, dtype=float)
+        except (TypeError, ValueError):
+            raise InputError(f"{name} must be numbers with shape ({self.n_dof},) or (K, {self.n_dof}), "
+                             f"got {q!r}") from None
+        if arr.ndim not in (1, 2) or arr.shape[-1] != self.n_dof or arr.size == 0:
+            raise InputError(f"{name} must have shape ({self.n_dof},) or (K, {self.n_dof}) with K >= 1 "
+                             f"(x_1, y_1, theta_1 and {self.n_joints} joint angles), got shape {arr.shape}")
+        if not np.all(np.isfinite(arr)):
+            raise InputError(f"{name} must be finite, got {arr.tolist() if arr.ndim == 1 else 'a non-finite value'}")
+        return arr
 
     def configuration(self, joints, base=(0.0, 0.0, 0.0)):
         """``q`` from joint angles (rad) and the base pose ``(x_1, y_1, theta_1)`` (m, m, rad)."""
@@ -98,81 +108,122 @@ class Snake:
         base = as_vector("base", base, 3)
         return np.concatenate([base, joints])
 
-    # -- kinematics -------------------------------------------------------------------
+    # -- kinematics (docs/model.md section 1) ----------------------------------------------
+    # Every method takes one configuration q (n_s,) or a batch (K, n_s) and returns arrays
+    # with the same leading axis. Positions are built as offsets from the base point
+    # (x_1, y_1): Jacobians, mass matrix and every metric use differences of offsets only,
+    # so they do not depend on where the base is (translation invariance to round-off,
+    # docs/model.md section 6); absolute positions add (x_1, y_1) at the end.
     def link_angles(self, q):
-        """Absolute link angles ``theta_i`` in {N} (rad), shape (n_l,)."""
+        """Absolute link angles ``theta_i`` in {N} (rad), shape (..., n_l)."""
         q = self.check_q(q)
-        return q[2] + np.concatenate([[0.0], np.cumsum(q[3:])])
+        zero = np.zeros(q.shape[:-1] + (1,))
+        return q[..., 2:3] + np.concatenate([zero, np.cumsum(q[..., 3:], axis=-1)], axis=-1)
+
+    def joint_offsets(self, q):
+        """Tail ends of the links relative to the base point ``(x_1, y_1)``, in {N} axes (m).
+
+        Shape (..., n_l + 1, 2); the last row is the head tip.
+        """
+        u = unit(self.link_angles(q))
+        zero = np.zeros(u.shape[:-2] + (1, 2))
+        return -self.base_point * u[..., :1, :] + np.concatenate(
+            [zero, np.cumsum(self.lengths[:, None] * u, axis=-2)], axis=-2)
 
     def joint_positions(self, q):
-        """Tail ends of the links in {N} (m), shape (n_l + 1, 2); the last row is the head tip."""
+        """Tail ends of the links in {N} (m), shape (..., n_l + 1, 2); the last row is the head tip."""
         q = self.check_q(q)
+        return q[..., None, :2] + self.joint_offsets(q)
+
+    def _point_offsets(self, q, links, s):
+        """Offsets from the base point (m) of points at ``s`` from the tails of ``links``: (..., m, 2)."""
         u = unit(self.link_angles(q))
-        tail = q[:2] - self.base_point * u[0]
-        return tail + np.vstack([np.zeros(2), np.cumsum(self.lengths[:, None] * u, axis=0)])
+        links = np.asarray(links, dtype=int)
+        return self.joint_offsets(q)[..., links, :] + np.asarray(s, dtype=float)[:, None] * u[..., links, :]
 
     def point_position(self, q, link, s):
-        """Position in {N} (m) of the point at distance ``s`` (m) from the tail of ``link``."""
-        return self.joint_positions(q)[link] + s * unit(self.link_angles(q)[link])
+        """Position in {N} (m) of the point at distance ``s`` (m) from the tail of ``link``: (..., 2)."""
+        q = self.check_q(q)
+        return q[..., :2] + self._point_offsets(q, [link], [s])[..., 0, :]
 
     def com_positions(self, q):
-        """Link COM positions in {N} (m), shape (n_l, 2)."""
-        u = unit(self.link_angles(q))
-        return self.joint_positions(q)[:-1] + self.com[:, None] * u
+        """Link COM positions in {N} (m), shape (..., n_l, 2)."""
+        q = self.check_q(q)
+        return q[..., None, :2] + self._point_offsets(q, np.arange(self.n_links), self.com)
+
+    def point_jacobians(self, q, links, s):
+        """Jacobians (..., m, 2, n_s) of the velocities in {N} of points fixed on ``links``.
+
+        ``v_p = J qdot``; point j lies at distance ``s[j]`` (m) from the tail of ``links[j]``.
+        Columns: x_1, y_1 the identity; theta_1 ``z x (p - base)``; phi_k ``z x (p - joint_k)``
+        for the joints below the point's link (joint k sits at the tail of link k + 1), else 0.
+        """
+        q = self.check_q(q)
+        links = np.asarray(links, dtype=int)
+        joints = self.joint_offsets(q)                                         # (..., n_l + 1, 2)
+        p = self._point_offsets(q, links, s)                                   # (..., m, 2)
+        J = np.zeros(q.shape[:-1] + (links.size, 2, self.n_dof))
+        J[..., 0, 0] = J[..., 1, 1] = 1.0
+        J[..., 2] = perp(p)
+        lever = perp(p[..., :, None, :] - joints[..., None, 1:-1, :])          # (..., m, n_a, 2)
+        moves = np.arange(self.n_joints)[None, :] < links[:, None]             # (m, n_a)
+        J[..., 3:] = np.swapaxes(lever * moves[..., None], -1, -2)
+        return J
 
     def point_jacobian(self, q, link, s):
-        """Jacobian (2 x n_s) of the velocity in {N} of a point fixed on ``link``.
+        """Jacobian (..., 2, n_s) of the velocity in {N} of the point at ``s`` (m) from the tail of ``link``."""
+        return self.point_jacobians(q, [link], [s])[..., 0, :, :]
 
-        ``v_p = J qdot``; the point lies at distance ``s`` (m) from the link's tail.
-        Column of theta_1: ``z x (p - base)``; of phi_k (k < link): ``z x (p - joint_k)``.
-        """
-        joints = self.joint_positions(q)
-        p = joints[link] + s * unit(self.link_angles(q)[link])
-        J = np.zeros((2, self.n_dof))
-        J[:, :2] = np.eye(2)
-        J[:, 2] = perp(p - q[:2])
-        for k in range(link):  # joint k sits at the tail of link k + 1
-            J[:, 3 + k] = perp(p - joints[k + 1])
-        return J
-
-    def angular_jacobian(self, link):
-        """Row (n_s,) mapping qdot to the angular velocity of ``link`` (rad/s)."""
-        row = np.zeros(self.n_dof)
-        row[2] = 1.0
-        row[3:3 + link] = 1.0
-        return row
+    def angular_jacobians(self):
+        """Rows (n_l, n_s) mapping qdot to the angular velocities of the links (rad/s); constant."""
+        rows = np.zeros((self.n_links, self.n_dof))
+        rows[:, 2] = 1.0
+        rows[:, 3:] = np.arange(self.n_joints)[None, :] < np.arange(self.n_links)[:, None]
+        return rows
 
     def link_jacobians(self, q):
-        """COM twist Jacobians ``J_i`` (eq. 3), shape (n_l, 3, n_s): ``[vx, vy, omega] = J_i qdot``."""
-        q = self.check_q(q)
-        J = np.empty((self.n_links, 3, self.n_dof))
-        for i in range(self.n_links):
-            J[i, :2] = self.point_jacobian(q, i, self.com[i])
-            J[i, 2] = self.angular_jacobian(i)
-        return J
+        """COM twist Jacobians ``J_i`` (eq. 3), shape (..., n_l, 3, n_s): ``[vx, vy, omega] = J_i qdot``."""
+        Jp = self.point_jacobians(q, np.arange(self.n_links), self.com)
+        ang = np.broadcast_to(self.angular_jacobians()[:, None, :], Jp.shape[:-2] + (1, self.n_dof))
+        return np.concatenate([Jp, ang], axis=-2)
 
     def mass_matrix(self, q):
-        """Mass matrix ``M_s = sum_i J_i^T diag(m_i, m_i, I_i) J_i`` (eq. 4), kg / kg m / kg m^2."""
-        J = self.link_jacobians(q)
-        w = np.stack([self.masses, self.masses, self.inertias], axis=1)  # (n_l, 3)
-        return np.einsum("ira,ir,irb->ab", J, w, J)
+        """Mass matrix ``M_s = sum_i J_i^T diag(m_i, m_i, I_i) J_i`` (eq. 4), shape (..., n_s, n_s).
+
+        Units kg (translations), kg m (couplings), kg m^2 (rotations).
+        """
+        Jp = self.point_jacobians(q, np.arange(self.n_links), self.com)        # (..., n_l, 2, n_s)
+        X = (np.sqrt(self.masses)[:, None, None] * Jp).reshape(Jp.shape[:-3] + (2 * self.n_links, self.n_dof))
+        ang = self.angular_jacobians()
+        M = np.swapaxes(X, -1, -2) @ X + (ang.T * self.inertias) @ ang
+        return 0.5 * (M + np.swapaxes(M, -1, -2))
 
     def actuation(self):
         """Actuation matrix ``B = [0_(3 x na); 1_(na)]`` (eq. 5), shape (n_s, n_a)."""
         return np.vstack([np.zeros((3, self.n_joints)), np.eye(self.n_joints)])
 
+    def _com_offset(self, q):
+        """The snake's COM relative to the base point, in {N} axes (m), shape (..., 2)."""
+        return self.masses @ self._point_offsets(q, np.arange(self.n_links), self.com) / self.masses.sum()
+
     def center_of_mass(self, q):
-        """The snake's COM in {N} (m)."""
-        return self.masses @ self.com_positions(q) / self.masses.sum()
+        """The snake's COM in {N} (m), shape (..., 2)."""
+        q = self.check_q(q)
+        return q[..., :2] + self._com_offset(q)
+
+    def com_in_link_frame(self, q, link, s):
+        """The snake's COM relative to the point at ``s`` (m) from the tail of ``link``, in that
+        link's frame (x along the link from tail to head, y = z x x), shape (..., 2) in m."""
+        u = unit(self.link_angles(q)[..., link])
+        d = self._com_offset(q) - self._point_offsets(q, [link], [s])[..., 0, :]
+        return np.stack([np.sum(d * u, axis=-1), np.sum(d * perp(u), axis=-1)], axis=-1)
 
     def com_polar(self, q, link, s):
         """Polar coordinates ``(|COM|, angle COM)`` of the snake's COM (m, rad in (-pi, pi]).
 
-        Taken relative to the point at distance ``s`` from the tail of ``link``, in that
-        link's frame (x along the link, y = z x x): the parameterization of Fig. 2.
+        Of :meth:`com_in_link_frame` (the parameterization of Fig. 2); floats for one
+        configuration, arrays (K,) for a batch.
         """
-        theta = self.link_angles(q)[link]
-        d = self.center_of_mass(q) - self.point_position(q, link, s)
-        c, s_ = np.cos(theta), np.sin(theta)
-        local = np.array([c * d[0] + s_ * d[1], -s_ * d[0] + c * d[1]])
-        return float(np.hypot(*local)), float(np.arctan2(local[1], local[0]))
+        local = self.com_in_link_frame(q, link, s)
+        r, angle = np.hypot(local[..., 0], local[..., 1]), np.arctan2(local[..., 1] + 0.0, local[..., 0])
+        return (float(r), float(angle)) if local.ndim == 1 else (r, angle)

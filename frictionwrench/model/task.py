@@ -1,6 +1,6 @@
 """A pushing task: snake, object, the object contact, the passive wheels and friction.
 
-MODEL.md section 2. Links are 0-based here (link 1 of the paper is 0). The object
+docs/model.md section 2. Links are 0-based here (link 1 of the paper is 0). The object
 contact lies at distance ``contact_position`` (m) from the tail end of
 ``contact_link``; its unit normal ``n = side * (z x u)``, with ``u`` the link's
 direction, points from the snake into the object. Wheels sit on ``wheel_links`` at
@@ -36,7 +36,7 @@ def check_scenario(scenario):
 
 @dataclass(frozen=True)
 class PushingTask:
-    """The physical set-up of MODEL.md sections 1-2.
+    """The physical set-up of docs/model.md sections 1-2.
 
     Parameters
     ----------
@@ -159,7 +159,10 @@ class PushingTask:
         """Polar coordinates ``(|COM|, angle COM)`` (m, rad in (-pi, pi]) of the snake's COM (Fig. 2).
 
         Relative to the contact point, in the contact frame: x along the contact link from
-        its tail to its head, y along the contact normal ``n`` (towards the object).
+        its tail to its head, y along the contact normal ``n`` (towards the object). ``q``
+        (n_s,) gives two floats, a batch (K, n_s) two arrays (K,) (docs/model.md section 5).
         """
-        r, angle = self.snake.com_polar(q, self.contact_link, self.contact_position)
-        return r, self.side * angle
+        local = self.snake.com_in_link_frame(q, self.contact_link, self.contact_position)
+        x, y = local[..., 0], self.side * local[..., 1] + 0.0     # + 0.0: no -0.0, the angle is in (-pi, pi]
+        r, angle = np.hypot(x, y), np.arctan2(y, x)
+        return (float(r), float(angle)) if local.ndim == 1 else (r, angle)

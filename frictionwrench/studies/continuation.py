@@ -21,7 +21,7 @@ from scipy.linalg import cho_factor, cho_solve
 
 from ..contact.system import ContactSystem
 from ..errors import InputError
-from ..metrics.maxima import Maxima, exact_maxima, sampled_maxima
+from ..metrics.maxima import Maxima, maxima
 from .friction_path import friction_path
 
 
@@ -58,8 +58,10 @@ class CriticalFriction:
 def critical_friction(system: ContactSystem):
     """The exact critical friction coefficient of a scenario 2 or 3 system (see module doc).
 
-    Needs ``external_wrench = 0`` (then ``lambda`` is homogeneous in ``tau``).
+    Needs ``external_wrench = 0`` (then ``lambda`` is homogeneous in ``tau``) and one
+    configuration (``system[k]`` of a batch).
     """
+    system.require_single("critical_friction")
     if system.scenario == 1:
         raise InputError("critical_friction needs the wheel rows: pass a scenario 2 or 3 system")
     if np.any(np.asarray(system.task.external_wrench) != 0):
@@ -122,8 +124,10 @@ def _evaluate(task, q, mus, mu_crit, s1, s3, sampling):
     """Maxima at each ``mu``: exact at 0 and from ``mu_crit`` on, sampled in between."""
     out = {}
     inner = [m for m in mus if 0 < m < mu_crit]
-    sampled = sampled_maxima([ContactSystem.assemble(task, q, 2, mu=m) for m in inner], **sampling)
-    out.update(zip(inner, sampled))
+    if inner:
+        sampled = maxima(ContactSystem.stack([ContactSystem.assemble(task, q, 2, mu=m) for m in inner]),
+                         **sampling)
+        out.update((m, sampled[k]) for k, m in enumerate(inner))
     out.update({m: s1 for m in mus if m == 0})
     out.update({m: s3 for m in mus if m >= mu_crit and m > 0})
     return out
@@ -177,17 +181,19 @@ def friction_curves(task, q, mu=None, *, n_initial=17, rounds=3, rtol=2e-3, max_
         then up to ``rounds`` bisections of the intervals where the curves bend by more
         than ``rtol`` of their range (at most about ``max_points`` points).
     **sampling
-        Options of :func:`frictionwrench.sampled_maxima` for ``0 < mu_s < mu_crit``.
+        Options of :func:`frictionwrench.maxima` (its method ``"sampled"``) for ``0 < mu_s < mu_crit``.
 
     Returns
     -------
     FrictionCurves
         At ``mu_s = 0`` and ``mu_s >= mu_crit`` the maxima are the exact scenario 1 and 3 ones.
     """
-    s1 = exact_maxima(ContactSystem.assemble(task, q, 1))
+    if np.ndim(q) != 1:
+        raise InputError(f"friction_curves takes one configuration q of shape (n_s,), got shape {np.shape(q)}")
     s3_system = ContactSystem.assemble(task, q, 3)
-    s3 = exact_maxima(s3_system)
-    critical = critical_friction(s3_system)
+    critical = critical_friction(s3_system)       # first: it checks the task (no external wrench)
+    s1 = maxima(ContactSystem.assemble(task, q, 1), method="eigen")
+    s3 = maxima(s3_system, method="eigen")
     mu_crit = critical.mu_crit
     if mu is None:
         if mu_crit == 0:

@@ -1,4 +1,4 @@
-"""The exact friction path ``lambda(mu_s)`` of one torque (MODEL.md section 3).
+"""The exact friction path ``lambda(mu_s)`` of one torque (docs/model.md section 3).
 
 For fixed joint torques the box LCP of scenario 2 has the bounds
 ``-mu_s b_k <= lambda_k <= mu_s b_k`` (``b_k = m_k g``, eq. 11) that grow linearly in
@@ -75,7 +75,8 @@ def friction_path(system: ContactSystem, tau, *, tol=1e-10, max_pieces=None):
     Parameters
     ----------
     system : ContactSystem
-        A scenario 2 system (its own ``mu`` is not used; the bounds are ``mu_s m_k g``).
+        A scenario 2 system of one configuration (its own ``mu`` is not used; the bounds
+        are ``mu_s m_k g``).
     tau : array_like, (n_a,)
         Joint torques (N m).
     tol : float
@@ -87,6 +88,7 @@ def friction_path(system: ContactSystem, tau, *, tol=1e-10, max_pieces=None):
     -------
     FrictionPath
     """
+    system.require_single("friction_path")
     if system.scenario != 2:
         raise InputError(f"friction_path needs a scenario 2 system (bounded wheels), got scenario {system.scenario}")
     tau = system.check_tau(tau)

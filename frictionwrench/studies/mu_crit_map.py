@@ -53,17 +53,14 @@ def mu_crit_map(problem, joints=None, base=(0.0, 0.0, 0.0)):
     n_a = task.snake.n_joints
     if joints.ndim != 2 or joints.shape[1] != n_a or not np.all(np.isfinite(joints)):
         raise InputError(f"joints must be finite with shape (N, {n_a}) in deg, got {joints.shape}")
-    r, ang, mu, link, contact = [], [], [], [], []
-    for j in joints:
-        q = task.snake.configuration(np.radians(j), base)
-        crit = critical_friction(ContactSystem.assemble(task, q, 3))
-        polar = task.com_polar(q)
-        r.append(polar[0])
-        ang.append(polar[1])
-        mu.append(crit.mu_crit)
-        link.append(-1 if crit.wheel_link is None else crit.wheel_link)
-        contact.append(crit.contact)
-    return MuCritMap(joints, np.array(r), np.array(ang), np.array(mu), np.array(link), np.array(contact))
+    base = task.snake.configuration(np.zeros(n_a), base)[:3]
+    q = np.hstack([np.broadcast_to(base, (len(joints), 3)), np.radians(joints)])
+    systems = ContactSystem.assemble(task, q, 3)
+    crit = [critical_friction(systems[k]) for k in range(len(systems))]
+    r, ang = task.com_polar(q)
+    return MuCritMap(joints, r, ang, np.array([c.mu_crit for c in crit]),
+                     np.array([-1 if c.wheel_link is None else c.wheel_link for c in crit]),
+                     np.array([c.contact for c in crit]))
 
 
 def write_mu_crit_csv(result: MuCritMap, path):

@@ -1,13 +1,14 @@
 """Configuration sweeps: ``Psi_max`` and ``Omega_max`` over a problem's joint grid (Fig. 2).
 
 For each configuration of the grid (joint angles in deg, base pose zero: the metrics do
-not depend on it, MODEL.md section 6) the sweep computes the maxima of
+not depend on it, docs/model.md section 6) the sweep computes the maxima of
 ``||lambda||^2`` and ``||a_obj||^2`` over the torque ellipsoid (eqs. 32-34) and the
-polar coordinates of the snake's COM (Fig. 2). The contact systems are assembled
-for all configurations at once (:func:`~frictionwrench.contact.assemble_batch`);
-scenarios 1 and 3 use the exact eigenvalue maxima, scenario 2 the sampled maxima
-with the settings of :data:`SAMPLING` (their accuracy is measured by
-``benchmarks/sweep_accuracy.py``), in chunks of configurations.
+polar coordinates of the snake's COM (Fig. 2). The contact systems are assembled as
+batches (:class:`~frictionwrench.ContactSystem` of many configurations) in chunks of
+configurations, and :func:`~frictionwrench.maxima` chooses the method: exact
+eigenvalues where ``lambda`` is homogeneous in the torques, else sampling with the
+settings of :data:`SAMPLING` (their accuracy is measured by
+``benchmarks/sweep_accuracy.py``).
 """
 
 import csv
@@ -16,15 +17,15 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..contact import assemble_batch, com_polar_batch
+from ..contact import ContactSystem
 from ..errors import InputError
 from ..io.output import atomic_path, run_metadata, write_json
 from ..io.problem import grid_configurations
-from ..metrics import exact_maxima, sampled_maxima
+from ..metrics import maxima
 from ..model.task import check_scenario
 
 #: scenario 2 sampling settings by number of joints (see benchmarks/results/sweep_accuracy.md);
-#: other joint counts use the defaults of :func:`~frictionwrench.sampled_maxima`
+#: other joint counts use the defaults of :func:`~frictionwrench.maxima`'s method "sampled"
 SAMPLING = {
     2: {"n_directions": 60, "n_radii": 3, "refine": 2, "min_step": 1e-8, "polish_iterations": 60},
     4: {"n_directions": 64, "n_radii": 1, "refine": 3, "polish": 1, "min_step": 1e-3, "polish_iterations": 16,
@@ -101,8 +102,8 @@ def sweep(problem, scenario, *, mu=None, grid_deg=None, configurations=None, sam
     configurations : array_like (K, n_a), optional
         Explicit joint angles (deg), instead of a grid.
     sampling : dict, optional
-        Options of :func:`~frictionwrench.sampled_maxima` (scenario 2); default
-        ``SAMPLING[n_a]``.
+        Options of :func:`~frictionwrench.maxima`'s method ``"sampled"``, used where that
+        method is chosen (scenario 2, or an external wrench); default ``SAMPLING[n_a]``.
     progress : callable, optional
         Called as ``progress(done, total)`` after each chunk; an exception it raises
         stops the sweep.
@@ -125,20 +126,20 @@ def sweep(problem, scenario, *, mu=None, grid_deg=None, configurations=None, sam
     if isinstance(chunk, bool) or not isinstance(chunk, (int, np.integer)) or chunk < 1:
         raise InputError(f"chunk must be a positive integer, got {chunk!r}")
     q = np.hstack([np.zeros((len(joints), 3)), np.radians(joints)])
-    com_r, com_angle = com_polar_batch(task, q)
-    exact = scenario != 2 or task.mu == 0
-    settings = {} if exact else dict(SAMPLING.get(n_a, {}) if sampling is None else sampling)
-    step = len(q) if exact else min(chunk, max(200, -(-len(q) // 10)))
+    com_r, com_angle = task.com_polar(q)
+    settings = dict(SAMPLING.get(n_a, {}) if sampling is None else sampling)
+    step = min(chunk, max(200, -(-len(q) // 10)))
     parts = []
     for start in range(0, len(q), step):
-        batch = assemble_batch(task, q[start:start + step], scenario)
-        parts.append(exact_maxima(batch) if exact else sampled_maxima(batch, solver=solver, **settings))
+        parts.append(maxima(ContactSystem.assemble(task, q[start:start + step], scenario), solver=solver,
+                            **settings))
         if progress is not None:
             progress(min(start + step, len(q)), len(q))
     cat = lambda name: np.concatenate([getattr(p, name) for p in parts])  # noqa: E731
+    method = parts[0].method
     return SweepResult(problem, scenario, task.mu, joints, com_r, com_angle, cat("psi_max"), cat("omega_max"),
-                       cat("tau_psi_max"), cat("tau_omega_max"), parts[0].method, settings,
-                       time.perf_counter() - t0)
+                       cat("tau_psi_max"), cat("tau_omega_max"), method,
+                       settings if method == "sampled" else {}, time.perf_counter() - t0)
 
 
 def metadata_path(csv_path):
