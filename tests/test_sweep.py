@@ -66,6 +66,27 @@ def test_scenario_2_sweep_agrees_with_refined_sampling(name, tol):
         assert fw.solve_contact(s, r.tau_omega_max[k]).a_obj_norm2 == pytest.approx(r.omega_max[k], rel=1e-12)
 
 
+@pytest.mark.parametrize("scenario", [1, 3])
+def test_an_external_wrench_is_swept_with_the_sampled_method(problem, scenario):
+    """An external wrench makes lambda affine in tau: the eigenvalue maxima do not apply (the sweep used
+    to apply them in scenarios 1 and 3). The sweep's maxima are attained and not below a dense ring."""
+    pushed = problem.with_task(problem.task.with_(external_wrench=(0.4, -0.3, 0.02)))
+    r = sweep(pushed, scenario, grid_deg=[-135.0, 45.0])
+    assert r.method == "sampled" and r.settings == fw.studies.SAMPLING[2]
+    ang = 2 * np.pi * np.arange(720) / 720
+    for k in range(len(r)):
+        s = fw.ContactSystem.assemble(pushed.task, pushed.task.snake.configuration(np.radians(r.joints_deg[k])),
+                                      scenario)
+        assert fw.solve_contact(s, r.tau_psi_max[k]).lambda_norm2 == pytest.approx(r.psi_max[k], rel=1e-12)
+        assert fw.solve_contact(s, r.tau_omega_max[k]).a_obj_norm2 == pytest.approx(r.omega_max[k], rel=1e-12)
+        ring = np.linalg.solve(np.linalg.cholesky(s.W).T, np.stack([np.cos(ang), np.sin(ang)])).T
+        dense = fw.solve_contact(s, np.concatenate([t * ring for t in np.linspace(0.05, 1, 20)]))
+        assert r.psi_max[k] >= dense.lambda_norm2.max() * (1 - 1e-9)
+        assert r.omega_max[k] >= dense.a_obj_norm2.max() * (1 - 1e-9)
+    plain = sweep(problem, scenario, grid_deg=[-135.0, 45.0])
+    assert plain.method == "eigen" and not np.allclose(plain.psi_max, r.psi_max, rtol=1e-3)
+
+
 def test_mu_zero_in_scenario_2_is_scenario_1(problem):
     a = sweep(problem, 2, mu=0.0, grid_deg=GRID)
     b = sweep(problem, 1, grid_deg=GRID)

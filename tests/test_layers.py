@@ -1,0 +1,123 @@
+"""The package's layers: no module imports from a layer above its own (every import, lazy ones too).
+
+The order is the one the imports follow (docs/model.md section 8): errors/_checks, then the box-LCP
+solvers (a leaf: nothing of model, contact, metrics, ...), model, io (the problem reader builds
+tasks), contact, metrics, wrench sets, plotting, studies (the reproduction draws figures), the
+package root (the public API), commands, the command line.
+"""
+
+import ast
+from pathlib import Path
+
+import pytest
+
+PACKAGE = Path(__file__).resolve().parent.parent / "frictionwrench"
+
+#: layers from the bottom up; a module may import from its own layer and the ones below
+LAYERS = [
+    ("errors", "_checks", "_version"),
+    ("solvers",),
+    ("model",),
+    ("io",),
+    ("contact",),
+    ("metrics",),
+    ("wrenchsets",),
+    ("plotting",),
+    ("studies",),
+    ("<root>",),
+    ("commands",),
+    ("cli", "__main__"),
+]
+RANK = {name: rank for rank, names in enumerate(LAYERS) for name in names}
+
+#: imports known to break the order, waiting for a fix on another branch; an entry that no longer
+#: occurs fails the test, so that this list is emptied as soon as the fix is merged
+PENDING = {
+    # io/output.py reads __version__ from the package root; the cli branch moves it to _version.py
+    ("frictionwrench.io.output", "frictionwrench"),
+}
+
+
+def module_name(path):
+    parts = path.relative_to(PACKAGE.parent).with_suffix("").parts
+    return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+
+
+def layer(module):
+    """The layer name of a dotted module name inside the package."""
+    parts = module.split(".")
+    return "<root>" if len(parts) == 1 else parts[1]
+
+
+def exists(module):
+    rel = Path(*module.split(".")[1:]) if "." in module else Path()
+    return (PACKAGE / rel).with_suffix(".py").is_file() or (PACKAGE / rel / "__init__.py").is_file()
+
+
+def imports(source, module, is_package):
+    """The package modules that ``source`` (of ``module``) imports: (line, target) pairs."""
+    package = module if is_package else module.rpartition(".")[0]
+    for node in ast.walk(ast.parse(source)):
+        if isinstance(node, ast.Import):
+            for alias in node.names:
+                if alias.name.split(".")[0] == "frictionwrench":
+                    yield node.lineno, alias.name
+        elif isinstance(node, ast.ImportFrom):
+            if node.level:
+                base = package.split(".")
+                base = ".".join(base[:len(base) - node.level + 1])
+                target = f"{base}.{node.module}" if node.module else base
+            elif (node.module or "").split(".")[0] == "frictionwrench":
+                target = node.module
+            else:
+                continue
+            for alias in node.names:   # "from . import lemke" imports the submodule
+                sub = f"{target}.{alias.name}"
+                yield node.lineno, sub if exists(sub) else target
+
+
+def violations(source, module, is_package=False):
+    own = RANK[layer(module)]
+    for line, target in imports(source, module, is_package):
+        if RANK[layer(target)] > own:
+            yield module, target, line
+
+
+def all_modules():
+    for path in sorted(PACKAGE.rglob("*.py")):
+        yield path, module_name(path)
+
+
+def test_every_module_has_a_layer():
+    unknown = sorted({layer(m) for _, m in all_modules()} - set(RANK))
+    assert not unknown, f"modules outside the layers {LAYERS}: {unknown}; add them to LAYERS in {__file__}"
+
+
+def test_no_module_imports_from_a_layer_above():
+    found = set()
+    bad = []
+    for path, module in all_modules():
+        for mod, target, line in violations(path.read_text(), module, path.name == "__init__.py"):
+            if (mod, target) in PENDING:
+                found.add((mod, target))
+                continue
+            bad.append(f"{path.relative_to(PACKAGE.parent)}:{line} ({layer(mod)}) imports {target} ({layer(target)})")
+    assert not bad, "imports from a layer above:\n" + "\n".join(bad)
+    stale = PENDING - found
+    assert not stale, f"these PENDING imports are gone, delete them from {__file__}: {sorted(stale)}"
+
+
+@pytest.mark.parametrize("source, module, is_package, bad", [
+    ("from ..studies import sweep", "frictionwrench.solvers.lcp", False, True),        # solvers is a leaf
+    ("from ..contact.system import ContactSystem", "frictionwrench.solvers.lcp", False, True),
+    ("def f():\n    from ..plotting import plot\n", "frictionwrench.metrics.maxima", False, True),   # lazy
+    ("import frictionwrench.cli", "frictionwrench.model.snake", False, True),
+    ("from .. import __version__", "frictionwrench.model.snake", False, True),          # the package root
+    ("from ..metrics import maxima", "frictionwrench.contact", True, True),
+    ("from .forces import solve_contact", "frictionwrench.contact", True, False),
+    ("from ..solvers import solve_box_lcp", "frictionwrench.contact.forces", False, False),
+    ("from . import lemke", "frictionwrench.solvers.lcp", False, False),
+    ("from ..errors import InputError", "frictionwrench.solvers.registry", False, False),
+])
+def test_the_checker_finds_upward_imports(source, module, is_package, bad):
+    assert bool(list(violations(source, module, is_package))) == bad
