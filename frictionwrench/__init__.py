@@ -2,7 +2,7 @@
 
 Data flow: problem file (``io``) -> model (``model``) -> contact system (``contact``) ->
 box-LCP solvers (``solvers``) -> metrics (``metrics``), reachable sets (``wrenchsets``) ->
-studies and command line.
+studies and command line (docs/model.md section 8; the model: docs/model.md).
 """
 
 from .contact import ContactSolution, ContactSystem, solve_contact

@@ -1,4 +1,5 @@
-"""The friction continuation: ``Psi_max(mu_s)``, ``Omega_max(mu_s)`` and ``mu_crit`` (eqs. 11, 32-34).
+"""The friction continuation: ``Psi_max(mu_s)``, ``Omega_max(mu_s)`` and ``mu_crit`` (eqs. 11, 32-34,
+docs/model.md section 4).
 
 ``mu_s = 0`` is scenario 1; from the critical friction coefficient ``mu_crit`` on, no
 wheel reaches its bound anywhere on the torque ellipsoid ``tau^T W tau <= 1`` and

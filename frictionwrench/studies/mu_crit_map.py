@@ -1,7 +1,8 @@
 """The critical friction coefficient over a problem's joint grid (the case study's 784 configurations).
 
 Each configuration is placed by the polar coordinates ``(|COM|, angle COM)`` of the
-snake's COM relative to the contact point in the contact link's frame (Fig. 2).
+snake's COM relative to the contact point in the contact link's frame (Fig. 2, docs/model.md
+section 5), computed for all configurations at once.
 """
 
 import csv
