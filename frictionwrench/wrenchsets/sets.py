@@ -74,6 +74,7 @@ def compute_ellipsoid(system, map="object-wrench", pattern="active"):
         Centred at 0, in the units of the map; often degenerate (a single normal
         contact gives an object wrench on the line of ``G``).
     """
+    system.require_single("compute_ellipsoid")
     check_map(map)
     lin = linear_patterns(system)
     if pattern not in lin:
@@ -163,6 +164,7 @@ def compute_torque_polytope(system, *, tau_max, tau_min=None, map="object-wrench
     -------
     TorqueLimitSet
     """
+    system.require_single("compute_torque_polytope")
     check_map(map)
     lo, hi = check_torque_limits(system.C.shape[1], tau_max=tau_max, tau_min=tau_min)
     A_box, b_box = _box(lo, hi)
@@ -207,6 +209,7 @@ def compute_static_polytope(system, *, tau_max, tau_min=None, map="object-wrench
     Raises :class:`InputError` for ``map="object-acceleration"`` (the object does not
     move) and when the set is unbounded (a singular contact Jacobian with unbounded rows).
     """
+    system.require_single("compute_static_polytope")
     check_map(map)
     if map == "object-acceleration":
         raise InputError("the static set is for an immovable object: map must be 'lambda' or 'object-wrench'")
