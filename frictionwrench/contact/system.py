@@ -29,7 +29,7 @@ import numpy as np
 
 from .._checks import as_scalar
 from ..errors import InputError
-from ..model.snake import perp, unit
+from ..model.snake import perp
 from ..model.task import PushingTask, check_scenario
 
 #: the fields with a leading batch axis in a batch
@@ -85,15 +85,14 @@ class ContactSystem:
         mu = task.mu if mu is None else as_scalar("mu", mu, nonnegative=True)
         Q = q[None] if q.ndim == 1 else q
         K = Q.shape[0]
-        u = unit(snake.link_angles(Q))                                      # (K, n_l, 2)
         c = task.contact_link
+        wheels = list(task.wheel_links) if scenario != 1 else []
+        u, Jp, M_s = snake.assembly_terms(Q, [c] + wheels,
+                                          [task.contact_position] + list(task.wheel_positions)[:len(wheels)])
         t_vec = u[:, c]
         n_vec = task.side * perp(t_vec)
         off = task.obj.com_offset
         r = -(off[0] * t_vec + off[1] * n_vec)                              # contact point - object COM
-        wheels = list(task.wheel_links) if scenario != 1 else []
-        Jp = snake.point_jacobians(Q, [c] + wheels,
-                                   [task.contact_position] + list(task.wheel_positions)[:len(wheels)])
         if task.contact_type == "point":    # bilateral: world x and y components, both free
             J_c = Jp[:, 0]
             G_c = np.zeros((K, 3, 2))
@@ -112,7 +111,6 @@ class ContactSystem:
             lo, hi = lo + list(-b), hi + list(b)
         else:
             J_s, G = J_c, G_c
-        M_s = snake.mass_matrix(Q)
         B = snake.actuation()
         if task.welded_base:                # base coordinates fixed: keep the joint coordinates only
             J_s, M_s, B = J_s[..., 3:], M_s[:, 3:, 3:], B[3:]

@@ -19,13 +19,19 @@ from ..errors import InputError
 def perp(v):
     """Rotate planar vectors by +90 deg: ``z x v`` (works on (..., 2) arrays)."""
     v = np.asarray(v, dtype=float)
-    return np.stack([-v[..., 1], v[..., 0]], axis=-1)
+    out = np.empty_like(v)
+    out[..., 0] = -v[..., 1]
+    out[..., 1] = v[..., 0]
+    return out
 
 
 def unit(theta):
-    """Unit vector(s) along angle(s) ``theta`` (rad)."""
+    """Unit vector(s) along angle(s) ``theta`` (rad), shape (..., 2)."""
     theta = np.asarray(theta, dtype=float)
-    return np.stack([np.cos(theta), np.sin(theta)], axis=-1)
+    out = np.empty(theta.shape + (2,))
+    out[..., 0] = np.cos(theta)
+    out[..., 1] = np.sin(theta)
+    return out
 
 
 @dataclass(frozen=True)
@@ -120,26 +126,31 @@ class Snake:
         zero = np.zeros(q.shape[:-1] + (1,))
         return q[..., 2:3] + np.concatenate([zero, np.cumsum(q[..., 3:], axis=-1)], axis=-1)
 
+    def _chain(self, q):
+        """Link directions ``u`` (..., n_l, 2) and tail ends relative to the base point (..., n_l + 1, 2)."""
+        u = unit(self.link_angles(q))
+        r = np.zeros(u.shape[:-2] + (self.n_links + 1, 2))
+        np.cumsum(self.lengths[:, None] * u, axis=-2, out=r[..., 1:, :])
+        r -= self.base_point * u[..., :1, :]
+        return u, r
+
     def joint_offsets(self, q):
         """Tail ends of the links relative to the base point ``(x_1, y_1)``, in {N} axes (m).
 
         Shape (..., n_l + 1, 2); the last row is the head tip.
         """
-        u = unit(self.link_angles(q))
-        zero = np.zeros(u.shape[:-2] + (1, 2))
-        return -self.base_point * u[..., :1, :] + np.concatenate(
-            [zero, np.cumsum(self.lengths[:, None] * u, axis=-2)], axis=-2)
+        return self._chain(q)[1]
 
     def joint_positions(self, q):
         """Tail ends of the links in {N} (m), shape (..., n_l + 1, 2); the last row is the head tip."""
         q = self.check_q(q)
         return q[..., None, :2] + self.joint_offsets(q)
 
-    def _point_offsets(self, q, links, s):
+    def _point_offsets(self, q, links, s, chain=None):
         """Offsets from the base point (m) of points at ``s`` from the tails of ``links``: (..., m, 2)."""
-        u = unit(self.link_angles(q))
+        u, r = self._chain(q) if chain is None else chain
         links = np.asarray(links, dtype=int)
-        return self.joint_offsets(q)[..., links, :] + np.asarray(s, dtype=float)[:, None] * u[..., links, :]
+        return r[..., links, :] + np.asarray(s, dtype=float)[:, None] * u[..., links, :]
 
     def point_position(self, q, link, s):
         """Position in {N} (m) of the point at distance ``s`` (m) from the tail of ``link``: (..., 2)."""
@@ -158,11 +169,13 @@ class Snake:
         Columns: x_1, y_1 the identity; theta_1 ``z x (p - base)``; phi_k ``z x (p - joint_k)``
         for the joints below the point's link (joint k sits at the tail of link k + 1), else 0.
         """
-        q = self.check_q(q)
+        return self._jacobians(self._chain(q), links, s)
+
+    def _jacobians(self, chain, links, s):
         links = np.asarray(links, dtype=int)
-        joints = self.joint_offsets(q)                                         # (..., n_l + 1, 2)
-        p = self._point_offsets(q, links, s)                                   # (..., m, 2)
-        J = np.zeros(q.shape[:-1] + (links.size, 2, self.n_dof))
+        joints = chain[1]                                                      # (..., n_l + 1, 2)
+        p = self._point_offsets(None, links, s, chain)                         # (..., m, 2)
+        J = np.zeros(p.shape[:-2] + (links.size, 2, self.n_dof))
         J[..., 0, 0] = J[..., 1, 1] = 1.0
         J[..., 2] = perp(p)
         lever = perp(p[..., :, None, :] - joints[..., None, 1:-1, :])          # (..., m, n_a, 2)
@@ -192,11 +205,24 @@ class Snake:
 
         Units kg (translations), kg m (couplings), kg m^2 (rotations).
         """
-        Jp = self.point_jacobians(q, np.arange(self.n_links), self.com)        # (..., n_l, 2, n_s)
-        X = (np.sqrt(self.masses)[:, None, None] * Jp).reshape(Jp.shape[:-3] + (2 * self.n_links, self.n_dof))
+        return self._mass(self.point_jacobians(q, np.arange(self.n_links), self.com))
+
+    def _mass(self, Jcom):
+        """``M_s`` from the COM point Jacobians (..., n_l, 2, n_s)."""
+        X = (np.sqrt(self.masses)[:, None, None] * Jcom).reshape(Jcom.shape[:-3] + (2 * self.n_links, self.n_dof))
         ang = self.angular_jacobians()
         M = np.swapaxes(X, -1, -2) @ X + (ang.T * self.inertias) @ ang
         return 0.5 * (M + np.swapaxes(M, -1, -2))
+
+    def assembly_terms(self, q, links, s):
+        """One pass over the chain for the contact assembly: link directions ``u`` (..., n_l, 2),
+        the point Jacobians (..., m, 2, n_s) of the points at ``s`` on ``links`` (as
+        :meth:`point_jacobians`) and the mass matrix (..., n_s, n_s) (as :meth:`mass_matrix`)."""
+        chain = self._chain(q)
+        n_l = self.n_links
+        J = self._jacobians(chain, np.concatenate([np.arange(n_l), np.asarray(links, dtype=int)]),
+                            np.concatenate([self.com, np.asarray(s, dtype=float)]))
+        return chain[0], J[..., n_l:, :, :], self._mass(J[..., :n_l, :, :])
 
     def actuation(self):
         """Actuation matrix ``B = [0_(3 x na); 1_(na)]`` (eq. 5), shape (n_s, n_a)."""
