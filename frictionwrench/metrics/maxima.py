@@ -27,6 +27,7 @@
 (:class:`_Arrays`), so a method is added by one entry of ``_METHODS``.
 """
 
+import inspect
 from dataclasses import dataclass
 from typing import NamedTuple
 
@@ -80,7 +81,7 @@ class _Arrays(NamedTuple):
     """What a method sees: the batched arrays of a system (leading axis K) and the object's data.
 
     ``D`` (K, n, n), ``C`` (K, n, n_a), ``c_ext``, ``lo``, ``hi`` (K, n), ``G`` (K, 3, n),
-    ``W`` (K, n_a, n_a), ``I_obj`` (3, 3), ``f_obj`` (3,) the external wrench (N, N, N m).
+    ``I_obj`` (3, 3), ``W`` (K, n_a, n_a), ``f_obj`` (3,) the external wrench (N, N, N m).
     """
 
     D: np.ndarray
@@ -89,14 +90,14 @@ class _Arrays(NamedTuple):
     lo: np.ndarray
     hi: np.ndarray
     G: np.ndarray
-    W: np.ndarray
     I_obj: np.ndarray
+    W: np.ndarray
     f_obj: np.ndarray
 
     @classmethod
     def of(cls, system):
         batch = system if system.is_batch else system._as_batch()
-        return cls(batch.D, batch.C, batch.c_ext, batch.lo, batch.hi, batch.G, batch.W, system.I_obj,
+        return cls(batch.D, batch.C, batch.c_ext, batch.lo, batch.hi, batch.G, system.I_obj, batch.W,
                    np.asarray(system.task.external_wrench, dtype=float))
 
 
@@ -358,11 +359,6 @@ def _refine(stack, which, x0, f0, step, min_step=1e-10, max_iter=400, sphere=Fal
     return x, f
 
 
-#: options of the method "sampled" and their defaults
-SAMPLED_OPTIONS = {"n_directions": None, "n_radii": 8, "refine": 3, "polish": None, "min_step": 1e-10,
-                   "polish_iterations": 400, "ascent_iterations": 8, "solver": "exact"}
-
-
 def _sampled(arrays, *, n_directions=None, n_radii=8, refine=3, polish=None, min_step=1e-10,
              polish_iterations=400, ascent_iterations=8, solver="exact"):
     """Maxima by sampling and refinement (see the module doc), all systems of ``arrays`` together.
@@ -415,6 +411,10 @@ def _sampled(arrays, *, n_directions=None, n_radii=8, refine=3, polish=None, min
         j = np.argmax(fr, axis=1)
         best[which] = (fr[np.arange(K), j], np.einsum("kab,kb->ka", stack.T, xr[np.arange(K), j]))
     return _Result(best[0][0], best[1][0], best[0][1], best[1][1], stack.evaluations // K)
+
+
+#: names of the options of the method "sampled" (the keyword arguments of its function)
+SAMPLED_OPTIONS = tuple(inspect.signature(_sampled).parameters)[1:]
 
 
 def _check_sampled_options(options):
