@@ -162,6 +162,8 @@ def test_indexing_stacking_and_errors():
     with pytest.raises(IndexError):
         batch[6]
     single = batch[0]
+    one = single.as_batch()
+    assert one.is_batch and len(one) == 1 and np.array_equal(one[0].D, single.D) and batch.as_batch() is batch
     with pytest.raises(TypeError, match="no len"):
         len(single)
     with pytest.raises(TypeError, match="cannot be indexed"):

@@ -148,7 +148,7 @@ class ContactSystem:
             if s._layout() != first._layout():
                 raise InputError("systems must share one scenario, object, external wrench and row layout "
                                  f"to be stacked, got {first._layout()} and {s._layout()}")
-        parts = [s if s.is_batch else s._as_batch() for s in systems]
+        parts = [s.as_batch() for s in systems]
         fields = {name: np.concatenate([getattr(p, name) for p in parts]) for name in _BATCHED}
         mu = np.concatenate([np.broadcast_to(np.asarray(p.mu, dtype=float), (len(p),)) for p in parts])
         return replace(first, **fields, mu=float(mu[0]) if np.all(mu == mu[0]) else mu)
@@ -158,7 +158,10 @@ class ContactSystem:
         return (self.scenario, t.contact_type, t.welded_base, t.wheel_links, t.external_wrench, t.snake.n_dof,
                 tuple(np.diag(self.I_obj)))
 
-    def _as_batch(self):
+    def as_batch(self):
+        """This system as a batch: itself if it is one, else the batch of one (leading axis of length 1)."""
+        if self.is_batch:
+            return self
         return replace(self, **{name: getattr(self, name)[None] for name in _BATCHED})
 
     # -- batch protocol ----------------------------------------------------------------

@@ -96,7 +96,7 @@ class _Arrays(NamedTuple):
 
     @classmethod
     def of(cls, system):
-        batch = system if system.is_batch else system._as_batch()
+        batch = system.as_batch()
         return cls(batch.D, batch.C, batch.c_ext, batch.lo, batch.hi, batch.G, system.I_obj, batch.W,
                    np.asarray(system.task.external_wrench, dtype=float))
 
