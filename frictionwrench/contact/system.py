@@ -100,11 +100,12 @@ class ContactSystem:
             G_c[:, 2, 0], G_c[:, 2, 1] = -r[:, 1], r[:, 0]
             lo, hi = [-np.inf, -np.inf], [np.inf, np.inf]
         else:                               # n . (v_obj,p - v_link,p) >= 0, eqs. 7-9
-            J_c = np.einsum("kr,kra->ka", n_vec, Jp[:, 0])[:, None]
+            J_c = (n_vec[:, :1] * Jp[:, 0, 0] + n_vec[:, 1:] * Jp[:, 0, 1])[:, None]
             G_c = np.stack([n_vec[:, 0], n_vec[:, 1], r[:, 0] * n_vec[:, 1] - r[:, 1] * n_vec[:, 0]], 1)[..., None]
             lo, hi = [0.0], [np.inf]
         if wheels:                          # no lateral slip t_k . v_k = 0, eq. 10; |lambda_k| <= b_k, eq. 11
-            J_w = np.einsum("kmr,kmra->kma", perp(u[:, wheels]), Jp[:, 1:])
+            t_w = perp(u[:, wheels])[..., None]                            # (K, n_w, 2, 1)
+            J_w = t_w[:, :, 0] * Jp[:, 1:, 0] + t_w[:, :, 1] * Jp[:, 1:, 1]
             J_s = np.concatenate([J_c, J_w], axis=1)
             G = np.concatenate([G_c, np.zeros((K, 3, len(wheels)))], axis=2)
             b = task.friction_bounds(mu) if scenario == 2 else np.full(len(wheels), np.inf)

@@ -177,10 +177,11 @@ class Snake:
         p = self._point_offsets(None, links, s, chain)                         # (..., m, 2)
         J = np.zeros(p.shape[:-2] + (links.size, 2, self.n_dof))
         J[..., 0, 0] = J[..., 1, 1] = 1.0
-        J[..., 2] = perp(p)
-        lever = perp(p[..., :, None, :] - joints[..., None, 1:-1, :])          # (..., m, n_a, 2)
-        moves = np.arange(self.n_joints)[None, :] < links[:, None]             # (m, n_a)
-        J[..., 3:] = np.swapaxes(lever * moves[..., None], -1, -2)
+        J[..., 0, 2], J[..., 1, 2] = -p[..., 1], p[..., 0]                    # z x (p - base)
+        moves = np.arange(self.n_joints)[None, :] < links[:, None]             # (m, n_a): joint k moves the point
+        # z x (p - joint_k) for the joints k below the point's link (joint k at the tail of link k + 1)
+        np.multiply(joints[..., None, 1:-1, 1] - p[..., :, None, 1], moves, out=J[..., 0, 3:])
+        np.multiply(p[..., :, None, 0] - joints[..., None, 1:-1, 0], moves, out=J[..., 1, 3:])
         return J
 
     def point_jacobian(self, q, link, s):
