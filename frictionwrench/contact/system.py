@@ -177,7 +177,10 @@ class ContactSystem:
         return self.q.shape[0]
 
     def __getitem__(self, k):
-        """``system[k]``: the system of configuration k; a slice or index array gives a batch."""
+        """``system[k]``: the system of configuration k; a slice or index array gives a batch.
+
+        An integer or a slice gives views of the batch's arrays (as numpy indexing does).
+        """
         if not self.is_batch:
             raise TypeError("a single ContactSystem cannot be indexed; a batch is assembled from q of shape (K, n_s)")
         if isinstance(k, (int, np.integer)) and not isinstance(k, bool):
