@@ -115,12 +115,11 @@ class ContactSystem:
         B = snake.actuation()
         if task.welded_base:                # base coordinates fixed: keep the joint coordinates only
             J_s, M_s, B = J_s[..., 3:], M_s[:, 3:, 3:], B[3:]
-        n_s, n_a = B.shape
         n_c = J_s.shape[1]
         Gt = np.swapaxes(G, 1, 2)
         Jt = np.swapaxes(J_s, 1, 2)
-        sol = np.linalg.solve(M_s, np.concatenate([np.broadcast_to(B, (K, n_s, n_a)), Jt], axis=2))
-        Minv_B, Minv_Js = sol[..., :n_a], sol[..., n_a:]
+        Minv = np.linalg.inv(M_s)           # batched; faster than solving for [B, J_s^T], as accurate here
+        Minv_B, Minv_Js = Minv @ B, Minv @ Jt
         I_obj = task.obj.inertia_matrix
         Ioi = np.linalg.inv(I_obj)
         D = J_s @ Minv_Js + Gt @ Ioi @ G

@@ -206,7 +206,7 @@ class _Stack:
     def evaluate(self, x, patterns=False):
         """``(psi, omega)`` at ball points ``x`` (K, S, n_a), each (K, S); with ``patterns`` also
         the multipliers (K, S, n) and the active bounds (K, S, n) in {-1, 0, 1}."""
-        K, S, n_a = x.shape
+        K, S = x.shape[:2]
         c = x @ self.CT_t + self.c_ext[:, None]                  # C T x + c_ext
         n = c.shape[-1]
         res = solve_box_lcp(self.D, c.reshape(K * S, n), self.lo, self.hi, solver=self.solver)
