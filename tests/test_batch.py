@@ -187,8 +187,8 @@ def test_indexing_stacking_and_errors():
     with pytest.raises(InputError, match=r"tau must have shape \(6, 2\) or \(6, N, 2\)"):
         batch.c(np.zeros(2))
     # what takes one configuration says so
-    from frictionwrench import compute_ellipsoid, compute_torque_polytope, critical_friction, friction_path
-    for call in (lambda: friction_path(batch, [0.1, 0.1]), lambda: critical_friction(batch),
+    from frictionwrench import compute_ellipsoid, compute_torque_polytope, friction_path
+    for call in (lambda: friction_path(batch, [0.1, 0.1]),
                  lambda: compute_ellipsoid(batch), lambda: compute_torque_polytope(batch, tau_max=1.0)):
         with pytest.raises(InputError, match="takes one ContactSystem .* got a batch of 6"):
             call()

@@ -149,6 +149,38 @@ def test_mu_crit_is_exact(case):
     assert np.max(np.abs(sol2.lam - sol3.lam)) > 1e-5 * mu_c * b[k]
 
 
+@pytest.mark.parametrize("kind", ["normal", "point", "welded"])
+def test_mu_crit_of_a_batch_and_of_a_point_contact(kind):
+    """critical_friction of a batch equals that of each configuration; with a point contact (one
+    bilateral pattern) and a welded base it is attained and bounds dense samples (it crashed with a
+    point contact: the contact's second row was read as a wheel)."""
+    rng = np.random.default_rng(len(kind))
+    base = random_task(rng, 4, contact_link=3)
+    task = base if kind == "normal" else base.with_(contact_type="point" if kind == "point" else "normal",
+                                                     welded_base=kind == "welded", wheel_links=None,
+                                                     wheel_positions=None)
+    q = np.stack([random_q(rng, task.snake) for _ in range(4)])
+    batch = ContactSystem.assemble(task, q, 3)
+    crit = critical_friction(batch)
+    b = task.friction_bounds(1.0)
+    k0 = batch.n_contact_rows
+    for k in range(len(batch)):
+        one = critical_friction(batch[k])
+        assert one.mu_crit == pytest.approx(crit.mu_crit[k], rel=1e-13) and one.wheel_link == crit.wheel_link[k]
+        assert one.contact == crit.contact[k] and np.allclose(one.tau, crit.tau[k], rtol=1e-12, atol=1e-15)
+        s3 = batch[k]
+        w = task.wheel_links.index(one.wheel_link)
+        sol = solve_contact(s3, one.tau)
+        assert one.tau @ s3.W @ one.tau == pytest.approx(1.0, rel=1e-12)
+        assert abs(sol.lam[k0 + w]) == pytest.approx(one.mu_crit * b[w], rel=1e-10)
+        lam = solve_contact(s3, boundary(s3, 3000)).lam
+        assert np.max(np.abs(lam[:, k0:]) / b) <= one.mu_crit * (1 + 1e-12)
+    if kind == "point":
+        assert set(crit.contact) == {"bilateral"}
+        with pytest.raises(InputError, match="contact_type='point'"):    # was a numpy broadcast error
+            friction_path(ContactSystem.assemble(task, q[0], 2), np.full(3, 0.1))
+
+
 def test_mu_crit_is_frame_invariant():
     rng = np.random.default_rng(11)
     task = random_task(rng, 4)

@@ -10,7 +10,8 @@ scenario 2 equals scenario 3 for every torque.
 the half-space where that pattern holds (contact active: ``lambda_c >= 0``; separated:
 ``w_c >= 0``). The largest ``|g^T tau|`` over the ellipsoid is ``sqrt(g^T W^-1 g)``,
 attained at ``+-W^-1 g / sqrt(g^T W^-1 g)``; one of the two lies in the half-space, so
-the restriction does not lower it. The scenario 3 solution is the scenario 2 solution
+the restriction does not lower it (a bilateral point contact has one pattern, every
+torque). The scenario 3 solution is the scenario 2 solution
 exactly when it satisfies the bounds, hence
 ``mu_crit = max_{P, k} sqrt(g_Pk^T W^-1 g_Pk) / (m_k g)``.
 """
@@ -18,7 +19,6 @@ exactly when it satisfies the bounds, hence
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.linalg import cho_factor, cho_solve
 
 from ..contact.system import ContactSystem
 from ..errors import InputError
@@ -28,65 +28,83 @@ from .friction_path import friction_path
 
 @dataclass
 class CriticalFriction:
-    """``mu_crit`` and where it is attained.
+    """``mu_crit`` and where it is attained, for one configuration or a batch of K.
 
     Attributes
     ----------
-    mu_crit : float
+    mu_crit : float, or (K,)
         Smallest ``mu_s`` with scenario 2 = scenario 3 on the whole torque ellipsoid.
-    wheel_link : int or None
+    wheel_link : int or None, or (K,) int with -1 for none
         0-based link of the wheel that reaches its bound last (None without wheels).
-    contact : str
-        The contact pattern at that torque, ``"active"`` or ``"separated"``.
-    tau : ndarray, (n_a,)
+    contact : str, or (K,) str
+        The contact pattern at that torque, ``"active"`` or ``"separated"`` (``"bilateral"``
+        for a point contact).
+    tau : ndarray, (n_a,) or (K, n_a)
         The torque (N m, on the ellipsoid's boundary) at which that wheel's scenario 3
         force ``|lambda_k| = mu_crit m_k g``.
-    per_wheel : ndarray
+    per_wheel : ndarray, (n_w,) or (K, n_w)
         The same coefficient for each wheel alone (max over the patterns).
     """
 
-    mu_crit: float
+    mu_crit: object
     wheel_link: object
-    contact: str
+    contact: object
     tau: np.ndarray
     per_wheel: np.ndarray
 
     def to_dict(self):
+        """JSON-ready dict of one configuration's result."""
         return {"mu_crit": float(self.mu_crit), "wheel_link": self.wheel_link, "contact": self.contact,
                 "tau": self.tau.tolist(), "per_wheel": self.per_wheel.tolist()}
 
 
 def critical_friction(system: ContactSystem):
-    """The exact critical friction coefficient of a scenario 2 or 3 system (see module doc).
+    """The exact critical friction coefficient of a scenario 2 or 3 system, or of a batch (see module doc).
 
-    Needs ``external_wrench = 0`` (then ``lambda`` is homogeneous in ``tau``) and one
-    configuration (``system[k]`` of a batch).
+    Needs ``external_wrench = 0`` (then ``lambda`` is homogeneous in ``tau``). The contact
+    patterns are active and separated for the normal contact, the one bilateral pattern
+    for a point contact.
     """
-    system.require_single("critical_friction")
     if system.scenario == 1:
         raise InputError("critical_friction needs the wheel rows: pass a scenario 2 or 3 system")
     if np.any(np.asarray(system.task.external_wrench) != 0):
         raise InputError("critical_friction needs external_wrench = 0 (lambda is then homogeneous in tau)")
-    n, n_a = system.n_rows, system.W.shape[0]
-    b = system.task.friction_bounds(1.0)
-    chol = cho_factor(system.W)
-    per_wheel = np.zeros(n - 1)
-    best = (0.0, None, "active", np.zeros(n_a))
-    for S, contact in ((np.arange(n), "active"), (np.arange(1, n), "separated")):
-        K = -np.linalg.solve(system.D[np.ix_(S, S)], system.C[S])       # lambda_S = K tau
-        for row in range(1, n):
-            g = K[np.flatnonzero(S == row)[0]]
-            Winv_g = cho_solve(chol, g)
-            value = float(np.sqrt(max(g @ Winv_g, 0.0))) / b[row - 1]
-            per_wheel[row - 1] = max(per_wheel[row - 1], value)
-            if value > best[0]:
-                tau = Winv_g / max(np.sqrt(g @ Winv_g), 1e-300)
-                if contact == "active":
-                    holds = K[0] @ tau >= 0                              # lambda_c >= 0
-                else:
-                    holds = system.C[0] @ tau + system.D[0, S] @ (K @ tau) >= 0   # w_c >= 0
-                best = (value, system.task.wheel_links[row - 1], contact, tau if holds else -tau)
-    return CriticalFriction(best[0], best[1], best[2], best[3], per_wheel)
+    batch = system.as_batch()
+    D, C, W = batch.D, batch.C, batch.W
+    (K, n, n_a), k0 = C.shape, system.n_contact_rows
+    b = system.task.friction_bounds(1.0)                                  # (n_w,) N per unit mu_s
+    wheels = np.array(system.task.wheel_links, dtype=int)
+    per_wheel = np.zeros((K, b.size))
+    best = [np.zeros(K), np.full(K, -1), np.full(K, "active" if k0 == 1 else "bilateral"), np.zeros((K, n_a))]
+    rows = np.arange(n)
+    patterns = [(rows, "active" if k0 == 1 else "bilateral")] + ([(rows[1:], "separated")] if k0 == 1 else [])
+    Winv = np.linalg.inv(W)
+    for S, contact in (patterns if b.size else []):     # no wheels: mu_crit = 0
+        Kmat = -np.linalg.solve(D[:, S[:, None], S], C[:, S])           # lambda_S = Kmat tau, (K, |S|, n_a)
+        g = Kmat[:, S >= k0]                                              # the wheel rows, (K, n_w, n_a)
+        Winv_g = np.einsum("kab,kwb->kwa", Winv, g)
+        g2 = np.maximum(np.einsum("kwa,kwa->kw", g, Winv_g), 0.0)
+        value = np.sqrt(g2) / b
+        per_wheel = np.maximum(per_wheel, value)
+        j = np.argmax(value, axis=1)
+        top = value[np.arange(K), j]
+        tau = Winv_g[np.arange(K), j] / np.maximum(np.sqrt(g2[np.arange(K), j]), 1e-300)[:, None]
+        if contact == "active":         # lambda_c >= 0
+            holds = np.einsum("ka,ka->k", Kmat[:, 0], tau) >= 0
+        elif contact == "separated":    # w_c = C_c tau + D_cS lambda_S >= 0
+            holds = (np.einsum("ka,ka->k", C[:, 0], tau)
+                     + np.einsum("ki,ki->k", D[:, 0, S], np.einsum("kia,ka->ki", Kmat, tau))) >= 0
+        else:                           # a bilateral contact holds for every torque
+            holds = np.ones(K, dtype=bool)
+        better = top > best[0]
+        best[0] = np.where(better, top, best[0])
+        best[1] = np.where(better, wheels[j], best[1])
+        best[2] = np.where(better, contact, best[2])
+        best[3] = np.where(better[:, None], np.where(holds[:, None], tau, -tau), best[3])
+    if system.is_batch:
+        return CriticalFriction(best[0], best[1], best[2], best[3], per_wheel)
+    link = int(best[1][0])
+    return CriticalFriction(float(best[0][0]), None if link < 0 else link, str(best[2][0]), best[3][0], per_wheel[0])
 
 
 @dataclass

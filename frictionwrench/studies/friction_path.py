@@ -91,6 +91,9 @@ def friction_path(system: ContactSystem, tau, *, tol=1e-10, max_pieces=None):
     system.require_single("friction_path")
     if system.scenario != 2:
         raise InputError(f"friction_path needs a scenario 2 system (bounded wheels), got scenario {system.scenario}")
+    if system.n_contact_rows != 1:
+        raise InputError(f"friction_path follows the unilateral normal contact (contact_type='normal'), "
+                         f"got contact_type={system.task.contact_type!r}")
     tau = system.check_tau(tau)
     if tau.ndim != 1:
         raise InputError(f"friction_path takes one torque of shape ({system.B.shape[1]},), got {tau.shape}")

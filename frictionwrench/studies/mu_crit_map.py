@@ -56,12 +56,9 @@ def mu_crit_map(problem, joints=None, base=(0.0, 0.0, 0.0)):
         raise InputError(f"joints must be finite with shape (N, {n_a}) in deg, got {joints.shape}")
     base = task.snake.configuration(np.zeros(n_a), base)[:3]
     q = np.hstack([np.broadcast_to(base, (len(joints), 3)), np.radians(joints)])
-    systems = ContactSystem.assemble(task, q, 3)
-    crit = [critical_friction(systems[k]) for k in range(len(systems))]
+    crit = critical_friction(ContactSystem.assemble(task, q, 3))
     r, ang = task.com_polar(q)
-    return MuCritMap(joints, r, ang, np.array([c.mu_crit for c in crit]),
-                     np.array([-1 if c.wheel_link is None else c.wheel_link for c in crit]),
-                     np.array([c.contact for c in crit]))
+    return MuCritMap(joints, r, ang, crit.mu_crit, crit.wheel_link, crit.contact)
 
 
 def write_mu_crit_csv(result: MuCritMap, path):
