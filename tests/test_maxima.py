@@ -36,10 +36,11 @@ def homogeneous_task(rng, n_links, kind):
 
 @pytest.mark.parametrize("kind", ["normal", "point", "welded"])
 @pytest.mark.parametrize("scenario", [1, 3])
-@pytest.mark.parametrize("n_links", [2, 3, 5])
+@pytest.mark.parametrize("n_links", [2, 3, 4, 5, 6])
 def test_eigen_maxima_are_attained_not_exceeded_and_found_by_sampling(scenario, n_links, kind):
+    """1 to 5 joints: the two methods agree, the maxima are attained and bound random torques."""
     rng = np.random.default_rng(100 * scenario + 10 * n_links + len(kind))
-    for _ in range(3):
+    for _ in range(2):
         task = homogeneous_task(rng, n_links, kind)
         s = ContactSystem.assemble(task, random_q(rng, task.snake), scenario)
         m = maxima(s)
@@ -91,9 +92,10 @@ def test_point_contact_maxima_bound_a_dense_ring():
 @pytest.mark.parametrize("method, options", [("eigen", {}), ("sampled", SMALL)])
 def test_a_batch_gives_the_maxima_of_its_systems(method, options):
     rng = np.random.default_rng(5 if method == "eigen" else 6)
-    for kind in ("normal", "point", "welded"):
+    scenarios = (3, 2) if method == "sampled" else (3,)      # eigen does not apply to scenario 2
+    for kind, scenario in ((k, s) for k in ("normal", "point", "welded") for s in scenarios):
         task = homogeneous_task(rng, 4, kind)
-        b = ContactSystem.assemble(task, np.stack([random_q(rng, task.snake) for _ in range(3)]), 3)
+        b = ContactSystem.assemble(task, np.stack([random_q(rng, task.snake) for _ in range(3)]), scenario)
         mb = maxima(b, method, **options)
         assert mb.method == method and len(mb) == 3
         for k in range(3):
