@@ -21,7 +21,7 @@ from ..contact import ContactSystem
 from ..errors import InputError
 from ..io.output import atomic_path, run_metadata, write_json
 from ..io.problem import grid_configurations
-from ..metrics import maxima
+from ..metrics import choose_method, maxima
 from ..model.task import check_scenario
 
 #: scenario 2 sampling settings by number of joints (see benchmarks/results/sweep_accuracy.md);
@@ -128,7 +128,9 @@ def sweep(problem, scenario, *, mu=None, grid_deg=None, configurations=None, sam
     q = np.hstack([np.zeros((len(joints), 3)), np.radians(joints)])
     com_r, com_angle = task.com_polar(q)
     settings = dict(SAMPLING.get(n_a, {}) if sampling is None else sampling)
-    step = min(chunk, max(200, -(-len(q) // 10)))
+    # the exact method takes every configuration at once; the sampled one goes in chunks (memory, progress)
+    exact = choose_method(ContactSystem.assemble(task, q[:1], scenario)) == "eigen"
+    step = len(q) if exact else min(chunk, max(200, -(-len(q) // 10)))
     parts = []
     for start in range(0, len(q), step):
         parts.append(maxima(ContactSystem.assemble(task, q[start:start + step], scenario), solver=solver,
