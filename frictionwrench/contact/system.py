@@ -139,7 +139,7 @@ class ContactSystem:
         system; ``mu`` of the stack is then an array (K,), and ``task`` is the first's), as
         the friction continuation needs.
         """
-        systems = list(systems)
+        systems = [systems] if isinstance(systems, ContactSystem) else list(systems)
         if not systems or not all(isinstance(s, ContactSystem) for s in systems):
             raise InputError(f"systems must be a non-empty list of ContactSystem, got "
                              f"{[type(s).__name__ for s in systems]}")

@@ -473,6 +473,6 @@ def maxima(system, method=None, **options):
     _check_sampled_options(options)
     if method is None:
         method = "eigen" if why_not is None else "sampled"
-    out = _METHODS[method](arrays, **options) if method == "sampled" else _METHODS[method](arrays)
+    out = _METHODS[method](arrays, **(options if method == "sampled" else {}))    # "eigen" has no options
     batch = MaximaBatch(out.psi, out.omega, out.tau_psi, out.tau_omega, method, out.evaluations)
     return batch if system.is_batch else batch[0]
