@@ -118,8 +118,8 @@ class Snake:
     # Every method takes one configuration q (n_s,) or a batch (K, n_s) and returns arrays
     # with the same leading axis. Positions are built as offsets from the base point
     # (x_1, y_1): Jacobians, mass matrix and every metric use differences of offsets only,
-    # so they do not depend on where the base is (translation invariance to round-off,
-    # docs/model.md section 6); absolute positions add (x_1, y_1) at the end.
+    # so they do not depend on where the base is at all (docs/model.md section 6);
+    # absolute positions add (x_1, y_1) at the end.
     def link_angles(self, q):
         """Absolute link angles ``theta_i`` in {N} (rad), shape (..., n_l)."""
         q = self.check_q(q)
@@ -146,21 +146,21 @@ class Snake:
         q = self.check_q(q)
         return q[..., None, :2] + self.joint_offsets(q)
 
-    def _point_offsets(self, q, links, s, chain=None):
+    def _point_offsets(self, chain, links, s):
         """Offsets from the base point (m) of points at ``s`` from the tails of ``links``: (..., m, 2)."""
-        u, r = self._chain(q) if chain is None else chain
+        u, r = chain
         links = np.asarray(links, dtype=int)
         return r[..., links, :] + np.asarray(s, dtype=float)[:, None] * u[..., links, :]
 
     def point_position(self, q, link, s):
         """Position in {N} (m) of the point at distance ``s`` (m) from the tail of ``link``: (..., 2)."""
         q = self.check_q(q)
-        return q[..., :2] + self._point_offsets(q, [link], [s])[..., 0, :]
+        return q[..., :2] + self._point_offsets(self._chain(q), [link], [s])[..., 0, :]
 
     def com_positions(self, q):
         """Link COM positions in {N} (m), shape (..., n_l, 2)."""
         q = self.check_q(q)
-        return q[..., None, :2] + self._point_offsets(q, np.arange(self.n_links), self.com)
+        return q[..., None, :2] + self._point_offsets(self._chain(q), np.arange(self.n_links), self.com)
 
     def point_jacobians(self, q, links, s):
         """Jacobians (..., m, 2, n_s) of the velocities in {N} of points fixed on ``links``.
@@ -174,7 +174,7 @@ class Snake:
     def _jacobians(self, chain, links, s):
         links = np.asarray(links, dtype=int)
         joints = chain[1]                                                      # (..., n_l + 1, 2)
-        p = self._point_offsets(None, links, s, chain)                         # (..., m, 2)
+        p = self._point_offsets(chain, links, s)                               # (..., m, 2)
         J = np.zeros(p.shape[:-2] + (links.size, 2, self.n_dof))
         J[..., 0, 0] = J[..., 1, 1] = 1.0
         J[..., 0, 2], J[..., 1, 2] = -p[..., 1], p[..., 0]                    # z x (p - base)
@@ -229,20 +229,21 @@ class Snake:
         """Actuation matrix ``B = [0_(3 x na); 1_(na)]`` (eq. 5), shape (n_s, n_a)."""
         return np.vstack([np.zeros((3, self.n_joints)), np.eye(self.n_joints)])
 
-    def _com_offset(self, q):
+    def _com_offset(self, chain):
         """The snake's COM relative to the base point, in {N} axes (m), shape (..., 2)."""
-        return self.masses @ self._point_offsets(q, np.arange(self.n_links), self.com) / self.masses.sum()
+        return self.masses @ self._point_offsets(chain, np.arange(self.n_links), self.com) / self.masses.sum()
 
     def center_of_mass(self, q):
         """The snake's COM in {N} (m), shape (..., 2)."""
         q = self.check_q(q)
-        return q[..., :2] + self._com_offset(q)
+        return q[..., :2] + self._com_offset(self._chain(q))
 
     def com_in_link_frame(self, q, link, s):
         """The snake's COM relative to the point at ``s`` (m) from the tail of ``link``, in that
         link's frame (x along the link from tail to head, y = z x x), shape (..., 2) in m."""
-        u = unit(self.link_angles(q)[..., link])
-        d = self._com_offset(q) - self._point_offsets(q, [link], [s])[..., 0, :]
+        chain = self._chain(q)
+        u = chain[0][..., link, :]
+        d = self._com_offset(chain) - self._point_offsets(chain, [link], [s])[..., 0, :]
         return np.stack([np.sum(d * u, axis=-1), np.sum(d * perp(u), axis=-1)], axis=-1)
 
     def com_polar(self, q, link, s):
