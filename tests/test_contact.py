@@ -31,7 +31,7 @@ def test_kkt_conditions_and_power_bound(scenario):
         assert np.all(np.abs(w[1:][inside]) < 1e-10)
         # friction opposes sliding: lam_k = +b_k => w_k <= 0
         assert np.all(w[1:][lam[1:] >= b] <= 1e-12) and np.all(w[1:][lam[1:] <= -b] >= -1e-12)
-        # ||lambda||^2 <= c^T D^-1 c <= ||f||^2 (MODEL.md section 3)
+        # ||lambda||^2 <= c^T D^-1 c <= ||f||^2 (docs/model.md section 3)
         c = s.c(tau)
         cDc = c @ np.linalg.solve(s.D, c)
         assert sol.lambda_norm2 <= cDc * (1 + 1e-10) + 1e-14
@@ -132,7 +132,7 @@ def test_closed_form_projectors_match_solver_when_all_rows_are_active():
     assert checked >= 10
 
 
-# -- invariance (MODEL.md section 6) ---------------------------------------------------------
+# -- invariance (docs/model.md section 6) ---------------------------------------------------------
 def metrics(task, q, scenario, tau):
     sol = solve_contact(ContactSystem.assemble(task, q, scenario), tau)
     return np.array([sol.lambda_norm2, sol.a_obj_norm2, sol.f_norm2])

@@ -58,7 +58,7 @@ def compute_ellipsoid(system, map="object-wrench", pattern="active"):
     """Image of the torque ellipsoid under the linear map of one contact pattern.
 
     ``E = { Y P tau : tau^T W tau <= 1 }`` with ``lambda = P tau`` the contact forces
-    while the pattern holds (MODEL.md section 4), for scenarios 1 and 3 (or 2 with
+    while the pattern holds (docs/model.md section 4), for scenarios 1 and 3 (or 2 with
     ``mu = 0``) and no external wrench. ``pattern="active"``: the contact pushes (on
     the half of the torque ellipsoid with ``lambda_c >= 0``, whose image is the half of
     ``E`` with ``lambda_c >= 0``); ``"separated"``: ``lambda_c = 0``, the wheels alone
@@ -152,7 +152,7 @@ def compute_torque_polytope(system, *, tau_max, tau_min=None, map="object-wrench
     """The outputs reached from the torque box ``tau_min <= tau <= tau_max`` (N m).
 
     ``{ y(lambda(tau)) : tau_min <= tau <= tau_max }`` with ``lambda(tau)`` the box-LCP
-    solution (MODEL.md section 3), piecewise affine: for each contact pattern (contact
+    solution (docs/model.md section 3), piecewise affine: for each contact pattern (contact
     active or separated, each wheel stick, slide+ or slide-) the torques where it holds
     form a polytope (:func:`.maps.pattern_region` intersected with the box) and the
     outputs there are its affine image. Patterns whose region has an interior are kept
