@@ -2,14 +2,14 @@
 
 Data flow: problem file (``io``) -> model (``model``) -> contact system (``contact``) ->
 box-LCP solvers (``solvers``) -> metrics (``metrics``), reachable sets (``wrenchsets``) ->
-studies and command line.
+studies and command line (docs/model.md section 8; the model: docs/model.md).
 """
 
-from .contact import ContactSolution, ContactSystem, SystemBatch, assemble_batch, solve_contact
+from .contact import ContactSolution, ContactSystem, solve_contact
 from .errors import (FrictionWrenchError, InputError, MissingDependency, ProblemFileError, SolverError,
                      SolverNotAvailable)
 from .io import Problem, known_problems, load_problem
-from .metrics import Maxima, MaximaBatch, exact_maxima, maxima, sampled_maxima, torque_region
+from .metrics import Maxima, MaximaBatch, maxima, torque_region
 from .model import PushingTask, RigidObject, Snake
 from .solvers import BoxLCPResult, available_solvers, solve_box_lcp, solve_lcp
 from .wrenchsets import (Ellipsoid, Polytope, PolytopeUnion, TorqueLimitSet, compute_ellipsoid,
@@ -25,8 +25,8 @@ from ._version import __version__  # noqa: E402
 
 __all__ = [
     "Snake", "RigidObject", "PushingTask", "ContactSystem", "ContactSolution", "solve_contact",
-    "solve_box_lcp", "solve_lcp", "available_solvers", "BoxLCPResult", "maxima", "exact_maxima",
-    "sampled_maxima", "torque_region", "Maxima", "MaximaBatch", "SystemBatch", "assemble_batch",
+    "solve_box_lcp", "solve_lcp", "available_solvers", "BoxLCPResult", "maxima",
+    "torque_region", "Maxima", "MaximaBatch",
     "sweep", "write_sweep", "SweepResult", "reproduce", "Problem", "load_problem", "known_problems",
     "FrictionWrenchError", "InputError", "MissingDependency", "ProblemFileError", "SolverError",
     "SolverNotAvailable",

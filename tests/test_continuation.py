@@ -6,7 +6,7 @@ import json
 import numpy as np
 import pytest
 
-from frictionwrench import ContactSystem, exact_maxima, load_problem, sampled_maxima, solve_box_lcp, solve_contact
+from frictionwrench import ContactSystem, load_problem, maxima, solve_box_lcp, solve_contact
 from frictionwrench.cli import main
 from frictionwrench.errors import InputError
 from frictionwrench.studies.continuation import critical_friction, friction_curves
@@ -138,8 +138,8 @@ def test_mu_crit_is_exact(case):
     taus_all = np.concatenate([taus, crit.tau[None], 0.5 * taus[:500]])
     np.testing.assert_allclose(solve_contact(above, taus_all).lam, solve_contact(s3, taus_all).lam,
                                rtol=0, atol=1e-12 * np.abs(lam3).max())
-    m3 = exact_maxima(s3)
-    m2 = sampled_maxima([above])[0]
+    m3 = maxima(s3, method="eigen")
+    m2 = maxima(above, method="sampled")
     assert m2.psi_max == pytest.approx(m3.psi_max, rel=1e-9)
     assert m2.omega_max == pytest.approx(m3.omega_max, rel=1e-9)
     # just below: at the critical torque the wheel slides, so scenario 2 differs from scenario 3
@@ -147,6 +147,38 @@ def test_mu_crit_is_exact(case):
     sol2 = solve_contact(below, crit.tau)
     assert sol2.wheels[k] != "stick"
     assert np.max(np.abs(sol2.lam - sol3.lam)) > 1e-5 * mu_c * b[k]
+
+
+@pytest.mark.parametrize("kind", ["normal", "point", "welded"])
+def test_mu_crit_of_a_batch_and_of_a_point_contact(kind):
+    """critical_friction of a batch equals that of each configuration; with a point contact (one
+    bilateral pattern) and a welded base it is attained and bounds dense samples (it crashed with a
+    point contact: the contact's second row was read as a wheel)."""
+    rng = np.random.default_rng(len(kind))
+    base = random_task(rng, 4, contact_link=3)
+    task = base if kind == "normal" else base.with_(contact_type="point" if kind == "point" else "normal",
+                                                     welded_base=kind == "welded", wheel_links=None,
+                                                     wheel_positions=None)
+    q = np.stack([random_q(rng, task.snake) for _ in range(4)])
+    batch = ContactSystem.assemble(task, q, 3)
+    crit = critical_friction(batch)
+    b = task.friction_bounds(1.0)
+    k0 = batch.n_contact_rows
+    for k in range(len(batch)):
+        one = critical_friction(batch[k])
+        assert one.mu_crit == pytest.approx(crit.mu_crit[k], rel=1e-13) and one.wheel_link == crit.wheel_link[k]
+        assert one.contact == crit.contact[k] and np.allclose(one.tau, crit.tau[k], rtol=1e-12, atol=1e-15)
+        s3 = batch[k]
+        w = task.wheel_links.index(one.wheel_link)
+        sol = solve_contact(s3, one.tau)
+        assert one.tau @ s3.W @ one.tau == pytest.approx(1.0, rel=1e-12)
+        assert abs(sol.lam[k0 + w]) == pytest.approx(one.mu_crit * b[w], rel=1e-10)
+        lam = solve_contact(s3, boundary(s3, 3000)).lam
+        assert np.max(np.abs(lam[:, k0:]) / b) <= one.mu_crit * (1 + 1e-12)
+    if kind == "point":
+        assert set(crit.contact) == {"bilateral"}
+        with pytest.raises(InputError, match="contact_type='point'"):    # was a numpy broadcast error
+            friction_path(ContactSystem.assemble(task, q[0], 2), np.full(3, 0.1))
 
 
 def test_mu_crit_is_frame_invariant():
@@ -161,8 +193,8 @@ def test_mu_crit_is_frame_invariant():
 def test_curve_endpoints_and_interior_values():
     task = reyes_task()
     q = task.snake.configuration(np.radians(FIG1))
-    s1 = exact_maxima(ContactSystem.assemble(task, q, 1))
-    s3 = exact_maxima(ContactSystem.assemble(task, q, 3))
+    s1 = maxima(ContactSystem.assemble(task, q, 1), method="eigen")
+    s3 = maxima(ContactSystem.assemble(task, q, 3), method="eigen")
     crit = critical_friction(ContactSystem.assemble(task, q, 3))
     mus = [0.0, 0.3 * crit.mu_crit, 0.8 * crit.mu_crit, crit.mu_crit, 2 * crit.mu_crit]
     curves = friction_curves(task, q, mus)
@@ -172,8 +204,8 @@ def test_curve_endpoints_and_interior_values():
     assert curves.omega_max[0] == pytest.approx(s1.omega_max, rel=1e-14)
     assert curves.psi_max[3] == pytest.approx(s3.psi_max, rel=1e-14)
     # independent: sampled scenario 2 at mu_crit and at mu_s -> 0 reproduces the endpoint values
-    at_crit = sampled_maxima([ContactSystem.assemble(task, q, 2, mu=crit.mu_crit)])[0]
-    near0 = sampled_maxima([ContactSystem.assemble(task, q, 2, mu=1e-12)])[0]
+    at_crit = maxima(ContactSystem.assemble(task, q, 2, mu=crit.mu_crit))
+    near0 = maxima(ContactSystem.assemble(task, q, 2, mu=1e-12))
     assert at_crit.psi_max == pytest.approx(curves.psi_max[3], rel=1e-9)
     assert at_crit.omega_max == pytest.approx(curves.omega_max[3], rel=1e-9)
     assert near0.psi_max == pytest.approx(curves.psi_max[0], rel=1e-9)
@@ -279,7 +311,7 @@ def test_cli_contract(capsys, tmp_path):
         assert key in data
     task = reyes_task()
     q = task.snake.configuration(np.radians(FIG1))
-    s1, s3 = (exact_maxima(ContactSystem.assemble(task, q, s)) for s in (1, 3))
+    s1, s3 = (maxima(ContactSystem.assemble(task, q, s), method="eigen") for s in (1, 3))
     assert data["mu"] == [0.0, 0.05, 1.0]
     assert data["psi_max"][0] == data["psi_max_s1"] == pytest.approx(s1.psi_max, rel=1e-15)
     assert data["omega_max"][2] == data["omega_max_s3"] == pytest.approx(s3.omega_max, rel=1e-15)

@@ -30,7 +30,9 @@ from pathlib import Path
 
 import numpy as np
 
+from ..contact import ContactSystem
 from ..errors import InputError
+from ..metrics import choose_method
 from ..io.chunks import ChunkStore, inputs_key
 from ..io.output import run_metadata, versions
 from ..io.tables import write_csv, write_parquet
@@ -80,9 +82,10 @@ def compute_chunk(problem, scenario, mu, source, start, stop):
 
 def default_chunk_size(problem, scenario, mu=None):
     """:data:`CHUNK_SIZE` for the maxima method the scenario uses."""
-    mu = problem.task.mu if mu is None else mu
-    exact = check_scenario(scenario) != 2 or mu == 0
-    return CHUNK_SIZE["exact" if exact else "sampled"]
+    task = problem.task if mu is None else problem.task.with_(mu=mu)
+    system = ContactSystem.assemble(task, task.snake.configuration(np.zeros(task.snake.n_joints)),
+                                    check_scenario(scenario))
+    return CHUNK_SIZE["exact" if choose_method(system) == "eigen" else "sampled"]
 
 
 def chunk_ranges(n, chunk_size):

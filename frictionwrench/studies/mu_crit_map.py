@@ -1,7 +1,8 @@
 """The critical friction coefficient over a problem's joint grid (the case study's 784 configurations).
 
 Each configuration is placed by the polar coordinates ``(|COM|, angle COM)`` of the
-snake's COM relative to the contact point in the contact link's frame (Fig. 2).
+snake's COM relative to the contact point in the contact link's frame (Fig. 2, docs/model.md
+section 5), computed for all configurations at once.
 """
 
 import csv
@@ -53,17 +54,11 @@ def mu_crit_map(problem, joints=None, base=(0.0, 0.0, 0.0)):
     n_a = task.snake.n_joints
     if joints.ndim != 2 or joints.shape[1] != n_a or not np.all(np.isfinite(joints)):
         raise InputError(f"joints must be finite with shape (N, {n_a}) in deg, got {joints.shape}")
-    r, ang, mu, link, contact = [], [], [], [], []
-    for j in joints:
-        q = task.snake.configuration(np.radians(j), base)
-        crit = critical_friction(ContactSystem.assemble(task, q, 3))
-        polar = task.com_polar(q)
-        r.append(polar[0])
-        ang.append(polar[1])
-        mu.append(crit.mu_crit)
-        link.append(-1 if crit.wheel_link is None else crit.wheel_link)
-        contact.append(crit.contact)
-    return MuCritMap(joints, np.array(r), np.array(ang), np.array(mu), np.array(link), np.array(contact))
+    base = task.snake.configuration(np.zeros(n_a), base)[:3]
+    q = np.hstack([np.broadcast_to(base, (len(joints), 3)), np.radians(joints)])
+    crit = critical_friction(ContactSystem.assemble(task, q, 3))
+    r, ang = task.com_polar(q)
+    return MuCritMap(joints, r, ang, crit.mu_crit, crit.wheel_link, crit.contact)
 
 
 def write_mu_crit_csv(result: MuCritMap, path):
