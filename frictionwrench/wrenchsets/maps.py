@@ -1,4 +1,4 @@
-"""Affine maps from joint torques to contact forces, one per contact pattern (MODEL.md section 3).
+"""Affine maps from joint torques to contact forces, one per contact pattern (docs/model.md section 3).
 
 A pattern says, for each constraint row, which bound of ``lambda`` holds, in the
 convention of :class:`frictionwrench.BoxLCPResult` ``active``: ``0`` free (contact
@@ -12,7 +12,7 @@ holds by the affine map
 
 and that set of torques is the polyhedron ``lo_F <= lambda_F <= hi_F``, ``w_i >= 0``
 for rows at their lower bound, ``w_i <= 0`` at the upper bound (the complementarity
-conditions of the table in MODEL.md, linear in ``tau``).
+conditions of the table in docs/model.md, linear in ``tau``).
 
 The outputs ``y = Y lambda + y0``: ``"lambda"`` (N), ``"object-wrench"`` ``w_obj =
 G lambda`` (N, N, N m; at the object's COM, in {N}), ``"object-acceleration"``
