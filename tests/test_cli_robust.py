@@ -103,7 +103,7 @@ def test_30_link_sweep_is_refused_by_the_configuration_limit(capsys, tmp_path):
     assert code == 0
     row = next(csv.DictReader((tmp_path / "s.csv").open()))
     task = fw.load_problem(str(path)).task
-    m = fw.exact_maxima(fw.ContactSystem.assemble(task, task.snake.configuration(np.radians([10.0] * 29)), 1))
+    m = fw.maxima(fw.ContactSystem.assemble(task, task.snake.configuration(np.radians([10.0] * 29)), 1), method="eigen")
     assert float(row["psi_max_W_per_s"]) == pytest.approx(m.psi_max, rel=1e-12)
 
 
