@@ -32,10 +32,7 @@ RANK = {name: rank for rank, names in enumerate(LAYERS) for name in names}
 
 #: imports known to break the order, waiting for a fix on another branch; an entry that no longer
 #: occurs fails the test, so that this list is emptied as soon as the fix is merged
-PENDING = {
-    # io/output.py reads __version__ from the package root; the cli branch moves it to _version.py
-    ("frictionwrench.io.output", "frictionwrench"),
-}
+PENDING = set()
 
 
 def module_name(path):
