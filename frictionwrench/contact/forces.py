@@ -22,7 +22,10 @@ class ContactSolution:
     ``[ax, ay, alpha]`` at its COM in {N}), the invariant lengths (W/s), ``contact``
     (``"active"`` when ``lambda_c > 0``, ``"bilateral"`` for a point contact), ``wheels``
     (``"stick"``, ``"slide+"``: ``lambda_k = +b_k``, the link slides along ``+t_k``,
-    ``"slide-"``), and the natural-map ``kkt_residual``.
+    ``"slide-"``), and the natural-map ``kkt_residual``. With several contacts, friction or
+    obstacles (docs/model.md section 9) ``contact`` is a list with one state per contact
+    (``"separated"``, ``"stick"``, ``"slide+"``: ``lambda_t = +mu lambda_n``, ``w_t <= 0``,
+    ``"slide-"`` for ``mu > 0``; ``"active"`` or ``"separated"`` for a frictionless contact).
     """
 
     lam: np.ndarray
@@ -46,7 +49,7 @@ class ContactSolution:
             "lambda_norm2": float(self.lambda_norm2),
             "a_obj_norm2": float(self.a_obj_norm2),
             "f_norm2": float(self.f_norm2),
-            "contact": self.contact,
+            "contact": self.contact if isinstance(self.contact, str) else list(map(str, self.contact)),
             "wheels": list(self.wheels),
             "kkt_residual": float(self.kkt_residual),
             "status": self.status,
@@ -69,10 +72,18 @@ def solve_contact(system: ContactSystem, tau, solver="exact", *, fallback=True, 
     A backend whose answer is not accepted (status not ``"solved"``) is replaced by
     ``exact`` when ``fallback`` is true; if that fails too, :class:`SolverError` is raised
     with the status and residual, so a wrong answer is never returned silently.
+
+    A system with friction at a contact (``system.has_cones``, docs/model.md section 9) is
+    solved as one mixed problem of box rows and cone rows (:func:`frictionwrench.solvers.mixed.
+    solve_mixed`): ``solver`` ``"exact"`` (default) or ``"lemke"`` for Lemke's method on its LCP
+    followed by the exact pattern solve, ``"enumerate"`` for every state pattern;
+    ``kkt_residual`` is then the natural-map error of the box and cone rows together.
     """
     if not isinstance(system, ContactSystem):
         raise InputError(f"system must be a ContactSystem, got {type(system).__name__}")
     tau = system.check_tau(tau)
+    if system.has_cones:
+        return _solve_with_cones(system, tau, solver, options)
     c = system.c(tau)
     n = system.n_rows
     lead = c.shape[:-1]
@@ -108,3 +119,72 @@ def solve_contact(system: ContactSystem, tau, solver="exact", *, fallback=True, 
         wheels=list(map(str, wheels)) if single else wheels,
         kkt_residual=float(residual) if single else residual, status=str(status) if single else status,
         solver=res.solver)
+
+
+# -- box rows and cone rows together (docs/model.md section 9) ------------------------------
+#: ``solve_contact``'s solver names with cone rows -> the mixed solver's
+CONE_SOLVERS = {"exact": "lemke", "lemke": "lemke", "enumerate": "enumerate"}
+
+
+def contact_states(task, lam, w, scale):
+    """Per contact of ``task``: ``"separated"``/``"active"`` (frictionless) or ``"separated"``,
+    ``"stick"``, ``"slide+"``, ``"slide-"`` (``mu > 0``) from ``lam``, ``w`` (..., n) (``scale``:
+    acceleration scale (..., 1) of the problem). Returns an array (..., n_contacts)."""
+    out, row = [], 0
+    for ct in task.contacts:
+        lam_n = lam[..., row]
+        if ct.mu > 0:
+            w_t = w[..., row + 1]
+            sliding = np.abs(w_t) > 1e-9 * scale[..., 0]
+            state = np.where(lam_n <= 0, "separated", np.where(~sliding, "stick", np.where(w_t < 0, "slide+",
+                                                                                             "slide-")))
+        else:
+            state = np.where(lam_n > 0, "active", "separated")
+        out.append(state)
+        row += ct.n_rows
+    return np.stack(out, axis=-1)
+
+
+def _solve_with_cones(system, tau, solver, options):
+    """:func:`solve_contact` for a system with cone rows: one mixed box-and-cone solve."""
+    from ..solvers.mixed import solve_mixed
+
+    if solver not in CONE_SOLVERS:
+        raise InputError(f"solver {solver!r} solves box LCPs only; a task with friction at a contact (cone rows) "
+                         f"is solved by one of {sorted(CONE_SOLVERS)}")
+    unknown = set(options) - {"tol", "pivot_tol", "max_iter"}
+    if unknown:
+        raise InputError(f"unknown option(s) {sorted(unknown)} of the mixed box-and-cone solve; "
+                         "allowed: ['max_iter', 'pivot_tol', 'tol']")
+    batch = system.as_batch()
+    c = system.c(tau)
+    n = system.n_rows
+    lead = c.shape[:-1]
+    normal, tangent, mu = system.cones
+    lam, err, status = solve_mixed(batch.D, c.reshape(-1, n), batch.lo, batch.hi, normal, tangent, mu,
+                                   solver=CONE_SOLVERS[solver], **options)
+    failed = ~np.char.startswith(status.astype(str), "solved")
+    if failed.any():
+        first = np.flatnonzero(failed)[0]
+        raise SolverError(f"the box-and-cone solve failed on {failed.sum()} problem(s), first: status "
+                          f"'{status[first]}'", status=status.reshape(lead), residual=err.reshape(lead))
+    lam = lam.reshape(lead + (n,))
+    w = system._apply(system.D, lam) + c
+    qdd, a_obj = system.accelerations(tau, lam)
+    scale = np.max(np.abs(c), axis=-1, initial=0.0)[..., None] + 1e-300
+    k = system.n_contact_rows
+    per = system.is_batch and tau.ndim == 3
+    bounds_lo = system.lo[:, None, k:] if per else system.lo[..., k:]
+    bounds_hi = system.hi[:, None, k:] if per else system.hi[..., k:]
+    wheels = _wheel_states(lam[..., k:], w[..., k:], bounds_lo, bounds_hi, scale)
+    contact = contact_states(system.task, lam, w, scale)
+    single = len(lead) == 0
+    residual, status = err.reshape(lead), status.reshape(lead)
+    return ContactSolution(
+        lam=lam, w=w, qdd=qdd, a_obj=a_obj,
+        lambda_norm2=system.lambda_norm2(lam), a_obj_norm2=system.a_obj_norm2(a_obj),
+        f_norm2=system.f_norm2(tau),
+        contact=list(map(str, contact)) if single else contact,
+        wheels=list(map(str, wheels)) if single else wheels,
+        kkt_residual=float(residual) if single else residual, status=str(status) if single else status,
+        solver=f"box-and-cone {CONE_SOLVERS[solver]}")

@@ -87,13 +87,16 @@ class ContactSystem:
         K = Q.shape[0]
         c = task.contact_link
         wheels = list(task.wheel_links) if scenario != 1 else []
-        u, Jp, M_s = snake.assembly_terms(Q, [c] + wheels,
-                                          [task.contact_position] + list(task.wheel_positions)[:len(wheels)])
+        m = len(task.contacts)
+        u, Jp, M_s = snake.assembly_terms(Q, [ct.link for ct in task.contacts] + wheels,
+                                          [ct.position for ct in task.contacts] + list(task.wheel_positions)[:len(wheels)])
         t_vec = u[:, c]
         n_vec = task.side * perp(t_vec)
         off = task.obj.com_offset
         r = -(off[0] * t_vec + off[1] * n_vec)                              # contact point - object COM
-        if task.contact_type == "point":    # bilateral: world x and y components, both free
+        if _general_contacts(task):         # several contacts, friction, obstacles: docs/model.md section 9
+            J_c, G_c, lo, hi = _contact_rows(task, Q, u, Jp[:, :m])
+        elif task.contact_type == "point":  # bilateral: world x and y components, both free
             J_c = Jp[:, 0]
             G_c = np.zeros((K, 3, 2))
             G_c[:, 0, 0] = G_c[:, 1, 1] = 1.0
@@ -105,7 +108,7 @@ class ContactSystem:
             lo, hi = [0.0], [np.inf]
         if wheels:                          # no lateral slip t_k . v_k = 0, eq. 10; |lambda_k| <= b_k, eq. 11
             t_w = perp(u[:, wheels])[..., None]                            # (K, n_w, 2, 1)
-            J_w = t_w[:, :, 0] * Jp[:, 1:, 0] + t_w[:, :, 1] * Jp[:, 1:, 1]
+            J_w = t_w[:, :, 0] * Jp[:, m:, 0] + t_w[:, :, 1] * Jp[:, m:, 1]
             J_s = np.concatenate([J_c, J_w], axis=1)
             G = np.concatenate([G_c, np.zeros((K, 3, len(wheels)))], axis=2)
             b = task.friction_bounds(mu) if scenario == 2 else np.full(len(wheels), np.inf)
@@ -156,7 +159,7 @@ class ContactSystem:
     def _layout(self):
         t = self.task
         return (self.scenario, t.contact_type, t.welded_base, t.wheel_links, t.external_wrench, t.snake.n_dof,
-                tuple(np.diag(self.I_obj)))
+                tuple(np.diag(self.I_obj)), tuple((ct.link, ct.side, ct.touches, ct.mu) for ct in t.contacts))
 
     def as_batch(self):
         """This system as a batch: itself if it is one, else the batch of one (leading axis of length 1)."""
@@ -216,14 +219,36 @@ class ContactSystem:
 
     @property
     def n_contact_rows(self):
-        """Rows of the object contact: 1 (``"normal"``) or 2 (``"point"``), before the wheel rows."""
-        return 2 if self.task.contact_type == "point" else 1
+        """Rows of the contacts, before the wheel rows: 1 (the paper's ``"normal"`` contact), 2
+        (``"point"``), or for several contacts each its 1 (frictionless) or 2 (``mu > 0``) rows."""
+        if self.task.contact_type == "point":
+            return 2
+        return sum(ct.n_rows for ct in self.task.contacts)
+
+    @property
+    def cones(self):
+        """``(normal, tangential, mu)`` of the contacts with friction (:func:`cone_rows`); empty
+        arrays for frictionless contacts (docs/model.md section 9)."""
+        return cone_rows(self.task)
+
+    @property
+    def has_cones(self):
+        """True where some contact has friction (``mu > 0``): then :func:`solve_contact` solves
+        the mixed box-and-cone problem."""
+        return self.task.has_friction
 
     @property
     def row_names(self):
         """``"contact"`` (or ``"contact x"``, ``"contact y"``) then ``"wheel <link>"``, the link
         numbered as problem files count it (1..n_links; ``task.wheel_links`` are 0-based)."""
         wheels = [f"wheel {k + 1}" for k in self.task.wheel_links] if self.scenario != 1 else []
+        if _general_contacts(self.task):
+            many = len(self.task.contacts) > 1
+            contact = []
+            for i, ct in enumerate(self.task.contacts):
+                name = (f"contact {i + 1}" if many else "contact") + (" (obstacle)" if ct.touches == "obstacle" else "")
+                contact += [f"{name} n", f"{name} t"] if ct.mu > 0 else [name]
+            return contact + wheels
         contact = ["contact x", "contact y"] if self.n_contact_rows == 2 else ["contact"]
         return contact + wheels
 
@@ -287,3 +312,53 @@ class ContactSystem:
         tau = np.asarray(tau, dtype=float)
         f_obj = np.asarray(self.task.external_wrench)
         return np.einsum("...i,...i->...", tau, self._apply(self.W, tau)) + f_obj @ np.linalg.solve(self.I_obj, f_obj)
+
+
+# -- several contacts, friction at them, obstacles (docs/model.md section 9) ----------------
+def _general_contacts(task):
+    """True where the rows of the contacts differ from the paper's one frictionless object contact."""
+    return len(task.contacts) > 1 or task.has_friction or task.contacts[0].touches != "object"
+
+
+def _contact_rows(task, Q, u, Jp):
+    """Rows of ``task.contacts`` (each its normal row, then its tangential row if ``mu > 0``):
+    ``J_c`` (K, m, n_s), ``G_c`` (K, 3, m), bounds ``lo``, ``hi`` (lists; a tangential row is
+    stored free, its cone ``|lambda_t| <= mu lambda_n`` is :attr:`ContactSystem.cones`).
+
+    ``n = side * perp(u_link)``, ``t = u_link``; the object's COM is at ``com_offset`` from the
+    first object contact in that contact's frame ``(t, n)``; an obstacle's column of ``G`` is 0.
+    """
+    K = Q.shape[0]
+    contacts = task.contacts
+    links = [ct.link for ct in contacts]
+    p = task.snake._point_offsets(Q, links, [ct.position for ct in contacts])   # (K, m, 2), from the base point
+    ref = next((i for i, ct in enumerate(contacts) if ct.touches == "object"), 0)
+    t_ref = u[:, links[ref]]
+    n_ref = contacts[ref].side * perp(t_ref)
+    off = task.obj.com_offset
+    com = p[:, ref] + off[0] * t_ref + off[1] * n_ref                              # object COM
+    J_rows, G_cols, lo, hi = [], [], [], []
+    for i, ct in enumerate(contacts):
+        t_vec = u[:, ct.link]
+        r = p[:, i] - com
+        dirs = [ct.side * perp(t_vec)] + ([t_vec] if ct.mu > 0 else [])
+        for d in dirs:
+            J_rows.append(d[:, :1] * Jp[:, i, 0] + d[:, 1:] * Jp[:, i, 1])
+            col = np.stack([d[:, 0], d[:, 1], r[:, 0] * d[:, 1] - r[:, 1] * d[:, 0]], 1)
+            G_cols.append(col if ct.touches == "object" else np.zeros((K, 3)))
+        lo += [0.0] + ([-np.inf] if ct.mu > 0 else [])
+        hi += [np.inf] + ([np.inf] if ct.mu > 0 else [])
+    return np.stack(J_rows, 1), np.stack(G_cols, 2), lo, hi
+
+
+def cone_rows(task):
+    """``(normal, tangential, mu)``: row indices (int arrays) and friction coefficients of the
+    contacts with ``mu > 0`` (their rows come first, in the order of ``task.contacts``)."""
+    normal, tangential, mu, row = [], [], [], 0
+    for ct in task.contacts:
+        if ct.mu > 0:
+            normal.append(row)
+            tangential.append(row + 1)
+            mu.append(ct.mu)
+        row += ct.n_rows
+    return np.array(normal, dtype=int), np.array(tangential, dtype=int), np.array(mu, dtype=float)

@@ -11,6 +11,12 @@ Two options beyond the paper (defaults keep its model): ``welded_base`` fixes th
 base link to the world (a fixed-base planar arm), and ``contact_type = "point"``
 replaces the unilateral frictionless contact by a bilateral point contact whose two
 force components along world x and y are free (an arm holding the object).
+
+Several contacts, friction at them and obstacles (docs/model.md section 9): ``contacts``, a
+tuple of :class:`~frictionwrench.model.contact.Contact`. Without it the task has the one
+frictionless object contact of ``contact_link``, ``contact_position``, ``side``; with it those
+three fields mirror the first contact (the reference of :meth:`PushingTask.com_polar` and of the
+object's ``com_offset``).
 """
 
 from dataclasses import dataclass, replace
@@ -20,6 +26,7 @@ import numpy as np
 from .._checks import as_scalar, as_vector, link_index
 from ..errors import InputError
 from .body import RigidObject
+from .contact import Contact
 from .snake import Snake
 
 SCENARIOS = (1, 2, 3)
@@ -66,6 +73,12 @@ class PushingTask:
         ``"normal"`` (the paper): unilateral frictionless contact along ``n``, one row
         ``lambda_c >= 0``. ``"point"``: bilateral point contact, two free rows, the force
         components along world x and y applied to the object at the contact point.
+    contacts : sequence of Contact, optional
+        Several contacts, with friction (``mu > 0``) or with fixed obstacles (docs/model.md
+        section 9); rows in this order, each its normal (and tangential) row. Default: the one
+        frictionless object contact of ``contact_link``, ``contact_position``, ``side``, which
+        are set from ``contacts[0]`` when ``contacts`` is given. The object's ``com_offset`` is
+        taken in the frame of the first contact that touches the object.
     """
 
     snake: Snake
@@ -80,6 +93,7 @@ class PushingTask:
     external_wrench: tuple = (0.0, 0.0, 0.0)
     welded_base: bool = False
     contact_type: str = "normal"
+    contacts: tuple = None
 
     def __post_init__(self):
         set_ = lambda k, v: object.__setattr__(self, k, v)  # noqa: E731 (frozen dataclass)
@@ -88,27 +102,40 @@ class PushingTask:
         if not isinstance(self.obj, RigidObject):
             raise InputError(f"obj must be a RigidObject, got {type(self.obj).__name__}")
         n = self.snake.n_links
-        c = link_index("contact_link", self.contact_link, n)
+        if self.contacts is None:
+            c = link_index("contact_link", self.contact_link, n)
+            length = self.snake.lengths[c]
+            pos = length / 2 if self.contact_position is None else as_scalar("contact_position", self.contact_position)
+            if not 0 <= pos <= length:
+                raise InputError(f"contact_position={pos} must lie on link {c} (0 <= position <= {length} m)")
+            if self.side not in (1, -1) or isinstance(self.side, bool):
+                raise InputError(f"side must be 1 (object on the link's left) or -1 (right), got {self.side!r}")
+            set_("contacts", (Contact(c, pos, self.side),))
+        else:
+            set_("contacts", self._check_contacts(self.contacts))
+        first = self.contacts[0]
+        c = first.link
         set_("contact_link", c)
-        length = self.snake.lengths[c]
-        pos = length / 2 if self.contact_position is None else as_scalar("contact_position", self.contact_position)
-        if not 0 <= pos <= length:
-            raise InputError(f"contact_position={pos} must lie on link {c} (0 <= position <= {length} m)")
-        set_("contact_position", pos)
-        if self.side not in (1, -1) or isinstance(self.side, bool):
-            raise InputError(f"side must be 1 (object on the link's left) or -1 (right), got {self.side!r}")
+        set_("contact_position", first.position)
+        set_("side", first.side)
         if not isinstance(self.welded_base, (bool, np.bool_)):
             raise InputError(f"welded_base must be True or False, got {self.welded_base!r}")
         set_("welded_base", bool(self.welded_base))
         if self.contact_type not in CONTACT_TYPES:
             raise InputError(f"contact_type must be one of {CONTACT_TYPES} (unilateral along the normal, "
                              f"bilateral point contact), got {self.contact_type!r}")
+        if self.contact_type == "point" and (len(self.contacts) > 1 or self.contacts[0].mu > 0
+                                             or self.contacts[0].touches != "object"):
+            raise InputError("contact_type='point' needs the one frictionless object contact; got contacts="
+                             f"{list(self.contacts)}")
         if self.wheel_links is None:
             wheels = self._default_wheels()
         else:
             wheels = tuple(link_index("wheel_links", k, n) for k in self.wheel_links)
-        if len(set(wheels)) != len(wheels) or c in wheels:
-            raise InputError(f"wheel_links must be distinct links other than the contact link {c}, got {list(wheels)}")
+        carrying = sorted(self.contact_links)
+        if len(set(wheels)) != len(wheels) or set(carrying) & set(wheels):
+            raise InputError(f"wheel_links must be distinct links other than the contact link"
+                             f"{'s' if len(carrying) > 1 else ''} {', '.join(map(str, carrying))}, got {list(wheels)}")
         if self.welded_base and 0 in wheels:
             raise InputError(f"wheel_links={list(wheels)}: link 0 is welded to the world (welded_base=True), "
                              "a wheel on it constrains nothing")
@@ -125,10 +152,43 @@ class PushingTask:
         set_("g", as_scalar("g", self.g, positive=True))
         set_("external_wrench", tuple(as_vector("external_wrench", self.external_wrench, 3)))
 
+    def _check_contacts(self, contacts):
+        """``contacts`` as a non-empty tuple of Contact on the snake's links, positions resolved."""
+        if isinstance(contacts, Contact) or not isinstance(contacts, (list, tuple)) or not contacts:
+            raise InputError(f"contacts must be a non-empty list of Contact, got {contacts!r}")
+        out = []
+        for i, ct in enumerate(contacts):
+            if not isinstance(ct, Contact):
+                raise InputError(f"contacts[{i}] must be a Contact, got {type(ct).__name__}")
+            k = link_index(f"contacts[{i}].link", ct.link, self.snake.n_links)
+            length = self.snake.lengths[k]
+            pos = length / 2 if ct.position is None else ct.position
+            if not 0 <= pos <= length:
+                raise InputError(f"contacts[{i}].position={pos} must lie on link {k} (0 <= position <= {length} m)")
+            out.append(replace(ct, position=float(pos)))
+        return tuple(out)
+
+    @property
+    def contact_links(self):
+        """The links carrying a contact (a set of 0-based indices)."""
+        return {ct.link for ct in self.contacts}
+
+    @property
+    def has_friction(self):
+        """True where some contact has friction (``mu > 0``): cone rows (docs/model.md section 9)."""
+        return any(ct.mu > 0 for ct in self.contacts)
+
+    def with_mu_object(self, mu):
+        """A copy with friction coefficient ``mu`` (>= 0) at every contact with the object
+        (``frictionwrench solve --mu-object``); ``mu = 0`` gives the frictionless contacts."""
+        mu = as_scalar("mu_object", mu, nonnegative=True)
+        return self.with_(contacts=tuple(replace(ct, mu=mu) if ct.touches == "object" else ct
+                                         for ct in self.contacts))
+
     def _default_wheels(self):
-        """Every link but the contact link (and link 0 if it is welded)."""
+        """Every link carrying no contact (and not link 0 if it is welded)."""
         return tuple(i for i in range(self.snake.n_links)
-                     if i != self.contact_link and not (self.welded_base and i == 0))
+                     if i not in self.contact_links and not (self.welded_base and i == 0))
 
     def _default_positions(self, wheels):
         return tuple(float(self.snake.com[k]) for k in wheels)
@@ -140,8 +200,25 @@ class PushingTask:
         link of the new snake (and equal tasks give equal copies); wheel links with explicit
         positions are kept."""
         derive = {}
-        if self.contact_position == self.snake.lengths[self.contact_link] / 2:
-            derive["contact_position"] = None
+        single = ("contact_link", "contact_position", "side")
+        if "contacts" not in changes:
+            if len(self.contacts) > 1 and any(k in changes for k in single):
+                raise InputError(f"this task has {len(self.contacts)} contacts: change them with "
+                                 f"with_(contacts=...), not {sorted(k for k in single if k in changes)}")
+            first = self.contacts[0]
+            if first.touches == "object" and first.mu == 0 and len(self.contacts) == 1:
+                derive["contacts"] = None          # the paper's contact: derived from the single fields
+            if self.contact_position == self.snake.lengths[self.contact_link] / 2:
+                derive["contact_position"] = None
+            if "contacts" not in derive:           # keep the contact's touches and mu, move it with the fields
+                derive["contacts"] = tuple(self._mid(ct) for ct in self.contacts)
+                if any(k in changes for k in single):
+                    link = changes.get("contact_link", first.link)
+                    pos = changes.get("contact_position", derive.get("contact_position", first.position))
+                    derive["contacts"] = (replace(first, link=link, position=pos, side=changes.get("side", first.side)),)
+        else:
+            changes = dict(changes)
+            changes["contacts"] = None if changes["contacts"] is None else tuple(changes["contacts"])
         # the wheels move only together with positions at their defaults (the link COMs):
         # explicit positions belong to the links they were given for
         if self.wheel_positions == self._default_positions(self.wheel_links) or "wheel_positions" in changes:
@@ -149,6 +226,10 @@ class PushingTask:
             if self.wheel_links == self._default_wheels():
                 derive["wheel_links"] = None
         return replace(self, **(derive | changes))
+
+    def _mid(self, ct):
+        """``ct`` with its position None (the middle, derived again) where it is at the middle."""
+        return replace(ct, position=None) if ct.position == self.snake.lengths[ct.link] / 2 else ct
 
     def friction_bounds(self, mu=None):
         """``b_k = m_k g mu`` for each wheel (N), eq. 11."""
