@@ -3,6 +3,7 @@
 import numpy as np
 
 from ..contact import ContactSystem, solve_contact
+from ..errors import InputError
 from ._common import add_problem_options, configuration, load, numbers
 
 
@@ -10,12 +11,18 @@ def add_parser(sub):
     p = sub.add_parser("solve", help="contact forces for one torque")
     add_problem_options(p, scenario_default=2)
     p.add_argument("--tau", required=True, help="joint torques in N m, comma-separated")
-    p.add_argument("--solver", default="exact", help="box-LCP backend (see available_solvers())")
+    p.add_argument("--solver", default="exact", help="box-LCP backend (see available_solvers()); with friction "
+                   "at a contact: exact (Lemke and the exact pattern solve), lemke or enumerate")
+    p.add_argument("--mu-object", help="friction coefficient at every contact with the object, >= 0 (default: the "
+                   "problem's; 0: frictionless, the paper's model); lambda then lists each contact's normal and "
+                   "tangential force before the wheels")
     p.set_defaults(func=run)
 
 
 def run(args):
     problem = load(args)
+    if args.mu_object is not None:
+        problem = problem.with_task(problem.task.with_mu_object(mu_object(args.mu_object)))
     joints, q = configuration(args, problem)
     tau = numbers("--tau", args.tau, problem.task.snake.n_joints)
     system = ContactSystem.assemble(problem.task, q, args.scenario)
@@ -24,10 +31,18 @@ def run(args):
         return sol.to_dict()
     return "\n".join([
         f"{problem.name}, joints {joints.tolist()} deg, scenario {args.scenario}, tau {tau.tolist()} N m",
-        f"  contact {sol.contact}, wheels "
+        f"  contact {sol.contact if isinstance(sol.contact, str) else ', '.join(sol.contact)}, wheels "
         + (", ".join(f"link {k + 1} {w}" for k, w in zip(problem.task.wheel_links, sol.wheels)) or "(none)"),
         f"  lambda = {np.array2string(sol.lam, precision=6)} N",
         f"  a_obj  = {np.array2string(sol.a_obj, precision=6)} (m/s^2, m/s^2, rad/s^2)",
         f"  ||lambda||^2 = {sol.lambda_norm2:.6g}, ||a_obj||^2 = {sol.a_obj_norm2:.6g}, "
         f"||f||^2 = {sol.f_norm2:.6g} W/s",
         f"  natural-map residual {sol.kkt_residual:.2e} ({sol.solver})"])
+
+
+def mu_object(text):
+    """The value of ``--mu-object``: one friction coefficient >= 0 (at most 1e6, as problem files allow)."""
+    mu = numbers("--mu-object", text, 1)[0]
+    if not 0 <= mu <= 1e6:
+        raise InputError(f"--mu-object must be >= 0 (at most 1e6), got {text!r}")
+    return mu

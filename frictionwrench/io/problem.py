@@ -10,7 +10,11 @@ links 1..n_links from the tail, as in the paper)::
               com_offset = [along the link, along the normal] (m, optional)
     [contact] link (1..n_links), position (m from the link's tail, optional),
               side ("left" or "right")
-    [wheels]  links (list, optional: default every link but the contact link),
+    [[contacts]] instead of [contact]: an array of tables, one per contact (docs/model.md
+              section 9), each link (1..n_links), position (m, optional), side ("left" or
+              "right"), touches ("object" or "obstacle", default "object"), mu (>= 0, default 0);
+              errors name the table as contacts[1], contacts[2], ... (counted from 1)
+    [wheels]  links (list, optional: default every link but the contact link(s)),
               positions (m, optional), mu (>= 0), g (m/s^2, optional)
     [grid]    start, stop, step (deg): the joint values of each joint
     [example] joints (deg, n_links - 1 values)
@@ -37,18 +41,20 @@ import numpy as np
 
 from ..errors import FrictionWrenchError, InputError, ProblemFileError
 from ..model import PushingTask, RigidObject, Snake
+from ..model.contact import TOUCHES, Contact
 
 KEYS = {
-    "": {"name", "description", "snake", "object", "contact", "wheels", "grid", "example"},
+    "": {"name", "description", "snake", "object", "contact", "contacts", "wheels", "grid", "example"},
     "snake": {"n_links", "length", "mass", "inertia", "com", "base_point"},
     "object": {"kappa", "mass", "inertia", "com_offset"},
     "contact": {"link", "position", "side"},
+    "contacts": {"link", "position", "side", "touches", "mu"},
     "wheels": {"links", "positions", "mu", "g"},
     "grid": {"start", "stop", "step"},
     "example": {"joints"},
 }
-REQUIRED = {"": {"snake", "object", "contact"}, "snake": {"n_links", "length", "mass", "inertia"},
-            "object": {"inertia"}, "contact": {"link"}}
+REQUIRED = {"": {"snake", "object"}, "snake": {"n_links", "length", "mass", "inertia"},
+            "object": {"inertia"}, "contact": {"link"}, "contacts": {"link"}}
 
 #: physical ranges (lowest, highest, unit) of a problem file's numbers; positions (com,
 #: base_point, contact.position, wheels.positions) must lie on their link (0 .. its length)
@@ -61,6 +67,7 @@ LIMITS = {
     "object.inertia": (1e-12, 1e9, "kg m^2"),
     "object.com_offset": (-1e3, 1e3, "m"),
     "wheels.mu": (0.0, 1e6, ""),
+    "contacts.mu": (0.0, 1e6, ""),
     "wheels.g": (1e-3, 1e3, "m/s^2"),
     "grid.start": (-360.0, 360.0, "deg"),
     "grid.stop": (-360.0, 360.0, "deg"),
@@ -198,16 +205,17 @@ def read_toml(path):
         raise ProblemFileError(f"{where}: not valid TOML: {exc}") from None
 
 
-def _check_keys(table, section, where):
+def _check_keys(table, section, where, label=None):
+    label = label or section or "top level"
     if not isinstance(table, dict):
-        raise ProblemFileError(f"{where}: [{section}] must be a table")
+        raise ProblemFileError(f"{where}: [{label}] must be a table")
     unknown = set(table) - KEYS[section]
     if unknown:
         raise ProblemFileError(f"{where}: unknown key(s) {sorted(unknown)} in "
-                               f"[{section or 'top level'}]; allowed: {sorted(KEYS[section])}")
+                               f"[{label}]; allowed: {sorted(KEYS[section])}")
     missing = REQUIRED.get(section, set()) - set(table)
     if missing:
-        raise ProblemFileError(f"{where}: missing key(s) {sorted(missing)} in [{section or 'top level'}]")
+        raise ProblemFileError(f"{where}: missing key(s) {sorted(missing)} in [{label}]")
 
 
 class _Reader:
@@ -296,25 +304,59 @@ def _object(r, snake):
     return RigidObject(mass, r.number("object.inertia", r.get("object.inertia")), tuple(offset))
 
 
+def _contacts(r, snake):
+    """The ``[[contacts]]`` tables as Contact objects (docs/model.md section 9)."""
+    tables = r.get("contacts")
+    if not isinstance(tables, list) or not tables:
+        r.fail("contacts", f"must be a non-empty array of tables ([[contacts]]), got {tables!r}")
+    out = []
+    for i, table in enumerate(tables):
+        label = f"contacts[{i + 1}]"
+        _check_keys(table, "contacts", r.where, label)
+        sub = _Reader({label: table}, r.where)
+        link = sub.link(f"{label}.link", table["link"], snake.n_links)
+        position = None
+        if table.get("position") is not None:
+            position = sub.number(f"{label}.position", table["position"], 0.0, snake.lengths[link],
+                                  f"m, on link {link + 1}")
+        side = sub.string(f"{label}.side", "left", ("left", "right"))
+        touches = sub.string(f"{label}.touches", "object", TOUCHES)
+        lo, hi, _ = LIMITS["contacts.mu"]
+        mu = sub.number(f"{label}.mu", table.get("mu", 0.0), lo, hi, "")
+        out.append(Contact(link, position, 1 if side == "left" else -1, touches, mu))
+    return tuple(out)
+
+
 def _task(r, snake, obj):
     n = snake.n_links
-    c = r.link("contact.link", r.get("contact.link"), n)
-    position = None
-    if r.get("contact.position") is not None:
-        position = r.number("contact.position", r.get("contact.position"), 0.0, snake.lengths[c],
-                            f"m, on link {c + 1}")
-    side = r.string("contact.side", "left", ("left", "right"))
+    if (r.get("contact") is None) == (r.get("contacts") is None):
+        raise ProblemFileError(f"{r.where}: needs exactly one of [contact] (the paper's one frictionless contact) "
+                               "or [[contacts]] (several contacts, friction, obstacles)")
+    contacts = None
+    if r.get("contacts") is not None:
+        contacts = _contacts(r, snake)
+        c, position, side = contacts[0].link, contacts[0].position, "left" if contacts[0].side == 1 else "right"
+        carrying = sorted({ct.link for ct in contacts})
+    else:
+        c = r.link("contact.link", r.get("contact.link"), n)
+        position = None
+        if r.get("contact.position") is not None:
+            position = r.number("contact.position", r.get("contact.position"), 0.0, snake.lengths[c],
+                                f"m, on link {c + 1}")
+        side = r.string("contact.side", "left", ("left", "right"))
+        carrying = [c]
     wheels = None
     if r.get("wheels.links") is not None:
         links = r.get("wheels.links")
         if not isinstance(links, list):
             r.fail("wheels.links", f"must be a list of link numbers 1..{n}, got {links!r}")
         wheels = tuple(r.link("wheels.links", k, n) for k in links)
-        if len(set(wheels)) != len(wheels) or c in wheels:
-            r.fail("wheels.links", f"= {links!r}: the links must be distinct and not the contact link {c + 1}")
+        if len(set(wheels)) != len(wheels) or set(carrying) & set(wheels):
+            r.fail("wheels.links", f"= {links!r}: the links must be distinct and not the contact link"
+                                   f"{'s' if len(carrying) > 1 else ''} {', '.join(str(k + 1) for k in carrying)}")
     positions = None
     if r.get("wheels.positions") is not None:
-        on = wheels if wheels is not None else tuple(k for k in range(n) if k != c)
+        on = wheels if wheels is not None else tuple(k for k in range(n) if k not in carrying)
         positions = r.numbers("wheels.positions", len(on), scalar=False, lo=0.0, hi=math.inf, unit="m")
         for k, p in zip(on, positions):
             if p > snake.lengths[k]:
@@ -322,7 +364,8 @@ def _task(r, snake, obj):
         positions = tuple(positions)
     mu = r.number("wheels.mu", r.get("wheels.mu", 0.1))
     g = r.number("wheels.g", r.get("wheels.g", 9.81))
-    return PushingTask(snake, obj, c, position, 1 if side == "left" else -1, wheels, positions, mu, g)
+    return PushingTask(snake, obj, c, position, 1 if side == "left" else -1, wheels, positions, mu, g,
+                       contacts=contacts)
 
 
 def load_problem(problem):
@@ -332,7 +375,7 @@ def load_problem(problem):
     data = read_toml(path)
     _check_keys(data, "", where)
     for section in KEYS:
-        if section and section in data:
+        if section and section != "contacts" and section in data:
             _check_keys(data[section], section, where)
     r = _Reader(data, where)
     section = "snake"
