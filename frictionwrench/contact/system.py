@@ -331,7 +331,7 @@ def _contact_rows(task, Q, u, Jp):
     K = Q.shape[0]
     contacts = task.contacts
     links = [ct.link for ct in contacts]
-    p = task.snake._point_offsets(Q, links, [ct.position for ct in contacts])   # (K, m, 2), from the base point
+    p = task.snake._point_offsets(task.snake._chain(Q), links, [ct.position for ct in contacts])  # (K, m, 2): from the base point
     ref = next((i for i, ct in enumerate(contacts) if ct.touches == "object"), 0)
     t_ref = u[:, links[ref]]
     n_ref = contacts[ref].side * perp(t_ref)

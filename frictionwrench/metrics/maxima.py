@@ -28,6 +28,7 @@
 """
 
 import inspect
+import itertools
 from dataclasses import dataclass
 from typing import NamedTuple
 
@@ -36,6 +37,7 @@ import numpy as np
 from ..contact.system import ContactSystem
 from ..errors import InputError, SolverError
 from ..solvers import solve_box_lcp
+from ..solvers.mixed import identify, solve_mixed, solve_patterns
 
 
 @dataclass
@@ -77,6 +79,10 @@ class MaximaBatch:
                       self.tau_omega_max[k], self.method, self.evaluations)
 
 
+#: no cone rows (frictionless contacts): ``(normal, tangential, mu)`` of :attr:`ContactSystem.cones`
+_NO_CONES = (np.zeros(0, dtype=int), np.zeros(0, dtype=int), np.zeros(0))
+
+
 class _Arrays(NamedTuple):
     """What a method sees: the batched arrays of a system (leading axis K) and the object's data.
 
@@ -93,12 +99,13 @@ class _Arrays(NamedTuple):
     I_obj: np.ndarray
     W: np.ndarray
     f_obj: np.ndarray
+    cones: tuple = _NO_CONES   #: (normal rows, tangential rows, mu) of the contacts with friction
 
     @classmethod
     def of(cls, system):
         batch = system.as_batch()
         return cls(batch.D, batch.C, batch.c_ext, batch.lo, batch.hi, batch.G, system.I_obj, batch.W,
-                   np.asarray(system.task.external_wrench, dtype=float))
+                   np.asarray(system.task.external_wrench, dtype=float), system.cones)
 
 
 class _Result(NamedTuple):
@@ -132,8 +139,6 @@ def _eigen_reason(arrays):
     free, unilateral, zero = _row_kinds(arrays.lo, arrays.hi)
     if not np.all(free | unilateral | zero):
         return "finite nonzero bounds (scenario 2 with mu > 0) make lambda not homogeneous in tau"
-    if unilateral.sum() > 1:
-        return "more than one unilateral row: the contact patterns are not two half-spaces"
     return None
 
 
@@ -157,6 +162,8 @@ def _top_eig(Q, W):
 def _eigen(arrays):
     """Exact maxima by generalized eigenvalues per contact pattern (see the module doc)."""
     free, unilateral, _ = _row_kinds(arrays.lo, arrays.hi)
+    if arrays.cones[0].size or unilateral.sum() > 1:   # cone rows, several contacts: docs/model.md section 9
+        return _eigen_patterns(arrays)
     D, C, G, W = arrays.D, arrays.C, arrays.G, arrays.W
     (K, n, n_a) = C.shape
     rows = np.arange(n)
@@ -386,7 +393,7 @@ def _sampled(arrays, *, n_directions=None, n_radii=8, refine=3, polish=None, min
     K, n_a = arrays.W.shape[:2]
     if n_directions is None:
         n_directions = 180 if n_a == 2 else 200 * n_a
-    stack = _Stack(arrays, solver)
+    stack = (_ConeStack if arrays.cones[0].size else _Stack)(arrays, solver)
     samples = _ball_samples(n_a, n_directions, n_radii)
     on_sphere = np.isclose(np.linalg.norm(samples, axis=1), 1.0)
     x = np.broadcast_to(samples, (K,) + samples.shape)
@@ -394,7 +401,7 @@ def _sampled(arrays, *, n_directions=None, n_radii=8, refine=3, polish=None, min
     step = 1.0 / n_radii if n_a == 1 else 2 * np.pi / n_directions if n_a == 2 else n_directions ** (-1 / (n_a - 1))
     # without an external wrench, lambda(x) = D-projection of the linear lambda_u(x) = -D^-1 C T x
     # onto the box, which contains 0, so ||lambda||_D grows along every ray: Psi_max is on the sphere
-    radial = not np.any(stack.f_obj)
+    radial = not np.any(stack.f_obj) and not arrays.cones[0].size   # (the projection argument needs box rows)
     best = {}
     for which, vals in ((0, psi), (1, omega)):
         sphere = which == 0 and radial
@@ -476,3 +483,161 @@ def maxima(system, method=None, **options):
     out = _METHODS[method](arrays, **(options if method == "sampled" else {}))    # "eigen" has no options
     batch = MaximaBatch(out.psi, out.omega, out.tau_psi, out.tau_omega, method, out.evaluations)
     return batch if system.is_batch else batch[0]
+
+
+# -- friction at contacts, several contacts (docs/model.md section 9) ------------------------
+def _pattern_maps(arrays, codes_u, codes_c):
+    """``lambda = P tau`` (K, n, n_a) and ``w = Wp tau`` on the region of one pattern without
+    affine terms (no external wrench, bounds 0 or infinite), and its constraints ``g tau >= 0``
+    (K, m, n_a): unilateral rows active (``lambda >= 0``) or separated (``w >= 0``); cones
+    separated (``w_n >= 0``), stick (``mu lambda_n -+ lambda_t >= 0``), slide+ (``lambda_n >= 0``,
+    ``-w_t >= 0``), slide- (``lambda_n >= 0``, ``w_t >= 0``). None where the pattern is singular."""
+    D, C = arrays.D, arrays.C
+    K, n, n_a = C.shape
+    _, unilateral, zero = _row_kinds(arrays.lo, arrays.hi)
+    normal, tangent, mu = arrays.cones
+    uni = [i for i in np.flatnonzero(unilateral) if i not in set(normal)]
+    eye = np.eye(n)
+    A, R = D.copy(), -C.copy()
+    fixed = list(np.flatnonzero(zero)) + [i for i, code in zip(uni, codes_u) if code == 0]
+    for j, code in enumerate(codes_c):
+        if code == 0:
+            fixed += [normal[j], tangent[j]]
+        elif code >= 2:
+            A[:, tangent[j]] = eye[tangent[j]] - (1.0 if code == 2 else -1.0) * mu[j] * eye[normal[j]]
+            R[:, tangent[j]] = 0.0
+    for i in fixed:
+        A[:, i], R[:, i] = eye[i], 0.0
+    if np.any(np.linalg.cond(A) > 1e13):
+        return None
+    P = np.linalg.solve(A, R)
+    Wp = D @ P + C
+    g = [P[:, i] if code == 1 else Wp[:, i] for i, code in zip(uni, codes_u)]
+    for j, code in enumerate(codes_c):
+        i_n, i_t = normal[j], tangent[j]
+        if code == 0:
+            g.append(Wp[:, i_n])
+        elif code == 1:
+            g += [mu[j] * P[:, i_n] - P[:, i_t], mu[j] * P[:, i_n] + P[:, i_t]]
+        else:
+            g += [P[:, i_n], (-1.0 if code == 2 else 1.0) * Wp[:, i_t]]
+    return P, np.stack(g, axis=1) if g else np.zeros((K, 0, n_a))
+
+
+def _cone_max(H, h):
+    """Max of ``x^T H x`` over unit ``x`` with ``h x >= 0`` (batched, h (K, m, n_a)), and a maximizer.
+
+    A maximizer is a top eigenvector of ``H`` restricted to the subspace where its active
+    constraints vanish (the Rayleigh quotient has no other local maxima on a sphere), so every
+    set S of at most ``n_a - 1`` constraints gives two candidates ``+-`` the top eigenvector on
+    ``null(h_S)``; the feasible ones are compared. ``0`` (``tau = 0``) where none is feasible.
+    """
+    K, m, n_a = h.shape
+    best, arg = np.zeros(K), np.zeros((K, n_a))
+    scale = np.linalg.norm(h, axis=-1) + 1e-300
+    for size in range(min(m, n_a - 1) + 1):
+        for S in itertools.combinations(range(m), size):
+            if size:
+                U = np.linalg.svd(np.swapaxes(h[:, list(S)], 1, 2))[0]          # (K, n_a, n_a)
+                N = U[:, :, size:]
+            else:
+                N = np.broadcast_to(np.eye(n_a), (K, n_a, n_a))
+            Hs = np.swapaxes(N, 1, 2) @ H @ N
+            vals, vecs = np.linalg.eigh(0.5 * (Hs + np.swapaxes(Hs, 1, 2)))
+            x = np.einsum("kij,kj->ki", N, vecs[..., -1])
+            for sign in (1.0, -1.0):
+                ok = np.all(np.einsum("kmi,ki->km", h, sign * x) >= -1e-10 * scale, axis=1)
+                better = ok & (vals[:, -1] > best)
+                best = np.where(better, vals[:, -1], best)
+                arg = np.where(better[:, None], sign * x, arg)
+    return best, arg
+
+
+def _eigen_patterns(arrays):
+    """Exact maxima where ``lambda(tau)`` is positively homogeneous, for several unilateral rows
+    and cone rows: every pattern (unilateral rows active or separated, cones separated, stick,
+    slide+ or slide-) is linear in ``tau`` on a polyhedral cone of torques, where each metric is
+    maximized exactly by :func:`_cone_max`; the best pattern wins. Where a torque has several
+    solutions, this is the maximum over all of them."""
+    _, unilateral, _ = _row_kinds(arrays.lo, arrays.hi)
+    normal = set(arrays.cones[0])
+    n_u = sum(1 for i in np.flatnonzero(unilateral) if i not in normal)
+    K, n, n_a = arrays.C.shape
+    L = np.linalg.cholesky(arrays.W)
+    Li = np.linalg.inv(L)                      # x = L^T tau on the unit sphere: tau = L^-T x
+    Ioi = np.linalg.inv(arrays.I_obj)
+    best = {key: (np.zeros(K), np.zeros((K, n_a))) for key in ("psi", "omega")}
+    for codes in itertools.product(*[(0, 1)] * n_u, *[range(4)] * len(normal)):
+        maps = _pattern_maps(arrays, codes[:n_u], codes[n_u:])
+        if maps is None:
+            continue
+        P, g = maps
+        GP = arrays.G @ P
+        forms = {"psi": np.swapaxes(P, 1, 2) @ arrays.D @ P, "omega": np.swapaxes(GP, 1, 2) @ Ioi @ GP}
+        h = g @ np.swapaxes(Li, 1, 2)          # g tau = g L^-T x
+        for key, Q in forms.items():
+            val, x = _cone_max(Li @ Q @ np.swapaxes(Li, 1, 2), h)
+            better = val > best[key][0]
+            tau = np.einsum("kba,kb->ka", Li, x)  # L^-T x
+            best[key] = (np.where(better, val, best[key][0]), np.where(better[:, None], tau, best[key][1]))
+    return _Result(best["psi"][0], best["omega"][0], best["psi"][1], best["omega"][1], 0)
+
+
+class _ConeStack(_Stack):
+    """:class:`_Stack` for systems with cone rows: each evaluation one mixed box-and-cone solve
+    (:func:`frictionwrench.solvers.mixed.solve_mixed`), region quadratics from its patterns."""
+
+    def __init__(self, arrays, solver):
+        super().__init__(arrays, solver)
+        self.cones = arrays.cones
+        self.mixed_solver = {"exact": "lemke", "lemke": "lemke", "enumerate": "enumerate"}.get(solver)
+        if self.mixed_solver is None:
+            raise InputError(f"solver {solver!r} solves box LCPs only; with friction at a contact (cone rows) "
+                             "use 'exact', 'lemke' or 'enumerate'")
+
+    def evaluate(self, x, patterns=False):
+        K, S, n_a = x.shape
+        c = x @ self.CT_t + self.c_ext[:, None]
+        n = c.shape[-1]
+        lam, err, status = solve_mixed(self.D, c.reshape(K * S, n), self.lo, self.hi, *self.cones,
+                                       solver=self.mixed_solver)
+        failed = ~np.char.startswith(status.astype(str), "solved")
+        if failed.any():
+            bad = np.flatnonzero(failed)[0]
+            raise SolverError(f"box-and-cone solve failed during the maxima search: {status[bad]}",
+                              status=status[bad], residual=err[bad])
+        self.evaluations += K * S
+        lam = lam.reshape(K, S, n)
+        psi = np.sum((lam @ self.D) * lam, axis=-1)
+        a = (lam @ self.G_t + self.f_obj) @ self.Ioi.T
+        omega = np.sum((a @ self.I_obj) * a, axis=-1)
+        if patterns:
+            return psi, omega, lam, c
+        return psi, omega
+
+    def local_quadratic(self, which, lam, c):
+        """Exact quadratic ``x^T H x + 2 h^T x + k`` of a metric on the region of each sample's
+        pattern (``lambda = P x + p`` from the pattern's linear system), as :meth:`_Stack.local_quadratic`."""
+        K, S, n = lam.shape
+        g = K * S
+        D = np.repeat(self.D, S, axis=0)
+        lo, hi = np.repeat(self.lo, S, axis=0), np.repeat(self.hi, S, axis=0)
+        cb, cc = identify(self.D, c.reshape(g, n), self.lo, self.hi, *self.cones, lam.reshape(g, n))
+        # lambda is affine in c: its pattern system at c = 0 gives p (bounds), the columns of C T give P
+        n_a = self.T.shape[-1]
+        CT = np.repeat(np.swapaxes(self.CT_t, 1, 2), S, axis=0)                  # (g, n, n_a)
+        base = solve_patterns(D, np.repeat(self.c_ext, S, axis=0), lo, hi, *self.cones, cb, cc)
+        zero_b = np.zeros_like(lo)
+        cols = [solve_patterns(D, CT[:, :, a], np.where(np.isfinite(lo), zero_b, lo),
+                               np.where(np.isfinite(hi), zero_b, hi), *self.cones, cb, cc) for a in range(n_a)]
+        P = np.nan_to_num(np.stack(cols, axis=-1)).reshape(K, S, n, n_a)
+        p = np.nan_to_num(base).reshape(K, S, n)
+        if which == 0:
+            Y, y, Wm = P, p, self.D[:, None]
+        else:
+            Y = np.einsum("kri,ksia->ksra", self.G, P)
+            y = np.einsum("kri,ksi->ksr", self.G, p) + self.f_obj
+            Wm = self.Ioi
+        H = np.swapaxes(Y, -1, -2) @ Wm @ Y
+        h = np.einsum("ksia,ksi->ksa", Y, np.einsum("...ij,...j->...i", Wm, y))
+        return 0.5 * (H + np.swapaxes(H, -1, -2)), h
