@@ -136,7 +136,8 @@ def identify(D, c, lo, hi, normal, tangent, mu, lam):
 
 def solve_patterns(D, c, lo, hi, normal, tangent, mu, codes_b, codes_c):
     """``lambda`` (N, n) of each problem's pattern (one linear system each, exact rows made exact);
-    NaN where the system is singular. ``D``, ``lo``, ``hi`` broadcast against the N patterns."""
+    NaN where the system is singular (the answer of a nearly singular one is left to the natural-map
+    check). ``D``, ``lo``, ``hi`` broadcast against the N patterns."""
     N = codes_b.shape[0]
     n = c.shape[-1]
     D = np.broadcast_to(D, (N, n, n))
@@ -158,9 +159,12 @@ def solve_patterns(D, c, lo, hi, normal, tangent, mu, codes_b, codes_c):
         A[slide, i_t] = eye[i_t] - sign[:, None] * mu[j] * eye[i_n]
         b[slide, i_t] = 0.0
     lam = np.full((N, n), np.nan)
-    ok = np.linalg.cond(A) < 1e13
-    if ok.any():
-        lam[ok] = np.linalg.solve(A[ok], b[ok][..., None])[..., 0]
+    try:        # (a nearly singular pattern's answer fails the natural-map check of the callers)
+        lam[:] = np.linalg.solve(A, b[..., None])[..., 0]
+    except np.linalg.LinAlgError:   # some pattern exactly singular: solve the others
+        ok = np.linalg.cond(A) < 1e13
+        if ok.any():
+            lam[ok] = np.linalg.solve(A[ok], b[ok][..., None])[..., 0]
     for k, i in enumerate(box):                           # exact rows: bounds, separation, sliding
         lam[:, i] = np.where(codes_b[:, k] == AT_LO, lo[:, i], np.where(codes_b[:, k] == AT_HI, hi[:, i], lam[:, i]))
     for j, (i_n, i_t) in enumerate(zip(normal, tangent)):
