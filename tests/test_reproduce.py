@@ -143,7 +143,7 @@ def test_reproduce_command(tmp_path, capsys, monkeypatch):
     code = main(["reproduce", "--out", str(tmp_path / "r"), "--quick", "--no-progress", "--json"])
     assert code == 0
     data = json.loads(capsys.readouterr().out)
-    assert len(data["files"]) == 6 + 7 + 2 + 1 and (tmp_path / "r" / "summary.md").is_file()
+    assert len(data["files"]) == 6 + 7 + 2 + 2 + 1 and (tmp_path / "r" / "summary.md").is_file()
 
 
 def test_missing_matplotlib_is_a_clear_error_before_any_work(tmp_path, capsys, monkeypatch):
@@ -161,3 +161,23 @@ def test_missing_matplotlib_is_a_clear_error_before_any_work(tmp_path, capsys, m
     assert code == 2
     assert 'pip install ".[plot]"' in capsys.readouterr().err     # as the README installs it
     assert not (tmp_path / "r").exists()
+
+
+def test_object_friction_step(run):
+    """The friction-at-the-object study: its CSV against exact maxima recomputed here, its figure and summary."""
+    from frictionwrench import ContactSystem, load_problem, maxima
+
+    out, _ = run
+    assert (out / "object_friction.png").read_bytes()[:8] == PNG
+    rows = [r.split(",") for r in (out / "object_friction.csv").read_text().splitlines()]
+    assert rows[0][:4] == ["scenario", "mu_object", "phi_1_deg", "phi_2_deg"] and len(rows) == 1 + 3 * 4 * 9
+    task = load_problem("reyes2017").task
+    for row in rows[1::7]:
+        scenario, mu, j1, j2 = int(row[0]), float(row[1]), float(row[2]), float(row[3])
+        system = ContactSystem.assemble(task.with_mu_object(mu), task.snake.configuration(np.radians([j1, j2])),
+                                        scenario)
+        m = maxima(system, **({} if scenario != 2 else dict(n_directions=60, n_radii=3, refine=2)))
+        assert float(row[6]) == pytest.approx(m.psi_max, rel=1e-9 if scenario != 2 else 1e-3)
+        assert float(row[7]) == pytest.approx(m.omega_max, rel=1e-9 if scenario != 2 else 1e-3)
+    text = (out / "summary.md").read_text()
+    assert "## Beyond the paper: Coulomb friction at the object contact" in text and "mu_o = 1" in text

@@ -117,6 +117,25 @@ def step_mu_crit(ctx):
             plot_mu_crit_map(m, ctx.out / "mu_crit.png", mu_s=problem.task.mu)]
 
 
+def step_object_friction(ctx):
+    """Beyond the paper: friction mu_o at the object contact (0, 0.2, 0.5, 1) over Table I's configurations."""
+    from ..plotting.object_friction import plot_object_friction
+    from .object_friction import object_friction, object_friction_summary, write_object_friction_csv
+
+    problem = ctx.problem("2joint")
+    study = object_friction(problem, grid_deg=ctx.grids.get("2joint"))
+    n = {s: len(study.sweeps[s, 0.0]) for s in study.scenarios}
+    ctx.summary += ["## Beyond the paper: Coulomb friction at the object contact", "",
+                    f"The contact of Table I with a friction coefficient mu_o (docs/model.md section 9); scenarios 1 "
+                    f"and 3 exact on {n[1]} configurations, scenario 2 sampled on {n[2]} (a coarser grid: its "
+                    f"box-and-cone solves cost more). Ratios are per configuration, to mu_o = 0.", ""]
+    ctx.summary += object_friction_summary(study) + [""]
+    return [write_object_friction_csv(study, ctx.out / "object_friction.csv"),
+            plot_object_friction(study, ctx.out / "object_friction.png",
+                                 "Beyond the paper: friction $\\mu_o$ at the object contact, 2 joints, "
+                                 "maxima relative to the frictionless contact")]
+
+
 def step_summary(ctx):
     lines = ["# Reproduction of Reyes & Ma (IROS 2017), case study", ""]
     if ctx.grids:
@@ -149,6 +168,7 @@ STEPS = [
     Step("Fig. 2(a)-(d)", step_fig2),
     Step("Fig. 2(e)", step_fig2e),
     Step("mu_crit map", step_mu_crit),
+    Step("object friction", step_object_friction),
     Step("summary", step_summary),
 ]
 
