@@ -354,3 +354,27 @@ def test_cli_mu_object(capsys, tmp_path):
     f.write_text(CONTACTS_FILE)
     code, out, _ = run(capsys, "solve", "--problem", str(f), "--joints=-90,60,30", "--tau", "0.3,-0.2,0.1", "--json")
     assert code == 0 and len(json.loads(out)["contact"]) == 3 and len(json.loads(out)["lambda"]) == 7
+
+
+@pytest.mark.parametrize("kind", sorted(BUILDERS))
+def test_critical_friction_with_cones(kind):
+    """mu_crit over the stick/slide patterns: no sampled torque needs more, the reported torque needs it,
+    and scenario 2 at mu_crit equals scenario 3 on the samples."""
+    from frictionwrench import critical_friction
+
+    rng = np.random.default_rng([21, len(kind)])
+    task = BUILDERS[kind](rng, 4, mu=0.6)
+    q = random_q(rng, task.snake)
+    s3 = ContactSystem.assemble(task, q, 3)
+    cf = critical_friction(s3)
+    b = task.friction_bounds(1.0)
+    T = np.linalg.inv(np.linalg.cholesky(s3.W)).T
+    x = rng.normal(size=(3000, 3))
+    tau = (x / np.linalg.norm(x, axis=1, keepdims=True)) @ T.T
+    k0 = s3.n_contact_rows
+    need = (np.abs(solve_contact(s3, tau).lam[:, k0:]) / b).max()
+    assert need <= cf.mu_crit * (1 + 1e-9) and need >= 0.9 * cf.mu_crit
+    at = np.abs(solve_contact(s3, cf.tau).lam[k0:]) / b
+    assert at.max() == pytest.approx(cf.mu_crit, rel=1e-9)
+    s2 = ContactSystem.assemble(task, q, 2, mu=cf.mu_crit * (1 + 1e-12))
+    np.testing.assert_allclose(solve_contact(s2, tau).lam, solve_contact(s3, tau).lam, rtol=1e-9, atol=1e-9)

@@ -69,6 +69,8 @@ def critical_friction(system: ContactSystem):
         raise InputError("critical_friction needs the wheel rows: pass a scenario 2 or 3 system")
     if np.any(np.asarray(system.task.external_wrench) != 0):
         raise InputError("critical_friction needs external_wrench = 0 (lambda is then homogeneous in tau)")
+    if system.has_cones or len(system.task.contacts) > 1:
+        return _critical_friction_patterns(system)
     batch = system.as_batch()
     D, C, W = batch.D, batch.C, batch.W
     (K, n, n_a), k0 = C.shape, system.n_contact_rows
@@ -159,7 +161,8 @@ def _default_grid(task, q, mu_crit, s1, s3, n_initial, rounds, rtol, max_points,
     values = _evaluate(task, q, list(grid), mu_crit, s1, s3, sampling)
     system = ContactSystem.assemble(task, q, 2)
     kinks = []
-    for i, m in enumerate(grid):   # breakpoints of the maximizers' paths next to where they maximize
+    for i, m in enumerate(grid if system.n_contact_rows == 1 else []):   # breakpoints of the maximizers' paths
+        # next to where they maximize (friction_path follows the paper's one frictionless contact only)
         lo, hi = grid[max(i - 1, 0)], grid[min(i + 1, n_initial - 1)]
         for tau in (values[m].tau_psi_max, values[m].tau_omega_max):
             bp = friction_path(system, tau).breakpoints
@@ -229,3 +232,54 @@ def friction_curves(task, q, mu=None, *, n_initial=17, rounds=3, rtol=2e-3, max_
     return FrictionCurves(mus, np.array([m.psi_max for m in ms]), np.array([m.omega_max for m in ms]),
                           np.array([m.tau_psi_max for m in ms]), np.array([m.tau_omega_max for m in ms]),
                           [m.method for m in ms], critical, s1, s3)
+
+
+# -- several contacts, friction at them (docs/model.md section 9) ---------------------------
+def _critical_friction_patterns(system):
+    """:func:`critical_friction` for several contacts or cone rows: over every contact pattern
+    (frictionless contacts active or separated; cones separated, stick, slide+, slide-), the wheel
+    forces of scenario 3 are linear in ``tau`` on a polyhedral cone of torques, and the largest
+    ``|lambda_k|`` on it is found exactly as the maxima are (``metrics.maxima._cone_max``).
+    ``contact`` names the pattern, one state per contact joined by ``","``."""
+    from ..metrics.maxima import _Arrays, _cone_max, _pattern_maps, _row_kinds
+
+    batch = system.as_batch()
+    s3 = system if system.scenario == 3 else ContactSystem.assemble(system.task, system.q, 3)
+    arrays = _Arrays.of(s3)
+    K, n, n_a = arrays.C.shape
+    k0 = system.n_contact_rows
+    b = system.task.friction_bounds(1.0)
+    wheels = np.array(system.task.wheel_links, dtype=int)
+    _, unilateral, _ = _row_kinds(arrays.lo, arrays.hi)
+    normal = set(arrays.cones[0])
+    n_u = sum(1 for i in np.flatnonzero(unilateral) if i not in normal)
+    Li = np.linalg.inv(np.linalg.cholesky(batch.W))
+    per_wheel = np.zeros((K, b.size))
+    best = [np.zeros(K), np.full(K, -1), np.full(K, "", dtype=object), np.zeros((K, n_a))]
+    names = {0: "separated", 1: "stick", 2: "slide+", 3: "slide-"}
+    import itertools
+
+    for codes in (itertools.product(*[(0, 1)] * n_u, *[range(4)] * len(normal)) if b.size else []):
+        maps = _pattern_maps(arrays, codes[:n_u], codes[n_u:])
+        if maps is None:
+            continue
+        P, g = maps
+        h = g @ np.swapaxes(Li, 1, 2)
+        it_u, it_c = iter(codes[:n_u]), iter(codes[n_u:])
+        label = ",".join(names[next(it_c)] if ct.mu > 0 else ("active" if next(it_u) else "separated")
+                         for ct in system.task.contacts)
+        for w in range(b.size):
+            row = (Li @ P[:, k0 + w, :, None])                            # (K, n_a, 1): x-space gradient
+            val, x = _cone_max(row @ np.swapaxes(row, 1, 2), h)
+            value = np.sqrt(val) / b[w]
+            per_wheel[:, w] = np.maximum(per_wheel[:, w], value)
+            better = value > best[0]
+            best[0] = np.where(better, value, best[0])
+            best[1] = np.where(better, wheels[w], best[1])
+            best[2] = np.where(better, label, best[2])
+            best[3] = np.where(better[:, None], np.einsum("kba,kb->ka", Li, x), best[3])
+    best[2] = best[2].astype(str)
+    if system.is_batch:
+        return CriticalFriction(best[0], best[1], best[2], best[3], per_wheel)
+    link = int(best[1][0])
+    return CriticalFriction(float(best[0][0]), None if link < 0 else link, str(best[2][0]), best[3][0], per_wheel[0])

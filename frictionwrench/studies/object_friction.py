@@ -98,6 +98,13 @@ def rotation_share(result):
     return np.divide(rot, sol.a_obj_norm2, out=np.zeros(len(result)), where=sol.a_obj_norm2 > 0)
 
 
+def raised_share(study):
+    """Share of all ratios (configurations, ``mu_o > 0``, both maxima, every scenario) at least 1 (to 1e-9)."""
+    r = np.concatenate([ratios(study, sc, mu, key) for sc in study.scenarios for mu in study.mu_object if mu > 0
+                        for key in ("psi_max", "omega_max")])
+    return float(np.mean(r >= 1 - 1e-9))
+
+
 def edge_share(study, mu):
     """Share of ``||a_obj||^2`` due to rotation for a contact force on the cone's edge,
     ``lambda = (1, +-mu)`` in the contact frame (the larger of the two signs), for the study's object."""
@@ -144,8 +151,8 @@ def object_friction_summary(study: ObjectFriction):
            for sc in study.scenarios}
     claim = ("Smallest ratio over all configurations and mu_o > 0 (Psi_max, Omega_max): "
              + "; ".join(f"scenario {sc} {a:.4f}, {b:.4f}" for sc, (a, b) in low.items())
-             + (". Ratios below 1 occur: friction at the object can lower a maximum, though it raises almost "
-                "every one" if any(min(v) < 1 - 1e-9 for v in low.values()) else
+             + (f". Ratios below 1 occur: friction at the object can lower a maximum, though "
+                f"{raised_share(study):.1%} of them rise or stay" if any(min(v) < 1 - 1e-9 for v in low.values()) else
                 ". Friction at the object raises every maximum here")
              + ". The object's share of rotation on the cone's edge "
              + f"(|lambda_t| = mu_o lambda_n, mu_o = {top:g}) is {edge_share(study, top):.0%} for this object")
