@@ -20,6 +20,7 @@ from .studies.mu_crit_map import MuCritMap, mu_crit_map, mu_crit_summary, write_
 from .studies import SweepResult, reproduce, sweep, write_sweep
 from .solvers.fc2d import FrictionContactResult, solve_friction_contact
 from .io.siconos import FrictionContactFile, read_siconos_friction_contact
+from .model.contact import Contact
 
 from ._version import __version__  # noqa: E402
 
@@ -35,4 +36,5 @@ __all__ = [
     "friction_path", "FrictionPath", "critical_friction", "CriticalFriction", "friction_curves",
     "FrictionCurves", "mu_crit_map", "MuCritMap", "write_mu_crit_csv", "mu_crit_summary",
     "solve_friction_contact", "FrictionContactResult", "read_siconos_friction_contact", "FrictionContactFile",
+    "Contact",
 ]

@@ -118,6 +118,10 @@ def test_mu_zero_is_the_frictionless_model_exactly():
     box = solve_box_lcp(system.D, c, system.lo, system.hi)
     lam, err, status = solve_mixed(system.D[None], c, system.lo[None], system.hi[None], [], [], [])
     np.testing.assert_allclose(lam, box.lam, rtol=1e-10, atol=1e-12)
+    tau = rng.normal(size=3)
+    sol = solve_contact(system, tau)
+    assert sol.solver == "exact" and len(sol.contact) == 2
+    check_coulomb(system, sol, tau)
 
 
 def test_large_mu_is_a_sticking_bilateral_contact():
@@ -378,3 +382,14 @@ def test_critical_friction_with_cones(kind):
     assert at.max() == pytest.approx(cf.mu_crit, rel=1e-9)
     s2 = ContactSystem.assemble(task, q, 2, mu=cf.mu_crit * (1 + 1e-12))
     np.testing.assert_allclose(solve_contact(s2, tau).lam, solve_contact(s3, tau).lam, rtol=1e-9, atol=1e-9)
+
+
+def test_wrench_sets_refuse_cone_rows():
+    from frictionwrench import compute_ellipsoid, compute_torque_polytope
+
+    task = reyes_task().with_mu_object(0.3)
+    system = ContactSystem.assemble(task, task.snake.configuration(np.radians([-135, -135])), 2)
+    with pytest.raises(InputError, match="cone rows"):
+        compute_ellipsoid(system)
+    with pytest.raises(InputError, match="cone rows"):
+        compute_torque_polytope(system, tau_max=1.0)

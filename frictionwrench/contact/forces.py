@@ -109,13 +109,17 @@ def solve_contact(system: ContactSystem, tau, solver="exact", *, fallback=True, 
     bounds_lo = system.lo[:, None, k:] if per else system.lo[..., k:]
     bounds_hi = system.hi[:, None, k:] if per else system.hi[..., k:]
     wheels = _wheel_states(lam[..., k:], w[..., k:], bounds_lo, bounds_hi, scale)
-    contact = np.where(lam[..., 0] > 0, "active", "separated") if k == 1 else np.full(lead, "bilateral")
+    if len(system.task.contacts) > 1 or system.task.contacts[0].touches != "object":  # docs/model.md section 9
+        contact = contact_states(system.task, lam, w, scale)
+        contact = list(map(str, contact)) if len(lead) == 0 else contact
+    else:
+        contact = np.where(lam[..., 0] > 0, "active", "separated") if k == 1 else np.full(lead, "bilateral")
     single = len(lead) == 0
     return ContactSolution(
         lam=lam, w=w, qdd=qdd, a_obj=a_obj,
         lambda_norm2=system.lambda_norm2(lam), a_obj_norm2=system.a_obj_norm2(a_obj),
         f_norm2=system.f_norm2(tau),
-        contact=str(contact) if single else contact,
+        contact=str(contact) if single and not isinstance(contact, list) else contact,
         wheels=list(map(str, wheels)) if single else wheels,
         kkt_residual=float(residual) if single else residual, status=str(status) if single else status,
         solver=res.solver)

@@ -49,6 +49,13 @@ def check_torque_limits(n_a, *, tau_max, tau_min=None):
     return lo, hi
 
 
+def _box_rows_only(system, what):
+    """Wrench sets know box rows only: refuse cone rows (friction at a contact, docs/model.md section 9)."""
+    if system.has_cones:
+        raise InputError(f"{what} handles box rows only; this task has friction at a contact (cone rows, "
+                         "|lambda_t| <= mu lambda_n): use task.with_mu_object(0) or solve_contact / maxima")
+
+
 def _torque_ellipsoid_generator(system):
     """``T`` with ``tau = T u`` mapping the unit ball onto ``tau^T W tau <= 1``: ``T = L^-T``, ``W = L L^T``."""
     return np.linalg.inv(np.linalg.cholesky(system.W)).T
@@ -75,6 +82,7 @@ def compute_ellipsoid(system, map="object-wrench", pattern="active"):
         contact gives an object wrench on the line of ``G``).
     """
     system.require_single("compute_ellipsoid")
+    _box_rows_only(system, "compute_ellipsoid")
     check_map(map)
     lin = linear_patterns(system)
     if pattern not in lin:
@@ -165,6 +173,7 @@ def compute_torque_polytope(system, *, tau_max, tau_min=None, map="object-wrench
     TorqueLimitSet
     """
     system.require_single("compute_torque_polytope")
+    _box_rows_only(system, "compute_torque_polytope")
     check_map(map)
     lo, hi = check_torque_limits(system.C.shape[1], tau_max=tau_max, tau_min=tau_min)
     A_box, b_box = _box(lo, hi)
@@ -210,6 +219,7 @@ def compute_static_polytope(system, *, tau_max, tau_min=None, map="object-wrench
     move) and when the set is unbounded (a singular contact Jacobian with unbounded rows).
     """
     system.require_single("compute_static_polytope")
+    _box_rows_only(system, "compute_static_polytope")
     check_map(map)
     if map == "object-acceleration":
         raise InputError("the static set is for an immovable object: map must be 'lambda' or 'object-wrench'")
