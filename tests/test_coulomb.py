@@ -393,3 +393,12 @@ def test_wrench_sets_refuse_cone_rows():
         compute_ellipsoid(system)
     with pytest.raises(InputError, match="cone rows"):
         compute_torque_polytope(system, tau_max=1.0)
+
+
+def test_cli_maxima_mu_object(capsys):
+    code, out, _ = run(capsys, "maxima", "--joints=-135,-135", "--scenario", "3", "--mu-object", "0.5", "--json")
+    assert code == 0
+    data = json.loads(out)["scenarios"]["3"]
+    task = reyes_task().with_mu_object(0.5)
+    m = maxima(ContactSystem.assemble(task, task.snake.configuration(np.radians([-135, -135])), 3))
+    assert data["psi_max"] == m.psi_max and data["omega_max"] == m.omega_max and data["method"] == "eigen"

@@ -91,3 +91,22 @@ def wrote(*paths):
     import sys
 
     print("frictionwrench: wrote " + ", ".join(str(p) for p in paths), file=sys.stderr)
+
+
+#: ``--mu-object`` of ``solve`` and ``maxima`` (docs/model.md section 9)
+MU_OBJECT_HELP = ("friction coefficient at every contact with the object, >= 0 (default: the problem's; 0: "
+                  "frictionless, the paper's model)")
+
+
+def add_mu_object(p, extra=""):
+    p.add_argument("--mu-object", help=MU_OBJECT_HELP + extra)
+
+
+def with_mu_object(args, problem):
+    """The problem with ``--mu-object`` applied to its task (unchanged without it)."""
+    if args.mu_object is None:
+        return problem
+    mu = numbers("--mu-object", args.mu_object, 1)[0]
+    if not 0 <= mu <= 1e6:
+        raise InputError(f"--mu-object must be >= 0 (at most 1e6), got {args.mu_object!r}")
+    return problem.with_task(problem.task.with_mu_object(mu))

@@ -4,17 +4,18 @@ import numpy as np
 
 from ..contact import ContactSystem
 from ..metrics import maxima
-from ._common import add_problem_options, configuration, load
+from ._common import add_mu_object, add_problem_options, configuration, load, with_mu_object
 
 
 def add_parser(sub):
     p = sub.add_parser("maxima", help="Psi_max and Omega_max over the torque ellipsoid")
     add_problem_options(p, scenario_default=None)
+    add_mu_object(p)
     p.set_defaults(func=run)
 
 
 def run(args):
-    problem = load(args)
+    problem = with_mu_object(args, load(args))
     joints, q = configuration(args, problem)
     scenarios = (1, 2, 3) if args.scenario is None else (args.scenario,)
     results = {s: maxima(ContactSystem.assemble(problem.task, q, s)) for s in scenarios}

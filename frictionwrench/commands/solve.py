@@ -3,8 +3,7 @@
 import numpy as np
 
 from ..contact import ContactSystem, solve_contact
-from ..errors import InputError
-from ._common import add_problem_options, configuration, load, numbers
+from ._common import add_mu_object, add_problem_options, configuration, load, numbers, with_mu_object
 
 
 def add_parser(sub):
@@ -13,16 +12,12 @@ def add_parser(sub):
     p.add_argument("--tau", required=True, help="joint torques in N m, comma-separated")
     p.add_argument("--solver", default="exact", help="box-LCP backend (see available_solvers()); with friction "
                    "at a contact: exact (Lemke and the exact pattern solve), lemke or enumerate")
-    p.add_argument("--mu-object", help="friction coefficient at every contact with the object, >= 0 (default: the "
-                   "problem's; 0: frictionless, the paper's model); lambda then lists each contact's normal and "
-                   "tangential force before the wheels")
+    add_mu_object(p, "; lambda then lists each contact's normal and tangential force before the wheels")
     p.set_defaults(func=run)
 
 
 def run(args):
-    problem = load(args)
-    if args.mu_object is not None:
-        problem = problem.with_task(problem.task.with_mu_object(mu_object(args.mu_object)))
+    problem = with_mu_object(args, load(args))
     joints, q = configuration(args, problem)
     tau = numbers("--tau", args.tau, problem.task.snake.n_joints)
     system = ContactSystem.assemble(problem.task, q, args.scenario)
@@ -39,10 +34,3 @@ def run(args):
         f"||f||^2 = {sol.f_norm2:.6g} W/s",
         f"  natural-map residual {sol.kkt_residual:.2e} ({sol.solver})"])
 
-
-def mu_object(text):
-    """The value of ``--mu-object``: one friction coefficient >= 0 (at most 1e6, as problem files allow)."""
-    mu = numbers("--mu-object", text, 1)[0]
-    if not 0 <= mu <= 1e6:
-        raise InputError(f"--mu-object must be >= 0 (at most 1e6), got {text!r}")
-    return mu
