@@ -402,3 +402,16 @@ def test_cli_maxima_mu_object(capsys):
     task = reyes_task().with_mu_object(0.5)
     m = maxima(ContactSystem.assemble(task, task.snake.configuration(np.radians([-135, -135])), 3))
     assert data["psi_max"] == m.psi_max and data["omega_max"] == m.omega_max and data["method"] == "eigen"
+
+
+def test_mixed_solve_reports_a_problem_without_solution():
+    """``w_n = -lambda_n - 1 < 0`` for every ``lambda_n >= 0``: no pattern solves it; Lemke's ray and the
+    enumeration both say so, and the answer is NaN, never a wrong one."""
+    D = np.array([[[-1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]])
+    c = np.array([[-1.0, 0.3, 0.2]])
+    lo, hi = np.array([[0.0, -np.inf, -0.1]]), np.array([[np.inf, np.inf, 0.1]])
+    for solver in ("lemke", "enumerate"):
+        lam, err, status = solve_mixed(D, c, lo, hi, [0], [1], [0.5], solver=solver)
+        assert status[0].startswith("no solution") and np.all(np.isnan(lam)) and not err[0] <= 1e-10
+    with pytest.raises(InputError, match="solver"):
+        solve_mixed(D, c, lo, hi, [0], [1], [0.5], solver="nsgs")

@@ -22,6 +22,13 @@
   searched in the whole ellipsoid. Accuracy: ``benchmarks/maxima_accuracy.py`` (2
   joints, defaults) and ``benchmarks/sweep_accuracy.py`` (the sweep settings).
 
+With several contacts or friction at a contact (cone rows, docs/model.md section 9),
+``"eigen"`` applies under the same homogeneity condition (no external wrench, bounds 0 or
+infinite) and enumerates every contact pattern (frictionless contacts active or separated,
+cones separated, stick, slide+, slide-), each linear in ``tau`` on a polyhedral cone of
+torques, maximized exactly on that cone (:func:`_eigen_patterns`); ``"sampled"`` evaluates
+through the mixed box-and-cone solve.
+
 ``method=None`` chooses ``"eigen"`` where it applies, else ``"sampled"``, in
 :func:`choose_method`. Each method is a private function of the batched arrays
 (:class:`_Arrays`), so a method is added by one entry of ``_METHODS``.

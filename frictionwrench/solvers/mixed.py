@@ -24,6 +24,7 @@ import itertools
 
 import numpy as np
 
+from ..errors import InputError
 from . import lemke as _lemke
 from .fc2d._core import project_cone
 
@@ -50,6 +51,8 @@ def lcp_of(D, c, lo, hi, normal, tangent, mu):
     G, n = lo.shape
     box = _box_rows(n, normal, tangent)
     fin_lo, fin_hi = np.isfinite(lo[0]), np.isfinite(hi[0])
+    if np.any(np.isfinite(lo[:, box]) != fin_lo[box]) or np.any(np.isfinite(hi[:, box]) != fin_hi[box]):
+        raise InputError("the problems of one batch must have finite bounds at the same rows (one LCP layout)")
     cols, signs, uppers = [], [], []       # force variables: row of lambda, sign; finite-upper y's
     for i in box:
         if fin_lo[i]:
@@ -247,7 +250,7 @@ def solve_mixed(D, c, lo, hi, normal, tangent, mu, solver="lemke", tol=1e-10, pi
         lam, err = np.full((N, n), np.nan), np.full(N, np.inf)
         retry = np.arange(N)
     else:
-        raise ValueError(f"solver must be 'lemke' or 'enumerate', got {solver!r}")
+        raise InputError(f"solver must be 'lemke' or 'enumerate', got {solver!r}")
     for k in retry:
         x, count = _enumerate_one(D[k // g], c[k], lo[k // g], hi[k // g], normal, tangent, mu, tol)
         if x is None:
