@@ -10,7 +10,7 @@ from frictionwrench import ContactSystem, InputError, ProblemFileError, PushingT
 from frictionwrench.cli import main
 from frictionwrench.model.contact import Contact
 from frictionwrench.solvers.mixed import mixed_error, solve_mixed
-from helpers import random_q, random_task, reyes_task
+from helpers import pinocchio_model, random_q, random_task, reyes_task
 
 
 def one_contact(rng, n_links, mu):
@@ -415,3 +415,60 @@ def test_mixed_solve_reports_a_problem_without_solution():
         assert status[0].startswith("no solution") and np.all(np.isnan(lam)) and not err[0] <= 1e-10
     with pytest.raises(InputError, match="solver"):
         solve_mixed(D, c, lo, hi, [0], [1], [0.5], solver="nsgs")
+
+
+def test_rows_match_pinocchio_jacobians():
+    """Every contact row of ``A = [-J_s, G^T]`` against Pinocchio's point Jacobians: an object contact's
+    rows are ``d . (J_obj,p - J_link,p)`` (``d = n, t``), an obstacle's ``-d . J_link,p``; the object's
+    COM placed by ``com_offset`` from the first object contact (docs/model.md section 9)."""
+    pin = pytest.importorskip("pinocchio")
+    rng = np.random.default_rng(31)
+    for build in (two_on_object, with_obstacle):
+        for _ in range(4):
+            task = build(rng, 4, 0.5)
+            q = random_q(rng, task.snake)
+            s = ContactSystem.assemble(task, q, 2)
+            snake, obj = task.snake, task.obj
+            model, joints, obj_joint = pinocchio_model(snake, obj)
+            theta = snake.link_angles(q)
+            first = task.contacts[0]
+            u0 = np.array([np.cos(theta[first.link]), np.sin(theta[first.link])])
+            n0 = first.side * np.array([-u0[1], u0[0]])
+            p0 = snake.point_position(q, first.link, first.position)
+            com_obj = p0 + obj.com_offset[0] * u0 + obj.com_offset[1] * n0
+            frames = []
+            for i, ct in enumerate(task.contacts):
+                p = snake.point_position(q, ct.link, ct.position)
+                x = ct.position - (snake.base_point if ct.link == 0 else 0.0)
+                f_link = model.addFrame(pin.Frame(f"link{i}", joints[ct.link], pin.SE3(np.eye(3), np.array([x, 0, 0.0])),
+                                                  pin.FrameType.OP_FRAME))
+                f_obj = model.addFrame(pin.Frame(f"obj{i}", obj_joint,
+                                                 pin.SE3(np.eye(3), np.array([*(p - com_obj), 0.0])),
+                                                 pin.FrameType.OP_FRAME))
+                frames.append((ct, f_link, f_obj))
+            data = model.createData()
+            q_full = np.concatenate([q, [com_obj[0], com_obj[1], 0.0]])
+            pin.computeJointJacobians(model, data, q_full)
+            pin.updateFramePlacements(model, data)
+            Jw = lambda f: pin.getFrameJacobian(model, data, f, pin.LOCAL_WORLD_ALIGNED)[:2]  # noqa: E731
+            rows = []
+            for ct, f_link, f_obj in frames:
+                t = np.array([np.cos(theta[ct.link]), np.sin(theta[ct.link])])
+                n = ct.side * np.array([-t[1], t[0]])
+                rel = Jw(f_obj) - Jw(f_link) if ct.touches == "object" else -Jw(f_link)
+                rows += [n @ rel] + ([t @ rel] if ct.mu > 0 else [])
+            np.testing.assert_allclose(s.A[:len(rows)], np.array(rows), atol=1e-12)
+
+
+def test_with_keeps_contacts_consistent():
+    from frictionwrench import Snake
+
+    base = reyes_task()
+    task = base.with_mu_object(0.4)
+    longer = task.with_(snake=Snake.uniform(5, 0.3, 1.0, 0.002))
+    assert longer.contacts == (Contact(0, 0.15, 1, "object", 0.4),) and longer.wheel_links == (1, 2, 3, 4)
+    moved = task.with_(contact_position=0.02, side=-1)
+    assert moved.contacts == (Contact(0, 0.02, -1, "object", 0.4),) and moved.contact_position == 0.02
+    assert moved.with_mu_object(0.0) == base.with_(contact_position=0.02, side=-1)
+    two = task.with_(contacts=(Contact(0, mu=0.4), Contact(2, 0.1, touches="obstacle")))
+    assert two.with_(mu=0.3).contacts == two.contacts and two.with_(mu=0.3).wheel_links == (1,)
