@@ -440,8 +440,8 @@ def test_rows_match_pinocchio_jacobians():
             for i, ct in enumerate(task.contacts):
                 p = snake.point_position(q, ct.link, ct.position)
                 x = ct.position - (snake.base_point if ct.link == 0 else 0.0)
-                f_link = model.addFrame(pin.Frame(f"link{i}", joints[ct.link], pin.SE3(np.eye(3), np.array([x, 0, 0.0])),
-                                                  pin.FrameType.OP_FRAME))
+                f_link = model.addFrame(pin.Frame(f"link{i}", joints[ct.link],
+                                                  pin.SE3(np.eye(3), np.array([x, 0, 0.0])), pin.FrameType.OP_FRAME))
                 f_obj = model.addFrame(pin.Frame(f"obj{i}", obj_joint,
                                                  pin.SE3(np.eye(3), np.array([*(p - com_obj), 0.0])),
                                                  pin.FrameType.OP_FRAME))

@@ -89,7 +89,8 @@ class ContactSystem:
         wheels = list(task.wheel_links) if scenario != 1 else []
         m = len(task.contacts)
         u, Jp, M_s = snake.assembly_terms(Q, [ct.link for ct in task.contacts] + wheels,
-                                          [ct.position for ct in task.contacts] + list(task.wheel_positions)[:len(wheels)])
+                                          [ct.position for ct in task.contacts]
+                                          + list(task.wheel_positions)[:len(wheels)])
         t_vec = u[:, c]
         n_vec = task.side * perp(t_vec)
         off = task.obj.com_offset
@@ -331,7 +332,8 @@ def _contact_rows(task, Q, u, Jp):
     K = Q.shape[0]
     contacts = task.contacts
     links = [ct.link for ct in contacts]
-    p = task.snake._point_offsets(task.snake._chain(Q), links, [ct.position for ct in contacts])  # (K, m, 2): from the base point
+    # contact points (K, m, 2) as offsets from the base point
+    p = task.snake._point_offsets(task.snake._chain(Q), links, [ct.position for ct in contacts])
     ref = next((i for i, ct in enumerate(contacts) if ct.touches == "object"), 0)
     t_ref = u[:, links[ref]]
     n_ref = contacts[ref].side * perp(t_ref)

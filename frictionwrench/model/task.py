@@ -215,7 +215,8 @@ class PushingTask:
                 if any(k in changes for k in single):
                     link = changes.get("contact_link", first.link)
                     pos = changes.get("contact_position", derive.get("contact_position", first.position))
-                    derive["contacts"] = (replace(first, link=link, position=pos, side=changes.get("side", first.side)),)
+                    side = changes.get("side", first.side)
+                    derive["contacts"] = (replace(first, link=link, position=pos, side=side),)
         else:
             changes = dict(changes)
             changes["contacts"] = None if changes["contacts"] is None else tuple(changes["contacts"])

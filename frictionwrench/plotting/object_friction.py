@@ -10,7 +10,8 @@ from ._canvas import new_figure, save
 from .figures import SCENARIO_NAMES
 
 COLOURS = ("tab:blue", "tab:orange", "tab:red", "tab:purple", "tab:brown")
-YLABELS = {"psi_max": r"$\Psi_{max}(\mu_o)\,/\,\Psi_{max}(0)$", "omega_max": r"$\Omega_{max}(\mu_o)\,/\,\Omega_{max}(0)$"}
+YLABELS = {"psi_max": r"$\Psi_{max}(\mu_o)\,/\,\Psi_{max}(0)$",
+           "omega_max": r"$\Omega_{max}(\mu_o)\,/\,\Omega_{max}(0)$"}
 
 
 def plot_object_friction(study, path, title, dpi=100):

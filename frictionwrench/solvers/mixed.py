@@ -254,9 +254,10 @@ def solve_mixed(D, c, lo, hi, normal, tangent, mu, solver="lemke", tol=1e-10, pi
     for k in retry:
         x, count = _enumerate_one(D[k // g], c[k], lo[k // g], hi[k // g], normal, tangent, mu, tol)
         if x is None:
-            status[k] = (f"no solution: none of the problem's state patterns solves it" if count == 0 else
-                         f"failed: Lemke's answer has natural-map error {err[k]:.3g} and the {-count} state "
-                         f"patterns are too many to enumerate (at most {MAX_PATTERNS})")
+            first = "" if solver == "enumerate" else f"Lemke's answer has natural-map error {err[k]:.3g} and "
+            status[k] = ("no solution: none of the problem's state patterns solves it" if count == 0 else
+                         f"failed: {first}the {-count} state patterns are too many to enumerate "
+                         f"(at most {MAX_PATTERNS})")
             lam[k] = np.nan
             continue
         lam[k] = x
