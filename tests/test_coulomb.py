@@ -472,3 +472,25 @@ def test_with_keeps_contacts_consistent():
     assert moved.with_mu_object(0.0) == base.with_(contact_position=0.02, side=-1)
     two = task.with_(contacts=(Contact(0, mu=0.4), Contact(2, 0.1, touches="obstacle")))
     assert two.with_(mu=0.3).contacts == two.contacts and two.with_(mu=0.3).wheel_links == (1,)
+
+
+def test_sweep_with_friction_at_the_object(tmp_path, capsys):
+    """``sweep --mu-object``: the eigen maxima of the cone task, and the friction in the metadata."""
+    import csv
+
+    import frictionwrench as fw
+
+    out = tmp_path / "s.csv"
+    assert main(["sweep", "--problem", "reyes2017", "--scenario", "3", "--grid", "-135,135,135",
+                 "--mu-object", "0.5", "--out", str(out), "--no-progress"]) == 0
+    rows = list(csv.DictReader(out.open()))
+    p = fw.load_problem("reyes2017")
+    task = p.task.with_mu_object(0.5)
+    for row in rows:
+        q = task.snake.configuration(np.radians([float(row["phi_1_deg"]), float(row["phi_2_deg"])]))
+        m = fw.maxima(fw.ContactSystem.assemble(task, q, 3))
+        assert float(row["omega_max_W_per_s"]) == pytest.approx(m.omega_max, rel=1e-12)
+    frictionless = fw.sweep(p, 3, grid_deg=[-135.0, 0.0, 135.0])
+    assert max(float(r["omega_max_W_per_s"]) for r in rows) > frictionless.omega_max.max()
+    meta = json.loads(out.with_suffix(".json").read_text())
+    assert meta["options"]["contacts"][0]["mu"] == 0.5 and meta["options"]["contacts"][0]["link"] == 1

@@ -5,7 +5,7 @@ from ..io.output import check_output_path
 from ..io.problem import LIMITS, check_grid_size, grid_values
 from ..studies import sweep, write_sweep
 from ..studies.sweep import metadata_path
-from ._common import add_problem_options, load, numbers, wrote
+from ._common import add_mu_object, add_problem_options, load, numbers, with_mu_object, wrote
 from ._progress import ProgressBar
 from ._study import add_study_options, guard_plain, is_study, run_study
 
@@ -16,6 +16,7 @@ def add_parser(sub):
     p.add_argument("--out", default="sweep.csv", help="CSV file to write; the metadata go beside it (.json)")
     p.add_argument("--grid", help="joint values START,STOP,STEP in deg for every joint (default: the problem's)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
+    add_mu_object(p)
     add_study_options(p)
     p.set_defaults(func=run)
 
@@ -32,7 +33,7 @@ def grid_from(text):
 def run(args, progress=None):
     csv_path = check_output_path(args.out, "--out")
     check_output_path(metadata_path(csv_path), "--out (its .json metadata)")
-    problem = load(args)
+    problem = with_mu_object(args, load(args))
     grid = None if args.grid is None else grid_from(args.grid)
     if is_study(args):      # chunked, streamed to disk: the configurations are never all in memory
         return run_study(args, problem, grid, progress)

@@ -76,8 +76,11 @@ class SweepResult:
 
     def options(self):
         """The options of the run, as recorded in the JSON metadata."""
+        contacts = [{"link": c.link + 1, "position": c.position, "side": c.side, "touches": c.touches, "mu": c.mu}
+                    for c in self.problem.task.contacts]       # as run (a task changed in Python included)
         return {"scenario": self.scenario, "mu": self.mu, "configurations": len(self),
-                "grid_deg": _grid_of(self.joints_deg), "method": self.method, "sampling": self.settings}
+                "grid_deg": _grid_of(self.joints_deg), "method": self.method, "sampling": self.settings,
+                "contacts": contacts}
 
 
 def _grid_of(joints_deg):
