@@ -1,0 +1,674 @@
+"""Scenario 2 maxima of ``Psi`` and ``Omega`` by branch and bound on the piecewise quadratics.
+
+``Psi(tau) = lambda^T D lambda`` and ``Omega(tau) = a^T I_obj a`` with
+``a = I_obj^-1 (G lambda + f_obj)`` (eqs. 32-33, W/s) are maximized over the torque
+ellipsoid ``tau^T W tau <= 1`` (eq. 34). With ``W = L L^T`` and ``tau = T x``,
+``T = L^-T`` (N m), ``x`` runs over the unit ball ``B`` of ``R^m`` (``m = n_a``) and
+``lambda(x)`` solves the box LCP ``w = D lambda + c_ext + C T x``, ``lo <= lambda <= hi``.
+
+Structure used (each fact is checked by ``tests/test_piecewise.py``)
+------------------------------------------------------------------
+1. *Patterns.* Fixing the active bounds (the pattern: free rows ``F``, rows ``B`` at a
+   bound ``beta_B``) makes ``lambda`` affine, ``lambda_F = -D_FF^-1 (c_ext_F + D_FB beta_B
+   + C_F T x)``, on a convex polyhedron of ``x`` (the region: ``lo <= lambda_F <= hi``,
+   ``w_B`` of the right sign). There ``Psi`` and ``Omega`` equal convex quadratics
+   ``q(x) = x^T H x + 2 h^T x + k``. Hence every maximizer lies on the sphere on
+   ``0 <= j < m`` region boundaries (kinks: affine hyperplanes), or at a vertex (``m``
+   boundaries): the maximum of a convex ``q`` on the ball intersected with an affine
+   set ``A x = b`` is on the sphere (an equality-constrained trust-region problem,
+   ``x = x0 + z``, ``|z|^2 = 1 - |x0|^2``, solved exactly by the secular equation).
+2. *Lipschitz bounds.* ``lambda(x)`` is the D-metric projection onto the box of a point
+   affine in ``x``; the projection is nonexpansive, so
+   ``||lambda(x1) - lambda(x2)||_D <= sigma |x1 - x2|``, ``sigma = ||D^-1/2 C T||_2 <= 1``
+   (``C^T D^-1 C <= W``), and ``||a1 - a2||_I <= sigma_G sigma |x1 - x2|`` with
+   ``sigma_G = ||I_obj^-1/2 G D^-1/2||_2 <= 1``. On a cell of radius ``r`` about ``x_c``,
+   ``f <= (sqrt(f(x_c)) + s r)^2`` (``s = sigma`` or ``sigma_G sigma``), and each row's
+   ``lambda_i`` and ``w_i`` move by at most ``sigma r sqrt(D^-1_ii)`` and
+   ``(sigma sqrt(D_ii) + |(C T)_i|) r``: rows farther than that from changing status
+   keep it, and when every row does the cell lies in one region.
+3. *Cell bounds in one region.* There ``f = q`` and for any ``mu >= 0``,
+   ``q(x) <= q(x) - mu (|x|^2 - 1)`` on ``B``; its maximum over the cell's ball is a
+   trust-region problem whose Lagrangian dual value is an upper bound (``mu`` = 0, the
+   stationarity multiplier at ``x_c`` and the multiplier of ``q``'s maximum on the
+   sphere; with the latter the bound equals ``max_B q`` near that maximizer). This
+   bound is exact to second order where the maximum lies inside a region, so such
+   maxima are certified to ``rtol``; at kinks the Lipschitz bound (first order) remains.
+4. *Rays.* Without an external wrench ``lambda(x)`` projects ``-D^-1 C T x`` onto a box
+   containing 0, so ``Psi`` does not decrease along rays: ``Psi`` is searched on the
+   sphere only; ``Omega`` (and ``Psi`` with an external wrench) in the whole ball.
+
+Algorithm (no setting depends on the number of joints)
+------------------------------------------------------
+Cells cover the sphere by the ``2 m`` faces of the cube ``[-1, 1]^m`` projected radially
+(a face box of half-diagonal ``rho`` maps to a cap of radius ``<= rho``), times radial
+intervals ``[r0, r1]`` in the ball (radius ``<= r1 rho + (r1 - r0) / 2``). Branch and
+bound per configuration: evaluate cell centres (box LCPs, batched over every cell of
+every configuration), bound each cell (2, 3), drop cells whose bound is within ``rtol``
+of the best value, bisect the longest side of the others, best bounds first. Local
+ascent by the region quadratics makes found values exact local maxima: from a point
+with pattern ``P`` and kinks ``E`` (constraints of ``P`` holding with equality) it tries
+the maximizer of ``q_P`` on ``{g_E = 0}`` (1), the first kink crossed towards it (added
+to ``E``), the crossing point itself, and each kink released under the quadratic of
+either side; every trial is evaluated by the box LCP and the best is kept while it
+improves. It starts from the best initial centre and from every cell centre that beats
+the best value found. The search stops when the certified gap is below ``rtol`` or after
+``max_evaluations`` box LCPs per configuration and metric (then the reported upper
+bound says how far the value may be from the maximum; one budget for every snake).
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import InputError, SolverError
+from ..solvers import solve_box_lcp
+
+#: relative safety added to every upper bound (round-off of the LCP solutions and the bounds)
+BOUND_SAFETY = 1e-10
+#: cells of the first uniform partition (the first samples) and local ascents from the best of
+#: them, per configuration and metric: the same for every number of joints
+INITIAL_CELLS = 64
+STARTS = 4
+#: distance (in the unit ball of x) within which a region constraint counts as a kink the point lies on
+KINK_TOL = 1e-9
+
+
+@dataclass
+class PiecewiseMaxima:
+    """Scenario 2 maxima of ``K`` configurations.
+
+    Attributes
+    ----------
+    psi_max, omega_max : ndarray, (K,)
+        Best values found (W/s), attained at ``tau_psi_max``, ``tau_omega_max`` (K, n_a), N m.
+    psi_max_upper, omega_max_upper : ndarray, (K,)
+        Certified upper bounds of the true maxima (W/s).
+    evaluations : ndarray of int, (K,)
+        Box LCPs solved per configuration (both metrics).
+    converged : ndarray of bool, (K, 2)
+        Whether the relative gap of (psi, omega) reached ``rtol`` within the budget.
+    """
+
+    psi_max: np.ndarray
+    omega_max: np.ndarray
+    tau_psi_max: np.ndarray
+    tau_omega_max: np.ndarray
+    psi_max_upper: np.ndarray
+    omega_max_upper: np.ndarray
+    evaluations: np.ndarray
+    converged: np.ndarray
+
+
+class _Problem:
+    """The arrays of ``K`` configurations in ball coordinates ``x = L^T tau``."""
+
+    def __init__(self, D, C, c_ext, lo, hi, G, I_obj, W, f_obj, solver):
+        self.D, self.C, self.c_ext, self.lo, self.hi, self.G = D, C, c_ext, lo, hi, G
+        self.I_obj, self.f_obj, self.solver = I_obj, f_obj, solver
+        self.Ioi = np.linalg.inv(I_obj)
+        try:
+            L = np.linalg.cholesky(W)
+        except np.linalg.LinAlgError:
+            raise InputError("W must be symmetric positive definite (the torque metric B^T M_s^-1 B)") from None
+        self.T = np.swapaxes(np.linalg.inv(L), 1, 2)                       # tau = T x
+        self.CT = C @ self.T                                               # (K, n, m)
+        Dinv = np.linalg.inv(D)
+        self.sigma = np.sqrt(np.maximum(np.linalg.eigvalsh(np.swapaxes(self.CT, 1, 2) @ Dinv @ self.CT)[:, -1], 0))
+        Ld = np.linalg.cholesky(D)
+        Ldi = np.linalg.inv(Ld)
+        GD = self.G @ np.swapaxes(Ldi, 1, 2)                               # G L_D^-T
+        self.sigma_G = np.sqrt(np.maximum(np.linalg.eigvalsh(np.swapaxes(GD, 1, 2) @ self.Ioi @ GD)[:, -1], 0))
+        self.Dinv_diag = np.einsum("kii->ki", Dinv)
+        self.D_diag = np.einsum("kii->ki", D)
+        self.CT_norm = np.linalg.norm(self.CT, axis=2)
+        self.evaluations = np.zeros(D.shape[0], dtype=np.int64)
+        self.K, self.n, self.m = C.shape[0], C.shape[1], C.shape[2]
+
+    def lipschitz(self, which):
+        """Lipschitz constant of ``sqrt(f)`` in ``x`` per configuration (fact 2)."""
+        return self.sigma if which == 0 else self.sigma * self.sigma_G
+
+    def evaluate(self, which, k, x):
+        """``f``, ``lambda``, active bounds at ball points ``x`` (N, m) of configurations ``k`` (N,)."""
+        c = self.c_ext[k] + np.einsum("nia,na->ni", self.CT[k], x)
+        res = solve_box_lcp(self.D[k], c, self.lo[k], self.hi[k], solver=self.solver)
+        if not res.found:
+            bad = np.flatnonzero(~res.success)[0]
+            raise SolverError(f"box LCP failed during the maxima search: {res.status[bad]}",
+                              status=res.status[bad], residual=res.residual[bad])
+        np.add.at(self.evaluations, k, 1)
+        return self.value(which, k, res.lam), res.lam, res.active
+
+    def value(self, which, k, lam):
+        if which == 0:
+            return np.einsum("ni,nij,nj->n", lam, self.D[k], lam)
+        y = np.einsum("nri,ni->nr", self.G[k], lam) + self.f_obj
+        return np.einsum("nr,rs,ns->n", y, self.Ioi, y)
+
+    def model(self, which, k, active):
+        """Quadratic ``(H, h, q0)`` and region constraints of the patterns ``active`` (N, n).
+
+        Constraints ``g = A x + g0 <= 0`` (N, 2n, m), (N, 2n), rows normalized to unit
+        length (``g`` is a distance in x); slot ``2 i`` is row ``i``'s lower side, ``2 i + 1``
+        its upper side; absent constraints have ``g0 = -inf``. ``flip`` (N, 2n) is the
+        status row ``i`` takes on the other side of each constraint.
+        """
+        D, CT, lo, hi, ce = self.D[k], self.CT[k], self.lo[k], self.hi[k], self.c_ext[k]
+        N, n, m = CT.shape
+        free = active == 0
+        both = free[:, :, None] & free[:, None, :]
+        M = np.where(both, D, np.eye(n))
+        Minv = np.linalg.inv(M)
+        beta = np.where(active < 0, lo, np.where(active > 0, hi, 0.0))
+        rhs_P = np.where(free[:, :, None], -CT, 0.0)
+        rhs_p = np.where(free, -(ce + np.einsum("nij,nj->ni", D, beta)), beta)
+        P = Minv @ rhs_P                                                   # d lambda / d x
+        p = np.einsum("nij,nj->ni", Minv, rhs_p)
+        if which == 0:
+            Y, y, Wm = P, p, D
+        else:
+            Y = self.G[k] @ P
+            y = np.einsum("nri,ni->nr", self.G[k], p) + self.f_obj
+            Wm = np.broadcast_to(self.Ioi, (N, 3, 3))
+        WY = Wm @ Y
+        H = np.swapaxes(Y, 1, 2) @ WY
+        H = 0.5 * (H + np.swapaxes(H, 1, 2))
+        h = np.einsum("nia,ni->na", WY, y)
+        q0 = np.einsum("ni,nij,nj->n", y, Wm, y)
+        # region constraints (fact 1)
+        Pw = D @ P + CT
+        pw = np.einsum("nij,nj->ni", D, p) + ce
+        fixed = lo == hi
+        A = np.zeros((N, n, 2, m))
+        g0 = np.full((N, n, 2), -np.inf)
+        flip = np.zeros((N, n, 2), dtype=np.int8)
+        fl = free & np.isfinite(lo)
+        fu = free & np.isfinite(hi)
+        A[:, :, 0] = np.where(fl[..., None], -P, 0.0)
+        g0[:, :, 0] = np.where(fl, lo - p, -np.inf)
+        A[:, :, 1] = np.where(fu[..., None], P, 0.0)
+        g0[:, :, 1] = np.where(fu, p - hi, -np.inf)
+        flip[:, :, 0] = np.where(fl, -1, 0)
+        flip[:, :, 1] = np.where(fu, 1, 0)
+        al = (active < 0) & ~fixed
+        au = (active > 0) & ~fixed
+        A[:, :, 0] = np.where(al[..., None], -Pw, A[:, :, 0])
+        g0[:, :, 0] = np.where(al, -pw, g0[:, :, 0])
+        A[:, :, 1] = np.where(au[..., None], Pw, A[:, :, 1])
+        g0[:, :, 1] = np.where(au, pw, g0[:, :, 1])
+        A, g0, flip = A.reshape(N, 2 * n, m), g0.reshape(N, 2 * n), flip.reshape(N, 2 * n)
+        norm = np.linalg.norm(A, axis=2)
+        scale = np.max(np.abs(Pw), axis=(1, 2)) + np.max(np.abs(P), axis=(1, 2))
+        flat = norm <= 1e-13 * scale[:, None]                              # constant in x: never a kink
+        safe = np.where(flat, 1.0, norm)
+        A = np.where(flat[..., None], 0.0, A / safe[..., None])
+        g0 = np.where(flat, -np.inf, g0 / safe)
+        return H, h, q0, A, g0, flip
+
+
+def _quad(H, h, q0, x):
+    return np.einsum("na,nab,nb->n", x, H, x) + 2 * np.einsum("na,na->n", h, x) + q0
+
+
+def _sphere_trs(H, h, rho, x_ref):
+    """Maximize ``x^T H x + 2 h^T x`` on ``|x| = rho`` (batched); returns ``x`` and the multiplier.
+
+    ``x = V beta / (mu - e)`` with ``mu >= e_max`` solving ``|x| = rho`` by bisection; in the
+    hard case (``h`` orthogonal to the top eigenvector) that eigenvector is added, with the
+    sign of ``x_ref``.
+    """
+    e, V = np.linalg.eigh(H)
+    beta = np.einsum("nia,ni->na", V, h)
+    e_max = e[:, -1:]
+    rho = rho[:, None]
+    bnorm = np.linalg.norm(beta, axis=1, keepdims=True)
+    lo = e_max.copy()
+    hi = e_max + bnorm / np.maximum(rho, 1e-300) + 1e-300
+    with np.errstate(divide="ignore", invalid="ignore"):
+        for _ in range(64):
+            mu = 0.5 * (lo + hi)
+            big = np.sum((beta / (mu - e)) ** 2, axis=1, keepdims=True) > rho ** 2
+            lo, hi = np.where(big, mu, lo), np.where(big, hi, mu)
+        z = np.where(hi - e > 0, beta / (hi - e), 0.0)
+    short = np.clip(rho ** 2 - np.sum(z ** 2, axis=1, keepdims=True), 0, None)
+    top = V[:, :, -1]
+    sign = np.where(np.sum(top * x_ref, axis=1, keepdims=True) >= 0, 1.0, -1.0)
+    x = np.einsum("nia,na->ni", V, z) + np.sqrt(short) * sign * top
+    nrm = np.linalg.norm(x, axis=1, keepdims=True)
+    x = np.where(nrm > 0, x * rho / np.maximum(nrm, 1e-300), x)
+    return x, hi[:, 0]
+
+
+def _affine_trs(H, h, A, g0, mask, x_ref):
+    """Maximize the convex ``x^T H x + 2 h^T x`` on the unit ball within ``{A_j x + g0_j = 0, j in mask}``.
+
+    The maximum lies on the sphere (fact 1): ``x = x0 + z`` with ``x0`` the least-norm point
+    of the affine set and ``z`` in its direction space, ``|z|^2 = 1 - |x0|^2`` (a sphere
+    trust-region problem after shifting the excluded directions below every eigenvalue).
+    Returns ``x`` (N, m) and ``ok`` (the affine set meets the ball).
+    """
+    N, m = h.shape
+    Am = np.where(mask[..., None], A, 0.0)
+    bm = np.where(mask, -g0, 0.0)
+    Ap = np.linalg.pinv(Am, rcond=1e-10)                                   # (N, m, J)
+    x0 = np.einsum("naj,nj->na", Ap, bm)
+    Pn = np.eye(m) - Ap @ Am
+    Pn = 0.5 * (Pn + np.swapaxes(Pn, 1, 2))
+    resid = np.max(np.abs(np.where(mask, np.einsum("nja,na->nj", Am, x0) - bm, 0.0)), axis=1, initial=0.0)
+    r2 = 1.0 - np.sum(x0 ** 2, axis=1)
+    ok = (r2 >= -1e-12) & (resid <= 1e-9)
+    rho = np.sqrt(np.clip(r2, 0, None))
+    shift = 1.0 + np.trace(H, axis1=1, axis2=2)
+    Hr = Pn @ H @ Pn - shift[:, None, None] * (np.eye(m) - Pn)
+    hr = np.einsum("nab,nb->na", Pn, np.einsum("nab,nb->na", H, x0) + h)
+    z, _ = _sphere_trs(0.5 * (Hr + np.swapaxes(Hr, 1, 2)), hr, rho, x_ref - x0)
+    z = np.einsum("nab,nb->na", Pn, z)
+    nz = np.linalg.norm(z, axis=1, keepdims=True)
+    z = np.where(nz > 0, z * rho[:, None] / np.maximum(nz, 1e-300), z)
+    return x0 + z, ok
+
+
+def _ball_dual(M, g, r, c0):
+    """Upper bound of ``max_{|y| <= r} y^T M y + 2 g^T y + c0`` by the trust-region dual.
+
+    ``c0 + g^T (nu I - M)^-1 g + nu r^2`` bounds it for every ``nu >= 0`` above ``e_max(M)``;
+    ``nu`` is the bisected root of ``|(nu I - M)^-1 g| = r`` (its upper bracket), and
+    ``nu = 0`` where ``M`` is negative definite.
+    """
+    e, V = np.linalg.eigh(M)
+    gam = np.einsum("nia,ni->na", V, g)
+    e_max = e[:, -1:]
+    r = r[:, None]
+    gnorm = np.linalg.norm(gam, axis=1, keepdims=True)
+    lo = np.maximum(e_max, 0.0)
+    hi = lo + gnorm / np.maximum(r, 1e-300) + 1e-12 * (1 + np.abs(lo))
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        for _ in range(60):
+            nu = 0.5 * (lo + hi)
+            big = np.sum((gam / (nu - e)) ** 2, axis=1, keepdims=True) > r ** 2
+            lo, hi = np.where(big, nu, lo), np.where(big, hi, nu)
+        val = c0 + np.sum(gam ** 2 / (hi - e), axis=1) + hi[:, 0] * r[:, 0] ** 2
+        at0 = np.where(e_max[:, 0] < 0, c0 + np.sum(gam ** 2 / np.where(e < 0, -e, np.inf), axis=1), np.inf)
+    return np.minimum(val, at0)
+
+
+class _Cells:
+    """Cells of the ball: a cube face (axis, sign), a box of face coordinates, a radial interval."""
+
+    def __init__(self, k, axis, sign, ylo, yhi, r0, r1):
+        self.k, self.axis, self.sign, self.ylo, self.yhi, self.r0, self.r1 = k, axis, sign, ylo, yhi, r0, r1
+
+    @classmethod
+    def initial(cls, K, m, ball):
+        faces = [(a, s) for a in range(m) for s in (-1.0, 1.0)]
+        k = np.repeat(np.arange(K), len(faces))
+        axis = np.tile([a for a, _ in faces], K)
+        sign = np.tile([s for _, s in faces], K)
+        ones = np.ones((k.size, m - 1))
+        r0 = np.zeros(k.size) if ball else np.ones(k.size)
+        return cls(k, axis, sign, -ones, ones.copy(), r0, np.ones(k.size))
+
+    def take(self, idx):
+        return _Cells(self.k[idx], self.axis[idx], self.sign[idx], self.ylo[idx], self.yhi[idx], self.r0[idx],
+                      self.r1[idx])
+
+    def centres(self):
+        N, m1 = self.ylo.shape
+        u = np.empty((N, m1 + 1))
+        others = np.array([[j for j in range(m1 + 1) if j != a] for a in range(m1 + 1)], dtype=int).reshape(m1 + 1, m1)
+        np.put_along_axis(u, others[self.axis], 0.5 * (self.ylo + self.yhi), axis=1)
+        u[np.arange(N), self.axis] = self.sign
+        t = 0.5 * (self.r0 + self.r1)
+        return t[:, None] * u / np.linalg.norm(u, axis=1, keepdims=True)
+
+    def radii(self):
+        """Radius of a ball about the centre containing the cell (the radial map is 1-Lipschitz off the cube)."""
+        rho = 0.5 * np.linalg.norm(self.yhi - self.ylo, axis=1)
+        return self.r1 * rho + 0.5 * (self.r1 - self.r0)
+
+    def split(self):
+        """Both halves of every cell, bisecting its longest side (angular or radial)."""
+        side = self.yhi - self.ylo
+        j = np.argmax(side, axis=1) if side.shape[1] else np.zeros(len(self.k), dtype=int)
+        ang = side[np.arange(len(self.k)), j] * self.r1 if side.shape[1] else np.zeros(len(self.k))
+        radial = (self.r1 - self.r0) > ang
+        a, b = self.take(np.arange(len(self.k))), self.take(np.arange(len(self.k)))
+        rows = np.flatnonzero(~radial)
+        mid = 0.5 * (self.ylo[rows, j[rows]] + self.yhi[rows, j[rows]])
+        a.yhi[rows, j[rows]] = mid
+        b.ylo[rows, j[rows]] = mid
+        rmid = 0.5 * (self.r0 + self.r1)
+        a.r1 = np.where(radial, rmid, a.r1)
+        b.r0 = np.where(radial, rmid, b.r0)
+        return _Cells(*(np.concatenate([getattr(a, f), getattr(b, f)])
+                        for f in ("k", "axis", "sign", "ylo", "yhi", "r0", "r1")))
+
+
+def _cell_bounds(prob, which, cells, x, f, lam, active):
+    """Certified upper bounds of ``f`` on each cell (facts 2 and 3)."""
+    k = cells.k
+    r = cells.radii()
+    s = prob.lipschitz(which)[k]
+    ub = (np.sqrt(np.maximum(f, 0)) + s * r) ** 2
+    # rows that cannot change status within the cell
+    dlam = prob.sigma[k, None] * r[:, None] * np.sqrt(prob.Dinv_diag[k])
+    dw = (prob.sigma[k, None] * np.sqrt(prob.D_diag[k]) + prob.CT_norm[k]) * r[:, None]
+    lo, hi = prob.lo[k], prob.hi[k]
+    c = prob.c_ext[k] + np.einsum("nia,na->ni", prob.CT[k], x)
+    w = np.einsum("nij,nj->ni", prob.D[k], lam) + c
+    margin = 1 + 1e-9
+    free_ok = (active == 0) & (lam - lo > margin * dlam) & (hi - lam > margin * dlam)
+    bound_ok = ((active < 0) & (w > margin * dw)) | ((active > 0) & (-w > margin * dw)) | (lo == hi)
+    certain = np.all(free_ok | bound_ok, axis=1)
+    idx = np.flatnonzero(certain)
+    if idx.size:
+        H, h, q0, *_ = prob.model(which, k[idx], active[idx])
+        xc = x[idx]
+        m = xc.shape[1]
+        qc = _quad(H, h, q0, xc)
+        grad = np.einsum("nab,nb->na", H, xc) + h
+        nx2 = np.sum(xc ** 2, axis=1)
+        _, mu_sphere = _sphere_trs(H, h, np.ones(idx.size), xc)
+        mu_local = np.maximum(np.sum(grad * xc, axis=1) / np.maximum(nx2, 1e-300), 0)
+        best = ub[idx]
+        for mu in (np.zeros(idx.size), mu_local, mu_sphere):
+            Mm = H - mu[:, None, None] * np.eye(m)
+            g = grad - mu[:, None] * xc
+            c0 = qc - mu * (nx2 - 1)
+            best = np.minimum(best, _ball_dual(Mm, g, r[idx], c0))
+        ub[idx] = best
+    return ub * (1 + BOUND_SAFETY) + 1e-300
+
+
+def _rank_within(k, key):
+    """Rank of each item among the items of its configuration, by decreasing ``key``."""
+    order = np.lexsort((-key, k))
+    ks = k[order]
+    start = np.r_[0, np.flatnonzero(np.diff(ks)) + 1]
+    counts = np.diff(np.r_[start, ks.size])
+    ranks = np.empty(k.size, dtype=int)
+    ranks[order] = np.arange(k.size) - np.repeat(start, counts)
+    return ranks
+
+
+def _snap(A, g0, mask, x, ball):
+    """Nearest point to ``x`` of ``{A_j x + g0_j = 0, j in mask}`` on the sphere (in the ball with ``ball``)."""
+    N, m = x.shape
+    Am = np.where(mask[..., None], A, 0.0)
+    bm = np.where(mask, -g0, 0.0)
+    Ap = np.linalg.pinv(Am, rcond=1e-10)
+    x0 = np.einsum("naj,nj->na", Ap, bm)
+    Pn = np.eye(m) - Ap @ Am
+    v = np.einsum("nab,nb->na", Pn, x)
+    r2 = 1.0 - np.sum(x0 ** 2, axis=1)
+    ok = r2 >= 0
+    vn = np.linalg.norm(v, axis=1, keepdims=True)
+    on = x0 + v * np.sqrt(np.clip(r2, 0, None))[:, None] / np.maximum(vn, 1e-300)
+    if ball:
+        inside = np.sum((x0 + v) ** 2, axis=1) <= 1
+        on = np.where(inside[:, None], x0 + v, on)
+    return on, ok & (vn[:, 0] > 0)
+
+
+def _tangent_steps(H, h, A, E, x, ball):
+    """Trial points from ``x``: Newton steps ``t = 1, 1/4, 1/16`` and gradient steps of lengths
+    ``10^-1 .. 10^-4`` of ``q`` on ``{|x| = 1, A_E x = const}`` (in the ball's interior,
+    without the sphere)."""
+    N, m = x.shape
+    Am = np.where(E[..., None], A, 0.0)
+    Pn = np.eye(m) - np.linalg.pinv(Am, rcond=1e-10) @ Am
+    on_sphere = np.linalg.norm(x, axis=1) > 1 - 1e-12 if ball else np.ones(N, dtype=bool)
+    v = np.einsum("nab,nb->na", Pn, x)
+    vv = np.sum(v ** 2, axis=1)
+    Pt = Pn - np.where((on_sphere & (vv > 1e-24))[:, None, None],
+                       v[:, :, None] * v[:, None, :] / np.maximum(vv, 1e-300)[:, None, None], 0.0)
+    grad = np.einsum("nab,nb->na", H, x) + h
+    mu = np.where(on_sphere, np.sum(grad * x, axis=1), 0.0)
+    gt = np.einsum("nab,nb->na", Pt, grad)
+    Hs = Pt @ (H - mu[:, None, None] * np.eye(m)) @ Pt
+    e, V = np.linalg.eigh(0.5 * (Hs + np.swapaxes(Hs, 1, 2)))
+    scale = 1e-12 * (1 + np.abs(e).max(axis=1, keepdims=True))
+    gv = np.einsum("nia,ni->na", V, gt)
+    # Newton on the directions of negative curvature; a direction of nonnegative curvature
+    # with a gradient component makes the model unbounded: then only gradient steps are tried
+    neg = e < -scale
+    d = np.einsum("nia,na->ni", V, np.where(neg, -gv / np.where(neg, e, -1.0), 0.0))
+    ok = ~np.any(~neg & (np.abs(gv) > 1e-12 * (1 + np.abs(gv).max(axis=1, keepdims=True))), axis=1)
+    d = np.where(ok[:, None], d, 0.0)
+    gn = np.linalg.norm(gt, axis=1, keepdims=True)
+    u = gt / np.maximum(gn, 1e-300)
+    steps = [x + t * d for t in (1.0, 0.25, 1 / 16)]
+    steps += [x + s * u for s in (1e-1, 1e-2, 1e-3, 1e-4)]
+    return steps
+
+
+def _ascend(prob, which, k, x, f, lam, active, ball, max_iter=60):
+    """Local ascent by the region quadratics with kink handling (see module doc); batched over starts."""
+    m = x.shape[1]
+    cap = m if ball else m - 1
+    x, f, lam, active = x.copy(), f.copy(), lam.copy(), active.copy()
+    live = np.arange(x.shape[0])
+    for _ in range(max_iter):
+        if live.size == 0 or cap < 0:
+            break
+        kl, xl = k[live], x[live]
+        H, h, q0, A, g0, flip = prob.model(which, kl, active[live])
+        N, J = g0.shape
+        g = np.einsum("nja,na->nj", A, xl) + g0
+        near = np.abs(g) <= KINK_TOL
+        order = np.argsort(np.where(near, np.abs(g), np.inf), axis=1)
+        rank = np.empty_like(order)
+        np.put_along_axis(rank, order, np.arange(J)[None].repeat(N, 0), axis=1)
+        E = near & (rank < cap)
+        cands, oks = [], []
+        x_a, ok_a = _affine_trs(H, h, A, g0, E, xl)
+        cands.append(x_a)
+        oks.append(ok_a)
+        # first constraint crossed on the way to x_a
+        ga = np.einsum("nja,na->nj", A, x_a) + g0
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t = np.where(~E & (ga > 0) & (g <= 0), -g / (ga - g), np.inf)
+        j = np.argmin(t, axis=1)
+        tj = t[np.arange(N), j]
+        has = np.isfinite(tj) & (np.sum(E, axis=1) < cap + (1 if ball else 0))
+        Ej = E.copy()
+        Ej[np.arange(N), j] |= has
+        x_b, ok_b = _affine_trs(H, h, A, g0, Ej, xl)
+        cands.append(x_b)
+        oks.append(ok_b & has)
+        x_c = xl + np.where(has, tj, 0.0)[:, None] * (x_a - xl)
+        cands.append(x_c)
+        oks.append(has)
+        # Newton and gradient steps of q_P on the manifold {|x| = 1, g_E = 0} (local maxima of q_P
+        # that are not its maximum on the sphere, and slow progress along kinks)
+        for step in _tangent_steps(H, h, A, E, xl, ball):
+            cands.append(step)
+            oks.append(np.ones(N, dtype=bool))
+        # the nearest other kink: snap onto it (nearest point of the manifold) and step along it
+        dist = np.where(E | ~np.isfinite(g), np.inf, np.abs(g))
+        jn = np.argmin(dist, axis=1)
+        has_n = np.isfinite(dist[np.arange(N), jn]) & (np.sum(E, axis=1) < cap)
+        En = E.copy()
+        En[np.arange(N), jn] |= has_n
+        x_s, ok_s = _snap(A, g0, En, xl, ball)
+        ok_s &= has_n
+        cands.append(x_s)
+        oks.append(ok_s)
+        for step in _tangent_steps(H, h, A, En, np.where(ok_s[:, None], x_s, xl), ball)[:3]:
+            cands.append(step)
+            oks.append(ok_s)
+        # release each kink, with the quadratic of either side
+        e_idx = np.argsort(~E, axis=1, kind="stable")[:, :max(cap, 1)]
+        for col in range(e_idx.shape[1]):
+            e = e_idx[:, col]
+            valid = E[np.arange(N), e]
+            if not valid.any():
+                continue
+            Er = E.copy()
+            Er[np.arange(N), e] = False
+            x_r, ok_r = _affine_trs(H, h, A, g0, Er, xl)
+            cands.append(x_r)
+            oks.append(ok_r & valid)
+            other = active[live].copy()
+            row = e // 2
+            other[np.arange(N), row] = np.where(valid, flip[np.arange(N), e], other[np.arange(N), row])
+            H2, h2, q02, A2, g02, _ = prob.model(which, kl, other)
+            # the kinks of E other than e, in the other pattern's constraint numbering: same rows, same sides
+            x_o, ok_o = _affine_trs(H2, h2, A, g0, Er, xl)
+            cands.append(x_o)
+            oks.append(ok_o & valid)
+        X = np.stack(cands, axis=1)                                        # (N, Q, m)
+        OK = np.stack(oks, axis=1)
+        nrm = np.linalg.norm(X, axis=2, keepdims=True)
+        X = X / np.maximum(nrm, 1.0) if ball else X / np.maximum(nrm, 1e-300)
+        X = np.where(OK[..., None] & np.all(np.isfinite(X), axis=2, keepdims=True), X, xl[:, None])
+        sel = np.flatnonzero(OK.reshape(-1))
+        Q = X.shape[1]
+        vals = np.full(N * Q, -np.inf)
+        lams = np.zeros((N * Q, lam.shape[1]))
+        acts = np.zeros((N * Q, lam.shape[1]), dtype=active.dtype)
+        if sel.size:
+            fv, lv, av = prob.evaluate(which, np.repeat(kl, Q)[sel], X.reshape(-1, m)[sel])
+            vals[sel], lams[sel], acts[sel] = fv, lv, av
+        vals = vals.reshape(N, Q)
+        b = np.argmax(vals, axis=1)
+        fb = vals[np.arange(N), b]
+        better = fb > f[live] * (1 + 1e-14) + 1e-300
+        idx = live[better]
+        pick = (np.arange(N) * Q + b)[better]
+        x[idx] = X.reshape(-1, m)[pick]
+        f[idx] = fb[better]
+        lam[idx] = lams[pick]
+        active[idx] = acts[pick]
+        live = idx
+    return x, f, lam, active
+
+
+def _check(name, a, shape):
+    a = np.asarray(a, dtype=float)
+    if a.shape != shape:
+        raise InputError(f"{name} must have shape {shape}, got {a.shape}")
+    if np.any(np.isnan(a)) or (name not in ("lo", "hi") and not np.all(np.isfinite(a))):
+        raise InputError(f"{name} must be finite" + (" (no NaN)" if name in ("lo", "hi") else ""))
+    return np.ascontiguousarray(a)
+
+
+def _search(prob, which, ball, rtol, budget):
+    """Branch and bound of metric ``which`` (0: Psi, 1: Omega) for every configuration."""
+    K, m = prob.K, prob.m
+    spent0 = prob.evaluations.copy()
+    cells = _Cells.initial(K, m, ball)
+    while cells.k.size < INITIAL_CELLS * K:
+        cells = cells.split()
+    x = cells.centres()
+    f, lam, act = prob.evaluate(which, cells.k, x)
+    ub = _cell_bounds(prob, which, cells, x, f, lam, act)
+    # incumbent: the best of the local ascents from the best centres
+    top = np.flatnonzero(_rank_within(cells.k, f) < STARTS)
+    ax, af, _, _ = _ascend(prob, which, cells.k[top], x[top], f[top], lam[top], act[top], ball)
+    best = np.flatnonzero(_rank_within(cells.k[top], af) == 0)
+    best = best[np.argsort(cells.k[top][best])]
+    bx, bf = ax[best], af[best]
+    pruned = np.zeros(K)
+    while True:
+        thresh = bf * (1 + rtol) + 1e-300
+        open_ = ub > thresh[cells.k]
+        np.maximum.at(pruned, cells.k[~open_], ub[~open_])
+        cells, ub = cells.take(np.flatnonzero(open_)), ub[open_]
+        left = budget - (prob.evaluations - spent0)
+        if cells.k.size == 0:
+            break
+        allowed = left[cells.k] // 2
+        r = _rank_within(cells.k, ub)
+        go = r < allowed
+        if not go.any():
+            break
+        stay_k, stay_ub = cells.k[~go], ub[~go]
+        children = cells.take(np.flatnonzero(go)).split()
+        xc = children.centres()
+        fc, lc, ac = prob.evaluate(which, children.k, xc)
+        ubc = _cell_bounds(prob, which, children, xc, fc, lc, ac)
+        # a child centre above the incumbent starts a local ascent (one per configuration)
+        better = fc > bf[children.k]
+        if better.any():
+            cand = np.flatnonzero(better)
+            rr = _rank_within(children.k[cand], fc[cand])
+            st = cand[rr == 0]
+            ax, af, _, _ = _ascend(prob, which, children.k[st], xc[st], fc[st], lc[st], ac[st], ball)
+            kk = children.k[st]
+            imp = af > bf[kk]
+            bf[kk[imp]] = af[imp]
+            bx[kk[imp]] = ax[imp]
+        cells, ub = children, ubc
+        if stay_k.size:
+            # cells left unsplit for lack of budget: their bounds stand
+            np.maximum.at(pruned, stay_k, stay_ub)
+    upper = np.maximum(pruned, bf)
+    return bf, bx, upper
+
+
+def piecewise_maxima(D, C, c_ext, lo, hi, G, I_obj, W, f_obj, *, rtol=1e-6, max_evaluations=2000, solver="exact"):
+    """Scenario 2 maxima ``Psi_max``, ``Omega_max`` (eqs. 32-34) with certified upper bounds.
+
+    Parameters
+    ----------
+    D : array_like, (K, n, n)
+        Delassus matrices (eq. 20), symmetric positive definite.
+    C : array_like, (K, n, n_a)
+        Torque coupling: ``w = D lambda + c_ext + C tau``.
+    c_ext : array_like, (K, n)
+        External-wrench term of ``w``.
+    lo, hi : array_like, (K, n)
+        Bounds of ``lambda`` (may hold -inf / inf).
+    G : array_like, (K, 3, n)
+        Object wrench map: the object's wrench is ``G lambda + f_obj``.
+    I_obj : array_like, (3, 3)
+        Object inertia matrix (kg, kg m^2).
+    W : array_like, (K, n_a, n_a)
+        Torque metric ``B^T M_s^-1 B`` of the region ``tau^T W tau <= 1`` (eq. 34).
+    f_obj : array_like, (3,)
+        External wrench on the object (N, N, N m).
+    rtol : float
+        Relative gap ``(upper - value) / value`` at which a configuration's search stops.
+    max_evaluations : int
+        Box LCPs per configuration and metric after which the search stops (the upper
+        bound then reports the remaining gap).
+    solver : str
+        Box-LCP backend (:func:`frictionwrench.solvers.solve_box_lcp`).
+
+    Returns
+    -------
+    PiecewiseMaxima
+    """
+    C = np.asarray(C, dtype=float)
+    if C.ndim != 3 or C.shape[0] == 0 or C.shape[2] == 0:
+        raise InputError(f"C must have shape (K, n, n_a) with K, n_a >= 1, got {C.shape}")
+    K, n, m = C.shape
+    C = _check("C", C, (K, n, m))
+    D = _check("D", D, (K, n, n))
+    c_ext = _check("c_ext", c_ext, (K, n))
+    lo, hi = _check("lo", lo, (K, n)), _check("hi", hi, (K, n))
+    G = _check("G", G, (K, 3, n))
+    I_obj = _check("I_obj", I_obj, (3, 3))
+    W = _check("W", W, (K, m, m))
+    f_obj = _check("f_obj", f_obj, (3,))
+    if np.any(lo > hi) or np.any(lo == np.inf) or np.any(hi == -np.inf):
+        raise InputError("lo and hi must satisfy lo <= hi, lo < inf, hi > -inf in every row")
+    if not (isinstance(rtol, (int, float)) and rtol >= 0):
+        raise InputError(f"rtol must be a number >= 0, got {rtol!r}")
+    if isinstance(max_evaluations, bool) or not isinstance(max_evaluations, (int, np.integer)) or max_evaluations < 1:
+        raise InputError(f"max_evaluations must be an integer >= 1, got {max_evaluations!r}")
+    for name, M in (("D", D), ("I_obj", I_obj[None])):
+        if not np.all(np.linalg.eigvalsh(0.5 * (M + np.swapaxes(M, -1, -2)))[..., 0] > 0):
+            raise InputError(f"{name} must be symmetric positive definite")
+    prob = _Problem(0.5 * (D + np.swapaxes(D, 1, 2)), C, c_ext, lo, hi, G, I_obj,
+                    0.5 * (W + np.swapaxes(W, 1, 2)), f_obj, solver)
+    radial = not np.any(c_ext)
+    out = {}
+    for which in (0, 1):
+        ball = which == 1 or not radial
+        out[which] = _search(prob, which, ball, rtol, int(max_evaluations))
+    tau = {w: np.einsum("kab,kb->ka", prob.T, out[w][1]) for w in (0, 1)}
+    conv = np.stack([out[w][2] <= out[w][0] * (1 + rtol) * (1 + 2 * BOUND_SAFETY) + 1e-300 for w in (0, 1)], axis=1)
+    return PiecewiseMaxima(out[0][0], out[1][0], tau[0], tau[1], out[0][2], out[1][2], prob.evaluations.copy(),
+                           conv)
