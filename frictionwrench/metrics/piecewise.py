@@ -62,11 +62,12 @@ import numpy as np
 
 from ..errors import InputError, SolverError
 from ..solvers import solve_box_lcp
+from ._trs import dual_bound, sphere_multiplier
 
 #: relative safety added to every upper bound (round-off of the LCP solutions and the bounds)
 BOUND_SAFETY = 1e-10
 #: cells of the first uniform partition (the first samples) and local ascents from the best of
-#: them, per configuration and metric: the same for every number of joints
+#: them with distinct contact patterns, per configuration and metric: the same for every snake
 INITIAL_CELLS = 64
 STARTS = 4
 #: distance (in the unit ball of x) within which a region constraint counts as a kink the point lies on
@@ -122,6 +123,9 @@ class _Problem:
         self.D_diag = np.einsum("kii->ki", D)
         self.CT_norm = np.linalg.norm(self.CT, axis=2)
         self.evaluations = np.zeros(D.shape[0], dtype=np.int64)
+        # a priori bounds over the ball without external wrench (lambda(0) = 0, a(0) = 0): sigma^2, (sigma_G sigma)^2
+        homogeneous = not (np.any(c_ext) or np.any(f_obj))
+        self.cap = ((self.sigma ** 2, (self.sigma * self.sigma_G) ** 2) if homogeneous else (None, None))
         self.K, self.n, self.m = C.shape[0], C.shape[1], C.shape[2]
 
     def lipschitz(self, which):
@@ -210,7 +214,7 @@ def _quad(H, h, q0, x):
     return np.einsum("na,nab,nb->n", x, H, x) + 2 * np.einsum("na,na->n", h, x) + q0
 
 
-def _sphere_trs(H, h, rho, x_ref):
+def _sphere_trs(H, h, rho, x_ref, iterations=64):
     """Maximize ``x^T H x + 2 h^T x`` on ``|x| = rho`` (batched); returns ``x`` and the multiplier.
 
     ``x = V beta / (mu - e)`` with ``mu >= e_max`` solving ``|x| = rho`` by bisection; in the
@@ -219,24 +223,16 @@ def _sphere_trs(H, h, rho, x_ref):
     """
     e, V = np.linalg.eigh(H)
     beta = np.einsum("nia,ni->na", V, h)
-    e_max = e[:, -1:]
-    rho = rho[:, None]
-    bnorm = np.linalg.norm(beta, axis=1, keepdims=True)
-    lo = e_max.copy()
-    hi = e_max + bnorm / np.maximum(rho, 1e-300) + 1e-300
+    mu = sphere_multiplier(e, beta, np.ascontiguousarray(rho, dtype=float), iterations)
     with np.errstate(divide="ignore", invalid="ignore"):
-        for _ in range(64):
-            mu = 0.5 * (lo + hi)
-            big = np.sum((beta / (mu - e)) ** 2, axis=1, keepdims=True) > rho ** 2
-            lo, hi = np.where(big, mu, lo), np.where(big, hi, mu)
-        z = np.where(hi - e > 0, beta / (hi - e), 0.0)
-    short = np.clip(rho ** 2 - np.sum(z ** 2, axis=1, keepdims=True), 0, None)
+        z = np.where((mu[:, None] - e > 0) & (beta != 0), beta / (mu[:, None] - e), 0.0)
+    short = np.clip(rho[:, None] ** 2 - np.sum(z ** 2, axis=1, keepdims=True), 0, None)
     top = V[:, :, -1]
     sign = np.where(np.sum(top * x_ref, axis=1, keepdims=True) >= 0, 1.0, -1.0)
     x = np.einsum("nia,na->ni", V, z) + np.sqrt(short) * sign * top
     nrm = np.linalg.norm(x, axis=1, keepdims=True)
-    x = np.where(nrm > 0, x * rho / np.maximum(nrm, 1e-300), x)
-    return x, hi[:, 0]
+    x = np.where(nrm > 0, x * rho[:, None] / np.maximum(nrm, 1e-300), x)
+    return x, mu
 
 
 def _affine_trs(H, h, A, g0, mask, x_ref):
@@ -266,30 +262,6 @@ def _affine_trs(H, h, A, g0, mask, x_ref):
     nz = np.linalg.norm(z, axis=1, keepdims=True)
     z = np.where(nz > 0, z * rho[:, None] / np.maximum(nz, 1e-300), z)
     return x0 + z, ok
-
-
-def _ball_dual(M, g, r, c0):
-    """Upper bound of ``max_{|y| <= r} y^T M y + 2 g^T y + c0`` by the trust-region dual.
-
-    ``c0 + g^T (nu I - M)^-1 g + nu r^2`` bounds it for every ``nu >= 0`` above ``e_max(M)``;
-    ``nu`` is the bisected root of ``|(nu I - M)^-1 g| = r`` (its upper bracket), and
-    ``nu = 0`` where ``M`` is negative definite.
-    """
-    e, V = np.linalg.eigh(M)
-    gam = np.einsum("nia,ni->na", V, g)
-    e_max = e[:, -1:]
-    r = r[:, None]
-    gnorm = np.linalg.norm(gam, axis=1, keepdims=True)
-    lo = np.maximum(e_max, 0.0)
-    hi = lo + gnorm / np.maximum(r, 1e-300) + 1e-12 * (1 + np.abs(lo))
-    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-        for _ in range(60):
-            nu = 0.5 * (lo + hi)
-            big = np.sum((gam / (nu - e)) ** 2, axis=1, keepdims=True) > r ** 2
-            lo, hi = np.where(big, nu, lo), np.where(big, hi, nu)
-        val = c0 + np.sum(gam ** 2 / (hi - e), axis=1) + hi[:, 0] * r[:, 0] ** 2
-        at0 = np.where(e_max[:, 0] < 0, c0 + np.sum(gam ** 2 / np.where(e < 0, -e, np.inf), axis=1), np.inf)
-    return np.minimum(val, at0)
 
 
 class _Cells:
@@ -344,39 +316,102 @@ class _Cells:
                         for f in ("k", "axis", "sign", "ylo", "yhi", "r0", "r1")))
 
 
-def _cell_bounds(prob, which, cells, x, f, lam, active):
-    """Certified upper bounds of ``f`` on each cell (facts 2 and 3)."""
+def _row_statuses(prob, k, r, lam, active, w):
+    """Statuses (-1, 0, 1) each row may take within cells of radius ``r`` (fact 2): (N, n, 3) bool."""
+    dlam = (1 + 1e-9) * prob.sigma[k, None] * r[:, None] * np.sqrt(prob.Dinv_diag[k]) + 1e-12
+    dw = (1 + 1e-9) * (prob.sigma[k, None] * np.sqrt(prob.D_diag[k]) + prob.CT_norm[k]) * r[:, None] + 1e-12
+    lo, hi = prob.lo[k], prob.hi[k]
+    fixed = lo == hi
+    at_lo = np.isfinite(lo) & (lam - lo <= dlam) & ((active != 1) | (np.abs(w) <= dw))
+    at_hi = np.isfinite(hi) & (hi - lam <= dlam) & ((active != -1) | (np.abs(w) <= dw))
+    free = (active == 0) | (np.abs(w) <= dw)
+    opts = np.stack([at_lo | fixed, free & ~fixed, at_hi & ~fixed], axis=2)
+    opts[..., 0] |= (active == -1)
+    opts[..., 2] |= (active == 1) & ~fixed
+    opts[..., 1] |= (active == 0) & ~fixed
+    return opts
+
+
+def _lagrangian_bound(prob, which, k, active, x, r, prior):
+    """Upper bound of ``q_P`` on ``B`` cut by the region of ``P`` within the balls ``|x' - x| <= r``.
+
+    ``q(x') - mu (|x'|^2 - 1) - 2 sum_j nu_j g_j(x')`` (``mu, nu >= 0``, ``g_j <= 0`` the two
+    constraints of ``P`` nearest to ``x``) bounds ``q`` there (fact 3); its maximum over the
+    ball is bounded by the trust-region dual. Multipliers tried: ``mu`` = 0, the
+    stationarity estimate at ``x``, that of ``q``'s maximum on the sphere, and the
+    least-squares fit of ``grad q(x) = mu x + sum_j nu_j a_j`` (negative parts set to 0).
+    """
+    N, m = x.shape
+    H, h, q0, A, g0, _ = prob.model(which, k, active)
+    qc = _quad(H, h, q0, x)
+    grad = np.einsum("nab,nb->na", H, x) + h
+    nx2 = np.sum(x ** 2, axis=1)
+    g = np.einsum("nja,na->nj", A, x) + g0
+    near = np.argsort(np.where(np.isfinite(g), np.abs(g), np.inf), axis=1)[:, :2]
+    An = np.take_along_axis(A, near[..., None], axis=1)                   # (N, 2, m)
+    gn = np.take_along_axis(g, near, axis=1)
+    usable = np.isfinite(gn)
+    An = np.where(usable[..., None], An, 0.0)
+    gn = np.where(usable, gn, 0.0)
+    e, V = np.linalg.eigh(H)
+    mu_sphere = sphere_multiplier(e, np.einsum("nia,ni->na", V, h), np.ones(N), 30)
+    mu_local = np.maximum(np.sum(grad * x, axis=1) / np.maximum(nx2, 1e-300), 0)
+    basis = np.concatenate([x[:, :, None], np.swapaxes(An, 1, 2)], axis=2)    # (N, m, 3)
+    coef = np.einsum("nab,nb->na", np.linalg.pinv(basis, rcond=1e-10), grad)
+    coef = np.maximum(coef, 0.0)
+    zero2 = np.zeros((N, 2))
+    best = prior.copy()
+    for mu, nu in ((mu_local, zero2), (mu_sphere, zero2), (coef[:, 0], coef[:, 1:])):
+        gg = grad - mu[:, None] * x - np.einsum("nj,nja->na", nu, An)
+        c0 = qc - mu * (nx2 - 1) - 2 * np.sum(nu * gn, axis=1)
+        gam = np.ascontiguousarray(np.einsum("nia,ni->na", V, gg))
+        best = np.minimum(best, dual_bound(np.ascontiguousarray(e - mu[:, None]), gam, r, c0, 30))
+    return best
+
+
+#: largest number of contact patterns a cell may hold for its bound to be taken pattern by pattern
+MAX_CELL_PATTERNS = 4
+
+
+def _cell_bounds(prob, which, cells, x, f, lam, active, enough):
+    """Certified upper bounds of ``f`` on each cell (facts 2 and 3).
+
+    The Lipschitz bound, and where the rows' possible statuses leave at most
+    :data:`MAX_CELL_PATTERNS` patterns, the largest of their Lagrangian bounds
+    (``f = q_P`` at every point of the cell for one of those patterns ``P``); the latter only
+    for cells whose Lipschitz bound exceeds ``enough`` (K,), the value that prunes them.
+    """
     k = cells.k
     r = cells.radii()
     s = prob.lipschitz(which)[k]
     ub = (np.sqrt(np.maximum(f, 0)) + s * r) ** 2
-    # rows that cannot change status within the cell
-    dlam = prob.sigma[k, None] * r[:, None] * np.sqrt(prob.Dinv_diag[k])
-    dw = (prob.sigma[k, None] * np.sqrt(prob.D_diag[k]) + prob.CT_norm[k]) * r[:, None]
-    lo, hi = prob.lo[k], prob.hi[k]
-    c = prob.c_ext[k] + np.einsum("nia,na->ni", prob.CT[k], x)
-    w = np.einsum("nij,nj->ni", prob.D[k], lam) + c
-    margin = 1 + 1e-9
-    free_ok = (active == 0) & (lam - lo > margin * dlam) & (hi - lam > margin * dlam)
-    bound_ok = ((active < 0) & (w > margin * dw)) | ((active > 0) & (-w > margin * dw)) | (lo == hi)
-    certain = np.all(free_ok | bound_ok, axis=1)
-    idx = np.flatnonzero(certain)
+    if prob.cap[which] is not None:
+        ub = np.minimum(ub, prob.cap[which][k])
+    w = np.einsum("nij,nj->ni", prob.D[k], lam) + prob.c_ext[k] + np.einsum("nia,na->ni", prob.CT[k], x)
+    opts = _row_statuses(prob, k, r, lam, active, w)
+    cnt = opts.sum(axis=2)
+    npat = np.prod(cnt, axis=1)
+    idx = np.flatnonzero((npat <= MAX_CELL_PATTERNS) & (ub > enough[k]))
     if idx.size:
-        H, h, q0, *_ = prob.model(which, k[idx], active[idx])
-        xc = x[idx]
-        m = xc.shape[1]
-        qc = _quad(H, h, q0, xc)
-        grad = np.einsum("nab,nb->na", H, xc) + h
-        nx2 = np.sum(xc ** 2, axis=1)
-        _, mu_sphere = _sphere_trs(H, h, np.ones(idx.size), xc)
-        mu_local = np.maximum(np.sum(grad * xc, axis=1) / np.maximum(nx2, 1e-300), 0)
-        best = ub[idx]
-        for mu in (np.zeros(idx.size), mu_local, mu_sphere):
-            Mm = H - mu[:, None, None] * np.eye(m)
-            g = grad - mu[:, None] * xc
-            c0 = qc - mu * (nx2 - 1)
-            best = np.minimum(best, _ball_dual(Mm, g, r[idx], c0))
-        ub[idx] = best
+        o, c = opts[idx], cnt[idx]
+        # the statuses of each row in order, e.g. [-1, 1] for a row that is at lo or hi
+        order = np.argsort(~o, axis=2, kind="stable")                      # true options first
+        status = order.astype(np.int8) - 1
+        total = np.full(idx.size, -np.inf)
+        for p in range(MAX_CELL_PATTERNS):
+            valid = p < npat[idx]
+            sel = np.flatnonzero(valid & (total < ub[idx]))   # a pattern at the Lipschitz bound settles it
+            rem = np.full(sel.size, p)
+            pat = np.empty((sel.size, o.shape[1]), dtype=np.int8)
+            for i in range(o.shape[1]):
+                d = rem % c[sel, i]
+                rem = rem // c[sel, i]
+                pat[:, i] = status[sel, i, d]
+            if sel.size == 0:
+                break
+            b = _lagrangian_bound(prob, which, k[idx][sel], pat, x[idx][sel], r[idx][sel], ub[idx][sel])
+            total[sel] = np.maximum(total[sel], b)
+        ub[idx] = np.minimum(ub[idx], total)
     return ub * (1 + BOUND_SAFETY) + 1e-300
 
 
@@ -410,10 +445,10 @@ def _snap(A, g0, mask, x, ball):
     return on, ok & (vn[:, 0] > 0)
 
 
-def _tangent_steps(H, h, A, E, x, ball):
+def _tangent_steps(H, h, A, g0, E, x, ball):
     """Trial points from ``x``: Newton steps ``t = 1, 1/4, 1/16`` and gradient steps of lengths
-    ``10^-1 .. 10^-4`` of ``q`` on ``{|x| = 1, A_E x = const}`` (in the ball's interior,
-    without the sphere)."""
+    ``0.5 .. 10^-4`` of ``q`` on the manifold ``{|x| = 1, g_E = 0}`` (in the ball's interior,
+    without the sphere), each mapped back onto it by :func:`_snap` (the kinks are kept exactly)."""
     N, m = x.shape
     Am = np.where(E[..., None], A, 0.0)
     Pn = np.eye(m) - np.linalg.pinv(Am, rcond=1e-10) @ Am
@@ -437,9 +472,17 @@ def _tangent_steps(H, h, A, E, x, ball):
     d = np.where(ok[:, None], d, 0.0)
     gn = np.linalg.norm(gt, axis=1, keepdims=True)
     u = gt / np.maximum(gn, 1e-300)
-    steps = [x + t * d for t in (1.0, 0.25, 1 / 16)]
-    steps += [x + s * u for s in (1e-1, 1e-2, 1e-3, 1e-4)]
-    return steps
+    steps = [x + t * d for t in (1.0, 0.25, 1 / 16)] + [x + s * u for s in (0.5, 0.2, 0.1, 0.03, 1e-2, 1e-3, 1e-4)]
+    return [np.where(ok[:, None], y, x) for y, ok in (_snap(A, g0, E, y, ball) for y in steps)]
+
+
+def _distinct_starts(k, f, active, count):
+    """Indices of the ``count`` best points of each configuration with distinct contact patterns."""
+    code = np.sum((active.astype(np.int64) + 1) * 3 ** np.arange(active.shape[1]), axis=1)
+    order = np.lexsort((-f, code, k))                                      # best first within (k, pattern)
+    first = np.r_[True, (np.diff(k[order]) != 0) | (np.diff(code[order]) != 0)]
+    cand = order[first]
+    return cand[_rank_within(k[cand], f[cand]) < count]
 
 
 def _ascend(prob, which, k, x, f, lam, active, ball, max_iter=60):
@@ -476,12 +519,14 @@ def _ascend(prob, which, k, x, f, lam, active, ball, max_iter=60):
         x_b, ok_b = _affine_trs(H, h, A, g0, Ej, xl)
         cands.append(x_b)
         oks.append(ok_b & has)
-        x_c = xl + np.where(has, tj, 0.0)[:, None] * (x_a - xl)
-        cands.append(x_c)
-        oks.append(has)
+        # the way towards x_a (its crossing point and fractions), mapped back onto the manifold
+        for frac, ok_t in [(np.where(has, tj, 0.0), has)] + [(np.full(N, 0.5 ** i), ok_a) for i in range(1, 6)]:
+            x_t, ok_s = _snap(A, g0, E, xl + frac[:, None] * (x_a - xl), ball)
+            cands.append(x_t)
+            oks.append(ok_t & ok_s)
         # Newton and gradient steps of q_P on the manifold {|x| = 1, g_E = 0} (local maxima of q_P
         # that are not its maximum on the sphere, and slow progress along kinks)
-        for step in _tangent_steps(H, h, A, E, xl, ball):
+        for step in _tangent_steps(H, h, A, g0, E, xl, ball):
             cands.append(step)
             oks.append(np.ones(N, dtype=bool))
         # the nearest other kink: snap onto it (nearest point of the manifold) and step along it
@@ -494,7 +539,7 @@ def _ascend(prob, which, k, x, f, lam, active, ball, max_iter=60):
         ok_s &= has_n
         cands.append(x_s)
         oks.append(ok_s)
-        for step in _tangent_steps(H, h, A, En, np.where(ok_s[:, None], x_s, xl), ball)[:3]:
+        for step in _tangent_steps(H, h, A, g0, En, np.where(ok_s[:, None], x_s, xl), ball)[:3]:
             cands.append(step)
             oks.append(ok_s)
         # release each kink, with the quadratic of either side
@@ -562,9 +607,9 @@ def _search(prob, which, ball, rtol, budget):
         cells = cells.split()
     x = cells.centres()
     f, lam, act = prob.evaluate(which, cells.k, x)
-    ub = _cell_bounds(prob, which, cells, x, f, lam, act)
+    ub = _cell_bounds(prob, which, cells, x, f, lam, act, np.full(K, -np.inf))
     # incumbent: the best of the local ascents from the best centres
-    top = np.flatnonzero(_rank_within(cells.k, f) < STARTS)
+    top = _distinct_starts(cells.k, f, act, STARTS)
     ax, af, _, _ = _ascend(prob, which, cells.k[top], x[top], f[top], lam[top], act[top], ball)
     best = np.flatnonzero(_rank_within(cells.k[top], af) == 0)
     best = best[np.argsort(cells.k[top][best])]
@@ -587,27 +632,30 @@ def _search(prob, which, ball, rtol, budget):
         children = cells.take(np.flatnonzero(go)).split()
         xc = children.centres()
         fc, lc, ac = prob.evaluate(which, children.k, xc)
-        ubc = _cell_bounds(prob, which, children, xc, fc, lc, ac)
-        # a child centre above the incumbent starts a local ascent (one per configuration)
-        better = fc > bf[children.k]
-        if better.any():
-            cand = np.flatnonzero(better)
-            rr = _rank_within(children.k[cand], fc[cand])
-            st = cand[rr == 0]
+        fc_best = np.full(K, -np.inf)
+        np.maximum.at(fc_best, children.k, fc)
+        ubc = _cell_bounds(prob, which, children, xc, fc, lc, ac, np.maximum(bf, fc_best) * (1 + rtol))
+        # local ascents from the child centre with the largest bound (where the maximum may be) and
+        # from the best child centre when it beats the best value (a basin not climbed yet)
+        live = ubc > bf[children.k] * (1 + rtol)
+        st = np.flatnonzero(live)[_rank_within(children.k[live], ubc[live]) == 0]
+        better = np.flatnonzero(fc > bf[children.k])
+        st = np.union1d(st, better[_rank_within(children.k[better], fc[better]) == 0])
+        if st.size:
             ax, af, _, _ = _ascend(prob, which, children.k[st], xc[st], fc[st], lc[st], ac[st], ball)
             kk = children.k[st]
-            imp = af > bf[kk]
-            bf[kk[imp]] = af[imp]
-            bx[kk[imp]] = ax[imp]
+            for i in np.argsort(af):     # ascending: the best of a configuration's two is written last
+                if af[i] > bf[kk[i]]:
+                    bf[kk[i]], bx[kk[i]] = af[i], ax[i]
         cells, ub = children, ubc
         if stay_k.size:
             # cells left unsplit for lack of budget: their bounds stand
             np.maximum.at(pruned, stay_k, stay_ub)
-    upper = np.maximum(pruned, bf)
+    upper = np.maximum(pruned, bf * (1 + BOUND_SAFETY))     # the value itself carries round-off
     return bf, bx, upper
 
 
-def piecewise_maxima(D, C, c_ext, lo, hi, G, I_obj, W, f_obj, *, rtol=1e-6, max_evaluations=2000, solver="exact"):
+def piecewise_maxima(D, C, c_ext, lo, hi, G, I_obj, W, f_obj, *, rtol=1e-6, max_evaluations=600, solver="exact"):
     """Scenario 2 maxima ``Psi_max``, ``Omega_max`` (eqs. 32-34) with certified upper bounds.
 
     Parameters
