@@ -69,7 +69,7 @@ BOUND_SAFETY = 1e-10
 #: cells of the first uniform partition (the first samples) and local ascents from the best of
 #: them with distinct contact patterns, per configuration and metric: the same for every snake
 INITIAL_CELLS = 64
-STARTS = 4
+STARTS = 12
 #: distance (in the unit ball of x) within which a region constraint counts as a kink the point lies on
 KINK_TOL = 1e-9
 
@@ -476,6 +476,22 @@ def _tangent_steps(H, h, A, g0, E, x, ball):
     return [np.where(ok[:, None], y, x) for y, ok in (_snap(A, g0, E, y, ball) for y in steps)]
 
 
+def _simple_patterns(prob):
+    """Per configuration: every row free, and each row alone at each finite bound (rows with
+    ``lo == hi`` stay at their bound): configuration indices and patterns."""
+    K, n = prob.K, prob.n
+    fixed = prob.lo == prob.hi                                             # (K, n)
+    base = np.where(fixed, -1, 0).astype(np.int8)
+    pats = [base]
+    for i in range(n):
+        for side, bound in ((-1, prob.lo), (1, prob.hi)):
+            p = base.copy()
+            p[:, i] = np.where(np.isfinite(bound[:, i]) & ~fixed[:, i], side, p[:, i])
+            pats.append(p)
+    pats = np.stack(pats, axis=1)                                          # (K, 1 + 2n, n)
+    return np.repeat(np.arange(K), pats.shape[1]), pats.reshape(-1, n)
+
+
 def _distinct_starts(k, f, active, count):
     """Indices of the ``count`` best points of each configuration with distinct contact patterns."""
     code = np.sum((active.astype(np.int64) + 1) * 3 ** np.arange(active.shape[1]), axis=1)
@@ -609,10 +625,22 @@ def _search(prob, which, ball, rtol, budget):
     f, lam, act = prob.evaluate(which, cells.k, x)
     ub = _cell_bounds(prob, which, cells, x, f, lam, act, np.full(K, -np.inf))
     # incumbent: the best of the local ascents from the best centres
-    top = _distinct_starts(cells.k, f, act, STARTS)
-    ax, af, _, _ = _ascend(prob, which, cells.k[top], x[top], f[top], lam[top], act[top], ball)
-    best = np.flatnonzero(_rank_within(cells.k[top], af) == 0)
-    best = best[np.argsort(cells.k[top][best])]
+    # every pattern seen also proposes the maximizer of its quadratic on the sphere (exact where it
+    # lies in the pattern's region): starts that know where each region's quadratic peaks
+    # (and so do the pattern with every row free and its neighbours with one row at a bound)
+    seen = _distinct_starts(cells.k, f, act, INITIAL_CELLS)
+    extra_k, extra_a = _simple_patterns(prob)
+    jk = np.concatenate([cells.k[seen], extra_k])
+    ja = np.concatenate([act[seen], extra_a])
+    H, h, q0, *_ = prob.model(which, jk, ja)
+    xj, _ = _sphere_trs(H, h, np.ones(jk.size), np.ones((jk.size, m)))
+    fj, lj, aj = prob.evaluate(which, jk, xj)
+    pk, px = np.concatenate([cells.k, jk]), np.concatenate([x, xj])
+    pf, pl, pa = np.concatenate([f, fj]), np.concatenate([lam, lj]), np.concatenate([act, aj])
+    top = _distinct_starts(pk, pf, pa, STARTS)
+    ax, af, _, _ = _ascend(prob, which, pk[top], px[top], pf[top], pl[top], pa[top], ball)
+    best = np.flatnonzero(_rank_within(pk[top], af) == 0)
+    best = best[np.argsort(pk[top][best])]
     bx, bf = ax[best], af[best]
     pruned = np.zeros(K)
     while True:

@@ -1,0 +1,231 @@
+"""Scenario 2 maxima by branch and bound (metrics/piecewise.py) against closed forms and dense sampling."""
+
+import numpy as np
+import pytest
+
+from frictionwrench.contact import assemble_batch
+from frictionwrench.errors import InputError
+from frictionwrench.metrics import piecewise as pw
+from frictionwrench.metrics.piecewise import piecewise_maxima
+from frictionwrench.model.snake import Snake
+from frictionwrench.solvers import solve_box_lcp
+from helpers import reyes_task
+
+
+def snake_task(n_joints, **changes):
+    base = reyes_task()
+    s = base.snake
+    return base.with_(snake=Snake.uniform(n_joints + 1, s.lengths[0], s.masses[0], s.inertias[0]), **changes)
+
+
+def arrays(task, joints_deg, f_obj=None):
+    """The inputs of piecewise_maxima for configurations with the base at the origin."""
+    q = np.hstack([np.zeros((len(joints_deg), 3)), np.radians(joints_deg)])
+    b = assemble_batch(task, q, 2)
+    f = np.asarray(task.external_wrench if f_obj is None else f_obj, dtype=float)
+    c_ext = b.c_ext if f_obj is None else np.einsum("kri,r->ki", b.G, np.linalg.solve(b.I_obj, f))
+    return [b.D, b.C, c_ext, b.lo, b.hi, b.G, b.I_obj, b.W, f]
+
+
+def values(args, tau):
+    """Psi and Omega at torques tau (K, S, n_a), by the box LCP (eqs. 32-33)."""
+    D, C, c_ext, lo, hi, G, I_obj, W, f = args
+    K, S, _ = tau.shape
+    c = np.einsum("kia,ksa->ksi", C, tau) + c_ext[:, None]
+    res = solve_box_lcp(np.repeat(D, S, axis=0), c.reshape(K * S, -1), np.repeat(lo, S, axis=0),
+                        np.repeat(hi, S, axis=0))
+    assert res.found
+    lam = res.lam.reshape(K, S, -1)
+    psi = np.einsum("ksi,kij,ksj->ks", lam, D, lam)
+    a = np.linalg.solve(I_obj, (np.einsum("kri,ksi->ksr", G, lam) + f).reshape(-1, 3).T).T.reshape(K, S, 3)
+    return psi, np.einsum("ksr,rt,kst->ks", a, I_obj, a)
+
+
+def dense(args, S, rng, ball):
+    """Largest Psi, Omega over S random torques on the ellipsoid's boundary (and inside with ``ball``)."""
+    W = args[7]
+    K, m = W.shape[:2]
+    x = rng.normal(size=(K, S, m))
+    x /= np.linalg.norm(x, axis=2, keepdims=True)
+    if ball:
+        x[:, S // 2:] *= rng.uniform(size=(K, S - S // 2, 1)) ** (1 / m)
+    T = np.swapaxes(np.linalg.inv(np.linalg.cholesky(W)), 1, 2)
+    psi, omega = values(args, np.einsum("kab,ksb->ksa", T, x))
+    return psi.max(axis=1), omega.max(axis=1)
+
+
+def check_result(args, r, rtol=1e-12):
+    """Reported torques lie in the ellipsoid and attain the reported values; bounds above values."""
+    W = args[7]
+    for name in ("psi", "omega"):
+        tau = getattr(r, f"tau_{name}_max")
+        assert np.all(np.einsum("ka,kab,kb->k", tau, W, tau) <= 1 + 1e-9)
+        got = values(args, tau[:, None])[0 if name == "psi" else 1][:, 0]
+        np.testing.assert_allclose(got, getattr(r, f"{name}_max"), rtol=rtol)
+        assert np.all(getattr(r, f"{name}_max_upper") >= getattr(r, f"{name}_max"))
+
+
+@pytest.mark.parametrize("n_joints", [2, 3, 4, 5])
+def test_against_dense_sampling(n_joints):
+    rng = np.random.default_rng(n_joints)
+    args = arrays(snake_task(n_joints), rng.uniform(-135, 135, (3, n_joints)))
+    r = piecewise_maxima(*args)
+    check_result(args, r)
+    psi_d, omega_d = dense(args, 3000, rng, ball=True)
+    # the value is at least every sample (it is the maximum), the certificate at least the value
+    assert np.all(r.psi_max >= psi_d * (1 - 1e-12)) and np.all(r.omega_max >= omega_d * (1 - 1e-12))
+    assert np.all(r.psi_max_upper >= psi_d) and np.all(r.omega_max_upper >= omega_d)
+
+
+def test_mu_zero_is_the_eigenvalue_maximum():
+    """mu = 0: wheels carry no force, lambda_0 = max(0, -C_0 tau / D_00): closed forms (eq. 32-34)."""
+    rng = np.random.default_rng(7)
+    args = arrays(snake_task(3, mu=0.0), rng.uniform(-135, 135, (4, 3)))
+    D, C, _, _, _, G, I_obj, W, _ = args
+    r = piecewise_maxima(*args)
+    check_result(args, r)
+    c0 = C[:, 0]
+    psi = np.einsum("ka,ka->k", c0, np.linalg.solve(W, c0[..., None])[..., 0]) / D[:, 0, 0]
+    g0 = G[:, :, 0]
+    omega = psi * np.einsum("kr,kr->k", g0, np.linalg.solve(I_obj, g0.T).T) / D[:, 0, 0]
+    np.testing.assert_allclose(r.psi_max, psi, rtol=1e-12)
+    np.testing.assert_allclose(r.omega_max, omega, rtol=1e-12)
+    assert np.all(r.converged)
+
+
+def test_huge_bounds_give_the_scenario_3_eigenvalue_maximum():
+    """Bounds far beyond any force: lambda is homogeneous; the maximum is the larger of the
+    two patterns' generalized eigenvalues (object contact held or separated)."""
+    rng = np.random.default_rng(8)
+    args = arrays(snake_task(4), rng.uniform(-135, 135, (3, 4)))
+    args[3] = np.where(np.isfinite(args[3]) & (args[3] < 0), -1e9, args[3])
+    args[4] = np.where(np.isfinite(args[4]), 1e9, args[4])
+    D, C, _, _, _, G, I_obj, W, _ = args
+    r = piecewise_maxima(*args)
+    check_result(args, r)
+    L = np.linalg.cholesky(W)
+    Li = np.linalg.inv(L)
+
+    def top(Q):
+        return np.linalg.eigvalsh(Li @ Q @ np.swapaxes(Li, 1, 2))[:, -1]
+
+    Ioi = np.linalg.inv(I_obj)
+    best = {"psi": -np.inf, "omega": -np.inf}
+    for rows in (slice(None), slice(1, None)):
+        Kmat = np.linalg.solve(D[:, rows, rows], C[:, rows])
+        GK = G[:, :, rows] @ Kmat
+        best["psi"] = np.maximum(best["psi"], top(np.swapaxes(C[:, rows], 1, 2) @ Kmat))
+        best["omega"] = np.maximum(best["omega"], top(np.swapaxes(GK, 1, 2) @ Ioi @ GK))
+    np.testing.assert_allclose(r.psi_max, best["psi"], rtol=1e-10)
+    np.testing.assert_allclose(r.omega_max, best["omega"], rtol=1e-10)
+
+
+def region_sphere_max(D, CT, c_ext, lo, hi, active, metric, G=None, Ioi=None, f=None):
+    """max of a pattern's exact quadratic on the unit sphere of x, by the secular equation (brentq)."""
+    from scipy.optimize import brentq
+
+    F = active == 0
+    beta = np.where(active < 0, lo, np.where(active > 0, hi, 0.0))
+    P = np.zeros_like(CT)
+    p = beta.copy()
+    P[F] = -np.linalg.solve(D[np.ix_(F, F)], CT[F])
+    p[F] = -np.linalg.solve(D[np.ix_(F, F)], c_ext[F] + D[np.ix_(F, ~F)] @ beta[~F])
+    if metric == "psi":
+        Y, y, Wm = P, p, D
+    else:
+        Y, y, Wm = G @ P, G @ p + f, Ioi
+    H, h, k = Y.T @ Wm @ Y, Y.T @ Wm @ y, y @ Wm @ y
+    e, V = np.linalg.eigh(H)
+    b = V.T @ h
+    if np.linalg.norm(b) <= 1e-14 * np.abs(H).max():      # homogeneous: the top eigenvector
+        return e[-1] + k, V[:, -1]
+    norm = lambda mu: np.sum((b / (mu - e)) ** 2) - 1  # noqa: E731
+    if norm(e[-1] + 1e-14 * (1 + abs(e[-1]))) <= 0:
+        return None, None       # the hard case: not used here
+    mu = brentq(norm, e[-1] + 1e-14 * (1 + abs(e[-1])), e[-1] + np.linalg.norm(b) + 1, xtol=1e-15, rtol=1e-15)
+    x = V @ (b / (mu - e))
+    return x @ H @ x + 2 * h @ x + k, x
+
+
+def test_interior_region_maxima_equal_the_region_quadratic():
+    """Where the maximizer lies inside one pattern's region, the value is that region's exact
+    quadratic maximum on the sphere (to round-off)."""
+    rng = np.random.default_rng(9)
+    args = arrays(snake_task(3), rng.uniform(-135, 135, (12, 3)))
+    D, C, c_ext, lo, hi, G, I_obj, W, f = args
+    r = piecewise_maxima(*args)
+    T = np.swapaxes(np.linalg.inv(np.linalg.cholesky(W)), 1, 2)
+    checked = 0
+    for k in range(len(D)):
+        tau = r.tau_psi_max[k]
+        res = solve_box_lcp(D[k], C[k] @ tau + c_ext[k], lo[k], hi[k])
+        w, lam = res.w, res.lam
+        margin = np.where(res.active == 0, np.minimum(lam - lo[k], hi[k] - lam), np.abs(w))
+        if margin.min() < 1e-6:      # on a kink: not this test's case
+            continue
+        q, x = region_sphere_max(D[k], C[k] @ T[k], c_ext[k], lo[k], hi[k], res.active, "psi")
+        if q is None:
+            continue
+        again = [solve_box_lcp(D[k], C[k] @ T[k] @ s + c_ext[k], lo[k], hi[k]) for s in (x, -x)]
+        if not any(np.array_equal(a.active, res.active) for a in again):
+            continue
+        np.testing.assert_allclose(r.psi_max[k], q, rtol=1e-12)
+        checked += 1
+    assert checked >= 3
+
+
+def test_external_wrench_searches_the_whole_ellipsoid():
+    """With a wrench on the object lambda is not homogeneous: Psi may peak inside the ellipsoid."""
+    rng = np.random.default_rng(10)
+    args = arrays(snake_task(3), rng.uniform(-135, 135, (3, 3)), f_obj=[0.3, -0.6, 0.05])
+    r = piecewise_maxima(*args)
+    check_result(args, r)
+    psi_d, omega_d = dense(args, 4000, rng, ball=True)
+    assert np.all(r.psi_max >= psi_d * (1 - 1e-12)) and np.all(r.omega_max >= omega_d * (1 - 1e-12))
+    assert np.all(r.psi_max_upper >= psi_d) and np.all(r.omega_max_upper >= omega_d)
+
+
+@pytest.mark.parametrize("which", [0, 1])
+def test_cell_bounds_hold_at_every_point_of_the_cell(which):
+    """The certified bound of a cell (Lipschitz, per-pattern Lagrangian) is above f at samples in it."""
+    rng = np.random.default_rng(11 + which)
+    args = arrays(snake_task(3), rng.uniform(-135, 135, (4, 3)))
+    prob = pw._Problem(*args, "exact")
+    K, m = prob.K, prob.m
+    for radius in (0.3, 0.05, 0.005):
+        C = 100
+        k = np.repeat(np.arange(K), C)
+        xc = rng.normal(size=(K * C, m))
+        xc /= np.linalg.norm(xc, axis=1, keepdims=True)
+        if which == 1:
+            xc *= rng.uniform(size=(K * C, 1)) ** (1 / m)
+        f, lam, act = prob.evaluate(which, k, xc)
+
+        class Cells:
+            pass
+
+        cells = Cells()
+        cells.k = k
+        cells.radii = lambda: np.full(K * C, radius)
+        ub = pw._cell_bounds(prob, which, cells, xc, f, lam, act, np.full(K, -np.inf))
+        y = rng.normal(size=(K * C, 30, m))
+        y *= radius * rng.uniform(size=(K * C, 30, 1)) ** (1 / m) / np.linalg.norm(y, axis=2, keepdims=True)
+        X = xc[:, None] + y
+        X /= np.maximum(np.linalg.norm(X, axis=2, keepdims=True), 1.0)     # into the ball, still in the cell
+        fx = prob.evaluate(which, np.repeat(k, 30), X.reshape(-1, m))[0].reshape(K * C, 30)
+        assert np.all(fx.max(axis=1) <= ub)
+
+
+def test_bad_input_names_the_argument():
+    rng = np.random.default_rng(12)
+    args = arrays(reyes_task(), rng.uniform(-135, 135, (2, 2)))
+    bad = list(args)
+    bad[7] = args[7][:, :1]
+    with pytest.raises(InputError, match="W"):
+        piecewise_maxima(*bad)
+    bad = list(args)
+    bad[3], bad[4] = args[4], args[3]
+    with pytest.raises(InputError, match="lo"):
+        piecewise_maxima(*bad)
+    with pytest.raises(InputError, match="max_evaluations"):
+        piecewise_maxima(*args, max_evaluations=0)
