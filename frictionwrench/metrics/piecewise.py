@@ -28,11 +28,16 @@ Structure used (each fact is checked by ``tests/test_piecewise.py``)
    keep it, and when every row does the cell lies in one region.
 3. *Cell bounds in one region.* There ``f = q`` and for any ``mu >= 0``,
    ``q(x) <= q(x) - mu (|x|^2 - 1)`` on ``B``; its maximum over the cell's ball is a
-   trust-region problem whose Lagrangian dual value is an upper bound (``mu`` = 0, the
-   stationarity multiplier at ``x_c`` and the multiplier of ``q``'s maximum on the
-   sphere; with the latter the bound equals ``max_B q`` near that maximizer). This
-   bound is exact to second order where the maximum lies inside a region, so such
-   maxima are certified to ``rtol``; at kinks the Lipschitz bound (first order) remains.
+   trust-region problem whose Lagrangian dual value is an upper bound (``mu``: the
+   stationarity multiplier at ``x_c`` or that of ``q``'s maximum on the sphere, with
+   which the bound equals ``max_B q`` near that maximizer). Terms ``- 2 nu_j g_j(x)``,
+   ``nu_j >= 0``, for the region's two constraints nearest to ``x_c`` (``g_j <= 0`` on the
+   region; ``mu, nu`` fitted to ``grad q(x_c) = mu x_c + sum nu_j a_j``) make the bound
+   tight at kink maxima too. A cell whose rows leave at most :data:`MAX_CELL_PATTERNS`
+   patterns is bounded by the largest of their bounds (``f`` equals one of their
+   quadratics at each point); other cells by the Lipschitz bound, also ``Psi <= sigma^2``
+   and ``Omega <= (sigma_G sigma)^2`` without external wrench. The bounds are second
+   order where the refinement reaches cells with few patterns, first order elsewhere.
 4. *Rays.* Without an external wrench ``lambda(x)`` projects ``-D^-1 C T x`` onto a box
    containing 0, so ``Psi`` does not decrease along rays: ``Psi`` is searched on the
    sphere only; ``Omega`` (and ``Psi`` with an external wrench) in the whole ball.
@@ -41,19 +46,32 @@ Algorithm (no setting depends on the number of joints)
 ------------------------------------------------------
 Cells cover the sphere by the ``2 m`` faces of the cube ``[-1, 1]^m`` projected radially
 (a face box of half-diagonal ``rho`` maps to a cap of radius ``<= rho``), times radial
-intervals ``[r0, r1]`` in the ball (radius ``<= r1 rho + (r1 - r0) / 2``). Branch and
-bound per configuration: evaluate cell centres (box LCPs, batched over every cell of
-every configuration), bound each cell (2, 3), drop cells whose bound is within ``rtol``
-of the best value, bisect the longest side of the others, best bounds first. Local
-ascent by the region quadratics makes found values exact local maxima: from a point
-with pattern ``P`` and kinks ``E`` (constraints of ``P`` holding with equality) it tries
-the maximizer of ``q_P`` on ``{g_E = 0}`` (1), the first kink crossed towards it (added
-to ``E``), the crossing point itself, and each kink released under the quadratic of
-either side; every trial is evaluated by the box LCP and the best is kept while it
-improves. It starts from the best initial centre and from every cell centre that beats
-the best value found. The search stops when the certified gap is below ``rtol`` or after
-``max_evaluations`` box LCPs per configuration and metric (then the reported upper
-bound says how far the value may be from the maximum; one budget for every snake).
+intervals ``[r0, r1]`` in the ball (radius ``<= r1 rho + (r1 - r0) / 2``).
+
+* *Start.* All cells are bisected until there are :data:`INITIAL_CELLS` per configuration;
+  their centres are evaluated (box LCPs batched over every cell of every configuration).
+  Each contact pattern seen, the pattern with every row free and those with one row at a
+  bound propose the maximizer of their quadratic on the sphere (1). Local ascents start
+  from the best :data:`STARTS` of all these points with distinct patterns (local maxima
+  lie in different patterns or kinks; the count adapts: 2 joints show few patterns).
+* *Local ascent* (makes found values exact local maxima). From a point with pattern
+  ``P`` and kinks ``E`` (constraints of ``P`` holding to :data:`KINK_TOL`) it tries: the
+  maximizer of ``q_P`` on ``{g_E = 0}`` (1) and points on the way to it (the first kink
+  crossed is added to ``E``); Newton and gradient steps of ``q_P`` on the manifold
+  ``{|x| = 1, g_E = 0}`` mapped back onto it exactly (a kink, once reached, is kept); a
+  snap onto the nearest other kink; each kink of ``E`` released under the quadratic of
+  either side. Every trial is evaluated by the box LCP and the best kept while it improves.
+* *Branch and bound.* Each cell's bound (2, 3) is compared with the best value: cells
+  within ``rtol`` are dropped, the others bisected along their longest side, best bounds
+  first. In every round a local ascent starts from the child with the largest bound (where
+  the maximum may be) and from the best child if it beats the best value (a new basin).
+* *Stop* when the certified gap is below ``rtol`` or after ``max_evaluations`` box LCPs
+  per configuration and metric (ascents included; one budget for every snake). The
+  upper bound is the largest bound of any cell not refuted (times ``1 + BOUND_SAFETY``),
+  so the reported gap is what is known, not an estimate.
+
+Accuracy and cost: ``benchmarks/maxima_scaling.py`` (2..5 joints, against a dense
+reference and against :func:`~frictionwrench.metrics.sampled_maxima`).
 """
 
 from dataclasses import dataclass
@@ -235,25 +253,34 @@ def _sphere_trs(H, h, rho, x_ref, iterations=64):
     return x, mu
 
 
-def _affine_trs(H, h, A, g0, mask, x_ref):
-    """Maximize the convex ``x^T H x + 2 h^T x`` on the unit ball within ``{A_j x + g0_j = 0, j in mask}``.
+def _affine(A, g0, mask):
+    """The affine set ``{A_j x + g0_j = 0, j in mask}`` (unit rows ``A_j``): its least-norm point
+    ``x0`` (N, m), the projector ``Pn`` onto its directions (N, m, m), and ``ok`` where it is
+    consistent and meets the unit ball. By the eigenvectors of ``A_E^T A_E``."""
+    N, m = A.shape[0], A.shape[2]
+    Am = np.where(mask[..., None], A, 0.0)
+    bm = np.where(mask, -g0, 0.0)
+    e, V = np.linalg.eigh(np.swapaxes(Am, 1, 2) @ Am)
+    keep = e > 1e-10 * np.maximum(e[:, -1:], 1.0)
+    inv = np.where(keep, 1.0 / np.where(keep, e, 1.0), 0.0)
+    x0 = np.einsum("nab,nb,ncb,nc->na", V, inv, V, np.einsum("nja,nj->na", Am, bm))
+    Pn = np.einsum("nab,nb,ncb->nac", V, (~keep).astype(float), V)
+    resid = np.max(np.abs(np.where(mask, np.einsum("nja,na->nj", Am, x0) - bm, 0.0)), axis=1, initial=0.0)
+    ok = (np.sum(x0 ** 2, axis=1) <= 1 + 1e-12) & (resid <= 1e-9)
+    return x0, Pn, ok
+
+
+def _affine_trs(H, h, aff, x_ref):
+    """Maximize the convex ``x^T H x + 2 h^T x`` on the unit ball within the affine set ``aff``.
 
     The maximum lies on the sphere (fact 1): ``x = x0 + z`` with ``x0`` the least-norm point
     of the affine set and ``z`` in its direction space, ``|z|^2 = 1 - |x0|^2`` (a sphere
     trust-region problem after shifting the excluded directions below every eigenvalue).
     Returns ``x`` (N, m) and ``ok`` (the affine set meets the ball).
     """
-    N, m = h.shape
-    Am = np.where(mask[..., None], A, 0.0)
-    bm = np.where(mask, -g0, 0.0)
-    Ap = np.linalg.pinv(Am, rcond=1e-10)                                   # (N, m, J)
-    x0 = np.einsum("naj,nj->na", Ap, bm)
-    Pn = np.eye(m) - Ap @ Am
-    Pn = 0.5 * (Pn + np.swapaxes(Pn, 1, 2))
-    resid = np.max(np.abs(np.where(mask, np.einsum("nja,na->nj", Am, x0) - bm, 0.0)), axis=1, initial=0.0)
-    r2 = 1.0 - np.sum(x0 ** 2, axis=1)
-    ok = (r2 >= -1e-12) & (resid <= 1e-9)
-    rho = np.sqrt(np.clip(r2, 0, None))
+    x0, Pn, ok = aff
+    m = h.shape[1]
+    rho = np.sqrt(np.clip(1.0 - np.sum(x0 ** 2, axis=1), 0, None))
     shift = 1.0 + np.trace(H, axis1=1, axis2=2)
     Hr = Pn @ H @ Pn - shift[:, None, None] * (np.eye(m) - Pn)
     hr = np.einsum("nab,nb->na", Pn, np.einsum("nab,nb->na", H, x0) + h)
@@ -337,9 +364,8 @@ def _lagrangian_bound(prob, which, k, active, x, r, prior):
 
     ``q(x') - mu (|x'|^2 - 1) - 2 sum_j nu_j g_j(x')`` (``mu, nu >= 0``, ``g_j <= 0`` the two
     constraints of ``P`` nearest to ``x``) bounds ``q`` there (fact 3); its maximum over the
-    ball is bounded by the trust-region dual. Multipliers tried: ``mu`` = 0, the
-    stationarity estimate at ``x``, that of ``q``'s maximum on the sphere, and the
-    least-squares fit of ``grad q(x) = mu x + sum_j nu_j a_j`` (negative parts set to 0).
+    ball is bounded by the trust-region dual. Multipliers tried: the stationarity estimate
+    of ``mu`` at ``x``, that of ``q``'s maximum on the sphere, and the least-squares fit of ``grad q(x) = mu x + sum_j nu_j a_j`` (negative parts set to 0).
     """
     N, m = x.shape
     H, h, q0, A, g0, _ = prob.model(which, k, active)
@@ -357,7 +383,10 @@ def _lagrangian_bound(prob, which, k, active, x, r, prior):
     mu_sphere = sphere_multiplier(e, np.einsum("nia,ni->na", V, h), np.ones(N), 30)
     mu_local = np.maximum(np.sum(grad * x, axis=1) / np.maximum(nx2, 1e-300), 0)
     basis = np.concatenate([x[:, :, None], np.swapaxes(An, 1, 2)], axis=2)    # (N, m, 3)
-    coef = np.einsum("nab,nb->na", np.linalg.pinv(basis, rcond=1e-10), grad)
+    eb, Vb = np.linalg.eigh(np.swapaxes(basis, 1, 2) @ basis)              # least squares, rank-safe
+    keep = eb > 1e-10 * np.maximum(eb[:, -1:], 1e-300)
+    inv = np.where(keep, 1.0 / np.where(keep, eb, 1.0), 0.0)
+    coef = np.einsum("nab,nb,ncb,nc->na", Vb, inv, Vb, np.einsum("nab,na->nb", basis, grad))
     coef = np.maximum(coef, 0.0)
     zero2 = np.zeros((N, 2))
     best = prior.copy()
@@ -426,17 +455,11 @@ def _rank_within(k, key):
     return ranks
 
 
-def _snap(A, g0, mask, x, ball):
-    """Nearest point to ``x`` of ``{A_j x + g0_j = 0, j in mask}`` on the sphere (in the ball with ``ball``)."""
-    N, m = x.shape
-    Am = np.where(mask[..., None], A, 0.0)
-    bm = np.where(mask, -g0, 0.0)
-    Ap = np.linalg.pinv(Am, rcond=1e-10)
-    x0 = np.einsum("naj,nj->na", Ap, bm)
-    Pn = np.eye(m) - Ap @ Am
+def _snap(aff, x, ball):
+    """Nearest point to ``x`` of the affine set ``aff`` on the sphere (in the ball with ``ball``)."""
+    x0, Pn, ok = aff
     v = np.einsum("nab,nb->na", Pn, x)
     r2 = 1.0 - np.sum(x0 ** 2, axis=1)
-    ok = r2 >= 0
     vn = np.linalg.norm(v, axis=1, keepdims=True)
     on = x0 + v * np.sqrt(np.clip(r2, 0, None))[:, None] / np.maximum(vn, 1e-300)
     if ball:
@@ -445,13 +468,12 @@ def _snap(A, g0, mask, x, ball):
     return on, ok & (vn[:, 0] > 0)
 
 
-def _tangent_steps(H, h, A, g0, E, x, ball):
+def _tangent_steps(H, h, aff, x, ball):
     """Trial points from ``x``: Newton steps ``t = 1, 1/4, 1/16`` and gradient steps of lengths
     ``0.5 .. 10^-4`` of ``q`` on the manifold ``{|x| = 1, g_E = 0}`` (in the ball's interior,
     without the sphere), each mapped back onto it by :func:`_snap` (the kinks are kept exactly)."""
     N, m = x.shape
-    Am = np.where(E[..., None], A, 0.0)
-    Pn = np.eye(m) - np.linalg.pinv(Am, rcond=1e-10) @ Am
+    Pn = aff[1]
     on_sphere = np.linalg.norm(x, axis=1) > 1 - 1e-12 if ball else np.ones(N, dtype=bool)
     v = np.einsum("nab,nb->na", Pn, x)
     vv = np.sum(v ** 2, axis=1)
@@ -473,7 +495,7 @@ def _tangent_steps(H, h, A, g0, E, x, ball):
     gn = np.linalg.norm(gt, axis=1, keepdims=True)
     u = gt / np.maximum(gn, 1e-300)
     steps = [x + t * d for t in (1.0, 0.25, 1 / 16)] + [x + s * u for s in (0.5, 0.2, 0.1, 0.03, 1e-2, 1e-3, 1e-4)]
-    return [np.where(ok[:, None], y, x) for y, ok in (_snap(A, g0, E, y, ball) for y in steps)]
+    return [np.where(ok[:, None], y, x) for y, ok in (_snap(aff, y, ball) for y in steps)]
 
 
 def _simple_patterns(prob):
@@ -520,7 +542,8 @@ def _ascend(prob, which, k, x, f, lam, active, ball, max_iter=60):
         np.put_along_axis(rank, order, np.arange(J)[None].repeat(N, 0), axis=1)
         E = near & (rank < cap)
         cands, oks = [], []
-        x_a, ok_a = _affine_trs(H, h, A, g0, E, xl)
+        aff_E = _affine(A, g0, E)
+        x_a, ok_a = _affine_trs(H, h, aff_E, xl)
         cands.append(x_a)
         oks.append(ok_a)
         # first constraint crossed on the way to x_a
@@ -532,17 +555,17 @@ def _ascend(prob, which, k, x, f, lam, active, ball, max_iter=60):
         has = np.isfinite(tj) & (np.sum(E, axis=1) < cap + (1 if ball else 0))
         Ej = E.copy()
         Ej[np.arange(N), j] |= has
-        x_b, ok_b = _affine_trs(H, h, A, g0, Ej, xl)
+        x_b, ok_b = _affine_trs(H, h, _affine(A, g0, Ej), xl)
         cands.append(x_b)
         oks.append(ok_b & has)
         # the way towards x_a (its crossing point and fractions), mapped back onto the manifold
         for frac, ok_t in [(np.where(has, tj, 0.0), has)] + [(np.full(N, 0.5 ** i), ok_a) for i in range(1, 6)]:
-            x_t, ok_s = _snap(A, g0, E, xl + frac[:, None] * (x_a - xl), ball)
+            x_t, ok_s = _snap(aff_E, xl + frac[:, None] * (x_a - xl), ball)
             cands.append(x_t)
             oks.append(ok_t & ok_s)
         # Newton and gradient steps of q_P on the manifold {|x| = 1, g_E = 0} (local maxima of q_P
         # that are not its maximum on the sphere, and slow progress along kinks)
-        for step in _tangent_steps(H, h, A, g0, E, xl, ball):
+        for step in _tangent_steps(H, h, aff_E, xl, ball):
             cands.append(step)
             oks.append(np.ones(N, dtype=bool))
         # the nearest other kink: snap onto it (nearest point of the manifold) and step along it
@@ -551,11 +574,12 @@ def _ascend(prob, which, k, x, f, lam, active, ball, max_iter=60):
         has_n = np.isfinite(dist[np.arange(N), jn]) & (np.sum(E, axis=1) < cap)
         En = E.copy()
         En[np.arange(N), jn] |= has_n
-        x_s, ok_s = _snap(A, g0, En, xl, ball)
+        aff_n = _affine(A, g0, En)
+        x_s, ok_s = _snap(aff_n, xl, ball)
         ok_s &= has_n
         cands.append(x_s)
         oks.append(ok_s)
-        for step in _tangent_steps(H, h, A, g0, En, np.where(ok_s[:, None], x_s, xl), ball)[:3]:
+        for step in _tangent_steps(H, h, aff_n, np.where(ok_s[:, None], x_s, xl), ball)[:3]:
             cands.append(step)
             oks.append(ok_s)
         # release each kink, with the quadratic of either side
@@ -567,7 +591,8 @@ def _ascend(prob, which, k, x, f, lam, active, ball, max_iter=60):
                 continue
             Er = E.copy()
             Er[np.arange(N), e] = False
-            x_r, ok_r = _affine_trs(H, h, A, g0, Er, xl)
+            aff_r = _affine(A, g0, Er)
+            x_r, ok_r = _affine_trs(H, h, aff_r, xl)
             cands.append(x_r)
             oks.append(ok_r & valid)
             other = active[live].copy()
@@ -575,7 +600,7 @@ def _ascend(prob, which, k, x, f, lam, active, ball, max_iter=60):
             other[np.arange(N), row] = np.where(valid, flip[np.arange(N), e], other[np.arange(N), row])
             H2, h2, q02, A2, g02, _ = prob.model(which, kl, other)
             # the kinks of E other than e, in the other pattern's constraint numbering: same rows, same sides
-            x_o, ok_o = _affine_trs(H2, h2, A, g0, Er, xl)
+            x_o, ok_o = _affine_trs(H2, h2, aff_r, xl)
             cands.append(x_o)
             oks.append(ok_o & valid)
         X = np.stack(cands, axis=1)                                        # (N, Q, m)
