@@ -365,7 +365,8 @@ def _lagrangian_bound(prob, which, k, active, x, r, prior):
     ``q(x') - mu (|x'|^2 - 1) - 2 sum_j nu_j g_j(x')`` (``mu, nu >= 0``, ``g_j <= 0`` the two
     constraints of ``P`` nearest to ``x``) bounds ``q`` there (fact 3); its maximum over the
     ball is bounded by the trust-region dual. Multipliers tried: the stationarity estimate
-    of ``mu`` at ``x``, that of ``q``'s maximum on the sphere, and the least-squares fit of ``grad q(x) = mu x + sum_j nu_j a_j`` (negative parts set to 0).
+    of ``mu`` at ``x``, that of ``q``'s maximum on the sphere, and the least-squares fit of
+    ``grad q(x) = mu x + sum_j nu_j a_j`` (negative parts set to 0).
     """
     N, m = x.shape
     H, h, q0, A, g0, _ = prob.model(which, k, active)
@@ -514,13 +515,21 @@ def _simple_patterns(prob):
     return np.repeat(np.arange(K), pats.shape[1]), pats.reshape(-1, n)
 
 
-def _distinct_starts(k, f, active, count):
-    """Indices of the ``count`` best points of each configuration with distinct contact patterns."""
+def _distinct_starts(k, f, active, count, fill=False):
+    """Indices of the ``count`` best points of each configuration with distinct contact patterns;
+    with ``fill``, configurations with fewer patterns get their next best points instead."""
     code = np.sum((active.astype(np.int64) + 1) * 3 ** np.arange(active.shape[1]), axis=1)
     order = np.lexsort((-f, code, k))                                      # best first within (k, pattern)
     first = np.r_[True, (np.diff(k[order]) != 0) | (np.diff(code[order]) != 0)]
-    cand = order[first]
-    return cand[_rank_within(k[cand], f[cand]) < count]
+    # distinct patterns first (by value), then the other points (by value)
+    key = np.where(np.isin(np.arange(k.size), order[first]), f, -np.inf)
+    rank_first = _rank_within(k, key)
+    n_first = np.bincount(k[order[first]], minlength=k.max() + 1)
+    if not fill:
+        return np.flatnonzero((rank_first < count) & np.isfinite(key))
+    rank_rest = _rank_within(k, np.where(np.isfinite(key), -np.inf, f))
+    take = np.where(np.isfinite(key), rank_first < count, rank_rest < count - n_first[k])
+    return np.flatnonzero(take)
 
 
 def _ascend(prob, which, k, x, f, lam, active, ball, max_iter=60):
@@ -598,7 +607,7 @@ def _ascend(prob, which, k, x, f, lam, active, ball, max_iter=60):
             other = active[live].copy()
             row = e // 2
             other[np.arange(N), row] = np.where(valid, flip[np.arange(N), e], other[np.arange(N), row])
-            H2, h2, q02, A2, g02, _ = prob.model(which, kl, other)
+            H2, h2, *_ = prob.model(which, kl, other)
             # the kinks of E other than e, in the other pattern's constraint numbering: same rows, same sides
             x_o, ok_o = _affine_trs(H2, h2, aff_r, xl)
             cands.append(x_o)
@@ -662,7 +671,7 @@ def _search(prob, which, ball, rtol, budget):
     fj, lj, aj = prob.evaluate(which, jk, xj)
     pk, px = np.concatenate([cells.k, jk]), np.concatenate([x, xj])
     pf, pl, pa = np.concatenate([f, fj]), np.concatenate([lam, lj]), np.concatenate([act, aj])
-    top = _distinct_starts(pk, pf, pa, STARTS)
+    top = _distinct_starts(pk, pf, pa, STARTS, fill=True)
     ax, af, _, _ = _ascend(prob, which, pk[top], px[top], pf[top], pl[top], pa[top], ball)
     best = np.flatnonzero(_rank_within(pk[top], af) == 0)
     best = best[np.argsort(pk[top][best])]
