@@ -689,6 +689,7 @@ def _search(prob, which, ball, rtol, budget):
         r = _rank_within(cells.k, ub)
         go = r < allowed
         if not go.any():
+            np.maximum.at(pruned, cells.k, ub)                             # budget spent: their bounds stand
             break
         stay_k, stay_ub = cells.k[~go], ub[~go]
         children = cells.take(np.flatnonzero(go)).split()
