@@ -229,3 +229,18 @@ def test_bad_input_names_the_argument():
         piecewise_maxima(*bad)
     with pytest.raises(InputError, match="max_evaluations"):
         piecewise_maxima(*args, max_evaluations=0)
+
+
+@pytest.mark.parametrize("budget", [1, 300])
+def test_certificate_holds_when_the_budget_ends(budget):
+    """A search stopped by its budget reports the bounds of every cell it left open."""
+    rng = np.random.default_rng(13)
+    args = arrays(snake_task(4), rng.uniform(-135, 135, (4, 4)))
+    r = piecewise_maxima(*args, max_evaluations=budget)
+    check_result(args, r)
+    psi_d, omega_d = dense(args, 3000, rng, ball=True)
+    assert np.all(r.psi_max_upper >= psi_d) and np.all(r.omega_max_upper >= omega_d)
+    gap = np.stack([r.psi_max_upper / r.psi_max, r.omega_max_upper / r.omega_max], axis=1) - 1
+    np.testing.assert_array_equal(r.converged, gap <= (1 + 1e-6) * (1 + 2 * pw.BOUND_SAFETY) - 1)
+    if budget == 1:
+        assert not r.converged.any()
