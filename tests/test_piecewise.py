@@ -65,7 +65,7 @@ def check_result(args, r, rtol=1e-12):
         assert np.all(getattr(r, f"{name}_max_upper") >= getattr(r, f"{name}_max"))
 
 
-@pytest.mark.parametrize("n_joints", [2, 3, 4, 5])
+@pytest.mark.parametrize("n_joints", [1, 2, 3, 4, 5])
 def test_against_dense_sampling(n_joints):
     rng = np.random.default_rng(n_joints)
     args = arrays(snake_task(n_joints), rng.uniform(-135, 135, (3, n_joints)))

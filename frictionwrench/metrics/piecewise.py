@@ -330,7 +330,7 @@ class _Cells:
         side = self.yhi - self.ylo
         j = np.argmax(side, axis=1) if side.shape[1] else np.zeros(len(self.k), dtype=int)
         ang = side[np.arange(len(self.k)), j] * self.r1 if side.shape[1] else np.zeros(len(self.k))
-        radial = (self.r1 - self.r0) > ang
+        radial = ((self.r1 - self.r0) > ang) | (side.shape[1] == 0)           # one joint: only radii
         a, b = self.take(np.arange(len(self.k))), self.take(np.arange(len(self.k)))
         rows = np.flatnonzero(~radial)
         mid = 0.5 * (self.ylo[rows, j[rows]] + self.yhi[rows, j[rows]])
@@ -653,7 +653,7 @@ def _search(prob, which, ball, rtol, budget):
     K, m = prob.K, prob.m
     spent0 = prob.evaluations.copy()
     cells = _Cells.initial(K, m, ball)
-    while cells.k.size < INITIAL_CELLS * K:
+    while cells.k.size < INITIAL_CELLS * K and cells.radii().max() > 0:
         cells = cells.split()
     x = cells.centres()
     f, lam, act = prob.evaluate(which, cells.k, x)
