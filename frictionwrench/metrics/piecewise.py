@@ -469,7 +469,7 @@ def _snap(aff, x, ball):
     return on, ok & (vn[:, 0] > 0)
 
 
-def _tangent_steps(H, h, aff, x, ball):
+def _tangent_steps(H, h, aff, x, ball, lengths=(0.5, 0.2, 0.1, 0.03, 1e-2, 1e-3, 1e-4)):
     """Trial points from ``x``: Newton steps ``t = 1, 1/4, 1/16`` and gradient steps of lengths
     ``0.5 .. 10^-4`` of ``q`` on the manifold ``{|x| = 1, g_E = 0}`` (in the ball's interior,
     without the sphere), each mapped back onto it by :func:`_snap` (the kinks are kept exactly)."""
@@ -495,7 +495,7 @@ def _tangent_steps(H, h, aff, x, ball):
     d = np.where(ok[:, None], d, 0.0)
     gn = np.linalg.norm(gt, axis=1, keepdims=True)
     u = gt / np.maximum(gn, 1e-300)
-    steps = [x + t * d for t in (1.0, 0.25, 1 / 16)] + [x + s * u for s in (0.5, 0.2, 0.1, 0.03, 1e-2, 1e-3, 1e-4)]
+    steps = [x + t * d for t in (1.0, 0.25, 1 / 16)] + [x + s * u for s in lengths]
     return [np.where(ok[:, None], y, x) for y, ok in (_snap(aff, y, ball) for y in steps)]
 
 
@@ -612,6 +612,11 @@ def _ascend(prob, which, k, x, f, lam, active, ball, max_iter=60):
             x_o, ok_o = _affine_trs(H2, h2, aff_r, xl)
             cands.append(x_o)
             oks.append(ok_o & valid)
+            # and local steps off the kink, on either side (a kink intersection that is no maximum)
+            for Hq, hq in ((H, h), (H2, h2)):
+                for step in _tangent_steps(Hq, hq, aff_r, xl, ball, lengths=(1e-2, 1e-3, 1e-4)):
+                    cands.append(step)
+                    oks.append(valid)
         X = np.stack(cands, axis=1)                                        # (N, Q, m)
         OK = np.stack(oks, axis=1)
         nrm = np.linalg.norm(X, axis=2, keepdims=True)
