@@ -672,7 +672,9 @@ def _search(prob, which, ball, rtol, budget):
     jk = np.concatenate([cells.k[seen], extra_k])
     ja = np.concatenate([act[seen], extra_a])
     H, h, q0, *_ = prob.model(which, jk, ja)
-    xj, _ = _sphere_trs(H, h, np.ones(jk.size), np.ones((jk.size, m)))
+    # both signs of the top eigenvector where the quadratic is (nearly) even: one may lie outside
+    xj = np.concatenate([_sphere_trs(H, h, np.ones(jk.size), sgn * np.ones((jk.size, m)))[0] for sgn in (1, -1)])
+    jk = np.concatenate([jk, jk])
     fj, lj, aj = prob.evaluate(which, jk, xj)
     pk, px = np.concatenate([cells.k, jk]), np.concatenate([x, xj])
     pf, pl, pa = np.concatenate([f, fj]), np.concatenate([lam, lj]), np.concatenate([act, aj])
