@@ -663,10 +663,9 @@ def _search(prob, which, ball, rtol, budget):
     x = cells.centres()
     f, lam, act = prob.evaluate(which, cells.k, x)
     ub = _cell_bounds(prob, which, cells, x, f, lam, act, np.full(K, -np.inf))
-    # incumbent: the best of the local ascents from the best centres
-    # every pattern seen also proposes the maximizer of its quadratic on the sphere (exact where it
-    # lies in the pattern's region): starts that know where each region's quadratic peaks
-    # (and so do the pattern with every row free and its neighbours with one row at a bound)
+    # every pattern seen, the pattern with every row free and its neighbours with one row at a
+    # bound propose the maximizer of their quadratic on the sphere (exact where it lies in the
+    # pattern's region); the incumbent is the best of the local ascents from the best points
     seen = _distinct_starts(cells.k, f, act, INITIAL_CELLS)
     extra_k, extra_a = _simple_patterns(prob)
     jk = np.concatenate([cells.k[seen], extra_k])
