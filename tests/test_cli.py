@@ -59,7 +59,7 @@ def test_maxima_json_contract(capsys):
 
 def test_human_readable_summaries(capsys):
     code, out, _ = run(capsys, "maxima")
-    assert code == 0 and "Psi_max" in out and out.count("eigen") == 2 and "sampled" in out
+    assert code == 0 and "Psi_max" in out and out.count("eigen") == 2 and "piecewise" in out
     code, out, _ = run(capsys, "solve", "--tau", "0.01,0.01", "--mu", "0.5", "--base", "1,2,30")
     assert code == 0 and "lambda" in out
 

@@ -199,7 +199,7 @@ def test_curve_endpoints_and_interior_values():
     mus = [0.0, 0.3 * crit.mu_crit, 0.8 * crit.mu_crit, crit.mu_crit, 2 * crit.mu_crit]
     curves = friction_curves(task, q, mus)
     assert curves.mu.tolist() == mus
-    assert curves.method == ["eigen", "sampled", "sampled", "eigen", "eigen"]
+    assert curves.method == ["eigen", "piecewise", "piecewise", "eigen", "eigen"]
     assert curves.psi_max[0] == pytest.approx(s1.psi_max, rel=1e-14)
     assert curves.omega_max[0] == pytest.approx(s1.omega_max, rel=1e-14)
     assert curves.psi_max[3] == pytest.approx(s3.psi_max, rel=1e-14)
@@ -229,7 +229,7 @@ def test_curve_endpoints_and_interior_values():
 def test_default_grid_runs_from_zero_to_mu_crit_and_is_refined():
     task = reyes_task()
     q = task.snake.configuration(np.radians(FIG1))
-    curves = friction_curves(task, q, n_directions=60, n_radii=4, rounds=2)
+    curves = friction_curves(task, q, rounds=2)
     mu = curves.mu
     assert mu[0] == 0.0 and mu[-1] == curves.mu_crit and np.all(np.diff(mu) > 0)
     assert curves.method[0] == curves.method[-1] == "eigen"

@@ -111,10 +111,14 @@ def test_a_stack_of_friction_coefficients_gives_each_ones_maxima():
     q = task.snake.configuration(np.radians([-135, -135]))
     systems = [ContactSystem.assemble(task, q, 2, mu=m) for m in (0.0, 0.05, 0.3)]
     stack = ContactSystem.stack(systems)
-    assert choose_method(stack) == "sampled" and choose_method(systems[0]) == "eigen"
-    stacked = maxima(stack, **SMALL)
+    assert choose_method(stack) == "piecewise" and choose_method(systems[0]) == "eigen"
+    stacked = maxima(stack, "sampled", **SMALL)
     for k, s in enumerate(systems):
         assert stacked.psi_max[k] == pytest.approx(maxima(s, "sampled", **SMALL).psi_max, rel=1e-13)
+    pw = maxima(stack)
+    for k, s in enumerate(systems):
+        assert pw.psi_max[k] == pytest.approx(maxima(s, "piecewise").psi_max, rel=1e-13)
+        assert pw.psi_max[k] >= stacked.psi_max[k] * (1 - 1e-9) and pw.psi_max_upper[k] >= pw.psi_max[k]
     # mu = 0 is scenario 1, exactly (eigen) and by sampling (in the stack)
     s1 = maxima(ContactSystem.assemble(task, q, 1))
     assert maxima(systems[0]).psi_max == pytest.approx(s1.psi_max, rel=1e-14)
@@ -126,12 +130,12 @@ def test_a_stack_of_friction_coefficients_gives_each_ones_maxima():
 def test_the_method_choice():
     task = reyes_task()
     q = task.snake.configuration(np.radians([-135, -135]))
-    assert choose_method(ContactSystem.assemble(task, q, 2)) == "sampled"
+    assert choose_method(ContactSystem.assemble(task, q, 2)) == "piecewise"
     assert choose_method(ContactSystem.assemble(task, q, 2, mu=0.0)) == "eigen"
     pushed = task.with_(external_wrench=(0.5, 0.0, 0.0))
     for scenario in (1, 3):      # an external wrench: lambda is affine in tau, not homogeneous
         s = ContactSystem.assemble(pushed, q, scenario)
-        assert choose_method(s) == "sampled"
+        assert choose_method(s) == "piecewise"
         with pytest.raises(InputError, match="external wrench"):
             maxima(s, method="eigen")
     s = ContactSystem.assemble(task, q, 1)
@@ -145,8 +149,13 @@ def test_the_method_choice():
         maxima(s, method="sampled", n_radii=0)
     with pytest.raises(InputError, match="must be a ContactSystem"):
         maxima([s])
-    # options of "sampled" with method=None: checked, used only where "sampled" is chosen
+    # options with method=None: those of the method chosen, ignored where "eigen" is chosen
     assert maxima(s, n_radii=3).method == "eigen"
+    s2 = ContactSystem.assemble(task, q, 2)
+    with pytest.raises(InputError, match=r"unknown option\(s\) \['n_radii'\] of maxima's method 'piecewise'"):
+        maxima(s2, n_radii=3)
+    with pytest.raises(InputError, match="rtol .* in \\(0, 1\\)"):
+        maxima(s2, rtol=2.0)
 
 
 def test_external_wrench_maxima_are_attained_and_beat_a_dense_grid():
@@ -157,7 +166,7 @@ def test_external_wrench_maxima_are_attained_and_beat_a_dense_grid():
     for scenario in (1, 3):
         s = ContactSystem.assemble(task, q, scenario)
         m = maxima(s)
-        assert m.method == "sampled"
+        assert m.method == "piecewise"
         assert solve_contact(s, m.tau_psi_max).lambda_norm2 == pytest.approx(m.psi_max, rel=1e-12)
         dense = np.concatenate([r * ring(s, 1440) for r in np.linspace(0.025, 1, 40)])
         sol = solve_contact(s, dense)
@@ -173,8 +182,8 @@ def test_scenario_2_maxima_limits():
     assert m0.method == "eigen" and m0.psi_max == pytest.approx(m1.psi_max, rel=1e-14)
     m3 = maxima(ContactSystem.assemble(task, q, 3))
     big = maxima(ContactSystem.assemble(task, q, 2, mu=1e3))
-    assert big.method == "sampled"
-    assert big.psi_max == pytest.approx(m3.psi_max, rel=1e-9)
+    assert big.method == "piecewise"       # the wheels never bind: exactly scenario 3 (the shortcut)
+    assert big.psi_max == m3.psi_max and big.psi_max_upper == big.psi_max
     assert big.omega_max == pytest.approx(m3.omega_max, rel=1e-9)
 
 
@@ -184,7 +193,7 @@ def test_scenario_2_maxima_beat_a_dense_grid_and_are_attained(joints):
     q = task.snake.configuration(np.radians(joints))
     s = ContactSystem.assemble(task, q, 2)
     m = maxima(s)
-    assert m.method == "sampled"
+    assert m.method == "piecewise"
     # attained: solving at the reported torque gives the reported value, inside the ellipsoid
     for tau, value, key in ((m.tau_psi_max, m.psi_max, "lambda_norm2"), (m.tau_omega_max, m.omega_max, "a_obj_norm2")):
         assert tau @ s.W @ tau <= 1 + 1e-12

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from frictionwrench.contact import assemble_batch
+from frictionwrench.contact import ContactSystem
 from frictionwrench.errors import InputError
 from frictionwrench.metrics import piecewise as pw
 from frictionwrench.metrics.piecewise import piecewise_maxima
@@ -21,7 +21,7 @@ def snake_task(n_joints, **changes):
 def arrays(task, joints_deg, f_obj=None):
     """The inputs of piecewise_maxima for configurations with the base at the origin."""
     q = np.hstack([np.zeros((len(joints_deg), 3)), np.radians(joints_deg)])
-    b = assemble_batch(task, q, 2)
+    b = ContactSystem.assemble(task, q, 2)
     f = np.asarray(task.external_wrench if f_obj is None else f_obj, dtype=float)
     c_ext = b.c_ext if f_obj is None else np.einsum("kri,r->ki", b.G, np.linalg.solve(b.I_obj, f))
     return [b.D, b.C, c_ext, b.lo, b.hi, b.G, b.I_obj, b.W, f]

@@ -176,8 +176,8 @@ def test_object_friction_step(run):
         scenario, mu, j1, j2 = int(row[0]), float(row[1]), float(row[2]), float(row[3])
         system = ContactSystem.assemble(task.with_mu_object(mu), task.snake.configuration(np.radians([j1, j2])),
                                         scenario)
-        m = maxima(system, **({} if scenario != 2 else dict(n_directions=60, n_radii=3, refine=2)))
-        assert float(row[6]) == pytest.approx(m.psi_max, rel=1e-9 if scenario != 2 else 1e-3)
-        assert float(row[7]) == pytest.approx(m.omega_max, rel=1e-9 if scenario != 2 else 1e-3)
+        m = maxima(system)       # the method the sweep chose, with its defaults
+        assert float(row[6]) == pytest.approx(m.psi_max, rel=1e-9)
+        assert float(row[7]) == pytest.approx(m.omega_max, rel=1e-9)
     text = (out / "summary.md").read_text()
     assert "## Beyond the paper: Coulomb friction at the object contact" in text and "mu_o = 1" in text

@@ -46,10 +46,11 @@ def test_exact_scenarios_agree_with_direct_solves(problem, scenario):
         assert r.omega_max[k] >= sol.a_obj_norm2.max() * (1 - 1e-12)
 
 
-@pytest.mark.parametrize("name, tol", [("reyes2017", 1e-6), ("reyes2017_4joint", 1e-2)])
-def test_scenario_2_sweep_agrees_with_refined_sampling(name, tol):
-    """Sweep settings (SAMPLING) against the default, much denser, sampling on a few configurations;
-    the tolerances are the measured accuracy of the settings (benchmarks/results/sweep_accuracy.md)."""
+@pytest.mark.parametrize("name", ["reyes2017", "reyes2017_4joint"])
+def test_scenario_2_sweep_agrees_with_refined_sampling(name):
+    """The sweep's scenario 2 maxima (piecewise, no per-joint setting) against much denser sampling
+    on a few configurations: never below it by more than 1e-6, never above its own upper bound."""
+    tol = 1e-6
     p = fw.load_problem(name)
     configs = [[-135.0] * p.task.snake.n_joints, [-15.0] * p.task.snake.n_joints,
                np.linspace(-105, 75, p.task.snake.n_joints).round()]
@@ -57,8 +58,10 @@ def test_scenario_2_sweep_agrees_with_refined_sampling(name, tol):
     q = np.hstack([np.zeros((3, 3)), np.radians(configs)])
     ref = fw.maxima(fw.ContactSystem.assemble(p.task, q, 2), method="sampled",
                     n_directions=400 if name == "reyes2017" else 1600)
-    for got, want in ((r.psi_max, ref.psi_max), (r.omega_max, ref.omega_max)):
-        np.testing.assert_allclose(got, want, rtol=tol)
+    assert r.method == "piecewise"
+    for got, want, upper in ((r.psi_max, ref.psi_max, r.psi_max_upper), (r.omega_max, ref.omega_max,
+                                                                         r.omega_max_upper)):
+        assert np.all(got >= want * (1 - tol)) and np.all(upper >= np.maximum(got, want) * (1 - 1e-12))
     for k, c in enumerate(configs):      # attained: the LCP at the reported torque gives the value
         s = fw.ContactSystem.assemble(p.task, q[k], 2)
         assert r.tau_psi_max[k] @ s.W @ r.tau_psi_max[k] <= 1 + 1e-12
@@ -67,12 +70,12 @@ def test_scenario_2_sweep_agrees_with_refined_sampling(name, tol):
 
 
 @pytest.mark.parametrize("scenario", [1, 3])
-def test_an_external_wrench_is_swept_with_the_sampled_method(problem, scenario):
+def test_an_external_wrench_is_swept_with_the_piecewise_method(problem, scenario):
     """An external wrench makes lambda affine in tau: the eigenvalue maxima do not apply (the sweep used
     to apply them in scenarios 1 and 3). The sweep's maxima are attained and not below a dense ring."""
     pushed = problem.with_task(problem.task.with_(external_wrench=(0.4, -0.3, 0.02)))
     r = sweep(pushed, scenario, grid_deg=[-135.0, 45.0])
-    assert r.method == "sampled" and r.settings == fw.studies.SAMPLING[2]
+    assert r.method == "piecewise" and np.all(r.psi_max_upper >= r.psi_max)
     ang = 2 * np.pi * np.arange(720) / 720
     for k in range(len(r)):
         s = fw.ContactSystem.assemble(pushed.task, pushed.task.snake.configuration(np.radians(r.joints_deg[k])),
@@ -102,7 +105,8 @@ def test_csv_and_json_contract(tmp_path, capsys, problem):
     with open(out, newline="") as f:
         rows = list(csv.reader(f))
     assert rows[0] == ["phi_1_deg", "phi_2_deg", "com_r_m", "com_angle_deg", "psi_max_W_per_s", "omega_max_W_per_s",
-                       "tau_psi_max_1_Nm", "tau_psi_max_2_Nm", "tau_omega_max_1_Nm", "tau_omega_max_2_Nm"]
+                       "psi_max_upper_W_per_s", "omega_max_upper_W_per_s", "tau_psi_max_1_Nm", "tau_psi_max_2_Nm",
+                       "tau_omega_max_1_Nm", "tau_omega_max_2_Nm"]
     assert len(rows) == 1 + 16
     cols = read_sweep(out)
     api = sweep(problem, 3, grid_deg=[-135, -45, 45, 135])
@@ -115,6 +119,7 @@ def test_csv_and_json_contract(tmp_path, capsys, problem):
     assert meta["options"]["grid_deg"] == [-135.0, -45.0, 45.0, 135.0] and meta["options"]["configurations"] == 16
     assert meta["versions"]["numpy"] == np.__version__ and meta["versions"]["frictionwrench"] == fw.__version__
     assert meta["run_time"] > 0 and meta["columns"]["psi_max_W_per_s"] == "W/s" and meta["columns"]["phi_1_deg"] == "deg"
+    np.testing.assert_array_equal(cols["psi_max_upper_W_per_s"], cols["psi_max_W_per_s"])   # scenario 3: exact
 
 
 def test_interrupted_sweep_leaves_no_file(tmp_path, capsys):

@@ -25,8 +25,10 @@ def run(args):
                               for s, m in results.items()}}
     lines = [f"{problem.name}: maxima over the torque ellipsoid, joints {joints.tolist()} deg, "
              f"mu_s = {problem.task.mu}",
-             f"{'scenario':>9} {'Psi_max [W/s]':>14} {'Omega_max [W/s]':>16}  method   tau at Psi_max [N m]"]
+             f"{'scenario':>9} {'Psi_max [W/s]':>14} {'(upper)':>10} {'Omega_max [W/s]':>16} {'(upper)':>10}  "
+             "method     tau at Psi_max [N m]"]
     for s, m in results.items():
-        lines.append(f"{s:>9} {m.psi_max:>14.6g} {m.omega_max:>16.6g}  {m.method:<8} "
-                     f"{np.array2string(np.asarray(m.tau_psi_max), precision=4)}")
+        lines.append(f"{s:>9} {m.psi_max:>14.6g} {m.psi_max_upper:>10.4g} {m.omega_max:>16.6g} "
+                     f"{m.omega_max_upper:>10.4g}  {m.method:<10} {np.array2string(np.asarray(m.tau_psi_max), precision=4)}")
+    lines.append("(upper: a certified upper bound of the true maximum; equal to the value where the method is exact)")
     return "\n".join(lines)

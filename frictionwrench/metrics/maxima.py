@@ -10,17 +10,24 @@
   point contacts) and there is at most one unilateral row, ``lambda(tau)`` is linear on
   each half of ``tau_bar`` (contact active or separated), so each maximum is the largest
   generalized eigenvalue of a quadratic form against ``W``, per contact pattern. Exact.
-* ``"sampled"``: any system. ``lambda(tau)`` is piecewise affine, so the box LCP is
-  solved at torque samples over the whole ellipsoid (rings of radii ``1/n_radii .. 1`` in
-  the metric of ``W``, interior included); the best samples climb by the exact quadratic
-  of their region (with a backtracking line search), and the best of those are polished
-  by a compass search that halves its step down to ``min_step``. Without an external
-  wrench, ``lambda(tau)`` is the D-metric projection of the linear ``-D^-1 C tau`` onto
-  the box of bounds, a convex set containing 0, so ``||lambda||^2`` does not decrease
-  along any ray from 0 (tested): Psi is then searched on the boundary of the ellipsoid
-  only. ``Omega`` has no such property (interior maxima occur with 4 joints) and is
-  searched in the whole ellipsoid. Accuracy: ``benchmarks/maxima_accuracy.py`` (2
-  joints, defaults) and ``benchmarks/sweep_accuracy.py`` (the sweep settings).
+* ``"piecewise"``: any system with box rows (scenario 2, an external wrench). Where no
+  finite bound is reached anywhere on the ellipsoid (``mu_s >= mu_crit``) the box LCP's
+  solution is the unbounded one and the maxima are exactly those of the opened system
+  (``"eigen"``); elsewhere branch and bound on the piecewise quadratics
+  (:mod:`frictionwrench.metrics.piecewise`: exact local maxima by region and kink steps,
+  cells of the sphere or ball with certified Lipschitz and Lagrangian bounds). Reports
+  ``psi_max_upper``, ``omega_max_upper``, certified upper bounds of the true maxima.
+  Accuracy and cost: ``benchmarks/maxima_scaling.py``.
+* ``"sampled"``: any system, including friction cones, without a certificate. The box
+  LCP is solved at torque samples over the whole ellipsoid (rings of radii ``1/n_radii ..
+  1`` in the metric of ``W``, interior included); the best samples climb by the exact
+  quadratic of their region (with a backtracking line search), and the best of those are
+  polished by a compass search that halves its step down to ``min_step``. Without an
+  external wrench and cones, ``lambda(tau)`` is the D-metric projection of the linear
+  ``-D^-1 C tau`` onto the box of bounds, a convex set containing 0, so ``||lambda||^2``
+  does not decrease along any ray from 0 (tested): Psi is then searched on the boundary of
+  the ellipsoid only. ``Omega`` has no such property (interior maxima occur with 4 joints)
+  and is searched in the whole ellipsoid.
 
 With several contacts or friction at a contact (cone rows, docs/model.md section 9),
 ``"eigen"`` applies under the same homogeneity condition (no external wrench, bounds 0 or
@@ -29,8 +36,8 @@ cones separated, stick, slide+, slide-), each linear in ``tau`` on a polyhedral 
 torques, maximized exactly on that cone (:func:`_eigen_patterns`); ``"sampled"`` evaluates
 through the mixed box-and-cone solve.
 
-``method=None`` chooses ``"eigen"`` where it applies, else ``"sampled"``, in
-:func:`choose_method`. Each method is a private function of the batched arrays
+``method=None`` chooses ``"eigen"`` where it applies, else ``"piecewise"``, or ``"sampled"``
+with cone rows, in :func:`choose_method`. Each method is a private function of the batched arrays
 (:class:`_Arrays`), so a method is added by one entry of ``_METHODS``.
 """
 
@@ -49,7 +56,9 @@ from ..solvers.mixed import identify, solve_mixed, solve_patterns
 
 @dataclass
 class Maxima:
-    """``psi_max``, ``omega_max`` (W/s) of one system and the torques (N m) that attain them."""
+    """``psi_max``, ``omega_max`` (W/s) of one system, the torques (N m) that attain them and
+    certified upper bounds ``psi_max_upper``, ``omega_max_upper`` of the true maxima (W/s; equal to
+    the values where the method is exact, NaN where the method gives no bound)."""
 
     psi_max: float
     omega_max: float
@@ -57,9 +66,13 @@ class Maxima:
     tau_omega_max: np.ndarray
     method: str
     evaluations: int = 0
+    psi_max_upper: float = np.nan
+    omega_max_upper: float = np.nan
 
     def to_dict(self):
+        bound = lambda v: None if np.isnan(v) else float(v)  # noqa: E731 (strict JSON: no NaN)
         return {"psi_max": float(self.psi_max), "omega_max": float(self.omega_max),
+                "psi_max_upper": bound(self.psi_max_upper), "omega_max_upper": bound(self.omega_max_upper),
                 "tau_psi_max": np.asarray(self.tau_psi_max).tolist(),
                 "tau_omega_max": np.asarray(self.tau_omega_max).tolist(),
                 "method": self.method, "evaluations": int(self.evaluations)}
@@ -77,13 +90,21 @@ class MaximaBatch:
     tau_omega_max: np.ndarray
     method: str
     evaluations: int = 0
+    psi_max_upper: np.ndarray = None     #: (K,) certified upper bounds (W/s), as in :class:`Maxima`
+    omega_max_upper: np.ndarray = None
+
+    def __post_init__(self):
+        for name in ("psi_max_upper", "omega_max_upper"):
+            if getattr(self, name) is None:
+                setattr(self, name, np.full(self.psi_max.shape, np.nan))
 
     def __len__(self):
         return self.psi_max.shape[0]
 
     def __getitem__(self, k):
         return Maxima(float(self.psi_max[k]), float(self.omega_max[k]), self.tau_psi_max[k],
-                      self.tau_omega_max[k], self.method, self.evaluations)
+                      self.tau_omega_max[k], self.method, self.evaluations, float(self.psi_max_upper[k]),
+                      float(self.omega_max_upper[k]))
 
 
 #: no cone rows (frictionless contacts): ``(normal, tangential, mu)`` of :attr:`ContactSystem.cones`
@@ -115,14 +136,24 @@ class _Arrays(NamedTuple):
                    np.asarray(system.task.external_wrench, dtype=float), system.cones)
 
 
+    def take(self, keep):
+        """The systems ``keep`` (a boolean or index array over K) of the batch."""
+        return self._replace(**{name: getattr(self, name)[keep] for name in ("D", "C", "c_ext", "lo", "hi", "G",
+                                                                             "W")})
+
+
 class _Result(NamedTuple):
-    """What a method returns: ``psi``, ``omega`` (K,), ``tau_psi``, ``tau_omega`` (K, n_a), solves per system."""
+    """What a method returns: ``psi``, ``omega`` (K,), ``tau_psi``, ``tau_omega`` (K, n_a), solves per
+    system, and certified upper bounds ``psi_upper``, ``omega_upper`` (K,) (None: the values are exact;
+    NaN: no bound)."""
 
     psi: np.ndarray
     omega: np.ndarray
     tau_psi: np.ndarray
     tau_omega: np.ndarray
     evaluations: int
+    psi_upper: np.ndarray = None
+    omega_upper: np.ndarray = None
 
 
 def torque_region(system: ContactSystem):
@@ -147,13 +178,6 @@ def _eigen_reason(arrays):
     if not np.all(free | unilateral | zero):
         return "finite nonzero bounds (scenario 2 with mu > 0) make lambda not homogeneous in tau"
     return None
-
-
-def choose_method(system):
-    """The method :func:`maxima` uses with ``method=None``: ``"eigen"`` where ``lambda`` is
-    positively homogeneous in ``tau`` and the patterns allow it (for every system of a
-    batch), else ``"sampled"``."""
-    return "eigen" if _eigen_reason(_Arrays.of(system)) is None else "sampled"
 
 
 def _top_eig(Q, W):
@@ -424,18 +448,28 @@ def _sampled(arrays, *, n_directions=None, n_radii=8, refine=3, polish=None, min
         xr, fr = _refine(stack, which, xm, fm, step, min_step=min_step, max_iter=polish_iterations, sphere=sphere)
         j = np.argmax(fr, axis=1)
         best[which] = (fr[np.arange(K), j], np.einsum("kab,kb->ka", stack.T, xr[np.arange(K), j]))
-    return _Result(best[0][0], best[1][0], best[0][1], best[1][1], stack.evaluations // K)
+    no_bound = np.full(K, np.nan)      # sampling certifies nothing
+    return _Result(best[0][0], best[1][0], best[0][1], best[1][1], stack.evaluations // K, no_bound, no_bound)
 
 
 #: names of the options of the method "sampled" (the keyword arguments of its function)
 SAMPLED_OPTIONS = tuple(inspect.signature(_sampled).parameters)[1:]
 
 
-def _check_sampled_options(options):
-    unknown = set(options) - set(SAMPLED_OPTIONS)
+def _check_options(method, options):
+    allowed = _OPTIONS.get(method, ())
+    unknown = set(options) - set(allowed)
     if unknown:
-        raise InputError(f"unknown option(s) {sorted(unknown)} of maxima's method 'sampled'; "
-                         f"allowed: {sorted(SAMPLED_OPTIONS)}")
+        raise InputError(f"unknown option(s) {sorted(unknown)} of maxima's method {method!r}; "
+                         f"allowed: {sorted(allowed)}")
+    if method == "piecewise":
+        rtol, budget = options.get("rtol", 1e-6), options.get("max_evaluations", 600)
+        if isinstance(rtol, bool) or not isinstance(rtol, (int, float, np.floating)) or not 0 < rtol < 1:
+            raise InputError(f"option rtol of maxima's method 'piecewise' must be a number in (0, 1), got {rtol!r}")
+        if isinstance(budget, bool) or not isinstance(budget, (int, np.integer)) or budget < 1:
+            raise InputError(f"option max_evaluations of maxima's method 'piecewise' must be an integer >= 1, "
+                             f"got {budget!r}")
+        return
     for name in ("n_directions", "n_radii", "refine", "polish", "polish_iterations", "ascent_iterations"):
         value = options.get(name)
         if value is None and name in ("n_directions", "polish"):
@@ -449,9 +483,95 @@ def _check_sampled_options(options):
                              f"got {value!r}")
 
 
+# -- method "piecewise" ---------------------------------------------------------------------
+def _finite(b):
+    return np.isfinite(b) & (b != 0)
+
+
+def _opened(arrays):
+    """``arrays`` with every finite nonzero bound removed (the wheels' boxes of eq. 11: scenario 3)."""
+    finite = _finite
+    return arrays._replace(lo=np.where(finite(arrays.lo), -np.inf, arrays.lo),
+                           hi=np.where(finite(arrays.hi), np.inf, arrays.hi))
+
+
+def _never_binding(arrays, margin=1e-9):
+    """(K,) True where no finite nonzero bound is reached anywhere on the torque ellipsoid.
+
+    Where the bounds are removed, ``lambda = -K_S tau`` on each contact pattern ``S`` (contact
+    active or separated) and ``max |lambda_k|`` over ``tau^T W tau <= 1`` is ``sqrt(g^T W^-1 g)``
+    for the row ``g`` of ``K_S`` (as :func:`~frictionwrench.critical_friction`, which this is for
+    the bounds of the system). Where that stays below every bound (by the relative ``margin``,
+    for round-off), the box LCP's solution is the unbounded one for every torque of the
+    ellipsoid, so the maxima are those of the opened system, exact by the method "eigen".
+    """
+    opened = _opened(arrays)
+    K, n = arrays.lo.shape
+    if _eigen_reason(opened) is not None or opened.cones[0].size or _row_kinds(opened.lo, opened.hi)[1].sum() > 1:
+        return np.zeros(K, dtype=bool)
+    free, unilateral, _ = _row_kinds(opened.lo, opened.hi)
+    rows = np.arange(n)
+    reach = np.zeros((K, n))
+    Winv = np.linalg.inv(arrays.W)
+    for S in [rows[free | unilateral]] + ([rows[free]] if unilateral.any() else []):
+        if S.size == 0:
+            continue
+        g = np.linalg.pinv(arrays.D[:, S[:, None], S]) @ arrays.C[:, S]          # lambda_S = -g tau
+        reach[:, S] = np.maximum(reach[:, S], np.sqrt(np.maximum(np.einsum("kia,kab,kib->ki", g, Winv, g), 0)))
+    finite = _finite                                       # the bounds _opened removes
+    room = np.minimum(np.where(finite(arrays.hi), arrays.hi, np.inf), np.where(finite(arrays.lo), -arrays.lo, np.inf))
+    return np.all(reach <= (1 - margin) * room, axis=1)
+
+
+def _piecewise(arrays, *, rtol=1e-6, max_evaluations=600, solver="exact"):
+    """Branch and bound on the piecewise quadratics (:func:`~frictionwrench.metrics.piecewise.piecewise_maxima`),
+    after the exact shortcut: configurations whose bounds never bind on the ellipsoid
+    (:func:`_never_binding`: ``mu_s >= mu_crit``) get the exact maxima of the opened system."""
+    from .piecewise import piecewise_maxima
+
+    if arrays.cones[0].size:
+        raise InputError("maxima method 'piecewise' needs box rows only; tasks with friction cones at their "
+                         "contacts use method 'sampled' (or None)")
+    K, n_a = arrays.W.shape[:2]
+    psi, omega, up_psi, up_omega = np.empty(K), np.empty(K), np.empty(K), np.empty(K)
+    tau_psi, tau_omega = np.empty((K, n_a)), np.empty((K, n_a))
+    evaluations = 0
+    easy = _never_binding(arrays)
+    if easy.any():
+        r = _eigen(_opened(arrays.take(easy)))
+        psi[easy], omega[easy], tau_psi[easy], tau_omega[easy] = r.psi, r.omega, r.tau_psi, r.tau_omega
+        up_psi[easy], up_omega[easy] = r.psi, r.omega
+    hard = ~easy
+    if hard.any():
+        a = arrays.take(hard)
+        r = piecewise_maxima(a.D, a.C, a.c_ext, a.lo, a.hi, a.G, a.I_obj, a.W, a.f_obj, rtol=rtol,
+                             max_evaluations=max_evaluations, solver=solver)
+        psi[hard], omega[hard], tau_psi[hard], tau_omega[hard] = r.psi_max, r.omega_max, r.tau_psi_max, r.tau_omega_max
+        up_psi[hard], up_omega[hard] = r.psi_max_upper, r.omega_max_upper
+        evaluations = int(np.sum(r.evaluations)) // K
+    return _Result(psi, omega, tau_psi, tau_omega, evaluations, up_psi, up_omega)
+
+
+#: options of the methods that have some (the keyword arguments of their functions)
+_OPTIONS = {"sampled": tuple(inspect.signature(_sampled).parameters)[1:],
+            "piecewise": tuple(inspect.signature(_piecewise).parameters)[1:]}
+
+
 # -- the entry point ------------------------------------------------------------------------
 #: method name -> function of the batched arrays (and the method's options) returning a _Result
-_METHODS = {"eigen": _eigen, "sampled": _sampled}
+_METHODS = {"eigen": _eigen, "piecewise": _piecewise, "sampled": _sampled}
+
+
+def _choose(arrays, why_not):
+    return "eigen" if why_not is None else "sampled" if arrays.cones[0].size else "piecewise"
+
+
+def choose_method(system):
+    """The method :func:`maxima` uses with ``method=None``: ``"eigen"`` where ``lambda`` is
+    positively homogeneous in ``tau`` and the patterns allow it (for every system of a batch),
+    else ``"piecewise"`` (box rows), or ``"sampled"`` where contacts have friction cones."""
+    arrays = _Arrays.of(system)
+    return _choose(arrays, _eigen_reason(arrays))
 
 
 def maxima(system, method=None, **options):
@@ -462,16 +582,23 @@ def maxima(system, method=None, **options):
     system : ContactSystem
         One configuration (gives :class:`Maxima`) or a batch (gives :class:`MaximaBatch`,
         all configurations computed together).
-    method : {None, "eigen", "sampled"}
-        ``None`` chooses ``"eigen"`` where it applies (:func:`choose_method`), else
-        ``"sampled"``; see the module doc. ``"eigen"`` where it does not apply raises
-        :class:`InputError` saying why.
+    method : {None, "eigen", "piecewise", "sampled"}
+        ``None`` chooses in one place (:func:`choose_method`): ``"eigen"`` where it applies
+        (exact), else ``"piecewise"`` (branch and bound with certified upper bounds), or
+        ``"sampled"`` for tasks with friction cones (no bound); see the module doc.
+        ``"eigen"`` where it does not apply raises :class:`InputError` saying why.
     **options
-        Options of the method ``"sampled"`` (:data:`SAMPLED_OPTIONS`: ``n_directions``,
-        ``n_radii``, ``refine``, ``polish``, ``min_step``, ``polish_iterations``,
-        ``ascent_iterations``, ``solver``). With ``method=None`` they are checked, and used
-        only when ``"sampled"`` is chosen (``"eigen"`` has no options; ``method`` of the
-        result says which ran).
+        Options of the method that runs: ``"piecewise"``: ``rtol`` (relative gap at which the
+        search stops, default 1e-6), ``max_evaluations`` (box LCPs per configuration and metric
+        after the start, default 600), ``solver``; ``"sampled"``: :data:`SAMPLED_OPTIONS`.
+        ``"eigen"`` has none; with ``method=None`` options are ignored where ``"eigen"`` is
+        chosen (``method`` of the result says which ran).
+
+    Returns
+    -------
+    Maxima or MaximaBatch
+        With ``psi_max_upper``, ``omega_max_upper``: certified upper bounds of the true maxima
+        (equal to the values where exact, NaN for ``"sampled"``).
     """
     if not isinstance(system, ContactSystem):
         raise InputError(f"system must be a ContactSystem (one configuration or a batch; ContactSystem.stack "
@@ -481,14 +608,19 @@ def maxima(system, method=None, **options):
     arrays = _Arrays.of(system)
     why_not = _eigen_reason(arrays)
     if method == "eigen" and why_not is not None:
-        raise InputError(f"maxima method 'eigen' does not apply: {why_not}; use method='sampled' or None")
+        raise InputError(f"maxima method 'eigen' does not apply: {why_not}; use method='piecewise' or None")
     if method == "eigen" and options:
         raise InputError(f"maxima method 'eigen' has no options, got {sorted(options)}")
-    _check_sampled_options(options)
-    if method is None:
-        method = "eigen" if why_not is None else "sampled"
-    out = _METHODS[method](arrays, **(options if method == "sampled" else {}))    # "eigen" has no options
-    batch = MaximaBatch(out.psi, out.omega, out.tau_psi, out.tau_omega, method, out.evaluations)
+    chosen = method or _choose(arrays, why_not)
+    if chosen != "eigen":
+        _check_options(chosen, options)
+    elif set(options) - set(_OPTIONS["piecewise"]) - set(_OPTIONS["sampled"]):
+        raise InputError(f"unknown option(s) {sorted(options)} of maxima; allowed: "
+                         f"{sorted(set(_OPTIONS['piecewise']) | set(_OPTIONS['sampled']))}")
+    out = _METHODS[chosen](arrays, **({} if chosen == "eigen" else options))
+    exact = out.psi_upper is None
+    batch = MaximaBatch(out.psi, out.omega, out.tau_psi, out.tau_omega, chosen, out.evaluations,
+                        out.psi if exact else out.psi_upper, out.omega if exact else out.omega_upper)
     return batch if system.is_batch else batch[0]
 
 

@@ -203,7 +203,7 @@ def friction_curves(task, q, mu=None, *, n_initial=17, rounds=3, rtol=2e-3, max_
         then up to ``rounds`` bisections of the intervals where the curves bend by more
         than ``rtol`` of their range (at most about ``max_points`` points).
     **sampling
-        Options of :func:`frictionwrench.maxima` (its method ``"sampled"``) for ``0 < mu_s < mu_crit``.
+        Options of :func:`frictionwrench.maxima` (its method ``"piecewise"``) for ``0 < mu_s < mu_crit``.
 
     Returns
     -------

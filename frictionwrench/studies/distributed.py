@@ -24,7 +24,6 @@ missing chunks.
 import contextlib
 import os
 import time
-from importlib import import_module
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -104,7 +103,7 @@ def study_inputs(problem, scenario, mu, source, chunk_size):
     vers = versions()
     return {"problem_file": source_path.read_text() if source_path.is_file() else None,
             "task": problem.task, "scenario": scenario, "mu": mu, "source": source.spec(),
-            "chunk_size": chunk_size, "sampling": getattr(import_module(sweep.__module__), "SAMPLING", None),
+            "chunk_size": chunk_size,
             "versions": {k: vers.get(k) for k in ("python", "frictionwrench", "numpy", "scipy", "numba")}}
 
 

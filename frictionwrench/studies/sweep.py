@@ -6,9 +6,9 @@ not depend on it, docs/model.md section 6) the sweep computes the maxima of
 polar coordinates of the snake's COM (Fig. 2). The contact systems are assembled as
 batches (:class:`~frictionwrench.ContactSystem` of many configurations) in chunks of
 configurations, and :func:`~frictionwrench.maxima` chooses the method: exact
-eigenvalues where ``lambda`` is homogeneous in the torques, else sampling with the
-settings of :data:`SAMPLING` (their accuracy is measured by
-``benchmarks/sweep_accuracy.py``).
+eigenvalues where ``lambda`` is homogeneous in the torques, else branch and bound with
+certified upper bounds (``psi_max_upper``, ``omega_max_upper``; accuracy and cost for 2 to
+5 joints: ``benchmarks/maxima_scaling.py``), with no setting per number of joints.
 """
 
 import csv
@@ -26,14 +26,6 @@ from ..io.tables import file_sha256
 from ..metrics import choose_method, maxima
 from ..model.task import check_scenario
 
-#: scenario 2 sampling settings by number of joints (see benchmarks/results/sweep_accuracy.md);
-#: other joint counts use the defaults of :func:`~frictionwrench.maxima`'s method "sampled"
-SAMPLING = {
-    2: {"n_directions": 60, "n_radii": 3, "refine": 2, "min_step": 1e-8, "polish_iterations": 60},
-    4: {"n_directions": 64, "n_radii": 1, "refine": 3, "polish": 1, "min_step": 1e-3, "polish_iterations": 16,
-        "ascent_iterations": 4},
-}
-
 #: largest number of configurations per chunk of the scenario 2 sweep (memory, progress steps)
 CHUNK = 1000
 
@@ -43,7 +35,9 @@ class SweepResult:
     """Maxima of every configuration of a grid, in grid order (the first joint slowest).
 
     ``joints_deg`` (K, n_a) deg; ``com_r`` (K,) m; ``com_angle`` (K,) rad in (-pi, pi];
-    ``psi_max``, ``omega_max`` (K,) W/s; ``tau_psi_max``, ``tau_omega_max`` (K, n_a) N m.
+    ``psi_max``, ``omega_max`` (K,) W/s; ``tau_psi_max``, ``tau_omega_max`` (K, n_a) N m;
+    ``psi_max_upper``, ``omega_max_upper`` (K,) W/s certified upper bounds of the true maxima
+    (equal to the values where exact, NaN where the method gives none).
     """
 
     problem: object
@@ -56,6 +50,8 @@ class SweepResult:
     omega_max: np.ndarray
     tau_psi_max: np.ndarray
     tau_omega_max: np.ndarray
+    psi_max_upper: np.ndarray
+    omega_max_upper: np.ndarray
     method: str
     settings: dict = field(default_factory=dict)
     run_time: float = 0.0
@@ -69,7 +65,8 @@ class SweepResult:
         n_a = self.joints_deg.shape[1]
         cols = {f"phi_{i + 1}_deg": self.joints_deg[:, i] for i in range(n_a)}
         cols.update(com_r_m=self.com_r, com_angle_deg=np.degrees(self.com_angle), psi_max_W_per_s=self.psi_max,
-                    omega_max_W_per_s=self.omega_max)
+                    omega_max_W_per_s=self.omega_max, psi_max_upper_W_per_s=self.psi_max_upper,
+                    omega_max_upper_W_per_s=self.omega_max_upper)
         cols.update({f"tau_psi_max_{i + 1}_Nm": self.tau_psi_max[:, i] for i in range(n_a)})
         cols.update({f"tau_omega_max_{i + 1}_Nm": self.tau_omega_max[:, i] for i in range(n_a)})
         return cols
@@ -79,7 +76,7 @@ class SweepResult:
         contacts = [{"link": c.link + 1, "position": c.position, "side": c.side, "touches": c.touches, "mu": c.mu}
                     for c in self.problem.task.contacts]       # as run (a task changed in Python included)
         return {"scenario": self.scenario, "mu": self.mu, "configurations": len(self),
-                "grid_deg": _grid_of(self.joints_deg), "method": self.method, "sampling": self.settings,
+                "grid_deg": _grid_of(self.joints_deg), "method": self.method, "method_options": self.settings,
                 "contacts": contacts}
 
 
@@ -93,7 +90,7 @@ def _grid_of(joints_deg):
     return None
 
 
-def sweep(problem, scenario, *, mu=None, grid_deg=None, configurations=None, sampling=None,
+def sweep(problem, scenario, *, mu=None, grid_deg=None, configurations=None, options=None,
           chunk=CHUNK, progress=None, solver="exact"):
     """``Psi_max`` and ``Omega_max`` of every configuration of ``problem``'s joint grid.
 
@@ -108,9 +105,9 @@ def sweep(problem, scenario, *, mu=None, grid_deg=None, configurations=None, sam
         Values of every joint (deg), instead of the problem's ``[grid]``.
     configurations : array_like (K, n_a), optional
         Explicit joint angles (deg), instead of a grid.
-    sampling : dict, optional
-        Options of :func:`~frictionwrench.maxima`'s method ``"sampled"``, used where that
-        method is chosen (scenario 2, or an external wrench); default ``SAMPLING[n_a]``.
+    options : dict, optional
+        Options of the method :func:`~frictionwrench.maxima` chooses where it is not exact
+        (``"piecewise"``: ``rtol``, ``max_evaluations``); default its defaults.
     progress : callable, optional
         Called as ``progress(done, total)`` after each chunk; an exception it raises
         stops the sweep.
@@ -134,8 +131,8 @@ def sweep(problem, scenario, *, mu=None, grid_deg=None, configurations=None, sam
         raise InputError(f"chunk must be a positive integer, got {chunk!r}")
     q = np.hstack([np.zeros((len(joints), 3)), np.radians(joints)])
     com_r, com_angle = task.com_polar(q)
-    settings = dict(SAMPLING.get(n_a, {}) if sampling is None else sampling)
-    # the exact method takes every configuration at once; the sampled one goes in chunks (memory, progress)
+    settings = dict(options or {})
+    # the exact method takes every configuration at once; the others go in chunks (memory, progress)
     exact = choose_method(ContactSystem.assemble(task, q[:1], scenario)) == "eigen"
     step = len(q) if exact else min(chunk, max(200, -(-len(q) // 10)))
     parts = []
@@ -147,8 +144,8 @@ def sweep(problem, scenario, *, mu=None, grid_deg=None, configurations=None, sam
     cat = lambda name: np.concatenate([getattr(p, name) for p in parts])  # noqa: E731
     method = parts[0].method
     return SweepResult(problem, scenario, task.mu, joints, com_r, com_angle, cat("psi_max"), cat("omega_max"),
-                       cat("tau_psi_max"), cat("tau_omega_max"), method,
-                       settings if method == "sampled" else {}, time.perf_counter() - t0)
+                       cat("tau_psi_max"), cat("tau_omega_max"), cat("psi_max_upper"), cat("omega_max_upper"), method,
+                       settings if method != "eigen" else {}, time.perf_counter() - t0)
 
 
 def metadata_path(csv_path):
