@@ -33,7 +33,7 @@ import numpy as np
 from ..contact import ContactSystem
 from ..errors import InputError
 from ..metrics import choose_method
-from ..io.chunks import ChunkStore, inputs_key
+from ..io.chunks import ChunkStore, code_sha256, inputs_key
 from ..io.output import run_metadata, versions
 from ..io.tables import write_csv, write_parquet
 from ..model.task import check_scenario
@@ -105,7 +105,8 @@ def study_inputs(problem, scenario, mu, source, chunk_size):
     return {"problem_file": source_path.read_text() if source_path.is_file() else None,
             "task": problem.task, "scenario": scenario, "mu": mu, "source": source.spec(),
             "chunk_size": chunk_size, "sampling": getattr(import_module(sweep.__module__), "SAMPLING", None),
-            "versions": {k: vers.get(k) for k in ("python", "frictionwrench", "numpy", "scipy", "numba")}}
+            "versions": {k: vers.get(k) for k in ("python", "frictionwrench", "numpy", "scipy", "numba")},
+            "code_sha256": code_sha256()}
 
 
 @contextlib.contextmanager

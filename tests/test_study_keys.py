@@ -1,0 +1,50 @@
+"""Chunk keys of resumable studies: every input that changes the numbers changes the key."""
+
+import math
+import shutil
+
+import pytest
+
+import frictionwrench as fw
+from frictionwrench.io.chunks import code_sha256, inputs_key
+from frictionwrench.studies import distributed
+from frictionwrench.studies.distributed import study
+from frictionwrench.studies.sampling import GridSource
+
+GRID = [-135.0, 0.0, 135.0]
+
+
+class Stop(Exception):
+    pass
+
+
+def stop_after_one(done, chunks, computed, left):
+    raise Stop
+
+
+def test_other_code_reuses_no_chunk(tmp_path, monkeypatch):
+    """A rerun by edited code (same version string) recomputes everything."""
+    p = fw.load_problem("reyes2017")
+    out = tmp_path / "s.parquet"
+    with pytest.raises(Stop):
+        study(p, 1, source=GridSource(GRID, 2), chunk_size=3, out=out, progress=stop_after_one)
+    assert study(p, 1, source=GridSource(GRID, 2), chunk_size=3, out=tmp_path / "t.parquet").chunks_reused == 0
+    with pytest.raises(Stop):
+        study(p, 1, source=GridSource(GRID, 2), chunk_size=3, out=out, progress=stop_after_one)
+    monkeypatch.setattr(distributed, "code_sha256", lambda: "0" * 64)
+    assert study(p, 1, source=GridSource(GRID, 2), chunk_size=3, out=out).chunks_reused == 0
+
+
+def test_code_hash_follows_the_source(tmp_path):
+    same, edited = tmp_path / "a" / "frictionwrench", tmp_path / "b" / "frictionwrench"
+    for copy in (same, edited):
+        shutil.copytree(fw.__path__[0], copy, ignore=shutil.ignore_patterns("__pycache__"))
+    with open(edited / "metrics" / "maxima.py", "a") as f:
+        f.write("\n# an edit\n")
+    assert code_sha256(same) == code_sha256()
+    assert code_sha256(edited) != code_sha256()
+
+
+def test_non_finite_numbers_have_distinct_keys():
+    keys = {inputs_key({"mu": v}) for v in (math.inf, -math.inf, math.nan, None, 1e308)}
+    assert len(keys) == 5
