@@ -48,3 +48,14 @@ def test_code_hash_follows_the_source(tmp_path):
 def test_non_finite_numbers_have_distinct_keys():
     keys = {inputs_key({"mu": v}) for v in (math.inf, -math.inf, math.nan, None, 1e308)}
     assert len(keys) == 5
+
+
+def test_a_worker_with_other_code_refuses_its_chunk():
+    """On Dask the chunk runs where another install may live: it checks the study's code hash."""
+    from frictionwrench.errors import InputError
+
+    p = fw.load_problem("reyes2017")
+    src = GridSource(GRID, 2)
+    assert distributed.compute_chunk(p, 1, 0.1, src, 0, 2, code_sha256())["phi_1_deg"].tolist() == [-135.0, -135.0]
+    with pytest.raises(InputError, match="other frictionwrench code"):
+        distributed.compute_chunk(p, 1, 0.1, src, 0, 2, "0" * 64)

@@ -74,8 +74,15 @@ class StudyResult:
                 "scheduler": self.scheduler}
 
 
-def compute_chunk(problem, scenario, mu, source, start, stop):
-    """The sweep columns (name -> float array) of configurations ``start .. stop - 1`` of ``source``."""
+def compute_chunk(problem, scenario, mu, source, start, stop, code=None):
+    """The sweep columns (name -> float array) of configurations ``start .. stop - 1`` of ``source``.
+
+    ``code``: the :func:`~frictionwrench.io.chunks.code_sha256` the study was keyed with; a
+    worker running other code (another machine's install) refuses the chunk.
+    """
+    if code is not None and code != code_sha256():
+        raise InputError(f"this worker runs other frictionwrench code (source SHA-256 {code_sha256()[:16]}.., "
+                         f"the study's {code[:16]}..): install the same version on every Dask worker")
     result = sweep(problem, scenario, mu=mu, configurations=source.configurations(start, stop))
     return {name: np.asarray(col, dtype=float) for name, col in result.columns().items()}
 
@@ -144,11 +151,11 @@ def _serial(problem, scenario, mu, source, todo):
         yield index, compute_chunk(problem, scenario, mu, source, a, b)
 
 
-def _on_dask(client, key, problem, scenario, mu, source, todo):
+def _on_dask(client, key, problem, scenario, mu, source, todo, code):
     from distributed import as_completed
 
     [problem_f] = client.scatter([problem], broadcast=True, hash=False)
-    futures = {client.submit(compute_chunk, problem_f, scenario, mu, source, a, b, retries=2,
+    futures = {client.submit(compute_chunk, problem_f, scenario, mu, source, a, b, code, retries=2,
                              key=f"frictionwrench-chunk-{key[:16]}-{index}"): index for index, (a, b) in todo}
     for future in as_completed(futures):
         index = futures.pop(future)
@@ -222,11 +229,11 @@ def study(problem, scenario, *, mu=None, source=None, out=None, scheduler=None, 
 
     if client is not None:
         label = scheduler_label(client, scheduler)
-        run(_on_dask(client, key, problem, scenario, mu, source, todo))
+        run(_on_dask(client, key, problem, scenario, mu, source, todo, inputs["code_sha256"]))
     elif scheduler is not None:
         with dask_client(scheduler, workers) as c:
             label = scheduler_label(c, scheduler)
-            run(_on_dask(c, key, problem, scenario, mu, source, todo))
+            run(_on_dask(c, key, problem, scenario, mu, source, todo, inputs["code_sha256"]))
     else:
         run(_serial(problem, scenario, mu, source, todo))
     options = {"scenario": scenario, "mu": mu, "configurations": n, "source": source.spec(),
