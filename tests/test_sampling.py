@@ -73,3 +73,15 @@ def test_bad_sampler_arguments(kwargs, word):
     args = {"n": 10, "sampler": "sobol", "seed": 0, "lower": [0.0], "upper": [1.0], **kwargs}
     with pytest.raises(InputError, match=word):
         SampleSource(**args)
+
+
+def test_grid_beyond_int64_indices_is_refused():
+    """A 16-link file's default grid (28^15 configurations): an InputError, not an OverflowError."""
+    values = np.arange(-135.0, 136.0, 10.0)
+    with pytest.raises(InputError, match="--samples"):
+        GridSource(values, 15)
+    g = GridSource(values, 13)                     # 28^13 = 6.5e18 < 2^63
+    assert len(g) == 28 ** 13
+    np.testing.assert_array_equal(g.configurations(len(g) - 1, len(g)), [[135.0] * 13])
+    with pytest.raises(InputError, match="outside"):
+        g.configurations(len(g) - 1, len(g) + 1)

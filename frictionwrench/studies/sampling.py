@@ -25,6 +25,9 @@ SAMPLERS = ("sobol", "halton", "random")
 #: points per block of the ``random`` sampler; block ``b`` is drawn from ``default_rng([seed, b])``
 RANDOM_BLOCK = 4096
 
+#: largest grid of a :class:`GridSource`: its indices are int64 (and ``len()`` a C ssize_t)
+MAX_GRID = 2 ** 63 - 1
+
 
 def joint_limits(problem):
     """The joint range ``(lower, upper)`` (deg, each (n_a,)) of ``problem``: its grid's start and stop."""
@@ -42,6 +45,10 @@ class GridSource:
             raise InputError(f"grid values must be a non-empty list of finite angles (deg), got {values_deg!r}")
         if isinstance(n_joints, bool) or not isinstance(n_joints, (int, np.integer)) or n_joints < 1:
             raise InputError(f"n_joints must be a positive integer, got {n_joints!r}")
+        if values.size ** int(n_joints) > MAX_GRID:
+            raise InputError(f"a grid of {values.size} values for each of {n_joints} joints has "
+                             f"{values.size ** int(n_joints):.3g} configurations, more than can be indexed "
+                             f"({MAX_GRID:.3g}): sample the joint range instead (--samples N)")
         self.values, self.n_joints = values, int(n_joints)
 
     def __len__(self):
@@ -49,7 +56,9 @@ class GridSource:
 
     def configurations(self, start, stop):
         """Joint angles (deg), shape (stop - start, n_a), of configurations ``start .. stop - 1``."""
-        return self.at(np.arange(start, stop))
+        if not 0 <= start <= stop <= len(self):
+            raise InputError(f"grid range {start}..{stop} outside 0..{len(self)}")
+        return self.at(np.arange(start, stop, dtype=np.int64))
 
     def at(self, indices):
         """Joint angles (deg) of the configurations with these indices."""
