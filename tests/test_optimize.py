@@ -61,3 +61,22 @@ def test_bad_arguments():
         optimize_posture(p, 1, starts=0)
     with pytest.raises(InputError, match="within"):
         optimize_posture(p, 1, design=[[0.0, 200.0]])
+
+
+def test_the_reported_posture_is_the_best_candidate_by_maxima(monkeypatch):
+    """The searches rank by the sweep's values; the posture reported is the candidate (a search's
+    end or the best design sample) that maxima itself rates best. A search value that ranks
+    postures in reverse stands in for sweep settings that rank them otherwise than maxima's
+    defaults."""
+    from frictionwrench.studies import optimize
+
+    true = optimize._objective_values
+    monkeypatch.setattr(optimize, "_objective_values", lambda *args: -true(*args))
+    p = fw.load_problem("reyes2017")
+    o = optimize_posture(p, 1, "omega", starts=3)
+    candidates = [r["joints"] for r in o.starts] + [o.starts[0]["start"]]
+    values = [fw.maxima(fw.ContactSystem.assemble(p.task, p.task.snake.configuration(np.radians(c)), 1)).omega_max
+              for c in candidates]
+    assert max(values) > min(values)
+    assert o.value == max(values) and o.value == o.omega_max
+    np.testing.assert_array_equal(o.joints_deg, candidates[int(np.argmax(values))])

@@ -8,8 +8,8 @@ piecewise smooth in the joints, eqs. 32-34, with many local maxima), one task ea
 on Dask when a client is given. The value at the best posture found is then
 recomputed exactly as ``frictionwrench maxima`` does
 (:func:`~frictionwrench.maxima` of the assembled system, default settings), and that
-is the value reported. The best design sample is a candidate too, so the result is
-never below the best sample.
+is the value reported. The end of every search and the best design sample are ranked
+by that value, so the result is never below the value ``maxima`` gives any of them.
 """
 
 from dataclasses import dataclass
@@ -146,11 +146,13 @@ def optimize_posture(problem, scenario, objective="psi", *, mu=None, starts=8, d
     evaluations = len(points) + sum(f[2] for f in found)
     runs = [{"start": points[i].tolist(), "joints": x.tolist(), "value": v, "evaluations": e, "status": s}
             for i, (x, v, e, s) in zip(order, found)]
-    candidates = [(v, x) for x, v, _, _ in found] + [(values[order[0]], points[order[0]])]
-    best = max(candidates, key=lambda c: c[0])[1]
+    # the candidates (every search's end and the best design sample) are ranked by the values
+    # maxima gives them (the searches used the sweep's settings, which may rank them otherwise)
+    candidates = np.vstack([x for x, _, _, _ in found] + [points[order[0]]])
     task = problem.task.with_(mu=mu)
-    q = task.snake.configuration(np.radians(best))
+    q = np.hstack([np.zeros((len(candidates), 3)), np.radians(candidates)])
     m = maxima(ContactSystem.assemble(task, q, scenario))
-    value = m.psi_max if objective == "psi" else m.omega_max
-    return PostureOptimum(np.asarray(best, float), float(value), objective, float(m.psi_max), float(m.omega_max),
-                          evaluations + 1, runs)
+    j = int(np.argmax(m.psi_max if objective == "psi" else m.omega_max))
+    value = m.psi_max[j] if objective == "psi" else m.omega_max[j]
+    return PostureOptimum(np.asarray(candidates[j], float), float(value), objective, float(m.psi_max[j]),
+                          float(m.omega_max[j]), evaluations + len(candidates), runs)
