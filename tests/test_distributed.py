@@ -90,3 +90,20 @@ def test_cli_local_cluster_and_unreachable_scheduler(tmp_path, capsys):
     assert_same(fw.studies.read_sweep(out), fw.sweep(p, 3, grid_deg=[-135.0, -45.0, 45.0, 135.0]).columns())
     assert main(["sweep", "--scenario", "1", "--scheduler", "tcp://127.0.0.1:9", "--out", str(tmp_path / "u.csv")]) == 2
     assert "cannot reach the Dask scheduler at 'tcp://127.0.0.1:9'" in capsys.readouterr().err
+
+
+def test_chunks_are_submitted_a_few_at_a_time(client):
+    """A study of many chunks keeps at most IN_FLIGHT per worker on the cluster (flat memory)."""
+    from frictionwrench.studies.distributed import IN_FLIGHT
+
+    p = fw.load_problem("reyes2017")
+    seen = []
+
+    def progress(done, chunks, computed, left):
+        seen.append(sum(str(k).startswith("frictionwrench-chunk-") for k in client.futures))
+
+    grid = np.arange(-135.0, 136.0, 30.0)
+    r = study(p, 1, source=GridSource(grid, 2), chunk_size=1, client=client, progress=progress)
+    assert r.chunks == 100 and len(seen) == 100
+    assert max(seen) <= IN_FLIGHT * 2
+    assert_same(r.columns, fw.sweep(p, 1, grid_deg=grid).columns())

@@ -50,6 +50,9 @@ WORKER_ENV = {"NUMBA_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "OPENBLAS_NUM_TH
 #: seconds to wait for a Dask scheduler at an address
 CONNECT_TIMEOUT = 10
 
+#: chunks submitted to Dask at a time, per worker (memory flat in the number of chunks)
+IN_FLIGHT = 4
+
 
 @dataclass
 class StudyResult:
@@ -152,15 +155,30 @@ def _serial(problem, scenario, mu, source, todo):
 
 
 def _on_dask(client, key, problem, scenario, mu, source, todo, code):
+    """The chunks of ``todo`` as Dask tasks, at most :data:`IN_FLIGHT` per worker submitted at a
+    time (the scheduler and the finished results then hold a bounded number of chunks)."""
     from distributed import as_completed
 
     [problem_f] = client.scatter([problem], broadcast=True, hash=False)
-    futures = {client.submit(compute_chunk, problem_f, scenario, mu, source, a, b, code, retries=2,
-                             key=f"frictionwrench-chunk-{key[:16]}-{index}"): index for index, (a, b) in todo}
-    for future in as_completed(futures):
+    pending = iter(todo)
+    futures = {}
+    done = as_completed()
+
+    def submit():
+        for index, (a, b) in pending:
+            future = client.submit(compute_chunk, problem_f, scenario, mu, source, a, b, code, retries=2,
+                                   key=f"frictionwrench-chunk-{key[:16]}-{index}")
+            futures[future] = index
+            done.add(future)
+            return
+
+    for _ in range(IN_FLIGHT * max(1, len(client.scheduler_info()["workers"]))):
+        submit()
+    for future in done:
         index = futures.pop(future)
         yield index, future.result()
         future.release()
+        submit()
 
 
 def study(problem, scenario, *, mu=None, source=None, out=None, scheduler=None, workers=None, chunk_size=None,
