@@ -85,3 +85,20 @@ def test_grid_beyond_int64_indices_is_refused():
     np.testing.assert_array_equal(g.configurations(len(g) - 1, len(g)), [[135.0] * 13])
     with pytest.raises(InputError, match="outside"):
         g.configurations(len(g) - 1, len(g) + 1)
+
+
+def test_a_late_halton_chunk_does_not_draw_the_points_before_it():
+    """Chunk 500,000 of a Halton sample: the scipy sequence's points, in memory O(chunk)."""
+    import tracemalloc
+
+    start = 500_000
+    want = qmc.Halton(2, scramble=True, rng=np.random.default_rng(4)).random(start + 3)[start:]
+    src = SampleSource(start + 3, "halton", 4, [0.0, 0.0], [1.0, 1.0])
+    tracemalloc.start()
+    try:
+        got = src.configurations(start, start + 3)
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    np.testing.assert_allclose(got, want, rtol=0, atol=1e-15)
+    assert peak < 1e6      # drawing the 500,000 points before it: 8 MB and more

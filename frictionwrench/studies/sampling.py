@@ -73,9 +73,10 @@ class GridSource:
 class SampleSource:
     """``n`` seeded points of ``sampler`` in the box ``lower .. upper`` (deg, each (n_a,)).
 
-    ``sobol`` and ``halton`` are scrambled with ``seed`` and reach point ``i`` by
-    ``fast_forward(i)``; ``random`` draws blocks of :data:`RANDOM_BLOCK` uniform points,
-    block ``b`` from ``numpy.random.default_rng([seed, b])``.
+    ``sobol`` and ``halton`` are scrambled with ``seed`` and reach point ``i`` without drawing
+    the points before it (Sobol's ``fast_forward``; Halton's index ``num_generated``);
+    ``random`` draws blocks of :data:`RANDOM_BLOCK` uniform points, block ``b`` from
+    ``numpy.random.default_rng([seed, b])``.
     """
 
     def __init__(self, n, sampler, seed, lower, upper):
@@ -115,8 +116,12 @@ class SampleSource:
             first = start - (start // RANDOM_BLOCK) * RANDOM_BLOCK
             return u[first:first + stop - start]
         engine = (qmc_engine(self.sampler))(d, scramble=True, rng=np.random.default_rng(self.seed))
-        if start:
-            engine.fast_forward(start)
+        if start and self.sampler == "halton":
+            # Halton's fast_forward draws and discards `start` points (memory and time O(start));
+            # its points are the van der Corput digits of their index from num_generated on
+            engine.num_generated = start
+        elif start:
+            engine.fast_forward(start)                # Sobol: Gray-code steps, no memory
         with warnings.catch_warnings():   # Sobol's note on powers of 2 concerns the balance of a prefix
             warnings.simplefilter("ignore", UserWarning)
             return engine.random(stop - start)
