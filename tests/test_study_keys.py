@@ -59,3 +59,19 @@ def test_a_worker_with_other_code_refuses_its_chunk():
     assert distributed.compute_chunk(p, 1, 0.1, src, 0, 2, code_sha256())["phi_1_deg"].tolist() == [-135.0, -135.0]
     with pytest.raises(InputError, match="other frictionwrench code"):
         distributed.compute_chunk(p, 1, 0.1, src, 0, 2, "0" * 64)
+
+
+def test_the_pilot_times_the_maxima_not_the_sampler(monkeypatch):
+    """Drawing the pilot's spread-out samples (a Sobol fast_forward each) is not a chunk's cost."""
+    import types
+
+    clock = [0.0]
+    monkeypatch.setattr(distributed, "time", types.SimpleNamespace(perf_counter=lambda: clock[0]))
+
+    class SlowSource(GridSource):
+        def at(self, indices):
+            clock[0] += 100.0            # only the sampler moves the clock
+            return super().at(indices)
+
+    p = fw.load_problem("reyes2017")
+    assert distributed.pilot_rate(p, 1, source=SlowSource(GRID, 2), largest=4) > 1e6

@@ -308,8 +308,9 @@ def pilot_rate(problem, scenario, *, mu=None, source=None, budget=0.5, largest=2
     m = 4
     while True:
         idx = np.unique(np.linspace(0, n - 1, min(m, n)).astype(np.int64))
+        configurations = source.at(idx)     # not timed: reaching spread indices is not a chunk's cost
         t = time.perf_counter()
-        sweep(problem, scenario, mu=mu, configurations=source.at(idx))
+        sweep(problem, scenario, mu=mu, configurations=configurations)
         t = time.perf_counter() - t
         if t >= budget or len(idx) >= min(largest, n):
             return len(idx) / max(t, 1e-9)
