@@ -288,3 +288,23 @@ def test_one_configuration_rounds_as_in_any_batch():
         assert task.com_polar(q[k]) == (r[k], angle[k])
         for name in ("D", "C", "W", "c_ext", "G"):
             np.testing.assert_array_equal(getattr(single, name), getattr(batch, name)[k], err_msg=name)
+
+
+@pytest.mark.parametrize("option", [{}, {"contact_type": "point"}, {"welded_base": True, "contact_link": 2},
+                                    {"welded_base": True, "contact_type": "point", "contact_link": 2},
+                                    {"side": -1}, {"contact_link": 1}, {"external_wrench": (0.3, -0.2, 0.01)}])
+def test_batch_maxima_equal_single_maxima_bit_for_bit_for_every_task_option(option):
+    """Chunked studies rely on it: a configuration's maxima do not depend on the batch it is in."""
+    from frictionwrench import maxima
+
+    rng = np.random.default_rng(len(str(option)))
+    task = reyes_task().with_(**option)
+    q = configurations(rng, task.snake, 3)
+    for scenario in (1, 2, 3):
+        batch = maxima(ContactSystem.assemble(task, q, scenario), n_directions=24, n_radii=2)
+        for k in range(3):
+            single = maxima(ContactSystem.assemble(task, q[k], scenario), n_directions=24, n_radii=2)
+            assert single.method == batch.method
+            assert (single.psi_max, single.omega_max) == (batch.psi_max[k], batch.omega_max[k])
+            np.testing.assert_array_equal(single.tau_psi_max, batch.tau_psi_max[k])
+            np.testing.assert_array_equal(single.tau_omega_max, batch.tau_omega_max[k])
