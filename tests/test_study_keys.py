@@ -75,3 +75,27 @@ def test_the_pilot_times_the_maxima_not_the_sampler(monkeypatch):
 
     p = fw.load_problem("reyes2017")
     assert distributed.pilot_rate(p, 1, source=SlowSource(GRID, 2), largest=4) > 1e6
+
+
+def test_a_resumed_sweep_is_estimated_by_the_chunks_left(tmp_path, monkeypatch, capsys):
+    """16 configurations at 1 per second is beyond --max-time 10 s; with 12 of them in finished
+    chunks the rerun is estimated at 4 s and starts without --yes."""
+    from frictionwrench.cli import main
+
+    monkeypatch.setattr(distributed, "pilot_rate", lambda *args, **kw: 1.0)
+    p = fw.load_problem("reyes2017")
+    out = tmp_path / "g.parquet"
+    argv = ["sweep", "--scenario", "1", "--grid=-135,135,90", "--chunk-size", "4", "--out", str(out),
+            "--max-time", "10", "--no-progress"]
+    assert main(argv) == 2 and "--yes" in capsys.readouterr().err
+
+    def stop_after_three(done, chunks, computed, left):
+        if done == 3:
+            raise Stop
+    with pytest.raises(Stop):
+        study(p, 1, source=GridSource([-135.0, -45.0, 45.0, 135.0], 2), chunk_size=4, out=out,
+              progress=stop_after_three)
+    assert main(argv) == 0
+    err = capsys.readouterr().err
+    assert "4 of them left to compute: estimated 4 s" in err
+    assert out.exists()

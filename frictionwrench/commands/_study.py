@@ -131,14 +131,18 @@ def _source(args, problem, grid):
                           seed=0 if args.seed is None else args.seed)
 
 
-def _estimate(args, problem, source, workers, chunk_size):
+def _estimate(args, problem, source, workers, chunk_size, reused=0):
+    """The guard of a sweep whose finished chunks hold ``reused`` configurations already."""
     from ..studies.distributed import pilot_rate
 
     rate = pilot_rate(problem, args.scenario, source=source)
     chunks = -(-len(source) // chunk_size)
+    left = len(source) - reused
     what = (f"sweep of {len(source)} configurations in {chunks} chunk(s) on {workers} worker(s) "
             f"(pilot: {rate:.0f} configurations/s in one process)")
-    guard(args, what, len(source) / (rate * min(workers, chunks)))
+    if reused:
+        what += f", {left} of them left to compute"
+    guard(args, what, left / (rate * max(1, min(workers, -(-left // chunk_size)))))
 
 
 def guard_plain(args, problem, grid):
@@ -151,15 +155,16 @@ def guard_plain(args, problem, grid):
 
 def run_study(args, problem, grid, progress=None):
     """``frictionwrench sweep`` in chunks (:func:`~frictionwrench.studies.distributed.study`)."""
-    from ..studies.distributed import default_chunk_size, study
+    from ..studies.distributed import default_chunk_size, reusable_configurations, study
 
     source = _source(args, problem, grid)
     chunk_size = args.chunk_size or default_chunk_size(problem, args.scenario)
+    reused = reusable_configurations(problem, args.scenario, source, chunk_size, args.out)
     if args.scheduler is None or args.scheduler == "local":   # the workers are known before starting
-        _estimate(args, problem, source, args.workers or cpu_count() if args.scheduler else 1, chunk_size)
+        _estimate(args, problem, source, args.workers or cpu_count() if args.scheduler else 1, chunk_size, reused)
     with client_for(args) as (client, workers):
         if args.scheduler not in (None, "local"):
-            _estimate(args, problem, source, workers, chunk_size)
+            _estimate(args, problem, source, workers, chunk_size, reused)
         if progress is None and not args.no_progress:
             progress = StudyProgress(f"sweep {problem.name} scenario {args.scenario}")
         result = study(problem, args.scenario, source=source, out=args.out, scheduler=args.scheduler,

@@ -119,6 +119,17 @@ def study_inputs(problem, scenario, mu, source, chunk_size):
             "code_sha256": code_sha256()}
 
 
+def reusable_configurations(problem, scenario, source, chunk_size, out, mu=None):
+    """How many configurations of ``source`` a :func:`study` with these inputs would take from the
+    finished chunks of ``out`` (0 without ``out``), for the time estimate of a resumed run."""
+    if out is None:
+        return 0
+    mu = float(problem.task.mu if mu is None else mu)
+    key = inputs_key(study_inputs(problem, check_scenario(scenario), mu, source, chunk_size))
+    n = len(source)
+    return sum(min(chunk_size, n - i * chunk_size) for i in ChunkStore(out, key).finished() if i * chunk_size < n)
+
+
 @contextlib.contextmanager
 def dask_client(scheduler, workers=None):
     """A :class:`distributed.Client` of a new local cluster (``"local"``) or of the scheduler at an address."""
