@@ -32,7 +32,7 @@ import numpy as np
 from ..contact import ContactSystem
 from ..errors import InputError
 from ..metrics import choose_method
-from ..io.chunks import ChunkStore, inputs_key
+from ..io.chunks import ChunkStore, code_sha256, inputs_key
 from ..io.output import run_metadata, versions
 from ..io.tables import write_csv, write_parquet
 from ..model.task import check_scenario
@@ -48,6 +48,9 @@ WORKER_ENV = {"NUMBA_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "OPENBLAS_NUM_TH
 
 #: seconds to wait for a Dask scheduler at an address
 CONNECT_TIMEOUT = 10
+
+#: chunks submitted to Dask at a time, per worker (memory flat in the number of chunks)
+IN_FLIGHT = 4
 
 
 @dataclass
@@ -73,8 +76,15 @@ class StudyResult:
                 "scheduler": self.scheduler}
 
 
-def compute_chunk(problem, scenario, mu, source, start, stop):
-    """The sweep columns (name -> float array) of configurations ``start .. stop - 1`` of ``source``."""
+def compute_chunk(problem, scenario, mu, source, start, stop, code=None):
+    """The sweep columns (name -> float array) of configurations ``start .. stop - 1`` of ``source``.
+
+    ``code``: the :func:`~frictionwrench.io.chunks.code_sha256` the study was keyed with; a
+    worker running other code (another machine's install) refuses the chunk.
+    """
+    if code is not None and code != code_sha256():
+        raise InputError(f"this worker runs other frictionwrench code (source SHA-256 {code_sha256()[:16]}.., "
+                         f"the study's {code[:16]}..): install the same version on every Dask worker")
     result = sweep(problem, scenario, mu=mu, configurations=source.configurations(start, stop))
     return {name: np.asarray(col, dtype=float) for name, col in result.columns().items()}
 
@@ -104,7 +114,19 @@ def study_inputs(problem, scenario, mu, source, chunk_size):
     return {"problem_file": source_path.read_text() if source_path.is_file() else None,
             "task": problem.task, "scenario": scenario, "mu": mu, "source": source.spec(),
             "chunk_size": chunk_size,
-            "versions": {k: vers.get(k) for k in ("python", "frictionwrench", "numpy", "scipy", "numba")}}
+            "versions": {k: vers.get(k) for k in ("python", "frictionwrench", "numpy", "scipy", "numba")},
+            "code_sha256": code_sha256()}
+
+
+def reusable_configurations(problem, scenario, source, chunk_size, out, mu=None):
+    """How many configurations of ``source`` a :func:`study` with these inputs would take from the
+    finished chunks of ``out`` (0 without ``out``), for the time estimate of a resumed run."""
+    if out is None:
+        return 0
+    mu = float(problem.task.mu if mu is None else mu)
+    key = inputs_key(study_inputs(problem, check_scenario(scenario), mu, source, chunk_size))
+    n = len(source)
+    return sum(min(chunk_size, n - i * chunk_size) for i in ChunkStore(out, key).finished() if i * chunk_size < n)
 
 
 @contextlib.contextmanager
@@ -142,16 +164,31 @@ def _serial(problem, scenario, mu, source, todo):
         yield index, compute_chunk(problem, scenario, mu, source, a, b)
 
 
-def _on_dask(client, key, problem, scenario, mu, source, todo):
+def _on_dask(client, key, problem, scenario, mu, source, todo, code):
+    """The chunks of ``todo`` as Dask tasks, at most :data:`IN_FLIGHT` per worker submitted at a
+    time (the scheduler and the finished results then hold a bounded number of chunks)."""
     from distributed import as_completed
 
     [problem_f] = client.scatter([problem], broadcast=True, hash=False)
-    futures = {client.submit(compute_chunk, problem_f, scenario, mu, source, a, b, retries=2,
-                             key=f"frictionwrench-chunk-{key[:16]}-{index}"): index for index, (a, b) in todo}
-    for future in as_completed(futures):
+    pending = iter(todo)
+    futures = {}
+    done = as_completed()
+
+    def submit():
+        for index, (a, b) in pending:
+            future = client.submit(compute_chunk, problem_f, scenario, mu, source, a, b, code, retries=2,
+                                   key=f"frictionwrench-chunk-{key[:16]}-{index}")
+            futures[future] = index
+            done.add(future)
+            return
+
+    for _ in range(IN_FLIGHT * max(1, len(client.scheduler_info()["workers"]))):
+        submit()
+    for future in done:
         index = futures.pop(future)
         yield index, future.result()
         future.release()
+        submit()
 
 
 def study(problem, scenario, *, mu=None, source=None, out=None, scheduler=None, workers=None, chunk_size=None,
@@ -220,11 +257,11 @@ def study(problem, scenario, *, mu=None, source=None, out=None, scheduler=None, 
 
     if client is not None:
         label = scheduler_label(client, scheduler)
-        run(_on_dask(client, key, problem, scenario, mu, source, todo))
+        run(_on_dask(client, key, problem, scenario, mu, source, todo, inputs["code_sha256"]))
     elif scheduler is not None:
         with dask_client(scheduler, workers) as c:
             label = scheduler_label(c, scheduler)
-            run(_on_dask(c, key, problem, scenario, mu, source, todo))
+            run(_on_dask(c, key, problem, scenario, mu, source, todo, inputs["code_sha256"]))
     else:
         run(_serial(problem, scenario, mu, source, todo))
     options = {"scenario": scenario, "mu": mu, "configurations": n, "source": source.spec(),
@@ -281,8 +318,9 @@ def pilot_rate(problem, scenario, *, mu=None, source=None, budget=0.5, largest=2
     m = 4
     while True:
         idx = np.unique(np.linspace(0, n - 1, min(m, n)).astype(np.int64))
+        configurations = source.at(idx)     # not timed: reaching spread indices is not a chunk's cost
         t = time.perf_counter()
-        sweep(problem, scenario, mu=mu, configurations=source.at(idx))
+        sweep(problem, scenario, mu=mu, configurations=configurations)
         t = time.perf_counter() - t
         if t >= budget or len(idx) >= min(largest, n):
             return len(idx) / max(t, 1e-9)

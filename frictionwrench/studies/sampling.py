@@ -25,6 +25,9 @@ SAMPLERS = ("sobol", "halton", "random")
 #: points per block of the ``random`` sampler; block ``b`` is drawn from ``default_rng([seed, b])``
 RANDOM_BLOCK = 4096
 
+#: largest grid of a :class:`GridSource`: its indices are int64 (and ``len()`` a C ssize_t)
+MAX_GRID = 2 ** 63 - 1
+
 
 def joint_limits(problem):
     """The joint range ``(lower, upper)`` (deg, each (n_a,)) of ``problem``: its grid's start and stop."""
@@ -42,6 +45,10 @@ class GridSource:
             raise InputError(f"grid values must be a non-empty list of finite angles (deg), got {values_deg!r}")
         if isinstance(n_joints, bool) or not isinstance(n_joints, (int, np.integer)) or n_joints < 1:
             raise InputError(f"n_joints must be a positive integer, got {n_joints!r}")
+        if values.size ** int(n_joints) > MAX_GRID:
+            raise InputError(f"a grid of {values.size} values for each of {n_joints} joints has "
+                             f"{values.size ** int(n_joints):.3g} configurations, more than can be indexed "
+                             f"({MAX_GRID:.3g}): sample the joint range instead (--samples N)")
         self.values, self.n_joints = values, int(n_joints)
 
     def __len__(self):
@@ -49,7 +56,9 @@ class GridSource:
 
     def configurations(self, start, stop):
         """Joint angles (deg), shape (stop - start, n_a), of configurations ``start .. stop - 1``."""
-        return self.at(np.arange(start, stop))
+        if not 0 <= start <= stop <= len(self):
+            raise InputError(f"grid range {start}..{stop} outside 0..{len(self)}")
+        return self.at(np.arange(start, stop, dtype=np.int64))
 
     def at(self, indices):
         """Joint angles (deg) of the configurations with these indices."""
@@ -64,9 +73,10 @@ class GridSource:
 class SampleSource:
     """``n`` seeded points of ``sampler`` in the box ``lower .. upper`` (deg, each (n_a,)).
 
-    ``sobol`` and ``halton`` are scrambled with ``seed`` and reach point ``i`` by
-    ``fast_forward(i)``; ``random`` draws blocks of :data:`RANDOM_BLOCK` uniform points,
-    block ``b`` from ``numpy.random.default_rng([seed, b])``.
+    ``sobol`` and ``halton`` are scrambled with ``seed`` and reach point ``i`` without drawing
+    the points before it (Sobol's ``fast_forward``; Halton's index ``num_generated``);
+    ``random`` draws blocks of :data:`RANDOM_BLOCK` uniform points, block ``b`` from
+    ``numpy.random.default_rng([seed, b])``.
     """
 
     def __init__(self, n, sampler, seed, lower, upper):
@@ -106,8 +116,12 @@ class SampleSource:
             first = start - (start // RANDOM_BLOCK) * RANDOM_BLOCK
             return u[first:first + stop - start]
         engine = (qmc_engine(self.sampler))(d, scramble=True, rng=np.random.default_rng(self.seed))
-        if start:
-            engine.fast_forward(start)
+        if start and self.sampler == "halton":
+            # Halton's fast_forward draws and discards `start` points (memory and time O(start));
+            # its points are the van der Corput digits of their index from num_generated on
+            engine.num_generated = start
+        elif start:
+            engine.fast_forward(start)                # Sobol: Gray-code steps, no memory
         with warnings.catch_warnings():   # Sobol's note on powers of 2 concerns the balance of a prefix
             warnings.simplefilter("ignore", UserWarning)
             return engine.random(stop - start)

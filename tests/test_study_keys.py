@@ -1,0 +1,101 @@
+"""Chunk keys of resumable studies: every input that changes the numbers changes the key."""
+
+import math
+import shutil
+
+import pytest
+
+import frictionwrench as fw
+from frictionwrench.io.chunks import code_sha256, inputs_key
+from frictionwrench.studies import distributed
+from frictionwrench.studies.distributed import study
+from frictionwrench.studies.sampling import GridSource
+
+GRID = [-135.0, 0.0, 135.0]
+
+
+class Stop(Exception):
+    pass
+
+
+def stop_after_one(done, chunks, computed, left):
+    raise Stop
+
+
+def test_other_code_reuses_no_chunk(tmp_path, monkeypatch):
+    """A rerun by edited code (same version string) recomputes everything."""
+    p = fw.load_problem("reyes2017")
+    out = tmp_path / "s.parquet"
+    with pytest.raises(Stop):
+        study(p, 1, source=GridSource(GRID, 2), chunk_size=3, out=out, progress=stop_after_one)
+    assert study(p, 1, source=GridSource(GRID, 2), chunk_size=3, out=tmp_path / "t.parquet").chunks_reused == 0
+    with pytest.raises(Stop):
+        study(p, 1, source=GridSource(GRID, 2), chunk_size=3, out=out, progress=stop_after_one)
+    monkeypatch.setattr(distributed, "code_sha256", lambda: "0" * 64)
+    assert study(p, 1, source=GridSource(GRID, 2), chunk_size=3, out=out).chunks_reused == 0
+
+
+def test_code_hash_follows_the_source(tmp_path):
+    same, edited = tmp_path / "a" / "frictionwrench", tmp_path / "b" / "frictionwrench"
+    for copy in (same, edited):
+        shutil.copytree(fw.__path__[0], copy, ignore=shutil.ignore_patterns("__pycache__"))
+    with open(edited / "metrics" / "maxima.py", "a") as f:
+        f.write("\n# an edit\n")
+    assert code_sha256(same) == code_sha256()
+    assert code_sha256(edited) != code_sha256()
+
+
+def test_non_finite_numbers_have_distinct_keys():
+    keys = {inputs_key({"mu": v}) for v in (math.inf, -math.inf, math.nan, None, 1e308)}
+    assert len(keys) == 5
+
+
+def test_a_worker_with_other_code_refuses_its_chunk():
+    """On Dask the chunk runs where another install may live: it checks the study's code hash."""
+    from frictionwrench.errors import InputError
+
+    p = fw.load_problem("reyes2017")
+    src = GridSource(GRID, 2)
+    assert distributed.compute_chunk(p, 1, 0.1, src, 0, 2, code_sha256())["phi_1_deg"].tolist() == [-135.0, -135.0]
+    with pytest.raises(InputError, match="other frictionwrench code"):
+        distributed.compute_chunk(p, 1, 0.1, src, 0, 2, "0" * 64)
+
+
+def test_the_pilot_times_the_maxima_not_the_sampler(monkeypatch):
+    """Drawing the pilot's spread-out samples (a Sobol fast_forward each) is not a chunk's cost."""
+    import types
+
+    clock = [0.0]
+    monkeypatch.setattr(distributed, "time", types.SimpleNamespace(perf_counter=lambda: clock[0]))
+
+    class SlowSource(GridSource):
+        def at(self, indices):
+            clock[0] += 100.0            # only the sampler moves the clock
+            return super().at(indices)
+
+    p = fw.load_problem("reyes2017")
+    assert distributed.pilot_rate(p, 1, source=SlowSource(GRID, 2), largest=4) > 1e6
+
+
+def test_a_resumed_sweep_is_estimated_by_the_chunks_left(tmp_path, monkeypatch, capsys):
+    """16 configurations at 1 per second is beyond --max-time 10 s; with 12 of them in finished
+    chunks the rerun is estimated at 4 s and starts without --yes."""
+    from frictionwrench.cli import main
+
+    monkeypatch.setattr(distributed, "pilot_rate", lambda *args, **kw: 1.0)
+    p = fw.load_problem("reyes2017")
+    out = tmp_path / "g.parquet"
+    argv = ["sweep", "--scenario", "1", "--grid=-135,135,90", "--chunk-size", "4", "--out", str(out),
+            "--max-time", "10", "--no-progress"]
+    assert main(argv) == 2 and "--yes" in capsys.readouterr().err
+
+    def stop_after_three(done, chunks, computed, left):
+        if done == 3:
+            raise Stop
+    with pytest.raises(Stop):
+        study(p, 1, source=GridSource([-135.0, -45.0, 45.0, 135.0], 2), chunk_size=4, out=out,
+              progress=stop_after_three)
+    assert main(argv) == 0
+    err = capsys.readouterr().err
+    assert "4 of them left to compute: estimated 4 s" in err
+    assert out.exists()
