@@ -171,8 +171,8 @@ def main():
                          f"{_fmt(r.get('startup'), '.1f')} |")
     n5 = len(VALUES_5) ** 5
     lines += ["", f"## Projection: 5-joint snake, 15-deg grid (19^5 = {n5:,} configurations)", "",
-              "Rate of one in-process sweep on a seeded subset of that grid (scenario 2 uses the default "
-              "sampled-maxima settings: `SAMPLING` has none for 5 joints); projected wall time on N workers = "
+              "Rate of one in-process sweep on a seeded subset of that grid (scenario 2: the maxima method "
+              "the sweep chooses, piecewise, with its defaults); projected wall time on N workers = "
               "configurations / (N x rate), assuming each worker as fast as that process and linear scaling "
               "(which needs a free core per worker: the 2-worker rows above show what a shared machine gives).", "",
               "| scenario | subset | configurations/s (1 process) | 1 worker | 8 workers | 64 workers | 256 workers |",

@@ -4,8 +4,9 @@ Snakes: the case study (reyes2017, 2 joints), its 4-joint variant (reyes2017_4jo
 3- and 5-joint snakes with the same links (``task.with_(snake=Snake.uniform(n, ...))``).
 Configurations: seeded random joint angles in [-135, 135] deg (4 joints: half of them a
 seeded subset of the 30-deg grid). Methods, timed on the same configurations:
-``piecewise_maxima`` (defaults, no per-joint setting) and ``sampled_maxima`` with the
-sweep's ``SAMPLING`` entry for that joint count (the defaults where there is none).
+``piecewise_maxima`` (defaults, no per-joint setting) and the method ``"sampled"`` with the
+per-joint-count settings the sweep used before (``TUNED``, version 0.1's ``SAMPLING`` table;
+the defaults where it had none).
 
 Reference per configuration and metric: the largest of (a) dense samples (``DENSE``
 points per configuration: uniform on the sphere for Psi, in the ball and on the sphere
@@ -29,11 +30,15 @@ sys.path.insert(0, str(Path(__file__).parent))
 from _machine import machine_report  # noqa: E402
 
 import frictionwrench as fw  # noqa: E402
-from frictionwrench.contact import assemble_batch  # noqa: E402
 from frictionwrench.metrics import piecewise as pw  # noqa: E402
-from frictionwrench.metrics import sampled_maxima  # noqa: E402
 from frictionwrench.model.snake import Snake  # noqa: E402
-from frictionwrench.studies.sweep import SAMPLING  # noqa: E402
+
+#: the sweep's scenario 2 settings per number of joints before the piecewise method (version 0.1)
+TUNED = {
+    2: {"n_directions": 60, "n_radii": 3, "refine": 2, "min_step": 1e-8, "polish_iterations": 60},
+    4: {"n_directions": 64, "n_radii": 1, "refine": 3, "polish": 1, "min_step": 1e-3, "polish_iterations": 16,
+        "ascent_iterations": 4},
+}
 
 DENSE = 20000
 POLISHED = 24
@@ -56,7 +61,7 @@ def configurations(n, grid, count, rng):
 
 
 def arrays(task, q):
-    b = assemble_batch(task, q, 2)
+    b = fw.ContactSystem.assemble(task, q, 2)
     return (b.D, b.C, b.c_ext, b.lo, b.hi, b.G, b.I_obj, b.W, np.asarray(task.external_wrench, dtype=float)), b
 
 
@@ -100,9 +105,9 @@ def main():
         t0, c0 = time.perf_counter(), time.process_time()
         new = pw.piecewise_maxima(*args)
         t_new, c_new = time.perf_counter() - t0, time.process_time() - c0
-        settings = SAMPLING.get(n, {})
+        settings = TUNED.get(n, {})
         t0, c0 = time.perf_counter(), time.process_time()
-        old = sampled_maxima(batch, **settings)
+        old = fw.maxima(batch, method="sampled", **settings)
         t_old, c_old = time.perf_counter() - t0, time.process_time() - c0
         ref, samples = dense_reference(args, np.random.default_rng(n))
         cost[n] = 1e3 * t_new / count
