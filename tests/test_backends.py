@@ -13,7 +13,7 @@ OTHERS = [name for name in registry.BACKENDS if name not in ("exact", "enumerate
 
 
 def backend_or_skip(name):
-    package = registry.BACKENDS[name][1]
+    package = registry.BACKENDS[name].package
     if package:
         pytest.importorskip(package)
     try:
@@ -45,7 +45,7 @@ def test_backend_agrees_with_exact_on_random_box_lcps(name):
             res = fw.solve_box_lcp(D, c, lo, hi, solver=name)
             assert res.found, (res.status, res.relative_residual)
             np.testing.assert_allclose(res.lam, ref.lam, atol=1e-6)
-            assert np.all(res.relative_residual <= registry.ACCEPT_TOL.get(name, registry.DEFAULT_ACCEPT_TOL))
+            assert np.all(res.relative_residual <= fw.solvers.tolerances.tolerance(name).accept)
 
 
 @pytest.mark.parametrize("name", OTHERS)
@@ -104,7 +104,7 @@ def test_qp_backends_solve_random_monotone_lcps(name):
     # M = S + K (S positive definite, K skew): a unique solution, found by Lemke; the QP
     # backends solve min z^T (M z + q) s.t. z >= 0, M z + q >= 0 (optimal value 0)
     backend_or_skip(name)
-    if not hasattr(registry._load(name)[0], "solve_qp"):
+    if not registry._load(name).capabilities.monotone_lcp:
         pytest.skip(f"{name} solves box QPs only")
     rng = np.random.default_rng(3)  # Clarabel stalled on 2 of these at its box tolerance 1e-12
     for _ in range(40):
@@ -167,8 +167,8 @@ def test_inaccurate_backend_answer_is_reported_and_contact_falls_back_to_exact()
     loose = fw.solve_box_lcp(D, c, lo, hi, solver="osqp", tol=1e-2, polish=False, max_iter=20)
     inaccurate = loose.status == "inaccurate: residual above tolerance"
     assert inaccurate.any()  # OSQP said "solved", frictionwrench's own residual says otherwise
-    assert np.all(loose.relative_residual[inaccurate] > registry.ACCEPT_TOL["osqp"])
-    assert np.all(loose.relative_residual[loose.success] <= registry.ACCEPT_TOL["osqp"])
+    assert np.all(loose.relative_residual[inaccurate] > fw.solvers.tolerances.tolerance("osqp").accept)
+    assert np.all(loose.relative_residual[loose.success] <= fw.solvers.tolerances.tolerance("osqp").accept)
     task = random_task(np.random.default_rng(307), 3)
     system = fw.ContactSystem.assemble(task, random_q(np.random.default_rng(308), task.snake), 2)
     tau = np.random.default_rng(309).normal(size=(20, 2))
@@ -189,7 +189,7 @@ def test_missing_backend_says_how_to_install():
         with pytest.raises(SolverNotAvailable, match=r"pip install 'frictionwrench\[solvers\]'"):
             fw.solve_box_lcp(np.eye(2), [1.0, 1.0], 0, 1, solver="cvxpy-nosuchsolver")
     finally:
-        del registry.BACKENDS["cvxpy-nosuchsolver"], registry.ACCEPT_TOL["cvxpy-nosuchsolver"]
+        del registry.BACKENDS["cvxpy-nosuchsolver"]
 
 
 def test_unknown_option_is_named():

@@ -2,23 +2,37 @@
 
 Solves ``min 0.5 x^T D x + c^T x  s.t.  lo <= x <= hi`` for symmetric positive
 (semi)definite ``D``, i.e. the box LCP ``w = D x + c``, ``x_i = lo_i => w_i >= 0``,
-``x_i = hi_i => w_i <= 0``, otherwise ``w_i = 0`` (MODEL.md section 3).
+``x_i = hi_i => w_i <= 0``, otherwise ``w_i = 0`` (docs/model.md, section 3).
 
 The method first tries every row free (``x = -D^-1 c``: the answer when it lies in the
 box), otherwise starts from that point clipped to the box (the projection of 0 when the
 full block is singular or ``n > CACHE_N``) and keeps a working set of variables held at
-a bound. Each iteration minimizes over the
-free variables (a dense Cholesky solve), steps towards that minimizer until a bound
-blocks, and, at a subspace minimizer, frees the bound with the most wrongly signed
-multiplier ``w_i``. For positive definite ``D`` the objective strictly decreases
-between subspace minimizers, so no working set repeats and the method terminates in
-finitely many steps; the final ``x`` is the solution of one linear system, exact to
-round-off. Singular ``D`` (dependent rows) is handled by the
-minimum-change least-squares step on the free set, and by a zero-curvature descent
-ray when the free-set system is inconsistent. Numerical rank: a free block whose
-Cholesky pivot falls below ``PIVOT_TOL`` times its largest diagonal goes to an
-eigendecomposition, whose eigenvalues below ``1e-13 max|D|`` count as zero (so a
-positive definite ``D`` with condition number above about 1e13 is treated as singular).
+a bound. Each iteration minimizes over the free variables (a dense Cholesky solve),
+steps towards that minimizer until a bound blocks, and, at a subspace minimizer, frees
+the bound whose multiplier ``w_i`` is most wrongly signed (in the Jacobi-scaled
+variables ``x_i sqrt(D_ii)``). For positive definite ``D`` the objective strictly
+decreases between subspace minimizers, so no working set repeats and the method
+terminates; the final ``x`` is the solution of one linear system. Singular ``D``
+(dependent rows) is handled by the minimum-change least-squares step on the free set,
+and by a zero-curvature descent ray when the free-set system is inconsistent.
+
+Scale invariance: every threshold is relative to the terms of its own row, so scaling
+rows and columns symmetrically by powers of 2 changes no decision. A Cholesky pivot
+below ``PIVOT_TOL`` times its own diagonal sends the free block to an
+eigendecomposition of its Jacobi-scaled form ``S D_FF S`` (``S = diag(D_ii^-1/2)``),
+whose eigenvalues below ``EIG_CUT`` times the largest count as zero (null directions:
+``lam`` is not unique there, ``w`` and ``D lam`` are).
+
+Accuracy (the forward error of ``lam``): each factored free block carries an upper bound
+``kappa`` of the condition number of ``S D_FF S`` (``m sum_i D_ii (D_FF^-1)_ii``, at most
+``m^2`` times the true one). Where ``kappa > REFINE_COND`` every solve on that block is
+refined (iterative refinement with residuals in double-double arithmetic, Dekker's
+products: the answer becomes accurate to round-off while ``kappa eps`` is well below 1);
+the estimated forward error is then the last correction, otherwise ``kappa eps``. An
+answer whose estimate exceeds the forward tolerance ``ftol`` is reported as
+``ILL_CONDITIONED``, never as solved. Problems with ``max|c|`` or ``max|D|`` beyond
+``2^+-500`` are returned as ``RESCALE`` (their sums could underflow or overflow): the
+caller solves them again scaled.
 
 Speed: a large batch is cut into chunks of ``CHUNK`` problems solved in parallel (a
 small one is solved serially); each chunk is one serial loop with its scratch
@@ -32,51 +46,159 @@ on disk like the generic one): the compiler then unrolls the loops over rows.
 """
 
 import numpy as np
-from numba import njit, prange
+from numba import prange
 
-SOLVED, MAX_ITER, UNBOUNDED, INFEASIBLE, NOT_FINITE, NOT_CONVEX = 0, 1, 2, 3, 4, 5
+from ._jit import njit
+
+SOLVED, MAX_ITER, UNBOUNDED, INFEASIBLE, NOT_FINITE, NOT_CONVEX, ILL_CONDITIONED, RESCALE = range(8)
 #: message of each status code (index = code)
 STATUS_TEXT = (
     "solved",
     "iteration limit reached",
     "unbounded: D is (numerically) singular and c is not in its range on the free set",
     "infeasible bounds: lo > hi",
-    "non-finite data",
+    "non-finite data or result",
     "D is not positive semidefinite",
+    "inaccurate: D is ill-conditioned on the free set (estimated forward error of lam above tolerance)",
+    "data beyond 2^+-500: to be solved again scaled",
 )
 CHUNK = 1024  #: problems per serial chunk (the unit of parallel work)
 PARALLEL_MIN = 8192  #: smallest batch solved in parallel
 CACHE_N = 9   #: largest n whose free-block factors are kept (2^n slots of n x n)
 UNROLL_N = 9  #: largest n with a kernel compiled for its value (n = 3: 1.7x faster, n = 9: 1.3x)
-PIVOT_TOL = 1e-10  #: relative Cholesky pivot below which a free block counts as singular (eigh instead)
+PIVOT_TOL = 1e-14  #: Cholesky pivot, relative to its own diagonal, below which a free block is singular
+EIG_CUT = 1e-14  #: eigenvalue of the Jacobi-scaled free block, relative to its largest, counted as zero
+REFINE_COND = 1e6  #: condition bound above which the solves on a free block are refined
+MAX_REFINE = 8  #: most refinement steps per solve
+EPS = 2.220446049250313e-16
+TINY, HUGE = 2.0 ** -500, 2.0 ** 500  #: data scales solved here; beyond: RESCALE
 
 
-@njit(cache=True)
-def _singular_step(D, c, x, free, m, y, dscale):
-    """Step on a singular free set: least-change minimizer, or a descent ray.
+@njit(inline="always")
+def _two_prod(a, b):
+    """``a * b`` as ``p + e`` exactly (Dekker's splitting)."""
+    p = a * b
+    t = 134217729.0 * a
+    ah = t - (t - a)
+    al = a - ah
+    t = 134217729.0 * b
+    bh = t - (t - b)
+    bl = b - bh
+    return p, ((ah * bh - p) + ah * bl + al * bh) + al * bl
+
+
+@njit(inline="always")
+def _two_sum(a, b):
+    s = a + b
+    bb = s - a
+    return s, (a - (s - bb)) + (b - bb)
+
+
+@njit()
+def _residual_dd(Dk, ck, z, free, m, r):
+    """``r_a = -(c_i + sum_j D_ij z_j)`` for the rows ``i = free[a]``, summed in double-double."""
+    n = z.size
+    for a in range(m):
+        i = free[a]
+        s, comp = -ck[i], 0.0
+        for j in range(n):
+            p, e = _two_prod(Dk[i, j], z[j])
+            s, e2 = _two_sum(s, -p)
+            comp += e2 - e
+        r[a] = s + comp
+
+
+@njit()
+def _refine_chol(Dk, ck, x, free, m, y, L, rd):
+    """Iterative refinement of ``D_FF y = -(c_F + D_FB x_B)`` with the Cholesky factor
+    ``L`` (reciprocal diagonal ``rd``); returns the last relative correction in the
+    Jacobi-scaled norm (the forward-error estimate), 1 if it diverges."""
+    z = x.copy()
+    r = np.empty(m)
+    prev = np.inf
+    for it in range(MAX_REFINE):
+        for a in range(m):
+            z[free[a]] = y[a]
+        _residual_dd(Dk, ck, z, free, m, r)
+        for i in range(m):
+            t = r[i]
+            for q in range(i):
+                t -= L[i, q] * r[q]
+            r[i] = t * rd[i]
+        for i in range(m - 1, -1, -1):
+            t = r[i]
+            for q in range(i + 1, m):
+                t -= L[q, i] * r[q]
+            r[i] = t * rd[i]
+        num, den = 0.0, 0.0
+        for a in range(m):
+            sd = np.sqrt(Dk[free[a], free[a]])
+            num = max(num, abs(r[a]) * sd)
+            y[a] += r[a]
+            den = max(den, abs(y[a]) * sd)
+        delta = num / den if den > 0.0 else num
+        if delta <= 2.0 * EPS:
+            return delta
+        if delta > 0.5 * prev:
+            return delta if delta < 1.0 else 1.0
+        prev = delta
+    return prev
+
+
+@njit()
+def _condition_bound(Dk, free, m, L, rd):
+    """``m sum_a D_aa (D_FF^-1)_aa`` from the Cholesky factor: an upper bound of the
+    condition number of the Jacobi-scaled block, at most ``m^2`` times the true one."""
+    u = np.empty(m)
+    total = 0.0
+    for a in range(m):
+        ss = 0.0
+        for k in range(a, m):  # u = L^-1 e_a
+            t = 1.0 if k == a else 0.0
+            for q in range(a, k):
+                t -= L[k, q] * u[q]
+            u[k] = t * rd[k]
+            ss += u[k] * u[k]
+        total += Dk[free[a], free[a]] * ss
+    return m * total
+
+
+@njit()
+def _singular_step(D, c, x, free, m, y):
+    """Step on a singular free set: least-change minimizer, or a descent ray, from the
+    eigendecomposition of the Jacobi-scaled block.
 
     On return ``y[:m]`` holds the target point (or a point along the ray) for the
-    free variables. Returns SOLVED, UNBOUNDED (``y - x_F`` is a zero-curvature
-    descent ray) or NOT_CONVEX.
+    free variables. Returns ``(status, forward-error estimate)``: SOLVED, UNBOUNDED
+    (``y - x_F`` is a zero-curvature descent ray) or NOT_CONVEX.
     """
+    n = D.shape[0]
     M = np.empty((m, m))
-    g = np.empty(m)  # gradient of the subspace objective at the current x
-    gscale = 0.0  # the size of its terms, max_a |c_i| + sum_j |D_ij x_j|: its round-off scale
+    sc = np.empty(m)
+    g = np.empty(m)  # the gradient of the Jacobi-scaled subspace objective at x
+    gscale = 0.0  # the size of its terms: its round-off scale
+    for a in range(m):
+        i = free[a]
+        if D[i, i] < 0.0:
+            return NOT_CONVEX, 1.0
+        sc[a] = 1.0 / np.sqrt(D[i, i]) if D[i, i] > 0.0 else 1.0
     for a in range(m):
         i = free[a]
         t = c[i]
         s = abs(c[i])
-        for j in range(D.shape[0]):
+        for j in range(n):
             t += D[i, j] * x[j]
             s += abs(D[i, j] * x[j])
-        g[a] = t
-        gscale = max(gscale, s)
+        g[a] = sc[a] * t
+        gscale = max(gscale, sc[a] * s)
         for b in range(m):
-            M[a, b] = D[i, free[b]]
+            M[a, b] = sc[a] * D[i, free[b]] * sc[b]
     evals, evecs = np.linalg.eigh(M)
-    if evals[0] < -1e-11 * max(dscale, 1e-300):
-        return NOT_CONVEX
-    cut = 1e-13 * max(dscale, 1e-300)  # eigenvalues at round-off level count as zero
+    top = max(evals[m - 1], 0.0)
+    if evals[0] < -1e-11 * top or (top == 0.0 and evals[0] < 0.0):
+        return NOT_CONVEX, 1.0
+    cut = EIG_CUT * top  # eigenvalues at round-off level count as zero
+    low = np.inf
     step = np.zeros(m)
     null_part = np.zeros(m)
     for k in range(m):
@@ -84,6 +206,7 @@ def _singular_step(D, c, x, free, m, y, dscale):
         for a in range(m):
             proj += evecs[a, k] * g[a]
         if evals[k] > cut:
+            low = min(low, evals[k])
             for a in range(m):
                 step[a] -= evecs[a, k] * proj / evals[k]
         else:
@@ -94,14 +217,43 @@ def _singular_step(D, c, x, free, m, y, dscale):
         nn = max(nn, abs(null_part[a]))
     if nn > 1e-10 * gscale and nn > 0.0:  # a null-space gradient above round-off: a descent ray
         for a in range(m):  # without the eigenvectors' round-off, which would meet far bounds
-            y[a] = x[free[a]] + (null_part[a] if abs(null_part[a]) > 1e-10 * nn else 0.0)
-        return UNBOUNDED
+            y[a] = x[free[a]] + sc[a] * (null_part[a] if abs(null_part[a]) > 1e-10 * nn else 0.0)
+        return UNBOUNDED, 0.0
     for a in range(m):
-        y[a] = x[free[a]] + step[a]
-    return SOLVED
+        y[a] = x[free[a]] + sc[a] * step[a]
+    kappa = top / low if low < np.inf else 1.0
+    if kappa <= REFINE_COND:
+        return SOLVED, kappa * EPS
+    z = x.copy()  # refine on the range of the block: residuals in double-double
+    r = np.empty(m)
+    prev = np.inf
+    delta = 1.0
+    for it in range(MAX_REFINE):
+        for a in range(m):
+            z[free[a]] = y[a]
+        _residual_dd(D, c, z, free, m, r)
+        num, den = 0.0, 0.0
+        for a in range(m):
+            step[a] = 0.0
+        for k in range(m):
+            if evals[k] > cut:
+                proj = 0.0
+                for a in range(m):
+                    proj += evecs[a, k] * sc[a] * r[a]
+                for a in range(m):
+                    step[a] += evecs[a, k] * proj / evals[k]
+        for a in range(m):
+            num = max(num, abs(step[a]))
+            y[a] += sc[a] * step[a]
+            den = max(den, abs(y[a]) / sc[a])
+        delta = num / den if den > 0.0 else num
+        if delta <= 2.0 * EPS or delta > 0.5 * prev:
+            break
+        prev = delta
+    return SOLVED, min(delta, 1.0)
 
 
-@njit(cache=True)
+@njit()
 def _matrix_scales(D):
     """``max |D_ij|`` of each matrix of the stack, -1 where one is not finite."""
     out = np.empty(D.shape[0])
@@ -120,20 +272,18 @@ def _matrix_scales(D):
     return out
 
 
-@njit(cache=True, inline="always")
-def _factor_free(Dk, free, m, L, rd, flag, slot):
+@njit(inline="always")
+def _factor_free(Dk, free, m, L, rd, flag, kappa, slot):
     """Cholesky factor ``L`` (reciprocal diagonal ``rd``) of the block of ``Dk`` on the rows
-    ``free[:m]``; ``flag[slot]`` becomes 1, or 2 if a pivot is below ``PIVOT_TOL`` times max D_ii."""
-    dmax = 0.0
-    for a in range(m):
-        dmax = max(dmax, Dk[free[a], free[a]])
-    thresh = PIVOT_TOL * max(dmax, 1e-300)
+    ``free[:m]``; ``flag[slot]`` becomes 1, or 2 if a pivot is below ``PIVOT_TOL`` times its
+    own diagonal; ``kappa[slot]`` the condition bound of the factored block."""
     flag[slot] = 1
     for j in range(m):
-        s = Dk[free[j], free[j]]
+        djj = Dk[free[j], free[j]]
+        s = djj
         for q in range(j):
             s -= L[j, q] * L[j, q]
-        if s <= thresh:
+        if not s > PIVOT_TOL * djj or djj <= 0.0:
             flag[slot] = 2
             return
         d = np.sqrt(s)
@@ -144,19 +294,69 @@ def _factor_free(Dk, free, m, L, rd, flag, slot):
             for q in range(j):
                 t -= L[i, q] * L[j, q]
             L[i, j] = t * rd[j]
+    kappa[slot] = _condition_bound(Dk, free, m, L, rd)
 
 
-@njit(cache=True)
-def _solve_range(D, c, lo, hi, dscale, tol, max_iter, start, stop, x, w, active, residual, rel,
-                 status, iters, unroll):
+@njit(inline="always")
+def _check_one(Dk, ck, lok, hik, xk, wk, ak, n):
+    """``w = D x + c``, the active bounds, the natural-map residual and the row-wise relative
+    residual of one problem (see :func:`frictionwrench.solvers.result.row_residuals`)."""
+    res = 0.0
+    rel = 0.0
+    finite = True
+    for i in range(n):
+        t = ck[i]
+        s = abs(ck[i])
+        for j in range(n):
+            p = Dk[i, j] * xk[j]
+            t += p
+            s += abs(p)
+        wk[i] = t
+        xi = xk[i]
+        lo, hi = lok[i], hik[i]
+        r = abs(xi - min(max(xi - t, lo), hi))
+        finite = finite and np.isfinite(r) and np.isfinite(s)
+        res = max(res, r)
+        d = Dk[i, i]
+        q = 0.0
+        if xi < lo or xi > hi:
+            q = np.inf
+        elif d > 0.0:  # the natural map in lam units, against the row's terms (/ d) and its box
+            el = abs(xi - min(max(xi - t / d, lo), hi))
+            if el > 0.0:
+                q = d * el / s if s > 0.0 else np.inf
+                if -np.inf < lo and hi < np.inf:
+                    q = max(q, el / max(abs(lo), abs(hi)))
+        else:
+            if lo < xi < hi:
+                e = abs(t)
+            elif lo == hi:
+                e = 0.0
+            elif xi == lo:
+                e = max(0.0, -t)
+            else:
+                e = max(0.0, t)
+            if e > 0.0:
+                q = e / s if s > 0.0 else np.inf
+        rel = max(rel, q)
+        ak[i] = -1 if xi <= lo else (1 if xi >= hi else 0)
+    if not finite:
+        return np.nan, np.nan
+    return res, rel
+
+
+@njit()
+def _solve_range(D, c, lo, hi, dscale, tol, ftol, max_iter, start, stop, x, w, active, residual, rel,
+                 ferr, status, iters, unroll):
     """Solve and check problems ``start:stop`` of a batch (see :func:`solve_batch`).
 
     One serial loop with everything inlined (a call with array arguments costs
-    reference counting per problem), the check of :func:`_check_range` included. ``state``: -1 lower, 0 free, 1 upper, 2 fixed.
-    ``Lc``, ``rdc`` hold Cholesky factors (and reciprocal diagonals) of free blocks
-    ``D_FF`` keyed by the free set, ``flag`` 0 unknown, 1 factored, 2 singular; they are
-    reset when the matrix changes. ``unroll`` is a tuple of ``n`` zeros for a kernel
-    compiled for that ``n`` (a constant, so the compiler unrolls the loops), ``()`` for any ``n``.
+    reference counting per problem), the check of :func:`_check_range` included.
+    ``state``: -1 lower, 0 free, 1 upper, 2 fixed. ``Lc``, ``rdc`` hold Cholesky factors
+    (and reciprocal diagonals) of free blocks ``D_FF`` keyed by the free set, ``kap``
+    their condition bounds, ``flag`` 0 unknown, 1 factored, 2 singular; they are reset
+    when the matrix changes. ``unroll`` is a tuple of ``n`` zeros for a kernel compiled
+    for that ``n`` (a constant, so the compiler unrolls the loops), ``()`` for any ``n``.
     """
     n = len(unroll) if len(unroll) > 0 else c.shape[1]
     gd = c.shape[0] // D.shape[0]
@@ -165,20 +365,28 @@ def _solve_range(D, c, lo, hi, dscale, tol, max_iter, start, stop, x, w, active,
     slots = 1 << n if cached else 1
     Lc = np.empty((slots, n, n))
     rdc = np.empty((slots, n))
+    kap = np.empty(slots)
     flag = np.zeros(slots, dtype=np.int8)
     state = np.empty(n, dtype=np.int8)
     free = np.empty(n, dtype=np.int64)
     bound = np.empty(n, dtype=np.int64)
     rows = np.arange(n)
     y = np.empty(n)
+    jac = np.empty(n)  # 1 / sqrt(D_ii) of the current matrix: the Jacobi scaling
     kd = start // gd
     kb = start // gb
     new_bounds = True
+    new_matrix = True
     bstatus = MAX_ITER
     for k in range(start, stop):
         if k == (kd + 1) * gd:  # the next matrix: its free blocks are not factored yet
             kd += 1
             flag[:] = 0
+            new_matrix = True
+        if new_matrix:
+            new_matrix = False
+            for i in range(n):
+                jac[i] = 1.0 / np.sqrt(D[kd, i, i]) if D[kd, i, i] > 0.0 else 1.0
         if k == (kb + 1) * gb:
             kb += 1
             new_bounds = True
@@ -191,12 +399,16 @@ def _solve_range(D, c, lo, hi, dscale, tol, max_iter, start, stop, x, w, active,
                 elif lo[kb, i] > hi[kb, i] and bstatus == MAX_ITER:
                     bstatus = INFEASIBLE
         iters[k] = 0
+        fe = 0.0
         status[k] = NOT_FINITE if dscale[kd] < 0.0 else bstatus
         cscale = 0.0
         for i in range(n):
             if not np.isfinite(c[k, i]):
                 status[k] = NOT_FINITE
             cscale = max(cscale, abs(c[k, i]))
+        if status[k] == MAX_ITER and ((cscale > 0.0 and not TINY < cscale < HUGE)
+                                      or (dscale[kd] > 0.0 and not TINY < dscale[kd] < HUGE)):
+            status[k] = RESCALE
         valid = status[k] == MAX_ITER
         for i in range(n):  # start at the projection of 0 onto the box
             t = min(max(0.0, lo[kb, i]), hi[kb, i])
@@ -210,9 +422,8 @@ def _solve_range(D, c, lo, hi, dscale, tol, max_iter, start, stop, x, w, active,
             # the factor of the full block is cached per matrix like the others.
             full = (1 << n) - 1
             if flag[full] == 0:
-                _factor_free(D[kd], rows, n, Lc[full], rdc[full], flag, full)
+                _factor_free(D[kd], rows, n, Lc[full], rdc[full], flag, kap, full)
             if flag[full] == 1:
-                inside = True
                 for i in range(n):
                     t = -c[k, i]
                     for q in range(i):
@@ -223,6 +434,11 @@ def _solve_range(D, c, lo, hi, dscale, tol, max_iter, start, stop, x, w, active,
                     for q in range(i + 1, n):
                         t -= Lc[full, q, i] * y[q]
                     y[i] = t * rdc[full, i]
+                fe = kap[full] * EPS
+                if kap[full] > REFINE_COND:
+                    fe = _refine_chol(D[kd], c[k], x[k], rows, n, y, Lc[full], rdc[full])
+                inside = True
+                for i in range(n):
                     inside = inside and lo[kb, i] <= y[i] <= hi[kb, i] and state[i] != 2
                 if inside:
                     for i in range(n):
@@ -262,8 +478,9 @@ def _solve_range(D, c, lo, hi, dscale, tol, max_iter, start, stop, x, w, active,
                     t -= D[kd, i, bound[b]] * x[k, bound[b]]
                 y[a] = t
             unbounded_ray = False
+            fe = 0.0
             if m > 0 and flag[slot] == 0:
-                _factor_free(D[kd], free, m, Lc[slot], rdc[slot], flag, slot)
+                _factor_free(D[kd], free, m, Lc[slot], rdc[slot], flag, kap, slot)
             if m > 0 and flag[slot] == 1:  # y <- (L L^T)^-1 y
                 for i in range(m):
                     t = y[i]
@@ -275,8 +492,11 @@ def _solve_range(D, c, lo, hi, dscale, tol, max_iter, start, stop, x, w, active,
                     for q in range(i + 1, m):
                         t -= Lc[slot, q, i] * y[q]
                     y[i] = t * rdc[slot, i]
+                fe = kap[slot] * EPS
+                if kap[slot] > REFINE_COND:
+                    fe = _refine_chol(D[kd], c[k], x[k], free, m, y, Lc[slot], rdc[slot])
             elif m > 0:
-                st = _singular_step(D[kd], c[k], x[k], free, m, y, dscale[kd])
+                st, fe = _singular_step(D[kd], c[k], x[k], free, m, y)
                 if st == NOT_CONVEX:
                     status[k] = NOT_CONVEX
                     iters[k] = it
@@ -296,9 +516,9 @@ def _solve_range(D, c, lo, hi, dscale, tol, max_iter, start, stop, x, w, active,
                     if hi[kb, i] - x[k, i] < alpha * p:
                         alpha, block, side = (hi[kb, i] - x[k, i]) / p, i, 1
             if block >= 0:
-                for a in range(m):
+                for a in range(m):  # (clipped: round-off must not leave the box)
                     i = free[a]
-                    x[k, i] += alpha * (y[a] - x[k, i])
+                    x[k, i] = min(max(x[k, i] + alpha * (y[a] - x[k, i]), lo[kb, i]), hi[kb, i])
                 x[k, block] = lo[kb, block] if side < 0 else hi[kb, block]
                 state[block] = side
                 continue
@@ -309,21 +529,21 @@ def _solve_range(D, c, lo, hi, dscale, tol, max_iter, start, stop, x, w, active,
             for a in range(m):
                 x[k, free[a]] = y[a]
             # at a subspace minimizer: free the bound whose multiplier is most wrongly signed
-            xscale = 0.0
-            for i in range(n):
-                xscale = max(xscale, abs(x[k, i]))
-            thresh = tol * (cscale + dscale[kd] * xscale)
+            # (above tol times the size of its row's terms; compared in the Jacobi-scaled variables)
             worst = -1
-            worst_v = thresh
+            worst_v = 0.0
             for b in range(nb):
                 i = bound[b]
                 if state[i] == -1 or state[i] == 1:
                     wi = c[k, i]
+                    si = abs(c[k, i])
                     for j in range(n):
-                        wi += D[kd, i, j] * x[k, j]
+                        p = D[kd, i, j] * x[k, j]
+                        wi += p
+                        si += abs(p)
                     v = -wi if state[i] == -1 else wi
-                    if v > worst_v:
-                        worst, worst_v = i, v
+                    if v > tol * si and v * jac[i] > worst_v:
+                        worst, worst_v = i, v * jac[i]
             if worst < 0:
                 status[k] = SOLVED
                 iters[k] = it + 1
@@ -332,118 +552,89 @@ def _solve_range(D, c, lo, hi, dscale, tol, max_iter, start, stop, x, w, active,
         else:
             if valid:
                 iters[k] = max_iter
+        if status[k] == SOLVED and not fe <= ftol:
+            status[k] = ILL_CONDITIONED
+        ferr[k] = fe if status[k] == SOLVED or status[k] == ILL_CONDITIONED else np.nan
         if status[k] != SOLVED:  # no answer from a failed solve
             for i in range(n):
                 x[k, i] = np.nan
-        res = 0.0  # the check: w = D x + c, natural-map residual, active bounds
-        xscale = 0.0
-        finite = True
-        for i in range(n):
-            t = c[k, i]
-            for j in range(n):
-                t += D[kd, i, j] * x[k, j]
-            w[k, i] = t
-            xi = x[k, i]
-            r = abs(xi - min(max(xi - t, lo[kb, i]), hi[kb, i]))
-            finite = finite and np.isfinite(r)
-            res = max(res, r)
-            xscale = max(xscale, abs(xi))
-            active[k, i] = -1 if xi <= lo[kb, i] else (1 if xi >= hi[kb, i] else 0)
-        scale = cscale + dscale[kd] * xscale
-        residual[k] = res if finite else np.nan
-        rel[k] = (res / scale if scale > 0.0 else res) if finite else np.nan
+        residual[k], rel[k] = _check_one(D[kd], c[k], lo[kb], hi[kb], x[k], w[k], active[k], n)
+        if status[k] == SOLVED and not np.isfinite(rel[k]):
+            status[k] = NOT_FINITE
 
 
-@njit(cache=True)
-def _check_range(D, c, lo, hi, dscale, start, stop, x, w, active, residual, rel):
-    """``w = D x + c``, the active bounds and the natural-map residual of problems ``start:stop``
-    (the same lines close each problem of :func:`_solve_range`).
-
-    ``residual[k] = max_i |x_i - clip(x_i - w_i, lo_i, hi_i)|``, ``rel[k]`` that divided
-    by ``max|c| + max|D| max|x|`` (by 1 where that is 0); NaN if ``x[k]`` is not finite.
-    """
+@njit()
+def _check_range(D, c, lo, hi, start, stop, x, w, active, residual, rel):
+    """The check of :func:`_check_one` on problems ``start:stop`` (the same lines close each
+    problem of :func:`_solve_range`)."""
     n = c.shape[1]
     gd = c.shape[0] // D.shape[0]
     gb = c.shape[0] // lo.shape[0]
     for k in range(start, stop):
         kd = k // gd
         kb = k // gb
-        res = 0.0
-        cscale = 0.0
-        xscale = 0.0
-        finite = True
-        for i in range(n):
-            t = c[k, i]
-            for j in range(n):
-                t += D[kd, i, j] * x[k, j]
-            w[k, i] = t
-            xi = x[k, i]
-            r = abs(xi - min(max(xi - t, lo[kb, i]), hi[kb, i]))
-            finite = finite and np.isfinite(r)
-            res = max(res, r)
-            cscale = max(cscale, abs(c[k, i]))
-            xscale = max(xscale, abs(xi))
-            active[k, i] = -1 if xi <= lo[kb, i] else (1 if xi >= hi[kb, i] else 0)
-        scale = cscale + dscale[kd] * xscale
-        residual[k] = res if finite else np.nan
-        rel[k] = (res / scale if scale > 0.0 else res) if finite else np.nan
+        residual[k], rel[k] = _check_one(D[kd], c[k], lo[kb], hi[kb], x[k], w[k], active[k], n)
 
 
-def _float_outputs(N, n, k):
-    """``k`` arrays (N, n) and two (N,), contiguous views of one allocation: above 4 MB numpy
+def _float_outputs(N, n, k, v):
+    """``k`` arrays (N, n) and ``v`` (N,), contiguous views of one allocation: above 4 MB numpy
     asks the kernel for huge pages, so a large batch costs a few page faults instead of
     thousands (about 25 ns per problem at n = 3)."""
-    buf = np.empty(N * (k * n + 2))
-    return [buf[i * N * n: (i + 1) * N * n].reshape(N, n) for i in range(k)] + [buf[-2 * N: -N], buf[-N:]]
+    buf = np.empty(N * (k * n + v))
+    rest = buf[k * N * n:]
+    return ([buf[i * N * n: (i + 1) * N * n].reshape(N, n) for i in range(k)]
+            + [rest[i * N: (i + 1) * N] for i in range(v)])
 
 
-def solve_batch(D, c, lo, hi, tol, max_iter):
+def solve_batch(D, c, lo, hi, tol, ftol, max_iter):
     """Solve N box LCPs and check them. ``c`` is (N, n); ``D`` is (M, n, n) and ``lo``,
     ``hi`` (M', n), where M and M' divide N: consecutive blocks of N / M problems share one
     ``D`` (likewise bounds).
 
-    Returns ``(x, w, active, residual, relative residual, status (int8), iterations (int32))``.
-    Batches of at least ``PARALLEL_MIN`` problems run as parallel chunks of ``CHUNK``;
-    smaller ones serially (waking the worker threads costs more than it saves there).
+    Returns ``(x, w, active, residual, relative residual, forward error, status (int8),
+    iterations (int32))``. Batches of at least ``PARALLEL_MIN`` problems run as parallel
+    chunks of ``CHUNK``; smaller ones serially (waking the worker threads costs more than
+    it saves there).
     """
     N, n = c.shape
-    x, w, residual, rel = _float_outputs(N, n, 2)
+    x, w, residual, rel, ferr = _float_outputs(N, n, 2, 3)
     active = np.empty((N, n), dtype=np.int8)
     status, iters = np.empty(N, dtype=np.int8), np.empty(N, dtype=np.int32)
-    out = (x, w, active, residual, rel, status, iters)
+    out = (x, w, active, residual, rel, ferr, status, iters)
     dscale = _matrix_scales(D)
     unroll = (0,) * n if n <= UNROLL_N else ()
     if N >= PARALLEL_MIN:
-        _solve_chunks(D, c, lo, hi, dscale, tol, max_iter, *out, unroll)
+        _solve_chunks(D, c, lo, hi, dscale, tol, ftol, max_iter, *out, unroll)
     else:
-        _solve_range(D, c, lo, hi, dscale, tol, max_iter, 0, N, *out, unroll)
+        _solve_range(D, c, lo, hi, dscale, tol, ftol, max_iter, 0, N, *out, unroll)
     return out
 
 
-@njit(cache=True, parallel=True)
-def _solve_chunks(D, c, lo, hi, dscale, tol, max_iter, x, w, active, residual, rel, status, iters, unroll):
+@njit(parallel=True)
+def _solve_chunks(D, c, lo, hi, dscale, tol, ftol, max_iter, x, w, active, residual, rel, ferr, status, iters,
+                  unroll):
     N = c.shape[0]
     for ch in prange((N + CHUNK - 1) // CHUNK):
-        _solve_range(D, c, lo, hi, dscale, tol, max_iter, ch * CHUNK, min(N, (ch + 1) * CHUNK),
-                     x, w, active, residual, rel, status, iters, unroll)
+        _solve_range(D, c, lo, hi, dscale, tol, ftol, max_iter, ch * CHUNK, min(N, (ch + 1) * CHUNK),
+                     x, w, active, residual, rel, ferr, status, iters, unroll)
 
 
 def check_batch(D, c, lo, hi, x):
-    """``w``, active bounds, residual and relative residual of given solutions ``x`` (N, n),
-    with the grouping of :func:`solve_batch`: frictionwrench's own check of any backend."""
+    """``w``, active bounds, natural-map residual and row-wise relative residual of given
+    solutions ``x`` (N, n), with the grouping of :func:`solve_batch`: frictionwrench's own
+    check of any backend."""
     N, n = c.shape
-    w, residual, rel = _float_outputs(N, n, 1)
+    w, residual, rel = _float_outputs(N, n, 1, 2)
     out = (w, np.empty((N, n), dtype=np.int8), residual, rel)
-    dscale = _matrix_scales(D)
     if N >= PARALLEL_MIN:
-        _check_chunks(D, c, lo, hi, dscale, x, *out)
+        _check_chunks(D, c, lo, hi, x, *out)
     else:
-        _check_range(D, c, lo, hi, dscale, 0, N, x, *out)
+        _check_range(D, c, lo, hi, 0, N, x, *out)
     return out
 
 
-@njit(cache=True, parallel=True)
-def _check_chunks(D, c, lo, hi, dscale, x, w, active, residual, rel):
+@njit(parallel=True)
+def _check_chunks(D, c, lo, hi, x, w, active, residual, rel):
     N = c.shape[0]
     for ch in prange((N + CHUNK - 1) // CHUNK):
-        _check_range(D, c, lo, hi, dscale, ch * CHUNK, min(N, (ch + 1) * CHUNK), x, w, active, residual, rel)
+        _check_range(D, c, lo, hi, ch * CHUNK, min(N, (ch + 1) * CHUNK), x, w, active, residual, rel)

@@ -13,12 +13,30 @@ import numpy as np
 import scipy.sparse as sp
 
 from ._batch import bound_rows, problems, triu_csc, triu_values
+from .backend import BackendOutput, Capabilities
 
-OPTIONS = {"tol": 1e-12, "max_iter": 200}
+
+class Clarabel:
+    """The ``clarabel`` backend (see the module docstring)."""
+
+    capabilities = Capabilities(monotone_lcp=True, sparse=True)
+    options = {"tol": None, "max_iter": 200}
+
+    def __init__(self, name="clarabel"):
+        self.name = name
+
+    def solve(self, D, c, lo, hi, tol=1e-12, max_iter=200):
+        return BackendOutput.from_strings(*_solve(D, c, lo, hi, tol, max_iter))
+
+    def solve_qp(self, P, q, G, h, tol=1e-10, max_iter=200):
+        return solve_qp(P, q, G, h, tol, max_iter)
 
 
-def solve(D, c, lo, hi, tol=1e-12, max_iter=200):
-    """Batch interface (see registry). Returns ``(lam, status, extras)``."""
+def make(name="clarabel"):
+    return Clarabel(name)
+
+
+def _solve(D, c, lo, hi, tol, max_iter):
     N, n = c.shape
     lam = np.full((N, n), np.nan)
     status = np.empty(N, dtype=object)
@@ -39,7 +57,11 @@ def solve(D, c, lo, hi, tol=1e-12, max_iter=200):
             solver = clarabel.DefaultSolver(triu_csc(Dk), ck, A, b, cones, settings)
         else:
             solver.update(q=ck, **({"P": triu_values(Dk)} if new_D else {}), **({"b": b} if new_b else {}))
-        sol = solver.solve()
+        try:
+            sol = solver.solve()
+        except Exception as exc:  # noqa: BLE001 -- Clarabel's own errors
+            status[k], solver = f"clarabel: {type(exc).__name__}: {exc}", None
+            continue
         raw = str(sol.status)
         status[k] = "solved" if raw == "Solved" else f"clarabel: {raw}"
         lam[k] = sol.x
@@ -48,12 +70,8 @@ def solve(D, c, lo, hi, tol=1e-12, max_iter=200):
 
 
 def solve_qp(P, q, G, h, tol=1e-10, max_iter=200):
-    """``min 0.5 x^T P x + q^T x  s.t.  G x <= h, x >= 0`` (one problem): ``(x, status)``.
-
-    The default ``tol`` is looser than for the box QP: the QP of a monotone LCP has optimal
-    value 0 without strict complementarity, and at 1e-12 Clarabel stops on InsufficientProgress
-    for 2 of 40 random monotone LCPs (errors 0.04), which 1e-10 solves to 7e-11.
-    """
+    """``min 0.5 x^T P x + q^T x  s.t.  G x <= h, x >= 0`` (one problem): ``(x, status)``; its
+    default ``tol`` is in the tolerance table (``lcp_tol``)."""
     n = q.size
     settings = clarabel.DefaultSettings()
     settings.verbose = False

@@ -18,8 +18,8 @@ import contextlib
 import numpy as np
 
 from ._batch import problems, quiet_stdout
+from .backend import BackendOutput, Capabilities
 
-OPTIONS = {"tol": None}
 
 #: cvxpy solver name -> its settings for a tolerance ``tol``
 TOLERANCES = {
@@ -32,12 +32,28 @@ TOLERANCES = {
     "DAQP": lambda t: {"primal_tol": t, "dual_tol": t},
 }
 
-#: default ``tol`` per solver (1e-10 for the others), as for qpsolvers_.DEFAULT_TOL
-DEFAULT_TOL = {"PROXQP": 1e-12, "PIQP": 1e-12, "CLARABEL": 1e-12}
-#: default ``tol`` on the QP of a monotone LCP (``solve_qp``): Clarabel stalls there at 1e-12
-LCP_TOL = DEFAULT_TOL | {"CLARABEL": 1e-10}
 
 _compiled = {}
+
+
+class CVXPY:
+    """The ``cvxpy-<method>`` backends (see the module docstring)."""
+
+    capabilities = Capabilities(monotone_lcp=True)
+    options = {"tol": None}
+
+    def __init__(self, name, method):
+        self.name, self.method = name, method
+
+    def solve(self, D, c, lo, hi, tol=1e-10):
+        return BackendOutput.from_strings(*_solve(D, c, lo, hi, self.method, tol))
+
+    def solve_qp(self, P, q, G, h, tol=1e-10):
+        return solve_qp(P, q, G, h, self.method, tol)
+
+
+def make(name, method):
+    return CVXPY(name, method)
 
 
 def available(method):
@@ -59,10 +75,9 @@ def _problem(n, low, up):
     return _compiled[key]
 
 
-def solve(D, c, lo, hi, method="CLARABEL", tol=None):
-    """Batch interface (see registry); ``method`` is the cvxpy solver name; ``tol`` defaults
-    to ``DEFAULT_TOL``."""
-    tol = DEFAULT_TOL.get(method, 1e-10) if tol is None else tol
+def _solve(D, c, lo, hi, method, tol):
+    """Batch interface (see registry); ``method`` is the cvxpy solver name; ``tol``'s default
+    per backend is in the tolerance table."""
     N, n = c.shape
     lam = np.full((N, n), np.nan)
     status = np.empty(N, dtype=object)
@@ -89,10 +104,9 @@ def solve(D, c, lo, hi, method="CLARABEL", tol=None):
     return lam, status, {}
 
 
-def solve_qp(P, q, G, h, method="CLARABEL", tol=None):
+def solve_qp(P, q, G, h, method, tol):
     """``min 0.5 x^T P x + q^T x  s.t.  G x <= h, x >= 0`` (one problem): ``(x, status)``;
-    ``tol`` defaults to ``LCP_TOL`` (see ``clarabel_.solve_qp``)."""
-    tol = LCP_TOL.get(method, 1e-10) if tol is None else tol
+    ``tol``'s default is the tolerance table's ``lcp_tol``."""
     x = cp.Variable(q.size)
     prob = cp.Problem(cp.Minimize(0.5 * cp.quad_form(x, cp.psd_wrap(P)) + q @ x), [G @ x <= h, x >= 0])
     try:

@@ -10,8 +10,9 @@ import itertools
 
 import numpy as np
 
-OPTIONS = {"tol": 1e-9}
-MAX_N = 10
+from .backend import BackendOutput, Capabilities
+
+MAX_N = 10  #: 3^10 = 59049 patterns per problem
 
 
 def _solve_one(D, c, lo, hi, tol):
@@ -38,13 +39,24 @@ def _solve_one(D, c, lo, hi, tol):
     return np.full(n, np.nan), "no pattern satisfies the conditions"
 
 
-def solve(D, c, lo, hi, tol=1e-9):
-    N, n = c.shape
-    if n > MAX_N:
-        raise ValueError(f"enumerate handles n <= {MAX_N} rows, got n = {n}")
-    lam = np.empty((N, n))
-    status = np.empty(N, dtype=object)
-    for k in range(N):
-        kd, kb = k // (N // D.shape[0]), k // (N // lo.shape[0])
-        lam[k], status[k] = _solve_one(D[kd], c[k], lo[kb], hi[kb], tol)
-    return lam, status, {}
+class Enumerate:
+    """The ``enumerate`` backend (see the module docstring)."""
+
+    capabilities = Capabilities(symmetric_only=False, max_n=MAX_N)
+    options = {"tol": None}
+
+    def __init__(self, name="enumerate"):
+        self.name = name
+
+    def solve(self, D, c, lo, hi, tol=1e-9):
+        N, n = c.shape
+        lam = np.empty((N, n))
+        status = np.empty(N, dtype=object)
+        for k in range(N):
+            kd, kb = k // (N // D.shape[0]), k // (N // lo.shape[0])
+            lam[k], status[k] = _solve_one(D[kd], c[k], lo[kb], hi[kb], tol)
+        return BackendOutput.from_strings(lam, status)
+
+
+def make(name="enumerate"):
+    return Enumerate(name)

@@ -1,31 +1,43 @@
-"""``exact``: frictionwrench's own batched active-set solver (numba kernel).
+"""``exact``: frictionwrench's own batched active-set solver (numba kernel, :mod:`._kernel`).
 
 Supports: dense ``D`` positive definite or semidefinite (consistent data), any
 bounds including infinite ones, batches with shared or per-problem ``D`` and
-bounds. Exact: the answer is one linear solve on the final active set, checked
-by its natural-map residual in the same compiled pass. The kernel runs in
-parallel over the batch (numba threads) and is compiled on first use and cached
-on disk, so later processes load it instead of compiling it again; for ``n <= 9``
-(``_kernel.UNROLL_N``) it is compiled for that ``n`` (1.3x to 1.7x faster per problem).
+bounds. The answer is one linear solve on the final active set, refined in
+double-double arithmetic where the free block is ill-conditioned, and checked (its
+row-wise residual and forward-error estimate) in the same compiled pass. Every
+threshold is relative to its own row, so the method needs no equilibration. The
+kernel runs in parallel over the batch (numba threads) and is compiled on first use
+and cached on disk (:mod:`._jit`); for ``n <= 9`` (``_kernel.UNROLL_N``) it is compiled
+for that ``n`` (1.3x to 1.7x faster per problem).
 """
 
-from ._kernel import STATUS_TEXT, solve_batch
-
-OPTIONS = {"tol": 1e-12, "max_iter": None}
-
-#: the kernel computes ``w``, the active set and the residuals itself (see registry)
-SELF_CHECKED = True
+from ._kernel import RESCALE, STATUS_TEXT, solve_batch
+from .backend import BackendOutput, Capabilities
 
 
-def solve(D, c, lo, hi, tol=1e-12, max_iter=None):
-    """Batch interface: arrays of shape (M, n, n), (N, n), (M', n) with M, M' dividing N.
+class Exact:
+    """The ``exact`` backend (see the module docstring)."""
 
-    ``tol`` is the relative threshold below which a wrongly signed multiplier counts as
-    zero; ``max_iter`` defaults to ``20 n + 50`` active-set changes. Returns ``(lam,
-    status codes into STATUS_TEXT, extras)``; ``extras["check"]`` holds ``(w, active,
-    residual, relative residual)``.
-    """
-    n = c.shape[1]
-    max_iter = 20 * n + 50 if max_iter is None else int(max_iter)
-    lam, w, active, residual, rel, code, iters = solve_batch(D, c, lo, hi, float(tol), max_iter)
-    return lam, code, {"iterations": iters, "check": (w, active, residual, rel)}
+    capabilities = Capabilities(symmetric_only=True, self_checked=True, equilibrate=False, warm_start=True)
+    options = {"tol": None, "max_iter": None}
+    RESCALE = RESCALE
+
+    def __init__(self, name="exact"):
+        self.name = name
+
+    def solve(self, D, c, lo, hi, tol=1e-12, ftol=1e-8, max_iter=None):
+        """Batch interface: arrays of shape (M, n, n), (N, n), (M', n) with M, M' dividing N.
+
+        ``tol`` is the threshold, relative to the terms of its row, below which a wrongly
+        signed multiplier counts as zero; ``ftol`` the forward error above which an answer is
+        ``ILL_CONDITIONED``; ``max_iter`` defaults to ``20 n + 50`` active-set changes.
+        """
+        n = c.shape[1]
+        max_iter = 20 * n + 50 if max_iter is None else int(max_iter)
+        lam, w, active, residual, rel, ferr, code, iters = solve_batch(D, c, lo, hi, float(tol), float(ftol),
+                                                                        max_iter)
+        return BackendOutput(lam, code, STATUS_TEXT, {"iterations": iters}, (w, active, residual, rel, ferr))
+
+
+def make(name="exact"):
+    return Exact(name)

@@ -19,10 +19,12 @@ import numpy as np
 
 from ..errors import InputError
 from . import lemke
-from .registry import _as_batch, _load, check_options, make_result
-
-BOX_ONLY = ("exact",)   #: backends that need symmetric M
-ANY_M = ("lemke", "enumerate")
+from ._inputs import as_batch, positive_number
+from ._kernel import check_batch
+from .backend import BackendOutput
+from .forward import forward_error
+from .registry import _load, options_for, wrap_result
+from .tolerances import tolerance
 
 
 def _symmetric(M):
@@ -67,47 +69,71 @@ def solve_lcp(M, q, solver="lemke", accept_tol=None, **options):
         ``"lemke"`` (any M), ``"enumerate"``, ``"exact"`` (symmetric PSD M) or a QP
         backend of :func:`frictionwrench.available_solvers` (monotone M).
     accept_tol : float, optional
-        Relative natural-map residual above which an answer is reported as failed.
+        Largest row-wise relative residual of a solved answer (default per backend).
     **options
         Backend options (``tol``, ``max_iter``, ...).
 
     Returns
     -------
     BoxLCPResult
-        ``lam`` is ``z``, ``w = M z + q``; ``residual`` is ``max |z - max(0, z - w)|``.
+        ``lam`` is ``z``, ``w = M z + q``; ``residual`` is ``max |z - max(0, z - w)|``;
+        solved as in :func:`frictionwrench.solve_box_lcp` (row-wise residual and forward error).
     """
-    M, q2, lo, hi, single = _as_batch(M, q, 0.0, np.inf)
-    backend, fixed = _load(solver)
-    check_options(solver, backend, options)
-    texts, checked = getattr(backend, "STATUS_TEXT", None), None
+    M, q2, lo, hi, single = as_batch(M, q, 0.0, np.inf, names=("M", "q", "lo", "hi"))
+    backend = _load(solver)
+    caps = backend.capabilities
+    tols = tolerance(solver)
+    accept = tols.accept if accept_tol is None else positive_number("accept_tol", accept_tol)
+    N, p = q2.shape
+    if caps.max_n is not None and p > caps.max_n:
+        raise InputError(f"solver {solver!r} handles n <= {caps.max_n} rows, got n = {p}; use solver='lemke'")
     t0 = time.perf_counter()
+    messages, info, ferr = ("solved",), {}, None
     if solver == "lemke":
-        opts = {**lemke.OPTIONS, **options}
-        z, status, pivots, howson = lemke.solve_lcp_batch(M, q2, lemke.bimatrix_split(M), float(opts["tol"]),
-                                                          lemke.max_pivots(q2.shape[1], opts["max_iter"]))
-        for k in np.flatnonzero(howson & (status == lemke.SOLVED)):
+        opts = options_for(solver, backend, options)
+        z, code, pivots, howson = lemke.solve_lcp_batch(M, q2, lemke.bimatrix_split(M),
+                                                        float(options.get("tol") or lemke.DEFAULT_TOL),
+                                                        lemke.max_pivots(p, opts.get("max_iter")))
+        for k in np.flatnonzero(howson & (code == lemke.SOLVED)):
             Mk = M[k * M.shape[0] // len(q2)]
             z[k], err = _resolve_support(Mk, q2[k], z[k])
             if err > 1e-9:
-                status[k], z[k] = lemke.LOST, np.nan
-        extras = {"iterations": pivots, "lemke_howson": howson}
-    elif solver in ANY_M or (_symmetric(M) and _psd(M)):
-        z, status, extras = backend.solve(M, q2, lo, hi, **fixed, **options)
-        checked = extras.pop("check", None)
-    elif solver in BOX_ONLY or not hasattr(backend, "solve_qp"):
+                code[k], z[k] = lemke.LOST, np.nan
+        messages, info = lemke.STATUS_TEXT, {"iterations": pivots, "lemke_howson": howson}
+    elif not caps.symmetric_only or (_symmetric(M) and _psd(M)):
+        opts = options_for(solver, backend, options)
+        out = backend.solve(M, q2, lo, hi, **({"ftol": tols.forward} if caps.self_checked else {}), **opts)
+        z, code, messages, info = out.lam, out.code, out.messages, out.info
+        if out.check is not None:
+            ferr = out.check[4]
+    elif not caps.monotone_lcp:
         raise InputError(f"solver {solver!r} solves LCPs with symmetric positive semidefinite M only "
                          f"(a box QP); use solver='lemke' for this M")
     elif not _psd(M + np.swapaxes(M, 1, 2)):
         raise InputError(f"solver {solver!r} solves monotone LCPs only (M + M^T positive semidefinite); "
                          f"use solver='lemke' for this M")
     else:
-        N, p = q2.shape
+        opts = options_for(solver, backend, options)
+        if options.get("tol") is None and tols.lcp is not None and "tol" in backend.options:
+            opts["tol"] = tols.lcp
         g = N // M.shape[0]
         z = np.empty((N, p))
         status = np.empty(N, dtype=object)
         for k in range(N):
             Mk = M[k // g]
-            z[k], status[k] = backend.solve_qp(Mk + Mk.T, q2[k], -Mk, q2[k], **fixed, **options)
-        extras = {}
-    extras["solve_time"] = time.perf_counter() - t0
-    return make_result(M, q2, lo, hi, z, status, extras, solver, texts, accept_tol, single, checked)
+            z[k], status[k] = backend.solve_qp(Mk + Mk.T, q2[k], -Mk, q2[k], **opts)
+        out = BackendOutput.from_strings(z, status)
+        z, code, messages = out.lam, out.code, out.messages
+    z = np.clip(np.asarray(z, dtype=float), 0.0, np.inf)
+    w, active, residual, rel = check_batch(M, q2, lo, hi, np.ascontiguousarray(z))
+    code = np.asarray(code).astype(np.int16)
+    if ferr is None:
+        ferr = forward_error(M, q2, z, w, lo, hi, rel, N // M.shape[0], N)
+        code[(code == 0) & ~(ferr <= tols.forward)] = -2
+    code[(code == 0) & ~np.all(np.isfinite(z), axis=1)] = -3
+    code[(code == 0) & ~(rel <= accept)] = -1
+    if solver == "lemke":  # no answer from a failed pivoting method
+        z[code != 0] = np.nan
+    info["solve_time"] = time.perf_counter() - t0
+    info["forward_error"] = ferr
+    return wrap_result(z, w, active, residual, rel, code, messages, solver, info, single)

@@ -34,9 +34,11 @@ Lemke solves it whenever the box LCP is solvable. It is a cross-check, slower th
 """
 
 import numpy as np
-from numba import njit
 
-OPTIONS = {"tol": 1e-11, "max_iter": None}
+from ._jit import njit
+from .backend import BackendOutput, Capabilities
+
+DEFAULT_TOL = 1e-11  #: pivot tolerance of solve_lcp (the box LCP's is in the tolerance table)
 
 SOLVED, MAX_ITER, RAY, LOST = 0, 1, 2, 3
 #: message of each status code (index = code)
@@ -44,7 +46,7 @@ STATUS_TEXT = ("solved", "iteration limit reached", "secondary ray: no solution 
                "inaccurate: pivoting lost the digits of this game (componentwise error above 1e-9)")
 
 
-@njit(cache=True)
+@njit()
 def _ratio_test(T, basis, col, tol):
     """Leaving row for entering column ``col``: the minimum ratio ``rhs_i / T_i,col``
     over ``T_i,col > tol * max_i |T_i,col|``, ``z0``'s row if it ties, else the lexicographic minimum
@@ -81,7 +83,7 @@ def _ratio_test(T, basis, col, tol):
     return r
 
 
-@njit(cache=True)
+@njit()
 def _lemke(M, q, d, z, wzero, tol, max_iter):
     """Solve one LCP into ``z`` with covering vector ``d > 0``; returns ``(status, pivots)``.
 
@@ -124,7 +126,7 @@ def _lemke(M, q, d, z, wzero, tol, max_iter):
     return MAX_ITER, max_iter
 
 
-@njit(cache=True)
+@njit()
 def _pivot(T, basis, r, col):
     """Pivot the tableau on row ``r``, column ``col``; returns the variable that left."""
     piv = T[r, col]
@@ -140,7 +142,7 @@ def _pivot(T, basis, r, col):
     return leaving
 
 
-@njit(cache=True)
+@njit()
 def _read_solution(T, basis, zero, z, wzero):
     """``z`` from the basic ``z`` variables (values below ``zero``, round-off of a degenerate
     zero, set to 0); ``wzero[i] = 1`` where ``w_i`` is nonbasic."""
@@ -154,7 +156,7 @@ def _read_solution(T, basis, zero, z, wzero):
             z[basis[i] - p] = T[i, 2 * p + 1] if T[i, 2 * p + 1] > zero else 0.0
 
 
-@njit(cache=True)
+@njit()
 def _restoring_row(T, col, first, stop):
     """Row of ``first:stop`` (all with right-hand side -1) whose pivot on ``col`` makes the
     block feasible: the largest ``rhs_i / T_i,col``, i.e. the smallest ``-T_i,col``; the last
@@ -169,7 +171,7 @@ def _restoring_row(T, col, first, stop):
     return r
 
 
-@njit(cache=True)
+@njit()
 def _lemke_howson(M, q, m, z, tol, max_iter):
     """The LCP of a bimatrix game, ``M = [[0, A], [B, 0]]`` (``A`` m x (p-m), ``B`` (p-m) x m,
     both positive) and ``q < 0``, by the Lemke-Howson method with missing label 0; returns
@@ -217,7 +219,7 @@ def _lemke_howson(M, q, m, z, tol, max_iter):
     return MAX_ITER, max_iter
 
 
-@njit(cache=True)
+@njit()
 def solve_lcp_batch(M, q, game, tol, max_iter):
     """Lemke on N LCPs: ``M`` (G, p, p) shared by consecutive blocks of N / G, ``q`` (N, p).
 
@@ -257,7 +259,7 @@ def bimatrix_split(M):
     return out
 
 
-@njit(cache=True)
+@njit()
 def solve_box_batch(D, c, lo, hi, tol, max_iter):
     """The box LCPs of a batch (grouping as in the exact kernel) through the standard LCP
     of the module docstring."""
@@ -325,8 +327,21 @@ def max_pivots(p, max_iter):
     return 50 * p + 1000 if max_iter is None else int(max_iter)
 
 
-def solve(D, c, lo, hi, tol=1e-11, max_iter=None):
-    """Batch interface for the box LCP (see registry). ``tol``: relative pivot tolerance;
-    ``max_iter`` (pivots) defaults to ``100 n + 1000``."""
-    x, code, pivots = solve_box_batch(D, c, lo, hi, float(tol), max_pivots(2 * c.shape[1], max_iter))
-    return x, code, {"iterations": pivots}
+class Lemke:
+    """The ``lemke`` backend: box LCPs of any square ``D`` through the standard LCP of the
+    module docstring (given equilibrated, see :mod:`.scaling`)."""
+
+    capabilities = Capabilities(symmetric_only=False)
+    options = {"tol": None, "max_iter": None}
+
+    def __init__(self, name="lemke"):
+        self.name = name
+
+    def solve(self, D, c, lo, hi, tol=1e-11, max_iter=None):
+        """``tol``: relative pivot tolerance; ``max_iter`` (pivots) defaults to ``100 n + 1000``."""
+        x, code, pivots = solve_box_batch(D, c, lo, hi, float(tol), max_pivots(2 * c.shape[1], max_iter))
+        return BackendOutput(x, code, STATUS_TEXT, {"iterations": pivots})
+
+
+def make(name="lemke"):
+    return Lemke(name)

@@ -13,34 +13,52 @@ import osqp
 import scipy.sparse as sp
 
 from ._batch import problems, quiet_stdout, triu_csc, triu_values
+from .backend import BackendOutput, Capabilities
 
-OPTIONS = {"tol": 1e-9, "max_iter": 20000, "polish": True}
+
+class OSQP:
+    """The ``osqp`` backend (see the module docstring)."""
+
+    capabilities = Capabilities(monotone_lcp=True, warm_start=True, sparse=True)
+    options = {"tol": None, "max_iter": 20000, "polish": True}
+
+    def __init__(self, name="osqp"):
+        self.name = name
+
+    def solve(self, D, c, lo, hi, tol=1e-9, max_iter=20000, polish=True):
+        N, n = c.shape
+        lam = np.full((N, n), np.nan)
+        status = np.empty(N, dtype=object)
+        iters = np.zeros(N, dtype=np.int64)
+        with quiet_stdout():
+            _run(D, c, lo, hi, tol, max_iter, polish, lam, status, iters)
+        return BackendOutput.from_strings(lam, status, {"iterations": iters})
+
+    def solve_qp(self, P, q, G, h, tol=1e-9, max_iter=20000, polish=True):
+        return solve_qp(P, q, G, h, tol, max_iter, polish)
 
 
-def solve(D, c, lo, hi, tol=1e-9, max_iter=20000, polish=True):
-    """Batch interface (see registry). Returns ``(lam, status, extras)``."""
-    N, n = c.shape
-    lam = np.full((N, n), np.nan)
-    status = np.empty(N, dtype=object)
-    iters = np.zeros(N, dtype=np.int64)
-    with quiet_stdout():
-        _run(D, c, lo, hi, tol, max_iter, polish, lam, status, iters)
-    return lam, status, {"iterations": iters}
+def make(name="osqp"):
+    return OSQP(name)
 
 
 def _run(D, c, lo, hi, tol, max_iter, polish, lam, status, iters):
     n = c.shape[1]
     prob = None
     for k, Dk, ck, lok, hik, new_D, new_b in problems(D, c, lo, hi):
-        if prob is None:
-            prob = osqp.OSQP()
-            prob.setup(triu_csc(Dk), ck, sp.eye(n, format="csc"), lok, hik, verbose=False,
-                       eps_abs=float(tol), eps_rel=float(tol), max_iter=int(max_iter),
-                       polishing=bool(polish), warm_starting=True)
-        else:
-            prob.update(q=ck, **({"Px": triu_values(Dk)} if new_D else {}),
-                        **({"l": lok, "u": hik} if new_b else {}))
-        res = prob.solve(raise_error=False)
+        try:
+            if prob is None:
+                prob = osqp.OSQP()
+                prob.setup(triu_csc(Dk), ck, sp.eye(n, format="csc"), lok, hik, verbose=False,
+                           eps_abs=float(tol), eps_rel=float(tol), max_iter=int(max_iter),
+                           polishing=bool(polish), warm_starting=True)
+            else:
+                prob.update(q=ck, **({"Px": triu_values(Dk)} if new_D else {}),
+                            **({"l": lok, "u": hik} if new_b else {}))
+            res = prob.solve(raise_error=False)
+        except Exception as exc:  # noqa: BLE001 -- OSQP raises its own errors (non-convex data, ...)
+            status[k], prob = f"osqp: {type(exc).__name__}: {exc}", None
+            continue
         raw = res.info.status
         status[k] = "solved" if raw == "solved" else f"osqp: {raw}"
         lam[k] = res.x

@@ -24,8 +24,8 @@ import qpsolvers
 import scipy.sparse as sp
 
 from ._batch import problems, quiet_stdout
+from .backend import BackendOutput, Capabilities
 
-OPTIONS = {"tol": None}
 
 #: qpsolvers backend -> its settings for a tolerance ``tol``
 TOLERANCES = {
@@ -39,14 +39,29 @@ TOLERANCES = {
                         "qp_regularization_value": 1e-12},
     "quadprog": lambda t: {},
 }
-#: default ``tol`` per backend: 1e-10 leaves errors up to 2e-6 in lam with proxqp, piqp and
-#: clarabel on a few of 10^4 benchmark problems, 1e-12 below 3e-8 (benchmarks/solvers.py)
-DEFAULT_TOL = {"proxqp": 1e-12, "piqp": 1e-12, "clarabel": 1e-12}
-#: default ``tol`` on the QP of a monotone LCP (``solve_qp``): Clarabel stalls there at 1e-12
-LCP_TOL = DEFAULT_TOL | {"clarabel": 1e-10}
 
 #: backends that print although asked not to (OSQP's polishing note, HiGHS's banner)
 NOISY = ("osqp", "highs")
+
+
+class QPSolvers:
+    """The ``qpsolvers-<method>`` backends (see the module docstring)."""
+
+    capabilities = Capabilities(monotone_lcp=True)
+    options = {"tol": None}
+
+    def __init__(self, name, method):
+        self.name, self.method = name, method
+
+    def solve(self, D, c, lo, hi, tol=1e-10):
+        return BackendOutput.from_strings(*_solve(D, c, lo, hi, self.method, tol))
+
+    def solve_qp(self, P, q, G, h, tol=1e-10):
+        return solve_qp(P, q, G, h, self.method, tol)
+
+
+def make(name, method):
+    return QPSolvers(name, method)
 
 
 def available(method):
@@ -54,10 +69,9 @@ def available(method):
     return method in qpsolvers.available_solvers
 
 
-def solve(D, c, lo, hi, method="daqp", tol=None):
-    """Batch interface (see registry); ``method`` is the qpsolvers backend name; ``tol``
-    defaults to ``DEFAULT_TOL`` (1e-10 for the backends not listed there)."""
-    tol = DEFAULT_TOL.get(method, 1e-10) if tol is None else tol
+def _solve(D, c, lo, hi, method, tol):
+    """Batch interface (see registry); ``method`` is the qpsolvers backend name; ``tol``'s
+    default per backend is in the tolerance table."""
     N, n = c.shape
     lam = np.full((N, n), np.nan)
     status = np.empty(N, dtype=object)
@@ -97,10 +111,9 @@ def _shift(lo, hi):
     return np.where(np.isfinite(lo), lo, np.where(np.isfinite(hi), hi, 0.0))
 
 
-def solve_qp(P, q, G, h, method="daqp", tol=None):
+def solve_qp(P, q, G, h, method, tol):
     """``min 0.5 x^T P x + q^T x  s.t.  G x <= h, x >= 0`` (one problem): ``(x, status)``;
-    ``tol`` defaults to ``LCP_TOL`` (see ``clarabel_.solve_qp``)."""
-    tol = LCP_TOL.get(method, 1e-10) if tol is None else tol
+    ``tol``'s default is the tolerance table's ``lcp_tol``."""
     n = q.size
     settings = TOLERANCES.get(method, lambda t: {})(float(tol))
     P = _hessian(P, method)

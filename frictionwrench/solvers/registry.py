@@ -1,68 +1,92 @@
 """Registry of box-LCP backends and the one entry point ``solve_box_lcp``.
 
-Every backend is a module with ``solve(D, c, lo, hi, **options) -> (lam, status,
-extras)`` on batch arrays (``D`` (M, n, n), ``c`` (N, n), bounds (M', n), M and M'
-dividing N) and an ``OPTIONS`` dict of its defaults; ``status`` is a string per
-problem, or codes into the module's ``STATUS_TEXT``. A module serving several names
-(``cvxpy-<solver>``, ``qpsolvers-<solver>``) gets the solver as a fixed keyword and
-says through ``available(...)`` whether it is installed. Modules are imported only when
-asked for, so a missing optional package costs nothing until it is used. The
-residual of every answer is computed here (``check_batch``), except for ``exact``
-(``SELF_CHECKED``), whose kernel computes the same quantities while solving.
+Every backend is an object satisfying :class:`.backend.Backend` (a ``solve`` on batch
+arrays returning a :class:`.backend.BackendOutput`, its ``capabilities`` and ``options``),
+built by ``make(**fixed)`` of its module; a module serving several names
+(``cvxpy-<solver>``, ``qpsolvers-<solver>``) gets the solver as a fixed keyword and says
+through ``available(...)`` whether it is installed. Modules are imported only when asked
+for, so a missing optional package costs nothing until it is used. Tolerances live in
+one table (:mod:`.tolerances`).
+
+Whether an answer is solved is decided here, by frictionwrench's own check, never by the
+backend: it must lie in the box, have a row-wise relative residual (each row against its
+own terms, :func:`.result.row_residuals`) within the acceptance tolerance, and an
+estimated forward error of ``lam`` within the forward tolerance (:mod:`.forward`; the
+``exact`` kernel refines and estimates its own). Non-finite answers are never solved.
 """
 
 import importlib
 import time
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from ..errors import InputError, SolverNotAvailable
+from . import scaling
+from ._inputs import as_batch, check_options, positive_number
 from ._kernel import check_batch
+from .backend import Backend
+from .forward import forward_error
 from .result import BoxLCPResult
+from .tolerances import TOLERANCES, Tolerance, tolerance
 
-# name -> (module, the package it needs, pip extra that installs it, fixed keyword arguments)
+
+@dataclass(frozen=True)
+class Entry:
+    """Where a backend lives: its module, the package it needs, the pip extra that installs
+    it and the fixed keyword arguments of its ``make``."""
+
+    module: str
+    package: object = None
+    extra: object = None
+    fixed: dict = field(default_factory=dict)
+
+
 BACKENDS = {
-    "exact": ("frictionwrench.solvers.exact", "numba", None, {}),
-    "lemke": ("frictionwrench.solvers.lemke", "numba", None, {}),
-    "enumerate": ("frictionwrench.solvers.enumerate_", None, None, {}),
-    "clarabel": ("frictionwrench.solvers.clarabel_", "clarabel", "solvers", {}),
-    "osqp": ("frictionwrench.solvers.osqp_", "osqp", "solvers", {}),
+    "exact": Entry("frictionwrench.solvers.exact", "numba"),
+    "lemke": Entry("frictionwrench.solvers.lemke", "numba"),
+    "enumerate": Entry("frictionwrench.solvers.enumerate_"),
+    "clarabel": Entry("frictionwrench.solvers.clarabel_", "clarabel", "solvers"),
+    "osqp": Entry("frictionwrench.solvers.osqp_", "osqp", "solvers"),
 }
 for _name in ("clarabel", "osqp", "scs", "piqp", "proxqp", "daqp"):
-    BACKENDS[f"cvxpy-{_name}"] = ("frictionwrench.solvers.cvxpy_", "cvxpy", "solvers", {"method": _name.upper()})
+    BACKENDS[f"cvxpy-{_name}"] = Entry("frictionwrench.solvers.cvxpy_", "cvxpy", "solvers", {"method": _name.upper()})
 for _name in ("daqp", "quadprog", "proxqp", "piqp", "highs", "clarabel", "osqp"):
-    BACKENDS[f"qpsolvers-{_name}"] = ("frictionwrench.solvers.qpsolvers_", "qpsolvers", "solvers", {"method": _name})
+    BACKENDS[f"qpsolvers-{_name}"] = Entry("frictionwrench.solvers.qpsolvers_", "qpsolvers", "solvers",
+                                           {"method": _name})
 
-#: relative natural-map residual above which a "solved" answer is reported as failed: round-off
-#: level for the pivoting methods; 1e-6 for the iterative and interior-point backends, whose
-#: default ``tol`` keeps them near 1e-7 or below on the benchmark problems (benchmarks/solvers.py)
-DEFAULT_ACCEPT_TOL = 1e-6
-ACCEPT_TOL = {name: DEFAULT_ACCEPT_TOL for name in BACKENDS} | {"exact": 1e-10, "lemke": 1e-10,
-                                                                "enumerate": 1e-8}
+_loaded = {}
 
 
-def register(name, module, package=None, extra=None, accept_tol=DEFAULT_ACCEPT_TOL, **fixed):
-    """Add a backend ``name`` implemented by ``module`` (imported on first use); ``fixed``
-    keyword arguments are passed to its ``solve`` on every call."""
-    BACKENDS[name] = (module, package, extra, fixed)
-    ACCEPT_TOL[name] = accept_tol
+def register(name, module, package=None, extra=None, tolerances=None, **fixed):
+    """Add a backend ``name`` built by ``module.make(name=name, **fixed)`` (imported on first
+    use), with its :class:`.tolerances.Tolerance` (default: the table's default)."""
+    BACKENDS[name] = Entry(module, package, extra, fixed)
+    if tolerances is not None:
+        TOLERANCES[name] = tolerances
+    _loaded.pop(name, None)
 
 
 def _load(name):
-    """The backend module of ``name`` and its fixed keyword arguments."""
-    if name not in BACKENDS:
+    """The backend object of ``name``."""
+    if not isinstance(name, str) or name not in BACKENDS:
         raise InputError(f"solver={name!r} is unknown; known solvers: {sorted(BACKENDS)}")
-    module, package, extra, fixed = BACKENDS[name]
-    hint = f"pip install 'frictionwrench[{extra}]'" if extra else f"pip install {package}"
+    if name in _loaded:
+        return _loaded[name]
+    entry = BACKENDS[name]
+    hint = f"pip install 'frictionwrench[{entry.extra}]'" if entry.extra else f"pip install {entry.package}"
     try:
-        mod = importlib.import_module(module)
+        mod = importlib.import_module(entry.module)
     except ImportError as exc:
-        raise SolverNotAvailable(f"solver {name!r} needs the package {package!r} ({exc}); "
+        raise SolverNotAvailable(f"solver {name!r} needs the package {entry.package!r} ({exc}); "
                                  f"install it with: {hint}") from exc
-    if hasattr(mod, "available") and not mod.available(**fixed):
-        raise SolverNotAvailable(f"solver {name!r}: {package} is installed but cannot use "
-                                 f"{fixed.get('method')!r}; install it with: {hint}")
-    return mod, fixed
+    if hasattr(mod, "available") and not mod.available(**entry.fixed):
+        raise SolverNotAvailable(f"solver {name!r}: {entry.package} is installed but cannot use "
+                                 f"{entry.fixed.get('method')!r}; install it with: {hint}")
+    backend = mod.make(name=name, **entry.fixed)
+    assert isinstance(backend, Backend), f"{entry.module}.make does not build a Backend"
+    _loaded[name] = backend
+    return backend
 
 
 def available_solvers():
@@ -77,61 +101,53 @@ def available_solvers():
     return names
 
 
-def _as_batch(D, c, lo, hi):
-    """Check shapes and return float arrays (N|1, n, n), (N, n), (N|1, n), (N|1, n), single?"""
-    D = np.asarray(D, dtype=float)
-    c = np.asarray(c, dtype=float)
-    single = c.ndim == 1
-    if c.ndim not in (1, 2):
-        raise InputError(f"c must have shape (n,) or (N, n), got {c.shape}")
-    c2 = c[None] if single else c
-    N, n = c2.shape
-    if D.ndim == 2:
-        D = D[None]
-    if D.ndim != 3 or D.shape[1:] != (n, n) or N % D.shape[0]:
-        raise InputError(f"D must have shape ({n}, {n}), ({N}, {n}, {n}) or (M, {n}, {n}) with M dividing {N} "
-                         f"to match c {c.shape}, got {D.shape}")
-    bounds = []
-    for name, b in (("lo", lo), ("hi", hi)):
-        b = np.asarray(b, dtype=float)
-        b = np.broadcast_to(b, (n,)) if b.ndim == 0 else b
-        b = b[None] if b.ndim == 1 else b
-        if b.ndim != 2 or b.shape[1] != n or N % b.shape[0]:
-            raise InputError(f"{name} must have shape ({n},), ({N}, {n}) or (M, {n}) with M dividing {N}, "
-                             f"got {np.shape(b)}")
-        if np.any(np.isnan(b)):
-            raise InputError(f"{name} must not contain NaN")
-        bounds.append(np.ascontiguousarray(b))
-    lo, hi = bounds
-    if np.any(lo > hi):
-        raise InputError(f"lo must be <= hi in every row, got lo={lo.tolist()} hi={hi.tolist()}")
-    if np.any(lo == np.inf) or np.any(hi == -np.inf):
-        raise InputError("lo must be below inf and hi above -inf (no finite lam would lie in the box), "
-                         f"got lo={lo.tolist()} hi={hi.tolist()}")
-    if not (np.all(np.isfinite(D)) and np.all(np.isfinite(c))):
-        raise InputError("D and c must be finite")
-    return np.ascontiguousarray(D), np.ascontiguousarray(c2), lo, hi, single
+def options_for(name, backend, options):
+    """The checked options, ``tol`` defaulting to the tolerance table's."""
+    opts = check_options(name, backend.options, options)
+    if opts.get("tol") is None and "tol" in backend.options:
+        opts["tol"] = tolerance(name).tol
+    return {k: v for k, v in opts.items() if v is not None or k != "tol"}
 
 
-INACCURATE = "inaccurate: residual above tolerance"
+def _empty(n, solver, single):
+    z = np.zeros((0, n))
+    return BoxLCPResult(z, z.copy(), np.zeros((0, n), np.int8), np.zeros(0), np.zeros(0), np.zeros(0, np.int8),
+                        ("solved",), solver, {"solve_time": 0.0, "forward_error": np.zeros(0)})
 
 
-def _encode(status, texts):
-    """Status per problem as int8 codes into a tuple of messages (0 solved, 1 inaccurate)."""
-    messages = ("solved", INACCURATE)
-    status = np.asarray(status)
-    if texts is not None and status.dtype.kind in "iu":
-        extra = tuple(texts[1:])
-        code = np.where(status == 0, 0, status + 1).astype(np.int8)
-        return code, messages + extra
-    uniq, inverse = np.unique(status.astype(str), return_inverse=True)
-    others = [u for u in uniq if u not in messages]
-    lookup = np.array([messages.index(u) if u in messages else 2 + others.index(u) for u in uniq], np.int8)
-    return lookup[inverse.reshape(-1)], messages + tuple(others)
+def _symmetric_form(D, c, solver, required):
+    """``(D, c, r)`` with rows of ``D`` and ``c`` divided by ``r`` (``w = r w_sym``; None: no
+    change): the row scaling that makes ``D`` symmetric where one does. Otherwise InputError
+    if the backend needs a symmetric ``D``, else rows scaled to a unit diagonal."""
+    bad = scaling.asymmetric(D)
+    if not bad.any():
+        return D, c, None
+    r = np.ones(D.shape[:2])
+    for k in np.flatnonzero(bad):
+        rk = scaling.row_symmetrizer(D[k])
+        if rk is None and required:
+            raise InputError(f"solver {solver!r} needs a symmetric D (a box QP), but D[{k}] is not symmetric "
+                             f"nor a symmetric matrix with scaled rows; use solver='lemke' or 'enumerate'")
+        if rk is None:
+            diag = np.abs(np.diag(D[k]))
+            rk = scaling.pow2(np.where(diag > 0, diag, np.abs(D[k]).max(axis=1)))
+        r[k] = rk
+    g = c.shape[0] // D.shape[0]
+    return D / r[:, :, None], c / np.repeat(r, g, axis=0), np.repeat(r, g, axis=0)
+
+
+def _require_psd(D, solver):
+    evals = np.linalg.eigvalsh(scaling.Equilibrated(D, np.zeros((D.shape[0], D.shape[1])), np.zeros((1, D.shape[1])),
+                                                    np.zeros((1, D.shape[1]))).D)
+    bad = evals[:, 0] < -1e-10 * np.maximum(evals[:, -1], 0.0)
+    if bad.any():
+        k = int(np.flatnonzero(bad)[0])
+        raise InputError(f"solver {solver!r} needs a positive semidefinite D (a convex box QP); D[{k}] has the "
+                         f"eigenvalue {evals[k, 0]:.3g} (diagonally scaled); use solver='exact', 'lemke' or 'enumerate'")
 
 
 def solve_box_lcp(D, c, lo, hi, solver="exact", accept_tol=None, **options):
-    """Solve the box-constrained LCP of MODEL.md section 3 (one problem or a batch).
+    """Solve the box-constrained LCP of docs/model.md section 3 (one problem or a batch).
 
     Find ``lam`` with ``w = D lam + c``, ``lo <= lam <= hi``, ``lam_i = lo_i => w_i >= 0``,
     ``lam_i = hi_i => w_i <= 0`` and otherwise ``w_i = 0``: the optimality conditions of
@@ -140,52 +156,113 @@ def solve_box_lcp(D, c, lo, hi, solver="exact", accept_tol=None, **options):
     Parameters
     ----------
     D : array_like, (n, n), (N, n, n) or (M, n, n) with M dividing N: consecutive
-        blocks of N / M problems share one matrix (likewise the bounds)
+        blocks of N / M problems share one matrix (likewise the bounds). Backends with
+        ``symmetric_only`` need ``D`` symmetric, or symmetric once its rows are scaled.
     c : array_like, (n,) or (N, n)
     lo, hi : array_like, scalar, (n,) or (N, n); may hold -inf / inf
     solver : str
         A name from :func:`available_solvers`.
     accept_tol : float, optional
-        Relative natural-map residual above which an answer is reported as failed;
-        default per backend (``ACCEPT_TOL``).
+        Largest row-wise relative residual of a solved answer; default per backend
+        (:mod:`frictionwrench.solvers.tolerances`).
     **options
-        Backend options (``tol``, ...), see the backend's ``OPTIONS``.
+        Backend options (``tol``, ...), see the backend's ``options``.
 
     Returns
     -------
     BoxLCPResult
-        ``status`` is ``"solved"`` only when the natural-map residual computed here is
-        within the acceptance tolerance (relative to the data).
+        ``status`` is ``"solved"`` only when the answer lies in the box, its row-wise
+        relative residual (each row against its own terms) is within ``accept_tol`` and its
+        estimated forward error (``extras["forward_error"]``) within the forward tolerance.
     """
-    D, c2, lo, hi, single = _as_batch(D, c, lo, hi)
-    backend, fixed = _load(solver)
-    check_options(solver, backend, options)
+    D, c2, lo, hi, single = as_batch(D, c, lo, hi)
+    backend = _load(solver)
+    opts = options_for(solver, backend, options)
+    tols = tolerance(solver)
+    accept = tols.accept if accept_tol is None else positive_number("accept_tol", accept_tol)
+    N, n = c2.shape
+    caps = backend.capabilities
+    if caps.max_n is not None and n > caps.max_n:
+        raise InputError(f"solver {solver!r} handles n <= {caps.max_n} rows, got n = {n}; use solver='exact'")
+    if N == 0:
+        return _empty(n, solver, single)
     t0 = time.perf_counter()
-    lam, status, extras = backend.solve(D, c2, lo, hi, **fixed, **options)
-    extras["solve_time"] = time.perf_counter() - t0
-    checked = extras.pop("check") if getattr(backend, "SELF_CHECKED", False) else None
-    return make_result(D, c2, lo, hi, lam, status, extras, solver, getattr(backend, "STATUS_TEXT", None),
-                       accept_tol, single, checked)
+    rows = None
+    D, c2, rows = _symmetric_form(D, c2, solver, caps.symmetric_only)
+    if caps.symmetric_only and not caps.self_checked:
+        _require_psd(D, solver)
+    if caps.self_checked:
+        out = backend.solve(D, c2, lo, hi, ftol=tols.forward, **opts)
+        w, active, residual, rel, ferr = out.check
+        lam, code, messages = out.lam, out.code, out.messages
+        again = np.flatnonzero(code == backend.RESCALE)
+        if again.size:  # data beyond the kernel's range: solved again equilibrated
+            g, gb = N // D.shape[0], N // lo.shape[0]
+            sub = _solve_checked(backend, D[again // g], c2[again], lo[again // gb], hi[again // gb], opts, tols,
+                                 accept, scaled=True)
+            for arr, new in zip((lam, w, active, residual, rel, ferr, code), sub):
+                arr[again] = new
+    else:
+        lam, w, active, residual, rel, ferr, code, messages, out = _solve_checked(
+            backend, D, c2, lo, hi, opts, tols, accept, scaled=caps.equilibrate, full=True)
+    code = code.astype(np.int16)
+    code[(code == 0) & ~(rel <= accept)] = -1  # named by wrap_result
+    if solver == "lemke":  # no answer from a failed pivoting method
+        lam[code != 0] = np.nan
+    if rows is not None:
+        w = w * rows
+    out.info["solve_time"] = time.perf_counter() - t0
+    out.info["forward_error"] = ferr
+    return wrap_result(lam, w, active, residual, rel, code, messages, solver, out.info, single)
 
 
-def check_options(solver, backend, options):
-    """Raise InputError for an option the backend does not have."""
-    unknown = set(options) - set(backend.OPTIONS)
-    if unknown:
-        raise InputError(f"unknown option(s) {sorted(unknown)} for solver {solver!r}; "
-                         f"allowed: {sorted(backend.OPTIONS)}")
+def _solve_checked(backend, D, c, lo, hi, opts, tols, accept, scaled, full=False):
+    """Solve with a backend on (optionally) equilibrated data and check the answer there."""
+    N = c.shape[0]
+    eq = scaling.Equilibrated(D, c, lo, hi) if scaled else None
+    Ds, cs, los, his = (eq.D, eq.c, eq.lo, eq.hi) if scaled else (D, c, lo, hi)
+    if backend.capabilities.self_checked:
+        out = backend.solve(Ds, cs, los, his, ftol=tols.forward, **opts)
+        lam_s, (w_s, active, _, rel, ferr) = out.lam, out.check
+        code = out.code
+    else:
+        out = backend.solve(Ds, cs, los, his, **opts)
+        gb = N // los.shape[0]
+        lam_s = np.clip(np.asarray(out.lam, dtype=float), np.repeat(los, gb, axis=0), np.repeat(his, gb, axis=0))
+        w_s, active, _, rel = check_batch(Ds, cs, los, his, np.ascontiguousarray(lam_s))
+        ferr = forward_error(Ds, cs, lam_s, w_s, los, his, rel, N // Ds.shape[0], gb)
+        code = out.code.copy()
+        code[(code == 0) & ~(ferr <= tols.forward)] = -2  # marked; named by wrap_result
+        code[(code == 0) & ~np.all(np.isfinite(lam_s), axis=1)] = -3
+    lam = eq.lam(lam_s) if scaled else lam_s
+    w = eq.w(w_s) if scaled else w_s
+    g, gb = N // D.shape[0], N // lo.shape[0]
+    lo_k, hi_k = np.repeat(lo, gb, axis=0), np.repeat(hi, gb, axis=0)
+    with np.errstate(invalid="ignore", over="ignore"):
+        residual = np.max(np.abs(lam - np.clip(lam - w, lo_k, hi_k)), axis=1, initial=0.0)
+    if scaled:
+        active = np.where(lam <= lo_k, -1, np.where(lam >= hi_k, 1, 0)).astype(np.int8)
+    if full:
+        return lam, w, active, residual, rel, ferr, code, out.messages, out
+    return lam, w, active, residual, rel, ferr, code
 
 
-def make_result(D, c2, lo, hi, lam, status, extras, solver, texts=None, accept_tol=None, single=False,
-                checked=None):
-    """Check a backend's answer (unless the exact kernel already did: ``checked``) and wrap it."""
-    accept = ACCEPT_TOL.get(solver, DEFAULT_ACCEPT_TOL) if accept_tol is None else float(accept_tol)
-    if checked is None:
-        lam = np.ascontiguousarray(lam, dtype=float)
-        checked = check_batch(D, c2, lo, hi, lam)
-    w, active, residual, rel = checked
-    code, messages = _encode(status, texts)
-    code[(code == 0) & ~(rel <= accept)] = 1
+INACCURATE = "inaccurate: residual above tolerance"
+FORWARD = "inaccurate: estimated forward error of lam above tolerance (ill-conditioned free block)"
+NOT_FINITE = "non-finite result"
+
+
+def wrap_result(lam, w, active, residual, rel, code, messages, solver, extras, single):
+    """The :class:`BoxLCPResult`, with the placeholder codes (-1 inaccurate, -2 forward error,
+    -3 non-finite) given messages of their own."""
+    messages = tuple(messages)
+    code = np.asarray(code).astype(np.int16)
+    for mark, text in ((-1, INACCURATE), (-2, FORWARD), (-3, NOT_FINITE)):
+        if np.any(code == mark):
+            if text not in messages:
+                messages = messages + (text,)
+            code[code == mark] = messages.index(text)
+    code = code.astype(np.int8)
     if single:
         return BoxLCPResult(lam[0], w[0], active[0], float(residual[0]), float(rel[0]), int(code[0]),
                             messages, solver, extras)

@@ -13,6 +13,34 @@ def natural_map_residual(lam, w, lo, hi):
     return np.max(np.abs(lam - np.clip(lam - w, lo, hi)), axis=-1, initial=0.0)
 
 
+def row_residuals(D, c, lo, hi, lam):
+    """Row-wise relative residual of an answer ``lam`` of one box LCP: invariant under
+    scaling a row of ``(D, c)`` and under symmetric scaling of ``D`` (with the bounds).
+
+    Row ``i`` with ``d = D_ii > 0``: its natural map in the Jacobi-scaled variables,
+    ``e_i = |lam_i - clip(lam_i - w_i / d, lo_i, hi_i)|`` (units of ``lam_i``), against the
+    row's own terms, ``d e_i / (|c_i| + sum_j |D_ij lam_j|)``, and, for a box finite on both
+    sides, against the bounds, ``e_i / max(|lo_i|, |hi_i|)`` (the larger of the two). With
+    ``d <= 0``: ``|w_i|`` if ``lam_i`` is free, the wrong-signed part of ``w_i`` at a bound,
+    against the row's terms. A point outside the box gives ``inf``. The compiled kernel
+    computes the same (``_kernel._check_one``).
+    """
+    D, c, lam = np.asarray(D, float), np.asarray(c, float), np.asarray(lam, float)
+    lo, hi = np.broadcast_to(lo, lam.shape).astype(float), np.broadcast_to(hi, lam.shape).astype(float)
+    terms = D * lam
+    w, s = c + terms.sum(axis=1), np.abs(c) + np.abs(terms).sum(axis=1)
+    d = np.diag(D)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        el = np.abs(lam - np.clip(lam - w / np.where(d > 0, d, 1.0), lo, hi))
+        box = np.where(np.isfinite(lo) & np.isfinite(hi), np.maximum(np.abs(lo), np.abs(hi)), np.inf)
+        q_pos = np.where(el > 0, np.maximum(d * el / s, el / box), 0.0)
+        e = np.where((lam > lo) & (lam < hi), np.abs(w),
+                     np.where(lo == hi, 0.0, np.where(lam <= lo, np.maximum(0, -w), np.maximum(0, w))))
+        q_other = np.where(e > 0, e / s, 0.0)
+        q = np.where(d > 0, q_pos, q_other)
+        return np.where((lam < lo) | (lam > hi), np.inf, q)
+
+
 @dataclass
 class BoxLCPResult:
     """Solution of one box LCP, or of a batch (leading axis N).
@@ -31,14 +59,17 @@ class BoxLCPResult:
         Natural-map residual ``max_i |lam_i - clip(lam_i - w_i, lo_i, hi_i)|``, computed
         by frictionwrench (never taken from the backend); NaN where ``lam`` is not finite.
     relative_residual : float or ndarray
-        ``residual`` divided by ``max|c| + max|D| max|lam|`` (1 where that is 0).
+        The largest row-wise relative residual (:func:`row_residuals`: each row's residual
+        against its own terms and bounds, invariant under row and symmetric scaling); with
+        ``extras["forward_error"]`` what decides whether an answer is solved.
     code : int or ndarray of int8
         Status code per problem: 0 solved, else an index into ``messages``.
     messages : tuple of str
         The text of each code; ``messages[0] == "solved"``.
     solver : str
     extras : dict
-        Backend output: iterations, raw statuses, timings.
+        Backend output: iterations, timings, and ``forward_error``: the estimated relative
+        forward error of ``lam`` per problem (Jacobi-scaled norm, unique components only).
     """
 
     lam: np.ndarray

@@ -1,0 +1,83 @@
+"""Symmetry test, row symmetrization and equilibration of box LCPs.
+
+The solutions of a box LCP do not change when a row of ``(D, c)`` is multiplied by a
+positive number, nor when ``D`` is scaled symmetrically, ``D -> S D S``, with ``c -> S c``,
+the bounds divided by ``S`` and ``lam = S lam~``. Backends with absolute tolerances or
+thresholds in the units of the data (every QP solver, ``lemke``, ``enumerate``) are
+given the problem equilibrated: ``S`` makes the diagonal of ``D`` one and a factor per
+problem makes ``max |c|`` one. Every factor is a power of 2, so the scaling and its
+inverse are exact: the answer is mapped back without a rounding error.
+"""
+
+import numpy as np
+
+SYMMETRY_TOL = 1e-10  #: |D_ij - D_ji| allowed, relative to sqrt(|D_ii D_jj|) (round-off of a computed D)
+
+
+def pow2(x):
+    """The power of 2 nearest to each positive ``x`` (1 where ``x`` is 0 or not finite)."""
+    x = np.asarray(x, dtype=float)
+    ok = np.isfinite(x) & (x > 0)
+    e = np.round(np.log2(np.where(ok, x, 1.0))).astype(int)
+    return np.where(ok, np.ldexp(1.0, e), 1.0)
+
+
+def asymmetric(D):
+    """Per matrix of the stack ``D`` (M, n, n): True where it is not symmetric beyond round-off."""
+    d = np.sqrt(np.abs(np.einsum("kii->ki", D)))
+    scale = np.maximum(d[:, :, None] * d[:, None, :], 1e-3 * np.abs(D).max(axis=(1, 2), initial=0.0)[:, None, None])
+    return np.any(np.abs(D - np.swapaxes(D, 1, 2)) > SYMMETRY_TOL * scale, axis=(1, 2))
+
+
+def row_symmetrizer(Dk):
+    """Positive ``r`` with ``Dk / r[:, None]`` symmetric (``Dk`` a symmetric matrix with scaled
+    rows), or None when there is none."""
+    n = Dk.shape[0]
+    rows, b = [], []
+    for i in range(n):
+        for j in range(i + 1, n):
+            a, t = Dk[i, j], Dk[j, i]
+            if (a == 0) != (t == 0) or a * t < 0:
+                return None
+            if a != 0:
+                e = np.zeros(n)
+                e[i], e[j] = 1.0, -1.0
+                rows.append(e)
+                b.append(np.log(a / t))  # log r_i - log r_j
+    u = np.linalg.lstsq(np.array(rows), np.array(b), rcond=None)[0] if rows else np.zeros(n)
+    r = np.exp(u - u.max())
+    if asymmetric((Dk / r[:, None])[None])[0]:
+        return None
+    return r
+
+
+class Equilibrated:
+    """A batch ``(D, c, lo, hi)`` scaled as in the module docstring: ``D~ = S D S`` (per
+    matrix), ``c~ = S c / sigma``, bounds ``/ (S sigma)`` (per problem), ``lam = S sigma lam~``."""
+
+    def __init__(self, D, c, lo, hi):
+        with np.errstate(over="ignore", invalid="ignore", divide="ignore"):  # overflow: not solved, by the check
+            self._scale(D, c, lo, hi)
+
+    def _scale(self, D, c, lo, hi):
+        N = c.shape[0]
+        gd, gb = N // D.shape[0], N // lo.shape[0]
+        diag = np.abs(np.einsum("kii->ki", D))
+        s = pow2(1.0 / np.sqrt(np.where(diag > 0, diag, 1.0)))
+        self.D = s[:, :, None] * D * s[:, None, :]
+        sk = np.repeat(s, gd, axis=0)
+        cs = c * sk
+        sigma = pow2(np.abs(cs).max(axis=1, initial=0.0))
+        self.lam_scale = sk * sigma[:, None]
+        self.c = cs / sigma[:, None]
+        self.w_scale = sigma[:, None] / sk
+        self.lo = np.repeat(lo, gb, axis=0) / self.lam_scale
+        self.hi = np.repeat(hi, gb, axis=0) / self.lam_scale
+
+    def lam(self, lam_t):
+        """``lam = S sigma lam~``."""
+        return lam_t * self.lam_scale
+
+    def w(self, w_t):
+        """``w = D lam + c = sigma w~ / S``."""
+        return w_t * self.w_scale
