@@ -219,7 +219,7 @@ def solve_box_lcp(D, c, lo, hi, solver="exact", accept_tol=None, **options):
 def _solve_checked(backend, D, c, lo, hi, opts, tols, accept, scaled, full=False):
     """Solve with a backend on (optionally) equilibrated data and check the answer there."""
     N = c.shape[0]
-    eq = scaling.Equilibrated(D, c, lo, hi) if scaled else None
+    eq = scaling.Equilibrated(D, c, lo, hi, lcp=not backend.capabilities.symmetric_only) if scaled else None
     Ds, cs, los, his = (eq.D, eq.c, eq.lo, eq.hi) if scaled else (D, c, lo, hi)
     if backend.capabilities.self_checked:
         out = backend.solve(Ds, cs, los, his, ftol=tols.forward, **opts)

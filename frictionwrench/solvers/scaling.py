@@ -55,9 +55,27 @@ class Equilibrated:
     """A batch ``(D, c, lo, hi)`` scaled as in the module docstring: ``D~ = S D S`` (per
     matrix), ``c~ = S c / sigma``, bounds ``/ (S sigma)`` (per problem), ``lam = S sigma lam~``."""
 
-    def __init__(self, D, c, lo, hi):
+    def __init__(self, D, c, lo, hi, lcp=False):
         with np.errstate(over="ignore", invalid="ignore", divide="ignore"):  # overflow: not solved, by the check
             self._scale(D, c, lo, hi)
+            if lcp:
+                self._per_row()
+
+    def _per_row(self):
+        """For LCP methods, which need no symmetry: each variable scaled by its finite box
+        (``|lam~_i| <= 1``) and each row to a unit diagonal (``D`` becomes per problem)."""
+        N = self.c.shape[0]
+        box = np.maximum(np.where(np.isfinite(self.lo), np.abs(self.lo), 0), np.where(np.isfinite(self.hi),
+                                                                                   np.abs(self.hi), 0))
+        b = pow2(np.where(box > 0, box, 1.0))
+        D = np.repeat(self.D, N // self.D.shape[0], axis=0) * b[:, None, :]
+        diag = np.abs(np.einsum("kii->ki", D))
+        r = pow2(1.0 / np.where(diag > 0, diag, 1.0))
+        self.D = r[:, :, None] * D
+        self.c = r * self.c
+        self.lo, self.hi = self.lo / b, self.hi / b
+        self.lam_scale = self.lam_scale * b
+        self.w_scale = self.w_scale / r
 
     def _scale(self, D, c, lo, hi):
         N = c.shape[0]
