@@ -107,7 +107,7 @@ def lcp_table(n, D, c, lo, hi, names):
                 Dm, cm, lom, him = D[:k], c[: k * g], lo[:k], hi[:k]
                 if name == "daqp (direct)":
                     lam, status = daqp_direct(Dm, cm, lom, him)
-                    chk = registry.make_result(Dm, cm, lom, him, lam, status, {}, name)
+                    chk = registry.judge(Dm, cm, lom, him, lam, status, name)
                     return chk
                 return fw.solve_box_lcp(Dm, cm, lom, him, solver=name)
             t20, _ = median_time(lambda: run(g), 1)
@@ -198,9 +198,9 @@ def main():
            "problem from Python and are timed on the first `instances` problems within a time "
            "budget. `daqp (direct)` is `daqp.solve` called per instance from Python: the "
            "reference of the speed targets. Accuracy against `exact`; relative residual = "
-           "natural-map residual / (max|c| + max|D| max|lam|), computed by frictionwrench; a "
-           "failure is a status other than solved, including answers above the backend's "
-           "acceptance tolerance.", ""]
+           "the largest row-wise residual (each row against its own terms and bounds), computed "
+           "by frictionwrench; a failure is a status other than solved, including answers above "
+           "the backend's acceptance or forward-error tolerance.", ""]
     summary, combined = [], {}
     for n in SIZES:
         syss, _ = systems(n, rng)

@@ -25,7 +25,7 @@ from ..errors import InputError, SolverNotAvailable
 from . import scaling
 from ._inputs import as_batch, check_options, positive_number
 from ._kernel import check_batch
-from .backend import Backend
+from .backend import Backend, BackendOutput
 from .forward import forward_error
 from .result import BoxLCPResult
 from .tolerances import TOLERANCES, Tolerance, tolerance
@@ -267,3 +267,18 @@ def wrap_result(lam, w, active, residual, rel, code, messages, solver, extras, s
         return BoxLCPResult(lam[0], w[0], active[0], float(residual[0]), float(rel[0]), int(code[0]),
                             messages, solver, extras)
     return BoxLCPResult(lam, w, active, residual, rel, code, messages, solver, extras)
+
+
+def judge(D, c, lo, hi, lam, status, name="external", tolerances=Tolerance()):
+    """frictionwrench's check of answers ``lam`` (N, n) found elsewhere (``status``: one string
+    per problem), on batch arrays as a backend gets them: a :class:`BoxLCPResult`."""
+    out = BackendOutput.from_strings(lam, status)
+    N = c.shape[0]
+    gb = N // lo.shape[0]
+    lam = np.clip(out.lam, np.repeat(lo, gb, axis=0), np.repeat(hi, gb, axis=0))
+    w, active, residual, rel = check_batch(D, c, lo, hi, np.ascontiguousarray(lam))
+    ferr = forward_error(D, c, lam, w, lo, hi, rel, N // D.shape[0], gb)
+    code = out.code.astype(np.int16)
+    code[(code == 0) & ~(ferr <= tolerances.forward)] = -2
+    code[(code == 0) & ~(rel <= tolerances.accept)] = -1
+    return wrap_result(lam, w, active, residual, rel, code, out.messages, name, {"forward_error": ferr}, False)

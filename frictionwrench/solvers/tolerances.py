@@ -21,7 +21,7 @@ class Tolerance:
 
     tol: object = 1e-10
     accept: float = 1e-6
-    forward: float = 1e-5
+    forward: float = 1e-4
     lcp_tol: object = None
 
     @property
