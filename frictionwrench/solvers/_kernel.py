@@ -526,8 +526,9 @@ def _solve_range(D, c, lo, hi, dscale, tol, ftol, max_iter, start, stop, x, w, a
                 status[k] = UNBOUNDED
                 iters[k] = it
                 break
-            for a in range(m):
-                x[k, free[a]] = y[a]
+            for a in range(m):  # (a minimizer on a bound may round past it)
+                i = free[a]
+                x[k, i] = min(max(y[a], lo[kb, i]), hi[kb, i])
             # at a subspace minimizer: free the bound whose multiplier is most wrongly signed
             # (above tol times the size of its row's terms; compared in the Jacobi-scaled variables)
             worst = -1

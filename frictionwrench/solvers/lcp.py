@@ -127,11 +127,11 @@ def solve_lcp(M, q, solver="lemke", accept_tol=None, **options):
     z = np.clip(np.asarray(z, dtype=float), 0.0, np.inf)
     w, active, residual, rel = check_batch(M, q2, lo, hi, np.ascontiguousarray(z))
     code = np.asarray(code).astype(np.int16)
+    code[(code == 0) & ~(rel <= accept)] = -1
     if ferr is None:
         ferr = forward_error(M, q2, z, w, lo, hi, rel, N // M.shape[0], N)
         code[(code == 0) & ~(ferr <= tols.forward)] = -2
     code[(code == 0) & ~np.all(np.isfinite(z), axis=1)] = -3
-    code[(code == 0) & ~(rel <= accept)] = -1
     if solver == "lemke":  # no answer from a failed pivoting method
         z[code != 0] = np.nan
     info["solve_time"] = time.perf_counter() - t0

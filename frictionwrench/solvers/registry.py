@@ -232,7 +232,8 @@ def _solve_checked(backend, D, c, lo, hi, opts, tols, accept, scaled, full=False
         w_s, active, _, rel = check_batch(Ds, cs, los, his, np.ascontiguousarray(lam_s))
         ferr = forward_error(Ds, cs, lam_s, w_s, los, his, rel, N // Ds.shape[0], gb)
         code = out.code.copy()
-        code[(code == 0) & ~(ferr <= tols.forward)] = -2  # marked; named by wrap_result
+        code[(code == 0) & ~(rel <= accept)] = -1  # marked; named by wrap_result
+        code[(code == 0) & ~(ferr <= tols.forward)] = -2
         code[(code == 0) & ~np.all(np.isfinite(lam_s), axis=1)] = -3
     lam = eq.lam(lam_s) if scaled else lam_s
     w = eq.w(w_s) if scaled else w_s
@@ -279,6 +280,6 @@ def judge(D, c, lo, hi, lam, status, name="external", tolerances=Tolerance()):
     w, active, residual, rel = check_batch(D, c, lo, hi, np.ascontiguousarray(lam))
     ferr = forward_error(D, c, lam, w, lo, hi, rel, N // D.shape[0], gb)
     code = out.code.astype(np.int16)
-    code[(code == 0) & ~(ferr <= tolerances.forward)] = -2
     code[(code == 0) & ~(rel <= tolerances.accept)] = -1
+    code[(code == 0) & ~(ferr <= tolerances.forward)] = -2
     return wrap_result(lam, w, active, residual, rel, code, out.messages, name, {"forward_error": ferr}, False)
