@@ -298,9 +298,13 @@ def _factor_free(Dk, free, m, L, rd, flag, kappa, slot):
 
 
 @njit(inline="always")
-def _check_one(Dk, ck, lok, hik, xk, wk, ak, n):
+def _check_one(Dk, ck, lok, hik, xk, wk, ak, unroll, idiag, ibox):
     """``w = D x + c``, the active bounds, the natural-map residual and the row-wise relative
-    residual of one problem (see :func:`frictionwrench.solvers.result.row_residuals`)."""
+    residual of one problem (see :func:`frictionwrench.solvers.result.row_residuals`);
+    ``idiag = 1 / D_ii`` (0 where ``D_ii <= 0``), ``ibox = 1 / max(|lo_i|, |hi_i|)`` (0 where
+    a bound is infinite): reciprocals computed once per matrix and per bound set; ``unroll``
+    as in :func:`_solve_range` (a tuple of ``n`` zeros, or ``()``)."""
+    n = len(unroll) if len(unroll) > 0 else ck.shape[0]
     res = 0.0
     rel = 0.0
     finite = True
@@ -322,11 +326,9 @@ def _check_one(Dk, ck, lok, hik, xk, wk, ak, n):
         if xi < lo or xi > hi:
             q = np.inf
         elif d > 0.0:  # the natural map in lam units, against the row's terms (/ d) and its box
-            el = abs(xi - min(max(xi - t / d, lo), hi))
+            el = abs(xi - min(max(xi - t * idiag[i], lo), hi))
             if el > 0.0:
-                q = d * el / s if s > 0.0 else np.inf
-                if -np.inf < lo and hi < np.inf:
-                    q = max(q, el / max(abs(lo), abs(hi)))
+                q = max(d * el / s if s > 0.0 else np.inf, el * ibox[i])
         else:
             if lo < xi < hi:
                 e = abs(t)
@@ -373,6 +375,8 @@ def _solve_range(D, c, lo, hi, dscale, tol, ftol, max_iter, start, stop, x, w, a
     rows = np.arange(n)
     y = np.empty(n)
     jac = np.empty(n)  # 1 / sqrt(D_ii) of the current matrix: the Jacobi scaling
+    idiag = np.empty(n)
+    ibox = np.empty(n)
     kd = start // gd
     kb = start // gb
     new_bounds = True
@@ -385,13 +389,13 @@ def _solve_range(D, c, lo, hi, dscale, tol, ftol, max_iter, start, stop, x, w, a
             new_matrix = True
         if new_matrix:
             new_matrix = False
-            for i in range(n):
-                jac[i] = 1.0 / np.sqrt(D[kd, i, i]) if D[kd, i, i] > 0.0 else 1.0
+            _reciprocals(D[kd], lo[kb], hi[kb], jac, idiag, ibox, True)
         if k == (kb + 1) * gb:
             kb += 1
             new_bounds = True
         if new_bounds:  # checked once for the problems that share them
             new_bounds = False
+            _reciprocals(D[kd], lo[kb], hi[kb], jac, idiag, ibox, False)
             bstatus = MAX_ITER
             for i in range(n):
                 if np.isnan(lo[kb, i]) or np.isnan(hi[kb, i]):
@@ -559,9 +563,23 @@ def _solve_range(D, c, lo, hi, dscale, tol, ftol, max_iter, start, stop, x, w, a
         if status[k] != SOLVED:  # no answer from a failed solve
             for i in range(n):
                 x[k, i] = np.nan
-        residual[k], rel[k] = _check_one(D[kd], c[k], lo[kb], hi[kb], x[k], w[k], active[k], n)
+        residual[k], rel[k] = _check_one(D[kd], c[k], lo[kb], hi[kb], x[k], w[k], active[k], unroll, idiag, ibox)
         if status[k] == SOLVED and not np.isfinite(rel[k]):
             status[k] = NOT_FINITE
+
+
+@njit(inline="always")
+def _reciprocals(Dk, lok, hik, jac, idiag, ibox, matrix):
+    """Per row: ``jac = 1 / sqrt(D_ii)``, ``idiag = 1 / D_ii`` (``matrix``), else ``ibox``."""
+    for i in range(Dk.shape[0]):
+        if matrix:
+            d = Dk[i, i]
+            jac[i] = 1.0 / np.sqrt(d) if d > 0.0 else 1.0
+            idiag[i] = 1.0 / d if d > 0.0 else 0.0
+        else:
+            finite = -np.inf < lok[i] and hik[i] < np.inf
+            b = max(abs(lok[i]), abs(hik[i]))
+            ibox[i] = 1.0 / b if finite and b > 0.0 else 0.0
 
 
 @njit()
@@ -571,10 +589,15 @@ def _check_range(D, c, lo, hi, start, stop, x, w, active, residual, rel):
     n = c.shape[1]
     gd = c.shape[0] // D.shape[0]
     gb = c.shape[0] // lo.shape[0]
+    jac, idiag, ibox = np.empty(n), np.empty(n), np.empty(n)
     for k in range(start, stop):
         kd = k // gd
         kb = k // gb
-        residual[k], rel[k] = _check_one(D[kd], c[k], lo[kb], hi[kb], x[k], w[k], active[k], n)
+        if k == start or k % gd == 0:
+            _reciprocals(D[kd], lo[kb], hi[kb], jac, idiag, ibox, True)
+        if k == start or k % gb == 0:
+            _reciprocals(D[kd], lo[kb], hi[kb], jac, idiag, ibox, False)
+        residual[k], rel[k] = _check_one(D[kd], c[k], lo[kb], hi[kb], x[k], w[k], active[k], (), idiag, ibox)
 
 
 def _float_outputs(N, n, k, v):
