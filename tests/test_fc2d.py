@@ -185,9 +185,9 @@ def test_no_solution_fails_clearly():
 def test_default_falls_back_until_a_backend_solves():
     # nonsymmetric M: Lemke ends on a secondary ray, nsgs does not converge, convex needs a symmetric M;
     # enumeration finds the one solution
-    M = np.array([[2.0, 3, 2, -2, -1, 1], [2, 5, 0, -3, 3, 2], [1, -1, -1, 2, -2, -1], [3, 1, -1, 2, 1, -3],
-                  [-2, 2, 1, 2, 4, 0], [-1, -1, -2, 3, -3, 1]])
-    q = np.array([-3.0, 3, 1, -1, 2, -1])
+    M = np.array([[-1.0, -2, 3, 0, 5, -3], [3, 3, -1, -3, -1, 0], [5, 4, -1, 1, 2, 5], [-2, 3, 5, 5, -1, -2],
+                  [2, -3, -2, -3, -2, 4], [3, 2, 5, 1, -3, -2]])
+    q = np.array([-2.0, 1, -1, -1, -3, 1])
     res = solve_friction_contact(M, q, 0.5)
     assert [t["solver"] for t in res.extras["tried"]] == ["lemke", "nsgs", "convex+nsgs", "enumerate"]
     assert [t["error"] > 1e-10 for t in res.extras["tried"]] == [True, True, True, False]
@@ -325,7 +325,7 @@ def test_cli_fc2d_json(shared_data, capsys):
     out = json.loads(capsys.readouterr().out)
     p = read_siconos_friction_contact(path)
     ref = solve_friction_contact(p.M, p.q, p.mu, "enumerate")
-    assert out["solver"] == "lemke" and out["status"] == "solved" and out["error"] <= 1e-10
+    assert out["solver"] == "lemke" and out["status"] == "solved" and out["error"] <= 1e-10 and out["residual"] <= 1e-10
     np.testing.assert_allclose(out["r"], ref.r, atol=1e-12)
     assert out["states"] == ref.states and set(out) >= {"r", "u", "error", "status", "solver", "seconds",
                                                         "unique", "states"}
@@ -358,3 +358,50 @@ def test_cli_fc2d_reports_no_solution(tmp_path, capsys):
     out = json.loads(capsys.readouterr().out)
     assert out["success"] is False and out["status"].startswith("no solution") and out["error"] is None
     assert out["r"] == [None, None] and out["solver"] == "enumerate"
+
+
+def test_wrong_answer_of_a_large_scale_problem_is_not_accepted():
+    # u = s (M0 r + q0): the solution does not depend on s. At s = 1e12 the answer r_t = +mu r_n
+    # with u_t > 0 (the force along the sliding) has natural-map error 2.5e-13 (normalised by
+    # 1 + ||q||) and was returned by enumerate (and the default) as "one of 3 solutions"
+    M0, q0, mu = np.array([[2.0, 0.3], [0.3, 1.0]]), np.array([-1.0, 0.5]), 0.3
+    exact = np.array([1 / 1.91, -0.3 / 1.91])  # slide-: u_n = 0 with r_t = -mu r_n
+    wrong = np.array([0.4784689, 0.14354067])
+    ref = solve_friction_contact(M0, q0, mu, "enumerate")
+    np.testing.assert_allclose(ref.r, exact, rtol=1e-14)
+    for s in (1e-20, 1e-12, 1e12):
+        for solver in (None, "lemke", "nsgs", "enumerate"):
+            res = solve_friction_contact(M0 * s, q0 * s, mu, solver)
+            assert res.success and res.status == "solved", (s, solver, res.status)
+            np.testing.assert_allclose(res.r, exact, rtol=1e-12, err_msg=f"{s} {solver}")
+            assert res.states == ["slide-"] and res.residual <= 1e-15
+    from frictionwrench.solvers.fc2d._core import coulomb_residual, natural_map_error
+    assert natural_map_error(M0 * 1e12, q0 * 1e12, np.array([mu]), wrong) < 1e-10
+    assert coulomb_residual(M0 * 1e12, q0 * 1e12, np.array([mu]), wrong) > 0.1
+
+
+def test_huge_mu_does_not_accept_a_penetrating_answer():
+    # mu = 1e300: mu |u_t| swamps u_n in the natural map, so r = 0 with u_n = -1 had error 0
+    # and enumerate reported it as one of 2 solutions; large mu is the sticking solution
+    M, q = np.array([[2.0, 0.3], [0.3, 1.0]]), np.array([-1.0, 0.5])
+    stick = np.linalg.solve(M, -q)
+    for mu in (1e8, 1e300):
+        res = solve_friction_contact(M, q, mu, "enumerate")
+        assert res.success and res.unique is True and res.states == ["stick"], (mu, res.status)
+        np.testing.assert_allclose(res.r, stick, rtol=1e-14)
+
+
+@pytest.mark.parametrize("solver", [None, "lemke", "nsgs", "enumerate"])
+def test_answer_is_invariant_to_the_units_of_each_contact(solver):
+    # u' = C u, r' = C^-1 r with C constant per contact (other units per contact) and any
+    # global factor on M and q: the same Coulomb problem, so the same answer up to that scaling
+    rng = np.random.default_rng(12)
+    M, q, mu = random_friction_contact(rng, 4, mu=0.4, sparse=False)
+    ref = solve_friction_contact(M, q, mu, solver)
+    assert ref.success, ref.status
+    c = np.repeat([1e-6, 1.0, 1e5, 3e-3], 2)
+    for s in (1e-9, 1.0, 1e9):
+        res = solve_friction_contact(s * c[:, None] * M * c[None, :], s * c * q, mu, solver)
+        assert res.success, (s, res.status)
+        np.testing.assert_allclose(res.r * c, ref.r, rtol=1e-9, atol=1e-12 * np.abs(ref.r).max())
+        assert res.states == ref.states

@@ -28,13 +28,14 @@ def run(args):
     args.exit_code = 0 if res.success else 3     # the result is printed either way
     out = {"file": str(problem.path), "n_contacts": problem.n_contacts, "storage": problem.storage,
            "r": _finite(res.r), "u": _finite(res.u), "error": float(res.error) if np.isfinite(res.error) else None,
+           "residual": float(res.residual) if np.isfinite(res.residual) else None,
            "success": res.success, "status": res.status, "solver": res.solver, "seconds": res.seconds,
            "unique": res.unique, "states": res.states}
     if args.json:
         return out
     counts = {s: res.states.count(s) for s in dict.fromkeys(res.states)}
     lines = [f"{problem.path.name}: {problem.n_contacts} contacts ({problem.storage} storage)",
-             f"  solver {res.solver}: {res.status}, error {res.error:.3g}, {res.seconds:.4g} s, unique {res.unique}",
+             f"  solver {res.solver}: {res.status}, error {res.error:.3g}, residual {res.residual:.3g}, {res.seconds:.4g} s, unique {res.unique}",
              f"  states: {', '.join(f'{v} {k}' for k, v in counts.items())}",
              f"  r = {np.array2string(res.r, precision=6, threshold=12)}",
              f"  u = {np.array2string(res.u, precision=6, threshold=12)}"]

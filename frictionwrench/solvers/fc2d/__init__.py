@@ -11,12 +11,15 @@ and ``convex`` (the convex relaxation: a different model, see its module).
 
 import time
 from dataclasses import dataclass, field
+from types import SimpleNamespace
 
 import numpy as np
+import scipy.sparse as sp
 
 from ...errors import InputError, MissingDependency
 from . import convex, enumerate_, lemke, nsgs
-from ._core import STATE_NAMES, check_problem, natural_map_error, states
+from ..._checks import as_vector
+from ._core import STATE_NAMES, check_problem, coulomb_residual, diagonal_blocks, natural_map_error, states
 
 BACKENDS = {"lemke": lemke, "nsgs": nsgs, "enumerate": enumerate_, "convex": convex}
 #: the default's order, by measurement (benchmarks/results/fc2d.md, median times on random chains):
@@ -43,15 +46,22 @@ class FrictionContactResult:
     u : ndarray, (2n,)
         ``M r + q``: the contact velocities.
     success : bool
-        True exactly when ``error <= tol`` and the backend solved the problem it solves.
+        True exactly when ``residual <= tol`` and the backend solved the problem it solves.
+        (Not ``error``: its normalisation by ``1 + ||q||`` accepts wrong answers of a problem
+        with large ``q`` and rejects exact ones of a problem with small ``M``.)
     status : str
         ``"solved"`` (possibly ``"solved: one of K solutions"``) or the reason of failure.
     error : float
         Natural-map (De Saxce) error ``||r - P_C(r - (u + [mu |u_t|, 0]))|| / (1 + ||q||)``,
-        computed by frictionwrench from ``M``, ``q``, ``r`` (``inf`` without an answer).
+        computed by frictionwrench from ``M``, ``q``, ``r`` (``inf`` without an answer); the
+        measure of Siconos' tests, reported for comparison.
+    residual : float
+        Largest violation of Signorini's and Coulomb's conditions, each contact relative to its
+        own terms (``_core.coulomb_residual``; scale-invariant): the acceptance test.
     states : list of str
         Per contact ``"separated"`` (``r = 0``), ``"stick"`` (``u_t = 0``), ``"slide+"``
         (``r_t = +mu r_n``, ``u_t < 0``) or ``"slide-"`` (``r_t = -mu r_n``, ``u_t > 0``).
+        Classified on the equilibrated problem (``_equilibrate``), so the same for any units.
     solver : str
         Backend that produced ``r``.
     unique : bool or None
@@ -73,18 +83,44 @@ class FrictionContactResult:
     unique: object
     seconds: float
     extras: dict = field(default_factory=dict)
+    residual: float = np.inf
 
 
-def _run(name, M, q, mu, tol, options):
+def _equilibrate(M, q, n):
+    """The same problem with ``M`` and ``q`` scaled: ``(Ms, qs, scale)`` with ``Ms = D M D``,
+    ``qs = D q / sigma``, ``r = scale * rs`` (``scale = sigma D``, per row). ``D`` is constant per
+    contact (``1 / sqrt(max |W_ii|)``, else of the contact's rows), which keeps the cone, the
+    symmetry and the definiteness of ``M``; ``sigma = max |D q|``. Every backend then sees a
+    problem of unit scale: their absolute thresholds (pivots, conditions) act the same for any
+    units of ``M`` and ``q``."""
+    W = np.abs(diagonal_blocks(M, n)).max(axis=(1, 2))
+    rows = np.asarray(abs(M).max(axis=1).todense()).ravel() if sp.issparse(M) else np.abs(M).max(axis=1)
+    rows = np.maximum(rows[0::2], rows[1::2])
+    size = np.where(W > 0, W, np.where(rows > 0, rows, 1.0))
+    d = np.repeat(1.0 / np.sqrt(size), 2)
+    Ms = sp.csr_matrix(sp.diags(d) @ M @ sp.diags(d)) if sp.issparse(M) else d[:, None] * M * d[None, :]
+    sigma = np.abs(d * q).max()
+    sigma = sigma if 0 < sigma < np.inf else 1.0
+    return Ms, d * q / sigma, sigma * d
+
+
+def _run(name, P, mu, tol, options):
+    """Backend ``name`` on the equilibrated problem ``P`` (``M, q, Ms, qs, scale``), its answer
+    in the caller's units."""
     backend = BACKENDS[name]
     unknown = set(options) - set(backend.OPTIONS)
     if unknown:
         raise InputError(f"solver {name!r} has no option(s) {sorted(unknown)}; allowed: {sorted(backend.OPTIONS)}")
-    out = backend.solve(M, q, mu, tol=tol, **options)
+    if options.get("r0") is not None:
+        options = {**options, "r0": as_vector("r0", options["r0"], P.q.size) / P.scale}
+    out = backend.solve(P.Ms, P.qs, mu, tol=tol, **options)
     r, status, extras = out[:3]
+    r = r * P.scale
+    if "solutions" in extras:
+        extras = {**extras, "solutions": [s * P.scale for s in extras["solutions"]]}
     unique = out[3] if len(out) > 3 else None
-    error = natural_map_error(M, q, mu, r)
-    return r, status, extras, unique, error, status.startswith("solved") and error <= tol
+    error = natural_map_error(P.M, P.q, mu, r)
+    return r, status, extras, unique, error, status.startswith("solved") and coulomb_residual(P.M, P.q, mu, r) <= tol
 
 
 def _default_chain(n):
@@ -112,7 +148,8 @@ def solve_friction_contact(M, q, mu, solver=None, *, tol=1e-10, **options):
         None: the fastest exact backend for the problem's size, then the next ones while the
         answer's error is above ``tol`` (``extras["tried"]``); a failed answer is never a success.
     tol : float
-        Natural-map error at or below which an answer counts as a solution (default 1e-10).
+        Coulomb residual (``FrictionContactResult.residual``) at or below which an answer counts
+        as a solution (default 1e-10).
     **options
         Options of the named backend (see each module's ``OPTIONS``); not with ``solver=None``.
 
@@ -126,10 +163,12 @@ def solve_friction_contact(M, q, mu, solver=None, *, tol=1e-10, **options):
     if not tol > 0:
         raise InputError(f"tol must be > 0, got {tol}")
     n = mu.size
+    Ms, qs, scale = _equilibrate(M, q, n)
+    P = SimpleNamespace(M=M, q=q, Ms=Ms, qs=qs, scale=scale)
     if solver is not None:
         if solver not in BACKENDS:
             raise InputError(f"solver must be None or one of {sorted(BACKENDS)}, got {solver!r}")
-        r, status, extras, unique, error, ok = _run(solver, M, q, mu, tol, options)
+        r, status, extras, unique, error, ok = _run(solver, P, mu, tol, options)
     else:
         if options:
             raise InputError(f"options {sorted(options)} need a named solver (solver=None picks one)")
@@ -137,11 +176,11 @@ def solve_friction_contact(M, q, mu, solver=None, *, tol=1e-10, **options):
         for name in _default_chain(n):
             try:
                 if name == "convex+nsgs":
-                    r0 = _run("convex", M, q, mu, tol, {})[0]
-                    r, status, extras, unique_k, error, ok = _run("nsgs", M, q, mu, tol,
+                    r0 = _run("convex", P, mu, tol, {})[0]
+                    r, status, extras, unique_k, error, ok = _run("nsgs", P, mu, tol,
                                                                   {"r0": r0} if np.all(np.isfinite(r0)) else {})
                 else:
-                    r, status, extras, unique_k, error, ok = _run(name, M, q, mu, tol, {})
+                    r, status, extras, unique_k, error, ok = _run(name, P, mu, tol, {})
             except (InputError, MissingDependency) as exc:  # convex: nonsymmetric M, or no clarabel
                 tried.append({"solver": name, "status": str(exc), "error": np.inf})
                 continue
@@ -152,10 +191,11 @@ def solve_friction_contact(M, q, mu, solver=None, *, tol=1e-10, **options):
                 break
         extras = {**extras, "tried": tried}
     u = M @ r + q
-    ok = status.startswith("solved") and error <= tol
+    residual = coulomb_residual(M, q, mu, r)
+    ok = status.startswith("solved") and residual <= tol
     return FrictionContactResult(r, u, bool(ok), status if ok or not status.startswith("solved") else
-                                 f"inaccurate: error {error:.3g} above tol {tol:.3g}", error,
-                                 states(M, q, mu, r), solver, unique, time.perf_counter() - t0, extras)
+                                 f"inaccurate: Coulomb residual {residual:.3g} above tol {tol:.3g}", error,
+                                 states(Ms, qs, mu, r / scale), solver, unique, time.perf_counter() - t0, extras, residual)
 
 
 __all__ = ["solve_friction_contact", "FrictionContactResult", "BACKENDS", "STATE_NAMES"]

@@ -77,6 +77,39 @@ def natural_map_error(M, q, mu, r):
     return err if np.isfinite(err) else np.inf
 
 
+def coulomb_residual(M, q, mu, r):
+    """Largest violation of Signorini's condition and Coulomb's law, contact by contact, each
+    relative to that contact's own terms (dimensionless, scale-invariant).
+
+    Per contact ``i``, with the force scale ``s_r = max|r_i|`` and the velocity scale
+    ``s_u = max over rows 2i, 2i+1 of (|q_k| + sum_j |M_kj| |r_j|)`` (the row's own terms, so
+    round-off in ``u`` counts as ``eps``): ``-r_n / s_r``, ``(|r_t| - mu r_n) / s_r``,
+    ``-u_n / s_u``, ``min(r_n / s_r, u_n / s_u)`` (complementarity), ``min(|u_t| / s_u,
+    |r_t + sign(u_t) mu r_n| / s_r)`` (sliding opposes ``u_t``), the largest of them that is
+    positive. Unlike :func:`natural_map_error` (normalised by ``1 + ||q||``) it is unchanged by
+    any scaling of ``M``, ``q``, ``r`` (globally or per contact) and loses no precision for a
+    large ``mu |u_t|``. ``inf`` when ``r`` is not finite.
+    """
+    if not np.all(np.isfinite(r)):
+        return np.inf
+    with np.errstate(over="ignore", invalid="ignore"):
+        res = float(residuals(r, M @ r + q, np.abs(q) + abs(M) @ np.abs(r), mu))
+    return res if np.isfinite(res) else np.inf
+
+
+def residuals(r, u, terms, mu):
+    """:func:`coulomb_residual` from ``r``, ``u`` and the rows' terms ``|q| + |M| |r|``, over the
+    last axis (a batch of answers in the rows of 2-D arrays)."""
+    tiny = np.finfo(float).tiny
+    s_r = np.maximum(np.maximum(np.abs(r[..., 0::2]), np.abs(r[..., 1::2])), tiny)
+    s_u = np.maximum(np.maximum(terms[..., 0::2], terms[..., 1::2]), tiny)
+    r_n, r_t, u_n, u_t = r[..., 0::2] / s_r, r[..., 1::2] / s_r, u[..., 0::2] / s_u, u[..., 1::2] / s_u
+    slide = np.where(u_t != 0, np.abs(r_t + np.sign(u_t) * mu * r_n), 0.0)
+    parts = [-r_n, np.abs(r_t) - mu * r_n, -u_n, np.minimum(r_n, u_n), np.minimum(np.abs(u_t), slide)]
+    worst = np.maximum.reduce(parts).max(axis=-1, initial=0.0)
+    return np.where(np.isfinite(worst), worst, np.inf)
+
+
 def diagonal_blocks(M, n):
     """The 2x2 blocks ``W_ii`` of ``M`` (n, 2, 2)."""
     W = np.zeros((n, 2, 2))

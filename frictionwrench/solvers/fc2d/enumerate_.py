@@ -2,7 +2,7 @@
 
 Each of the ``4^n`` patterns (separated, stick, slide+, slide- per contact) fixes ``2 n``
 linear equations (``_core.pattern_rows``, built here for a batch of patterns); their solution
-is kept where it satisfies the Coulomb conditions (natural-map error at most ``tol``).
+is kept where it satisfies the Coulomb conditions (``_core.coulomb_residual`` at most ``tol``).
 Distinct solutions are collected (``extras["solutions"]``), so the answer says whether the
 solution is unique and proves that none exists when none is found. A singular pattern is solved by least squares; where its
 solution set is a segment of solutions (a step along the null space keeps the error at
@@ -17,22 +17,16 @@ import numpy as np
 import scipy.sparse as sp
 
 from ...errors import InputError
-from ._core import SEPARATED, SLIDE_MINUS, SLIDE_PLUS, STICK, natural_map_error
+from ._core import SEPARATED, SLIDE_MINUS, SLIDE_PLUS, STICK, coulomb_residual, residuals
 
 OPTIONS = {"tol": 1e-10, "max_contacts": 8}
 CHUNK = 4096
 
 
 def _batch_errors(M, q, mu, R):
-    """Natural-map error of each row of ``R`` (P, 2n)."""
-    U = R @ M.T + q
-    rn, rt, un, ut = R[:, 0::2], R[:, 1::2], U[:, 0::2], U[:, 1::2]
-    vn, vt = rn - un - mu * np.abs(ut), rt - ut
-    inside, polar = np.abs(vt) <= mu * vn, mu * np.abs(vt) <= -vn
-    a = np.maximum(vn + mu * np.abs(vt), 0.0) / (1 + mu * mu)
-    pn = np.where(inside, vn, np.where(polar, 0.0, a))
-    pt = np.where(inside, vt, np.where(polar, 0.0, mu * a * np.sign(vt)))
-    return np.sqrt(((rn - pn) ** 2).sum(1) + ((rt - pt) ** 2).sum(1)) / (1 + np.linalg.norm(q))
+    """Coulomb residual (``_core.coulomb_residual``, scale-invariant) of each row of ``R`` (P, 2n)."""
+    with np.errstate(over="ignore", invalid="ignore"):
+        return residuals(R, R @ M.T + q, np.abs(q) + np.abs(R) @ np.abs(M).T, mu)
 
 
 def _systems(M, q, mu, codes):
@@ -65,14 +59,14 @@ def _exact_rows(R, mu, codes):
 def _singular(M, q, mu, A, b, tol):
     """Least-squares point of a singular pattern: ``(r or None, continuum: bool)``."""
     r, *_ = np.linalg.lstsq(A, b, rcond=None)
-    if natural_map_error(M, q, mu, r) > tol or np.linalg.norm(A @ r - b) > 1e-12 * (1 + np.linalg.norm(b)):
+    if coulomb_residual(M, q, mu, r) > tol or np.linalg.norm(A @ r - b) > 1e-12 * (1 + np.linalg.norm(b)):
         return None, False
     _, s, Vt = np.linalg.svd(A)
     null = Vt[s <= 1e-12 * s[0]] if s[0] > 0 else Vt
     step = 1e-6 * (1 + np.abs(r).max())
     for v in null:
         for sign in (1.0, -1.0):
-            if natural_map_error(M, q, mu, r + sign * step * v) <= tol:
+            if coulomb_residual(M, q, mu, r + sign * step * v) <= tol:
                 return r, True
     return r, False
 
