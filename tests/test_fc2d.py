@@ -26,13 +26,16 @@ def dense(M):
 
 
 def assert_coulomb(M, q, mu, r, rel=1e-9):
-    """Signorini and Coulomb's 2-D law checked row by row, independently of the solver's error."""
+    """Signorini and Coulomb's 2-D law checked row by row, independently of the solver's error;
+    each contact against its own scales (Siconos' 00394 and 00667 have |q| ~ 1e-15 and 1e-19,
+    where an absolute tolerance accepts any r near 0)."""
     M = dense(M)
     u = M @ r + q
-    tr = rel * (1 + np.abs(r).max())
-    tu = rel * (1 + np.abs(q).max() + np.abs(M).max() * np.abs(r).max())
+    terms = np.abs(q) + np.abs(M) @ np.abs(r)
     for i, m in enumerate(np.broadcast_to(mu, q.size // 2)):
         rn, rt, un, ut = r[2 * i], r[2 * i + 1], u[2 * i], u[2 * i + 1]
+        tr = rel * max(abs(rn), abs(rt)) + 1e-300
+        tu = rel * max(terms[2 * i], terms[2 * i + 1]) + 1e-300
         assert rn >= -tr and un >= -tu, (i, rn, un)
         assert min(abs(rn) / tr, abs(un) / tu) <= 1, (i, rn, un)         # complementarity
         assert abs(rt) <= m * rn + tr, (i, rt, rn)                        # in the cone
