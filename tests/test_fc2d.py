@@ -408,3 +408,19 @@ def test_answer_is_invariant_to_the_units_of_each_contact(solver):
         assert res.success, (s, res.status)
         np.testing.assert_allclose(res.r * c, ref.r, rtol=1e-9, atol=1e-12 * np.abs(ref.r).max())
         assert res.states == ref.states
+
+
+def test_enumerate_searches_the_whole_set_of_a_singular_pattern():
+    # M = J J^T of rank 1, J = (1, 1, 2, -2), mu = 1: u = J (J . r) + q. With contact 2 separated
+    # (u_n2 = 2 s + 2 >= 0 at s = J . r = 3) contact 1 has u_n1 = u_t1 = s - 3 = 0 for every
+    # r_n1 + r_t1 = 3 with |r_t1| <= r_n1: the segment r_n1 >= 1.5 of solutions. Checking only
+    # the least-squares point of the singular stick pattern (0.5, 0.5 after equilibration: r_2 not
+    # exactly 0) missed it, and enumerate said "solved", unique True
+    J = np.array([1.0, 1, 2, -2])
+    M, q = np.outer(J, J), np.array([-3.0, -3, 2, -3])
+    for r in ([1.5, 1.5, 0, 0], [3, 0, 0, 0], [10, -7, 0, 0]):
+        assert_coulomb(M, q, 1.0, np.array(r, dtype=float))
+    res = solve_friction_contact(M, q, 1.0, "enumerate")
+    assert res.success and res.unique is False and res.extras["continuum"], res.status
+    assert "infinitely many" in res.status
+    assert_coulomb(M, q, 1.0, res.r)

@@ -4,10 +4,10 @@ Each of the ``4^n`` patterns (separated, stick, slide+, slide- per contact) fixe
 linear equations (``_core.pattern_rows``, built here for a batch of patterns); their solution
 is kept where it satisfies the Coulomb conditions (``_core.coulomb_residual`` at most ``tol``).
 Distinct solutions are collected (``extras["solutions"]``), so the answer says whether the
-solution is unique and proves that none exists when none is found. A singular pattern is solved by least squares; where its
-solution set is a segment of solutions (a step along the null space keeps the error at
-round-off), the problem has infinitely many solutions (``unique`` False); where only the
-point is checked, uniqueness is unknown (None). Dense or sparse ``M`` (made dense); at most
+solution is unique and proves that none exists when none is found. A singular pattern's
+solutions form a polyhedron (its affine set within its inequalities), searched by linear
+programs: a segment of solutions means infinitely many (``unique`` False); a consistent
+pattern that the programs leave undecided makes ``unique`` None and "no solution" undecided. Dense or sparse ``M`` (made dense); at most
 ``max_contacts`` contacts (default 8: 65536 patterns).
 """
 
@@ -17,7 +17,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from ...errors import InputError
-from ._core import SEPARATED, SLIDE_MINUS, SLIDE_PLUS, STICK, coulomb_residual, residuals
+from ._core import SEPARATED, SLIDE_MINUS, SLIDE_PLUS, STICK, coulomb_residual, exact_rows, residuals
 
 OPTIONS = {"tol": 1e-10, "max_contacts": 8}
 CHUNK = 4096
@@ -56,19 +56,63 @@ def _exact_rows(R, mu, codes):
     R[:, 1::2] = np.where(codes == SLIDE_PLUS, mu * rn, np.where(codes == SLIDE_MINUS, -mu * rn, R[:, 1::2]))
 
 
-def _singular(M, q, mu, A, b, tol):
-    """Least-squares point of a singular pattern: ``(r or None, continuum: bool)``."""
-    r, *_ = np.linalg.lstsq(A, b, rcond=None)
-    if coulomb_residual(M, q, mu, r) > tol or np.linalg.norm(A @ r - b) > 1e-12 * (1 + np.linalg.norm(b)):
-        return None, False
+def _inequalities(M, q, mu, codes):
+    """``(G, h)`` of the pattern's inequalities ``G r <= h``: ``u_n >= 0`` separated; ``r_n >= 0``
+    and ``|r_t| <= mu r_n`` stick; ``r_n >= 0`` and ``u_t <= 0`` (slide+) or ``u_t >= 0`` (slide-)."""
+    G, h = [], []
+    for i, c in enumerate(codes):
+        n, t = 2 * i, 2 * i + 1
+        e = np.zeros((3, q.size))
+        if c == SEPARATED:
+            G.append(-M[n]), h.append(q[n])
+            continue
+        e[0, n] = -1.0                                   # r_n >= 0
+        G.append(e[0]), h.append(0.0)
+        if c == STICK:
+            e[1, t], e[1, n], e[2, t], e[2, n] = 1.0, -mu[i], -1.0, -mu[i]
+            G += [e[1], e[2]]
+            h += [0.0, 0.0]
+        else:
+            sign = 1.0 if c == SLIDE_PLUS else -1.0      # slide+: u_t <= 0; slide-: -u_t <= 0
+            G.append(sign * M[t]), h.append(-sign * q[t])
+    return np.array(G), np.array(h)
+
+
+def _singular(M, q, mu, A, b, codes, tol):
+    """Solutions of a singular pattern: its affine set ``r0 + N y`` (least-squares point, null
+    space) intersected with its inequalities, searched by linear programs (HiGHS) rather than at
+    the least-squares point alone (which misses solutions elsewhere on the set).
+
+    Returns ``(r or None, continuum, undecided)``: ``r`` a point checked to be a solution;
+    ``continuum`` where the set of solutions spans a segment; ``undecided`` where the system is
+    consistent but neither a checked solution nor infeasibility came out."""
+    from scipy.optimize import linprog
+
+    r0, *_ = np.linalg.lstsq(A, b, rcond=None)
+    if np.linalg.norm(A @ r0 - b) > 1e-12 * (1 + np.linalg.norm(b)):
+        return None, False, False                        # inconsistent: no point at all
     _, s, Vt = np.linalg.svd(A)
-    null = Vt[s <= 1e-12 * s[0]] if s[0] > 0 else Vt
-    step = 1e-6 * (1 + np.abs(r).max())
-    for v in null:
-        for sign in (1.0, -1.0):
-            if coulomb_residual(M, q, mu, r + sign * step * v) <= tol:
-                return r, True
-    return r, False
+    N = (Vt[s <= 1e-12 * s[0]] if s[0] > 0 else Vt).T
+    G, h = _inequalities(M, q, mu, codes)
+    if coulomb_residual(M, q, mu, exact_rows(r0, mu, codes)) <= tol:
+        r = exact_rows(r0, mu, codes)
+    else:
+        lp = linprog(np.zeros(N.shape[1]), A_ub=G @ N, b_ub=h - G @ r0, bounds=(None, None), method="highs")
+        if lp.status == 2:                               # infeasible: no solution in this pattern
+            return None, False, False
+        r = exact_rows(r0 + N @ lp.x, mu, codes) if lp.status == 0 else None
+        if r is None or coulomb_residual(M, q, mu, r) > tol:
+            return None, False, True
+    width = 0.0                                          # extent of the set along each null direction
+    for j in range(N.shape[1]):
+        ends = [linprog(c, A_ub=G @ N, b_ub=h - G @ r0, bounds=(None, None), method="highs")
+                for c in (N[:, j] @ N, -N[:, j] @ N)]
+        if any(e.status == 3 for e in ends):
+            width = np.inf
+            break
+        if all(e.status == 0 for e in ends):
+            width = max(width, abs(ends[0].fun + ends[1].fun))
+    return r, width > 1e-8 * (1 + np.abs(r).max()), False
 
 
 def solve(M, q, mu, tol=1e-10, max_contacts=8):
@@ -96,20 +140,22 @@ def solve(M, q, mu, tol=1e-10, max_contacts=8):
             found.append(R[k])
         for k in np.flatnonzero(~cond_ok):
             singular += 1
-            r, cont = _singular(M, q, mu, A[k], b[k], tol)
+            r, cont, undecided = _singular(M, q, mu, A[k], b[k], codes[k], tol)
+            unknown |= undecided
             if r is not None:
                 found.append(r)
                 continuum |= cont
-                unknown |= not cont
     distinct = []
     for r in sorted(found, key=lambda r: np.linalg.norm(r)):
         if all(np.abs(r - s).max() > 1e-8 * (1 + np.abs(s).max()) for s in distinct):
             distinct.append(r)
     extras = {"patterns": 4 ** n, "singular_patterns": singular, "solutions": distinct,
               "continuum": continuum}
+    extras["undecided_patterns"] = unknown
     if not distinct:
-        return np.full(q.size, np.nan), f"no solution: none of the 4^{n} state patterns solves the problem", \
-            extras, None
+        status = (f"undecided: no solution found, but a singular state pattern could not be decided" if unknown
+                  else f"no solution: none of the 4^{n} state patterns solves the problem")
+        return np.full(q.size, np.nan), status, extras, None
     unique = False if (len(distinct) > 1 or continuum) else (None if unknown else True)
     status = "solved" if len(distinct) == 1 and not continuum else \
         f"solved: one of {'infinitely many' if continuum else len(distinct)} solutions"
