@@ -424,3 +424,20 @@ def test_enumerate_searches_the_whole_set_of_a_singular_pattern():
     assert res.success and res.unique is False and res.extras["continuum"], res.status
     assert "infinitely many" in res.status
     assert_coulomb(M, q, 1.0, res.r)
+
+
+@pytest.mark.parametrize("name, approaching", [("FrictionContactProblem00394.dat", 3),
+                                               ("fc2d_granularflowonwall_00667_00000.dat", 200)])
+def test_tiny_siconos_problems_are_not_solved_by_zero(shared_data, name, approaching):
+    # their q is at round-off scale, so r = 0 has natural-map error below 1e-10, yet contacts
+    # with q_n < 0 penetrate at r = 0; the problem is positively homogeneous in q (r scales with q)
+    p = read_siconos_friction_contact(shared_data / "fc2d-siconos" / name)
+    assert (p.q[0::2] < 0).sum() == approaching
+    from frictionwrench.solvers.fc2d._core import coulomb_residual, natural_map_error
+    M, q, mu = p.M, p.q, np.broadcast_to(p.mu, p.n_contacts)
+    zero = np.zeros(q.size)
+    assert natural_map_error(M, q, mu, zero) < 1e-10 and coulomb_residual(M, q, mu, zero) == 1.0
+    res = solve_friction_contact(M, q * 1e15, mu)   # the same problem in other units
+    assert res.success and res.states.count("separated") < p.n_contacts
+    np.testing.assert_allclose(solve_friction_contact(M, q, mu).r * 1e15, res.r, rtol=1e-8,
+                               atol=1e-10 * np.abs(res.r).max())
