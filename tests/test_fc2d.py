@@ -441,3 +441,17 @@ def test_tiny_siconos_problems_are_not_solved_by_zero(shared_data, name, approac
     assert res.success and res.states.count("separated") < p.n_contacts
     np.testing.assert_allclose(solve_friction_contact(M, q, mu).r * 1e15, res.r, rtol=1e-8,
                                atol=1e-10 * np.abs(res.r).max())
+
+
+@pytest.mark.parametrize("storage", [1, 2])
+def test_reader_refuses_a_header_larger_than_the_file(tmp_path, storage):
+    # 2e6 contacts declared in a file of 60 bytes with a well-formed block structure: refused
+    # before the matrix of 4e6 rows is allocated (was 0.7 GB and 10 s in scipy's lil storage for
+    # the sparse-block file, linear in the header's count)
+    body = {1: "1 1 1\n4000000\n4000000\n2 1\n0 1\n0\n0 1.0\n",
+            2: "0\nCSparse Version 3.1.4\n4000000-by-4000000, nzmax: 1 nnz: 1\n    col 0 : locations 0 to 0\n"
+               "      0 : 1.0\n"}[storage]
+    path = tmp_path / "huge.dat"
+    path.write_text(f"2\n2000000\n{storage}\n4000000\n4000000\n{body}")
+    with pytest.raises(ProblemFileError, match="2000000 contacts need 4000000 values of q"):
+        read_siconos_friction_contact(path)

@@ -228,6 +228,9 @@ def read_siconos_friction_contact(path):
     if rows != cols or rows != dimension * n_contacts:
         tok.fail(f"M must be {dimension * n_contacts}x{dimension * n_contacts} "
                  f"(dimension {dimension} x {n_contacts} contacts), got {rows}x{cols}")
+    if rows + n_contacts > len(tok.tokens) - tok.pos:   # before any storage of that size
+        tok.fail(f"the header's {n_contacts} contacts need {rows} values of q and {n_contacts} of mu; "
+                 f"the file has {len(tok.tokens) - tok.pos} values left")
     M = _matrix(path, tok, rows, cols, storage)
     q = tok.take(rows, "q")
     mu = tok.take(n_contacts, "mu")
