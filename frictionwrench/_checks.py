@@ -5,12 +5,26 @@ import numpy as np
 from .errors import InputError
 
 
-def as_vector(name, value, length=None, *, positive=False, nonnegative=False):
-    """Return ``value`` as a finite float vector, or raise an error naming ``name``."""
+def real_array(name, value):
+    """``value`` as a float ndarray; booleans, strings and complex numbers (which numpy would turn
+    into 0/1, parse, or cut to their real part) raise an error naming ``name``."""
     try:
-        arr = np.atleast_1d(np.asarray(value, dtype=float))
+        raw = np.asarray(value)
+    except (TypeError, ValueError):
+        raw = None
+    if raw is not None and raw.dtype.kind in "bUSc":
+        what = {"b": "booleans", "U": "strings", "S": "strings", "c": "complex numbers"}[raw.dtype.kind]
+        text = repr(value)
+        raise InputError(f"{name} must be real numbers, got {what}: {text if len(text) <= 60 else text[:57] + '...'}")
+    try:
+        return np.asarray(value, dtype=float)
     except (TypeError, ValueError):
         raise InputError(f"{name} must be a list of numbers, got {value!r}") from None
+
+
+def as_vector(name, value, length=None, *, positive=False, nonnegative=False):
+    """Return ``value`` as a finite float vector, or raise an error naming ``name``."""
+    arr = np.atleast_1d(real_array(name, value))
     if arr.ndim != 1:
         raise InputError(f"{name} must be one-dimensional, got shape {arr.shape}")
     if length is not None and arr.size != length:

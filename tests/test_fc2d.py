@@ -455,3 +455,15 @@ def test_reader_refuses_a_header_larger_than_the_file(tmp_path, storage):
     path.write_text(f"2\n2000000\n{storage}\n4000000\n4000000\n{body}")
     with pytest.raises(ProblemFileError, match="2000000 contacts need 4000000 values of q"):
         read_siconos_friction_contact(path)
+
+
+@pytest.mark.parametrize("M, q, mu, match", [
+    (np.eye(2), [1 + 1j, 0], 0.3, "q must be real numbers, got complex"),      # was cut to 1
+    (np.eye(2), ["1", "0"], 0.3, "q must be real numbers, got strings"),      # was parsed
+    (np.eye(2), [1.0, 0], True, "mu must be real numbers, got booleans"),     # was mu = 1
+    (np.eye(2, dtype=complex), [1.0, 0], 0.3, "M must be real numbers, got complex"),
+    (sp.csr_matrix(np.eye(2, dtype=complex)), [1.0, 0], 0.3, "M must be real numbers"),
+])
+def test_non_real_input_is_refused(M, q, mu, match):
+    with pytest.raises(InputError, match=match):
+        solve_friction_contact(M, q, mu)

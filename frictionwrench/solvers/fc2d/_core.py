@@ -17,7 +17,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from ...errors import InputError
-from ..._checks import as_vector
+from ..._checks import as_vector, real_array
 
 SEPARATED, STICK, SLIDE_PLUS, SLIDE_MINUS = 0, 1, 2, 3
 STATE_NAMES = ("separated", "stick", "slide+", "slide-")
@@ -31,13 +31,12 @@ def check_problem(M, q, mu):
         raise InputError(f"q must have 2 n values (normal, tangential per contact), got {q.size}")
     n = q.size // 2
     if sp.issparse(M):
+        if M.dtype.kind in "bc":
+            raise InputError(f"M must be real numbers, got a sparse matrix of {M.dtype}")
         M = sp.csr_matrix(M, dtype=float)
         data = M.data
     else:
-        try:
-            M = np.asarray(M, dtype=float)
-        except (TypeError, ValueError):
-            raise InputError(f"M must be a matrix of numbers, got {type(M).__name__}") from None
+        M = real_array("M", M)
         data = M
     if M.shape != (2 * n, 2 * n):
         raise InputError(f"M must be {2 * n}x{2 * n} (q has {2 * n} values), got shape {M.shape}")
