@@ -48,15 +48,16 @@ def problem_table():
     for n in (2000, 5000):
         M, q, mu = random_friction_contact(rng, n, mu=0.5)
         problems.append((f"synthetic chain, {n} contacts", type("P", (), {"M": M, "q": q, "mu": mu, "n_contacts": n})))
-    lines = ["| problem | contacts | backend | time (s) | error | error <= 1e-10 | error <= 1e-5 (Siconos) | status |",
-             "|---|---|---|---|---|---|---|---|"]
+    lines = ["| problem | contacts | backend | time (s) | error | residual | success (residual <= 1e-10) | "
+             "error <= 1e-5 (Siconos) | status |",
+             "|---|---|---|---|---|---|---|---|---|"]
     for name, p in problems:
         for label, solver, options in BACKENDS:
             if not applies(solver, p.n_contacts):
                 continue
             seconds, res = timed(p.M, p.q, p.mu, solver, options)
             used = f" ({res.solver})" if solver is None else ""
-            lines.append(f"| {name} | {p.n_contacts} | {label}{used} | {seconds:.2e} | {res.error:.1e} | "
+            lines.append(f"| {name} | {p.n_contacts} | {label}{used} | {seconds:.2e} | {res.error:.1e} | {res.residual:.1e} | "
                          f"{'yes' if res.success else 'no'} | {'yes' if res.error <= SICONOS_TOL else 'no'} | "
                          f"{res.status[:60]} |")
             print(lines[-1], flush=True)
@@ -86,7 +87,9 @@ def main():
             f"Load average before the run: {', '.join(f'{x:.2f}' for x in os.getloadavg())} "
             "(2 cores shared with other jobs).", "",
             "Time: median of up to 7 calls of `solve_friction_contact` after one untimed call. Error: the "
-            "natural-map (De Saxce) error computed by frictionwrench; Siconos' own tests accept 1e-5. "
+            "natural-map (De Saxce) error computed by frictionwrench; Siconos' own tests accept 1e-5. Residual: "
+            "the largest violation of Signorini's and Coulomb's conditions, each contact relative to its own "
+            "terms (scale-invariant), the test behind `success`. "
             "`convex` is the convex relaxation, a different model (sliding contacts separate): its error "
             "is the Coulomb error of its answer.", ""]
     body = problem_table()
