@@ -194,9 +194,11 @@ def test_commands_say_on_stderr_what_they_wrote(capsys, tmp_path):
 
 # -- interrupts, pipes, bugs ----------------------------------------------------------------------------
 def test_ctrl_c_exits_130_without_traceback_or_files(tmp_path):
-    """SIGINT while a sweep computes (after its first progress report, 1000 of 19^4 configurations)."""
+    """SIGINT while a sweep computes (after its first progress report, 1000 of 19^4 configurations).
+    The child starts with SIGINT at its default: a runner started in the background of a
+    non-interactive shell ignores SIGINT, and Python keeps an ignored SIGINT (the sweep then ends, 0)."""
     proc = spawn("sweep", "--problem", "reyes2017_4joint", "--scenario", "2", "--grid=-135,135,15",
-                 "--out", str(tmp_path / "s.csv"),
+                 "--out", str(tmp_path / "s.csv"), preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
                  stdout=subprocess.PIPE, stderr=subprocess.PIPE)
     seen = b""
     while b"sweep reyes2017_4joint" not in seen:      # the progress bar: the sweep is computing
