@@ -26,13 +26,16 @@ def dense(M):
 
 
 def assert_coulomb(M, q, mu, r, rel=1e-9):
-    """Signorini and Coulomb's 2-D law checked row by row, independently of the solver's error."""
+    """Signorini and Coulomb's 2-D law checked row by row, independently of the solver's error;
+    each contact against its own scales (Siconos' 00394 and 00667 have |q| ~ 1e-15 and 1e-19,
+    where an absolute tolerance accepts any r near 0)."""
     M = dense(M)
     u = M @ r + q
-    tr = rel * (1 + np.abs(r).max())
-    tu = rel * (1 + np.abs(q).max() + np.abs(M).max() * np.abs(r).max())
+    terms = np.abs(q) + np.abs(M) @ np.abs(r)
     for i, m in enumerate(np.broadcast_to(mu, q.size // 2)):
         rn, rt, un, ut = r[2 * i], r[2 * i + 1], u[2 * i], u[2 * i + 1]
+        tr = rel * max(abs(rn), abs(rt)) + 1e-300
+        tu = rel * max(terms[2 * i], terms[2 * i + 1]) + 1e-300
         assert rn >= -tr and un >= -tu, (i, rn, un)
         assert min(abs(rn) / tr, abs(un) / tu) <= 1, (i, rn, un)         # complementarity
         assert abs(rt) <= m * rn + tr, (i, rt, rn)                        # in the cone
@@ -185,9 +188,9 @@ def test_no_solution_fails_clearly():
 def test_default_falls_back_until_a_backend_solves():
     # nonsymmetric M: Lemke ends on a secondary ray, nsgs does not converge, convex needs a symmetric M;
     # enumeration finds the one solution
-    M = np.array([[2.0, 3, 2, -2, -1, 1], [2, 5, 0, -3, 3, 2], [1, -1, -1, 2, -2, -1], [3, 1, -1, 2, 1, -3],
-                  [-2, 2, 1, 2, 4, 0], [-1, -1, -2, 3, -3, 1]])
-    q = np.array([-3.0, 3, 1, -1, 2, -1])
+    M = np.array([[-1.0, -2, 3, 0, 5, -3], [3, 3, -1, -3, -1, 0], [5, 4, -1, 1, 2, 5], [-2, 3, 5, 5, -1, -2],
+                  [2, -3, -2, -3, -2, 4], [3, 2, 5, 1, -3, -2]])
+    q = np.array([-2.0, 1, -1, -1, -3, 1])
     res = solve_friction_contact(M, q, 0.5)
     assert [t["solver"] for t in res.extras["tried"]] == ["lemke", "nsgs", "convex+nsgs", "enumerate"]
     assert [t["error"] > 1e-10 for t in res.extras["tried"]] == [True, True, True, False]
@@ -325,7 +328,7 @@ def test_cli_fc2d_json(shared_data, capsys):
     out = json.loads(capsys.readouterr().out)
     p = read_siconos_friction_contact(path)
     ref = solve_friction_contact(p.M, p.q, p.mu, "enumerate")
-    assert out["solver"] == "lemke" and out["status"] == "solved" and out["error"] <= 1e-10
+    assert out["solver"] == "lemke" and out["status"] == "solved" and out["error"] <= 1e-10 and out["residual"] <= 1e-10
     np.testing.assert_allclose(out["r"], ref.r, atol=1e-12)
     assert out["states"] == ref.states and set(out) >= {"r", "u", "error", "status", "solver", "seconds",
                                                         "unique", "states"}
@@ -358,3 +361,109 @@ def test_cli_fc2d_reports_no_solution(tmp_path, capsys):
     out = json.loads(capsys.readouterr().out)
     assert out["success"] is False and out["status"].startswith("no solution") and out["error"] is None
     assert out["r"] == [None, None] and out["solver"] == "enumerate"
+
+
+def test_wrong_answer_of_a_large_scale_problem_is_not_accepted():
+    # u = s (M0 r + q0): the solution does not depend on s. At s = 1e12 the answer r_t = +mu r_n
+    # with u_t > 0 (the force along the sliding) has natural-map error 2.5e-13 (normalised by
+    # 1 + ||q||) and was returned by enumerate (and the default) as "one of 3 solutions"
+    M0, q0, mu = np.array([[2.0, 0.3], [0.3, 1.0]]), np.array([-1.0, 0.5]), 0.3
+    exact = np.array([1 / 1.91, -0.3 / 1.91])  # slide-: u_n = 0 with r_t = -mu r_n
+    wrong = np.array([0.4784689, 0.14354067])
+    ref = solve_friction_contact(M0, q0, mu, "enumerate")
+    np.testing.assert_allclose(ref.r, exact, rtol=1e-14)
+    for s in (1e-20, 1e-12, 1e12):
+        for solver in (None, "lemke", "nsgs", "enumerate"):
+            res = solve_friction_contact(M0 * s, q0 * s, mu, solver)
+            assert res.success and res.status == "solved", (s, solver, res.status)
+            np.testing.assert_allclose(res.r, exact, rtol=1e-12, err_msg=f"{s} {solver}")
+            assert res.states == ["slide-"] and res.residual <= 1e-15
+    from frictionwrench.solvers.fc2d._core import coulomb_residual, natural_map_error
+    assert natural_map_error(M0 * 1e12, q0 * 1e12, np.array([mu]), wrong) < 1e-10
+    assert coulomb_residual(M0 * 1e12, q0 * 1e12, np.array([mu]), wrong) > 0.1
+
+
+def test_huge_mu_does_not_accept_a_penetrating_answer():
+    # mu = 1e300: mu |u_t| swamps u_n in the natural map, so r = 0 with u_n = -1 had error 0
+    # and enumerate reported it as one of 2 solutions; large mu is the sticking solution
+    M, q = np.array([[2.0, 0.3], [0.3, 1.0]]), np.array([-1.0, 0.5])
+    stick = np.linalg.solve(M, -q)
+    for mu in (1e8, 1e300):
+        res = solve_friction_contact(M, q, mu, "enumerate")
+        assert res.success and res.unique is True and res.states == ["stick"], (mu, res.status)
+        np.testing.assert_allclose(res.r, stick, rtol=1e-14)
+
+
+@pytest.mark.parametrize("solver", [None, "lemke", "nsgs", "enumerate"])
+def test_answer_is_invariant_to_the_units_of_each_contact(solver):
+    # u' = C u, r' = C^-1 r with C constant per contact (other units per contact) and any
+    # global factor on M and q: the same Coulomb problem, so the same answer up to that scaling
+    rng = np.random.default_rng(12)
+    M, q, mu = random_friction_contact(rng, 4, mu=0.4, sparse=False)
+    ref = solve_friction_contact(M, q, mu, solver)
+    assert ref.success, ref.status
+    c = np.repeat([1e-6, 1.0, 1e5, 3e-3], 2)
+    for s in (1e-9, 1.0, 1e9):
+        res = solve_friction_contact(s * c[:, None] * M * c[None, :], s * c * q, mu, solver)
+        assert res.success, (s, res.status)
+        np.testing.assert_allclose(res.r * c, ref.r, rtol=1e-9, atol=1e-12 * np.abs(ref.r).max())
+        assert res.states == ref.states
+
+
+def test_enumerate_searches_the_whole_set_of_a_singular_pattern():
+    # M = J J^T of rank 1, J = (1, 1, 2, -2), mu = 1: u = J (J . r) + q. With contact 2 separated
+    # (u_n2 = 2 s + 2 >= 0 at s = J . r = 3) contact 1 has u_n1 = u_t1 = s - 3 = 0 for every
+    # r_n1 + r_t1 = 3 with |r_t1| <= r_n1: the segment r_n1 >= 1.5 of solutions. Checking only
+    # the least-squares point of the singular stick pattern (0.5, 0.5 after equilibration: r_2 not
+    # exactly 0) missed it, and enumerate said "solved", unique True
+    J = np.array([1.0, 1, 2, -2])
+    M, q = np.outer(J, J), np.array([-3.0, -3, 2, -3])
+    for r in ([1.5, 1.5, 0, 0], [3, 0, 0, 0], [10, -7, 0, 0]):
+        assert_coulomb(M, q, 1.0, np.array(r, dtype=float))
+    res = solve_friction_contact(M, q, 1.0, "enumerate")
+    assert res.success and res.unique is False and res.extras["continuum"], res.status
+    assert "infinitely many" in res.status
+    assert_coulomb(M, q, 1.0, res.r)
+
+
+@pytest.mark.parametrize("name, approaching", [("FrictionContactProblem00394.dat", 3),
+                                               ("fc2d_granularflowonwall_00667_00000.dat", 200)])
+def test_tiny_siconos_problems_are_not_solved_by_zero(shared_data, name, approaching):
+    # their q is at round-off scale, so r = 0 has natural-map error below 1e-10, yet contacts
+    # with q_n < 0 penetrate at r = 0; the problem is positively homogeneous in q (r scales with q)
+    p = read_siconos_friction_contact(shared_data / "fc2d-siconos" / name)
+    assert (p.q[0::2] < 0).sum() == approaching
+    from frictionwrench.solvers.fc2d._core import coulomb_residual, natural_map_error
+    M, q, mu = p.M, p.q, np.broadcast_to(p.mu, p.n_contacts)
+    zero = np.zeros(q.size)
+    assert natural_map_error(M, q, mu, zero) < 1e-10 and coulomb_residual(M, q, mu, zero) == 1.0
+    res = solve_friction_contact(M, q * 1e15, mu)   # the same problem in other units
+    assert res.success and res.states.count("separated") < p.n_contacts
+    np.testing.assert_allclose(solve_friction_contact(M, q, mu).r * 1e15, res.r, rtol=1e-8,
+                               atol=1e-10 * np.abs(res.r).max())
+
+
+@pytest.mark.parametrize("storage", [1, 2])
+def test_reader_refuses_a_header_larger_than_the_file(tmp_path, storage):
+    # 2e6 contacts declared in a file of 60 bytes with a well-formed block structure: refused
+    # before the matrix of 4e6 rows is allocated (was 0.7 GB and 10 s in scipy's lil storage for
+    # the sparse-block file, linear in the header's count)
+    body = {1: "1 1 1\n4000000\n4000000\n2 1\n0 1\n0\n0 1.0\n",
+            2: "0\nCSparse Version 3.1.4\n4000000-by-4000000, nzmax: 1 nnz: 1\n    col 0 : locations 0 to 0\n"
+               "      0 : 1.0\n"}[storage]
+    path = tmp_path / "huge.dat"
+    path.write_text(f"2\n2000000\n{storage}\n4000000\n4000000\n{body}")
+    with pytest.raises(ProblemFileError, match="2000000 contacts need 4000000 values of q"):
+        read_siconos_friction_contact(path)
+
+
+@pytest.mark.parametrize("M, q, mu, match", [
+    (np.eye(2), [1 + 1j, 0], 0.3, "q must be real numbers, got complex"),      # was cut to 1
+    (np.eye(2), ["1", "0"], 0.3, "q must be real numbers, got strings"),      # was parsed
+    (np.eye(2), [1.0, 0], True, "mu must be real numbers, got booleans"),     # was mu = 1
+    (np.eye(2, dtype=complex), [1.0, 0], 0.3, "M must be real numbers, got complex"),
+    (sp.csr_matrix(np.eye(2, dtype=complex)), [1.0, 0], 0.3, "M must be real numbers"),
+])
+def test_non_real_input_is_refused(M, q, mu, match):
+    with pytest.raises(InputError, match=match):
+        solve_friction_contact(M, q, mu)
