@@ -72,6 +72,7 @@ def daqp_direct(D, c, lo, hi):
     """``daqp.solve`` once per problem from Python (the speed reference)."""
     import daqp
 
+    D, c, lo, hi = (np.ascontiguousarray(a) for a in (D, c, lo, hi))   # daqp reads raw buffers
     N, n = c.shape
     gd, gb = N // D.shape[0], N // lo.shape[0]
     A = np.zeros((0, n))

@@ -211,3 +211,20 @@ def test_cli_solve_with_every_backend(name, capsys):
     out = json.loads(capsys.readouterr().out)
     assert out["solver"] == name
     np.testing.assert_allclose(out["lambda"], ref["lambda"], atol=1e-6)
+
+
+def test_daqp_gets_contiguous_torque_terms():
+    """daqp reads the raw buffer of its vector (a strided row gives a wrong answer, marked solved by
+    daqp itself); ContactSystem.c returns C-contiguous rows, so qpsolvers-daqp and direct calls agree
+    with exact."""
+    daqp = pytest.importorskip("daqp")
+    task = fw.load_problem("reyes2017").task
+    s = fw.ContactSystem.assemble(task, task.snake.configuration(np.radians([-135, -135])), 2)
+    tau = np.random.default_rng(4).uniform(-0.05, 0.05, (6, 2))
+    c = s.c(tau)
+    assert c.flags["C_CONTIGUOUS"]
+    ref = fw.solve_box_lcp(s.D, c, s.lo, s.hi)
+    for k in range(len(c)):
+        x, _, flag, _ = daqp.solve(s.D, c[k], np.zeros((0, 3)), s.hi, s.lo)
+        assert flag == 1
+        np.testing.assert_allclose(x, ref.lam[k], atol=1e-12)

@@ -286,9 +286,11 @@ class ContactSystem:
         return np.einsum("...ij,...j->...i", self._per(M, x), x)
 
     def c(self, tau):
-        """``c = A I^-1 f = C tau + c_ext`` for torques ``tau`` (see :meth:`check_tau`), m/s^2."""
+        """``c = A I^-1 f = C tau + c_ext`` for torques ``tau`` (see :meth:`check_tau`), m/s^2; C-contiguous
+        (solvers written in C read the buffer as it is: daqp returns wrong answers for strided rows)."""
         tau = self.check_tau(tau)
-        return self._apply(self.C, tau) + (self.c_ext[:, None] if self.is_batch and tau.ndim == 3 else self.c_ext)
+        c = self._apply(self.C, tau) + (self.c_ext[:, None] if self.is_batch and tau.ndim == 3 else self.c_ext)
+        return np.ascontiguousarray(c)
 
     def accelerations(self, tau, lam):
         """``a = I^-1 (f + A^T lambda)`` (eq. 14): returns ``(qddot_s, a_obj)`` with the leading axes of ``tau``."""
