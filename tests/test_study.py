@@ -178,3 +178,13 @@ def test_no_dask_without_scheduler(tmp_path):
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
                          env={**os.environ, "PYTHONPATH": str(ROOT)}).stdout
     assert out.strip().splitlines()[-1] == "[]"
+
+
+def test_read_sweep_refuses_a_csv_and_json_of_different_runs(problem, tmp_path):
+    a, b = tmp_path / "a.csv", tmp_path / "b.csv"
+    write_sweep(fw.sweep(problem, 1, grid_deg=GRID), a)
+    write_sweep(fw.sweep(problem, 3, grid_deg=GRID), b)
+    assert read_sweep(a)["psi_max_W_per_s"].shape == (len(GRID) ** 2,)
+    b.with_suffix(".json").replace(a.with_suffix(".json"))      # a's CSV beside b's metadata
+    with pytest.raises(InputError, match="different runs"):
+        read_sweep(a)

@@ -189,8 +189,18 @@ def column_unit(name):
 
 
 def read_sweep(path):
-    """The columns of a sweep CSV as float arrays, name -> (K,) array."""
-    with open(path, newline="") as f:
+    """The columns of a sweep CSV as float arrays, name -> (K,) array.
+
+    Where the JSON metadata lie beside it, they must name this CSV's content (its SHA-256):
+    a pair from two different runs raises :class:`InputError` instead of being read.
+    """
+    from pathlib import Path
+
+    from ..io.tables import check_csv
+
+    if metadata_path(path).is_file():
+        check_csv(path)
+    with open(Path(path), newline="") as f:
         rows = list(csv.reader(f))
     header, data = rows[0], np.array(rows[1:], dtype=float).reshape(-1, len(rows[0]))
     return {name: data[:, i] for i, name in enumerate(header)}
