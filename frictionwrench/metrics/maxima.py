@@ -261,6 +261,19 @@ class _Stack:
             return psi, omega, lam, res.active.reshape(K, S, n)
         return psi, omega
 
+    def _quadratic(self, which, P, p):
+        """``H`` (K, S, n_a, n_a), ``h`` (K, S, n_a) of metric ``which`` for ``lambda = P x + p``:
+        ``Psi = lambda^T D lambda`` (0) or ``Omega = a^T I_obj a``, ``a = I_obj^-1 (G lambda + f_obj)`` (1)."""
+        if which == 0:
+            Y, y, Wm = P, p, self.D[:, None]
+        else:
+            Y = np.einsum("kri,ksia->ksra", self.G, P)
+            y = np.einsum("kri,ksi->ksr", self.G, p) + self.f_obj
+            Wm = self.Ioi
+        H = np.swapaxes(Y, -1, -2) @ Wm @ Y
+        h = np.einsum("ksia,ksi->ksa", Y, np.einsum("...ij,...j->...i", Wm, y))
+        return 0.5 * (H + np.swapaxes(H, -1, -2)), h
+
     def local_quadratic(self, which, lam, active):
         """Exact quadratic ``x^T H x + 2 h^T x + k`` of a metric on the region of a pattern.
 
@@ -281,15 +294,7 @@ class _Stack:
         rhs_p = np.where(free, -(self.c_ext[:, None] + np.einsum("kij,ksj->ksi", self.D, lam_B)), lam_B)
         P = Minv @ rhs_P @ self.T[:, None]   # d lambda / d x
         p = np.einsum("ksij,ksj->ksi", Minv, rhs_p)
-        if which == 0:
-            Y, y, Wm = P, p, self.D[:, None]
-        else:
-            Y = np.einsum("kri,ksia->ksra", self.G, P)
-            y = np.einsum("kri,ksi->ksr", self.G, p) + self.f_obj
-            Wm = self.Ioi
-        H = np.swapaxes(Y, -1, -2) @ Wm @ Y
-        h = np.einsum("ksia,ksi->ksa", Y, np.einsum("...ij,...j->...i", Wm, y))
-        return 0.5 * (H + np.swapaxes(H, -1, -2)), h
+        return self._quadratic(which, P, p)
 
 
 def _ball_samples(n_a, n_directions, n_radii):
@@ -771,12 +776,4 @@ class _ConeStack(_Stack):
                                np.where(np.isfinite(hi), zero_b, hi), *self.cones, cb, cc) for a in range(n_a)]
         P = np.nan_to_num(np.stack(cols, axis=-1)).reshape(K, S, n, n_a)
         p = np.nan_to_num(base).reshape(K, S, n)
-        if which == 0:
-            Y, y, Wm = P, p, self.D[:, None]
-        else:
-            Y = np.einsum("kri,ksia->ksra", self.G, P)
-            y = np.einsum("kri,ksi->ksr", self.G, p) + self.f_obj
-            Wm = self.Ioi
-        H = np.swapaxes(Y, -1, -2) @ Wm @ Y
-        h = np.einsum("ksia,ksi->ksa", Y, np.einsum("...ij,...j->...i", Wm, y))
-        return 0.5 * (H + np.swapaxes(H, -1, -2)), h
+        return self._quadratic(which, P, p)

@@ -94,3 +94,22 @@ class Backend(Protocol):
     def solve(self, D, c, lo, hi, **options) -> BackendOutput:
         """Solve the batch (see the module docstring)."""
         ...
+
+
+class QPModelBackend:
+    """A backend that solves the box LCP as a QP through one ``method`` of a modelling layer
+    (``cvxpy-<method>``, ``qpsolvers-<method>``): ``solve_box(D, c, lo, hi, method, tol)`` returns
+    ``(lam, status)``, ``solve_qp(P, q, G, h, method, tol)`` solves the QP of a monotone LCP."""
+
+    capabilities = Capabilities(monotone_lcp=True)
+    options = {"tol": None}
+
+    def __init__(self, name, method, solve_box, solve_qp):
+        self.name, self.method = name, method
+        self._solve_box, self._solve_qp = solve_box, solve_qp
+
+    def solve(self, D, c, lo, hi, tol=1e-10):
+        return BackendOutput.from_strings(*self._solve_box(D, c, lo, hi, self.method, tol))
+
+    def solve_qp(self, P, q, G, h, tol=1e-10):
+        return self._solve_qp(P, q, G, h, self.method, tol)

@@ -18,7 +18,7 @@ import contextlib
 import numpy as np
 
 from ._batch import problems, quiet_stdout
-from .backend import BackendOutput, Capabilities
+from .backend import QPModelBackend
 
 
 #: cvxpy solver name -> its settings for a tolerance ``tol``
@@ -36,24 +36,8 @@ TOLERANCES = {
 _compiled = {}
 
 
-class CVXPY:
-    """The ``cvxpy-<method>`` backends (see the module docstring)."""
-
-    capabilities = Capabilities(monotone_lcp=True)
-    options = {"tol": None}
-
-    def __init__(self, name, method):
-        self.name, self.method = name, method
-
-    def solve(self, D, c, lo, hi, tol=1e-10):
-        return BackendOutput.from_strings(*_solve(D, c, lo, hi, self.method, tol))
-
-    def solve_qp(self, P, q, G, h, tol=1e-10):
-        return solve_qp(P, q, G, h, self.method, tol)
-
-
 def make(name, method):
-    return CVXPY(name, method)
+    return QPModelBackend(name, method, _solve, solve_qp)
 
 
 def available(method):

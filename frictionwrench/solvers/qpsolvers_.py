@@ -24,7 +24,7 @@ import qpsolvers
 import scipy.sparse as sp
 
 from ._batch import problems, quiet_stdout
-from .backend import BackendOutput, Capabilities
+from .backend import QPModelBackend
 
 
 #: qpsolvers backend -> its settings for a tolerance ``tol``
@@ -44,24 +44,8 @@ TOLERANCES = {
 NOISY = ("osqp", "highs")
 
 
-class QPSolvers:
-    """The ``qpsolvers-<method>`` backends (see the module docstring)."""
-
-    capabilities = Capabilities(monotone_lcp=True)
-    options = {"tol": None}
-
-    def __init__(self, name, method):
-        self.name, self.method = name, method
-
-    def solve(self, D, c, lo, hi, tol=1e-10):
-        return BackendOutput.from_strings(*_solve(D, c, lo, hi, self.method, tol))
-
-    def solve_qp(self, P, q, G, h, tol=1e-10):
-        return solve_qp(P, q, G, h, self.method, tol)
-
-
 def make(name, method):
-    return QPSolvers(name, method)
+    return QPModelBackend(name, method, _solve, solve_qp)
 
 
 def available(method):
