@@ -71,7 +71,7 @@ intervals ``[r0, r1]`` in the ball (radius ``<= r1 rho + (r1 - r0) / 2``).
   so the reported gap is what is known, not an estimate.
 
 Accuracy and cost: ``benchmarks/maxima_scaling.py`` (2..5 joints, against a dense
-reference and against :func:`~frictionwrench.metrics.sampled_maxima`).
+reference and against ``maxima(system, method="sampled")``).
 """
 
 from dataclasses import dataclass
