@@ -1,4 +1,4 @@
-"""``solve_lcp`` on the Siconos LCP test data (../shared/data/lcp-siconos, column-major)."""
+"""``solve_lcp`` on the Siconos LCP test data (tests/data/lcp-siconos, column-major)."""
 
 import numpy as np
 import pytest

@@ -4,7 +4,7 @@ from ..errors import InputError
 from ..io.output import check_output_path
 from ..io.problem import LIMITS, check_grid_size, grid_values
 from ..studies import sweep, write_sweep
-from ..studies.sweep import metadata_path
+from ..io.tables import csv_metadata_path
 from ._common import add_mu_object, add_problem_options, load, numbers, with_mu_object, wrote
 from ._progress import ProgressBar
 from ._study import add_study_options, guard_plain, is_study, run_study
@@ -32,7 +32,7 @@ def grid_from(text):
 
 def run(args, progress=None):
     csv_path = check_output_path(args.out, "--out")
-    check_output_path(metadata_path(csv_path), "--out (its .json metadata)")
+    check_output_path(csv_metadata_path(csv_path), "--out (its .json metadata)")
     problem = with_mu_object(args, load(args))
     grid = None if args.grid is None else grid_from(args.grid)
     if is_study(args):      # chunked, streamed to disk: the configurations are never all in memory

@@ -12,7 +12,6 @@ certified upper bounds (``psi_max_upper``, ``omega_max_upper``; accuracy and cos
 """
 
 import csv
-import os
 import time
 from dataclasses import dataclass, field
 
@@ -20,9 +19,9 @@ import numpy as np
 
 from ..contact import ContactSystem
 from ..errors import InputError
-from ..io.output import atomic_path, run_metadata, write_json
+from ..io.output import run_metadata
 from ..io.problem import grid_configurations
-from ..io.tables import file_sha256
+from ..io.tables import check_csv, csv_metadata_path, write_csv
 from ..metrics import choose_method, maxima
 from ..model.task import check_scenario
 
@@ -148,16 +147,6 @@ def sweep(problem, scenario, *, mu=None, grid_deg=None, configurations=None, opt
                        settings if method != "eigen" else {}, time.perf_counter() - t0)
 
 
-def metadata_path(csv_path):
-    """The JSON metadata file beside a sweep CSV: ``results.csv`` -> ``results.json``."""
-    from pathlib import Path
-
-    csv_path = Path(csv_path)
-    if csv_path.suffix.lower() == ".json":
-        raise InputError(f"the sweep CSV must not end in .json (its metadata goes there), got {str(csv_path)!r}")
-    return csv_path.with_suffix(".json")
-
-
 def write_sweep(result, path):
     """Write ``result`` as CSV (one row per configuration, grid order) and its JSON metadata.
 
@@ -166,17 +155,10 @@ def write_sweep(result, path):
     different runs are told apart (:func:`~frictionwrench.io.tables.check_csv`). Returns
     ``(csv_path, json_path)``.
     """
-    json_path = metadata_path(path)
     cols = result.columns()
-    with atomic_path(path) as tmp, open(tmp, "w", newline="") as f:
-        writer = csv.writer(f)
-        writer.writerow(cols)
-        writer.writerows(zip(*[[repr(float(v)) for v in col] for col in cols.values()]))
     meta = run_metadata(result.problem, result.options(), result.run_time)
     meta["columns"] = {name: column_unit(name) for name in cols}
-    meta.update(csv=os.path.basename(path), csv_sha256=file_sha256(path))   # the CSV this JSON describes
-    write_json(json_path, meta)
-    return path, json_path
+    return write_csv(path, [cols], meta)
 
 
 #: the unit of a CSV column, from the end of its name (sweep and mu_crit CSVs); no suffix: no unit
@@ -194,13 +176,9 @@ def read_sweep(path):
     Where the JSON metadata lie beside it, they must name this CSV's content (its SHA-256):
     a pair from two different runs raises :class:`InputError` instead of being read.
     """
-    from pathlib import Path
-
-    from ..io.tables import check_csv
-
-    if metadata_path(path).is_file():
+    if csv_metadata_path(path).is_file():
         check_csv(path)
-    with open(Path(path), newline="") as f:
+    with open(path, newline="") as f:
         rows = list(csv.reader(f))
     header, data = rows[0], np.array(rows[1:], dtype=float).reshape(-1, len(rows[0]))
     return {name: data[:, i] for i, name in enumerate(header)}
