@@ -490,14 +490,14 @@ def _check_options(method, options):
 
 # -- method "piecewise" ---------------------------------------------------------------------
 def _finite(b):
+    """The finite nonzero bounds (the wheels' boxes of eq. 11), elementwise."""
     return np.isfinite(b) & (b != 0)
 
 
 def _opened(arrays):
     """``arrays`` with every finite nonzero bound removed (the wheels' boxes of eq. 11: scenario 3)."""
-    finite = _finite
-    return arrays._replace(lo=np.where(finite(arrays.lo), -np.inf, arrays.lo),
-                           hi=np.where(finite(arrays.hi), np.inf, arrays.hi))
+    return arrays._replace(lo=np.where(_finite(arrays.lo), -np.inf, arrays.lo),
+                           hi=np.where(_finite(arrays.hi), np.inf, arrays.hi))
 
 
 def _never_binding(arrays, margin=1e-9):
@@ -512,9 +512,9 @@ def _never_binding(arrays, margin=1e-9):
     """
     opened = _opened(arrays)
     K, n = arrays.lo.shape
-    if _eigen_reason(opened) is not None or opened.cones[0].size or _row_kinds(opened.lo, opened.hi)[1].sum() > 1:
-        return np.zeros(K, dtype=bool)
     free, unilateral, _ = _row_kinds(opened.lo, opened.hi)
+    if _eigen_reason(opened) is not None or opened.cones[0].size or unilateral.sum() > 1:
+        return np.zeros(K, dtype=bool)
     rows = np.arange(n)
     reach = np.zeros((K, n))
     Winv = np.linalg.inv(arrays.W)
@@ -523,8 +523,7 @@ def _never_binding(arrays, margin=1e-9):
             continue
         g = np.linalg.pinv(arrays.D[:, S[:, None], S]) @ arrays.C[:, S]          # lambda_S = -g tau
         reach[:, S] = np.maximum(reach[:, S], np.sqrt(np.maximum(np.einsum("kia,kab,kib->ki", g, Winv, g), 0)))
-    finite = _finite                                       # the bounds _opened removes
-    room = np.minimum(np.where(finite(arrays.hi), arrays.hi, np.inf), np.where(finite(arrays.lo), -arrays.lo, np.inf))
+    room = np.minimum(np.where(_finite(arrays.hi), arrays.hi, np.inf), np.where(_finite(arrays.lo), -arrays.lo, np.inf))
     return np.all(reach <= (1 - margin) * room, axis=1)
 
 
