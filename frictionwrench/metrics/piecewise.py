@@ -152,20 +152,31 @@ class _Problem:
 
     def evaluate(self, which, k, x):
         """``f``, ``lambda``, active bounds at ball points ``x`` (N, m) of configurations ``k`` (N,)."""
-        c = self.c_ext[k] + np.einsum("nia,na->ni", self.CT[k], x)
-        res = solve_box_lcp(self.D[k], c, self.lo[k], self.hi[k], solver=self.solver)
+        f, lam, active = self.evaluate_grouped(which, k, x[:, None])
+        return f[:, 0], lam[:, 0], active[:, 0]
+
+    def evaluate_grouped(self, which, k, x, counted=None):
+        """As :meth:`evaluate` for ``Q`` points per configuration, ``x`` (N, Q, m): (N, Q) values,
+        (N, Q, n) ``lambda`` and active bounds. The ``Q`` box LCPs of a configuration share
+        ``D`` and the bounds (one equilibration; the kernel reuses its factors). ``counted``
+        (N, Q) bool: the points that count as evaluations (default all)."""
+        N, Q, m = x.shape
+        c = self.c_ext[k][:, None] + np.einsum("nia,nqa->nqi", self.CT[k], x)
+        res = solve_box_lcp(self.D[k], c.reshape(N * Q, self.n), self.lo[k], self.hi[k], solver=self.solver)
         if not res.found:
             bad = np.flatnonzero(~res.success)[0]
             raise SolverError(f"box LCP failed during the maxima search: {res.status[bad]}",
                               status=res.status[bad], residual=res.residual[bad])
-        np.add.at(self.evaluations, k, 1)
-        return self.value(which, k, res.lam), res.lam, res.active
+        np.add.at(self.evaluations, k, Q if counted is None else np.sum(counted, axis=1))
+        lam = res.lam.reshape(N, Q, self.n)
+        return self.value(which, k, lam), lam, res.active.reshape(N, Q, self.n)
 
     def value(self, which, k, lam):
+        """Metric ``which`` of ``lambda`` (N, Q, n) of configurations ``k`` (N,): (N, Q)."""
         if which == 0:
-            return np.einsum("ni,nij,nj->n", lam, self.D[k], lam)
-        y = np.einsum("nri,ni->nr", self.G[k], lam) + self.f_obj
-        return np.einsum("nr,rs,ns->n", y, self.Ioi, y)
+            return np.einsum("nqi,nij,nqj->nq", lam, self.D[k], lam)
+        y = np.einsum("nri,nqi->nqr", self.G[k], lam) + self.f_obj
+        return np.einsum("nqr,rs,nqs->nq", y, self.Ioi, y)
 
     def model(self, which, k, active):
         """Quadratic ``(H, h, q0)`` and region constraints of the patterns ``active`` (N, n).
@@ -622,15 +633,10 @@ def _ascend(prob, which, k, x, f, lam, active, ball, max_iter=60):
         nrm = np.linalg.norm(X, axis=2, keepdims=True)
         X = X / np.maximum(nrm, 1.0) if ball else X / np.maximum(nrm, 1e-300)
         X = np.where(OK[..., None] & np.all(np.isfinite(X), axis=2, keepdims=True), X, xl[:, None])
-        sel = np.flatnonzero(OK.reshape(-1))
         Q = X.shape[1]
-        vals = np.full(N * Q, -np.inf)
-        lams = np.zeros((N * Q, lam.shape[1]))
-        acts = np.zeros((N * Q, lam.shape[1]), dtype=active.dtype)
-        if sel.size:
-            fv, lv, av = prob.evaluate(which, np.repeat(kl, Q)[sel], X.reshape(-1, m)[sel])
-            vals[sel], lams[sel], acts[sel] = fv, lv, av
-        vals = vals.reshape(N, Q)
+        vals, lams, acts = prob.evaluate_grouped(which, kl, X, counted=OK)
+        vals = np.where(OK, vals, -np.inf)
+        lams, acts = lams.reshape(N * Q, -1), acts.reshape(N * Q, -1)
         b = np.argmax(vals, axis=1)
         fb = vals[np.arange(N), b]
         better = fb > f[live] * (1 + 1e-14) + 1e-300
