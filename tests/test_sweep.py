@@ -170,3 +170,21 @@ def test_bad_sweep_options_name_the_argument(capsys, tmp_path, argv, words):
     err = capsys.readouterr().err
     assert code == 2 and all(w in err for w in words)
     assert list(tmp_path.iterdir()) == []
+
+
+def test_worker_processes_give_the_serial_results_bit_for_bit(problem):
+    """The chunks of a scenario 2 sweep computed by two spawned processes: the same numbers,
+    the progress reported once per chunk and complete at the end."""
+    grid = [-135.0, -75.0, -15.0, 45.0, 105.0]
+    calls = []
+    serial = sweep(problem, 2, grid_deg=grid, chunk=10)
+    parallel = sweep(problem, 2, grid_deg=grid, chunk=10, workers=2, progress=lambda d, t: calls.append((d, t)))
+    for name in ("psi_max", "omega_max", "psi_max_upper", "omega_max_upper", "tau_psi_max", "tau_omega_max"):
+        assert np.array_equal(getattr(serial, name), getattr(parallel, name)), name
+    assert len(calls) == 3 and calls[-1] == (25, 25) and [d for d, _ in calls] == sorted(d for d, _ in calls)
+
+
+@pytest.mark.parametrize("workers", [0, -1, 1.5, True, "2"])
+def test_bad_workers_name_the_argument(problem, workers):
+    with pytest.raises(fw.InputError, match="workers must be None"):
+        sweep(problem, 2, grid_deg=GRID, workers=workers)

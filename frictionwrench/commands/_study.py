@@ -1,11 +1,11 @@
 """Options and guards of large studies (``sweep``, ``optimize``): Dask, chunks, samples, time estimates."""
 
 import contextlib
-import os
 import sys
 import time
 
 from ..errors import InputError
+from ..studies._pool import available_cores
 
 #: default largest estimated run time (s) started without ``--yes``
 MAX_TIME = 3600.0
@@ -35,11 +35,11 @@ def non_negative_int(text):
     return value
 
 
-def add_scheduler_options(p):
-    """``--scheduler``, ``--workers``, ``--yes``, ``--max-time``."""
+def add_scheduler_options(p, workers="worker processes of --scheduler local (default: every core)"):
+    """``--scheduler``, ``--workers`` (help text ``workers``), ``--yes``, ``--max-time``."""
     p.add_argument("--scheduler", help="run on Dask: 'local' (a local cluster of worker processes) or the "
                                        "address of a running scheduler (tcp://host:8786)")
-    p.add_argument("--workers", type=positive_int, help="worker processes of --scheduler local (default: CPUs)")
+    p.add_argument("--workers", type=positive_int, help=workers)
     p.add_argument("--yes", action="store_true", help="start even if the estimated time exceeds --max-time")
     p.add_argument("--max-time", type=float, default=MAX_TIME,
                    help=f"largest estimated run time (s) started without --yes (default {MAX_TIME:.0f})")
@@ -101,13 +101,10 @@ class StudyProgress:
         self.stream.flush()
 
 
-def cpu_count():
-    return os.cpu_count() or 1
-
 
 def add_study_options(p):
     """The options of a chunked ``sweep``: Dask, chunks, samples, guards."""
-    add_scheduler_options(p)
+    add_scheduler_options(p, workers="worker processes of the sweep, or of --scheduler local (default: every core)")
     p.add_argument("--chunk-size", type=positive_int, help="configurations per chunk (default: 256 in "
                                                             "scenario 2, 16384 otherwise)")
     p.add_argument("--samples", type=positive_int, help="sample this many configurations in the joint range "
@@ -146,11 +143,11 @@ def _estimate(args, problem, source, workers, chunk_size, reused=0):
 
 
 def guard_plain(args, problem, grid):
-    """The guard of an in-process sweep in one piece."""
+    """The guard of an in-process sweep in one piece (on ``--workers`` processes)."""
     from ..studies.sampling import GridSource
 
     source = GridSource(problem.grid_deg if grid is None else grid, problem.task.snake.n_joints)
-    _estimate(args, problem, source, 1, len(source))
+    _estimate(args, problem, source, args.workers or available_cores(), len(source))
 
 
 def run_study(args, problem, grid, progress=None):
@@ -161,7 +158,7 @@ def run_study(args, problem, grid, progress=None):
     chunk_size = args.chunk_size or default_chunk_size(problem, args.scenario)
     reused = reusable_configurations(problem, args.scenario, source, chunk_size, args.out)
     if args.scheduler is None or args.scheduler == "local":   # the workers are known before starting
-        _estimate(args, problem, source, args.workers or cpu_count() if args.scheduler else 1, chunk_size, reused)
+        _estimate(args, problem, source, args.workers or available_cores() if args.scheduler else 1, chunk_size, reused)
     with client_for(args) as (client, workers):
         if args.scheduler not in (None, "local"):
             _estimate(args, problem, source, workers, chunk_size, reused)

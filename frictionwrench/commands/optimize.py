@@ -5,7 +5,8 @@ import time
 import numpy as np
 
 from ._common import add_problem_options, load
-from ._study import add_scheduler_options, client_for, cpu_count, guard, non_negative_int, positive_int
+from ..studies._pool import available_cores
+from ._study import add_scheduler_options, client_for, guard, non_negative_int, positive_int
 
 
 def add_parser(sub):
@@ -45,7 +46,7 @@ def run(args):
 
     problem = load(args)
     if args.scheduler is None or args.scheduler == "local":
-        _estimate(args, problem, (args.workers or cpu_count()) if args.scheduler else 1)
+        _estimate(args, problem, (args.workers or available_cores()) if args.scheduler else 1)
     with client_for(args) as (client, workers):
         if args.scheduler not in (None, "local"):
             _estimate(args, problem, workers)

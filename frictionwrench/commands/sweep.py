@@ -43,7 +43,7 @@ def run(args, progress=None):
     guard_plain(args, problem, grid)
     if progress is None and not args.no_progress:
         progress = ProgressBar(f"sweep {problem.name} scenario {args.scenario}")
-    result = sweep(problem, args.scenario, grid_deg=grid, progress=progress)
+    result = sweep(problem, args.scenario, grid_deg=grid, progress=progress, workers=args.workers)
     csv_path, json_path = write_sweep(result, csv_path)
     wrote(csv_path, json_path)
     if args.json:

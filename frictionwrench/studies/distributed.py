@@ -22,7 +22,6 @@ missing chunks.
 """
 
 import contextlib
-import os
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -36,6 +35,7 @@ from ..io.chunks import ChunkStore, code_sha256, inputs_key
 from ..io.output import run_metadata, versions
 from ..io.tables import write_csv, write_parquet
 from ..model.task import check_scenario
+from ._pool import available_cores
 from .sampling import GridSource
 from .sweep import column_unit, sweep
 
@@ -140,7 +140,7 @@ def dask_client(scheduler, workers=None):
         raise MissingDependency("--scheduler needs Dask: pip install 'frictionwrench[dask]'") from None
     _check_count("workers", workers)
     if scheduler == "local":
-        n = workers or os.cpu_count() or 1
+        n = workers or available_cores()
         with LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0",
                           env=WORKER_ENV) as cluster, Client(cluster) as client:
             yield client

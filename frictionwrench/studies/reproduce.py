@@ -19,6 +19,7 @@ from .summary import PAPER, findings, friction_for_psi, summary_table
 from .mu_crit_map import mu_crit_map, mu_crit_summary, write_mu_crit_csv
 from .sweep import sweep, write_sweep
 from .torque_map import torque_map
+from ._pool import check_workers
 
 #: the problems of the case study: the 2-joint snake (Table I) and the 4-joint one (Fig. 2(e))
 PROBLEMS = {"2joint": "reyes2017", "4joint": "reyes2017_4joint"}
@@ -33,6 +34,7 @@ class Context:
     grids: dict = field(default_factory=dict)        #: problem key -> joint values (deg), overrides the file
     map_points: int = 201                             #: grid points per axis of the Fig. 1 maps
     progress: object = None                           #: ``progress(label, done, total)`` or None
+    workers: object = 1                               #: worker processes of the sweeps (None: every core)
     problems: dict = field(default_factory=dict)
     sweeps: dict = field(default_factory=dict)
     summary: list = field(default_factory=list)       #: extra markdown lines appended to summary.md
@@ -49,7 +51,8 @@ class Context:
         if (key, scenario) not in self.sweeps:
             label = f"sweep {PROBLEMS[key]} scenario {scenario}"
             report = None if self.progress is None else (lambda d, t: self.progress(label, d, t))
-            result = sweep(self.problem(key), scenario, grid_deg=self.grids.get(key), progress=report)
+            result = sweep(self.problem(key), scenario, grid_deg=self.grids.get(key), progress=report,
+                           workers=self.workers)
             write_sweep(result, self.out / "sweeps" / f"{PROBLEMS[key]}_scenario{scenario}.csv")
             self.sweeps[key, scenario] = result
         return self.sweeps[key, scenario]
@@ -173,18 +176,20 @@ STEPS = [
 ]
 
 
-def reproduce(out="frictionwrench-reproduction", *, grids=None, map_points=201, progress=None, steps=None):
+def reproduce(out="frictionwrench-reproduction", *, grids=None, map_points=201, progress=None, steps=None,
+              workers=1):
     """Run the case study into folder ``out``; returns the :class:`Context` (files, sweeps, timings).
 
     ``grids`` maps ``"2joint"`` / ``"4joint"`` to joint values (deg) that replace the
     problem files' grids (for a quick run); ``steps`` a list of :class:`Step` instead of
-    :data:`STEPS`. A ``reproduction.json`` with versions, options and timings is written last.
+    :data:`STEPS`; ``workers`` the processes of the sweeps (:func:`~frictionwrench.studies.sweep`). A
+    ``reproduction.json`` with versions, options and timings is written last.
     """
     from ..plotting._canvas import require_matplotlib
 
     require_matplotlib()  # fail before the sweeps, not after them
     t0 = time.perf_counter()
-    ctx = Context(Path(out), dict(grids or {}), map_points, progress)
+    ctx = Context(Path(out), dict(grids or {}), map_points, progress, workers=check_workers(workers))
     ctx.out.mkdir(parents=True, exist_ok=True)
     for step in STEPS if steps is None else steps:
         t = time.perf_counter()

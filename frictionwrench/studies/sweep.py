@@ -24,6 +24,7 @@ from ..io.problem import grid_configurations
 from ..io.tables import check_csv, csv_metadata_path, write_csv
 from ..metrics import choose_method, maxima
 from ..model.task import check_scenario
+from ._pool import check_workers, map_chunks
 
 #: largest number of configurations per chunk of the scenario 2 sweep (memory, progress steps)
 CHUNK = 1000
@@ -90,7 +91,7 @@ def _grid_of(joints_deg):
 
 
 def sweep(problem, scenario, *, mu=None, grid_deg=None, configurations=None, options=None,
-          chunk=CHUNK, progress=None, solver="exact"):
+          chunk=CHUNK, progress=None, solver="exact", workers=1):
     """``Psi_max`` and ``Omega_max`` of every configuration of ``problem``'s joint grid.
 
     Parameters
@@ -110,6 +111,10 @@ def sweep(problem, scenario, *, mu=None, grid_deg=None, configurations=None, opt
     progress : callable, optional
         Called as ``progress(done, total)`` after each chunk; an exception it raises
         stops the sweep.
+    workers : int or None
+        Processes that compute the chunks of a method that is not exact (None: every
+        core); the results do not depend on it. Default 1 (here, no worker processes: a
+        script that starts them must guard its main code with ``if __name__ == "__main__"``).
 
     Returns
     -------
@@ -128,23 +133,34 @@ def sweep(problem, scenario, *, mu=None, grid_deg=None, configurations=None, opt
         joints = grid_configurations(problem.grid_deg if grid_deg is None else grid_deg, n_a)
     if isinstance(chunk, bool) or not isinstance(chunk, (int, np.integer)) or chunk < 1:
         raise InputError(f"chunk must be a positive integer, got {chunk!r}")
+    workers = check_workers(workers)
     q = np.hstack([np.zeros((len(joints), 3)), np.radians(joints)])
     com_r, com_angle = task.com_polar(q)
     settings = dict(options or {})
     # the exact method takes every configuration at once; the others go in chunks (memory, progress)
     exact = choose_method(ContactSystem.assemble(task, q[:1], scenario)) == "eigen"
     step = len(q) if exact else min(chunk, max(200, -(-len(q) // 10)))
-    parts = []
-    for start in range(0, len(q), step):
-        parts.append(maxima(ContactSystem.assemble(task, q[start:start + step], scenario), solver=solver,
-                            **settings))
+    starts = range(0, len(q), step)
+    finished = [0]
+
+    def done(i):
+        finished[0] += min(step, len(q) - starts[i])
         if progress is not None:
-            progress(min(start + step, len(q)), len(q))
+            progress(finished[0], len(q))
+
+    parts = map_chunks(_chunk_maxima, [(task, q[s:s + step], scenario, solver, settings) for s in starts],
+                       1 if exact else workers, done)
     cat = lambda name: np.concatenate([getattr(p, name) for p in parts])  # noqa: E731
     method = parts[0].method
     return SweepResult(problem, scenario, task.mu, joints, com_r, com_angle, cat("psi_max"), cat("omega_max"),
                        cat("tau_psi_max"), cat("tau_omega_max"), cat("psi_max_upper"), cat("omega_max_upper"), method,
                        settings if method != "eigen" else {}, time.perf_counter() - t0)
+
+
+def _chunk_maxima(job):
+    """The maxima of one chunk of configurations (a worker's job)."""
+    task, q, scenario, solver, settings = job
+    return maxima(ContactSystem.assemble(task, q, scenario), solver=solver, **settings)
 
 
 def write_sweep(result, path):
