@@ -57,10 +57,13 @@ intervals ``[r0, r1]`` in the ball (radius ``<= r1 rho + (r1 - r0) / 2``).
 * *Local ascent* (makes found values exact local maxima). From a point with pattern
   ``P`` and kinks ``E`` (constraints of ``P`` holding to :data:`KINK_TOL`) it tries: the
   maximizer of ``q_P`` on ``{g_E = 0}`` (1) and points on the way to it (the first kink
-  crossed is added to ``E``); Newton and gradient steps of ``q_P`` on the manifold
+  crossed is added to ``E``, and the crossing point is mapped onto that kink, so the next
+  step starts on it); Newton and gradient steps of ``q_P`` on the manifold
   ``{|x| = 1, g_E = 0}`` mapped back onto it exactly (a kink, once reached, is kept); a
-  snap onto the nearest other kink; each kink of ``E`` released under the quadratic of
-  either side. Every trial is evaluated by the box LCP and the best kept while it improves.
+  snap onto the nearest other kink. Where none of these gains, each kink of ``E`` is
+  released under the quadratic of either side. Every trial is evaluated by the box LCP
+  (the trials of a start as one batch sharing ``D``) and the best kept while it gains more
+  than :data:`STEP_GAIN` (relative).
 * *Branch and bound.* Each cell's bound (2, 3) is compared with the best value: cells
   within ``rtol`` are dropped, the others bisected along their longest side, best bounds
   first. In every round a local ascent starts from the child with the largest bound (where
@@ -90,6 +93,9 @@ INITIAL_CELLS = 64
 STARTS = 12
 #: distance (in the unit ball of x) within which a region constraint counts as a kink the point lies on
 KINK_TOL = 1e-9
+#: relative gain below which a step of a local ascent counts as none (the ascent stops): far below
+#: any rtol, so a found maximum is a local maximum to about this relative accuracy
+STEP_GAIN = 1e-10
 
 
 @dataclass
@@ -543,6 +549,55 @@ def _distinct_starts(k, f, active, count, fill=False):
     return np.flatnonzero(take)
 
 
+def _releases(prob, which, kl, act_l, H, h, A, g0, flip, E, xl, ball, cap):
+    """Trials releasing each kink of ``E``: the maximizer on the remaining kinks under the
+    quadratic of either side, and local steps off the kink on either side (a kink
+    intersection that is no maximum). Lists of (N, m) points and (N,) flags."""
+    N = xl.shape[0]
+    cands, oks = [], []
+    e_idx = np.argsort(~E, axis=1, kind="stable")[:, :max(cap, 1)]
+    for col in range(e_idx.shape[1]):
+        e = e_idx[:, col]
+        valid = E[np.arange(N), e]
+        if not valid.any():
+            continue
+        Er = E.copy()
+        Er[np.arange(N), e] = False
+        aff_r = _affine(A, g0, Er)
+        x_r, ok_r = _affine_trs(H, h, aff_r, xl)
+        cands.append(x_r)
+        oks.append(ok_r & valid)
+        other = act_l.copy()
+        row = e // 2
+        other[np.arange(N), row] = np.where(valid, flip[np.arange(N), e], other[np.arange(N), row])
+        H2, h2, *_ = prob.model(which, kl, other)
+        # the kinks of E other than e, in the other pattern's constraint numbering: same rows, same sides
+        x_o, ok_o = _affine_trs(H2, h2, aff_r, xl)
+        cands.append(x_o)
+        oks.append(ok_o & valid)
+        for Hq, hq in ((H, h), (H2, h2)):
+            for step in _tangent_steps(Hq, hq, aff_r, xl, ball, lengths=(1e-2, 1e-3, 1e-4)):
+                cands.append(step)
+                oks.append(valid)
+    return cands, oks
+
+
+def _best_trial(prob, which, kl, cands, oks, xl, ball):
+    """Evaluate the trials (lists of (N, m) points and (N,) flags): each start's best point, its
+    value (-inf where no trial is valid), ``lambda`` and active bounds."""
+    N, m = xl.shape
+    X = np.stack(cands, axis=1)                                            # (N, Q, m)
+    OK = np.stack(oks, axis=1)
+    nrm = np.linalg.norm(X, axis=2, keepdims=True)
+    X = X / np.maximum(nrm, 1.0) if ball else X / np.maximum(nrm, 1e-300)
+    OK &= np.all(np.isfinite(X), axis=2)
+    X = np.where(OK[..., None], X, xl[:, None])
+    vals, lams, acts = prob.evaluate_grouped(which, kl, X, counted=OK)
+    b = np.argmax(np.where(OK, vals, -np.inf), axis=1)
+    r = np.arange(N)
+    return X[r, b], np.where(OK[r, b], vals[r, b], -np.inf), lams[r, b], acts[r, b]
+
+
 def _ascend(prob, which, k, x, f, lam, active, ball, max_iter=60):
     """Local ascent by the region quadratics with kink handling (see module doc); batched over starts."""
     m = x.shape[1]
@@ -575,14 +630,19 @@ def _ascend(prob, which, k, x, f, lam, active, ball, max_iter=60):
         has = np.isfinite(tj) & (np.sum(E, axis=1) < cap + (1 if ball else 0))
         Ej = E.copy()
         Ej[np.arange(N), j] |= has
-        x_b, ok_b = _affine_trs(H, h, _affine(A, g0, Ej), xl)
+        aff_Ej = _affine(A, g0, Ej)
+        x_b, ok_b = _affine_trs(H, h, aff_Ej, xl)
         cands.append(x_b)
         oks.append(ok_b & has)
-        # the way towards x_a (its crossing point and fractions), mapped back onto the manifold
-        for frac, ok_t in [(np.where(has, tj, 0.0), has)] + [(np.full(N, 0.5 ** i), ok_a) for i in range(1, 6)]:
-            x_t, ok_s = _snap(aff_E, xl + frac[:, None] * (x_a - xl), ball)
+        # the way towards x_a: its crossing point (mapped onto the manifold with the kink crossed,
+        # so that it lies on that kink) and fractions of the way (mapped onto the manifold)
+        x_t, ok_s = _snap(aff_Ej, xl + np.where(has, tj, 0.0)[:, None] * (x_a - xl), ball)
+        cands.append(x_t)
+        oks.append(has & ok_s)
+        for frac in (0.5 ** i for i in range(1, 6)):
+            x_t, ok_s = _snap(aff_E, xl + frac * (x_a - xl), ball)
             cands.append(x_t)
-            oks.append(ok_t & ok_s)
+            oks.append(ok_a & ok_s)
         # Newton and gradient steps of q_P on the manifold {|x| = 1, g_E = 0} (local maxima of q_P
         # that are not its maximum on the sphere, and slow progress along kinks)
         for step in _tangent_steps(H, h, aff_E, xl, ball):
@@ -602,50 +662,20 @@ def _ascend(prob, which, k, x, f, lam, active, ball, max_iter=60):
         for step in _tangent_steps(H, h, aff_n, np.where(ok_s[:, None], x_s, xl), ball)[:3]:
             cands.append(step)
             oks.append(ok_s)
-        # release each kink, with the quadratic of either side
-        e_idx = np.argsort(~E, axis=1, kind="stable")[:, :max(cap, 1)]
-        for col in range(e_idx.shape[1]):
-            e = e_idx[:, col]
-            valid = E[np.arange(N), e]
-            if not valid.any():
-                continue
-            Er = E.copy()
-            Er[np.arange(N), e] = False
-            aff_r = _affine(A, g0, Er)
-            x_r, ok_r = _affine_trs(H, h, aff_r, xl)
-            cands.append(x_r)
-            oks.append(ok_r & valid)
-            other = active[live].copy()
-            row = e // 2
-            other[np.arange(N), row] = np.where(valid, flip[np.arange(N), e], other[np.arange(N), row])
-            H2, h2, *_ = prob.model(which, kl, other)
-            # the kinks of E other than e, in the other pattern's constraint numbering: same rows, same sides
-            x_o, ok_o = _affine_trs(H2, h2, aff_r, xl)
-            cands.append(x_o)
-            oks.append(ok_o & valid)
-            # and local steps off the kink, on either side (a kink intersection that is no maximum)
-            for Hq, hq in ((H, h), (H2, h2)):
-                for step in _tangent_steps(Hq, hq, aff_r, xl, ball, lengths=(1e-2, 1e-3, 1e-4)):
-                    cands.append(step)
-                    oks.append(valid)
-        X = np.stack(cands, axis=1)                                        # (N, Q, m)
-        OK = np.stack(oks, axis=1)
-        nrm = np.linalg.norm(X, axis=2, keepdims=True)
-        X = X / np.maximum(nrm, 1.0) if ball else X / np.maximum(nrm, 1e-300)
-        X = np.where(OK[..., None] & np.all(np.isfinite(X), axis=2, keepdims=True), X, xl[:, None])
-        Q = X.shape[1]
-        vals, lams, acts = prob.evaluate_grouped(which, kl, X, counted=OK)
-        vals = np.where(OK, vals, -np.inf)
-        lams, acts = lams.reshape(N * Q, -1), acts.reshape(N * Q, -1)
-        b = np.argmax(vals, axis=1)
-        fb = vals[np.arange(N), b]
-        better = fb > f[live] * (1 + 1e-14) + 1e-300
+        xb, fb, lb, ab = _best_trial(prob, which, kl, cands, oks, xl, ball)
+        better = fb > f[live] * (1 + STEP_GAIN) + 1e-300
+        # releases of the kinks only where the other trials gain nothing (they rarely do better)
+        rest = np.flatnonzero(~better & np.any(E, axis=1))
+        if rest.size:
+            cands, oks = _releases(prob, which, kl[rest], active[live][rest], H[rest], h[rest], A[rest], g0[rest],
+                                   flip[rest], E[rest], xl[rest], ball, cap)
+            if cands:
+                xr, fr, lr, ar = _best_trial(prob, which, kl[rest], cands, oks, xl[rest], ball)
+                up = fr > fb[rest]
+                xb[rest[up]], fb[rest[up]], lb[rest[up]], ab[rest[up]] = xr[up], fr[up], lr[up], ar[up]
+                better = fb > f[live] * (1 + STEP_GAIN) + 1e-300
         idx = live[better]
-        pick = (np.arange(N) * Q + b)[better]
-        x[idx] = X.reshape(-1, m)[pick]
-        f[idx] = fb[better]
-        lam[idx] = lams[pick]
-        active[idx] = acts[pick]
+        x[idx], f[idx], lam[idx], active[idx] = xb[better], fb[better], lb[better], ab[better]
         live = idx
     return x, f, lam, active
 
