@@ -676,7 +676,9 @@ def _ascend(prob, which, k, x, f, lam, active, ball, max_iter=60):
                 better = fb > f[live] * (1 + STEP_GAIN) + 1e-300
         idx = live[better]
         x[idx], f[idx], lam[idx], active[idx] = xb[better], fb[better], lb[better], ab[better]
-        live = idx
+        # starts of one configuration at the same point go on as one (their futures are equal)
+        _, first = np.unique(np.column_stack([k[idx], x[idx]]), axis=0, return_index=True)
+        live = idx[np.sort(first)]
     return x, f, lam, active
 
 
