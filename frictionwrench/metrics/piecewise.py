@@ -598,13 +598,19 @@ def _best_trial(prob, which, kl, cands, oks, xl, ball):
     return X[r, b], np.where(OK[r, b], vals[r, b], -np.inf), lams[r, b], acts[r, b]
 
 
-def _ascend(prob, which, k, x, f, lam, active, ball, max_iter=60):
-    """Local ascent by the region quadratics with kink handling (see module doc); batched over starts."""
+def _ascend(prob, which, k, x, f, lam, active, ball, done_at, max_iter=60):
+    """Local ascent by the region quadratics with kink handling (see module doc); batched over starts.
+
+    The starts of configuration ``k`` stop as soon as one of them reaches ``done_at[k]`` (the value
+    that certifies the maximum: the largest bound over ``1 + rtol``)."""
     m = x.shape[1]
     cap = m if ball else m - 1
     x, f, lam, active = x.copy(), f.copy(), lam.copy(), active.copy()
     live = np.arange(x.shape[0])
     for _ in range(max_iter):
+        top = np.full(prob.K, -np.inf)
+        np.maximum.at(top, k, f)
+        live = live[top[k[live]] < done_at[k[live]]]
         if live.size == 0 or cap < 0:
             break
         kl, xl = k[live], x[live]
@@ -716,7 +722,9 @@ def _search(prob, which, ball, rtol, budget):
     pk, px = np.concatenate([cells.k, jk]), np.concatenate([x, xj])
     pf, pl, pa = np.concatenate([f, fj]), np.concatenate([lam, lj]), np.concatenate([act, aj])
     top = _distinct_starts(pk, pf, pa, STARTS, fill=True)
-    ax, af, _, _ = _ascend(prob, which, pk[top], px[top], pf[top], pl[top], pa[top], ball)
+    bound = np.full(K, -np.inf)
+    np.maximum.at(bound, cells.k, ub)
+    ax, af, _, _ = _ascend(prob, which, pk[top], px[top], pf[top], pl[top], pa[top], ball, bound / (1 + rtol))
     best = np.flatnonzero(_rank_within(pk[top], af) == 0)
     best = best[np.argsort(pk[top][best])]
     bx, bf = ax[best], af[best]
@@ -749,7 +757,11 @@ def _search(prob, which, ball, rtol, budget):
         better = np.flatnonzero(fc > bf[children.k])
         st = np.union1d(st, better[_rank_within(children.k[better], fc[better]) == 0])
         if st.size:
-            ax, af, _, _ = _ascend(prob, which, children.k[st], xc[st], fc[st], lc[st], ac[st], ball)
+            bound = np.full(K, -np.inf)
+            np.maximum.at(bound, children.k, ubc)
+            np.maximum.at(bound, stay_k, stay_ub)
+            ax, af, _, _ = _ascend(prob, which, children.k[st], xc[st], fc[st], lc[st], ac[st], ball,
+                                   np.maximum(bound, pruned) / (1 + rtol))
             kk = children.k[st]
             for i in np.argsort(af):     # ascending: the best of a configuration's two is written last
                 if af[i] > bf[kk[i]]:
