@@ -69,19 +69,23 @@ def torques(system, n_samples, rng):
 
 
 def daqp_direct(D, c, lo, hi):
-    """``daqp.solve`` once per problem from Python (the speed reference)."""
+    """``daqp.solve(H, f, A, bupper, blower, sense)`` once per problem from Python (the speed
+    reference), its leanest call: arrays prepared before the loop (contiguous rows, no general
+    constraints, infinite bounds as +-1e30, the sense flags given)."""
     import daqp
 
-    D, c, lo, hi = (np.ascontiguousarray(a) for a in (D, c, lo, hi))   # daqp reads raw buffers
     N, n = c.shape
     gd, gb = N // D.shape[0], N // lo.shape[0]
-    A = np.zeros((0, n))
+    Ds = [np.ascontiguousarray(d) for d in D]
+    up = [np.ascontiguousarray(b) for b in np.where(np.isfinite(hi), hi, 1e30)]
+    low = [np.ascontiguousarray(b) for b in np.where(np.isfinite(lo), lo, -1e30)]
+    cs = np.ascontiguousarray(c)
+    A, sense = np.zeros((0, n)), np.zeros(n, dtype=np.int32)
     lam = np.empty((N, n))
-    status = np.empty(N, dtype=object)
+    flags = np.empty(N, dtype=int)
     for k in range(N):
-        x, _, flag, _ = daqp.solve(D[k // gd], c[k], A, hi[k // gb], lo[k // gb])
-        lam[k] = x
-        status[k] = "solved" if flag == 1 else f"daqp exitflag {flag}"
+        lam[k], _, flags[k], _ = daqp.solve(Ds[k // gd], cs[k], A, up[k // gb], low[k // gb], sense)
+    status = np.where(flags == 1, "solved", np.char.add("daqp exitflag ", flags.astype(str))).astype(object)
     return lam, status
 
 
