@@ -118,3 +118,19 @@ def test_no_module_imports_from_a_layer_above():
 ])
 def test_the_checker_finds_upward_imports(source, module, is_package, bad):
     assert bool(list(violations(source, module, is_package))) == bad
+
+
+def test_every_compiled_function_uses_the_owned_cache():
+    """numba's own ``cache=True`` stops the import where no cache directory is writable (a
+    read-only install); every compiled function goes through ``solvers._jit.njit``."""
+    offenders = []
+    for path in PACKAGE.rglob("*.py"):
+        if path.name == "_jit.py":
+            continue
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.ImportFrom) and node.module and node.module.split(".")[0] == "numba":
+                offenders += [f"{path.relative_to(PACKAGE)}: from numba import {a.name}" for a in node.names
+                              if a.name in ("njit", "jit", "vectorize", "guvectorize")]
+            if isinstance(node, ast.keyword) and node.arg == "cache":
+                offenders.append(f"{path.relative_to(PACKAGE)}:{node.value.lineno}: cache=...")
+    assert offenders == []

@@ -7,10 +7,10 @@ at most ``r`` (so the bound of :func:`dual_bound` is valid at every iteration).
 """
 
 import numpy as np
-from numba import njit
+from ..solvers._jit import njit
 
 
-@njit(cache=True)
+@njit()
 def _norm2(e, b, nu):
     s = 0.0
     for i in range(e.size):
@@ -19,7 +19,7 @@ def _norm2(e, b, nu):
     return s
 
 
-@njit(cache=True)
+@njit()
 def sphere_multiplier(e, b, rho, iterations):
     """``nu >= e_max`` with ``|b / (nu - e)| = rho`` (upper bracket), per row: the multiplier of
     ``max x^T H x + 2 h^T x`` on ``|x| = rho`` (N,)."""
@@ -42,7 +42,7 @@ def sphere_multiplier(e, b, rho, iterations):
     return out
 
 
-@njit(cache=True)
+@njit()
 def dual_bound(e, g, r, c0, iterations):
     """Upper bound of ``max_{|y| <= r} y^T M y + 2 g^T y + c0`` (``M`` with eigenvalues ``e``, ``g``
     in its eigenbasis): ``c0 + sum g_i^2 / (nu - e_i) + nu r^2`` at ``nu >= 0`` above ``e_max``

@@ -14,7 +14,7 @@ divergence (``r`` NaN).
 
 import numpy as np
 import scipy.sparse as sp
-from numba import njit
+from .._jit import njit
 
 from ..._checks import as_vector
 from ._core import diagonal_blocks, identify, natural_map_error, polish
@@ -23,7 +23,7 @@ OPTIONS = {"tol": 1e-10, "max_sweeps": 2000, "polish_below": 1e-5, "r0": None}
 STATUS_TEXT = ("solved", "sweep limit reached", "diverged (forces above 1e100)")
 
 
-@njit(cache=True)
+@njit()
 def _local(a, b, c, d, bn, bt, mu, rn0, rt0):
     """Exact solution of one contact's problem ``u = [[a, b], [c, d]] r + (bn, bt)``;
     the valid state nearest ``(rn0, rt0)``, or a projected step when none is valid."""
@@ -64,7 +64,7 @@ def _local(a, b, c, d, bn, bt, mu, rn0, rt0):
     return best_n, best_t
 
 
-@njit(cache=True)
+@njit()
 def _sweeps(indptr, indices, data, q, mu, W, r, count):
     """``count`` Gauss-Seidel sweeps over the contacts, in place on ``r``."""
     n = mu.size
