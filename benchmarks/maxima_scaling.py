@@ -87,7 +87,7 @@ def dense_reference(args, rng):
         top = np.argsort(-fs, axis=1)[:, :POLISHED] + np.arange(K)[:, None] * DENSE
         top = top.reshape(-1)
         _, af, _, _ = pw._ascend(prob, which, k[top], x.reshape(-1, m)[top], f[top], lam[top], act[top],
-                                 ball=which == 1)
+                                 ball=which == 1, done_at=np.full(K, np.inf))
         out[which] = af.reshape(K, POLISHED).max(axis=1)
     return out, samples
 
