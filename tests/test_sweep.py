@@ -1,6 +1,8 @@
 """Sweeps: values against independent computations, the CSV and JSON contract, atomic output."""
 
 import csv
+import os
+import time
 import json
 
 import numpy as np
@@ -172,19 +174,46 @@ def test_bad_sweep_options_name_the_argument(capsys, tmp_path, argv, words):
     assert list(tmp_path.iterdir()) == []
 
 
-def test_worker_processes_give_the_serial_results_bit_for_bit(problem):
-    """The chunks of a scenario 2 sweep computed by two spawned processes: the same numbers,
-    the progress reported once per chunk and complete at the end."""
+def test_worker_processes_give_the_serial_results_bit_for_bit(problem, monkeypatch):
+    """The chunks of a scenario 2 sweep computed here and by a spawned worker (started however
+    short the sweep): the same numbers, the progress reported once per chunk and complete at
+    the end."""
+    from frictionwrench.studies import _pool
+
+    monkeypatch.setattr(_pool, "POOL_SECONDS", 0.0)
     grid = [-135.0, -75.0, -15.0, 45.0, 105.0]
     calls = []
-    serial = sweep(problem, 2, grid_deg=grid, chunk=10)
-    parallel = sweep(problem, 2, grid_deg=grid, chunk=10, workers=2, progress=lambda d, t: calls.append((d, t)))
+    serial = sweep(problem, 2, grid_deg=grid, chunk=5)
+    parallel = sweep(problem, 2, grid_deg=grid, chunk=5, workers=2, progress=lambda d, t: calls.append((d, t)))
     for name in ("psi_max", "omega_max", "psi_max_upper", "omega_max_upper", "tau_psi_max", "tau_omega_max"):
         assert np.array_equal(getattr(serial, name), getattr(parallel, name)), name
-    assert len(calls) == 3 and calls[-1] == (25, 25) and [d for d, _ in calls] == sorted(d for d, _ in calls)
+    assert len(calls) == 5 and calls[-1] == (25, 25) and [d for d, _ in calls] == sorted(d for d, _ in calls)
 
 
 @pytest.mark.parametrize("workers", [0, -1, 1.5, True, "2"])
 def test_bad_workers_name_the_argument(problem, workers):
     with pytest.raises(fw.InputError, match="workers must be None"):
         sweep(problem, 2, grid_deg=GRID, workers=workers)
+
+
+def test_map_chunks_uses_the_workers_and_keeps_the_order(monkeypatch):
+    """Every item once, in order, whoever computes it; a worker's error reaches the caller."""
+    from frictionwrench.studies import _pool
+
+    monkeypatch.setattr(_pool, "POOL_SECONDS", 0.0)
+    seen = []
+    assert _pool.map_chunks(os.getpid, [()] * 0, 2) == []
+    me = os.getpid()
+    pids = _pool.map_chunks(_pid_slow_here, [(me, 0.0)] + [(me, 2.0)] * 7, 2, done=seen.append)
+    assert sorted(seen) == list(range(8)) and len(set(pids)) == 2 and pids[0] == me
+    assert _pool.map_chunks(abs, [-3, 1, -2, 5, -7], 2) == [3, 1, 2, 5, 7]
+    with pytest.raises(TypeError):
+        _pool.map_chunks(abs, [-1, "x", "y", "z"], 2)
+
+
+def _pid_slow_here(job):
+    """The pid of the process that runs it, after ``seconds`` in the process ``pid`` (the caller)."""
+    pid, seconds = job
+    if os.getpid() == pid:
+        time.sleep(seconds)
+    return os.getpid()

@@ -1,15 +1,21 @@
-"""Chunks of a study on the cores of this machine: a pool of worker processes.
+"""Chunks of a study on the cores of this machine: the calling process and worker processes.
 
 The scenario 2 maxima search is numpy work on small matrices, which holds the GIL most
 of the time: threads do not share it out, processes do. Workers are started by
 ``spawn`` (no fork of a process whose numba or BLAS threads are running); each imports
-frictionwrench and loads the compiled kernels from the disk cache. They ignore Ctrl-C:
-the parent stops them (``terminate``) and the interrupt reaches the caller as usual.
+frictionwrench and loads the compiled kernels from the disk cache, which takes a second
+or two. The calling process does not wait for them: it computes chunks itself from the
+front of the list while the workers take chunks from the back (two per worker at a time, so
+a worker never waits for this process to hand out the next), and where the workers
+still hold chunks when it has run out it computes those too (a chunk's result does not
+depend on who computes it), so a run is never much slower than a serial one. Workers
+ignore Ctrl-C: the caller stops them (``terminate``) and the interrupt reaches it as usual.
 """
 
 import multiprocessing
 import os
 import signal
+import time
 
 from ..errors import InputError
 
@@ -31,36 +37,63 @@ def check_workers(workers):
     return workers
 
 
+#: serial time of the chunks left after the first, below which no worker is started (s): a worker
+#: takes a second or two to start
+POOL_SECONDS = 5.0
+
+
 def _quiet():
     signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
 def map_chunks(fn, items, workers, done=None):
-    """``[fn(item) for item in items]`` in order, on ``workers`` processes when there is more
-    than one item and one worker (else here); ``done(i)`` is called as item ``i`` finishes
-    (in completion order). ``fn`` and the items must be picklable (module-level functions)."""
+    """``[fn(item) for item in items]`` on this process and ``workers - 1`` worker processes
+    (see the module docstring): the first item here, timed, and the workers only where the
+    others would take :data:`POOL_SECONDS` or more; ``done(i)`` is called once per item as its
+    result arrives.
+    ``fn`` and the items must be picklable (a module-level function, plain data)."""
     items = list(items)
-    if workers <= 1 or len(items) <= 1:
-        out = []
-        for i, item in enumerate(items):
-            out.append(fn(item))
-            if done is not None:
-                done(i)
-        return out
     out = [None] * len(items)
-    pool = multiprocessing.get_context("spawn").Pool(min(workers, len(items)), initializer=_quiet)
-    try:
-        for i, result in pool.imap_unordered(_indexed, [(fn, i, item) for i, item in enumerate(items)]):
-            out[i] = result
+    have = [False] * len(items)
+
+    def record(i, result):
+        if not have[i]:
+            out[i], have[i] = result, True
             if done is not None:
                 done(i)
+
+    if not items:
+        return out
+    t0 = time.perf_counter()
+    record(0, fn(items[0]))
+    if workers <= 1 or (len(items) - 1) * (time.perf_counter() - t0) < POOL_SECONDS:
+        for i in range(1, len(items)):
+            record(i, fn(items[i]))
+        return out
+    helpers = min(workers - 1, len(items) - 1)
+    pool = multiprocessing.get_context("spawn").Pool(helpers, initializer=_quiet)
+    try:
+        front, back = 1, len(items)             # this process takes items[front], the workers items[back - 1]
+        held = {}                               # item -> AsyncResult of a worker
+        while any(not h for h in have):
+            while len(held) < 2 * helpers and back > front + 1:     # one queued behind each running
+                back -= 1
+                held[back] = pool.apply_async(fn, (items[back],))
+            for i in [i for i, r in held.items() if r.ready()]:
+                record(i, held.pop(i).get())
+            if front < back:
+                record(front, fn(items[front]))
+                front += 1
+            else:                               # the rest is held by workers: compute it here too
+                for i in sorted(held):
+                    if not have[i]:
+                        if held[i].ready():
+                            record(i, held[i].get())
+                        else:
+                            record(i, fn(items[i]))
+                held.clear()
         pool.close()
     finally:
         pool.terminate()
         pool.join()
     return out
-
-
-def _indexed(job):
-    fn, i, item = job
-    return i, fn(item)
