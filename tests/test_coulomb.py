@@ -494,3 +494,22 @@ def test_sweep_with_friction_at_the_object(tmp_path, capsys):
     assert max(float(r["omega_max_W_per_s"]) for r in rows) > frictionless.omega_max.max()
     meta = json.loads(out.with_suffix(".json").read_text())
     assert meta["options"]["contacts"][0]["mu"] == 0.5 and meta["options"]["contacts"][0]["link"] == 1
+
+
+def test_sampled_cone_maxima_of_a_batch_equal_each_systems_own():
+    """The compass search solves only the systems with a live start: a batch whose systems converge
+    after different numbers of steps gives each system's own maxima and torques, bit for bit."""
+    p = load_problem("reyes2017")
+    joints = np.array([[-135.0, -135.0], [-45.0, 75.0], [15.0, -105.0], [105.0, 45.0], [135.0, 135.0]])
+    q = np.hstack([np.zeros((len(joints), 3)), np.radians(joints)])
+    batch = ContactSystem.assemble(p.task.with_mu_object(0.5), q, 2)
+    out = maxima(batch, n_directions=36, n_radii=3)
+    assert out.method == "sampled"
+    singles = [maxima(batch[k], n_directions=36, n_radii=3) for k in range(len(joints))]
+    for k, one in enumerate(singles):
+        assert (one.psi_max, one.omega_max) == (out.psi_max[k], out.omega_max[k])
+        np.testing.assert_array_equal(one.tau_psi_max, out.tau_psi_max[k])
+        np.testing.assert_array_equal(one.tau_omega_max, out.tau_omega_max[k])
+    # the searches end at different steps, and the converged systems are not solved again
+    assert len({one.evaluations for one in singles}) > 1
+    assert out.evaluations < max(one.evaluations for one in singles)

@@ -41,6 +41,7 @@ with cone rows, in :func:`choose_method`. Each method is a private function of t
 (:class:`_Arrays`), so a method is added by one entry of ``_METHODS``.
 """
 
+import copy
 import inspect
 import itertools
 from dataclasses import dataclass
@@ -241,6 +242,17 @@ class _Stack:
         self.f_obj = arrays.f_obj
         self.evaluations = 0
 
+    #: the per-system arrays (leading axis K), those :meth:`take` slices
+    _PER_SYSTEM = ("D", "C", "c_ext", "lo", "hi", "G", "T", "CT_t", "G_t")
+
+    def take(self, rows):
+        """The stack of the systems ``rows`` (an index array over K), counting its own evaluations."""
+        sub = copy.copy(self)
+        for name in self._PER_SYSTEM:
+            setattr(sub, name, getattr(self, name)[rows])
+        sub.evaluations = 0
+        return sub
+
     def evaluate(self, x, patterns=False):
         """``(psi, omega)`` at ball points ``x`` (K, S, n_a), each (K, S); with ``patterns`` also
         the multipliers (K, S, n) and the active bounds (K, S, n) in {-1, 0, 1}."""
@@ -392,7 +404,13 @@ def _refine(stack, which, x0, f0, step, min_step=1e-10, max_iter=400, sphere=Fal
             cand = cand / np.maximum(np.linalg.norm(cand, axis=-1, keepdims=True), 1e-300)
         else:
             cand = _project_ball(cand)
-        vals = stack.evaluate(cand.reshape(K, -1, n_a))[which].reshape(K, P, cand.shape[2])
+        # only the systems with a live start are solved (the others' starts no longer move)
+        rows = np.flatnonzero(live.any(axis=1))
+        sub = stack if rows.size == K else stack.take(rows)
+        vals = np.full(cand.shape[:3], -np.inf)
+        vals[rows] = sub.evaluate(cand[rows].reshape(rows.size, -1, n_a))[which].reshape(rows.size, P, -1)
+        if sub is not stack:
+            stack.evaluations += sub.evaluations
         j = np.argmax(vals, axis=2)
         fbest = np.take_along_axis(vals, j[..., None], axis=2)[..., 0]
         better = live & (fbest > f)
