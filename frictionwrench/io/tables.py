@@ -19,6 +19,8 @@ import io
 import json
 from pathlib import Path
 
+import numpy as np
+
 from ..errors import InputError, MissingDependency
 from .output import _jsonable, atomic_path, write_json
 
@@ -82,24 +84,42 @@ def csv_metadata_path(csv_path):
 def write_csv(path, chunks, metadata):
     """Write the chunks as one CSV (floats with every digit), then its JSON naming the CSV's SHA-256.
 
-    Returns ``(csv_path, json_path)``.
+    Each chunk is formatted, hashed and written in turn (:func:`csv_rows`), so memory holds one
+    chunk's text; the bytes do not depend on how the rows are split into chunks. Returns
+    ``(csv_path, json_path)``.
     """
     json_path = csv_metadata_path(path)
     digest = hashlib.sha256()
     with atomic_path(path) as tmp, open(tmp, "w", newline="") as f:
         header = None
         for columns in chunks:
-            buf = io.StringIO()
-            writer = csv.writer(buf)
             if header is None:
                 header = list(columns)
-                writer.writerow(header)
-            writer.writerows(zip(*[[repr(float(v)) for v in col] for col in columns.values()]))
-            text = buf.getvalue()
+                buf = io.StringIO()
+                csv.writer(buf).writerow(header)
+                text = buf.getvalue()
+            else:
+                text = ""
+            if list(columns) != header:
+                raise InputError(f"every chunk of a CSV needs the columns {header}, got {list(columns)}")
+            text += csv_rows(columns)
             digest.update(text.encode())
             f.write(text)
     write_json(json_path, {**metadata, "csv": Path(path).name, "csv_sha256": digest.hexdigest()})
     return Path(path), json_path
+
+
+def csv_rows(columns):
+    """The CSV rows of ``columns`` (name -> 1-D array, equal lengths): each value as the ``repr`` of
+    the float, the shortest text that reads back to the same double (``-0.0``, ``nan``, ``inf``
+    included), comma-separated, each row ending in ``\\r\\n`` as :mod:`csv` writes them."""
+    cols = [np.asarray(col, dtype=float).ravel() for col in columns.values()]
+    if len({len(c) for c in cols}) > 1:
+        raise InputError(f"the columns of a CSV chunk need equal lengths, got "
+                         f"{ {name: len(c) for name, c in zip(columns, cols)} }")
+    texts = [map(repr, c.tolist()) for c in cols]
+    rows = "\r\n".join(map(",".join, zip(*texts)))
+    return rows + "\r\n" if rows else ""
 
 
 def file_sha256(path):

@@ -158,7 +158,13 @@ def write_sweep(result, path):
     cols = result.columns()
     meta = run_metadata(result.problem, result.options(), result.run_time)
     meta["columns"] = {name: column_unit(name) for name in cols}
-    return write_csv(path, [cols], meta)
+    chunks = ({name: col[start:start + CSV_ROWS] for name, col in cols.items()}
+              for start in range(0, max(len(result), 1), CSV_ROWS))
+    return write_csv(path, chunks, meta)
+
+
+#: rows per chunk of :func:`write_sweep` (formatted and written one chunk at a time)
+CSV_ROWS = 4096
 
 
 #: the unit of a CSV column, from the end of its name (sweep and mu_crit CSVs); no suffix: no unit
