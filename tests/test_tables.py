@@ -69,7 +69,9 @@ def test_write_csv_chunks_need_the_same_columns(tmp_path):
 
 def test_write_sweep_streams_the_same_bytes_in_any_chunk_size(tmp_path, monkeypatch):
     from frictionwrench import load_problem
-    from frictionwrench.studies import sweep as sweep_module
+    import importlib
+
+    sweep_module = importlib.import_module("frictionwrench.studies.sweep")
 
     result = sweep_module.sweep(load_problem("reyes2017"), 1, grid_deg=[-90.0, -30.0, 0.0, 60.0, 120.0])
     whole = sweep_module.write_sweep(result, tmp_path / "whole.csv")[0].read_bytes()
