@@ -121,6 +121,27 @@ def test_friction_for_psi_brackets_the_target():
     assert friction_for_psi(p.task, p.example_deg, 1.5) is None      # above scenario 3's maximum
 
 
+def test_friction_for_psi_of_several_targets_brackets_each_to_rtol():
+    """Targets searched together: each bracket as alone, of width at most rtol mu_crit, around the crossing."""
+    from frictionwrench import ContactSystem, load_problem, maxima
+    from frictionwrench.studies.continuation import critical_friction
+    from frictionwrench.studies.summary import friction_for_psi
+
+    p = load_problem("reyes2017")
+    q = p.task.snake.configuration(np.radians(p.example_deg))
+    mu_crit = critical_friction(ContactSystem.assemble(p.task, q, 3)).mu_crit
+    targets = [0.62, 1.5, 0.7]
+    both = friction_for_psi(p.task, p.example_deg, targets, rtol=1e-2)
+    assert both[1] is None
+    for t, got in zip(targets, both):
+        assert got == friction_for_psi(p.task, p.example_deg, t, rtol=1e-2)
+        if got is not None:
+            lo, hi = got
+            assert 0 < hi - lo <= 1e-2 * mu_crit
+            psi = [maxima(ContactSystem.assemble(p.task, q, 2, mu=m)).psi_max for m in got]
+            assert psi[0] < t <= psi[1]
+
+
 def test_torque_map_agrees_with_the_maxima():
     """The largest value on the Fig. 1 grid is below the exact maximum and close to it."""
     from frictionwrench import ContactSystem, load_problem, maxima

@@ -153,8 +153,7 @@ def step_summary(ctx):
     four = [ctx.sweeps["4joint", s] for s in SCENARIOS if ("4joint", s) in ctx.sweeps]
     if len(two) == 3:
         problem = ctx.problem("2joint")
-        match = friction_for_psi(problem.task, problem.example_deg, PAPER["fig1d_top"][2][0])
-        match_hi = friction_for_psi(problem.task, problem.example_deg, PAPER["fig1d_top"][2][1])
+        match, match_hi = friction_for_psi(problem.task, problem.example_deg, PAPER["fig1d_top"][2])
         interval = None if match is None or match_hi is None else (match[0], match_hi[1])
         lines += ["## The paper's findings, checked", ""] + findings(problem, two, four, interval) + [""]
     lines += ctx.summary

@@ -139,23 +139,37 @@ def findings(problem, two, four=(), psi_match=None):
 def friction_for_psi(task, joints_deg, target, rtol=1e-3):
     """The wheel friction coefficients ``(mu_lo, mu_hi)`` between which the scenario 2 ``Psi_max`` of the
     configuration ``joints_deg`` (deg) crosses ``target`` (W/s), to ``rtol`` of ``mu_crit``; None if
-    ``target`` lies outside the range from scenario 1 to scenario 3.
+    ``target`` lies outside the range from scenario 1 to scenario 3. For a sequence of targets, a list
+    of those, searched together.
 
     ``Psi_max`` is nondecreasing in ``mu_s``: the box of the wheel bounds grows with ``mu_s`` around 0
     while the contact row's set is a cone, so ``||lambda(tau)||^2``, the norm of a projection onto
-    sets ``s K`` with ``0 in K``, grows with ``s`` (docs/model.md); hence bisection.
+    sets ``s K`` with ``0 in K``, grows with ``s`` (docs/model.md); hence a search by sections: each
+    round solves ``Psi_max`` at the quarter points of every open bracket in one batched
+    :func:`~frictionwrench.maxima` call and keeps the quarter where ``Psi_max`` first reaches the
+    target, so ``Psi_max(mu_lo) < target <= Psi_max(mu_hi)`` holds at every computed point.
     """
     from ..contact import ContactSystem
     from ..metrics import maxima
     from .continuation import critical_friction
 
+    targets = np.atleast_1d(np.asarray(target, dtype=float))
     q = task.snake.configuration(np.radians(joints_deg))
     low, high = (maxima(ContactSystem.assemble(task, q, s)).psi_max for s in (1, 3))
-    if not low <= target <= high:
-        return None
-    a, b = 0.0, critical_friction(ContactSystem.assemble(task, q, 3)).mu_crit
-    width = rtol * b
-    while b - a > width:
-        m = 0.5 * (a + b)
-        a, b = (m, b) if maxima(ContactSystem.assemble(task, q, 2, mu=m)).psi_max < target else (a, m)
-    return a, b
+    inside = (low <= targets) & (targets <= high)
+    mu_crit = critical_friction(ContactSystem.assemble(task, q, 3)).mu_crit
+    lo, hi = np.zeros(targets.size), np.full(targets.size, mu_crit)
+    quarters = np.array([0.25, 0.5, 0.75])
+    while True:
+        open_ = np.flatnonzero(inside & (hi - lo > rtol * mu_crit))
+        if open_.size == 0:
+            break
+        mu = lo[open_, None] + (hi - lo)[open_, None] * quarters                       # (B, 3)
+        stack = ContactSystem.stack([ContactSystem.assemble(task, q, 2, mu=m) for m in mu.ravel()])
+        reached = maxima(stack).psi_max.reshape(mu.shape) >= targets[open_, None]
+        first = np.where(reached.any(axis=1), np.argmax(reached, axis=1), 3)        # first quarter point reaching it
+        edges = np.hstack([lo[open_, None], mu, hi[open_, None]])                    # (B, 5)
+        rows = np.arange(open_.size)
+        lo[open_], hi[open_] = edges[rows, first], edges[rows, first + 1]
+    out = [(float(a), float(b)) if ok else None for a, b, ok in zip(lo, hi, inside)]
+    return out if np.ndim(target) else out[0]
