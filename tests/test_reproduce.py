@@ -38,9 +38,35 @@ def test_every_figure_and_sweep_is_written(run):
             assert (out / "sweeps" / f"{problem}_scenario{s}.json").is_file()
     meta = json.loads((out / "reproduction.json").read_text())
     assert meta["options"]["steps"] == [s.name for s in STEPS]
-    assert set(meta["options"]["timings_s"]) == {s.name for s in STEPS} | {"total"}
+    assert set(meta["options"]["timings_s"]) == {s.name for s in STEPS} | {"total", "figures (waiting)"}
+    assert meta["options"]["figure_worker"] is True
     assert not [p for p in out.rglob("*.part")]
     assert len(ctx.sweeps["2joint", 1]) == 9 and len(ctx.sweeps["4joint", 2]) == 16
+
+
+def test_the_figure_worker_draws_the_same_bytes_and_raises_the_figures_errors(run, tmp_path):
+    """A figure drawn by the worker process equals, byte for byte, the one drawn here; an error
+    of a figure drawn there is raised by reproduce's wait."""
+    import importlib
+
+    from frictionwrench.errors import InputError
+    from frictionwrench.plotting import plot_com_polar
+
+    rep = importlib.import_module("frictionwrench.studies.reproduce")
+    _, ctx = run
+    sweeps = [ctx.sweeps["2joint", s] for s in (1, 2, 3)]
+    here = rep.Context(tmp_path)
+    there = rep.Context(tmp_path, pool=rep._figure_worker())
+    try:
+        a = here.draw(plot_com_polar, sweeps, "psi_max", tmp_path / "here.png", "t")
+        b = there.draw(plot_com_polar, sweeps, "psi_max", tmp_path / "there.png", "t").result()
+        assert a.read_bytes() == b.read_bytes()
+        bad = there.draw(plot_com_polar, sweeps, "no_such_key", tmp_path / "bad.png", "t")
+        with pytest.raises(InputError, match="key must be one of"):
+            bad.result()
+    finally:
+        there.pool.shutdown()
+    assert not (tmp_path / "bad.png").exists()
 
 
 def test_mu_crit_map_is_written_and_matches_the_exact_coefficient(run):

@@ -42,9 +42,16 @@ def new_figure(width, height, layout="constrained"):
     return fig
 
 
+#: zlib level of PNG files: 1 encodes several times faster than PIL's default 6, the files
+#: about as large (these figures are mostly flat colour); the pixels are the same
+PNG_COMPRESS_LEVEL = 1
+
+
 def save(fig, path, dpi=150):
     """Write ``fig`` to ``path`` atomically; returns the path."""
     path = check_figure_path(path)
+    fmt = path.suffix.lstrip(".").lower()
+    extra = {"pil_kwargs": {"compress_level": PNG_COMPRESS_LEVEL}} if fmt == "png" else {}
     with atomic_path(path) as tmp:
-        fig.savefig(tmp, format=path.suffix.lstrip(".").lower(), dpi=dpi)
+        fig.savefig(tmp, format=fmt, dpi=dpi, **extra)
     return path

@@ -5,9 +5,15 @@
 are computed once and cached) and returns the files it wrote. To add a study, append
 a :class:`Step` to :data:`STEPS` (before ``summary`` if the summary should mention it,
 adding its lines to ``ctx.summary``).
+
+Figures are drawn through ``ctx.draw``: by default in one worker process (started with the
+run, so its imports overlap the sweeps), on the second core while the steps after them go on;
+:func:`reproduce` waits for every figure before it returns, and a figure's error is raised there.
 """
 
+import multiprocessing
 import time
+from concurrent.futures import Future, ProcessPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -38,6 +44,14 @@ class Context:
     summary: list = field(default_factory=list)       #: extra markdown lines appended to summary.md
     timings: dict = field(default_factory=dict)       #: step name -> s
     files: list = field(default_factory=list)         #: every file written, in order
+    pool: object = None                               #: the figure worker (an executor), or None
+
+    def draw(self, plot, *args, **kwargs):
+        """``plot(*args, **kwargs)`` (a plotting function that writes a file and returns its path)
+        in the figure worker, where there is one (then a Future of the path), else here (the path)."""
+        if self.pool is None:
+            return plot(*args, **kwargs)
+        return self.pool.submit(plot, *args, **kwargs)
 
     def problem(self, key):
         if key not in self.problems:
@@ -77,10 +91,10 @@ def step_fig1(ctx):
     joints = problem.example_deg
     maps = [torque_map(problem.task, joints, s, n=ctx.map_points) for s in SCENARIOS]
     config = "q_s = {0, 0, 0, " + ", ".join(f"{j:g} deg" for j in joints) + "}"
-    return [plot_torque_maps(maps, "lambda_norm2", ctx.out / "fig1d_lambda_norm2.png",
-                             f"Fig. 1(d): $\\|\\lambda\\|^2$ over the torque ellipse, {config}"),
-            plot_torque_maps(maps, "a_obj_norm2", ctx.out / "fig1e_a_obj_norm2.png",
-                             f"Fig. 1(e): $\\|a_{{obj}}\\|^2$ over the torque ellipse, {config}")]
+    return [ctx.draw(plot_torque_maps, maps, "lambda_norm2", ctx.out / "fig1d_lambda_norm2.png",
+                     f"Fig. 1(d): $\\|\\lambda\\|^2$ over the torque ellipse, {config}"),
+            ctx.draw(plot_torque_maps, maps, "a_obj_norm2", ctx.out / "fig1e_a_obj_norm2.png",
+                     f"Fig. 1(e): $\\|a_{{obj}}\\|^2$ over the torque ellipse, {config}")]
 
 
 def step_fig2(ctx):
@@ -88,22 +102,22 @@ def step_fig2(ctx):
 
     sweeps = [ctx.sweep("2joint", s) for s in SCENARIOS]
     n = len(sweeps[0])
-    return [plot_com_scatter(sweeps, "psi_max", ctx.out / "fig2a_psi_max_scatter.png",
-                             f"Fig. 2(a): $\\Psi_{{max}}$ of {n} configurations, 2 joints, $\\kappa$ = 100"),
-            plot_com_polar(sweeps, "psi_max", ctx.out / "fig2b_psi_max_polar.png",
-                           r"Fig. 2(b): $\Psi_{max}$ against the COM's polar coordinates, 2 joints"),
-            plot_com_scatter(sweeps, "omega_max", ctx.out / "fig2c_omega_max_scatter.png",
-                             f"Fig. 2(c): $\\Omega_{{max}}$ of {n} configurations, 2 joints, $\\kappa$ = 100"),
-            plot_com_polar(sweeps, "omega_max", ctx.out / "fig2d_omega_max_polar.png",
-                           r"Fig. 2(d): $\Omega_{max}$ against the COM's polar coordinates, 2 joints")]
+    return [ctx.draw(plot_com_scatter, sweeps, "psi_max", ctx.out / "fig2a_psi_max_scatter.png",
+                     f"Fig. 2(a): $\\Psi_{{max}}$ of {n} configurations, 2 joints, $\\kappa$ = 100"),
+            ctx.draw(plot_com_polar, sweeps, "psi_max", ctx.out / "fig2b_psi_max_polar.png",
+                     r"Fig. 2(b): $\Psi_{max}$ against the COM's polar coordinates, 2 joints"),
+            ctx.draw(plot_com_scatter, sweeps, "omega_max", ctx.out / "fig2c_omega_max_scatter.png",
+                     f"Fig. 2(c): $\\Omega_{{max}}$ of {n} configurations, 2 joints, $\\kappa$ = 100"),
+            ctx.draw(plot_com_polar, sweeps, "omega_max", ctx.out / "fig2d_omega_max_polar.png",
+                     r"Fig. 2(d): $\Omega_{max}$ against the COM's polar coordinates, 2 joints")]
 
 
 def step_fig2e(ctx):
     from ..plotting import plot_com_polar
 
     sweeps = [ctx.sweep("4joint", s) for s in SCENARIOS]
-    return [plot_com_polar(sweeps, "omega_max", ctx.out / "fig2e_omega_max_4joint.png",
-                           f"Fig. 2(e): $\\Omega_{{max}}$ of a 4-joint snake ({len(sweeps[0])} configurations)")]
+    return [ctx.draw(plot_com_polar, sweeps, "omega_max", ctx.out / "fig2e_omega_max_4joint.png",
+                     f"Fig. 2(e): $\\Omega_{{max}}$ of a 4-joint snake ({len(sweeps[0])} configurations)")]
 
 
 def step_mu_crit(ctx):
@@ -114,7 +128,7 @@ def step_mu_crit(ctx):
     m = mu_crit_map(problem, joints=problem.grid(ctx.grids.get("2joint")))
     ctx.summary += ["## Friction: the critical coefficient mu_crit", "", mu_crit_summary(m, problem.task.mu), ""]
     return [write_mu_crit_csv(m, ctx.out / "mu_crit.csv"),
-            plot_mu_crit_map(m, ctx.out / "mu_crit.png", mu_s=problem.task.mu)]
+            ctx.draw(plot_mu_crit_map, m, ctx.out / "mu_crit.png", mu_s=problem.task.mu)]
 
 
 def step_object_friction(ctx):
@@ -131,9 +145,9 @@ def step_object_friction(ctx):
                     f"box-and-cone solves cost more). Ratios are per configuration, to mu_o = 0.", ""]
     ctx.summary += object_friction_summary(study) + [""]
     return [write_object_friction_csv(study, ctx.out / "object_friction.csv"),
-            plot_object_friction(study, ctx.out / "object_friction.png",
-                                 "Beyond the paper: friction $\\mu_o$ at the object contact, 2 joints, "
-                                 "maxima relative to the frictionless contact")]
+            ctx.draw(plot_object_friction, study, ctx.out / "object_friction.png",
+                     "Beyond the paper: friction $\\mu_o$ at the object contact, 2 joints, "
+                     "maxima relative to the frictionless contact")]
 
 
 def step_summary(ctx):
@@ -172,12 +186,34 @@ STEPS = [
 ]
 
 
-def reproduce(out="frictionwrench-reproduction", *, grids=None, map_points=201, progress=None, steps=None):
+def _load_plotting():
+    """Import what the figures need (the figure worker's first task, during the sweeps)."""
+    from ..plotting import continuation, figures, object_friction  # noqa: F401
+    from ..plotting._canvas import require_matplotlib
+
+    require_matplotlib()
+
+
+def _figure_worker():
+    """One spawned worker process for the figures (None where processes cannot be made here)."""
+    try:
+        pool = ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("spawn"))
+        pool.submit(_load_plotting)
+    except (OSError, NotImplementedError):   # no semaphores or processes in this environment
+        return None
+    return pool
+
+
+def reproduce(out="frictionwrench-reproduction", *, grids=None, map_points=201, progress=None, steps=None,
+              figure_worker=True):
     """Run the case study into folder ``out``; returns the :class:`Context` (files, sweeps, timings).
 
     ``grids`` maps ``"2joint"`` / ``"4joint"`` to joint values (deg) that replace the
     problem files' grids (for a quick run); ``steps`` a list of :class:`Step` instead of
-    :data:`STEPS`. A ``reproduction.json`` with versions, options and timings is written last.
+    :data:`STEPS`; ``figure_worker``: draw the figures in a worker process, alongside the
+    steps (False: each in its step). A ``reproduction.json`` with versions, options and
+    timings (``"figures (waiting)"``: the time spent waiting for the worker at the end) is
+    written last.
     """
     from ..plotting._canvas import require_matplotlib
 
@@ -185,13 +221,23 @@ def reproduce(out="frictionwrench-reproduction", *, grids=None, map_points=201, 
     t0 = time.perf_counter()
     ctx = Context(Path(out), dict(grids or {}), map_points, progress)
     ctx.out.mkdir(parents=True, exist_ok=True)
-    for step in STEPS if steps is None else steps:
+    ctx.pool = _figure_worker() if figure_worker else None
+    try:
+        for step in STEPS if steps is None else steps:
+            t = time.perf_counter()
+            ctx.files += step.run(ctx)
+            ctx.timings[step.name] = time.perf_counter() - t
         t = time.perf_counter()
-        ctx.files += step.run(ctx)
-        ctx.timings[step.name] = time.perf_counter() - t
+        ctx.files = [f.result() if isinstance(f, Future) else f for f in ctx.files]
+        if ctx.pool is not None:
+            ctx.timings["figures (waiting)"] = time.perf_counter() - t
+    finally:
+        if ctx.pool is not None:
+            ctx.pool.shutdown(cancel_futures=True)
+            ctx.pool = None
     ctx.timings["total"] = time.perf_counter() - t0
     options = {"problems": PROBLEMS, "grids": {k: np.asarray(v).tolist() for k, v in ctx.grids.items()},
-               "map_points": map_points,
+               "map_points": map_points, "figure_worker": ctx.timings.get("figures (waiting)") is not None,
                "steps": [s.name for s in (STEPS if steps is None else steps)],
                "files": [str(Path(f).relative_to(ctx.out)) for f in ctx.files], "timings_s": ctx.timings}
     write_json(ctx.out / "reproduction.json", run_metadata(ctx.problem("2joint"), options, ctx.timings["total"]))
