@@ -147,7 +147,10 @@ def friction_for_psi(task, joints_deg, target, rtol=1e-3):
     sets ``s K`` with ``0 in K``, grows with ``s`` (docs/model.md); hence a search by sections: each
     round solves ``Psi_max`` at the quarter points of every open bracket in one batched
     :func:`~frictionwrench.maxima` call and keeps the quarter where ``Psi_max`` first reaches the
-    target, so ``Psi_max(mu_lo) < target <= Psi_max(mu_hi)`` holds at every computed point.
+    target, so ``Psi_max(mu_lo) < target <= Psi_max(mu_hi)`` at the bracket's ends (those solved in
+    scenario 2; the starting ends are 0 and ``mu_crit``). The brackets are those of a bisection with
+    the same ``rtol`` (where ``Psi_max`` is monotone as computed), two halvings per round, so one
+    halving more where the bisection would take an odd number.
     """
     from ..contact import ContactSystem
     from ..metrics import maxima
