@@ -38,9 +38,35 @@ def test_every_figure_and_sweep_is_written(run):
             assert (out / "sweeps" / f"{problem}_scenario{s}.json").is_file()
     meta = json.loads((out / "reproduction.json").read_text())
     assert meta["options"]["steps"] == [s.name for s in STEPS]
-    assert set(meta["options"]["timings_s"]) == {s.name for s in STEPS} | {"total"}
+    assert set(meta["options"]["timings_s"]) == {s.name for s in STEPS} | {"total", "figures (waiting)"}
+    assert meta["options"]["figure_worker"] is True
     assert not [p for p in out.rglob("*.part")]
     assert len(ctx.sweeps["2joint", 1]) == 9 and len(ctx.sweeps["4joint", 2]) == 16
+
+
+def test_the_figure_worker_draws_the_same_bytes_and_raises_the_figures_errors(run, tmp_path):
+    """A figure drawn by the worker process equals, byte for byte, the one drawn here; an error
+    of a figure drawn there is raised by reproduce's wait."""
+    import importlib
+
+    from frictionwrench.errors import InputError
+    from frictionwrench.plotting import plot_com_polar
+
+    rep = importlib.import_module("frictionwrench.studies.reproduce")
+    _, ctx = run
+    sweeps = [ctx.sweeps["2joint", s] for s in (1, 2, 3)]
+    here = rep.Context(tmp_path)
+    there = rep.Context(tmp_path, pool=rep._figure_worker())
+    try:
+        a = here.draw(plot_com_polar, sweeps, "psi_max", tmp_path / "here.png", "t")
+        b = there.draw(plot_com_polar, sweeps, "psi_max", tmp_path / "there.png", "t").result()
+        assert a.read_bytes() == b.read_bytes()
+        bad = there.draw(plot_com_polar, sweeps, "no_such_key", tmp_path / "bad.png", "t")
+        with pytest.raises(InputError, match="key must be one of"):
+            bad.result()
+    finally:
+        there.pool.shutdown()
+    assert not (tmp_path / "bad.png").exists()
 
 
 def test_mu_crit_map_is_written_and_matches_the_exact_coefficient(run):
@@ -119,6 +145,27 @@ def test_friction_for_psi_brackets_the_target():
     psi = [maxima(ContactSystem.assemble(p.task, q, 2, mu=m)).psi_max for m in (lo, hi)]
     assert psi[0] <= 0.6 <= psi[1] and 0 < lo < hi < p.task.mu
     assert friction_for_psi(p.task, p.example_deg, 1.5) is None      # above scenario 3's maximum
+
+
+def test_friction_for_psi_of_several_targets_brackets_each_to_rtol():
+    """Targets searched together: each bracket as alone, of width at most rtol mu_crit, around the crossing."""
+    from frictionwrench import ContactSystem, load_problem, maxima
+    from frictionwrench.studies.continuation import critical_friction
+    from frictionwrench.studies.summary import friction_for_psi
+
+    p = load_problem("reyes2017")
+    q = p.task.snake.configuration(np.radians(p.example_deg))
+    mu_crit = critical_friction(ContactSystem.assemble(p.task, q, 3)).mu_crit
+    targets = [0.62, 1.5, 0.7]
+    both = friction_for_psi(p.task, p.example_deg, targets, rtol=1e-2)
+    assert both[1] is None
+    for t, got in zip(targets, both):
+        assert got == friction_for_psi(p.task, p.example_deg, t, rtol=1e-2)
+        if got is not None:
+            lo, hi = got
+            assert 0 < hi - lo <= 1e-2 * mu_crit
+            psi = [maxima(ContactSystem.assemble(p.task, q, 2, mu=m)).psi_max for m in got]
+            assert psi[0] < t <= psi[1]
 
 
 def test_torque_map_agrees_with_the_maxima():
