@@ -175,7 +175,7 @@ def test_complex_c_with_zero_imaginary_part_is_read_as_real():
     np.testing.assert_array_equal(res.lam, [-0.5, 0])
 
 
-RUN = "import numpy as np, frictionwrench as fw; r = fw.solve_box_lcp(np.eye(2), [[0.5, -3.0]] * 3, -1, 1); " \
+RUN = "import numpy as np, frictionwrench as fw; r = fw.solve_box_lcp(np.eye(2), [[0.5, -3.0]] * 20000, -1, 1); " \
       "print(r.found, r.lam[0].tolist())"
 
 

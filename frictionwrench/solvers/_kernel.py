@@ -46,8 +46,6 @@ on disk like the generic one): the compiler then unrolls the loops over rows.
 """
 
 import numpy as np
-from numba import prange
-
 from ._jit import njit
 from .tolerances import ROUNDOFF
 
@@ -63,8 +61,6 @@ STATUS_TEXT = (
     "inaccurate: D is ill-conditioned on the free set (estimated forward error of lam above tolerance)",
     "data beyond 2^+-500: to be solved again scaled",
 )
-CHUNK = 1024  #: problems per serial chunk (the unit of parallel work)
-PARALLEL_MIN = 8192  #: smallest batch solved in parallel
 CACHE_N = 9   #: largest n whose free-block factors are kept (2^n slots of n x n)
 UNROLL_N = 9  #: largest n with a kernel compiled for its value (n = 3: 1.7x faster, n = 9: 1.3x)
 PIVOT_TOL = 1e-14  #: Cholesky pivot, relative to its own diagonal, below which a free block is singular
@@ -350,7 +346,7 @@ def _check_one(Dk, ck, lok, hik, xk, wk, ak, unroll, idiag, ibox):
     return res, rel
 
 
-@njit()
+@njit(nogil=True)
 def _solve_range(D, c, lo, hi, dscale, tol, ftol, max_iter, start, stop, x, w, active, residual, rel,
                  ferr, status, iters, unroll):
     """Solve and check problems ``start:stop`` of a batch (see :func:`solve_batch`).
@@ -585,7 +581,7 @@ def _reciprocals(Dk, lok, hik, jac, idiag, ibox, matrix):
             ibox[i] = 1.0 / b if finite and b > 0.0 else 0.0
 
 
-@njit()
+@njit(nogil=True)
 def _check_range(D, c, lo, hi, start, stop, x, w, active, residual, rel):
     """The check of :func:`_check_one` on problems ``start:stop`` (the same lines close each
     problem of :func:`_solve_range`)."""
@@ -601,67 +597,3 @@ def _check_range(D, c, lo, hi, start, stop, x, w, active, residual, rel):
         if k == start or k % gb == 0:
             _reciprocals(D[kd], lo[kb], hi[kb], jac, idiag, ibox, False)
         residual[k], rel[k] = _check_one(D[kd], c[k], lo[kb], hi[kb], x[k], w[k], active[k], (), idiag, ibox)
-
-
-def _float_outputs(N, n, k, v):
-    """``k`` arrays (N, n) and ``v`` (N,), contiguous views of one allocation: above 4 MB numpy
-    asks the kernel for huge pages, so a large batch costs a few page faults instead of
-    thousands (about 25 ns per problem at n = 3)."""
-    buf = np.empty(N * (k * n + v))
-    rest = buf[k * N * n:]
-    return ([buf[i * N * n: (i + 1) * N * n].reshape(N, n) for i in range(k)]
-            + [rest[i * N: (i + 1) * N] for i in range(v)])
-
-
-def solve_batch(D, c, lo, hi, tol, ftol, max_iter):
-    """Solve N box LCPs and check them. ``c`` is (N, n); ``D`` is (M, n, n) and ``lo``,
-    ``hi`` (M', n), where M and M' divide N: consecutive blocks of N / M problems share one
-    ``D`` (likewise bounds).
-
-    Returns ``(x, w, active, residual, relative residual, forward error, status (int8),
-    iterations (int32))``. Batches of at least ``PARALLEL_MIN`` problems run as parallel
-    chunks of ``CHUNK``; smaller ones serially (waking the worker threads costs more than
-    it saves there).
-    """
-    N, n = c.shape
-    x, w, residual, rel, ferr = _float_outputs(N, n, 2, 3)
-    active = np.empty((N, n), dtype=np.int8)
-    status, iters = np.empty(N, dtype=np.int8), np.empty(N, dtype=np.int32)
-    out = (x, w, active, residual, rel, ferr, status, iters)
-    dscale = _matrix_scales(D)
-    unroll = (0,) * n if n <= UNROLL_N else ()
-    if N >= PARALLEL_MIN:
-        _solve_chunks(D, c, lo, hi, dscale, tol, ftol, max_iter, *out, unroll)
-    else:
-        _solve_range(D, c, lo, hi, dscale, tol, ftol, max_iter, 0, N, *out, unroll)
-    return out
-
-
-@njit(parallel=True)
-def _solve_chunks(D, c, lo, hi, dscale, tol, ftol, max_iter, x, w, active, residual, rel, ferr, status, iters,
-                  unroll):
-    N = c.shape[0]
-    for ch in prange((N + CHUNK - 1) // CHUNK):
-        _solve_range(D, c, lo, hi, dscale, tol, ftol, max_iter, ch * CHUNK, min(N, (ch + 1) * CHUNK),
-                     x, w, active, residual, rel, ferr, status, iters, unroll)
-
-
-def check_batch(D, c, lo, hi, x):
-    """``w``, active bounds, natural-map residual and row-wise relative residual of given
-    solutions ``x`` (N, n), with the grouping of :func:`solve_batch`: frictionwrench's own
-    check of any backend."""
-    N, n = c.shape
-    w, residual, rel = _float_outputs(N, n, 1, 2)
-    out = (w, np.empty((N, n), dtype=np.int8), residual, rel)
-    if N >= PARALLEL_MIN:
-        _check_chunks(D, c, lo, hi, x, *out)
-    else:
-        _check_range(D, c, lo, hi, 0, N, x, *out)
-    return out
-
-
-@njit(parallel=True)
-def _check_chunks(D, c, lo, hi, x, w, active, residual, rel):
-    N = c.shape[0]
-    for ch in prange((N + CHUNK - 1) // CHUNK):
-        _check_range(D, c, lo, hi, ch * CHUNK, min(N, (ch + 1) * CHUNK), x, w, active, residual, rel)

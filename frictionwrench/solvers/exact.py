@@ -11,7 +11,8 @@ and cached on disk (:mod:`._jit`); for ``n <= 9`` (``_kernel.UNROLL_N``) it is c
 for that ``n`` (1.3x to 1.7x faster per problem).
 """
 
-from ._kernel import RESCALE, STATUS_TEXT, solve_batch
+from ._dispatch import solve_batch
+from ._kernel import RESCALE, STATUS_TEXT
 from .backend import BackendOutput, Capabilities
 
 

@@ -1,0 +1,108 @@
+"""Cold against warm start of the command line (issue 14): the cost of compiling the kernels.
+
+Each job runs as a fresh process twice with one new, empty ``NUMBA_CACHE_DIR``: first cold
+(every numba kernel compiled and written to that cache), then warm (loaded from it);
+``--repeat`` such pairs, medians and the ratio cold / warm. Jobs: a single ``solve`` (the
+default problem, scenario 2, ``--tau 1,1``), ``maxima`` of the default configuration in the
+three scenarios, a ``sweep`` of scenario 2 on ``--samples`` configurations, and with
+``--reproduce`` the whole ``reproduce`` (minutes). ``--compare DIR`` times a second source tree
+(e.g. ``git archive <commit> | tar -x -C DIR``) in the same run, job by job alternately, so the
+two are measured under the same load. Prints a markdown table (machine, load, versions);
+``--write`` also writes it to ``benchmarks/results/cold_start.md``.
+
+Run: ``python benchmarks/cold_start.py [--compare DIR] [--reproduce] [--write]``.
+"""
+
+import argparse
+import os
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).parent))
+from _machine import machine_report  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def jobs(samples, reproduce):
+    """``{name: argv after "python -m frictionwrench"}``; ``{out}`` is a fresh temporary directory."""
+    out = {"solve --tau 1,1": ["solve", "--tau", "1,1"],
+           "maxima (3 scenarios)": ["maxima"],
+           f"sweep --scenario 2 --samples {samples}": ["sweep", "--scenario", "2", "--samples", str(samples),
+                                                       "--out", "{out}/sweep.csv", "--no-progress"]}
+    if reproduce:
+        out["reproduce"] = ["reproduce", "--out", "{out}/reproduction", "--no-progress"]
+    return out
+
+
+def run(source, argv, cache):
+    """Seconds of one fresh process of ``frictionwrench argv`` from ``source`` with ``cache``."""
+    env = dict(os.environ, PYTHONPATH=str(source), NUMBA_CACHE_DIR=str(cache))
+    with tempfile.TemporaryDirectory() as out:
+        cmd = [sys.executable, "-m", "frictionwrench"] + [a.replace("{out}", out) for a in argv]
+        t0 = time.perf_counter()
+        subprocess.run(cmd, check=True, env=env, cwd=out, stdout=subprocess.DEVNULL)
+        return time.perf_counter() - t0
+
+
+def load():
+    return os.getloadavg()[0]
+
+
+def revision(source):
+    try:
+        return subprocess.run(["git", "-C", str(source), "rev-parse", "--short", "HEAD"], capture_output=True,
+                              text=True, check=True).stdout.strip() + (
+            " + changes" if subprocess.run(["git", "-C", str(source), "status", "--porcelain"], capture_output=True,
+                                           text=True).stdout.strip() else "")
+    except (subprocess.CalledProcessError, FileNotFoundError):
+        return "(not a git checkout)"
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--repeat", type=int, default=3, help="cold + warm pairs per job (median)")
+    ap.add_argument("--samples", type=int, default=64, help="configurations of the sweep job")
+    ap.add_argument("--compare", type=Path, help="a second source tree timed alternately (e.g. before a change)")
+    ap.add_argument("--reproduce", action="store_true", help="also time reproduce (minutes)")
+    ap.add_argument("--write", action="store_true", help="write benchmarks/results/cold_start.md")
+    args = ap.parse_args()
+    sources = {"this tree": ROOT} | ({"compared": args.compare.resolve()} if args.compare else {})
+    for source in sources.values():  # bytecode written, imports warm: only numba's caches stay cold
+        subprocess.run([sys.executable, "-m", "frictionwrench", "--version"], check=True, stdout=subprocess.DEVNULL,
+                       env=dict(os.environ, PYTHONPATH=str(source)))
+    loads = [load()]
+    times = {}
+    for name, argv in jobs(args.samples, args.reproduce).items():
+        for _ in range(args.repeat):
+            for label, source in sources.items():
+                with tempfile.TemporaryDirectory() as cache:
+                    cold = run(source, argv, cache)
+                    warm = run(source, argv, cache)
+                times.setdefault((name, label), []).append((cold, warm))
+                print(f"{name} [{label}]: cold {cold:.2f} s, warm {warm:.2f} s (load {load():.2f})", file=sys.stderr)
+        loads.append(load())
+    lines = ["# Cold against warm start (`benchmarks/cold_start.py`)", "",
+             machine_report(), f"numba threads (NUMBA_NUM_THREADS) {os.environ.get('NUMBA_NUM_THREADS', 'default')}; "
+             f"load average (1 min) {min(loads):.2f} to {max(loads):.2f} during the run.", "",
+             *(f"- {label}: `{source}` at {revision(source)}" for label, source in sources.items()), "",
+             f"Median of {args.repeat} pairs; cold: a fresh empty `NUMBA_CACHE_DIR`, warm: the same directory "
+             "again (each run a fresh process; times include Python's start and imports).", "",
+             "| job | source | cold s | warm s | cold / warm |", "|---|---|---|---|---|"]
+    for (name, label), pairs in times.items():
+        cold = statistics.median(p[0] for p in pairs)
+        warm = statistics.median(p[1] for p in pairs)
+        ratio = statistics.median(p[0] / p[1] for p in pairs)
+        lines.append(f"| `{name}` | {label} | {cold:.2f} | {warm:.2f} | {ratio:.2f} |")
+    text = "\n".join(lines) + "\n"
+    if args.write:
+        (Path(__file__).parent / "results" / "cold_start.md").write_text(text)
+    print(text)
+
+
+if __name__ == "__main__":
+    main()

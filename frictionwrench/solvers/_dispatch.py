@@ -1,0 +1,122 @@
+"""How a batch reaches the kernel of :mod:`._kernel`: interpreted, compiled, or compiled on threads.
+
+* The first work of a process runs the kernel's own source in the interpreter
+  (:mod:`._interpreted`): no compilation, about 0.05 ms per problem at ``n = 3``. A batch is
+  interpreted while the process's interpreted work, counted as ``N (n + 2)^2`` per batch, stays
+  within ``INTERPRETED_BUDGET`` (about 0.1 s of interpretation, the time a warm start takes to
+  load one compiled version from the disk cache; a cold one compiles for seconds) and the
+  compiled version is not loaded yet: a single ``solve`` never compiles, a loop of small
+  batches compiles once its interpretation would cost more than loading.
+* Otherwise the compiled kernel, serially below ``PARALLEL_MIN`` problems, above it in chunks of
+  ``CHUNK`` problems shared by :func:`threads` threads (the calling one included, each taking the
+  next chunk when done, so a thread the machine does not schedule costs nothing): the kernel
+  releases the GIL. One compiled version serves both (numba's ``prange`` needs a second one).
+
+Every path gives the same bits: the chunks are independent (each refactors what it needs,
+the same factors) and the interpreter runs the same operations in the same order.
+"""
+
+import itertools
+from concurrent.futures import ThreadPoolExecutor
+
+import numba
+import numpy as np
+
+from . import _interpreted, _kernel
+
+CHUNK = 1024  #: problems per chunk of a threaded batch
+PARALLEL_MIN = 8192  #: smallest batch solved on threads
+INTERPRETED_BUDGET = 40_000  #: interpreted work per process, in units of N (n + 2)^2 (n = 3: 1600 problems)
+
+_interpreted_work = 0
+_compiled = set()  # the kernel versions called compiled in this process
+
+
+def threads():
+    """Threads of a large batch: ``NUMBA_NUM_THREADS`` (default: the number of cores)."""
+    return max(1, int(numba.config.NUMBA_NUM_THREADS))
+
+
+def _interpret(key, N, n):
+    """Whether this batch runs interpreted (and counts it)."""
+    global _interpreted_work
+    work = N * (n + 2) ** 2
+    if key in _compiled or _interpreted_work + work > INTERPRETED_BUDGET:
+        return False
+    _interpreted_work += work
+    return True
+
+
+def _run(kernel, key, N, head, tail):
+    """``kernel(*head, start, stop, *tail)`` over ``0:N``: serially, or in chunks on threads."""
+    workers = threads() if N >= PARALLEL_MIN else 1
+    if workers == 1:
+        kernel(*head, 0, N, *tail)
+        _compiled.add(key)
+        return
+    chunks = itertools.count()
+    total = (N + CHUNK - 1) // CHUNK
+
+    def work():
+        for ch in iter(chunks.__next__, None):
+            if ch >= total:
+                return
+            kernel(*head, ch * CHUNK, min(N, (ch + 1) * CHUNK), *tail)
+
+    if key not in _compiled:  # compile (or load) in this thread, before the others call it
+        ch = next(chunks)
+        kernel(*head, ch * CHUNK, min(N, (ch + 1) * CHUNK), *tail)
+        _compiled.add(key)
+    with ThreadPoolExecutor(workers - 1) as pool:
+        others = [pool.submit(work) for _ in range(workers - 1)]
+        work()
+        for f in others:
+            f.result()
+
+
+def _float_outputs(N, n, k, v):
+    """``k`` arrays (N, n) and ``v`` (N,), contiguous views of one allocation: above 4 MB numpy
+    asks the kernel for huge pages, so a large batch costs a few page faults instead of
+    thousands (about 25 ns per problem at n = 3)."""
+    buf = np.empty(N * (k * n + v))
+    rest = buf[k * N * n:]
+    return ([buf[i * N * n: (i + 1) * N * n].reshape(N, n) for i in range(k)]
+            + [rest[i * N: (i + 1) * N] for i in range(v)])
+
+
+def solve_batch(D, c, lo, hi, tol, ftol, max_iter):
+    """Solve N box LCPs and check them (:func:`._kernel._solve_range`). ``c`` is (N, n); ``D``
+    is (M, n, n) and ``lo``, ``hi`` (M', n), where M and M' divide N: consecutive blocks of
+    N / M problems share one ``D`` (likewise bounds).
+
+    Returns ``(x, w, active, residual, relative residual, forward error, status (int8),
+    iterations (int32))``.
+    """
+    N, n = c.shape
+    x, w, residual, rel, ferr = _float_outputs(N, n, 2, 3)
+    active = np.empty((N, n), dtype=np.int8)
+    status, iters = np.empty(N, dtype=np.int8), np.empty(N, dtype=np.int32)
+    out = (x, w, active, residual, rel, ferr, status, iters)
+    unroll = (0,) * n if n <= _kernel.UNROLL_N else ()
+    key = ("solve", len(unroll))
+    if _interpret(key, N, n):
+        head = (D, c, lo, hi, _interpreted.matrix_scales(D), tol, ftol, max_iter)
+        _interpreted.solve_range(*head, 0, N, *out, ())
+    else:
+        head = (D, c, lo, hi, _kernel._matrix_scales(D), tol, ftol, max_iter)
+        _run(_kernel._solve_range, key, N, head, (*out, unroll))
+    return out
+
+
+def check_batch(D, c, lo, hi, x):
+    """``w``, active bounds, natural-map residual and row-wise relative residual of given
+    solutions ``x`` (N, n) (:func:`._kernel._check_range`), with the grouping of
+    :func:`solve_batch`: frictionwrench's own check of any backend."""
+    N, n = c.shape
+    w, residual, rel = _float_outputs(N, n, 1, 2)
+    out = (w, np.empty((N, n), dtype=np.int8), residual, rel)
+    if _interpret(("check",), N, n):
+        _interpreted.check_range(D, c, lo, hi, 0, N, x, *out)
+    else:
+        _run(_kernel._check_range, ("check",), N, (D, c, lo, hi), (x, *out))
+    return out
