@@ -1,0 +1,117 @@
+"""The ``exact`` kernel's compile time and batch speed, this tree against another (issue 14).
+
+For each source tree (``--compare DIR``: e.g. the tree before a change, ``git archive <commit> |
+tar -x -C DIR``), alternately, a fresh process with an empty ``NUMBA_CACHE_DIR`` times the first
+batch of each ``n`` (compiling), then a second process with that cache times the first batch
+again (loading) and the median of ``--repeat`` batches of ``N`` problems per ``n`` and ``N``
+(warm speed). The problems: random positive definite ``D`` shared by blocks of 64 problems,
+boxes ``[-1, 1]`` (the first row ``[0, inf)``), ``c`` normal: a mix of free and bound rows like
+the case study's. Calls ``frictionwrench.solvers.exact.Exact().solve``, which both trees have.
+Prints a markdown table with the machine and load; ``--write`` writes
+``benchmarks/results/kernel_paths.md``.
+
+Run: ``python benchmarks/kernel_paths.py --compare DIR [--write]``.
+"""
+
+import argparse
+import json
+import os
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).parent))
+from _machine import machine_report, median_time  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[1]
+NS = (3, 5, 9)
+SIZES = (64, 1024, 8192, 65536, 524288)
+GROUP = 64
+
+
+def problems(n, N, seed=0):
+    rng = np.random.default_rng(seed)
+    A = rng.normal(size=(max(N // GROUP, 1), n, n))
+    D = A @ np.swapaxes(A, 1, 2) + 0.5 * np.eye(n)
+    lo, hi = -np.ones((1, n)), np.ones((1, n))
+    lo[0, 0], hi[0, 0] = 0.0, np.inf
+    return D, rng.normal(size=(N, n)) * 2, lo, hi
+
+
+def child(repeat, warm):
+    from frictionwrench.solvers.exact import Exact
+
+    solver = Exact()
+    out = {"first": {}, "batch": {}}
+    for n in NS:
+        D, c, lo, hi = problems(n, 65536)
+        t0 = time.perf_counter()
+        solver.solve(D, c, lo, hi)  # a large batch: the compiled kernel in either tree
+        out["first"][n] = time.perf_counter() - t0
+    if warm:
+        for n in NS:
+            for N in SIZES:
+                D, c, lo, hi = problems(n, N, seed=1)
+                out["batch"][f"{n},{N}"] = median_time(lambda: solver.solve(D, c, lo, hi), repeat, warmup=True)[0]
+    print(json.dumps(out))
+
+
+def run(source, cache, warm, repeat):
+    env = dict(os.environ, PYTHONPATH=str(source), NUMBA_CACHE_DIR=str(cache))
+    cmd = [sys.executable, __file__, "--child", "--repeat", str(repeat)] + (["--warm"] if warm else [])
+    return json.loads(subprocess.run(cmd, check=True, env=env, capture_output=True, text=True).stdout)
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--compare", type=Path, help="a second source tree")
+    ap.add_argument("--repeat", type=int, default=7, help="timed batches per n and N (median)")
+    ap.add_argument("--write", action="store_true")
+    ap.add_argument("--child", action="store_true", help=argparse.SUPPRESS)
+    ap.add_argument("--warm", action="store_true", help=argparse.SUPPRESS)
+    args = ap.parse_args()
+    if args.child:
+        return child(args.repeat, args.warm)
+    sources = {"this tree": ROOT} | ({"compared": args.compare.resolve()} if args.compare else {})
+    loads = [os.getloadavg()[0]]
+    res = {}
+    for label, source in sources.items():
+        with tempfile.TemporaryDirectory() as cache:
+            cold = run(source, cache, False, args.repeat)
+            warm = run(source, cache, True, args.repeat)
+        res[label] = (cold, warm)
+        loads.append(os.getloadavg()[0])
+    labels = list(sources)
+    lines = ["# The `exact` kernel: compile time and batch speed (`benchmarks/kernel_paths.py`)", "",
+             machine_report(), f"NUMBA_NUM_THREADS {os.environ.get('NUMBA_NUM_THREADS', 'default')}; load average "
+             f"(1 min) {min(loads):.2f} to {max(loads):.2f}.", "",
+             *(f"- {label}: `{source}`" for label, source in sources.items()), "",
+             f"First batch of 65536 problems per n in a fresh process (n = {', '.join(map(str, NS))} in that "
+             "order; cold: compiling into an empty cache, warm: loading it), seconds:", "",
+             "| n | " + " | ".join(f"{lb} cold | {lb} warm" for lb in labels) + " |",
+             "|---|" + "---|---|" * len(labels)]
+    for n in NS:
+        lines.append(f"| {n} | " + " | ".join(f"{res[lb][0]['first'][str(n)]:.2f} | {res[lb][1]['first'][str(n)]:.3f}"
+                                             for lb in labels) + " |")
+    lines += ["", f"Warm batches, median of {args.repeat}, microseconds per problem"
+              + (" (and the ratio this tree / compared)" if len(labels) > 1 else "") + ":", "",
+              "| n | N | " + " | ".join(labels) + (" | ratio |" if len(labels) > 1 else ""),
+              "|---|---|" + "---|" * (len(labels) + (len(labels) > 1))]
+    for n in NS:
+        for N in SIZES:
+            t = [res[lb][1]["batch"][f"{n},{N}"] / N * 1e6 for lb in labels]
+            lines.append(f"| {n} | {N} | " + " | ".join(f"{v:.3f}" for v in t)
+                         + (f" | {t[0] / t[1]:.2f} |" if len(t) > 1 else " |"))
+    text = "\n".join(lines) + "\n"
+    if args.write:
+        (Path(__file__).parent / "results" / "kernel_paths.md").write_text(text)
+    print(text)
+
+
+if __name__ == "__main__":
+    main()

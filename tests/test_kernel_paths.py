@@ -1,0 +1,181 @@
+"""Issue 14, compile less: the three paths of the ``exact`` kernel (interpreted, compiled
+serially, compiled in chunks on threads) give the same bits and statuses, and a single solve
+compiles nothing."""
+
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from test_exact_solver import random_box_lcp
+from test_solver_hardening import D0, C0, SCALED, ill_conditioned
+
+import frictionwrench as fw
+from frictionwrench.solvers import _dispatch, _kernel
+
+FIELDS = ("lam", "w", "active", "residual", "relative_residual", "code")
+
+
+@pytest.fixture
+def on_path(monkeypatch):
+    """``solve(path, *args)``: ``fw.solve_box_lcp`` with the kernel run ``"interpreted"`` or
+    ``"compiled"`` only (the other one raises if called)."""
+    def boom(*args):
+        raise AssertionError("the wrong path ran")
+
+    def solve(path, *args, call=None):
+        with monkeypatch.context() as m:
+            m.setattr(_dispatch, "_compiled", set())
+            m.setattr(_dispatch, "_interpreted_work", 0)
+            m.setattr(_dispatch, "INTERPRETED_BUDGET", 10 ** 12 if path == "interpreted" else 0)
+            if path == "interpreted":
+                m.setattr(_kernel, "_solve_range", boom)
+                m.setattr(_kernel, "_check_range", boom)
+            else:
+                m.setattr(_dispatch._interpreted, "solve_range", boom)
+                m.setattr(_dispatch._interpreted, "check_range", boom)
+            return (call or fw.solve_box_lcp)(*args)
+    return solve
+
+
+def assert_same(a, b):
+    for name in FIELDS:
+        np.testing.assert_array_equal(getattr(a, name), getattr(b, name), err_msg=name)
+    assert a.status.tolist() == b.status.tolist()
+    for name in ("forward_error", "iterations"):
+        np.testing.assert_array_equal(a.extras[name], b.extras[name], err_msg=name)
+
+
+def stack(cases):
+    D, c, lo, hi = (np.stack(x) for x in zip(*cases))
+    return D, c, lo, hi
+
+
+@pytest.mark.parametrize("n", [1, 2, 3, 5, 9, 12])
+def test_interpreted_and_compiled_kernels_agree_bit_for_bit_on_random_problems(on_path, n):
+    rng = np.random.default_rng(300 + n)
+    cases = [random_box_lcp(rng, n) for _ in range(25)]
+    cases += [random_box_lcp(rng, n, psd_rank=max(1, n // 2)) for _ in range(15)]  # singular, consistent
+    for D, c, lo, hi in cases[::4]:
+        lo[-1] = hi[-1] = 0.25  # fixed rows
+    D, c, lo, hi = stack(cases)
+    a, b = on_path("interpreted", D, c, lo, hi), on_path("compiled", D, c, lo, hi)
+    assert_same(a, b)
+    assert a.success.sum() >= 35
+    # shared matrix and bounds: the factor cache of the kernel in use
+    c2 = rng.normal(size=(60, n))
+    assert_same(on_path("interpreted", D[:3], c2, lo[:2], hi[:2]), on_path("compiled", D[:3], c2, lo[:2], hi[:2]))
+
+
+def test_interpreted_and_compiled_kernels_agree_on_the_hard_cases(on_path):
+    rng = np.random.default_rng(310)
+    singular = []  # integer singular data: unbounded rays and exact minimizers on free sets
+    for _ in range(60):
+        A = rng.integers(-2, 3, size=(4, int(rng.integers(1, 4))))
+        singular.append(((A @ A.T).astype(float), rng.integers(-2, 3, size=4).astype(float),
+                         np.where(rng.random(4) < 0.5, -np.inf, -rng.integers(0, 3, size=4)),
+                         np.where(rng.random(4) < 0.5, np.inf, rng.integers(0, 3, size=4))))
+    groups = [singular, [case[:4] for case in ill_conditioned(rng, n=5)]]
+    statuses = set()
+    for cases in groups:
+        D, c, lo, hi = (np.stack([np.asarray(x, float) for x in xs]) for xs in zip(*cases))
+        a, b = on_path("interpreted", D, c, lo, hi), on_path("compiled", D, c, lo, hi)
+        assert_same(a, b)
+        statuses |= set(a.status.tolist())
+    assert {"solved", _kernel.STATUS_TEXT[_kernel.UNBOUNDED]} <= statuses
+    singles = [(D, c, lo, hi) for D, c, lo, hi, _ in SCALED.values()] + [
+        (D0, C0 * 1e200, -1, 1),                                  # beyond 2^500: solved again scaled
+        (D0, C0 * 1e-320, -1, 1),                                 # subnormal
+        (np.diag([1e-10, 1.0]), [1e300, 1.0], -np.inf, np.inf),   # lam overflows
+        (np.diag([1.0, -1.0]), [0.5, 0.5], -np.inf, np.inf)]      # indefinite
+    for D, c, lo, hi in singles:
+        a, b = on_path("interpreted", D, c, lo, hi), on_path("compiled", D, c, lo, hi)
+        for name in FIELDS:
+            np.testing.assert_array_equal(getattr(a, name), getattr(b, name), err_msg=name)
+        assert a.status == b.status
+        statuses.add(a.status)
+    assert len(statuses) >= 4
+    # data the public entry refuses, straight to the kernel: non-finite, infeasible, beyond 2^500
+    D = np.stack([D0, D0, D0 * 1e200, D0])
+    c = np.stack([[np.nan, 0.0, 1.0], C0, C0, C0])
+    lo, hi = np.array([[-1.0, 0, 0], [2, 0, 0], [-1, -1, -1], [np.nan, 0, 0]]), np.ones((4, 3))
+    a, b = (on_path(path, D, c, lo, hi, 1e-12, 1e-8, 110, call=_dispatch.solve_batch)
+            for path in ("interpreted", "compiled"))
+    for u, v in zip(a, b):
+        np.testing.assert_array_equal(u, v)
+    assert a[6].tolist() == [_kernel.NOT_FINITE, _kernel.INFEASIBLE, _kernel.RESCALE, _kernel.NOT_FINITE]
+
+
+def test_interpreted_and_compiled_checks_agree(on_path):
+    rng = np.random.default_rng(320)
+    n, N = 4, 90
+    D = np.stack([random_box_lcp(rng, n)[0] for _ in range(3)])
+    lo, hi = -rng.uniform(0, 1, (5, n)), rng.uniform(0, 1, (5, n))
+    lo[:, 0], hi[:, 1] = -np.inf, np.inf
+    c = rng.normal(size=(N, n))
+    x = np.clip(rng.uniform(-1.2, 1.2, size=(N, n)), np.repeat(lo, N // 5, axis=0), np.repeat(hi, N // 5, axis=0))
+    x[::5] = rng.uniform(-1.2, 1.2, size=(N // 5, n))  # inside and outside the box
+    x[1::5] = fw.solve_box_lcp(D, c, lo, hi).lam[1::5]  # solutions
+    x[::7, 2] = np.nan
+    a, b = (on_path(path, D, c, lo, hi, x, call=_dispatch.check_batch) for path in ("interpreted", "compiled"))
+    for u, v in zip(a, b):
+        np.testing.assert_array_equal(u, v)
+    assert np.isinf(a[3]).any() and np.isnan(a[3]).any() and (a[3] < 1e-3).any()
+
+
+@pytest.mark.parametrize("threads", [2, 3])
+def test_threaded_chunks_give_the_serial_bits(monkeypatch, threads):
+    # grouped matrices (blocks of 9) and bounds (blocks of 4) straddle the chunks of 7
+    rng = np.random.default_rng(330)
+    n, N = 3, 252
+    D = np.stack([random_box_lcp(rng, n)[0] for _ in range(N // 9)])
+    bounds = [random_box_lcp(rng, n)[2:] for _ in range(N // 4)]
+    lo, hi = np.stack([b[0] for b in bounds]), np.stack([b[1] for b in bounds])
+    c = rng.normal(size=(N, n))
+    x = np.clip(rng.normal(size=(N, n)), np.repeat(lo, 4, axis=0), np.repeat(hi, 4, axis=0))
+    monkeypatch.setattr(_dispatch, "INTERPRETED_BUDGET", 0)
+    monkeypatch.setattr(_dispatch, "CHUNK", 7)
+    calls = []
+    kernel = _kernel._solve_range
+    monkeypatch.setattr(_kernel, "_solve_range", lambda *a: calls.append(a[8:10]) or kernel(*a))
+    out = {}
+    for workers in (1, threads):
+        monkeypatch.setattr(_dispatch, "threads", lambda: workers)
+        monkeypatch.setattr(_dispatch, "PARALLEL_MIN", 1)
+        out[workers] = (_dispatch.solve_batch(D, c, lo, hi, 1e-12, 1e-8, 110),
+                        _dispatch.check_batch(D, c, lo, hi, x))
+    assert sorted(calls[1:]) == [(s, min(s + 7, N)) for s in range(0, N, 7)]  # every chunk once
+    for u, v in zip(out[1][0] + out[1][1], out[threads][0] + out[threads][1]):
+        np.testing.assert_array_equal(u, v)
+    assert (out[1][0][6] == _kernel.SOLVED).all()
+
+
+def test_solves_compile_only_when_the_interpreted_work_would_cost_more(monkeypatch):
+    calls = []
+    kernel = _kernel._solve_range
+    monkeypatch.setattr(_kernel, "_solve_range", lambda *a: calls.append(a[9]) or kernel(*a))
+    monkeypatch.setattr(_dispatch, "_compiled", set())
+    monkeypatch.setattr(_dispatch, "_interpreted_work", 0)
+    monkeypatch.setattr(_dispatch, "INTERPRETED_BUDGET", 4 * 25 + 16)  # four problems of n = 3, one of n = 2
+    for _ in range(6):
+        fw.solve_box_lcp(D0, C0, -1, 1)
+    assert calls == [1, 1]  # problems 5 and 6 compiled
+    fw.solve_box_lcp(np.eye(2), [1.0, 2.0], -1, 1)  # another n: within the budget left
+    assert calls == [1, 1]
+    fw.solve_box_lcp(D0, np.tile(C0, (3, 1)), -1, 1)  # compiled from now on for n = 3
+    assert calls == [1, 1, 3]
+
+
+RUN = ("import numpy as np, frictionwrench as fw; from pathlib import Path; import sys; "
+       "r = fw.solve_box_lcp(np.eye(2), [0.5, -3.0], -1, 1); "
+       "print(r.lam.tolist(), len(list(Path(sys.argv[1]).rglob('*.nbi'))), end=' '); "
+       "r = fw.solve_box_lcp(np.eye(2), [[0.5, -3.0]] * 20000, -1, 1); "
+       "print(r.found, len(list(Path(sys.argv[1]).rglob('_kernel._solve_range*.nbi'))))")
+
+
+def test_a_single_solve_compiles_nothing_a_large_batch_compiles(tmp_path):
+    out = subprocess.run([sys.executable, "-c", RUN, str(tmp_path)], capture_output=True, text=True,
+                         env={**os.environ, "NUMBA_CACHE_DIR": str(tmp_path)})
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip() == "[-0.5, 1.0] 0 True 1"
