@@ -54,7 +54,21 @@ def child(repeat, warm):
         solver.solve(D, c, lo, hi)  # a large batch: the compiled kernel in either tree
         out["first"][n] = time.perf_counter() - t0
     if warm:
+        try:
+            from frictionwrench.solvers import _dispatch
+        except ImportError:  # a tree without the interpreted path
+            _dispatch = None
+        else:
+            out["budget"] = _dispatch.INTERPRETED_BUDGET
         for n in NS:
+            if _dispatch is not None:
+                D, c, lo, hi = problems(n, 256, seed=2)
+                _dispatch._compiled.clear()
+                _dispatch.INTERPRETED_BUDGET = 10 ** 12
+                out["interpreted"] = out.get("interpreted", {}) | {
+                    n: median_time(lambda: solver.solve(D, c, lo, hi), repeat)[0] / 256}
+                _dispatch.INTERPRETED_BUDGET = 0
+
             for N in SIZES:
                 D, c, lo, hi = problems(n, N, seed=1)
                 out["batch"][f"{n},{N}"] = median_time(lambda: solver.solve(D, c, lo, hi), repeat, warmup=True)[0]
@@ -107,6 +121,15 @@ def main():
             t = [res[lb][1]["batch"][f"{n},{N}"] / N * 1e6 for lb in labels]
             lines.append(f"| {n} | {N} | " + " | ".join(f"{v:.3f}" for v in t)
                          + (f" | {t[0] / t[1]:.2f} |" if len(t) > 1 else " |"))
+    for label in labels:
+        if "interpreted" in res[label][1]:
+            budget = res[label][1]["budget"]
+            lines += ["", f"{label}: the kernel interpreted (256 problems, median of {args.repeat}), ms per problem: "
+                      + ", ".join(f"n = {n}: {res[label][1]['interpreted'][str(n)] * 1e3:.3f}" for n in NS)
+                      + "; the budget of `_dispatch.INTERPRETED_BUDGET` (" + f"{budget} units of "
+                      "N (n + 2)^2) is then " + ", ".join(
+                          f"{budget / (n + 2) ** 2 * res[label][1]['interpreted'][str(n)]:.2f} s"
+                          for n in NS) + " of interpretation, against the warm first batch above."]
     text = "\n".join(lines) + "\n"
     if args.write:
         (Path(__file__).parent / "results" / "kernel_paths.md").write_text(text)

@@ -34,11 +34,13 @@ answer whose estimate exceeds the forward tolerance ``ftol`` is reported as
 ``2^+-500`` are returned as ``RESCALE`` (their sums could underflow or overflow): the
 caller solves them again scaled.
 
-Speed: a large batch is cut into chunks of ``CHUNK`` problems solved in parallel (a
-small one is solved serially); each chunk is one serial loop with its scratch
-allocated once, which computes the residual check as well, and keeps the
-Cholesky factors of the free blocks ``D_FF`` it has met (keyed by the free set, for
-``n <= CACHE_N``) until ``D`` changes, so problems that share ``D`` refactor nothing.
+Speed: :func:`_solve_range` solves any range of a batch in one serial loop with its
+scratch allocated once, computes the residual check as well, and keeps the Cholesky
+factors of the free blocks ``D_FF`` it has met (keyed by the free set, for
+``n <= CACHE_N``) until ``D`` changes, so problems that share ``D`` refactor nothing. It
+releases the GIL (``nogil``): :mod:`._dispatch` runs large batches in chunks on threads
+over this one compiled version, and small ones through the same source interpreted
+(:mod:`._interpreted`), without compiling.
 Everything per problem is inlined: no call, allocation or reference count in the
 inner loop. For ``n <= UNROLL_N`` the kernel is compiled for that ``n`` (selected by
 the type of the ``unroll`` argument, a tuple of ``n`` zeros, so each version is cached
@@ -349,7 +351,7 @@ def _check_one(Dk, ck, lok, hik, xk, wk, ak, unroll, idiag, ibox):
 @njit(nogil=True)
 def _solve_range(D, c, lo, hi, dscale, tol, ftol, max_iter, start, stop, x, w, active, residual, rel,
                  ferr, status, iters, unroll):
-    """Solve and check problems ``start:stop`` of a batch (see :func:`solve_batch`).
+    """Solve and check problems ``start:stop`` of a batch (see :func:`._dispatch.solve_batch`).
 
     One serial loop with everything inlined (a call with array arguments costs
     reference counting per problem), the check of :func:`_check_range` included.

@@ -6,9 +6,10 @@ bounds. The answer is one linear solve on the final active set, refined in
 double-double arithmetic where the free block is ill-conditioned, and checked (its
 row-wise residual and forward-error estimate) in the same compiled pass. Every
 threshold is relative to its own row, so the method needs no equilibration. The
-kernel runs in parallel over the batch (numba threads) and is compiled on first use
-and cached on disk (:mod:`._jit`); for ``n <= 9`` (``_kernel.UNROLL_N``) it is compiled
-for that ``n`` (1.3x to 1.7x faster per problem).
+kernel is compiled on first use and cached on disk (:mod:`._jit`), for ``n <= 9``
+(``_kernel.UNROLL_N``) once per ``n`` (1.3x to 1.7x faster per problem); a large batch runs
+in chunks on threads, and the first small batches of a process run the same source
+interpreted, without compiling (:mod:`._dispatch`: the same bits on every path).
 """
 
 from ._dispatch import solve_batch
