@@ -168,8 +168,8 @@ def fmt_pipe(rows, n_samples):
 FIRST_CALL = """
 import time; t0 = time.perf_counter()
 import numpy as np, frictionwrench as fw
-fw.solve_box_lcp(np.eye(3), np.ones((4, 3)), -1.0, 1.0)        # the serial kernel
-fw.solve_box_lcp(np.eye(3), np.ones((10000, 3)), -1.0, 1.0)    # the parallel one
+fw.solve_box_lcp(np.eye(3), np.ones((4, 3)), -1.0, 1.0)        # interpreted (nothing compiled)
+fw.solve_box_lcp(np.eye(3), np.ones((10000, 3)), -1.0, 1.0)    # compiled, on threads
 print(time.perf_counter() - t0)
 """
 

@@ -12,30 +12,27 @@ from test_exact_solver import random_box_lcp
 from test_solver_hardening import D0, C0, SCALED, ill_conditioned
 
 import frictionwrench as fw
-from frictionwrench.solvers import _dispatch, _kernel
+from frictionwrench.solvers import _dispatch, _interpreted, _kernel, lemke
 
 FIELDS = ("lam", "w", "active", "residual", "relative_residual", "code")
 
 
 @pytest.fixture
 def on_path(monkeypatch):
-    """``solve(path, *args)``: ``fw.solve_box_lcp`` with the kernel run ``"interpreted"`` or
-    ``"compiled"`` only (the other one raises if called)."""
-    def boom(*args):
-        raise AssertionError("the wrong path ran")
+    """``solve(path, *args)``: ``fw.solve_box_lcp`` (or ``call``) with the compiled kernels run
+    ``"interpreted"`` or ``"compiled"`` only."""
+    run = _interpreted.run
 
     def solve(path, *args, call=None):
+        calls = []
         with monkeypatch.context() as m:
             m.setattr(_dispatch, "_compiled", set())
             m.setattr(_dispatch, "_interpreted_work", 0)
             m.setattr(_dispatch, "INTERPRETED_BUDGET", 10 ** 12 if path == "interpreted" else 0)
-            if path == "interpreted":
-                m.setattr(_kernel, "_solve_range", boom)
-                m.setattr(_kernel, "_check_range", boom)
-            else:
-                m.setattr(_dispatch._interpreted, "solve_range", boom)
-                m.setattr(_dispatch._interpreted, "check_range", boom)
-            return (call or fw.solve_box_lcp)(*args)
+            m.setattr(_interpreted, "run", lambda *a: calls.append(1) or run(*a))
+            out = (call or fw.solve_box_lcp)(*args)
+        assert bool(calls) == (path == "interpreted")
+        return out
     return solve
 
 
@@ -153,8 +150,8 @@ def test_threaded_chunks_give_the_serial_bits(monkeypatch, threads):
 
 def test_solves_compile_only_when_the_interpreted_work_would_cost_more(monkeypatch):
     calls = []
-    kernel = _kernel._solve_range
-    monkeypatch.setattr(_kernel, "_solve_range", lambda *a: calls.append(a[9]) or kernel(*a))
+    run = _dispatch._run
+    monkeypatch.setattr(_dispatch, "_run", lambda kernel, key, N, *a: calls.append(N) or run(kernel, key, N, *a))
     monkeypatch.setattr(_dispatch, "_compiled", set())
     monkeypatch.setattr(_dispatch, "_interpreted_work", 0)
     monkeypatch.setattr(_dispatch, "INTERPRETED_BUDGET", 4 * 25 + 16)  # four problems of n = 3, one of n = 2
@@ -165,6 +162,28 @@ def test_solves_compile_only_when_the_interpreted_work_would_cost_more(monkeypat
     assert calls == [1, 1]
     fw.solve_box_lcp(D0, np.tile(C0, (3, 1)), -1, 1)  # compiled from now on for n = 3
     assert calls == [1, 1, 3]
+
+
+def test_lemke_interpreted_and_compiled_agree_bit_for_bit(on_path):
+    rng = np.random.default_rng(340)
+    n, N = 4, 40
+    D = np.stack([random_box_lcp(rng, n)[0] for _ in range(N)])
+    A = rng.normal(size=(N, n, n))
+    M = np.concatenate([D[:20], A[20:] @ np.swapaxes(A[20:], 1, 2) - 0.5 * np.eye(n)])  # PSD, then not
+    q = rng.normal(size=(N, n))
+    args = (M, q, lemke.bimatrix_split(M), 1e-11, lemke.max_pivots(n, None))
+    a, b = (on_path(path, *args, call=lemke.solve_lcp_batch) for path in ("interpreted", "compiled"))
+    for u, v in zip(a, b):
+        np.testing.assert_array_equal(u, v)
+    assert (a[1][:20] == lemke.SOLVED).all() and (a[1][20:] != lemke.SOLVED).any()
+    lo, hi = -rng.uniform(0, 1, (N, n)), rng.uniform(0, 1, (N, n))
+    lo[:, 0], hi[:, 1] = -np.inf, np.inf
+    c = rng.normal(size=(N, n))
+    box = lambda *a: fw.solve_box_lcp(*a, solver="lemke")  # noqa: E731
+    a, b = (on_path(path, D, c, lo, hi, call=box) for path in ("interpreted", "compiled"))
+    for name in FIELDS:
+        np.testing.assert_array_equal(getattr(a, name), getattr(b, name), err_msg=name)
+    assert a.found
 
 
 RUN = ("import numpy as np, frictionwrench as fw; from pathlib import Path; import sys; "

@@ -37,10 +37,9 @@ def threads():
     return max(1, int(numba.config.NUMBA_NUM_THREADS))
 
 
-def _interpret(key, N, n):
-    """Whether this batch runs interpreted (and counts it)."""
+def _interpret(key, work):
+    """Whether a call of ``work`` units runs interpreted (and counts it)."""
     global _interpreted_work
-    work = N * (n + 2) ** 2
     if key in _compiled or _interpreted_work + work > INTERPRETED_BUDGET:
         return False
     _interpreted_work += work
@@ -74,6 +73,18 @@ def _run(kernel, key, N, head, tail):
             f.result()
 
 
+def call(kernel, variant, work, *args):
+    """``kernel(*args)`` for a compiled function of the solvers: interpreted (:mod:`._interpreted`)
+    while the process's interpreted work plus ``work`` stays within ``INTERPRETED_BUDGET`` and
+    the compiled ``kernel`` (``variant``: which compiled version) has not run yet, else compiled."""
+    key = (kernel.py_func.__name__, variant)
+    if _interpret(key, work):
+        return _interpreted.run(kernel, *args)
+    out = kernel(*args)
+    _compiled.add(key)
+    return out
+
+
 def _float_outputs(N, n, k, v):
     """``k`` arrays (N, n) and ``v`` (N,), contiguous views of one allocation: above 4 MB numpy
     asks the kernel for huge pages, so a large batch costs a few page faults instead of
@@ -98,10 +109,10 @@ def solve_batch(D, c, lo, hi, tol, ftol, max_iter):
     status, iters = np.empty(N, dtype=np.int8), np.empty(N, dtype=np.int32)
     out = (x, w, active, residual, rel, ferr, status, iters)
     unroll = (0,) * n if n <= _kernel.UNROLL_N else ()
-    key = ("solve", len(unroll))
-    if _interpret(key, N, n):
-        head = (D, c, lo, hi, _interpreted.matrix_scales(D), tol, ftol, max_iter)
-        _interpreted.solve_range(*head, 0, N, *out, ())
+    key = ("_solve_range", len(unroll))
+    if _interpret(key, N * (n + 2) ** 2):
+        head = (D, c, lo, hi, _interpreted.run(_kernel._matrix_scales, D), tol, ftol, max_iter)
+        _interpreted.run(_kernel._solve_range, *head, 0, N, *out, ())
     else:
         head = (D, c, lo, hi, _kernel._matrix_scales(D), tol, ftol, max_iter)
         _run(_kernel._solve_range, key, N, head, (*out, unroll))
@@ -115,8 +126,9 @@ def check_batch(D, c, lo, hi, x):
     N, n = c.shape
     w, residual, rel = _float_outputs(N, n, 1, 2)
     out = (w, np.empty((N, n), dtype=np.int8), residual, rel)
-    if _interpret(("check",), N, n):
-        _interpreted.check_range(D, c, lo, hi, 0, N, x, *out)
+    key = ("_check_range", 0)
+    if _interpret(key, N * (n + 2) ** 2):
+        _interpreted.run(_kernel._check_range, D, c, lo, hi, 0, N, x, *out)
     else:
-        _run(_kernel._check_range, ("check",), N, (D, c, lo, hi), (x, *out))
+        _run(_kernel._check_range, key, N, (D, c, lo, hi), (x, *out))
     return out

@@ -1,14 +1,15 @@
-"""The kernel of :mod:`._kernel` run by the Python interpreter: no compilation.
+"""The compiled kernels of the solvers run by the Python interpreter: no compilation.
 
-Every compiled function of the kernel is rebuilt from its Python source (numba keeps it as
-``py_func``) in a namespace where the other kernel functions are the rebuilt ones too, so
-a call runs the very lines the compiler translates: same operations in the same order,
-the same answers and statuses (tests/test_kernel_paths.py checks them bit for bit).
-About 0.1 ms per problem at n = 3 against 0.1 us compiled, but it starts at once, where
-the compiled kernel needs seconds to compile or a fraction of one to load from the disk
-cache: :func:`._kernel.solve_batch` sends small batches here (``_kernel.INTERPRETED_MAX``).
+Each compiled function of a module is rebuilt from its Python source (numba keeps it as
+``py_func``) in a copy of the module's namespace where the other compiled functions are
+rebuilt ones too, so a call runs the very lines the compiler translates: the same
+operations in the same order, the same answers and statuses (tests/test_kernel_paths.py
+checks them bit for bit). Slow per problem (about 0.05 ms for a box LCP at n = 3 against
+0.1 us compiled), but it starts at once, where a compiled kernel needs seconds to compile
+or a fraction of one to load from the disk cache: :mod:`._dispatch` decides which runs.
 """
 
+import sys
 import types
 
 import numpy as np
@@ -16,31 +17,28 @@ from numba.core.dispatcher import Dispatcher
 
 from . import _kernel
 
-
-def _rebuild(module):
-    namespace = dict(vars(module))
-    for name, value in vars(module).items():
-        if isinstance(value, Dispatcher):
-            f = value.py_func
-            namespace[name] = types.FunctionType(f.__code__, namespace, f.__name__, f.__defaults__, f.__closure__)
-    return namespace
+_namespaces = {}
 
 
-_PY = _rebuild(_kernel)
+def _namespace(module):
+    """The module's namespace with every compiled function replaced by its source (built once)."""
+    if module.__name__ not in _namespaces:
+        namespace = dict(vars(module))
+        for name, value in vars(module).items():
+            if isinstance(value, Dispatcher):
+                f = value.py_func
+                namespace[name] = types.FunctionType(f.__code__, namespace, f.__name__, f.__defaults__,
+                                                     f.__closure__)
+        _namespaces[module.__name__] = namespace
+    return _namespaces[module.__name__]
 
 
-def matrix_scales(D):
-    """:func:`._kernel._matrix_scales`, interpreted."""
-    return _PY["_matrix_scales"](D)
+_namespace(_kernel)  # at import, before anything could replace a kernel function
 
 
-def solve_range(*args):
-    """:func:`._kernel._solve_range`, interpreted (numpy warnings off: the compiled kernel has none)."""
+def run(kernel, *args):
+    """``kernel(*args)`` for a compiled function ``kernel``, interpreted (numpy's warnings off:
+    the compiled code has none)."""
+    f = kernel.py_func
     with np.errstate(all="ignore"):
-        _PY["_solve_range"](*args)
-
-
-def check_range(*args):
-    """:func:`._kernel._check_range`, interpreted."""
-    with np.errstate(all="ignore"):
-        _PY["_check_range"](*args)
+        return _namespace(sys.modules[f.__module__])[f.__name__](*args)

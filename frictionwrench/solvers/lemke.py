@@ -35,6 +35,7 @@ Lemke solves it whenever the box LCP is solvable. It is a cross-check, slower th
 
 import numpy as np
 
+from . import _dispatch
 from ._jit import njit
 from .backend import BackendOutput, Capabilities
 
@@ -219,14 +220,20 @@ def _lemke_howson(M, q, m, z, tol, max_iter):
     return MAX_ITER, max_iter
 
 
-@njit()
 def solve_lcp_batch(M, q, game, tol, max_iter):
     """Lemke on N LCPs: ``M`` (G, p, p) shared by consecutive blocks of N / G, ``q`` (N, p).
 
     ``game[g] = m > 0`` marks ``M[g]`` as the LCP matrix of a bimatrix game (see
     :func:`bimatrix_split`): its problems with ``q < 0`` are solved by Lemke-Howson. Returns
-    ``(z, status, pivots, used Lemke-Howson)``.
+    ``(z, status, pivots, used Lemke-Howson)``. Compiled, or interpreted for a process's first
+    small batches (:func:`._dispatch.call`).
     """
+    N, p = q.shape
+    return _dispatch.call(_solve_lcp_batch, 0, N * (p + 2) ** 2, M, q, game, tol, max_iter)
+
+
+@njit()
+def _solve_lcp_batch(M, q, game, tol, max_iter):
     N, p = q.shape
     g = N // M.shape[0]
     z = np.empty((N, p))
@@ -259,10 +266,16 @@ def bimatrix_split(M):
     return out
 
 
-@njit()
 def solve_box_batch(D, c, lo, hi, tol, max_iter):
     """The box LCPs of a batch (grouping as in the exact kernel) through the standard LCP
-    of the module docstring."""
+    of the module docstring: ``(x, status, pivots)``; compiled, or interpreted for a process's
+    first small batches (:func:`._dispatch.call`)."""
+    N, n = c.shape
+    return _dispatch.call(_solve_box_batch, 0, N * (2 * n + 2) ** 2, D, c, lo, hi, tol, max_iter)
+
+
+@njit()
+def _solve_box_batch(D, c, lo, hi, tol, max_iter):
     N, n = c.shape
     gd, gb = N // D.shape[0], N // lo.shape[0]
     x = np.empty((N, n))
