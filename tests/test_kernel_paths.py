@@ -28,6 +28,8 @@ def on_path(monkeypatch):
         with monkeypatch.context() as m:
             m.setattr(_dispatch, "_compiled", set())
             m.setattr(_dispatch, "_interpreted_work", 0)
+            m.setattr(_dispatch, "_on_disk", {})
+            m.setattr(_dispatch, "cached", lambda *a: False)  # as in a cold start
             m.setattr(_dispatch, "INTERPRETED_BUDGET", 10 ** 12 if path == "interpreted" else 0)
             m.setattr(_interpreted, "run", lambda *a: calls.append(1) or run(*a))
             out = (call or fw.solve_box_lcp)(*args)
@@ -154,6 +156,8 @@ def test_solves_compile_only_when_the_interpreted_work_would_cost_more(monkeypat
     monkeypatch.setattr(_dispatch, "_run", lambda kernel, key, N, *a: calls.append(N) or run(kernel, key, N, *a))
     monkeypatch.setattr(_dispatch, "_compiled", set())
     monkeypatch.setattr(_dispatch, "_interpreted_work", 0)
+    monkeypatch.setattr(_dispatch, "_on_disk", {})
+    monkeypatch.setattr(_dispatch, "cached", lambda *a: False)  # as in a cold start
     monkeypatch.setattr(_dispatch, "INTERPRETED_BUDGET", 4 * 25 + 16)  # four problems of n = 3, one of n = 2
     for _ in range(6):
         fw.solve_box_lcp(D0, C0, -1, 1)
@@ -187,14 +191,18 @@ def test_lemke_interpreted_and_compiled_agree_bit_for_bit(on_path):
 
 
 RUN = ("import numpy as np, frictionwrench as fw; from pathlib import Path; import sys; "
+       "from frictionwrench.solvers import _dispatch; "
        "r = fw.solve_box_lcp(np.eye(2), [0.5, -3.0], -1, 1); "
-       "print(r.lam.tolist(), len(list(Path(sys.argv[1]).rglob('*.nbi'))), end=' '); "
+       "print(r.lam.tolist(), _dispatch._interpreted_work, len(list(Path(sys.argv[1]).rglob('*.nb*'))), end=' '); "
        "r = fw.solve_box_lcp(np.eye(2), [[0.5, -3.0]] * 20000, -1, 1); "
        "print(r.found, len(list(Path(sys.argv[1]).rglob('_kernel._solve_range*.nbi'))))")
 
 
-def test_a_single_solve_compiles_nothing_a_large_batch_compiles(tmp_path):
-    out = subprocess.run([sys.executable, "-c", RUN, str(tmp_path)], capture_output=True, text=True,
-                         env={**os.environ, "NUMBA_CACHE_DIR": str(tmp_path)})
-    assert out.returncode == 0, out.stderr
-    assert out.stdout.strip() == "[-0.5, 1.0] 0 True 1"
+def test_a_single_solve_compiles_nothing_a_large_batch_compiles_a_warm_start_loads(tmp_path):
+    def run():
+        out = subprocess.run([sys.executable, "-c", RUN, str(tmp_path)], capture_output=True, text=True,
+                             env={**os.environ, "NUMBA_CACHE_DIR": str(tmp_path)})
+        assert out.returncode == 0, out.stderr
+        return out.stdout.strip()
+    assert run() == "[-0.5, 1.0] 16 0 True 1"  # cold: interpreted, nothing compiled, then compiled
+    assert run().startswith("[-0.5, 1.0] 0 ")  # warm: the cached kernel loaded for the single solve

@@ -1,12 +1,16 @@
-"""How a batch reaches the kernel of :mod:`._kernel`: interpreted, compiled, or compiled on threads.
+"""How a batch reaches the compiled kernels (:mod:`._kernel`, :mod:`.lemke`): interpreted,
+compiled, or compiled on threads.
 
 * The first work of a process runs the kernel's own source in the interpreter
-  (:mod:`._interpreted`): no compilation, about 0.05 ms per problem at ``n = 3``. A batch is
+  (:mod:`._interpreted`): no compilation, about 0.05 ms per problem at ``n = 3``
+  (``benchmarks/results/kernel_paths.md``). A batch is
   interpreted while the process's interpreted work, counted as ``N (n + 2)^2`` per batch, stays
   within ``INTERPRETED_BUDGET`` (about 0.1 s of interpretation, the time a warm start takes to
   load one compiled version from the disk cache; a cold one compiles for seconds) and the
-  compiled version is not loaded yet: a single ``solve`` never compiles, a loop of small
-  batches compiles once its interpretation would cost more than loading.
+  compiled version is neither loaded nor in the disk cache (:func:`._jit.cached`: a warm start
+  loads it at once): a single ``solve`` never compiles, a loop of small batches compiles once
+  its interpretation would cost more than loading. Lemke's batches
+  (:func:`call`) share the budget, ``N (p + 2)^2`` for ``p`` rows, about the same time per unit.
 * Otherwise the compiled kernel, serially below ``PARALLEL_MIN`` problems, above it in chunks of
   ``CHUNK`` problems shared by :func:`threads` threads (the calling one included, each taking the
   next chunk when done, so a thread the machine does not schedule costs nothing): the kernel
@@ -23,6 +27,7 @@ import numba
 import numpy as np
 
 from . import _interpreted, _kernel
+from ._jit import cached
 
 CHUNK = 1024  #: problems per chunk of a threaded batch
 PARALLEL_MIN = 8192  #: smallest batch solved on threads
@@ -30,6 +35,7 @@ INTERPRETED_BUDGET = 40_000  #: interpreted work per process, in units of N (n +
 
 _interpreted_work = 0
 _compiled = set()  # the kernel versions called compiled in this process
+_on_disk = {}  # whether a kernel version was in the disk cache when first called
 
 
 def threads():
@@ -37,10 +43,14 @@ def threads():
     return max(1, int(numba.config.NUMBA_NUM_THREADS))
 
 
-def _interpret(key, work):
-    """Whether a call of ``work`` units runs interpreted (and counts it)."""
+def _interpret(key, work, kernel, args):
+    """Whether the call ``kernel(*args)`` of ``work`` units runs interpreted (and counts it)."""
     global _interpreted_work
     if key in _compiled or _interpreted_work + work > INTERPRETED_BUDGET:
+        return False
+    if key not in _on_disk:
+        _on_disk[key] = cached(kernel, args)
+    if _on_disk[key]:  # loading it costs less than interpreting the budget
         return False
     _interpreted_work += work
     return True
@@ -56,10 +66,8 @@ def _run(kernel, key, N, head, tail):
     chunks = itertools.count()
     total = (N + CHUNK - 1) // CHUNK
 
-    def work():
-        for ch in iter(chunks.__next__, None):
-            if ch >= total:
-                return
+    def work():  # the next chunk until none is left (next() of a count is atomic under the GIL)
+        while (ch := next(chunks)) < total:
             kernel(*head, ch * CHUNK, min(N, (ch + 1) * CHUNK), *tail)
 
     if key not in _compiled:  # compile (or load) in this thread, before the others call it
@@ -78,7 +86,7 @@ def call(kernel, variant, work, *args):
     while the process's interpreted work plus ``work`` stays within ``INTERPRETED_BUDGET`` and
     the compiled ``kernel`` (``variant``: which compiled version) has not run yet, else compiled."""
     key = (kernel.py_func.__name__, variant)
-    if _interpret(key, work):
+    if _interpret(key, work, kernel, args):
         return _interpreted.run(kernel, *args)
     out = kernel(*args)
     _compiled.add(key)
@@ -110,11 +118,13 @@ def solve_batch(D, c, lo, hi, tol, ftol, max_iter):
     out = (x, w, active, residual, rel, ferr, status, iters)
     unroll = (0,) * n if n <= _kernel.UNROLL_N else ()
     key = ("_solve_range", len(unroll))
-    if _interpret(key, N * (n + 2) ** 2):
-        head = (D, c, lo, hi, _interpreted.run(_kernel._matrix_scales, D), tol, ftol, max_iter)
+    dscale = np.zeros(D.shape[0])  # (for the types of the call)
+    head = (D, c, lo, hi, dscale, tol, ftol, max_iter)
+    if _interpret(key, N * (n + 2) ** 2, _kernel._solve_range, (*head, 0, N, *out, unroll)):
+        dscale[:] = _interpreted.run(_kernel._matrix_scales, D)
         _interpreted.run(_kernel._solve_range, *head, 0, N, *out, ())
     else:
-        head = (D, c, lo, hi, _kernel._matrix_scales(D), tol, ftol, max_iter)
+        dscale[:] = _kernel._matrix_scales(D)
         _run(_kernel._solve_range, key, N, head, (*out, unroll))
     return out
 
@@ -127,7 +137,7 @@ def check_batch(D, c, lo, hi, x):
     w, residual, rel = _float_outputs(N, n, 1, 2)
     out = (w, np.empty((N, n), dtype=np.int8), residual, rel)
     key = ("_check_range", 0)
-    if _interpret(key, N * (n + 2) ** 2):
+    if _interpret(key, N * (n + 2) ** 2, _kernel._check_range, (D, c, lo, hi, 0, N, x, *out)):
         _interpreted.run(_kernel._check_range, D, c, lo, hi, 0, N, x, *out)
     else:
         _run(_kernel._check_range, key, N, (D, c, lo, hi), (x, *out))

@@ -134,3 +134,16 @@ def njit(func=None, **options):
                 pass
         return dispatcher
     return wrap if func is None else wrap(func)
+
+
+def cached(dispatcher, args):
+    """Whether the disk cache holds ``dispatcher`` compiled for the types of ``args``, so that a
+    call would load it rather than compile (False when there is no cache or it cannot tell)."""
+    cache = getattr(dispatcher, "_cache", None)
+    if not isinstance(cache, _Cache):
+        return False
+    try:
+        sig = tuple(dispatcher.typeof_pyval(a) for a in args)
+        return cache._index_key(sig, dispatcher.targetctx.codegen()) in cache._cache_file._load_index()
+    except Exception:  # noqa: BLE001 -- numba internals changed: as if not cached
+        return False
