@@ -68,6 +68,15 @@ def child(repeat, warm):
                 out["interpreted"] = out.get("interpreted", {}) | {
                     n: median_time(lambda: solver.solve(D, c, lo, hi), repeat)[0] / 256}
                 _dispatch.INTERPRETED_BUDGET = 0
+                threads = _dispatch.threads
+                for N in (4096, 8192, 65536):  # the threaded path against the serial one, both forced
+                    D, c, lo, hi = problems(n, N, seed=3)
+                    _dispatch.PARALLEL_MIN = 1
+                    for label, count in (("serial", lambda: 1), ("threads", threads)):
+                        _dispatch.threads = count
+                        out.setdefault("threads", {})[f"{n},{N},{label}"] = median_time(
+                            lambda: solver.solve(D, c, lo, hi), repeat, warmup=True)[0]
+                    _dispatch.threads = threads
 
             for N in SIZES:
                 D, c, lo, hi = problems(n, N, seed=1)
@@ -130,6 +139,15 @@ def main():
                       "N (n + 2)^2) is then " + ", ".join(
                           f"{budget / (n + 2) ** 2 * res[label][1]['interpreted'][str(n)]:.2f} s"
                           for n in NS) + " of interpretation, against the warm first batch above."]
+        if "threads" in res[label][1]:
+            t = res[label][1]["threads"]
+            lines += ["", f"{label}: the same compiled kernel serially and in chunks on {os.cpu_count()} threads "
+                      "(PARALLEL_MIN forced to 1), microseconds per problem:", "",
+                      "| n | N | serial | threads | threads / serial |", "|---|---|---|---|---|"]
+            for key in sorted({k.rsplit(",", 1)[0] for k in t}, key=lambda k: tuple(map(int, k.split(",")))):
+                n, N = map(int, key.split(","))
+                a, b = t[f"{key},serial"] / N * 1e6, t[f"{key},threads"] / N * 1e6
+                lines.append(f"| {n} | {N} | {a:.3f} | {b:.3f} | {b / a:.2f} |")
     text = "\n".join(lines) + "\n"
     if args.write:
         (Path(__file__).parent / "results" / "kernel_paths.md").write_text(text)
