@@ -64,20 +64,21 @@ def child(repeat, warm):
             if _dispatch is not None:
                 D, c, lo, hi = problems(n, 256, seed=2)
                 _dispatch._compiled.clear()
+                cached, _dispatch.cached = _dispatch.cached, lambda *a: False  # interpreted although on disk
+                _dispatch._on_disk.clear()
                 _dispatch.INTERPRETED_BUDGET = 10 ** 12
                 out["interpreted"] = out.get("interpreted", {}) | {
                     n: median_time(lambda: solver.solve(D, c, lo, hi), repeat)[0] / 256}
-                _dispatch.INTERPRETED_BUDGET = 0
-                threads = _dispatch.threads
+                _dispatch.INTERPRETED_BUDGET, _dispatch.cached = 0, cached
+                threads, least = _dispatch.threads, _dispatch.PARALLEL_MIN
+                _dispatch.PARALLEL_MIN = 1
                 for N in (4096, 8192, 65536):  # the threaded path against the serial one, both forced
                     D, c, lo, hi = problems(n, N, seed=3)
-                    _dispatch.PARALLEL_MIN = 1
                     for label, count in (("serial", lambda: 1), ("threads", threads)):
                         _dispatch.threads = count
                         out.setdefault("threads", {})[f"{n},{N},{label}"] = median_time(
                             lambda: solver.solve(D, c, lo, hi), repeat, warmup=True)[0]
-                    _dispatch.threads = threads
-
+                _dispatch.threads, _dispatch.PARALLEL_MIN = threads, least
             for N in SIZES:
                 D, c, lo, hi = problems(n, N, seed=1)
                 out["batch"][f"{n},{N}"] = median_time(lambda: solver.solve(D, c, lo, hi), repeat, warmup=True)[0]
