@@ -38,9 +38,22 @@ _compiled = set()  # the kernel versions called compiled in this process
 _on_disk = {}  # whether a kernel version was in the disk cache when first called
 
 
+#: threads of a large batch where set (:func:`set_threads`), else ``NUMBA_NUM_THREADS``
+_threads = None
+
+
 def threads():
-    """Threads of a large batch: ``NUMBA_NUM_THREADS`` (default: the number of cores)."""
-    return max(1, int(numba.config.NUMBA_NUM_THREADS))
+    """Threads of a large batch: :func:`set_threads`'s value, else ``NUMBA_NUM_THREADS``
+    (default: the number of cores)."""
+    return _threads or max(1, int(numba.config.NUMBA_NUM_THREADS))
+
+
+def set_threads(count):
+    """Use ``count`` threads per large batch (None: ``NUMBA_NUM_THREADS`` again); returns the
+    previous setting. For processes that share the cores already (the studies' workers)."""
+    global _threads
+    previous, _threads = _threads, count
+    return previous
 
 
 def _interpret(key, work, kernel, args):

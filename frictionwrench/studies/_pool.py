@@ -10,6 +10,7 @@ a worker never waits for this process to hand out the next), and where the worke
 still hold chunks when it has run out it computes those too (a chunk's result does not
 depend on who computes it), so a run is never much slower than a serial one. Workers
 ignore Ctrl-C: the caller stops them (``terminate``) and the interrupt reaches it as usual.
+While they run, every process solves its box LCPs on one thread (the cores are taken).
 """
 
 import multiprocessing
@@ -18,6 +19,7 @@ import signal
 import time
 
 from ..errors import InputError
+from ..solvers._dispatch import set_threads
 
 
 def available_cores():
@@ -42,8 +44,9 @@ def check_workers(workers):
 POOL_SECONDS = 5.0
 
 
-def _quiet():
+def _worker_start():
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    set_threads(1)                        # the processes share the cores: one kernel thread each
 
 
 def map_chunks(fn, items, workers, done=None):
@@ -71,7 +74,8 @@ def map_chunks(fn, items, workers, done=None):
             record(i, fn(items[i]))
         return out
     helpers = min(workers - 1, len(items) - 1)
-    pool = multiprocessing.get_context("spawn").Pool(helpers, initializer=_quiet)
+    pool = multiprocessing.get_context("spawn").Pool(helpers, initializer=_worker_start)
+    previous = set_threads(1)
     try:
         front, back = 1, len(items)             # this process takes items[front], the workers items[back - 1]
         held = {}                               # item -> AsyncResult of a worker
@@ -94,6 +98,7 @@ def map_chunks(fn, items, workers, done=None):
                 held.clear()
         pool.close()
     finally:
+        set_threads(previous)
         pool.terminate()
         pool.join()
     return out
