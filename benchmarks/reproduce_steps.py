@@ -7,7 +7,8 @@ of each tree, the ratio, and the load. Run: ``python benchmarks/reproduce_steps.
 (``DIR``: a checkout of the baseline, e.g. from ``git worktree add``); without ``--before``
 only this tree. With ``--rest``: the steps after the sweeps only, in this process, on sweeps computed
 once (or read from ``--sweeps-pickle``), with the figure worker and without it, alternately (its
-processes start anew in every run, as in a fresh ``reproduce``). Prints only.
+processes start anew in every run, as in a fresh ``reproduce``). Prints its table; with ``--write``
+(not with ``--rest``) also writes it to ``benchmarks/results/reproduce_steps.md``.
 """
 
 import argparse
@@ -75,13 +76,18 @@ def main():
     ap.add_argument("--repeat", type=int, default=1)
     ap.add_argument("--rest", action="store_true", help="the steps after the sweeps, with and without the worker")
     ap.add_argument("--sweeps-pickle", type=Path, help="with --rest: the sweeps read from (or saved to) this file")
+    ap.add_argument("--write", action="store_true", help="also write benchmarks/results/reproduce_steps.md")
     args = ap.parse_args()
     if args.rest:
         print(machine_report(("numpy", "scipy", "numba", "matplotlib")))
         return rest(args.repeat, args.sweeps_pickle)
     trees = {"before": args.before.resolve()} if args.before else {}
     trees["after"] = ROOT
-    print(machine_report(("numpy", "scipy", "numba", "matplotlib")))
+    lines = ["# Per-step times of a warm `frictionwrench reproduce`", "",
+             machine_report(("numpy", "scipy", "numba", "matplotlib")), "",
+             "Command: `python benchmarks/reproduce_steps.py" + (" --before DIR" if args.before else "")
+             + f" --repeat {args.repeat}`" + (f" (DIR: {_revision(args.before)})" if args.before else "")
+             + f"; this tree: {_revision(ROOT)}.", ""]
     for tree in trees.values():
         run(tree, quick=True)
     runs = {name: [] for name in trees}
@@ -92,16 +98,27 @@ def main():
             loads.append(os.getloadavg()[0])
     keys = list(dict.fromkeys(k for rs in runs.values() for r in rs for k in r))
     med = {name: {k: statistics.median(r.get(k, 0.0) for r in rs) for k in keys} for name, rs in runs.items()}
-    print(f"load average (1 min) at the start and after each run: {', '.join(f'{x:.1f}' for x in loads)}")
-    print(f"{args.repeat} run(s) per tree, medians in s (total: the run's own total; wall: the process)")
-    print("| step | " + " | ".join(trees) + (" | before / after |" if args.before else " |"))
-    print("|---|" + "---|" * (len(trees) + bool(args.before)))
+    lines.append(f"load average (1 min) at the start and after each run: {', '.join(f'{x:.1f}' for x in loads)}")
+    lines.append(f"{args.repeat} run(s) per tree, medians in s (total: the run's own total; wall: the process)")
+    lines += ["", "| step | " + " | ".join(trees) + (" | before / after |" if args.before else " |"),
+              "|---|" + "---|" * (len(trees) + bool(args.before))]
     for k in keys:
         cells = [f"{med[n][k]:.2f}" for n in trees]
-        ratio = [f"{med['before'][k] / med['after'][k]:.1f}x" if med["after"][k] > 0 else "-"] if args.before else []
-        print(f"| {k} | " + " | ".join(cells + ratio) + " |")
+        both = min(med["before"][k], med["after"][k]) >= 0.05          # a step moved elsewhere: no ratio
+        ratio = [f"{med['before'][k] / med['after'][k]:.1f}x" if both else "-"] if args.before else []
+        lines.append(f"| {k} | " + " | ".join(cells + ratio) + " |")
     non_sweep = {n: med[n]["total"] - med[n].get("sweeps", 0.0) for n in trees}
-    print("everything but the sweeps (total - sweeps): " + ", ".join(f"{n} {v:.2f} s" for n, v in non_sweep.items()))
+    lines += ["", "everything but the sweeps (total - sweeps): "
+              + ", ".join(f"{n} {v:.2f} s" for n, v in non_sweep.items())]
+    print("\n".join(lines))
+    if args.write:
+        (ROOT / "benchmarks" / "results" / "reproduce_steps.md").write_text("\n".join(lines) + "\n")
+
+
+def _revision(tree):
+    """The git commit of ``tree`` (short), or a note that it is none."""
+    r = subprocess.run(["git", "-C", str(tree), "rev-parse", "--short", "HEAD"], capture_output=True, text=True)
+    return r.stdout.strip() if r.returncode == 0 else "not a git checkout"
 
 
 if __name__ == "__main__":

@@ -6,9 +6,9 @@ of the time: threads do not share it out, processes do. Workers are started by
 frictionwrench and loads the compiled kernels from the disk cache, which takes a second
 or two. The calling process does not wait for them: it computes chunks itself from the
 front of the list while the workers take chunks from the back (two per worker at a time, so
-a worker never waits for this process to hand out the next), and where the workers
-still hold chunks when it has run out it computes those too (a chunk's result does not
-depend on who computes it), so a run is never much slower than a serial one. Workers
+a worker never waits for this process to hand out the next); when it has run out, it
+computes the chunks still queued for the workers (a chunk's result does not depend on who
+computes it) and waits for the ones they run, so a run is never much slower than a serial one. Workers
 ignore Ctrl-C: the caller stops them (``terminate``) and the interrupt reaches it as usual.
 While they run, every process solves its box LCPs on one thread (the cores are taken).
 """
@@ -51,9 +51,9 @@ def _worker_start():
 
 def map_chunks(fn, items, workers, done=None):
     """``[fn(item) for item in items]`` on this process and ``workers - 1`` worker processes
-    (see the module docstring): the first item here, timed, and the workers only where the
-    others would take :data:`POOL_SECONDS` or more; ``done(i)`` is called once per item as its
-    result arrives.
+    (see the module docstring). The workers start at once but get items only where the items
+    after the first (computed here, timed) would take :data:`POOL_SECONDS` or more serially;
+    ``done(i)`` is called once per item as its result arrives.
     ``fn`` and the items must be picklable (a module-level function, plain data)."""
     items = list(items)
     out = [None] * len(items)
@@ -67,6 +67,47 @@ def map_chunks(fn, items, workers, done=None):
 
     if not items:
         return out
+    helpers = min(workers - 1, len(items) - 1)
+    # started at once, so that they boot while the first item is computed here and timed
+    pool = multiprocessing.get_context("spawn").Pool(helpers, initializer=_worker_start) if helpers else None
+    previous = set_threads(1) if pool is not None else None
+    try:
+        t0 = time.perf_counter()
+        record(0, fn(items[0]))
+        if pool is None or (len(items) - 1) * (time.perf_counter() - t0) < POOL_SECONDS:
+            if pool is not None:
+                pool.terminate()
+                pool = None
+                set_threads(previous)
+            for i in range(1, len(items)):
+                record(i, fn(items[i]))
+            return out
+        front, back = 1, len(items)             # this process takes items[front], the workers items[back - 1]
+        held = {}                               # item -> AsyncResult of a worker
+        while any(not h for h in have):
+            while len(held) < 2 * helpers and back > front + 1:     # one queued behind each running
+                back -= 1
+                held[back] = pool.apply_async(fn, (items[back],))
+            for i in [i for i, r in held.items() if r.ready()]:
+                record(i, held.pop(i).get())
+            if front < back:
+                record(front, fn(items[front]))
+                front += 1
+            else:   # the rest is held by workers: wait for the ones they run, compute the queued ones here
+                order = sorted(held)[::-1]              # submission order (from the back)
+                for i in order[helpers:]:
+                    if not held[i].ready():
+                        record(i, fn(items[i]))
+                for i in order:
+                    record(i, held[i].get())
+                held.clear()
+        pool.close()
+    finally:
+        if pool is not None:
+            set_threads(previous)
+            pool.terminate()
+            pool.join()
+    return out
     t0 = time.perf_counter()
     record(0, fn(items[0]))
     if workers <= 1 or (len(items) - 1) * (time.perf_counter() - t0) < POOL_SECONDS:
@@ -88,13 +129,13 @@ def map_chunks(fn, items, workers, done=None):
             if front < back:
                 record(front, fn(items[front]))
                 front += 1
-            else:                               # the rest is held by workers: compute it here too
-                for i in sorted(held):
-                    if not have[i]:
-                        if held[i].ready():
-                            record(i, held[i].get())
-                        else:
-                            record(i, fn(items[i]))
+            else:   # the rest is held by workers: wait for the ones they run, compute the queued ones here
+                order = sorted(held)[::-1]              # submission order (from the back)
+                for i in order[helpers:]:
+                    if not held[i].ready():
+                        record(i, fn(items[i]))
+                for i in order:
+                    record(i, held[i].get())
                 held.clear()
         pool.close()
     finally:
