@@ -213,6 +213,23 @@ def test_ctrl_c_exits_130_without_traceback_or_files(tmp_path):
     assert list(tmp_path.iterdir()) == []
 
 
+def test_ctrl_c_of_a_terminal_reaches_the_worker_processes_quietly(tmp_path):
+    """SIGINT to the whole process group (a terminal's Ctrl-C) while ``reproduce`` runs its figure
+    worker: exit 130, one message, no traceback (the workers ignore it, the parent stops them)."""
+    proc = spawn("reproduce", "--quick", "--out", str(tmp_path / "r"), start_new_session=True,
+                 preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
+                 stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    seen = b""
+    while b"sweep reyes2017_4joint" not in seen:      # the figure worker started with the run
+        chunk = os.read(proc.stderr.fileno(), 256)
+        assert chunk, f"reproduce ended before it was interrupted: {seen!r}"
+        seen += chunk
+    os.killpg(proc.pid, signal.SIGINT)
+    out, err = proc.communicate()
+    err = (seen + err).decode()
+    assert proc.returncode == 130 and "frictionwrench: interrupted" in err and "Traceback" not in err
+
+
 def test_interrupt_while_writing_leaves_no_part_file(tmp_path):
     target = tmp_path / "x.csv"
     with pytest.raises(KeyboardInterrupt):

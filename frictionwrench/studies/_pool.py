@@ -4,18 +4,21 @@ The scenario 2 maxima search is numpy work on small matrices, which holds the GI
 of the time: threads do not share it out, processes do. Workers are started by
 ``spawn`` (no fork of a process whose numba or BLAS threads are running); each imports
 frictionwrench and loads the compiled kernels from the disk cache, which takes a second
-or two. The calling process does not wait for them: it computes chunks itself from the
-front of the list while the workers take chunks from the back (two per worker at a time, so
-a worker never waits for this process to hand out the next); when it has run out, it
-computes the chunks still queued for the workers (a chunk's result does not depend on who
-computes it) and waits for the ones they run, so a run is never much slower than a serial one. Workers
-ignore Ctrl-C: the caller stops them (``terminate``) and the interrupt reaches it as usual.
-While they run, every process solves its box LCPs on one thread (the cores are taken).
+or two; they ignore Ctrl-C (:func:`ctrl_c_for_the_caller`). The calling process does not
+wait for them: it computes chunks itself from the front of the list while the workers take
+chunks from the back (two per worker at a time, so a worker never waits for this process to
+hand out the next); when it has run out, it computes the chunks still queued for the
+workers (a chunk's result does not depend on who computes it) and waits for the ones they
+run, so a run is never much slower than a serial one. On Ctrl-C (or any error) the caller
+stops them (``terminate``) and the interrupt reaches it as usual. While they run, every
+process solves its box LCPs on one thread (the cores are taken).
 """
 
+import contextlib
 import multiprocessing
 import os
 import signal
+import threading
 import time
 
 from ..errors import InputError
@@ -44,9 +47,25 @@ def check_workers(workers):
 POOL_SECONDS = 5.0
 
 
-def _worker_start():
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    set_threads(1)                        # the processes share the cores: one kernel thread each
+def worker_start():
+    """Initializer of a study's worker process: one kernel thread (the processes share the cores)."""
+    set_threads(1)
+
+
+@contextlib.contextmanager
+def ctrl_c_for_the_caller():
+    """Start worker processes inside: they ignore Ctrl-C from their first instruction, so a
+    terminal's Ctrl-C (sent to every process of the group) reaches only the caller, which stops
+    them. An ignored signal stays ignored across ``exec`` and Python keeps it so; the caller
+    ignores it for the moment of the start only (in the main thread, the only one that can)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
 
 
 def map_chunks(fn, items, workers, done=None):
@@ -69,7 +88,8 @@ def map_chunks(fn, items, workers, done=None):
         return out
     helpers = min(workers - 1, len(items) - 1)
     # started at once, so that they boot while the first item is computed here and timed
-    pool = multiprocessing.get_context("spawn").Pool(helpers, initializer=_worker_start) if helpers else None
+    with ctrl_c_for_the_caller():
+        pool = multiprocessing.get_context("spawn").Pool(helpers, initializer=worker_start) if helpers else None
     previous = set_threads(1) if pool is not None else None
     try:
         t0 = time.perf_counter()
@@ -115,7 +135,7 @@ def map_chunks(fn, items, workers, done=None):
             record(i, fn(items[i]))
         return out
     helpers = min(workers - 1, len(items) - 1)
-    pool = multiprocessing.get_context("spawn").Pool(helpers, initializer=_worker_start)
+    pool = multiprocessing.get_context("spawn").Pool(helpers, initializer=worker_start)
     previous = set_threads(1)
     try:
         front, back = 1, len(items)             # this process takes items[front], the workers items[back - 1]

@@ -25,7 +25,7 @@ from .summary import PAPER, findings, friction_for_psi, summary_table
 from .mu_crit_map import mu_crit_map, mu_crit_summary, write_mu_crit_csv
 from .sweep import sweep, write_sweep
 from .torque_map import torque_map
-from ._pool import check_workers
+from ._pool import check_workers, ctrl_c_for_the_caller, worker_start
 
 #: the problems of the case study: the 2-joint snake (Table I) and the 4-joint one (Fig. 2(e))
 PROBLEMS = {"2joint": "reyes2017", "4joint": "reyes2017_4joint"}
@@ -200,8 +200,9 @@ def _load_plotting():
 def _figure_worker():
     """One spawned worker process for the figures (None where processes cannot be made here)."""
     try:
-        pool = ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("spawn"))
-        pool.submit(_load_plotting)
+        pool = ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("spawn"), initializer=worker_start)
+        with ctrl_c_for_the_caller():       # the process starts with the first task
+            pool.submit(_load_plotting)
     except (OSError, NotImplementedError):   # no semaphores or processes in this environment
         return None
     return pool
