@@ -20,7 +20,7 @@ def run(tmp_path_factory):
     with pytest.MonkeyPatch.context() as mp:
         mp.delenv("DISPLAY", raising=False)
         mp.setenv("MPLBACKEND", "TkAgg")   # an interactive default must not matter: figures use Agg
-        ctx = reproduce(out, grids=GRIDS, map_points=41)
+        ctx = reproduce(out, grids=GRIDS, map_points=41, figure_worker=True)
     return out, ctx
 
 

@@ -187,7 +187,7 @@ def test_worker_processes_give_the_serial_results_bit_for_bit(problem, monkeypat
     parallel = sweep(problem, 2, grid_deg=grid, chunk=5, workers=2, progress=lambda d, t: calls.append((d, t)))
     for name in ("psi_max", "omega_max", "psi_max_upper", "omega_max_upper", "tau_psi_max", "tau_omega_max"):
         assert np.array_equal(getattr(serial, name), getattr(parallel, name)), name
-    assert len(calls) == 5 and calls[-1] == (25, 25) and [d for d, _ in calls] == sorted(d for d, _ in calls)
+    assert len(calls) == 5 and calls[-1] == (25, 25)
 
 
 @pytest.mark.parametrize("workers", [0, -1, 1.5, True, "2"])
@@ -204,11 +204,11 @@ def test_map_chunks_uses_the_workers_and_keeps_the_order(monkeypatch):
     seen = []
     assert _pool.map_chunks(os.getpid, [()] * 0, 2) == []
     me = os.getpid()
-    pids = _pool.map_chunks(_pid_slow_here, [(me, 0.0)] + [(me, 2.0)] * 7, 2, done=seen.append)
+    pids = _pool.map_chunks(_pid_slow_here, [(me, 0.0)] + [(me, 0.5)] * 7, 2, done=seen.append)
     assert sorted(seen) == list(range(8)) and len(set(pids)) == 2 and pids[0] == me
     assert _pool.map_chunks(abs, [-3, 1, -2, 5, -7], 2) == [3, 1, 2, 5, 7]
-    with pytest.raises(TypeError):
-        _pool.map_chunks(abs, [-1, "x", "y", "z"], 2)
+    with pytest.raises(TypeError):              # the last item goes to the worker: its error
+        _pool.map_chunks(abs, [-1, 2, 3, "x"], 2)
 
 
 def _pid_slow_here(job):

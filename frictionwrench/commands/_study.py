@@ -50,7 +50,8 @@ def client_for(args):
     """A Dask client for ``--scheduler`` (None without it) and its number of workers."""
     if args.scheduler is None:
         if args.workers is not None:
-            raise InputError(f"--workers {args.workers} needs --scheduler local")
+            raise InputError(f"--workers {args.workers} of a chunked sweep (--chunk-size, --samples or a .parquet "
+                             f"--out) needs --scheduler local: its workers are Dask's")
         yield None, 1
         return
     from ..studies.distributed import dask_client
@@ -101,7 +102,6 @@ class StudyProgress:
         self.stream.flush()
 
 
-
 def add_study_options(p):
     """The options of a chunked ``sweep``: Dask, chunks, samples, guards."""
     add_scheduler_options(p, workers="worker processes of the sweep, or of --scheduler local (default: every core)")
@@ -143,11 +143,12 @@ def _estimate(args, problem, source, workers, chunk_size, reused=0):
 
 
 def guard_plain(args, problem, grid):
-    """The guard of an in-process sweep in one piece (on ``--workers`` processes)."""
+    """The guard of an in-process sweep (its scenario 2 chunks on ``--workers`` processes)."""
     from ..studies.sampling import GridSource
 
     source = GridSource(problem.grid_deg if grid is None else grid, problem.task.snake.n_joints)
-    _estimate(args, problem, source, args.workers or available_cores(), len(source))
+    workers = (args.workers or available_cores()) if args.scenario == 2 else 1    # exact methods: one piece
+    _estimate(args, problem, source, workers, max(1, -(-len(source) // (10 * workers))))
 
 
 def run_study(args, problem, grid, progress=None):

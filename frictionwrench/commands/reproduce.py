@@ -30,7 +30,8 @@ def run(args):
     if not args.no_progress:
         bar = ProgressBar()
         progress = lambda label, done, total: bar(done, total, label)  # noqa: E731
-    ctx = reproduce(args.out, grids=QUICK_GRIDS if args.quick else None, progress=progress, workers=args.workers)
+    ctx = reproduce(args.out, grids=QUICK_GRIDS if args.quick else None, progress=progress, workers=args.workers,
+                    figure_worker=True)
     files = [str(f) for f in ctx.files]
     wrote(f"{len(files)} files to {ctx.out}/")
     if args.json:

@@ -62,8 +62,10 @@ intervals ``[r0, r1]`` in the ball (radius ``<= r1 rho + (r1 - r0) / 2``).
   ``{|x| = 1, g_E = 0}`` mapped back onto it exactly (a kink, once reached, is kept); a
   snap onto the nearest other kink. Where none of these gains, each kink of ``E`` is
   released under the quadratic of either side. Every trial is evaluated by the box LCP
-  (the trials of a start as one batch sharing ``D``) and the best kept while it gains more
-  than :data:`STEP_GAIN` (relative).
+  (the trials of a start as one batch sharing ``D``; invalid trials are solved at the start
+  point and not counted as evaluations) and the best kept while it gains more than
+  :data:`STEP_GAIN` (relative). A configuration's ascents stop as soon as its best value is
+  within ``rtol`` of its largest cell bound (the maximum is then certified).
 * *Branch and bound.* Each cell's bound (2, 3) is compared with the best value: cells
   within ``rtol`` are dropped, the others bisected along their longest side, best bounds
   first. In every round a local ascent starts from the child with the largest bound (where
@@ -93,8 +95,8 @@ INITIAL_CELLS = 64
 STARTS = 12
 #: distance (in the unit ball of x) within which a region constraint counts as a kink the point lies on
 KINK_TOL = 1e-9
-#: relative gain below which a step of a local ascent counts as none (the ascent stops): far below
-#: any rtol, so a found maximum is a local maximum to about this relative accuracy
+#: relative gain below which a step of a local ascent counts as none (the ascent stops): a found
+#: maximum is a local maximum to about this relative accuracy (far below the default rtol, 1e-6)
 STEP_GAIN = 1e-10
 
 

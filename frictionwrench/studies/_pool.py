@@ -86,7 +86,7 @@ def map_chunks(fn, items, workers, done=None):
 
     if not items:
         return out
-    helpers = min(workers - 1, len(items) - 1)
+    helpers = max(0, min(workers - 1, len(items) - 2))   # this process keeps one item at least
     # started at once, so that they boot while the first item is computed here and timed
     with ctrl_c_for_the_caller():
         pool = multiprocessing.get_context("spawn").Pool(helpers, initializer=worker_start) if helpers else None
@@ -119,7 +119,8 @@ def map_chunks(fn, items, workers, done=None):
                     if not held[i].ready():
                         record(i, fn(items[i]))
                 for i in order:
-                    record(i, held[i].get())
+                    if not have[i]:
+                        record(i, held[i].get())
                 held.clear()
         pool.close()
     finally:
@@ -127,39 +128,4 @@ def map_chunks(fn, items, workers, done=None):
             set_threads(previous)
             pool.terminate()
             pool.join()
-    return out
-    t0 = time.perf_counter()
-    record(0, fn(items[0]))
-    if workers <= 1 or (len(items) - 1) * (time.perf_counter() - t0) < POOL_SECONDS:
-        for i in range(1, len(items)):
-            record(i, fn(items[i]))
-        return out
-    helpers = min(workers - 1, len(items) - 1)
-    pool = multiprocessing.get_context("spawn").Pool(helpers, initializer=worker_start)
-    previous = set_threads(1)
-    try:
-        front, back = 1, len(items)             # this process takes items[front], the workers items[back - 1]
-        held = {}                               # item -> AsyncResult of a worker
-        while any(not h for h in have):
-            while len(held) < 2 * helpers and back > front + 1:     # one queued behind each running
-                back -= 1
-                held[back] = pool.apply_async(fn, (items[back],))
-            for i in [i for i, r in held.items() if r.ready()]:
-                record(i, held.pop(i).get())
-            if front < back:
-                record(front, fn(items[front]))
-                front += 1
-            else:   # the rest is held by workers: wait for the ones they run, compute the queued ones here
-                order = sorted(held)[::-1]              # submission order (from the back)
-                for i in order[helpers:]:
-                    if not held[i].ready():
-                        record(i, fn(items[i]))
-                for i in order:
-                    record(i, held[i].get())
-                held.clear()
-        pool.close()
-    finally:
-        set_threads(previous)
-        pool.terminate()
-        pool.join()
     return out

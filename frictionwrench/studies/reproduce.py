@@ -209,14 +209,15 @@ def _figure_worker():
 
 
 def reproduce(out="frictionwrench-reproduction", *, grids=None, map_points=201, progress=None, steps=None,
-              workers=1, figure_worker=True):
+              workers=1, figure_worker=False):
     """Run the case study into folder ``out``; returns the :class:`Context` (files, sweeps, timings).
 
     ``grids`` maps ``"2joint"`` / ``"4joint"`` to joint values (deg) that replace the
     problem files' grids (for a quick run); ``steps`` a list of :class:`Step` instead of
     :data:`STEPS`; ``workers`` the processes of the sweeps (:func:`~frictionwrench.studies.sweep`);
-    ``figure_worker``: draw the figures in a worker process, alongside the steps (False: each in
-    its step). A ``reproduction.json`` with versions, options and timings (``"figures (waiting)"``:
+    ``figure_worker``: draw the figures in a worker process, alongside the steps (default False:
+    each in its step; ``frictionwrench reproduce`` sets it). With ``workers > 1`` or ``figure_worker``,
+    processes are started: a script must guard its main code with ``if __name__ == "__main__":``. A ``reproduction.json`` with versions, options and timings (``"figures (waiting)"``:
     the time spent waiting for the worker at the end) is written last.
     """
     from ..plotting._canvas import require_matplotlib

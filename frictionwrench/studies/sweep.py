@@ -139,7 +139,7 @@ def sweep(problem, scenario, *, mu=None, grid_deg=None, configurations=None, opt
     settings = dict(options or {})
     # the exact method takes every configuration at once; the others go in chunks (memory, progress)
     exact = choose_method(ContactSystem.assemble(task, q[:1], scenario)) == "eigen"
-    step = len(q) if exact else min(chunk, max(200, -(-len(q) // (10 * workers))))   # >= 10 per worker
+    step = len(q) if exact else min(chunk, max(200, -(-len(q) // (10 * workers))))   # up to 10 per worker
     starts = range(0, len(q), step)
     finished = [0]
 
