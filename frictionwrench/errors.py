@@ -35,6 +35,10 @@ class SolverError(FrictionWrenchError, RuntimeError):
         self.residual = residual
 
 
+class WorkerLost(FrictionWrenchError, RuntimeError):
+    """A worker process of a study ended before returning its result (killed, out of memory)."""
+
+
 def install_hint(extra):
     """How to install an optional extra, as the README installs it (from the source folder)."""
     return f'pip install ".[{extra}]" (in the frictionwrench source folder)'

@@ -217,3 +217,20 @@ def _pid_slow_here(job):
     if os.getpid() == pid:
         time.sleep(seconds)
     return os.getpid()
+
+
+def test_a_worker_that_dies_is_reported_not_waited_for(monkeypatch):
+    from frictionwrench.studies import _pool
+
+    monkeypatch.setattr(_pool, "POOL_SECONDS", 0.0)
+    me = os.getpid()
+    with pytest.raises(fw.errors.WorkerLost, match="worker process of the sweep ended"):
+        _pool.map_chunks(_die_in_worker, [me] * 4, 2)
+
+
+def _die_in_worker(parent):
+    """Ends the process abruptly unless it is ``parent`` (the caller), after a moment there."""
+    if os.getpid() != parent:
+        os._exit(3)
+    time.sleep(0.2)
+    return parent

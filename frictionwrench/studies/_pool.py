@@ -21,7 +21,7 @@ import signal
 import threading
 import time
 
-from ..errors import InputError
+from ..errors import InputError, WorkerLost
 from ..solvers._dispatch import set_threads
 
 
@@ -68,6 +68,17 @@ def ctrl_c_for_the_caller():
         signal.signal(signal.SIGINT, previous)
 
 
+def _wait(result, pids):
+    """The value of a worker's ``result``; :class:`~frictionwrench.errors.WorkerLost` where a worker
+    process has ended meanwhile (``multiprocessing.Pool`` would wait for its task forever)."""
+    while not result.ready():
+        result.wait(0.5)
+        if not result.ready() and not pids <= {p.pid for p in multiprocessing.active_children()}:
+            raise WorkerLost("a worker process of the sweep ended before returning its chunk (killed, or out of "
+                             "memory?); run again, with fewer --workers")
+    return result.get()
+
+
 def map_chunks(fn, items, workers, done=None):
     """``[fn(item) for item in items]`` on this process and ``workers - 1`` worker processes
     (see the module docstring). The workers start at once but get items only where the items
@@ -88,8 +99,10 @@ def map_chunks(fn, items, workers, done=None):
         return out
     helpers = max(0, min(workers - 1, len(items) - 2))   # this process keeps one item at least
     # started at once, so that they boot while the first item is computed here and timed
+    others = {p.pid for p in multiprocessing.active_children()}
     with ctrl_c_for_the_caller():
         pool = multiprocessing.get_context("spawn").Pool(helpers, initializer=worker_start) if helpers else None
+    workers_pids = {p.pid for p in multiprocessing.active_children()} - others
     previous = set_threads(1) if pool is not None else None
     try:
         t0 = time.perf_counter()
@@ -120,7 +133,7 @@ def map_chunks(fn, items, workers, done=None):
                         record(i, fn(items[i]))
                 for i in order:
                     if not have[i]:
-                        record(i, held[i].get())
+                        record(i, _wait(held[i], workers_pids))
                 held.clear()
         pool.close()
     finally:
