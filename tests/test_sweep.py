@@ -190,10 +190,16 @@ def test_worker_processes_give_the_serial_results_bit_for_bit(problem, monkeypat
     assert len(calls) == 5 and calls[-1] == (25, 25)
 
 
-@pytest.mark.parametrize("workers", [0, -1, 1.5, True, "2"])
+@pytest.mark.parametrize("workers", [0, -1, 1.5, True, "2", np.int64(0)])
 def test_bad_workers_name_the_argument(problem, workers):
     with pytest.raises(fw.InputError, match="workers must be None"):
         sweep(problem, 2, grid_deg=GRID, workers=workers)
+
+
+def test_workers_accepts_numpy_integers():
+    from frictionwrench.studies._pool import check_workers
+
+    assert check_workers(np.int64(2)) == 2 and type(check_workers(np.int32(3))) is int
 
 
 def test_map_chunks_uses_the_workers_and_keeps_the_order(monkeypatch):

@@ -16,6 +16,7 @@ process solves its box LCPs on one thread (the cores are taken).
 
 import contextlib
 import multiprocessing
+import numbers
 import os
 import signal
 import threading
@@ -37,9 +38,9 @@ def check_workers(workers):
     """``workers``: None (every core, :func:`available_cores`) or an integer >= 1."""
     if workers is None:
         return available_cores()
-    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
+    if isinstance(workers, bool) or not isinstance(workers, numbers.Integral) or workers < 1:
         raise InputError(f"workers must be None (every core) or an integer >= 1, got {workers!r}")
-    return workers
+    return int(workers)
 
 
 #: serial time of the chunks left after the first, below which no worker is started (s): a worker
