@@ -1,9 +1,11 @@
-"""What every benchmark shares: the machine and package versions it states, and median timing."""
+"""What every benchmark shares: the machine and package versions it states, median timing, and
+how it publishes its report (printed, and written to ``benchmarks/results/``)."""
 
 import os
 import platform
 import time
 from importlib import metadata
+from pathlib import Path
 
 import numpy as np
 
@@ -35,3 +37,13 @@ def median_time(fn, repeats, warmup=False):
         out = fn()
         times.append(time.perf_counter() - t0)
     return float(np.median(times)), out
+
+
+def publish(lines, name, write=True):
+    """Print the report ``lines`` and, with ``write``, write it to ``benchmarks/results/<name>.md``."""
+    text = "\n".join(lines) + "\n"
+    print(text)
+    if write:
+        out = Path(__file__).parent / "results" / f"{name}.md"
+        out.parent.mkdir(exist_ok=True)
+        out.write_text(text)

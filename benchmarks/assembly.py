@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).parent))
-from _machine import machine_report  # noqa: E402
+from _machine import machine_report, publish  # noqa: E402
 
 import frictionwrench as fw  # noqa: E402
 
@@ -61,10 +61,7 @@ def main():
             lines.append(f"| {n_links} | {K} | {t_batch * 1e3:.2f} | {t_batch / K * 1e6:.2f} | {t_single * 1e6:.0f} | "
                          f"{diff:.1e} | {shift:.1e} |")
             print(lines[-1], flush=True)
-    text = "\n".join(lines) + "\n"
-    out = Path(__file__).parent / "results" / "assembly.md"
-    out.write_text(text)
-    print(text)
+    publish(lines, "assembly")
 
 
 if __name__ == "__main__":

@@ -23,7 +23,7 @@ import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).parent))
-from _machine import machine_report  # noqa: E402
+from _machine import machine_report, publish  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -98,10 +98,7 @@ def main():
         warm = statistics.median(p[1] for p in pairs)
         ratio = statistics.median(p[0] / p[1] for p in pairs)
         lines.append(f"| `{name}` | {label} | {cold:.2f} | {warm:.2f} | {ratio:.2f} |")
-    text = "\n".join(lines) + "\n"
-    if args.write:
-        (Path(__file__).parent / "results" / "cold_start.md").write_text(text)
-    print(text)
+    publish(lines, "cold_start", args.write)
 
 
 if __name__ == "__main__":

@@ -37,7 +37,7 @@ HERE = Path(__file__).resolve().parent
 # this file's name would shadow the `distributed` package: take its folder off the path
 sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != HERE]
 sys.path.insert(0, str(HERE.parent))
-from benchmarks._machine import machine_report  # noqa: E402
+from benchmarks._machine import machine_report, publish  # noqa: E402
 
 VALUES_4 = np.arange(-135.0, 136.0, 10.0)     # 28 values
 VALUES_5 = np.arange(-135.0, 136.0, 15.0)     # 19 values
@@ -181,10 +181,7 @@ def main():
         proj = " | ".join(duration(n5 / (w * r["rate"])) for w in (1, 8, 64, 256))
         lines.append(f"| {s} | {r['configurations']} | {r['rate']:.1f} | {proj} |")
     lines += ["", f"Total benchmark time {time.perf_counter() - t_all:.0f} s."]
-    text = "\n".join(lines) + "\n"
-    print(text)
-    if not args.quick:
-        (HERE / "results" / "distributed.md").write_text(text)
+    publish(lines, "distributed", not args.quick)
 
 
 if __name__ == "__main__":

@@ -20,7 +20,7 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path[:0] = [str(ROOT), str(Path(__file__).parent), str(ROOT / "tests")]
-from _machine import machine_report, median_time  # noqa: E402
+from _machine import machine_report, median_time, publish  # noqa: E402
 from helpers import random_friction_contact  # noqa: E402
 
 from frictionwrench import read_siconos_friction_contact, solve_friction_contact  # noqa: E402
@@ -97,9 +97,7 @@ def main():
     out = head + ["## Siconos problems and large synthetic problems", ""] + body + [
         "", "## Random chains by size (the default's choice)", ""] + small + [
         "", f"Load average after the run: {', '.join(f'{x:.2f}' for x in os.getloadavg())}.", ""]
-    path = ROOT / "benchmarks" / "results" / "fc2d.md"
-    path.write_text("\n".join(out))
-    print(f"wrote {path}")
+    publish(out[:-1], "fc2d")
 
 
 if __name__ == "__main__":

@@ -16,7 +16,6 @@ Run: ``python benchmarks/kernel_paths.py --compare DIR [--write]``.
 import argparse
 import json
 import os
-import statistics
 import subprocess
 import sys
 import tempfile
@@ -26,7 +25,7 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).parent))
-from _machine import machine_report, median_time  # noqa: E402
+from _machine import machine_report, median_time, publish  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 NS = (3, 5, 9)
@@ -149,10 +148,7 @@ def main():
                 n, N = map(int, key.split(","))
                 a, b = t[f"{key},serial"] / N * 1e6, t[f"{key},threads"] / N * 1e6
                 lines.append(f"| {n} | {N} | {a:.3f} | {b:.3f} | {b / a:.2f} |")
-    text = "\n".join(lines) + "\n"
-    if args.write:
-        (Path(__file__).parent / "results" / "kernel_paths.md").write_text(text)
-    print(text)
+    publish(lines, "kernel_paths", args.write)
 
 
 if __name__ == "__main__":

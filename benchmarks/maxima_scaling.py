@@ -27,7 +27,7 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).parent))
-from _machine import machine_report  # noqa: E402
+from _machine import machine_report, publish  # noqa: E402
 
 import frictionwrench as fw  # noqa: E402
 from frictionwrench.metrics import piecewise as pw  # noqa: E402
@@ -141,9 +141,7 @@ def main():
     lines += ["| " + " | ".join(str(v) for v in row) + " |" for row in rows]
     lines += ["", "Cost of piecewise relative to 2 joints (wall): "
               + ", ".join(f"{n} joints {cost[n] / cost[2]:.2f}x" for n in sorted(cost))]
-    out = Path(__file__).parent / "results" / "maxima_scaling.md"
-    out.write_text("\n".join(lines) + "\n")
-    print("\n".join(lines[-1:]))
+    publish(lines, "maxima_scaling")
 
 
 if __name__ == "__main__":

@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).parent))
-from _machine import machine_report  # noqa: E402
+from _machine import machine_report, publish  # noqa: E402
 
 from frictionwrench import ContactSystem, load_problem, solve_contact  # noqa: E402
 from frictionwrench.studies.object_friction import object_friction, object_friction_summary  # noqa: E402
@@ -97,10 +97,7 @@ def main():
     lines += ["## One configuration, 10^4 torques in one call (scenario 2, Fig. 1's configuration)", "",
               "| mu_o | solver | us per torque | largest natural-map error |", "|---|---|---|---|"] + rows + [""]
     lines += uniqueness(rng)
-    text = "\n".join(lines) + "\n"
-    out = Path(__file__).parent / "results" / "object_friction.md"
-    out.write_text(text)
-    print(text)
+    publish(lines, "object_friction")
 
 
 if __name__ == "__main__":

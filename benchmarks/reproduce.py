@@ -25,7 +25,7 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).parent))
-from _machine import machine_report  # noqa: E402
+from _machine import machine_report, publish  # noqa: E402
 
 import frictionwrench as fw  # noqa: E402
 
@@ -102,9 +102,7 @@ def main():
               f"= {total / 3600:.1f} h; ratio to `frictionwrench reproduce`: **{total / med:.0f}x**.", "",
               f"Each cvxpy sample was timed {args.samples} times on 2 configurations per problem and scenario "
               "(the problem rebuilt for every sample, as a straightforward loop does)."]
-    text = "\n".join(lines) + "\n"
-    (Path(__file__).parent / "results" / "reproduce.md").write_text(text)
-    print(text)
+    publish(lines, "reproduce")
 
 
 if __name__ == "__main__":

@@ -22,7 +22,7 @@ import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).parent))
-from _machine import machine_report  # noqa: E402
+from _machine import machine_report, publish  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -110,9 +110,7 @@ def main():
     non_sweep = {n: med[n]["total"] - med[n].get("sweeps", 0.0) for n in trees}
     lines += ["", "everything but the sweeps (total - sweeps): "
               + ", ".join(f"{n} {v:.2f} s" for n, v in non_sweep.items())]
-    print("\n".join(lines))
-    if args.write:
-        (ROOT / "benchmarks" / "results" / "reproduce_steps.md").write_text("\n".join(lines) + "\n")
+    publish(lines, "reproduce_steps", args.write)
 
 
 def _revision(tree):

@@ -26,7 +26,7 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path[:0] = [str(ROOT), str(Path(__file__).parent)]  # this checkout's frictionwrench
-from _machine import machine_report, median_time  # noqa: E402
+from _machine import machine_report, median_time, publish  # noqa: E402
 
 import frictionwrench as fw  # noqa: E402
 from frictionwrench.solvers import registry  # noqa: E402
@@ -242,10 +242,7 @@ def main():
     out += ["## Speed targets (exact vs daqp called directly, same instances, same run)", ""] + summary + [
         "", f"First call of `exact` (import + solve) in two fresh processes sharing a new numba cache "
         f"directory: {first[0]:.2f} s (compiles and writes the cache), then {first[1]:.2f} s (loads it).", ""]
-    text = "\n".join(out)
-    if not QUICK:
-        (Path(__file__).parent / "results" / "solvers.md").write_text(text)
-    print(text)
+    publish(out[:-1], "solvers", not QUICK)
 
 
 if __name__ == "__main__":

@@ -14,7 +14,7 @@ import numpy as np
 from scipy.optimize import linprog
 
 sys.path.insert(0, str(Path(__file__).parent))
-from _machine import machine_report, median_time  # noqa: E402
+from _machine import machine_report, median_time, publish  # noqa: E402
 
 import frictionwrench as fw  # noqa: E402
 
@@ -61,11 +61,7 @@ def main(repeat=21):
              f"Median of {repeat} calls each (the contact system assembled beforehand).", "",
              "| set | median time | size | check |", "|---|---|---|---|"]
     lines += [f"| {name} | {t * 1e3:.2f} ms | {size} | {check} |" for name, t, size, check in rows]
-    text = "\n".join(lines) + "\n"
-    out = Path(__file__).parent / "results" / "wrenchsets_time.md"
-    out.parent.mkdir(exist_ok=True)
-    out.write_text(text)
-    print(text)
+    publish(lines, "wrenchsets_time")
 
 
 if __name__ == "__main__":
