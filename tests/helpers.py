@@ -66,6 +66,53 @@ def pinocchio_model(snake, obj=None):
     return model, link_joints, obj_joint
 
 
+def pinocchio_system(task, q):
+    """``(A_contact, A_wheels, I, B, model, data, q_full)``: the rows, ``I = blockdiag(M_s, I_obj)`` and
+    ``B`` built from Pinocchio's kinematics and CRBA alone, with the Pinocchio model, its data and
+    the full configuration (snake and object) they were computed at.
+
+    Rows in frictionwrench's conventions (docs/model.md section 2): the contact ``n . (v_obj - v_link)``
+    (or its world x, y components for a point contact), the wheels ``-t_k . v_k``; a welded base keeps
+    the joint coordinates only (of the rows, ``I`` and ``B``; the model keeps its base)."""
+    import pinocchio as pin
+
+    snake, obj = task.snake, task.obj
+    model, joints, obj_joint = pinocchio_model(snake, obj)
+    theta = snake.link_angles(q)
+    c = task.contact_link
+    t_vec = np.array([np.cos(theta[c]), np.sin(theta[c])])
+    n_vec = task.side * np.array([-t_vec[1], t_vec[0]])
+    data = model.createData()
+    pin.forwardKinematics(model, data, np.concatenate([q, np.zeros(3)]))
+    # the contact point from Pinocchio's placement of the contact link's joint
+    x_c = task.contact_position - (snake.base_point if c == 0 else 0.0)
+    p = (data.oMi[joints[c]].act(np.array([x_c, 0.0, 0.0])))[:2]
+    com_obj = p + obj.com_offset[0] * t_vec + obj.com_offset[1] * n_vec
+    q_full = np.concatenate([q, [com_obj[0], com_obj[1], 0.0]])
+
+    def frame(name, joint, xy):
+        return model.addFrame(pin.Frame(name, joint, pin.SE3(np.eye(3), np.array([xy[0], xy[1], 0.0])),
+                                        pin.FrameType.OP_FRAME))
+    f_link, f_obj = frame("link", joints[c], (x_c, 0.0)), frame("obj", obj_joint, p - com_obj)
+    f_wheels = [frame(f"w{k}", joints[k], (s_k - (snake.base_point if k == 0 else 0.0), 0.0))
+                for k, s_k in zip(task.wheel_links, task.wheel_positions)]
+    data = model.createData()
+    pin.computeJointJacobians(model, data, q_full)
+    pin.updateFramePlacements(model, data)
+    Jw = lambda f: pin.getFrameJacobian(model, data, f, pin.LOCAL_WORLD_ALIGNED)[:2]  # noqa: E731
+    rel = Jw(f_obj) - Jw(f_link)
+    rows = list(rel) if task.contact_type == "point" else [n_vec @ rel]
+    wheels = [-np.array([-np.sin(theta[k]), np.cos(theta[k])]) @ Jw(f) for k, f in zip(task.wheel_links, f_wheels)]
+    I = pin.crba(model, data, q_full)
+    I = np.triu(I) + np.triu(I, 1).T
+    B = np.vstack([np.zeros((3, snake.n_joints)), np.eye(snake.n_joints), np.zeros((3, snake.n_joints))])
+    A_contact, A_wheels = np.array(rows), np.array(wheels).reshape(-1, len(q_full))
+    if task.welded_base:   # drop the base coordinates
+        keep = np.r_[3:len(q_full)]
+        A_contact, A_wheels, I, B = A_contact[:, keep], A_wheels[:, keep], I[np.ix_(keep, keep)], B[keep]
+    return A_contact, A_wheels, I, B, model, data, q_full
+
+
 def random_friction_contact(rng, n_contacts, mu=0.5, sparse=True):
     """A 2-D friction-contact problem ``(M, q, mu)`` of a chain of ``n_contacts + 1`` rigid
     bodies, contact ``k`` between bodies ``k`` and ``k + 1``: ``M = J M_b^-1 J^T`` (block

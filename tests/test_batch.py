@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from frictionwrench import ContactSystem, InputError, solve_contact
-from helpers import pinocchio_model, random_q, random_task, reyes_task
+from helpers import pinocchio_model, pinocchio_system, random_q, random_task, reyes_task
 
 FIELDS = ("q", "A", "J_s", "G", "M_s", "D", "C", "c_ext", "lo", "hi", "W", "Minv_B", "Minv_Js")
 
@@ -33,51 +33,6 @@ def assert_close(got, want, name, rtol=1e-12):
 
 
 # -- the vectorized assembly against Pinocchio -----------------------------------------------
-def pinocchio_system(task, q):
-    """``A``, ``I = blockdiag(M_s, I_obj)`` and ``B`` built from Pinocchio's kinematics and CRBA alone.
-
-    Rows in frictionwrench's conventions (docs/model.md section 2): the contact ``n . (v_obj - v_link)``
-    (or its world x, y components for a point contact), the wheels ``-t_k . v_k``; a welded base keeps
-    the joint coordinates only."""
-    import pinocchio as pin
-
-    snake, obj = task.snake, task.obj
-    model, joints, obj_joint = pinocchio_model(snake, obj)
-    theta = snake.link_angles(q)
-    c = task.contact_link
-    t_vec = np.array([np.cos(theta[c]), np.sin(theta[c])])
-    n_vec = task.side * np.array([-t_vec[1], t_vec[0]])
-    data = model.createData()
-    pin.forwardKinematics(model, data, np.concatenate([q, np.zeros(3)]))
-    # the contact point from Pinocchio's placement of the contact link's joint
-    x_c = task.contact_position - (snake.base_point if c == 0 else 0.0)
-    p = (data.oMi[joints[c]].act(np.array([x_c, 0.0, 0.0])))[:2]
-    com_obj = p + obj.com_offset[0] * t_vec + obj.com_offset[1] * n_vec
-    q_full = np.concatenate([q, [com_obj[0], com_obj[1], 0.0]])
-
-    def frame(name, joint, xy):
-        return model.addFrame(pin.Frame(name, joint, pin.SE3(np.eye(3), np.array([xy[0], xy[1], 0.0])),
-                                        pin.FrameType.OP_FRAME))
-    f_link, f_obj = frame("link", joints[c], (x_c, 0.0)), frame("obj", obj_joint, p - com_obj)
-    f_wheels = [frame(f"w{k}", joints[k], (s_k - (snake.base_point if k == 0 else 0.0), 0.0))
-                for k, s_k in zip(task.wheel_links, task.wheel_positions)]
-    data = model.createData()
-    pin.computeJointJacobians(model, data, q_full)
-    pin.updateFramePlacements(model, data)
-    Jw = lambda f: pin.getFrameJacobian(model, data, f, pin.LOCAL_WORLD_ALIGNED)[:2]  # noqa: E731
-    rel = Jw(f_obj) - Jw(f_link)
-    rows = list(rel) if task.contact_type == "point" else [n_vec @ rel]
-    wheels = [-np.array([-np.sin(theta[k]), np.cos(theta[k])]) @ Jw(f) for k, f in zip(task.wheel_links, f_wheels)]
-    I = pin.crba(model, data, q_full)
-    I = np.triu(I) + np.triu(I, 1).T
-    B = np.vstack([np.zeros((3, snake.n_joints)), np.eye(snake.n_joints), np.zeros((3, snake.n_joints))])
-    A_contact, A_wheels = np.array(rows), np.array(wheels).reshape(-1, len(q_full))
-    if task.welded_base:   # drop the base coordinates
-        keep = np.r_[3:len(q_full)]
-        A_contact, A_wheels, I, B = A_contact[:, keep], A_wheels[:, keep], I[np.ix_(keep, keep)], B[keep]
-    return A_contact, A_wheels, I, B
-
-
 @pytest.mark.parametrize("n_links", range(2, 10))
 def test_vectorized_assembly_matches_pinocchio(n_links):
     """Mass matrix, Jacobians (the rows of A) and the Delassus matrix D = A I^-1 A^T, the torque map C
@@ -91,7 +46,7 @@ def test_vectorized_assembly_matches_pinocchio(n_links):
             batch = ContactSystem.assemble(task, q, scenario)
             assert batch.is_batch and len(batch) == 3
             for k in range(3):
-                A_c, A_w, I, B = pinocchio_system(task, q[k])
+                A_c, A_w, I, B = pinocchio_system(task, q[k])[:4]
                 A = A_c if scenario == 1 else np.vstack([A_c, A_w])
                 n_s = batch.M_s.shape[-1]
                 np.testing.assert_allclose(batch.M_s[k], I[:n_s, :n_s], rtol=1e-12, atol=1e-14, err_msg=kind)

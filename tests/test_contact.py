@@ -5,7 +5,7 @@ import pytest
 
 from frictionwrench import ContactSystem, PushingTask, RigidObject, Snake, solve_contact, solve_box_lcp
 from frictionwrench.metrics import projectors as P
-from helpers import pinocchio_model, random_q, random_task, reyes_task
+from helpers import pinocchio_system, random_q, random_task, reyes_task
 
 
 def random_cases(seed, count=20, links=(2, 3, 5, 9), **kw):
@@ -66,39 +66,12 @@ def test_constrained_dynamics_match_pinocchio():
         sol = solve_contact(s, tau)
         if sol.contact != "active":
             continue
-        snake, obj = task.snake, task.obj
-        model, joints, obj_joint = pinocchio_model(snake, obj)
-        theta = snake.link_angles(q)
-        # object pose: COM from the contact point, object frame aligned with the world
-        n_vec = task.side * np.array([-np.sin(theta[task.contact_link]), np.cos(theta[task.contact_link])])
-        t_vec = np.array([np.cos(theta[task.contact_link]), np.sin(theta[task.contact_link])])
-        p = snake.point_position(q, task.contact_link, task.contact_position)
-        com_obj = p + obj.com_offset[0] * t_vec + obj.com_offset[1] * n_vec
-        q_full = np.concatenate([q, [com_obj[0], com_obj[1], 0.0]])
-
-        def frame(name, joint, xy):
-            return model.addFrame(pin.Frame(name, joint, pin.SE3(np.eye(3), np.array([xy[0], xy[1], 0.0])),
-                                            pin.FrameType.OP_FRAME))
-        c = task.contact_link
-        x_c = task.contact_position - (snake.base_point if c == 0 else 0.0)
-        f_link = frame("contact_link", joints[c], (x_c, 0.0))
-        f_obj = frame("contact_obj", obj_joint, p - com_obj)
-        f_wheels = [frame(f"wheel{k}", joints[k], (s_k - (snake.base_point if k == 0 else 0.0), 0.0))
-                    for k, s_k in zip(task.wheel_links, task.wheel_positions)]
-        data = model.createData()
-        pin.computeJointJacobians(model, data, q_full)
-        pin.updateFramePlacements(model, data)
-        Jw = lambda f: pin.getFrameJacobian(model, data, f, pin.LOCAL_WORLD_ALIGNED)[:2]  # noqa: E731
-        rows = [n_vec @ (Jw(f_obj) - Jw(f_link))]
-        for k, f in zip(task.wheel_links, f_wheels):
-            rows.append(np.array([-np.sin(theta[k]), np.cos(theta[k])]) @ Jw(f))
-        A_pin = np.array(rows)
-        # wheel rows of frictionwrench are -t_k . v_k: compare up to that documented sign
-        signs = np.array([1.0] + [-1.0] * len(task.wheel_links))
-        np.testing.assert_allclose(s.A, signs[:, None] * A_pin, atol=1e-12)
+        A_c, A_w, _, _, model, data, q_full = pinocchio_system(task, q)
+        A_pin = np.vstack([A_c, A_w])          # in frictionwrench's row conventions (wheels -t_k . v_k)
+        np.testing.assert_allclose(s.A, A_pin, atol=1e-12)
         tau_full = np.concatenate([np.zeros(3), tau, np.zeros(3)])
         ddq = pin.forwardDynamics(model, data, q_full, np.zeros_like(q_full), tau_full, A_pin,
-                                  np.zeros(len(rows)))
+                                  np.zeros(len(A_pin)))
         np.testing.assert_allclose(np.concatenate([sol.qdd, sol.a_obj]), ddq, atol=1e-9)
         # Pinocchio's lambda_c acts as J^T lambda_c on the system: compare the generalized forces
         np.testing.assert_allclose(s.A.T @ sol.lam, A_pin.T @ data.lambda_c, atol=1e-9)
