@@ -24,6 +24,9 @@ def main():
         cols = read_sweep(path)
         for metric in ("psi_max", "omega_max"):
             value, upper = cols[f"{metric}_W_per_s"], cols[f"{metric}_upper_W_per_s"]
+            if np.all(np.isnan(value)):
+                print(f"| {path.stem} | {len(value)} | {metric} | not computed | - | - |")
+                continue
             gap = (upper - value) / value
             print(f"| {path.stem} | {len(value)} | {metric} | {100 * np.mean(gap <= 1e-9):.0f}% | "
                   f"{np.median(gap):.1e} | {gap.max():.1e} |")

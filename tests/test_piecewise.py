@@ -244,3 +244,29 @@ def test_certificate_holds_when_the_budget_ends(budget):
     np.testing.assert_array_equal(r.converged, gap <= (1 + 1e-6) * (1 + 2 * pw.BOUND_SAFETY) - 1)
     if budget == 1:
         assert not r.converged.any()
+
+
+@pytest.mark.parametrize("only", ["psi", "omega"])
+def test_one_metric_searches_it_as_both_do(only):
+    """The two searches are independent: one metric alone gives the same bits as the search of
+    both (value, torque, bound, convergence), the other metric is NaN, and fewer box LCPs."""
+    rng = np.random.default_rng(14)
+    args = arrays(snake_task(3), rng.uniform(-135, 135, (4, 3)))
+    both = piecewise_maxima(*args)
+    one = piecewise_maxima(*args, metrics=(only,))
+    other = {"psi": "omega", "omega": "psi"}[only]
+    for name in (f"{only}_max", f"tau_{only}_max", f"{only}_max_upper"):
+        np.testing.assert_array_equal(getattr(one, name), getattr(both, name))
+    for name in (f"{other}_max", f"tau_{other}_max", f"{other}_max_upper"):
+        assert np.all(np.isnan(getattr(one, name)))
+    col = pw.METRICS.index(only)
+    np.testing.assert_array_equal(one.converged[:, col], both.converged[:, col])
+    assert not one.converged[:, 1 - col].any()
+    assert np.all(one.evaluations < both.evaluations)
+
+
+@pytest.mark.parametrize("bad", [(), ("psi", "psi"), ("lambda",), "omega,", 3])
+def test_bad_metrics_are_named(bad):
+    args = arrays(reyes_task(), np.array([[-135.0, -135.0]]))
+    with pytest.raises(InputError, match="metrics must name one or both of"):
+        piecewise_maxima(*args, metrics=bad)

@@ -97,8 +97,17 @@ def test_summary_table_matches_the_written_sweeps(run):
         assert len(rows) == 3
         for row in rows:
             cols = read_sweep(out / "sweeps" / f"{problem}_scenario{int(row[0])}.csv")
-            expected = [f(cols[k]) for k in ("psi_max_W_per_s", "omega_max_W_per_s") for f in (np.min, np.mean, np.max)]
-            np.testing.assert_allclose([float(v) for v in row[1:]], expected, rtol=5e-4)
+            for i, key in enumerate(("psi_max_W_per_s", "omega_max_W_per_s")):
+                cells = [v.strip() for v in row[1 + 3 * i: 4 + 3 * i]]
+                # only the 4-joint scenario 2 sweep leaves Psi_max out (Fig. 2(e) shows Omega_max)
+                skipped = (problem, int(row[0]), key) == ("reyes2017_4joint", 2, "psi_max_W_per_s")
+                assert np.all(np.isnan(cols[key])) == skipped
+                if skipped:
+                    assert cells == ["not computed", "-", "-"]
+                else:
+                    expected = [f(cols[key]) for f in (np.min, np.mean, np.max)]
+                    np.testing.assert_allclose([float(v) for v in cells], expected, rtol=5e-4)
+    assert "Scenario 2 searched only omega here" in text.split("## reyes2017_4joint:")[1]
 
 
 def _fake_sweeps(psi_gain, omega_gain, angle_deg):

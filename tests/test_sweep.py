@@ -166,6 +166,8 @@ def test_write_sweep_refuses_a_json_csv_name(tmp_path, problem):
     (["sweep", "--grid", "0,10"], ["--grid", "3"]),
     (["sweep", "--grid", "10,0,5"], ["--grid", "STOP >= START"]),
     (["sweep", "--grid", "0,10,-1"], ["--grid", "STEP > 0"]),
+    (["sweep", "--metrics", "omega,lambda"], ["--metrics", "'omega,lambda'", "psi"]),
+    (["sweep", "--metrics", "omega", "--chunk-size", "10"], ["--metrics", "chunked study"]),
 ])
 def test_bad_sweep_options_name_the_argument(capsys, tmp_path, argv, words):
     code = main(argv + ["--out", str(tmp_path / "r.csv")])
@@ -240,3 +242,22 @@ def _die_in_worker(parent):
         os._exit(3)
     time.sleep(0.2)
     return parent
+
+
+def test_one_metric_sweep_keeps_the_other_columns_as_nan(tmp_path, capsys, problem):
+    """``--metrics omega``: the Omega columns of the full sweep, bit for bit; the Psi ones NaN."""
+    grid = ["--grid", "-135,135,90", "--no-progress"]
+    full, one = tmp_path / "both.csv", tmp_path / "omega.csv"
+    assert main(["sweep", "--problem", "reyes2017", "--scenario", "2", *grid, "--out", str(full)]) == 0
+    assert main(["sweep", "--problem", "reyes2017", "--scenario", "2", *grid, "--metrics", "omega",
+                 "--out", str(one)]) == 0
+    assert "Psi_max not computed, Omega_max" in capsys.readouterr().out
+    a, b = read_sweep(full), read_sweep(one)
+    assert list(a) == list(b)
+    for name in a:
+        if "psi" in name:
+            assert np.all(np.isnan(b[name]))
+        else:
+            np.testing.assert_array_equal(b[name], a[name])
+    meta = json.loads(one.with_suffix(".json").read_text())
+    assert meta["options"]["method_options"] == {"metrics": ["omega"]}

@@ -71,9 +71,9 @@ class Maxima:
     omega_max_upper: float = np.nan
 
     def to_dict(self):
-        bound = lambda v: None if np.isnan(v) else float(v)  # noqa: E731 (strict JSON: no NaN)
-        return {"psi_max": float(self.psi_max), "omega_max": float(self.omega_max),
-                "psi_max_upper": bound(self.psi_max_upper), "omega_max_upper": bound(self.omega_max_upper),
+        number = lambda v: None if np.isnan(v) else float(v)  # noqa: E731 (strict JSON: no NaN)
+        return {"psi_max": number(self.psi_max), "omega_max": number(self.omega_max),
+                "psi_max_upper": number(self.psi_max_upper), "omega_max_upper": number(self.omega_max_upper),
                 "tau_psi_max": np.asarray(self.tau_psi_max).tolist(),
                 "tau_omega_max": np.asarray(self.tau_omega_max).tolist(),
                 "method": self.method, "evaluations": int(self.evaluations)}
@@ -492,6 +492,10 @@ def _check_options(method, options):
         if isinstance(budget, bool) or not isinstance(budget, (int, np.integer)) or budget < 1:
             raise InputError(f"option max_evaluations of maxima's method 'piecewise' must be an integer >= 1, "
                              f"got {budget!r}")
+        if "metrics" in options:
+            from .piecewise import check_metrics
+
+            options["metrics"] = check_metrics(options["metrics"], "option metrics of maxima's method 'piecewise'")
         return
     for name in ("n_directions", "n_radii", "refine", "polish", "polish_iterations", "ascent_iterations"):
         value = options.get(name)
@@ -545,11 +549,12 @@ def _never_binding(arrays, margin=1e-9):
     return np.all(reach <= (1 - margin) * room, axis=1)
 
 
-def _piecewise(arrays, *, rtol=1e-6, max_evaluations=600, solver="exact"):
+def _piecewise(arrays, *, rtol=1e-6, max_evaluations=600, solver="exact", metrics=("psi", "omega")):
     """Branch and bound on the piecewise quadratics (:func:`~frictionwrench.metrics.piecewise.piecewise_maxima`),
     after the exact shortcut: configurations whose bounds never bind on the ellipsoid
-    (:func:`_never_binding`: ``mu_s >= mu_crit``) get the exact maxima of the opened system."""
-    from .piecewise import piecewise_maxima
+    (:func:`_never_binding`: ``mu_s >= mu_crit``) get the exact maxima of the opened system.
+    The maxima not in ``metrics`` are NaN (values, torques, bounds) for every configuration."""
+    from .piecewise import METRICS, piecewise_maxima
 
     if arrays.cones[0].size:
         raise InputError("maxima method 'piecewise' needs box rows only; tasks with friction cones at their "
@@ -567,10 +572,14 @@ def _piecewise(arrays, *, rtol=1e-6, max_evaluations=600, solver="exact"):
     if hard.any():
         a = arrays.take(hard)
         r = piecewise_maxima(a.D, a.C, a.c_ext, a.lo, a.hi, a.G, a.I_obj, a.W, a.f_obj, rtol=rtol,
-                             max_evaluations=max_evaluations, solver=solver)
+                             max_evaluations=max_evaluations, solver=solver, metrics=metrics)
         psi[hard], omega[hard], tau_psi[hard], tau_omega[hard] = r.psi_max, r.omega_max, r.tau_psi_max, r.tau_omega_max
         up_psi[hard], up_omega[hard] = r.psi_max_upper, r.omega_max_upper
         evaluations = int(np.sum(r.evaluations)) // K
+    for name, values in zip(METRICS, ((psi, tau_psi, up_psi), (omega, tau_omega, up_omega))):
+        if name not in metrics:
+            for v in values:
+                v[:] = np.nan
     return _Result(psi, omega, tau_psi, tau_omega, evaluations, up_psi, up_omega)
 
 
@@ -612,7 +621,8 @@ def maxima(system, method=None, **options):
     **options
         Options of the method that runs: ``"piecewise"``: ``rtol`` (relative gap at which the
         search stops, default 1e-6), ``max_evaluations`` (box LCPs per configuration and metric
-        after the start, default 600), ``solver``; ``"sampled"``: :data:`SAMPLED_OPTIONS`.
+        after the start, default 600), ``solver``, ``metrics`` (``("psi", "omega")``, or one of
+        them: the other is then NaN); ``"sampled"``: :data:`SAMPLED_OPTIONS`.
         ``"eigen"`` has none; with ``method=None`` options are ignored where ``"eigen"`` is
         chosen (``method`` of the result says which ran).
 

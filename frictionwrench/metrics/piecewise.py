@@ -98,6 +98,8 @@ KINK_TOL = 1e-9
 #: relative gain below which a step of a local ascent counts as none (the ascent stops): a found
 #: maximum is a local maximum to about this relative accuracy (far below the default rtol, 1e-6)
 STEP_GAIN = 1e-10
+#: names of the two maxima, in the order of the searches (``which`` = 0, 1)
+METRICS = ("psi", "omega")
 
 
 @dataclass
@@ -113,7 +115,8 @@ class PiecewiseMaxima:
     evaluations : ndarray of int, (K,)
         Box LCPs solved per configuration (both metrics).
     converged : ndarray of bool, (K, 2)
-        Whether the relative gap of (psi, omega) reached ``rtol`` within the budget.
+        Whether the relative gap of (psi, omega) reached ``rtol`` within the budget (False for
+        a metric not searched, whose values are NaN).
     """
 
     psi_max: np.ndarray
@@ -776,7 +779,21 @@ def _search(prob, which, ball, rtol, budget):
     return bf, bx, upper
 
 
-def piecewise_maxima(D, C, c_ext, lo, hi, G, I_obj, W, f_obj, *, rtol=1e-6, max_evaluations=600, solver="exact"):
+def check_metrics(metrics, name="metrics"):
+    """``metrics`` (names of :data:`METRICS`, or one string of them joined by commas) as a tuple
+    (at least one, no repeats)."""
+    names = metrics.split(",") if isinstance(metrics, str) else metrics
+    try:
+        names = tuple(names)
+    except TypeError:
+        names = None
+    if not names or len(set(names)) != len(names) or not set(names) <= set(METRICS):
+        raise InputError(f"{name} must name one or both of {list(METRICS)}, got {metrics!r}")
+    return names
+
+
+def piecewise_maxima(D, C, c_ext, lo, hi, G, I_obj, W, f_obj, *, rtol=1e-6, max_evaluations=600, solver="exact",
+                     metrics=METRICS):
     """Scenario 2 maxima ``Psi_max``, ``Omega_max`` (eqs. 32-34) with certified upper bounds.
 
     Parameters
@@ -804,6 +821,9 @@ def piecewise_maxima(D, C, c_ext, lo, hi, G, I_obj, W, f_obj, *, rtol=1e-6, max_
         bound then reports the remaining gap).
     solver : str
         Box-LCP backend (:func:`frictionwrench.solvers.solve_box_lcp`).
+    metrics : sequence of {"psi", "omega"}
+        The maxima to search (each is a search of its own, ``Psi`` about two thirds of the
+        cost on the 4-joint grid); the others are NaN (values, torques and bounds).
 
     Returns
     -------
@@ -825,6 +845,7 @@ def piecewise_maxima(D, C, c_ext, lo, hi, G, I_obj, W, f_obj, *, rtol=1e-6, max_
         raise InputError("lo and hi must satisfy lo <= hi, lo < inf, hi > -inf in every row")
     if not (isinstance(rtol, (int, float)) and rtol >= 0):
         raise InputError(f"rtol must be a number >= 0, got {rtol!r}")
+    metrics = check_metrics(metrics)
     if isinstance(max_evaluations, bool) or not isinstance(max_evaluations, (int, np.integer)) or max_evaluations < 1:
         raise InputError(f"max_evaluations must be an integer >= 1, got {max_evaluations!r}")
     for name, M in (("D", D), ("I_obj", I_obj[None])):
@@ -834,9 +855,10 @@ def piecewise_maxima(D, C, c_ext, lo, hi, G, I_obj, W, f_obj, *, rtol=1e-6, max_
                     0.5 * (W + np.swapaxes(W, 1, 2)), f_obj, solver)
     radial = not np.any(c_ext)
     out = {}
-    for which in (0, 1):
+    for which, name in enumerate(METRICS):
         ball = which == 1 or not radial
-        out[which] = _search(prob, which, ball, rtol, int(max_evaluations))
+        out[which] = (_search(prob, which, ball, rtol, int(max_evaluations)) if name in metrics else
+                      (np.full(K, np.nan), np.full((K, m), np.nan), np.full(K, np.nan)))
     tau = {w: np.einsum("kab,kb->ka", prob.T, out[w][1]) for w in (0, 1)}
     conv = np.stack([out[w][2] <= out[w][0] * (1 + rtol) * (1 + 2 * BOUND_SAFETY) + 1e-300 for w in (0, 1)], axis=1)
     return PiecewiseMaxima(out[0][0], out[1][0], tau[0], tau[1], out[0][2], out[1][2], prob.evaluations.copy(),

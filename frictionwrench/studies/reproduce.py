@@ -30,6 +30,10 @@ from ._pool import check_workers, ctrl_c_for_the_caller, worker_start
 #: the problems of the case study: the 2-joint snake (Table I) and the 4-joint one (Fig. 2(e))
 PROBLEMS = {"2joint": "reyes2017", "4joint": "reyes2017_4joint"}
 SCENARIOS = (1, 2, 3)
+#: options of the sweeps whose maxima are searched (scenario 2): the 4-joint grid searches only the
+#: Omega_max that Fig. 2(e) shows (its Psi_max would cost twice as much again: about 2.7 ms against
+#: 1.5 ms per configuration, ``benchmarks/reproduce_steps.py``); scenarios 1 and 3 are exact, both
+SWEEP_OPTIONS = {("4joint", 2): {"metrics": ("omega",)}}
 
 
 @dataclass
@@ -66,7 +70,7 @@ class Context:
             label = f"sweep {PROBLEMS[key]} scenario {scenario}"
             report = None if self.progress is None else (lambda d, t: self.progress(label, d, t))
             result = sweep(self.problem(key), scenario, grid_deg=self.grids.get(key), progress=report,
-                           workers=self.workers)
+                           workers=self.workers, options=SWEEP_OPTIONS.get((key, scenario)))
             write_sweep(result, self.out / "sweeps" / f"{PROBLEMS[key]}_scenario{scenario}.csv")
             self.sweeps[key, scenario] = result
         return self.sweeps[key, scenario]
@@ -166,6 +170,11 @@ def step_summary(ctx):
             sweeps = [ctx.sweeps[key, s] for s in SCENARIOS if (key, s) in ctx.sweeps]
             lines += [f"## {p.name}: {p.description}", "", f"{len(sweeps[0])} configurations, "
                       f"mu_s = {p.task.mu:g} in scenario 2.", "", summary_table(sweeps), ""]
+            for (k, s), options in SWEEP_OPTIONS.items():
+                if k == key and (k, s) in ctx.sweeps:
+                    lines += [f"Scenario {s} searched only {' and '.join(options['metrics'])} here (what the "
+                              f"paper's figure shows); `frictionwrench sweep --problem {PROBLEMS[k]} --scenario {s}` gives "
+                              "both.", ""]
     two = [ctx.sweeps["2joint", s] for s in SCENARIOS if ("2joint", s) in ctx.sweeps]
     four = [ctx.sweeps["4joint", s] for s in SCENARIOS if ("4joint", s) in ctx.sweeps]
     if len(two) == 3:

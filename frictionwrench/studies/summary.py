@@ -21,11 +21,17 @@ PAPER = {
 
 
 def summary_table(sweeps):
-    """Markdown table: min / mean / max of ``Psi_max`` and ``Omega_max`` (W/s) per scenario."""
+    """Markdown table: min / mean / max of ``Psi_max`` and ``Omega_max`` (W/s) per scenario
+    ("not computed" for a metric a sweep did not search: NaN in every row)."""
     lines = ["| scenario | Psi_max min | mean | max | Omega_max min | mean | max |", "|---|---|---|---|---|---|---|"]
+
+    def cells(v):
+        if np.all(np.isnan(v)):
+            return "not computed | - | -"
+        return f"{v.min():.4g} | {v.mean():.4g} | {v.max():.4g}"
+
     for s in sweeps:
-        lines.append(f"| {s.scenario} | {s.psi_max.min():.4g} | {s.psi_max.mean():.4g} | {s.psi_max.max():.4g} | "
-                     f"{s.omega_max.min():.4g} | {s.omega_max.mean():.4g} | {s.omega_max.max():.4g} |")
+        lines.append(f"| {s.scenario} | {cells(s.psi_max)} | {cells(s.omega_max)} |")
     return "\n".join(lines)
 
 
