@@ -4,7 +4,11 @@ For each source tree (``--compare DIR``: e.g. the tree before a change, ``git ar
 tar -x -C DIR``), alternately, a fresh process with an empty ``NUMBA_CACHE_DIR`` times the first
 batch of each ``n`` (compiling), then a second process with that cache times the first batch
 again (loading) and the median of ``--repeat`` batches of ``N`` problems per ``n`` and ``N``
-(warm speed). The problems: random positive definite ``D`` shared by blocks of 64 problems,
+(warm speed). In a tree with ``_dispatch.UNROLL_AFTER`` (rent or buy between the generic kernel
+and the one compiled per ``n``) the cold process then compiles the version for each ``n`` of
+``UNROLL_NS`` (the price of buying it), and the warm one times both versions, serially, at
+each of those ``n``: their difference per unit of ``N (n + 2)^2`` against that compile time
+gives the break-even work, the basis of ``UNROLL_AFTER``. The problems: random positive definite ``D`` shared by blocks of 64 problems,
 boxes ``[-1, 1]`` (the first row ``[0, inf)``), ``c`` normal: a mix of free and bound rows like
 the case study's. Calls ``frictionwrench.solvers.exact.Exact().solve``, which both trees have.
 Prints a markdown table with the machine and load; ``--write`` writes
@@ -29,6 +33,8 @@ from _machine import machine_report, median_time, publish  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 NS = (3, 5, 9)
+UNROLL_NS = (1, 3, 5, 9)
+UNROLL_BATCH = 65536  #: problems per timed batch of the generic / unrolled comparison
 SIZES = (64, 1024, 8192, 65536, 524288)
 GROUP = 64
 
@@ -42,6 +48,14 @@ def problems(n, N, seed=0):
     return D, rng.normal(size=(N, n)) * 2, lo, hi
 
 
+def forced(_dispatch, unrolled):
+    """Set the dispatch so that every later batch runs compiled (never interpreted), serially, on
+    the version compiled for its ``n`` (``unrolled``) or on the generic one."""
+    _dispatch.INTERPRETED_BUDGET = 0
+    _dispatch.threads = lambda: 1
+    _dispatch._unrolled = lambda *a: unrolled
+
+
 def child(repeat, warm):
     from frictionwrench.solvers.exact import Exact
 
@@ -52,12 +66,34 @@ def child(repeat, warm):
         t0 = time.perf_counter()
         solver.solve(D, c, lo, hi)  # a large batch: the compiled kernel in either tree
         out["first"][n] = time.perf_counter() - t0
+    try:
+        from frictionwrench.solvers import _dispatch
+    except ImportError:  # a tree without the interpreted path
+        _dispatch = None
+    rent_or_buy = hasattr(_dispatch, "UNROLL_AFTER")
+    if rent_or_buy and not warm:  # the price of buying: compile each n's version (numba is warm)
+        out["unroll_after"] = _dispatch.UNROLL_AFTER
+        forced(_dispatch, True)
+        for n in UNROLL_NS:
+            D, c, lo, hi = problems(n, 64, seed=4)
+            t0 = time.perf_counter()
+            solver.solve(D, c, lo, hi)
+            out.setdefault("compile", {})[n] = time.perf_counter() - t0
+    if rent_or_buy and warm:  # the rent: generic against unrolled (both loaded), alternately
+        saved = _dispatch.INTERPRETED_BUDGET, _dispatch.threads, _dispatch._unrolled
+        for n in UNROLL_NS:
+            D, c, lo, hi = problems(n, UNROLL_BATCH, seed=5)
+            times = {True: [], False: []}
+            for _ in range(repeat + 1):  # the first pair untimed (loading)
+                for unrolled in (False, True):
+                    forced(_dispatch, unrolled)
+                    t0 = time.perf_counter()
+                    solver.solve(D, c, lo, hi)
+                    times[unrolled].append(time.perf_counter() - t0)
+            out.setdefault("rent", {})[n] = [float(np.median(times[u][1:])) for u in (False, True)]
+        _dispatch.INTERPRETED_BUDGET, _dispatch.threads, _dispatch._unrolled = saved
     if warm:
-        try:
-            from frictionwrench.solvers import _dispatch
-        except ImportError:  # a tree without the interpreted path
-            _dispatch = None
-        else:
+        if _dispatch is not None:
             out["budget"] = _dispatch.INTERPRETED_BUDGET
         for n in NS:
             if _dispatch is not None:
@@ -107,7 +143,7 @@ def main():
         with tempfile.TemporaryDirectory() as cache:
             cold = run(source, cache, False, args.repeat)
             warm = run(source, cache, True, args.repeat)
-        res[label] = (cold, warm)
+        res[label] = (cold, warm)  # (this tree's warm batches: the unrolled versions, the cold run cached them)
         loads.append(os.getloadavg()[0])
     labels = list(sources)
     lines = ["# The `exact` kernel: compile time and batch speed (`benchmarks/kernel_paths.py`)", "",
@@ -148,6 +184,24 @@ def main():
                 n, N = map(int, key.split(","))
                 a, b = t[f"{key},serial"] / N * 1e6, t[f"{key},threads"] / N * 1e6
                 lines.append(f"| {n} | {N} | {a:.3f} | {b:.3f} | {b / a:.2f} |")
+        if "rent" in res[label][1]:
+            after = res[label][0]["unroll_after"]
+            lines += ["", f"{label}: rent or buy. The generic kernel against the version compiled for each n "
+                      f"(serial batches of {UNROLL_BATCH} problems, both loaded, alternately, median of "
+                      f"{args.repeat}), and the time to compile that version in a process where the generic one is "
+                      "compiled (numba warm): break-even = compile time / extra time, the generic work that costs "
+                      "as much as compiling, in units of N (n + 2)^2 and in problems.", "",
+                      "| n | generic µs/problem | unrolled µs/problem | generic / unrolled | extra ns per unit "
+                      "| compile s | break-even units | break-even problems |", "|---|---|---|---|---|---|---|---|"]
+            for n in UNROLL_NS:
+                g, u = (t / UNROLL_BATCH for t in res[label][1]["rent"][str(n)])
+                extra = (g - u) / (n + 2) ** 2
+                comp = res[label][0]["compile"][str(n)]
+                even = comp / extra if extra > 0 else float("inf")
+                lines.append(f"| {n} | {g * 1e6:.3f} | {u * 1e6:.3f} | {g / u:.2f} | {extra * 1e9:.2f} | {comp:.2f} "
+                             f"| {even:.2g} | {even / (n + 2) ** 2:.2g} |")
+            lines += ["", f"`_dispatch.UNROLL_AFTER` = {after:.2g} units: n = "
+                      + ", ".join(f"{n}: {after / (n + 2) ** 2:.2g}" for n in UNROLL_NS) + " problems."]
     publish(lines, "kernel_paths", args.write)
 
 

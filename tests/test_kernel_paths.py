@@ -1,6 +1,7 @@
-"""Issue 14, compile less: the three paths of the ``exact`` kernel (interpreted, compiled
-serially, compiled in chunks on threads) give the same bits and statuses, and a single solve
-compiles nothing."""
+"""Issue 14, compile less: the paths of the ``exact`` kernel (interpreted, compiled serially,
+compiled in chunks on threads; the generic version or the one compiled for each ``n``) give the
+same bits and statuses, a single solve compiles nothing, and the version per ``n`` is compiled
+only once the generic one's work would cost more (rent or buy)."""
 
 import os
 import subprocess
@@ -20,7 +21,8 @@ FIELDS = ("lam", "w", "active", "residual", "relative_residual", "code")
 @pytest.fixture
 def on_path(monkeypatch):
     """``solve(path, *args)``: ``fw.solve_box_lcp`` (or ``call``) with the compiled kernels run
-    ``"interpreted"`` or ``"compiled"`` only."""
+    ``"interpreted"`` or ``"compiled"`` only, the box-LCP kernel compiled in its generic version
+    (as in a cold start) or, ``"unrolled"``, in the version for each ``n``."""
     run = _interpreted.run
 
     def solve(path, *args, call=None):
@@ -28,12 +30,16 @@ def on_path(monkeypatch):
         with monkeypatch.context() as m:
             m.setattr(_dispatch, "_compiled", set())
             m.setattr(_dispatch, "_interpreted_work", 0)
+            m.setattr(_dispatch, "_generic_work", {})
             m.setattr(_dispatch, "_on_disk", {})
             m.setattr(_dispatch, "cached", lambda *a: False)  # as in a cold start
             m.setattr(_dispatch, "INTERPRETED_BUDGET", 10 ** 12 if path == "interpreted" else 0)
+            m.setattr(_dispatch, "UNROLL_AFTER", 0 if path == "unrolled" else 10 ** 30)
             m.setattr(_interpreted, "run", lambda *a: calls.append(1) or run(*a))
             out = (call or fw.solve_box_lcp)(*args)
+            versions = {n for name, n in _dispatch._compiled if name == "_solve_range"}
         assert bool(calls) == (path == "interpreted")
+        assert versions <= ({0} if path == "compiled" else set() if path == "interpreted" else versions - {0})
         return out
     return solve
 
@@ -59,12 +65,42 @@ def test_interpreted_and_compiled_kernels_agree_bit_for_bit_on_random_problems(o
     for D, c, lo, hi in cases[::4]:
         lo[-1] = hi[-1] = 0.25  # fixed rows
     D, c, lo, hi = stack(cases)
-    a, b = on_path("interpreted", D, c, lo, hi), on_path("compiled", D, c, lo, hi)
-    assert_same(a, b)
+    paths = ("interpreted", "compiled") + (("unrolled",) if n <= _kernel.UNROLL_N else ())
+    a, *others = (on_path(path, D, c, lo, hi) for path in paths)
+    for b in others:
+        assert_same(a, b)
     assert a.success.sum() >= 35
     # shared matrix and bounds: the factor cache of the kernel in use
     c2 = rng.normal(size=(60, n))
-    assert_same(on_path("interpreted", D[:3], c2, lo[:2], hi[:2]), on_path("compiled", D[:3], c2, lo[:2], hi[:2]))
+    a, *others = (on_path(path, D[:3], c2, lo[:2], hi[:2]) for path in paths)
+    for b in others:
+        assert_same(a, b)
+
+
+@pytest.mark.parametrize("n", [1, 3, 5, 9])
+def test_generic_and_unrolled_kernels_agree_bit_for_bit_on_many_random_problems(on_path, n):
+    # 3000 problems: positive definite (scaled over decades), singular consistent, ill-conditioned;
+    # infinite and fixed bounds; D shared by blocks of 10 problems and bounds by blocks of 5
+    rng = np.random.default_rng(350 + n)
+    M = 300
+    A = rng.normal(size=(M, n, n)) * rng.lognormal(0, 2, size=(M, 1, 1))
+    D = A @ np.swapaxes(A, 1, 2) + 1e-3 * np.eye(n)
+    for m in range(0, M, 3):  # singular: rank about n / 2
+        D[m] = random_box_lcp(rng, n, psd_rank=max(1, n // 2))[0]
+    for m in range(1, M, 6):  # condition numbers 1e12..1e14
+        Q = np.linalg.qr(rng.normal(size=(n, n)))[0]
+        D[m] = Q @ np.diag(np.logspace(0, -rng.uniform(12, 14), n)) @ Q.T
+        D[m] = (D[m] + D[m].T) / 2
+    bounds = [random_box_lcp(rng, n)[2:] for _ in range(M * 2)]
+    lo, hi = np.stack([b[0] for b in bounds]), np.stack([b[1] for b in bounds])
+    lo[1::2], hi[1::2] = -rng.uniform(0, 1, (M, n)), rng.uniform(0, 1, (M, n))  # finite boxes
+    lo[::7, -1] = hi[::7, -1] = 0.5  # fixed rows
+    c = rng.normal(size=(M * 10, n)) * 3
+    c[::3] = np.einsum("kij,kj->ki", np.repeat(D, 10, axis=0), rng.normal(size=(M * 10, n)))[::3]  # in range
+    a, b = (on_path(path, D, c, lo, hi) for path in ("compiled", "unrolled"))
+    assert_same(a, b)
+    assert a.success.mean() > 0.5 and len(np.unique(a.active, axis=0)) >= 3
+    assert n == 1 or len(set(a.status.tolist())) >= 2, set(a.status.tolist())
 
 
 def test_interpreted_and_compiled_kernels_agree_on_the_hard_cases(on_path):
@@ -79,8 +115,9 @@ def test_interpreted_and_compiled_kernels_agree_on_the_hard_cases(on_path):
     statuses = set()
     for cases in groups:
         D, c, lo, hi = (np.stack([np.asarray(x, float) for x in xs]) for xs in zip(*cases))
-        a, b = on_path("interpreted", D, c, lo, hi), on_path("compiled", D, c, lo, hi)
+        a, b, u = (on_path(path, D, c, lo, hi) for path in ("interpreted", "compiled", "unrolled"))
         assert_same(a, b)
+        assert_same(a, u)
         statuses |= set(a.status.tolist())
     assert {"solved", _kernel.STATUS_TEXT[_kernel.UNBOUNDED]} <= statuses
     singles = [(D, c, lo, hi) for D, c, lo, hi, _ in SCALED.values()] + [
@@ -89,20 +126,22 @@ def test_interpreted_and_compiled_kernels_agree_on_the_hard_cases(on_path):
         (np.diag([1e-10, 1.0]), [1e300, 1.0], -np.inf, np.inf),   # lam overflows
         (np.diag([1.0, -1.0]), [0.5, 0.5], -np.inf, np.inf)]      # indefinite
     for D, c, lo, hi in singles:
-        a, b = on_path("interpreted", D, c, lo, hi), on_path("compiled", D, c, lo, hi)
+        a, b, u = (on_path(path, D, c, lo, hi) for path in ("interpreted", "compiled", "unrolled"))
         for name in FIELDS:
             np.testing.assert_array_equal(getattr(a, name), getattr(b, name), err_msg=name)
-        assert a.status == b.status
+            np.testing.assert_array_equal(getattr(a, name), getattr(u, name), err_msg=name)
+        assert a.status == b.status == u.status
         statuses.add(a.status)
     assert len(statuses) >= 4
     # data the public entry refuses, straight to the kernel: non-finite, infeasible, beyond 2^500
     D = np.stack([D0, D0, D0 * 1e200, D0])
     c = np.stack([[np.nan, 0.0, 1.0], C0, C0, C0])
     lo, hi = np.array([[-1.0, 0, 0], [2, 0, 0], [-1, -1, -1], [np.nan, 0, 0]]), np.ones((4, 3))
-    a, b = (on_path(path, D, c, lo, hi, 1e-12, 1e-8, 110, call=_dispatch.solve_batch)
-            for path in ("interpreted", "compiled"))
-    for u, v in zip(a, b):
-        np.testing.assert_array_equal(u, v)
+    a, b, u = (on_path(path, D, c, lo, hi, 1e-12, 1e-8, 110, call=_dispatch.solve_batch)
+               for path in ("interpreted", "compiled", "unrolled"))
+    for p, q, r in zip(a, b, u):
+        np.testing.assert_array_equal(p, q)
+        np.testing.assert_array_equal(p, r)
     assert a[6].tolist() == [_kernel.NOT_FINITE, _kernel.INFEASIBLE, _kernel.RESCALE, _kernel.NOT_FINITE]
 
 
@@ -162,10 +201,43 @@ def test_solves_compile_only_when_the_interpreted_work_would_cost_more(monkeypat
     for _ in range(6):
         fw.solve_box_lcp(D0, C0, -1, 1)
     assert calls == [1, 1]  # problems 5 and 6 compiled
-    fw.solve_box_lcp(np.eye(2), [1.0, 2.0], -1, 1)  # another n: within the budget left
-    assert calls == [1, 1]
-    fw.solve_box_lcp(D0, np.tile(C0, (3, 1)), -1, 1)  # compiled from now on for n = 3
-    assert calls == [1, 1, 3]
+    fw.solve_box_lcp(np.eye(2), [1.0, 2.0], -1, 1)  # another n, within the budget left: the generic
+    assert calls == [1, 1, 1]                         # version compiled for n = 3 serves it
+    monkeypatch.setattr(_dispatch, "_compiled", set())
+    fw.solve_box_lcp(np.eye(2), [1.0, 2.0], -1, 1)  # (not compiled yet:) within the budget left
+    assert calls == [1, 1, 1]
+    fw.solve_box_lcp(D0, np.tile(C0, (3, 1)), -1, 1)  # beyond it: compiled from now on
+    assert calls == [1, 1, 1, 3]
+
+
+def test_the_version_per_n_is_compiled_once_the_generic_work_would_cost_more(monkeypatch):
+    versions = []
+    run = _dispatch._run
+    monkeypatch.setattr(_dispatch, "_run", lambda kernel, key, *a: versions.append(key[1]) or run(kernel, key, *a))
+    monkeypatch.setattr(_dispatch, "_compiled", set())
+    monkeypatch.setattr(_dispatch, "_generic_work", {})
+    monkeypatch.setattr(_dispatch, "_on_disk", {})
+    monkeypatch.setattr(_dispatch, "cached", lambda *a: False)  # as in a cold start
+    monkeypatch.setattr(_dispatch, "INTERPRETED_BUDGET", 0)
+    monkeypatch.setattr(_dispatch, "UNROLL_AFTER", 100 * 25 * 2.5)  # 250 problems of n = 3
+    c3, c2 = np.tile(C0, (100, 1)), np.ones((100, 2))
+    for _ in range(3):
+        fw.solve_box_lcp(D0, c3, -1, 1)
+    assert versions == [0, 0, 3]  # the third batch would cross it: the version for n = 3
+    assert _dispatch._generic_work == {3: 200 * 25}
+    fw.solve_box_lcp(np.eye(2), c2, -1, 1)  # each n counts its own work
+    fw.solve_box_lcp(D0, c3[:1], -1, 1)  # compiled for n = 3 in this process: used from now on
+    assert versions == [0, 0, 3, 0, 3]
+    # a new process (nothing compiled, no work) whose disk cache holds the version for n = 2
+    monkeypatch.setattr(_dispatch, "_compiled", set())
+    monkeypatch.setattr(_dispatch, "_generic_work", {})
+    monkeypatch.setattr(_dispatch, "_on_disk", {})
+    monkeypatch.setattr(_dispatch, "cached", lambda kernel, args: args[-1] == (0, 0))
+    fw.solve_box_lcp(np.eye(2), c2, -1, 1)
+    fw.solve_box_lcp(D0, c3, -1, 1)
+    fw.solve_box_lcp(np.ones((1, 12, 12)) + np.eye(12), np.ones((5, 12)), -1, 1)  # n > UNROLL_N: generic
+    assert versions[5:] == [2, 0, 0]
+    assert _dispatch._on_disk == {("_solve_range", 2): True, ("_solve_range", 3): False}  # asked once per n
 
 
 def test_lemke_interpreted_and_compiled_agree_bit_for_bit(on_path):

@@ -11,13 +11,23 @@ compiled, or compiled on threads.
   loads it at once): a single ``solve`` never compiles, a loop of small batches compiles once
   its interpretation would cost more than loading. Lemke's batches
   (:func:`call`) share the budget, ``N (p + 2)^2`` for ``p`` rows, about the same time per unit.
-* Otherwise the compiled kernel, serially below ``PARALLEL_MIN`` problems, above it in chunks of
+* Otherwise the compiled kernel, in one of two versions (:mod:`._kernel`): the generic one,
+  compiled once for every ``n``, or the one compiled for that ``n <= UNROLL_N`` (1.1x to 1.5x
+  faster per problem, but each ``n`` compiles for 5.5 s). Rent or buy: a batch takes the version
+  for its ``n`` when that is compiled in this process or in the disk cache, or once the process's
+  generic work at that ``n`` (counted like the interpreted work, ``N (n + 2)^2`` per batch,
+  about proportional to the extra time the generic version takes) would exceed
+  ``UNROLL_AFTER``, the work whose extra time equals the compile time; else the generic one.
+  A whole ``reproduce`` (2e7 problems at ``n = 5``) stays generic; a sustained workload at one
+  ``n`` pays at most about twice the best choice in hindsight.
+* Either runs serially below ``PARALLEL_MIN`` problems, above it in chunks of
   ``CHUNK`` problems shared by :func:`threads` threads (the calling one included, each taking the
   next chunk when done, so a thread the machine does not schedule costs nothing): the kernel
   releases the GIL. One compiled version serves both (numba's ``prange`` needs a second one).
 
 Every path gives the same bits: the chunks are independent (each refactors what it needs,
-the same factors) and the interpreter runs the same operations in the same order.
+the same factors), the interpreter runs the same operations in the same order, and the two
+compiled versions differ only in how ``n`` is known (tests/test_kernel_paths.py).
 """
 
 import itertools
@@ -32,10 +42,15 @@ from ._jit import cached
 CHUNK = 1024  #: problems per chunk of a threaded batch
 PARALLEL_MIN = 8192  #: smallest batch solved on threads
 INTERPRETED_BUDGET = 40_000  #: interpreted work per process, in units of N (n + 2)^2 (n = 3: 1600 problems)
+#: generic compiled work at one n per process, in units of N (n + 2)^2 (n = 5: 8e7 problems), beyond
+#: which the version for that n is compiled: the generic one's extra 1.0-1.8 ns per unit then adds up
+#: to the 5.5 s of compiling it (break-even 3e9-5.5e9 units, ``benchmarks/results/kernel_paths.md``)
+UNROLL_AFTER = 4e9
 
 _interpreted_work = 0
 _compiled = set()  # the kernel versions called compiled in this process
 _on_disk = {}  # whether a kernel version was in the disk cache when first called
+_generic_work = {}  # n -> work of the generic box-LCP kernel compiled at that n in this process
 
 
 #: threads of a large batch where set (:func:`set_threads`), else ``NUMBA_NUM_THREADS``
@@ -67,6 +82,18 @@ def _interpret(key, work, kernel, args):
         return False
     _interpreted_work += work
     return True
+
+
+def _unrolled(key, work, kernel, args):
+    """Whether the call ``kernel(*args)`` of ``work`` units, ``key = ("_solve_range", n)``, takes
+    the version compiled for ``n`` rather than the generic one (rent or buy: the generic one
+    until its work at ``n`` would exceed ``UNROLL_AFTER``, unless the other is at hand)."""
+    n = key[1]
+    if key in _compiled or _generic_work.get(n, 0) + work > UNROLL_AFTER:
+        return True
+    if key not in _on_disk:
+        _on_disk[key] = cached(kernel, args)
+    return _on_disk[key]
 
 
 def _run(kernel, key, N, head, tail):
@@ -129,15 +156,19 @@ def solve_batch(D, c, lo, hi, tol, ftol, max_iter):
     active = np.empty((N, n), dtype=np.int8)
     status, iters = np.empty(N, dtype=np.int8), np.empty(N, dtype=np.int32)
     out = (x, w, active, residual, rel, ferr, status, iters)
-    unroll = (0,) * n if n <= _kernel.UNROLL_N else ()
-    key = ("_solve_range", len(unroll))
     dscale = np.zeros(D.shape[0])  # (for the types of the call)
     head = (D, c, lo, hi, dscale, tol, ftol, max_iter)
-    if _interpret(key, N * (n + 2) ** 2, _kernel._solve_range, (*head, 0, N, *out, unroll)):
+    work = N * (n + 2) ** 2
+    key, unroll = ("_solve_range", n), (0,) * n
+    if n > _kernel.UNROLL_N or not _unrolled(key, work, _kernel._solve_range, (*head, 0, N, *out, unroll)):
+        key, unroll = ("_solve_range", 0), ()
+    if _interpret(key, work, _kernel._solve_range, (*head, 0, N, *out, unroll)):
         dscale[:] = _interpreted.run(_kernel._matrix_scales, D)
         _interpreted.run(_kernel._solve_range, *head, 0, N, *out, ())
     else:
         dscale[:] = _kernel._matrix_scales(D)
+        if not unroll:
+            _generic_work[n] = _generic_work.get(n, 0) + work
         _run(_kernel._solve_range, key, N, head, (*out, unroll))
     return out
 

@@ -42,9 +42,10 @@ releases the GIL (``nogil``): :mod:`._dispatch` runs large batches in chunks on 
 over this one compiled version, and small ones through the same source interpreted
 (:mod:`._interpreted`), without compiling.
 Everything per problem is inlined: no call, allocation or reference count in the
-inner loop. For ``n <= UNROLL_N`` the kernel is compiled for that ``n`` (selected by
+inner loop. For ``n <= UNROLL_N`` it can also be compiled for that ``n`` (selected by
 the type of the ``unroll`` argument, a tuple of ``n`` zeros, so each version is cached
-on disk like the generic one): the compiler then unrolls the loops over rows.
+on disk like the generic one): the compiler then unrolls the loops over rows, 1.1x to
+1.5x faster per problem for seconds of compiling; :mod:`._dispatch` decides when it pays.
 """
 
 import numpy as np
@@ -64,7 +65,7 @@ STATUS_TEXT = (
     "data beyond 2^+-500: to be solved again scaled",
 )
 CACHE_N = 9   #: largest n whose free-block factors are kept (2^n slots of n x n)
-UNROLL_N = 9  #: largest n with a kernel compiled for its value (n = 3: 1.7x faster, n = 9: 1.3x)
+UNROLL_N = 9  #: largest n with a kernel version compiled for its value (n = 1: 1.5x faster, n = 9: 1.1x)
 PIVOT_TOL = 1e-14  #: Cholesky pivot, relative to its own diagonal, below which a free block is singular
 EIG_CUT = 1e-14  #: eigenvalue of the Jacobi-scaled free block, relative to its largest, counted as zero
 REFINE_COND = 1e6  #: condition bound above which the solves on a free block are refined
