@@ -5,7 +5,8 @@ Each job runs as a fresh process twice with one new, empty ``NUMBA_CACHE_DIR``: 
 ``--repeat`` such pairs, medians and the ratio cold / warm. Jobs: a single ``solve`` (the
 default problem, scenario 2, ``--tau 1,1``), ``maxima`` of the default configuration in the
 three scenarios, a ``sweep`` of scenario 2 on ``--samples`` configurations, and with
-``--reproduce`` the whole ``reproduce`` (minutes). ``--compare DIR`` times a second source tree
+``--reproduce`` the whole ``reproduce`` (minutes; ``--quick``: ``reproduce --quick``, its coarse
+grids; ``--workers N``: passed to ``reproduce``). ``--compare DIR`` times a second source tree
 (e.g. ``git archive <commit> | tar -x -C DIR``) in the same run, job by job alternately, so the
 two are measured under the same load. Prints a markdown table (machine, load, versions);
 ``--write`` also writes it to ``benchmarks/results/cold_start.md``.
@@ -28,14 +29,15 @@ from _machine import machine_report, publish  # noqa: E402
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def jobs(samples, reproduce):
+def jobs(samples, reproduce, quick=False, workers=None):
     """``{name: argv after "python -m frictionwrench"}``; ``{out}`` is a fresh temporary directory."""
     out = {"solve --tau 1,1": ["solve", "--tau", "1,1"],
            "maxima (3 scenarios)": ["maxima"],
            f"sweep --scenario 2 --samples {samples}": ["sweep", "--scenario", "2", "--samples", str(samples),
                                                        "--out", "{out}/sweep.csv", "--no-progress"]}
     if reproduce:
-        out["reproduce"] = ["reproduce", "--out", "{out}/reproduction", "--no-progress"]
+        extra = (["--quick"] if quick else []) + ([] if workers is None else ["--workers", str(workers)])
+        out[" ".join(["reproduce"] + extra)] = ["reproduce", "--out", "{out}/reproduction", "--no-progress"] + extra
     return out
 
 
@@ -69,6 +71,8 @@ def main():
     ap.add_argument("--samples", type=int, default=64, help="configurations of the sweep job")
     ap.add_argument("--compare", type=Path, help="a second source tree timed alternately (e.g. before a change)")
     ap.add_argument("--reproduce", action="store_true", help="also time reproduce (minutes)")
+    ap.add_argument("--quick", action="store_true", help="with --reproduce: time reproduce --quick")
+    ap.add_argument("--workers", type=int, help="with --reproduce: its --workers")
     ap.add_argument("--write", action="store_true", help="write benchmarks/results/cold_start.md")
     args = ap.parse_args()
     sources = {"this tree": ROOT} | ({"compared": args.compare.resolve()} if args.compare else {})
@@ -77,7 +81,7 @@ def main():
                        env=dict(os.environ, PYTHONPATH=str(source)))
     loads = [load()]
     times = {}
-    for name, argv in jobs(args.samples, args.reproduce).items():
+    for name, argv in jobs(args.samples, args.reproduce, args.quick, args.workers).items():
         for _ in range(args.repeat):
             for label, source in sources.items():
                 with tempfile.TemporaryDirectory() as cache:

@@ -221,6 +221,7 @@ def main():
         lo, hi = np.stack([s.lo for s in syss]), np.stack([s.hi for s in syss])
         c = np.concatenate([s.c(torques(s, n_samples, rng)) for s in syss])
         rows = lcp_table(n, D, c, lo, hi, names)
+        assert ("_solve_range", n) in _dispatch._compiled  # exact ran its version for this n
         t = {r[0]: r[2] for r in rows}
         for name, m, tt, err, _, fail in rows:
             combined.setdefault(name, {})[n] = (tt, err, fail, m)
