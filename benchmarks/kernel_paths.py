@@ -8,7 +8,8 @@ again (loading) and the median of ``--repeat`` batches of ``N`` problems per ``n
 and the one compiled per ``n``) the cold process then compiles the version for each ``n`` of
 ``UNROLL_NS`` (the price of buying it), and the warm one times both versions, serially, at
 each of those ``n``: their difference per unit of ``N (n + 2)^2`` against that compile time
-gives the break-even work, the basis of ``UNROLL_AFTER``. The problems: random positive definite ``D`` shared by blocks of 64 problems,
+gives the break-even work, the basis of ``UNROLL_AFTER``; the other warm tables of such a tree
+time the generic version, a process's choice below that work. The problems: random positive definite ``D`` shared by blocks of 64 problems,
 boxes ``[-1, 1]`` (the first row ``[0, inf)``), ``c`` normal: a mix of free and bound rows like
 the case study's. Calls ``frictionwrench.solvers.exact.Exact().solve``, which both trees have.
 Prints a markdown table with the machine and load; ``--write`` writes
@@ -105,6 +106,9 @@ def child(repeat, warm):
                 out["interpreted"] = out.get("interpreted", {}) | {
                     n: median_time(lambda: solver.solve(D, c, lo, hi), repeat)[0] / 256}
                 _dispatch.INTERPRETED_BUDGET, _dispatch.cached = 0, cached
+                _dispatch._on_disk.clear()  # (its answers above were faked)
+                if rent_or_buy:  # the threads and batch tables: the generic version, the dispatch's
+                    _dispatch._unrolled = lambda *a: False  # choice below UNROLL_AFTER (the other: "rent")
                 threads, least = _dispatch.threads, _dispatch.PARALLEL_MIN
                 _dispatch.PARALLEL_MIN = 1
                 for N in (4096, 8192, 65536):  # the threaded path against the serial one, both forced
@@ -143,7 +147,7 @@ def main():
         with tempfile.TemporaryDirectory() as cache:
             cold = run(source, cache, False, args.repeat)
             warm = run(source, cache, True, args.repeat)
-        res[label] = (cold, warm)  # (this tree's warm batches: the unrolled versions, the cold run cached them)
+        res[label] = (cold, warm)
         loads.append(os.getloadavg()[0])
     labels = list(sources)
     lines = ["# The `exact` kernel: compile time and batch speed (`benchmarks/kernel_paths.py`)", "",
@@ -157,8 +161,11 @@ def main():
     for n in NS:
         lines.append(f"| {n} | " + " | ".join(f"{res[lb][0]['first'][str(n)]:.2f} | {res[lb][1]['first'][str(n)]:.3f}"
                                              for lb in labels) + " |")
+    generic = [lb for lb in labels if "rent" in res[lb][1]]
     lines += ["", f"Warm batches, median of {args.repeat}, microseconds per problem"
-              + (" (and the ratio this tree / compared)" if len(labels) > 1 else "") + ":", "",
+              + (" (and the ratio this tree / compared)" if len(labels) > 1 else "")
+              + (f"; {', '.join(generic)}: the generic kernel version, the dispatch's choice below "
+                 "`_dispatch.UNROLL_AFTER` (the version per n: the rent-or-buy table)" if generic else "") + ":", "",
               "| n | N | " + " | ".join(labels) + (" | ratio |" if len(labels) > 1 else ""),
               "|---|---|" + "---|" * (len(labels) + (len(labels) > 1))]
     for n in NS:

@@ -13,7 +13,7 @@ compiled, or compiled on threads.
   (:func:`call`) share the budget, ``N (p + 2)^2`` for ``p`` rows, about the same time per unit.
 * Otherwise the compiled kernel, in one of two versions (:mod:`._kernel`): the generic one,
   compiled once for every ``n``, or the one compiled for that ``n <= UNROLL_N`` (1.1x to 1.5x
-  faster per problem, but each ``n`` compiles for 5.5 s). Rent or buy: a batch takes the version
+  faster per problem, but each ``n`` compiles for about 5 s). Rent or buy: a batch takes the version
   for its ``n`` when that is compiled in this process or in the disk cache, or once the process's
   generic work at that ``n`` (counted like the interpreted work, ``N (n + 2)^2`` per batch,
   about proportional to the extra time the generic version takes) would exceed
@@ -44,7 +44,7 @@ PARALLEL_MIN = 8192  #: smallest batch solved on threads
 INTERPRETED_BUDGET = 40_000  #: interpreted work per process, in units of N (n + 2)^2 (n = 3: 1600 problems)
 #: generic compiled work at one n per process, in units of N (n + 2)^2 (n = 5: 8e7 problems), beyond
 #: which the version for that n is compiled: the generic one's extra 1.0-1.8 ns per unit then adds up
-#: to the 5.5 s of compiling it (break-even 3e9-5.5e9 units, ``benchmarks/results/kernel_paths.md``)
+#: to the 5 s of compiling it (break-even 2.6e9-5.2e9 units, ``benchmarks/results/kernel_paths.md``)
 UNROLL_AFTER = 4e9
 
 _interpreted_work = 0
