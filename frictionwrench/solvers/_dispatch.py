@@ -71,6 +71,18 @@ def set_threads(count):
     return previous
 
 
+def compiled(fn, *args, **kwargs):
+    """``fn(*args, **kwargs)`` with every kernel it reaches compiled (or loaded from the disk cache),
+    none interpreted: for a process that prepares the kernels of later work, which every process
+    then loads from the cache (the figure worker of ``reproduce`` does so for its later steps)."""
+    global INTERPRETED_BUDGET
+    budget, INTERPRETED_BUDGET = INTERPRETED_BUDGET, 0
+    try:
+        return fn(*args, **kwargs)
+    finally:
+        INTERPRETED_BUDGET = budget
+
+
 def _interpret(key, work, kernel, args):
     """Whether the call ``kernel(*args)`` of ``work`` units runs interpreted (and counts it)."""
     global _interpreted_work

@@ -206,12 +206,26 @@ def _load_plotting():
     require_matplotlib()
 
 
+def _lemke_ahead():
+    """Compile (or load) the kernel of the mixed box-and-cone solve that step "object friction" uses,
+    in the figure worker while the sweeps run, so that a first (cold) run finds it in the disk cache
+    there: one LCP of a contact with a friction cone (rows: normal 0, tangent 1, wheel 2)."""
+    from ..solvers import compiled
+    from ..solvers.mixed import solve_mixed
+
+    D = np.array([[[2.0, 0.5, 0.1], [0.5, 1.5, 0.2], [0.1, 0.2, 1.0]]])
+    compiled(solve_mixed, D, np.array([[-1.0, 0.3, 0.2]]), np.array([[0.0, -np.inf, -0.5]]),
+             np.array([[np.inf, np.inf, 0.5]]), np.array([0]), np.array([1]), np.array([0.2]))
+
+
 def _figure_worker():
-    """One spawned worker process for the figures (None where processes cannot be made here)."""
+    """One spawned worker process for the figures (None where processes cannot be made here); its
+    first tasks load the plotting modules and the object-friction step's kernel (:func:`_lemke_ahead`)."""
     try:
         pool = ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("spawn"), initializer=worker_start)
         with ctrl_c_for_the_caller():       # the process starts with the first task
             pool.submit(_load_plotting)
+            pool.submit(_lemke_ahead)
     except (OSError, NotImplementedError):   # no semaphores or processes in this environment
         return None
     return pool
