@@ -113,7 +113,7 @@ class PiecewiseMaxima:
     psi_max_upper, omega_max_upper : ndarray, (K,)
         Certified upper bounds of the true maxima (W/s).
     evaluations : ndarray of int, (K,)
-        Box LCPs solved per configuration (both metrics).
+        Box LCPs solved per configuration (every metric searched).
     converged : ndarray of bool, (K, 2)
         Whether the relative gap of (psi, omega) reached ``rtol`` within the budget (False for
         a metric not searched, whose values are NaN).

@@ -31,8 +31,8 @@ from ._pool import check_workers, ctrl_c_for_the_caller, worker_start
 PROBLEMS = {"2joint": "reyes2017", "4joint": "reyes2017_4joint"}
 SCENARIOS = (1, 2, 3)
 #: options of the sweeps whose maxima are searched (scenario 2): the 4-joint grid searches only the
-#: Omega_max that Fig. 2(e) shows (its Psi_max would cost twice as much again: about 2.7 ms against
-#: 1.5 ms per configuration, ``benchmarks/reproduce_steps.py``); scenarios 1 and 3 are exact, both
+#: Omega_max that Fig. 2(e) shows (both take about 2.6x as long as Omega_max alone,
+#: ``benchmarks/results/metrics_cost.md``); scenarios 1 and 3 are exact, both
 SWEEP_OPTIONS = {("4joint", 2): {"metrics": ("omega",)}}
 
 
