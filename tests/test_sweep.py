@@ -168,6 +168,7 @@ def test_write_sweep_refuses_a_json_csv_name(tmp_path, problem):
     (["sweep", "--grid", "0,10,-1"], ["--grid", "STEP > 0"]),
     (["sweep", "--metrics", "omega,lambda"], ["--metrics", "'omega,lambda'", "psi"]),
     (["sweep", "--metrics", "omega", "--chunk-size", "10"], ["--metrics", "chunked study"]),
+    (["sweep", "--scenario", "2", "--metrics", "omega", "--mu-object", "0.2"], ["--metrics omega", "sampled"]),
 ])
 def test_bad_sweep_options_name_the_argument(capsys, tmp_path, argv, words):
     code = main(argv + ["--out", str(tmp_path / "r.csv")])

@@ -50,6 +50,9 @@ def run(args, progress=None):
     # the in-process sweep holds every configuration at once
     check_grid_size(len(problem.grid_deg if grid is None else grid), problem.task.snake.n_joints,
                     "--grid" if args.grid else f"{problem.source}: [grid]")
+    if metrics != METRICS and args.scenario == 2 and problem.task.has_friction:
+        raise InputError(f"--metrics {args.metrics} applies to the piecewise method; a task with friction at a "
+                         "contact (--mu-object > 0) is searched by the method 'sampled', which searches both")
     guard_plain(args, problem, grid)
     if progress is None and not args.no_progress:
         progress = ProgressBar(f"sweep {problem.name} scenario {args.scenario}")
