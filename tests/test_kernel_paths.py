@@ -210,6 +210,34 @@ def test_solves_compile_only_when_the_interpreted_work_would_cost_more(monkeypat
     assert calls == [1, 1, 1, 3]
 
 
+
+def test_compiled_runs_every_kernel_compiled_and_restores_the_budget(monkeypatch):
+    """``solvers.compiled``: within the budget a cold process would interpret the box LCP and
+    Lemke's kernel (here recorded as interpreted runs); inside it both run compiled, and the
+    budget is back afterwards, also after an error. The figure worker's ``_lemke_ahead`` (step
+    "object friction") compiles Lemke's kernel this way."""
+    from frictionwrench.studies.reproduce import _lemke_ahead
+
+    interpreted = []
+    run = _interpreted.run
+    monkeypatch.setattr(_interpreted, "run", lambda kernel, *a: interpreted.append(kernel.__name__) or run(kernel, *a))
+    monkeypatch.setattr(_dispatch, "_compiled", set())
+    monkeypatch.setattr(_dispatch, "_interpreted_work", 0)
+    monkeypatch.setattr(_dispatch, "_on_disk", {})
+    monkeypatch.setattr(_dispatch, "cached", lambda *a: False)  # as in a cold start
+    budget = _dispatch.INTERPRETED_BUDGET
+    fw.solvers.compiled(fw.solve_box_lcp, D0, C0, -1, 1)
+    _lemke_ahead()
+    assert interpreted == [] and _dispatch._interpreted_work == 0
+    assert {("_solve_range", 0), ("_solve_lcp_batch", 0)} <= _dispatch._compiled
+    assert _dispatch.INTERPRETED_BUDGET == budget
+    with pytest.raises(fw.InputError):
+        fw.solvers.compiled(fw.solve_box_lcp, D0, C0, 1, -1)  # lo > hi
+    assert _dispatch.INTERPRETED_BUDGET == budget
+    monkeypatch.setattr(_dispatch, "_compiled", set())
+    fw.solve_box_lcp(D0, C0, -1, 1)  # outside it: interpreted again
+    assert interpreted
+
 def test_the_version_per_n_is_compiled_once_the_generic_work_would_cost_more(monkeypatch):
     versions = []
     run = _dispatch._run
