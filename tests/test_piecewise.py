@@ -270,3 +270,21 @@ def test_bad_metrics_are_named(bad):
     args = arrays(reyes_task(), np.array([[-135.0, -135.0]]))
     with pytest.raises(InputError, match="metrics must name one or both of"):
         piecewise_maxima(*args, metrics=bad)
+
+
+def test_one_metric_of_maxima_gives_strict_json():
+    """``maxima(..., metrics=("omega",))`` of one configuration: ``to_dict`` has no NaN (the Psi
+    value, bound and torque are None), the Omega ones those of the search of both."""
+    import json
+
+    from frictionwrench.metrics import maxima
+
+    rng = np.random.default_rng(15)
+    task = snake_task(3)
+    q = np.concatenate([np.zeros(3), np.radians(rng.uniform(-135, 135, 3))])
+    system = ContactSystem.assemble(task, q, 2)
+    both = maxima(system, method="piecewise").to_dict()
+    one = json.loads(json.dumps(maxima(system, method="piecewise", metrics=("omega",)).to_dict(), allow_nan=False))
+    assert one["psi_max"] is None and one["psi_max_upper"] is None and one["tau_psi_max"] == [None] * 3
+    for key in ("omega_max", "omega_max_upper", "tau_omega_max"):
+        assert one[key] == both[key]

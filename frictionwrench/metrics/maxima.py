@@ -74,8 +74,8 @@ class Maxima:
         number = lambda v: None if np.isnan(v) else float(v)  # noqa: E731 (strict JSON: no NaN)
         return {"psi_max": number(self.psi_max), "omega_max": number(self.omega_max),
                 "psi_max_upper": number(self.psi_max_upper), "omega_max_upper": number(self.omega_max_upper),
-                "tau_psi_max": np.asarray(self.tau_psi_max).tolist(),
-                "tau_omega_max": np.asarray(self.tau_omega_max).tolist(),
+                "tau_psi_max": [number(v) for v in np.asarray(self.tau_psi_max, dtype=float)],
+                "tau_omega_max": [number(v) for v in np.asarray(self.tau_omega_max, dtype=float)],
                 "method": self.method, "evaluations": int(self.evaluations)}
 
 
