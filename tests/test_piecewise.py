@@ -288,3 +288,9 @@ def test_one_metric_of_maxima_gives_strict_json():
     assert one["psi_max"] is None and one["psi_max_upper"] is None and one["tau_psi_max"] == [None] * 3
     for key in ("omega_max", "omega_max_upper", "tau_omega_max"):
         assert one[key] == both[key]
+
+
+def test_metrics_given_as_text():
+    assert pw.check_metrics("omega") == ("omega",)
+    assert pw.check_metrics(" psi, omega ") == ("psi", "omega")    # as typed after --metrics
+    assert pw.check_metrics(["omega", "psi"]) == ("omega", "psi")

@@ -782,7 +782,7 @@ def _search(prob, which, ball, rtol, budget):
 def check_metrics(metrics, name="metrics"):
     """``metrics`` (names of :data:`METRICS`, or one string of them joined by commas) as a tuple
     (at least one, no repeats)."""
-    names = metrics.split(",") if isinstance(metrics, str) else metrics
+    names = [m.strip() for m in metrics.split(",")] if isinstance(metrics, str) else metrics
     try:
         names = tuple(names)
     except TypeError:
