@@ -107,7 +107,7 @@ def test_summary_table_matches_the_written_sweeps(run):
                 else:
                     expected = [f(cols[key]) for f in (np.min, np.mean, np.max)]
                     np.testing.assert_allclose([float(v) for v in cells], expected, rtol=5e-4)
-    assert "Scenario 2 searched only omega here" in text.split("## reyes2017_4joint:")[1]
+    assert "Scenario 2 searched only Omega_max here" in text.split("## reyes2017_4joint:")[1]
 
 
 def _fake_sweeps(psi_gain, omega_gain, angle_deg):

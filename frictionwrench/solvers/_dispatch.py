@@ -18,7 +18,9 @@ compiled, or compiled on threads.
   generic work at that ``n`` (counted like the interpreted work, ``N (n + 2)^2`` per batch,
   about proportional to the extra time the generic version takes) would exceed
   ``UNROLL_AFTER``, the work whose extra time equals the compile time; else the generic one.
-  A whole ``reproduce`` (2e7 problems at ``n = 5``) stays generic; a sustained workload at one
+  A whole ``reproduce`` stays generic (its 4-joint sweep: 10^4 configurations times the box LCPs
+  per configuration of ``benchmarks/results/one_metric.md``, under 1e7 at ``n = 5``, where
+  ``UNROLL_AFTER`` means 8e7 problems); a sustained workload at one
   ``n`` pays at most about twice the best choice in hindsight.
 * Either runs serially below ``PARALLEL_MIN`` problems, above it in chunks of
   ``CHUNK`` problems shared by :func:`threads` threads (the calling one included, each taking the

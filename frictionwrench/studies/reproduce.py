@@ -172,7 +172,8 @@ def step_summary(ctx):
                       f"mu_s = {p.task.mu:g} in scenario 2.", "", summary_table(sweeps), ""]
             for (k, s), options in SWEEP_OPTIONS.items():
                 if k == key and (k, s) in ctx.sweeps:
-                    lines += [f"Scenario {s} searched only {' and '.join(options['metrics'])} here (what the "
+                    names = " and ".join({"psi": "Psi_max", "omega": "Omega_max"}[m] for m in options["metrics"])
+                    lines += [f"Scenario {s} searched only {names} here (what the "
                               f"paper's figure shows); `frictionwrench sweep --problem {PROBLEMS[k]} --scenario {s}` gives "
                               "both.", ""]
     two = [ctx.sweeps["2joint", s] for s in SCENARIOS if ("2joint", s) in ctx.sweeps]
