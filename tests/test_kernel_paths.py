@@ -213,9 +213,11 @@ def test_solves_compile_only_when_the_interpreted_work_would_cost_more(monkeypat
 
 def test_compiled_runs_every_kernel_compiled_and_restores_the_budget(monkeypatch):
     """``solvers.compiled``: within the budget a cold process would interpret the box LCP and
-    Lemke's kernel (here recorded as interpreted runs); inside it both run compiled, and the
-    budget is back afterwards, also after an error. The figure worker's ``_lemke_ahead`` (step
-    "object friction") compiles Lemke's kernel this way."""
+    Lemke's kernel (here recorded as interpreted runs); inside it both run compiled, other threads
+    still interpret, and afterwards (also after an error) the calling thread interprets again. The
+    figure worker's ``_lemke_ahead`` (step "object friction") compiles Lemke's kernel this way."""
+    import threading
+
     from frictionwrench.studies.reproduce import _lemke_ahead
 
     interpreted = []
@@ -233,10 +235,19 @@ def test_compiled_runs_every_kernel_compiled_and_restores_the_budget(monkeypatch
     assert _dispatch.INTERPRETED_BUDGET == budget
     with pytest.raises(fw.InputError):
         fw.solvers.compiled(fw.solve_box_lcp, D0, C0, 1, -1)  # lo > hi
-    assert _dispatch.INTERPRETED_BUDGET == budget
     monkeypatch.setattr(_dispatch, "_compiled", set())
     fw.solve_box_lcp(D0, C0, -1, 1)  # outside it: interpreted again
-    assert interpreted
+    assert interpreted == ["_matrix_scales", "_solve_range"]
+
+    def other_thread():             # runs while the main thread is inside compiled()
+        monkeypatch.setattr(_dispatch, "_compiled", set())
+        t = threading.Thread(target=fw.solve_box_lcp, args=(D0, C0, -1, 1))
+        t.start()
+        t.join()
+
+    interpreted.clear()
+    fw.solvers.compiled(other_thread)
+    assert interpreted == ["_matrix_scales", "_solve_range"]
 
 def test_the_version_per_n_is_compiled_once_the_generic_work_would_cost_more(monkeypatch):
     versions = []

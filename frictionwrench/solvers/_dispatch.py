@@ -33,6 +33,7 @@ compiled versions differ only in how ``n`` is known (tests/test_kernel_paths.py)
 """
 
 import itertools
+import threading
 from concurrent.futures import ThreadPoolExecutor
 
 import numba
@@ -73,22 +74,27 @@ def set_threads(count):
     return previous
 
 
+#: per thread: whether the kernels run compiled only (set within :func:`compiled`)
+_compiling = threading.local()
+
+
 def compiled(fn, *args, **kwargs):
     """``fn(*args, **kwargs)`` with every kernel it reaches compiled (or loaded from the disk cache),
     none interpreted: for a process that prepares the kernels of later work, which every process
-    then loads from the cache (the figure worker of ``reproduce`` does so for its later steps)."""
-    global INTERPRETED_BUDGET
-    budget, INTERPRETED_BUDGET = INTERPRETED_BUDGET, 0
+    then loads from the cache (the figure worker of ``reproduce`` does so for its later steps).
+    Only the calling thread's calls are affected."""
+    before = getattr(_compiling, "on", False)
+    _compiling.on = True
     try:
         return fn(*args, **kwargs)
     finally:
-        INTERPRETED_BUDGET = budget
+        _compiling.on = before
 
 
 def _interpret(key, work, kernel, args):
     """Whether the call ``kernel(*args)`` of ``work`` units runs interpreted (and counts it)."""
     global _interpreted_work
-    if key in _compiled or _interpreted_work + work > INTERPRETED_BUDGET:
+    if key in _compiled or _interpreted_work + work > INTERPRETED_BUDGET or getattr(_compiling, "on", False):
         return False
     if key not in _on_disk:
         _on_disk[key] = cached(kernel, args)
