@@ -271,7 +271,7 @@ def test_the_version_per_n_is_compiled_once_the_generic_work_would_cost_more(mon
     monkeypatch.setattr(_dispatch, "_compiled", set())
     monkeypatch.setattr(_dispatch, "_generic_work", {})
     monkeypatch.setattr(_dispatch, "_on_disk", {})
-    monkeypatch.setattr(_dispatch, "cached", lambda kernel, args: args[-1] == (0, 0))
+    monkeypatch.setattr(_dispatch, "cached", lambda kernel, args: args[-2] == (0, 0))
     fw.solve_box_lcp(np.eye(2), c2, -1, 1)
     fw.solve_box_lcp(D0, c3, -1, 1)
     fw.solve_box_lcp(np.ones((1, 12, 12)) + np.eye(12), np.ones((5, 12)), -1, 1)  # n > UNROLL_N: generic
@@ -317,3 +317,25 @@ def test_a_single_solve_compiles_nothing_a_large_batch_compiles_a_warm_start_loa
         return out.stdout.strip()
     assert run() == "[-0.5, 1.0] 16 0 True 1"  # cold: interpreted, nothing compiled, then compiled
     assert run().startswith("[-0.5, 1.0] 0 ")  # warm: the cached kernel loaded for the single solve
+
+
+def test_only_the_problems_that_need_it_go_to_the_complete_kernel(on_path, monkeypatch):
+    """The kernel compiled without refinement and singular steps hands exactly its problems with a
+    singular or ill-conditioned free block to the complete one, in one batch with the others: the
+    same bits as the complete kernel alone (interpreted), and well-conditioned batches never reach it."""
+    rng = np.random.default_rng(311)
+    again = []
+    complete = _dispatch._complete
+    monkeypatch.setattr(_dispatch, "_complete", lambda rows, *a: again.append(rows) or complete(rows, *a))
+    A = rng.normal(size=(40, 4, 4))
+    D = A @ np.swapaxes(A, 1, 2) + 0.5 * np.eye(4)
+    B = rng.integers(-2, 3, size=(40, 4, 2)).astype(float)
+    D[::2] = B[::2] @ np.swapaxes(B[::2], 1, 2)                      # every other one singular
+    c = rng.normal(size=(40, 4))
+    lo, hi = -rng.uniform(0.1, 2, (40, 4)), rng.uniform(0.1, 2, (40, 4))
+    a, b = (on_path(path, D, c, lo, hi) for path in ("interpreted", "compiled"))
+    assert_same(a, b)
+    assert len(again) == 1 and np.array_equal(again[0], np.arange(0, 40, 2))   # the singular ones
+    again.clear()
+    on_path("compiled", D[1::2], c[1::2], lo[1::2], hi[1::2])
+    assert again == []

@@ -22,6 +22,9 @@ compiled, or compiled on threads.
   per configuration of ``benchmarks/results/one_metric.md``, under 1e7 at ``n = 5``, where
   ``UNROLL_AFTER`` means 8e7 problems); a sustained workload at one
   ``n`` pays at most about twice the best choice in hindsight.
+* Compiled, a batch runs the kernel without refinement and singular steps, and the problems that
+  need them (a singular or ill-conditioned free block: none in ``reproduce``) again in the
+  complete kernel, compiled at the first such problem (:func:`_complete`).
 * Either runs serially below ``PARALLEL_MIN`` problems, above it in chunks of
   ``CHUNK`` problems shared by :func:`threads` threads (the calling one included, each taking the
   next chunk when done, so a thread the machine does not schedule costs nothing): the kernel
@@ -180,17 +183,35 @@ def solve_batch(D, c, lo, hi, tol, ftol, max_iter):
     head = (D, c, lo, hi, dscale, tol, ftol, max_iter)
     work = N * (n + 2) ** 2
     key, unroll = ("_solve_range", n), (0,) * n
-    if n > _kernel.UNROLL_N or not _unrolled(key, work, _kernel._solve_range, (*head, 0, N, *out, unroll)):
+    if n > _kernel.UNROLL_N or not _unrolled(key, work, _kernel._solve_range, (*head, 0, N, *out, unroll, None)):
         key, unroll = ("_solve_range", 0), ()
-    if _interpret(key, work, _kernel._solve_range, (*head, 0, N, *out, unroll)):
+    if _interpret(key, work, _kernel._solve_range, (*head, 0, N, *out, unroll, None)):
         dscale[:] = _interpreted.run(_kernel._matrix_scales, D)
-        _interpreted.run(_kernel._solve_range, *head, 0, N, *out, ())
+        _interpreted.run(_kernel._solve_range, *head, 0, N, *out, (), True)
     else:
         dscale[:] = _kernel._matrix_scales(D)
         if not unroll:
             _generic_work[n] = _generic_work.get(n, 0) + work
-        _run(_kernel._solve_range, key, N, head, (*out, unroll))
+        _run(_kernel._solve_range, key, N, head, (*out, unroll, None))
+        again = np.flatnonzero(status == _kernel.COMPLETE)
+        if again.size:
+            _complete(again, head, out)
     return out
+
+
+def _complete(rows, head, out):
+    """Solve the problems ``rows`` of a batch again with the kernel compiled complete (refinement and
+    singular steps), compiled at the first problem that needs it, and write their results into
+    ``out``: each problem with its own ``D`` and bounds, which gives the same bits (the factors a
+    problem uses are those of its own matrix, however the batch is grouped)."""
+    D, c, lo, hi, dscale, tol, ftol, max_iter = head
+    gd, gb = c.shape[0] // D.shape[0], c.shape[0] // lo.shape[0]
+    part = (np.ascontiguousarray(D[rows // gd]), np.ascontiguousarray(c[rows]), np.ascontiguousarray(lo[rows // gb]),
+            np.ascontiguousarray(hi[rows // gb]), np.ascontiguousarray(dscale[rows // gd]), tol, ftol, max_iter)
+    sub = tuple(np.ascontiguousarray(a[rows]) for a in out)
+    _run(_kernel._solve_range, ("_solve_range_complete", 0), rows.size, part, (*sub, (), True))
+    for a, b in zip(out, sub):
+        a[rows] = b
 
 
 def check_batch(D, c, lo, hi, x):

@@ -41,6 +41,10 @@ factors of the free blocks ``D_FF`` it has met (keyed by the free set, for
 releases the GIL (``nogil``): :mod:`._dispatch` runs large batches in chunks on threads
 over this one compiled version, and small ones through the same source interpreted
 (:mod:`._interpreted`), without compiling.
+The refinement and the singular step are compiled only where needed: the kernel called with
+``complete=None`` leaves them out (the compiler drops their branches, about 4 s less to compile)
+and marks a problem that needs them ``COMPLETE``; :mod:`._dispatch` solves those again with the
+kernel compiled ``complete=True`` (the same bits: a problem's steps depend on its own data only).
 Everything per problem is inlined: no call, allocation or reference count in the
 inner loop. For ``n <= UNROLL_N`` it can also be compiled for that ``n`` (selected by
 the type of the ``unroll`` argument, a tuple of ``n`` zeros, so each version is cached
@@ -52,7 +56,7 @@ import numpy as np
 from ._jit import njit
 from .tolerances import ROUNDOFF
 
-SOLVED, MAX_ITER, UNBOUNDED, INFEASIBLE, NOT_FINITE, NOT_CONVEX, ILL_CONDITIONED, RESCALE = range(8)
+SOLVED, MAX_ITER, UNBOUNDED, INFEASIBLE, NOT_FINITE, NOT_CONVEX, ILL_CONDITIONED, RESCALE, COMPLETE = range(9)
 #: message of each status code (index = code)
 STATUS_TEXT = (
     "solved",
@@ -63,6 +67,7 @@ STATUS_TEXT = (
     "D is not positive semidefinite",
     "inaccurate: D is ill-conditioned on the free set (estimated forward error of lam above tolerance)",
     "data beyond 2^+-500: to be solved again scaled",
+    "needs the complete kernel (a singular or ill-conditioned free block): to be solved again by it",
 )
 CACHE_N = 9   #: largest n whose free-block factors are kept (2^n slots of n x n)
 UNROLL_N = 9  #: largest n with a kernel version compiled for its value (n = 1: 1.5x faster, n = 9: 1.1x)
@@ -351,7 +356,7 @@ def _check_one(Dk, ck, lok, hik, xk, wk, ak, unroll, idiag, ibox):
 
 @njit(nogil=True)
 def _solve_range(D, c, lo, hi, dscale, tol, ftol, max_iter, start, stop, x, w, active, residual, rel,
-                 ferr, status, iters, unroll):
+                 ferr, status, iters, unroll, complete):
     """Solve and check problems ``start:stop`` of a batch (see :func:`._dispatch.solve_batch`).
 
     One serial loop with everything inlined (a call with array arguments costs
@@ -361,6 +366,9 @@ def _solve_range(D, c, lo, hi, dscale, tol, ftol, max_iter, start, stop, x, w, a
     their condition bounds, ``flag`` 0 unknown, 1 factored, 2 singular; they are reset
     when the matrix changes. ``unroll`` is a tuple of ``n`` zeros for a kernel compiled
     for that ``n`` (a constant, so the compiler unrolls the loops), ``()`` for any ``n``.
+    ``complete`` None compiles the kernel without the refinement and the singular step (about
+    4 s less to compile; the compiler drops the branches): a problem that needs them gets the
+    status ``COMPLETE``, to be solved again by the kernel compiled with ``complete=True``.
     """
     n = len(unroll) if len(unroll) > 0 else c.shape[1]
     gd = c.shape[0] // D.shape[0]
@@ -442,8 +450,12 @@ def _solve_range(D, c, lo, hi, dscale, tol, ftol, max_iter, start, stop, x, w, a
                     y[i] = t * rdc[full, i]
                 fe = kap[full] * EPS
                 if kap[full] > REFINE_COND:
-                    fe = _refine_chol(D[kd], c[k], x[k], rows, n, y, Lc[full], rdc[full])
-                inside = True
+                    if complete is None:
+                        status[k] = COMPLETE
+                        valid = False
+                    else:
+                        fe = _refine_chol(D[kd], c[k], x[k], rows, n, y, Lc[full], rdc[full])
+                inside = valid
                 for i in range(n):
                     inside = inside and lo[kb, i] <= y[i] <= hi[kb, i] and state[i] != 2
                 if inside:
@@ -452,7 +464,7 @@ def _solve_range(D, c, lo, hi, dscale, tol, ftol, max_iter, start, stop, x, w, a
                     status[k] = SOLVED
                     iters[k] = 1
                     valid = False
-                else:  # start from its projection onto the box, the clipped rows held at their bound
+                elif valid:  # start from its projection onto the box, the clipped rows held at their bound
                     for i in range(n):
                         if state[i] != 2:
                             if y[i] <= lo[kb, i]:
@@ -500,8 +512,16 @@ def _solve_range(D, c, lo, hi, dscale, tol, ftol, max_iter, start, stop, x, w, a
                     y[i] = t * rdc[slot, i]
                 fe = kap[slot] * EPS
                 if kap[slot] > REFINE_COND:
+                    if complete is None:
+                        status[k] = COMPLETE
+                        iters[k] = it
+                        break
                     fe = _refine_chol(D[kd], c[k], x[k], free, m, y, Lc[slot], rdc[slot])
             elif m > 0:
+                if complete is None:
+                    status[k] = COMPLETE
+                    iters[k] = it
+                    break
                 st, fe = _singular_step(D[kd], c[k], x[k], free, m, y)
                 if st == NOT_CONVEX:
                     status[k] = NOT_CONVEX
