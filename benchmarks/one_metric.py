@@ -8,6 +8,7 @@ Writes ``benchmarks/results/one_metric.md``. Run: ``python benchmarks/one_metric
 """
 
 import argparse
+import os
 import statistics
 import sys
 import time
@@ -29,6 +30,7 @@ def main():
     ap.add_argument("--configs", type=int, default=1000, help="configurations sampled per grid")
     ap.add_argument("--repeat", type=int, default=3)
     args = ap.parse_args()
+    load0 = os.getloadavg()[0]
     lines = ["# One scenario 2 maximum or both: cost per configuration", "", machine_report(), "",
              f"Command: `python benchmarks/one_metric.py --configs {args.configs} --repeat {args.repeat}`; "
              f"{args.configs} configurations sampled (seed 0) from each grid, median of {args.repeat} alternating runs.",
@@ -55,7 +57,8 @@ def main():
         for key in CHOICES:
             lines.append(f"| {name} | {key} | {ms[key]:.2f} | {results[key].evaluations} | "
                          f"{ms[key] / ms['both']:.2f} |")
-    lines += ["", "One metric alone gives the same values and bounds, bit for bit, as the search of both (checked)."]
+    lines += ["", "One metric alone gives the same values and bounds, bit for bit, as the search of both (checked).",
+              f"Load average (1 min) at the start and the end: {load0:.2f}, {os.getloadavg()[0]:.2f}."]
     publish(lines, "one_metric")
 
 
