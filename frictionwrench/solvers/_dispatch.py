@@ -99,9 +99,7 @@ def _interpret(key, work, kernel, args):
     global _interpreted_work
     if key in _compiled or _interpreted_work + work > INTERPRETED_BUDGET or getattr(_compiling, "on", False):
         return False
-    if key not in _on_disk:
-        _on_disk[key] = cached(kernel, args)
-    if _on_disk[key]:  # loading it costs less than interpreting the budget
+    if _in_cache(key, kernel, args):  # loading it costs less than interpreting the budget
         return False
     _interpreted_work += work
     return True
@@ -112,8 +110,11 @@ def _unrolled(key, work, kernel, args):
     the version compiled for ``n`` rather than the generic one (rent or buy: the generic one
     until its work at ``n`` would exceed ``UNROLL_AFTER``, unless the other is at hand)."""
     n = key[1]
-    if key in _compiled or _generic_work.get(n, 0) + work > UNROLL_AFTER:
-        return True
+    return key in _compiled or _generic_work.get(n, 0) + work > UNROLL_AFTER or _in_cache(key, kernel, args)
+
+
+def _in_cache(key, kernel, args):
+    """Whether kernel version ``key`` was in the disk cache when first asked (asked once per process)."""
     if key not in _on_disk:
         _on_disk[key] = cached(kernel, args)
     return _on_disk[key]
