@@ -232,10 +232,13 @@ def test_bad_input_names_the_argument():
 
 
 @pytest.mark.parametrize("budget", [1, 300])
-def test_certificate_holds_when_the_budget_ends(budget):
-    """A search stopped by its budget reports the bounds of every cell it left open."""
+@pytest.mark.parametrize("f_obj", [None, [0.3, -0.6, 0.05]])
+def test_certificate_holds_when_the_budget_ends(budget, f_obj):
+    """A search stopped by its budget reports the bounds of every cell it left open. Without an
+    external wrench Omega is exact whatever the budget (rank one, one box LCP); with a wrench off
+    the contact normal it is searched by branch and bound too."""
     rng = np.random.default_rng(13)
-    args = arrays(snake_task(4), rng.uniform(-135, 135, (4, 4)))
+    args = arrays(snake_task(4), rng.uniform(-135, 135, (4, 4)), f_obj=f_obj)
     r = piecewise_maxima(*args, max_evaluations=budget)
     check_result(args, r)
     psi_d, omega_d = dense(args, 3000, rng, ball=True)
@@ -243,7 +246,8 @@ def test_certificate_holds_when_the_budget_ends(budget):
     gap = np.stack([r.psi_max_upper / r.psi_max, r.omega_max_upper / r.omega_max], axis=1) - 1
     np.testing.assert_array_equal(r.converged, gap <= (1 + 1e-6) * (1 + 2 * pw.BOUND_SAFETY) - 1)
     if budget == 1:
-        assert not r.converged.any()
+        assert not r.converged[:, 0].any()
+        assert r.converged[:, 1].all() == (f_obj is None)
 
 
 @pytest.mark.parametrize("only", ["psi", "omega"])

@@ -13,9 +13,12 @@
 * ``"piecewise"``: any system with box rows (scenario 2, an external wrench). Where no
   finite bound is reached anywhere on the ellipsoid (``mu_s >= mu_crit``) the box LCP's
   solution is the unbounded one and the maxima are exactly those of the opened system
-  (``"eigen"``); elsewhere branch and bound on the piecewise quadratics
-  (:mod:`frictionwrench.metrics.piecewise`: exact local maxima by region and kink steps,
-  cells of the sphere or ball with certified Lipschitz and Lagrangian bounds). Reports
+  (``"eigen"``); elsewhere ``Omega_max`` is exact where the object's wrench has rank one
+  (one frictionless object contact: the largest of finitely many candidates per contact
+  pattern, :mod:`frictionwrench.metrics.linear_max`), and the other maxima come from branch
+  and bound on the piecewise quadratics (:mod:`frictionwrench.metrics.piecewise`: exact
+  local maxima by region and kink steps, cells of the sphere or ball with certified
+  Lipschitz and Lagrangian bounds). Reports
   ``psi_max_upper``, ``omega_max_upper``, certified upper bounds of the true maxima.
   Accuracy and cost: ``benchmarks/maxima_scaling.py``.
 * ``"sampled"``: any system, including friction cones, without a certificate. The box

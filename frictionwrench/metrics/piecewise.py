@@ -75,6 +75,11 @@ intervals ``[r0, r1]`` in the ball (radius ``<= r1 rho + (r1 - r0) / 2``).
   upper bound is the largest bound of any cell not refuted (times ``1 + BOUND_SAFETY``),
   so the reported gap is what is known, not an estimate.
 
+``Omega`` of a rank-one object wrench (one frictionless object contact, the paper's case) is
+``c phi(x)^2`` with ``phi`` piecewise *affine*: its maximum is found exactly by enumerating the
+contact patterns instead (:mod:`.linear_max`); the search above takes the configurations it
+cannot certify.
+
 Accuracy and cost: ``benchmarks/maxima_scaling.py`` (2..5 joints, against a dense
 reference and against ``maxima(system, method="sampled")``).
 """
@@ -86,6 +91,7 @@ import numpy as np
 from ..errors import InputError, SolverError
 from ..solvers import solve_box_lcp
 from ._trs import dual_bound, sphere_multiplier
+from .linear_max import exact_omega
 
 #: relative safety added to every upper bound (round-off of the LCP solutions and the bounds)
 BOUND_SAFETY = 1e-10
@@ -134,7 +140,7 @@ class _Problem:
 
     def __init__(self, D, C, c_ext, lo, hi, G, I_obj, W, f_obj, solver):
         self.D, self.C, self.c_ext, self.lo, self.hi, self.G = D, C, c_ext, lo, hi, G
-        self.I_obj, self.f_obj, self.solver = I_obj, f_obj, solver
+        self.I_obj, self.f_obj, self.solver, self.W = I_obj, f_obj, solver, W
         self.Ioi = np.linalg.inv(I_obj)
         try:
             L = np.linalg.cholesky(W)
@@ -156,6 +162,11 @@ class _Problem:
         homogeneous = not (np.any(c_ext) or np.any(f_obj))
         self.cap = ((self.sigma ** 2, (self.sigma * self.sigma_G) ** 2) if homogeneous else (None, None))
         self.K, self.n, self.m = C.shape[0], C.shape[1], C.shape[2]
+
+    def take(self, k):
+        """The problem of configurations ``k`` only (its own evaluation counts)."""
+        return _Problem(self.D[k], self.C[k], self.c_ext[k], self.lo[k], self.hi[k], self.G[k], self.I_obj,
+                        self.W[k], self.f_obj, self.solver)
 
     def lipschitz(self, which):
         """Lipschitz constant of ``sqrt(f)`` in ``x`` per configuration (fact 2)."""
@@ -779,6 +790,21 @@ def _search(prob, which, ball, rtol, budget):
     return bf, bx, upper
 
 
+def _omega(prob, ball, rtol, budget):
+    """``Omega_max``: exact by pattern enumeration where the object's wrench has rank one
+    (:mod:`.linear_max`), by branch and bound on the other configurations."""
+    done, f, x, upper = exact_omega(prob, rtol, BOUND_SAFETY)
+    if done.all():
+        return f, x, upper
+    rest = np.flatnonzero(~done)
+    sub = prob.take(rest)
+    out = [np.empty(prob.K), np.empty((prob.K, prob.m)), np.empty(prob.K)]
+    for o, a, b in zip(out, (f, x, upper), _search(sub, 1, ball, rtol, budget)):
+        o[done], o[rest] = a, b
+    prob.evaluations[rest] += sub.evaluations
+    return tuple(out)
+
+
 def check_metrics(metrics, name="metrics"):
     """``metrics`` (names of :data:`METRICS`, or one string of them joined by commas) as a tuple
     (at least one, no repeats)."""
@@ -857,8 +883,12 @@ def piecewise_maxima(D, C, c_ext, lo, hi, G, I_obj, W, f_obj, *, rtol=1e-6, max_
     out = {}
     for which, name in enumerate(METRICS):
         ball = which == 1 or not radial
-        out[which] = (_search(prob, which, ball, rtol, int(max_evaluations)) if name in metrics else
-                      (np.full(K, np.nan), np.full((K, m), np.nan), np.full(K, np.nan)))
+        if name not in metrics:
+            out[which] = (np.full(K, np.nan), np.full((K, m), np.nan), np.full(K, np.nan))
+        elif which == 1:
+            out[which] = _omega(prob, ball, rtol, int(max_evaluations))
+        else:
+            out[which] = _search(prob, which, ball, rtol, int(max_evaluations))
     tau = {w: np.einsum("kab,kb->ka", prob.T, out[w][1]) for w in (0, 1)}
     conv = np.stack([out[w][2] <= out[w][0] * (1 + rtol) * (1 + 2 * BOUND_SAFETY) + 1e-300 for w in (0, 1)], axis=1)
     return PiecewiseMaxima(out[0][0], out[1][0], tau[0], tau[1], out[0][2], out[1][2], prob.evaluations.copy(),

@@ -1,0 +1,173 @@
+"""Exact Omega_max by pattern enumeration (metrics/linear_max.py, metrics/_patterns.py) against an
+SOCP per pattern (cvxpy), dense sampling and the branch and bound it replaces."""
+
+import itertools
+
+import cvxpy as cp
+import numpy as np
+import pytest
+
+from frictionwrench.metrics import linear_max as lm
+from frictionwrench.metrics import piecewise as pw
+from frictionwrench.metrics._patterns import max_linear
+from frictionwrench.metrics.piecewise import piecewise_maxima
+from frictionwrench.solvers import solve_box_lcp
+from test_piecewise import arrays, check_result, dense, snake_task  # noqa: E402
+
+
+def random_box_lcp(rng, n, m):
+    """An SPD ``D``, ``CT``, ``c`` and bounds with a unilateral row, a two-sided one, a free one
+    and (for n >= 4) a fixed one."""
+    R = rng.normal(size=(n, n))
+    D = R @ R.T + 0.3 * np.eye(n)
+    CT = rng.normal(size=(n, m))
+    c = 0.4 * rng.normal(size=n)
+    lo, hi = -rng.uniform(0.1, 1.0, n), rng.uniform(0.1, 1.0, n)
+    lo[0], hi[0] = 0.0, np.inf
+    if n >= 3:
+        lo[2], hi[2] = -np.inf, np.inf
+    if n >= 4:
+        lo[3] = hi[3] = 0.2
+    return D, CT, c, lo, hi
+
+
+def socp_reference(D, CT, c, lo, hi, v, s):
+    """``max v^T lambda(x) + s`` over the unit ball: the largest of one SOCP per pattern of active
+    bounds (its region written out here, independently of the kernel), solved by cvxpy."""
+    n, m = CT.shape
+    options = [[-1] if lo[i] == hi[i] else [0] + [-1] * int(np.isfinite(lo[i])) + [1] * int(np.isfinite(hi[i]))
+               for i in range(n)]
+    best = -np.inf
+    for status in itertools.product(*options):
+        st = np.array(status)
+        F, B = st == 0, st != 0
+        beta = np.where(st < 0, lo, np.where(st > 0, hi, 0.0))
+        P, p = np.zeros((n, m)), np.where(B, beta, 0.0)
+        if F.any():
+            P[F] = -np.linalg.solve(D[np.ix_(F, F)], CT[F])
+            p[F] = -np.linalg.solve(D[np.ix_(F, F)], c[F] + D[np.ix_(F, B)] @ beta[B])
+        x = cp.Variable(m)
+        lam, w = P @ x + p, (D @ P + CT) @ x + D @ p + c
+        cons = [cp.norm(x) <= 1]
+        for i in range(n):
+            if st[i] == 0:
+                cons += [lam[i] >= lo[i]] * bool(np.isfinite(lo[i])) + [lam[i] <= hi[i]] * bool(np.isfinite(hi[i]))
+            elif lo[i] != hi[i]:
+                cons.append(w[i] >= 0 if st[i] < 0 else w[i] <= 0)
+        prob = cp.Problem(cp.Maximize(v @ lam + s), cons)
+        prob.solve(solver=cp.CLARABEL)
+        if prob.status == cp.OPTIMAL:
+            best = max(best, prob.value)
+    return best
+
+
+def kernel(D, CT, c, lo, hi, v, s):
+    K, m = len(D), CT.shape[2]
+    value, upper, x = np.full(K, -np.inf), np.empty(K), np.zeros((K, m))
+    max_linear(D, CT, c, lo, hi, v, s, value, upper, x)
+    return value, upper, x
+
+
+@pytest.mark.parametrize("n,m", [(2, 2), (3, 3), (4, 2), (4, 3)])
+def test_kernel_equals_the_largest_pattern_socp(n, m):
+    """The kernel's maximum is the largest of the per-pattern SOCPs (interior-point accuracy), is
+    attained (the box LCP at its ``x`` gives it to round-off) and its bound is the value itself."""
+    rng = np.random.default_rng(100 + 10 * n + m)
+    probs = [random_box_lcp(rng, n, m) for _ in range(4)]
+    D, CT, c, lo, hi = (np.array(a) for a in zip(*probs))
+    v, s = rng.normal(size=(4, n)), 0.2 * rng.normal(size=4)
+    value, upper, x = kernel(D, CT, c, lo, hi, v, s)
+    for k in range(4):
+        ref = socp_reference(D[k], CT[k], c[k], lo[k], hi[k], v[k], s[k])
+        assert value[k] == pytest.approx(ref, rel=1e-6, abs=1e-7)
+        lam = solve_box_lcp(D[k], c[k] + CT[k] @ x[k], lo[k], hi[k]).lam
+        assert v[k] @ lam + s[k] == pytest.approx(value[k], rel=1e-12, abs=1e-12)
+        assert np.linalg.norm(x[k]) <= 1 + 1e-12
+        assert upper[k] == value[k]
+
+
+def test_kernel_beats_every_sample():
+    rng = np.random.default_rng(7)
+    n, m, K, S = 5, 4, 6, 20000
+    D, CT, c, lo, hi = (np.array(a) for a in zip(*[random_box_lcp(rng, n, m) for _ in range(K)]))
+    v, s = rng.normal(size=(K, n)), np.zeros(K)
+    value, _, _ = kernel(D, CT, c, lo, hi, v, s)
+    x = rng.normal(size=(K, S, m))
+    x *= rng.uniform(size=(K, S, 1)) ** (1 / m) / np.linalg.norm(x, axis=2, keepdims=True)
+    res = solve_box_lcp(np.repeat(D, S, axis=0), (c[:, None] + np.einsum("kia,ksa->ksi", CT, x)).reshape(-1, n),
+                        np.repeat(lo, S, axis=0), np.repeat(hi, S, axis=0))
+    sampled = np.einsum("ksi,ki->ks", res.lam.reshape(K, S, n), v).max(axis=1)
+    assert np.all(value >= sampled - 1e-12 * np.abs(sampled))
+    assert np.all(value <= sampled + 0.05 * np.abs(sampled))          # and the samples come close
+
+
+def branch_and_bound(args):
+    """The branch and bound's Omega search on the same problem (value, x, bound)."""
+    return pw._search(pw._Problem(*args, "exact"), 1, True, 1e-6, 600)
+
+
+@pytest.mark.parametrize("n_joints", [1, 2, 3, 4, 5])
+def test_snake_omega_is_exact_and_agrees_with_branch_and_bound(n_joints):
+    """Omega of the case-study snakes: exact (bound = value), at least every dense sample and every
+    value the branch and bound finds, and within the branch and bound's certified bound."""
+    rng = np.random.default_rng(200 + n_joints)
+    args = arrays(snake_task(n_joints), rng.uniform(-135, 135, (4, n_joints)))
+    r = piecewise_maxima(*args, metrics=("omega",))
+    assert np.all(r.evaluations == 1) and r.converged[:, 1].all()
+    np.testing.assert_allclose(r.omega_max_upper, r.omega_max, rtol=1e-9)
+    tau = r.tau_omega_max
+    W = args[7]
+    assert np.all(np.einsum("ka,kab,kb->k", tau, W, tau) <= 1 + 1e-9)
+    _, omega_d = dense(args, 3000, rng, ball=True)
+    assert np.all(r.omega_max >= omega_d * (1 - 1e-12))
+    value, _, upper = branch_and_bound(args)
+    assert np.all(r.omega_max >= value * (1 - 1e-12)) and np.all(r.omega_max <= upper)
+
+
+@pytest.mark.parametrize("alpha", [0.4, -0.4])
+def test_wrench_along_the_normal_keeps_it_exact(alpha):
+    """An external wrench along the object's contact wrench keeps rank one with ``s != 0``; with
+    ``s < 0`` both ``max phi`` and ``max -phi`` are searched."""
+    rng = np.random.default_rng(300)
+    joints = rng.uniform(-135, 135, (4, 3))
+    G = arrays(snake_task(3), joints)[5]
+    g = G[0, :, 0] / np.linalg.norm(G[0, :, 0])
+    args = arrays(snake_task(3), joints, f_obj=alpha * g)
+    ok, _, _, s = lm.rank_one(args[5], args[8])
+    assert ok.all()
+    plus, minus = lm._signs(lm.rank_one(args[5], args[8])[2], args[3], s)
+    assert plus.all() and minus.all() == (alpha < 0)
+    r = piecewise_maxima(*args)
+    check_result(args, r)
+    assert r.converged[:, 1].all()
+    value, _, upper = branch_and_bound(args)
+    assert np.all(r.omega_max >= value * (1 - 1e-12)) and np.all(r.omega_max <= upper)
+    _, omega_d = dense(args, 3000, rng, ball=True)
+    assert np.all(r.omega_max >= omega_d * (1 - 1e-12))
+
+
+def test_other_configurations_go_to_branch_and_bound():
+    """A configuration whose object wrench has rank two (a second column of G) is searched by the
+    branch and bound, the others exactly, in one batch: each as when alone."""
+    rng = np.random.default_rng(400)
+    args = arrays(snake_task(3), rng.uniform(-135, 135, (3, 3)))
+    args[5] = args[5].copy()
+    args[5][1, :, 2] = [0.3, -0.2, 0.05]
+    np.testing.assert_array_equal(lm.rank_one(args[5], args[8])[0], [True, False, True])
+    r = piecewise_maxima(*args, metrics=("omega",))
+    for k in range(3):
+        alone = [a if i in (6, 8) else a[[k]] for i, a in enumerate(args)]     # I_obj, f_obj are shared
+        one = piecewise_maxima(*alone, metrics=("omega",))
+        for name in ("omega_max", "omega_max_upper", "tau_omega_max"):
+            np.testing.assert_allclose(getattr(r, name)[k], getattr(one, name)[0], rtol=1e-12)
+        assert r.evaluations[k] == one.evaluations[0]
+    assert r.evaluations[1] > 1 and r.evaluations[0] == r.evaluations[2] == 1
+    _, omega_d = dense(args, 3000, rng, ball=True)
+    assert np.all(r.omega_max >= omega_d * (1 - 1e-12))
+
+
+def test_more_rows_than_the_enumeration_takes_go_to_branch_and_bound():
+    rng = np.random.default_rng(500)
+    args = arrays(snake_task(lm.MAX_ROWS), rng.uniform(-135, 135, (2, lm.MAX_ROWS)))
+    done = lm.exact_omega(pw._Problem(*args, "exact"), 1e-6, pw.BOUND_SAFETY)[0]
+    assert args[0].shape[1] == lm.MAX_ROWS + 1 and not done.any()
