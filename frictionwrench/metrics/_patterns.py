@@ -20,7 +20,7 @@ from ..solvers._jit import njit
 FEASIBLE_TOL = 1e-9
 
 
-@njit()
+@njit(inline="always")
 def _statuses(lo, hi, code, status):
     """Decode pattern number ``code`` into ``status`` (-1 lower, 0 free, 1 upper); False if invalid."""
     n = lo.size
@@ -36,9 +36,9 @@ def _statuses(lo, hi, code, status):
     return True
 
 
-@njit()
+@njit(inline="always")
 def _cholesky_solve(M, k, R):
-    """Solve ``M[:k, :k] Y = R[:k]`` in place (``R`` (k, r)); False when ``M`` is not positive definite."""
+    """Solve ``M[:k, :k] Y = R[:k]`` in place; False when ``M`` is not positive definite."""
     for j in range(k):
         s = M[j, j]
         for p in range(j):
@@ -65,18 +65,64 @@ def _cholesky_solve(M, k, R):
     return True
 
 
-@njit()
-def _affine_map(D, CT, c, lo, hi, status, P, p):
-    """``lambda = P x + p`` (n, m), (n,) of the pattern ``status``; False if ``D_FF`` is singular."""
-    n, m = CT.shape
-    F = np.empty(n, np.int64)
+@njit(inline="always")
+def _free_rows(status, F):
     k = 0
-    for i in range(n):
+    for i in range(status.size):
         if status[i] == 0:
             F[k] = i
             k += 1
-    M = np.empty((k, k))
-    R = np.empty((k, m + 1))
+    return k
+
+
+@njit(inline="always")
+def _beta(lo, hi, status, j):
+    return lo[j] if status[j] < 0 else hi[j]
+
+
+@njit()
+def _pattern_bound(D, CT, c, lo, hi, v, s, status, F, M, R):
+    """``b + |a|`` of the pattern ``status`` (``phi = a^T x + b`` there), its largest value over
+    the whole ball, from one solve ``y = D_FF^-1 v_F``: ``a = -CT_F^T y``,
+    ``b = s + v_B^T beta_B - y^T (c_F + D_FB beta_B)``; NaN if ``D_FF`` is singular."""
+    n, m = CT.shape
+    k = _free_rows(status, F)
+    b = s
+    for j in range(n):
+        if status[j] != 0:
+            b += v[j] * _beta(lo, hi, status, j)
+    used = False
+    for u in range(k):
+        used |= v[F[u]] != 0.0
+    if not used:
+        return b                                             # phi does not depend on x
+    for u in range(k):
+        for w in range(k):
+            M[u, w] = D[F[u], F[w]]
+        R[u, 0] = v[F[u]]
+    if not _cholesky_solve(M, k, R):
+        return np.nan
+    an = 0.0
+    for j in range(m):
+        t = 0.0
+        for u in range(k):
+            t -= R[u, 0] * CT[F[u], j]
+        an += t * t
+    for u in range(k):
+        r = c[F[u]]
+        for j in range(n):
+            if status[j] != 0:
+                r += D[F[u], j] * _beta(lo, hi, status, j)
+        b -= R[u, 0] * r
+    return b + np.sqrt(an)
+
+
+@njit()
+def _affine_map(D, CT, c, lo, hi, status, P, p, F, M, R):
+    """``lambda = P x + p`` (n, m), (n,) of the pattern ``status``; False if ``D_FF`` is singular.
+    ``F``, ``M``, ``R``: scratch of shapes (n,), (n, n), (n, m + 1)."""
+    n, m = CT.shape
+    k = _free_rows(status, F)
     for a in range(k):
         i = F[a]
         for b in range(k):
@@ -86,7 +132,7 @@ def _affine_map(D, CT, c, lo, hi, status, P, p):
         r = -c[i]
         for j in range(n):
             if status[j] != 0:
-                r -= D[i, j] * (lo[j] if status[j] < 0 else hi[j])
+                r -= D[i, j] * _beta(lo, hi, status, j)
         R[a, m] = r
     if not _cholesky_solve(M, k, R):
         return False
@@ -102,8 +148,9 @@ def _affine_map(D, CT, c, lo, hi, status, P, p):
 
 
 @njit()
-def _region(D, CT, c, lo, hi, status, P, p, A, d):
-    """The region's constraints ``A x <= d`` that cut the open unit ball (rows of unit length).
+def _region(D, CT, c, lo, hi, status, P, p, A, d, rows):
+    """The region's constraints ``A x <= d`` that cut the open unit ball (rows of unit length),
+    ``rows``: the LCP row of each (a free row's two sides are parallel: never both active).
 
     Returns their number, or -1 when the region misses the ball (a constraint violated on all of it).
     """
@@ -150,76 +197,80 @@ def _region(D, CT, c, lo, hi, status, P, p, A, d):
             if d[r] < -1.0 - FEASIBLE_TOL:
                 return -1
             if d[r] < 1.0:                                   # else it holds on the whole ball
+                rows[r] = i
                 r += 1
     return r
 
 
 @njit()
-def _best_in_region(a, b, constant, A, d, r, best, xbest):
-    """Largest ``a^T x + b`` over the candidates of the region ``A[:r] x <= d[:r]`` in the ball.
+def _best_in_region(a, b, constant, A, d, rows, r, best, xbest, Gm, R, idx, x, sets, sizes, bounds, seen):
+    """Largest ``a^T x + b`` over the region ``A[:r] x <= d[:r]`` (unit rows) in the unit ball.
 
-    Updates ``xbest`` when a candidate beats ``best``; returns ``(best, degenerate)``, where
-    ``degenerate`` is the largest value of an affine set on which ``phi`` is constant (its points
-    were not tried; an upper bound of what they may give), else -inf. With ``constant`` the value
-    is ``b`` wherever the region meets the ball: ``a`` is then any direction whose candidates
-    find a point of it (the maximizer of a linear function over a compact set is among them).
+    The candidate of a set ``E`` of constraints held as equalities is the maximizer over the ball
+    and ``{A_E x = d_E}``: ``x0 + rho Pi a / |Pi a|`` (or the vertex ``x0`` when ``|E| = m``).
+    Where it violates constraints, one of them is active at the maximum over the region (the
+    problem is convex and the candidate its unique relaxed maximizer), so the search adds each
+    in turn to ``E``; a candidate's value bounds those of every set grown from it, so sets that
+    cannot beat ``best`` are not grown. A constraint added at distance ``delta`` from the span of
+    the set's rows moves by at most ``2 delta`` over the set within the ball: where its violation
+    is larger, the set is infeasible. Updates ``xbest`` when a feasible candidate beats ``best``;
+    returns ``(best, degenerate)``, where ``degenerate`` bounds what the sets not searched might
+    give (a row nearly dependent yet maybe consistent, or ``phi`` constant on an affine set),
+    else -inf. With ``constant`` the value is ``b`` wherever the region meets the ball: ``a`` is
+    then any direction, whose search finds a point of it. ``sets`` (rows in the order added),
+    ``sizes``, ``bounds`` (the parent's value and the added row's violation), ``seen``: scratch of
+    ``2^r`` entries; ``idx`` (m,) the set being tried.
     """
     m = a.size
     degenerate = -np.inf
-    Gm = np.empty((m, m))
-    R = np.empty((m, 2))
-    idx = np.empty(m, np.int64)
-    x = np.empty(m)
-    for mask in range(1 << r):
-        e = 0
-        for j in range(r):
-            if mask >> j & 1:
-                if e == m:
-                    e = m + 1
-                    break
-                idx[e] = j
-                e += 1
-        if e > m:
+    for q in range(1 << r):
+        seen[q] = False
+    sizes[0], bounds[0, 0], seen[0], top = 0, np.inf, True, 1
+    while top > 0:
+        top -= 1
+        e, parent, violation = sizes[top], bounds[top, 0], bounds[top, 1]
+        if parent <= best:
             continue
+        mask = 0
+        for u in range(e):
+            idx[u] = sets[top, u]
+            mask |= 1 << idx[u]
         # x0 = A_E^T G^-1 d_E, Pi a = a - A_E^T G^-1 A_E a (G = A_E A_E^T)
         for u in range(e):
             for w in range(e):
-                s = 0.0
+                t = 0.0
                 for j in range(m):
-                    s += A[idx[u], j] * A[idx[w], j]
-                Gm[u, w] = s
-            s = 0.0
+                    t += A[idx[u], j] * A[idx[w], j]
+                Gm[u, w] = t
+            t = 0.0
             for j in range(m):
-                s += A[idx[u], j] * a[j]
+                t += A[idx[u], j] * a[j]
             R[u, 0] = d[idx[u]]
-            R[u, 1] = s
-        ok = _cholesky_solve(Gm, e, R[:e])
-        if not ok:
-            continue
-        for u in range(e):                                   # rows nearly dependent: skip (a subset covers it)
-            if not Gm[u, u] > 1e-6:
-                ok = False
-        if not ok:
+            R[u, 1] = t
+        ok = _cholesky_solve(Gm, e, R)                      # fails at the added row only (the parent's passed)
+        if not ok or e > 0 and not Gm[e - 1, e - 1] > 1e-6:
+            delta = Gm[e - 1, e - 1] if ok else 0.0          # the added row's distance from the others' span
+            if violation <= 2.0 * delta + FEASIBLE_TOL:
+                degenerate = max(degenerate, parent)
             continue
         x0n = 0.0
         pin = 0.0
         an = 0.0
         for j in range(m):
-            s0 = 0.0
-            s1 = 0.0
+            t0 = 0.0
+            t1 = 0.0
             for u in range(e):
-                s0 += A[idx[u], j] * R[u, 0]
-                s1 += A[idx[u], j] * R[u, 1]
-            x[j] = s0
-            R_j = a[j] - s1
-            x0n += s0 * s0
-            pin += R_j * R_j
+                t0 += A[idx[u], j] * R[u, 0]
+                t1 += A[idx[u], j] * R[u, 1]
+            x[j] = t0
+            x0n += t0 * t0
+            pin += (a[j] - t1) ** 2
             an += a[j] * a[j]
-        if x0n > 1.0 + FEASIBLE_TOL:
+        if x0n > 1.0 + FEASIBLE_TOL:                          # the affine set misses the ball
             continue
         pin = np.sqrt(pin)
         if e < m:
-            if pin <= 1e-12 * np.sqrt(an):
+            if pin <= 1e-12 * np.sqrt(an):                   # phi constant on the set
                 v = b
                 if not constant:
                     for j in range(m):
@@ -228,10 +279,10 @@ def _best_in_region(a, b, constant, A, d, r, best, xbest):
                 continue
             rho = np.sqrt(max(1.0 - x0n, 0.0)) / pin
             for j in range(m):
-                s1 = 0.0
+                t1 = 0.0
                 for u in range(e):
-                    s1 += A[idx[u], j] * R[u, 1]
-                x[j] += rho * (a[j] - s1)
+                    t1 += A[idx[u], j] * R[u, 1]
+                x[j] += rho * (a[j] - t1)
         v = b
         if not constant:
             for j in range(m):
@@ -240,15 +291,28 @@ def _best_in_region(a, b, constant, A, d, r, best, xbest):
             continue
         feasible = True
         for q in range(r):
-            s = -d[q]
+            if mask >> q & 1:
+                continue
+            twin = False                                     # the other side of a row in E
+            for u in range(e):
+                twin |= rows[idx[u]] == rows[q]
+            t = -d[q]
             for j in range(m):
-                s += A[q, j] * x[j]
-            if s > FEASIBLE_TOL:
+                t += A[q, j] * x[j]
+            if t > FEASIBLE_TOL:
                 feasible = False
-                break
+                child = mask | (1 << q)
+                if e < m and not twin and not seen[child]:
+                    seen[child] = True
+                    for u in range(e):
+                        sets[top, u] = idx[u]
+                    sets[top, e] = q
+                    sizes[top], bounds[top, 0], bounds[top, 1] = e + 1, v, t
+                    top += 1
         if feasible:
             best = v
-            xbest[:] = x
+            for j in range(m):
+                xbest[j] = x[j]
     return best, degenerate
 
 
@@ -262,46 +326,46 @@ def max_linear(D, CT, c, lo, hi, v, s, value, upper, xbest):
     for i in range(n):
         total *= 3
     status = np.empty(n, np.int8)
-    P = np.empty((n, m))
-    p = np.empty(n)
-    A = np.empty((2 * n, m))
-    d = np.empty(2 * n)
+    P, p = np.empty((n, m)), np.empty(n)
+    A, d, rows = np.empty((2 * n, m)), np.empty(2 * n), np.empty(2 * n, np.int64)
     a = np.empty(m)
+    F, M, R, R1 = np.empty(n, np.int64), np.empty((n, n)), np.empty((n, m + 1)), np.empty((n, 1))
+    Gm, R2, idx, x = np.empty((m, m)), np.empty((m, 2)), np.empty(m, np.int64), np.empty(m)
+    sets, sizes = np.empty((1 << 2 * n, m), np.int64), np.empty(1 << 2 * n, np.int64)
+    bounds, seen = np.empty((1 << 2 * n, 2)), np.empty(1 << 2 * n, np.bool_)
     Ub = np.empty(total)
     codes = np.empty(total, np.int64)
     for k in range(K):
         Dk, CTk, ck, lok, hik, vk = D[k], CT[k], c[k], lo[k], hi[k], v[k]
-        vn2 = np.sum(vk ** 2)
+        vn2 = 0.0
+        for i in range(n):
+            vn2 += vk[i] ** 2
         # pass 1: the bound b + |a| of every pattern (its largest value over the whole ball)
         count = 0
         bad = -np.inf
         for code in range(total):
             if not _statuses(lok, hik, code, status):
                 continue
-            if not _affine_map(Dk, CTk, ck, lok, hik, status, P, p):
+            U = _pattern_bound(Dk, CTk, ck, lok, hik, vk, s[k], status, F, M, R1)
+            if np.isnan(U):
                 bad = np.inf
                 continue
-            bb = s[k]
-            an = 0.0
-            for j in range(m):
-                t = 0.0
-                for i in range(n):
-                    t += vk[i] * P[i, j]
-                an += t * t
-            for i in range(n):
-                bb += vk[i] * p[i]
-            Ub[count] = bb + np.sqrt(an)
+            Ub[count] = U
             codes[count] = code
             count += 1
-        order = np.argsort(-Ub[:count])
         best = -np.inf
         degenerate = bad
-        for o in range(count):
-            if Ub[order[o]] <= best:
+        for _ in range(count):                              # patterns by decreasing bound
+            o = 0
+            for i in range(1, count):
+                if Ub[i] > Ub[o]:
+                    o = i
+            if Ub[o] <= best:
                 break
-            _statuses(lok, hik, codes[order[o]], status)
-            _affine_map(Dk, CTk, ck, lok, hik, status, P, p)
-            r = _region(Dk, CTk, ck, lok, hik, status, P, p, A, d)
+            Ub[o] = -np.inf
+            _statuses(lok, hik, codes[o], status)
+            _affine_map(Dk, CTk, ck, lok, hik, status, P, p, F, M, R)
+            r = _region(Dk, CTk, ck, lok, hik, status, P, p, A, d, rows)
             if r < 0:
                 continue
             bb = s[k]
@@ -320,7 +384,7 @@ def max_linear(D, CT, c, lo, hi, v, s, value, upper, xbest):
             if constant:                                     # phi = b: any point of the region will do
                 for j in range(m):
                     a[j] = np.sqrt(j + 2.0)
-            best, deg = _best_in_region(a, bb, constant, A, d, r, best, xbest[k])
+            best, deg = _best_in_region(a, bb, constant, A, d, rows, r, best, xbest[k], Gm, R2, idx, x, sets, sizes, bounds, seen)
             degenerate = max(degenerate, deg)
         value[k] = best
         upper[k] = max(best, degenerate)

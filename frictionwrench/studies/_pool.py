@@ -82,8 +82,8 @@ def _wait(result, pids):
 
 def map_chunks(fn, items, workers, done=None):
     """``[fn(item) for item in items]`` on this process and ``workers - 1`` worker processes
-    (see the module docstring). The workers start at once but get items only where the items
-    after the first (computed here, timed) would take :data:`POOL_SECONDS` or more serially;
+    (see the module docstring). The workers are started only where the items after the first
+    (computed here, timed) would take :data:`POOL_SECONDS` or more serially;
     ``done(i)`` is called once per item as its result arrives.
     ``fn`` and the items must be picklable (a module-level function, plain data)."""
     items = list(items)
@@ -99,23 +99,18 @@ def map_chunks(fn, items, workers, done=None):
     if not items:
         return out
     helpers = max(0, min(workers - 1, len(items) - 2))   # this process keeps one item at least
-    # started at once, so that they boot while the first item is computed here and timed
+    t0 = time.perf_counter()
+    record(0, fn(items[0]))
+    if not helpers or (len(items) - 1) * (time.perf_counter() - t0) < POOL_SECONDS:
+        for i in range(1, len(items)):
+            record(i, fn(items[i]))
+        return out
     others = {p.pid for p in multiprocessing.active_children()}
     with ctrl_c_for_the_caller():
-        pool = multiprocessing.get_context("spawn").Pool(helpers, initializer=worker_start) if helpers else None
+        pool = multiprocessing.get_context("spawn").Pool(helpers, initializer=worker_start)
     workers_pids = {p.pid for p in multiprocessing.active_children()} - others
-    previous = set_threads(1) if pool is not None else None
+    previous = set_threads(1)
     try:
-        t0 = time.perf_counter()
-        record(0, fn(items[0]))
-        if pool is None or (len(items) - 1) * (time.perf_counter() - t0) < POOL_SECONDS:
-            if pool is not None:
-                pool.terminate()
-                pool = None
-                set_threads(previous)
-            for i in range(1, len(items)):
-                record(i, fn(items[i]))
-            return out
         front, back = 1, len(items)             # this process takes items[front], the workers items[back - 1]
         held = {}                               # item -> AsyncResult of a worker
         while any(not h for h in have):
@@ -138,8 +133,7 @@ def map_chunks(fn, items, workers, done=None):
                 held.clear()
         pool.close()
     finally:
-        if pool is not None:
-            set_threads(previous)
-            pool.terminate()
-            pool.join()
+        set_threads(previous)
+        pool.terminate()
+        pool.join()
     return out
