@@ -171,3 +171,15 @@ def test_more_rows_than_the_enumeration_takes_go_to_branch_and_bound():
     args = arrays(snake_task(lm.MAX_ROWS), rng.uniform(-135, 135, (2, lm.MAX_ROWS)))
     done = lm.exact_omega(pw._Problem(*args, "exact"), 1e-6, pw.BOUND_SAFETY)[0]
     assert args[0].shape[1] == lm.MAX_ROWS + 1 and not done.any()
+
+
+def test_the_figure_workers_call_has_the_types_of_the_search():
+    """``reproduce``'s figure worker compiles the kernel ahead (``_omega_ahead``) for the argument
+    types of the search's own calls, so the search loads that compiled version."""
+    from frictionwrench.studies.reproduce import _omega_tiny
+
+    rng = np.random.default_rng(600)
+    piecewise_maxima(*arrays(snake_task(2), rng.uniform(-135, 135, (2, 2))), metrics=("omega",))
+    real = set(max_linear.signatures)
+    max_linear(*_omega_tiny())
+    assert len(real) == 1 and set(max_linear.signatures) == real

@@ -51,6 +51,7 @@ class Context:
     timings: dict = field(default_factory=dict)       #: step name -> s
     files: list = field(default_factory=list)         #: every file written, in order
     pool: object = None                               #: the figure worker (an executor), or None
+    ahead: object = None                              #: its Future of :func:`_omega_ahead`, or None
 
     def draw(self, plot, *args, **kwargs):
         """``plot(*args, **kwargs)`` (a plotting function that writes a file and returns its path)
@@ -83,6 +84,7 @@ class Step:
 
 
 def step_sweeps(ctx):
+    _kernels_ahead(ctx)
     files = []
     for key in PROBLEMS:
         for s in SCENARIOS:
@@ -207,6 +209,36 @@ def _load_plotting():
     require_matplotlib()
 
 
+def _omega_tiny():
+    """The arguments of one tiny :func:`~frictionwrench.metrics._patterns.max_linear` call, with the
+    array types of the real ones."""
+    n, m = 2, 2
+    return (np.eye(n)[None] * 2.0, np.ones((1, n, m)), np.zeros((1, n)), np.array([[0.0, -1.0]]),
+            np.array([[np.inf, 1.0]]), np.ones((1, n)), np.zeros(1), np.empty(1), np.empty(1), np.zeros((1, m)))
+
+
+def _omega_ahead():
+    """Compile (or load) the kernel of the exact ``Omega_max`` (:mod:`~frictionwrench.metrics.linear_max`),
+    the figure worker's first task: a first (cold) run compiles it there while this process compiles
+    the box-LCP kernel (:func:`_kernels_ahead`)."""
+    from ..metrics._patterns import max_linear
+
+    max_linear(*_omega_tiny())
+
+
+def _kernels_ahead(ctx):
+    """Where the figure worker compiles the exact ``Omega_max`` kernel (it is not in the disk cache),
+    compile the box-LCP kernel here meanwhile, and wait for the worker's before the sweeps use it."""
+    from ..metrics._patterns import max_linear
+    from ..solvers import compiled, solve_box_lcp
+    from ..solvers._jit import cached
+
+    if ctx.ahead is None or cached(max_linear, _omega_tiny()):
+        return
+    compiled(solve_box_lcp, np.eye(3) * 2.0, np.array([-1.0, 0.5, 0.2]), np.zeros(3), np.ones(3))
+    ctx.ahead.result()
+
+
 def _lemke_ahead():
     """Compile (or load) the kernel of the mixed box-and-cone solve that step "object friction" uses,
     in the figure worker while the sweeps run, so that a first (cold) run finds it in the disk cache
@@ -220,16 +252,19 @@ def _lemke_ahead():
 
 
 def _figure_worker():
-    """One spawned worker process for the figures (None where processes cannot be made here); its
-    first tasks load the plotting modules and the object-friction step's kernel (:func:`_lemke_ahead`)."""
+    """One spawned worker process for the figures and the Future of its first task, or (None, None)
+    where processes cannot be made here; its first tasks compile (or load) the kernels of the exact
+    ``Omega_max`` (:func:`_omega_ahead`) and of the object-friction step (:func:`_lemke_ahead`), then
+    load the plotting modules."""
     try:
         pool = ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("spawn"), initializer=worker_start)
         with ctrl_c_for_the_caller():       # the process starts with the first task
-            pool.submit(_load_plotting)
+            ahead = pool.submit(_omega_ahead)
             pool.submit(_lemke_ahead)
+            pool.submit(_load_plotting)
     except (OSError, NotImplementedError):   # no semaphores or processes in this environment
-        return None
-    return pool
+        return None, None
+    return pool, ahead
 
 
 def reproduce(out="frictionwrench-reproduction", *, grids=None, map_points=201, progress=None, steps=None,
@@ -250,7 +285,7 @@ def reproduce(out="frictionwrench-reproduction", *, grids=None, map_points=201, 
     t0 = time.perf_counter()
     ctx = Context(Path(out), dict(grids or {}), map_points, progress, workers=check_workers(workers))
     ctx.out.mkdir(parents=True, exist_ok=True)
-    ctx.pool = _figure_worker() if figure_worker else None
+    ctx.pool, ctx.ahead = _figure_worker() if figure_worker else (None, None)
     try:
         for step in STEPS if steps is None else steps:
             t = time.perf_counter()
