@@ -215,8 +215,9 @@ def test_ctrl_c_exits_130_without_traceback_or_files(tmp_path):
 
 def test_ctrl_c_of_a_terminal_reaches_the_worker_processes_quietly(tmp_path):
     """SIGINT to the whole process group (a terminal's Ctrl-C) while ``reproduce`` runs its figure
-    worker: exit 130, one message, no traceback (the workers ignore it, the parent stops them)."""
-    proc = spawn("reproduce", "--quick", "--out", str(tmp_path / "r"), start_new_session=True,
+    worker: exit 130, one message, no traceback (the workers ignore it, the parent stops them). The
+    full run: the sweeps of ``--quick`` end before their progress is shown."""
+    proc = spawn("reproduce", "--out", str(tmp_path / "r"), start_new_session=True,
                  preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
                  stdout=subprocess.PIPE, stderr=subprocess.PIPE)
     seen = b""

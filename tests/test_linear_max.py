@@ -183,3 +183,20 @@ def test_the_figure_workers_call_has_the_types_of_the_search():
     real = set(max_linear.signatures)
     max_linear(*_omega_tiny())
     assert len(real) == 1 and set(max_linear.signatures) == real
+
+
+def test_grid_configurations_with_dependent_constraints_stay_exact():
+    """On the 30-deg grid of the 4-joint case study some regions have exactly dependent
+    constraints (three in four dimensions at (45, -135, 45, 45) deg); every configuration is still
+    certified exact, at least the branch and bound's value and within its bound."""
+    from frictionwrench.io import load_problem
+    from frictionwrench.io.problem import grid_configurations
+
+    problem = load_problem("reyes2017_4joint")
+    joints = grid_configurations(problem.grid_deg, 4)
+    pick = np.random.default_rng(700).choice(len(joints), 150, replace=False)
+    args = arrays(problem.task, np.vstack([joints[pick], [45.0, -135.0, 45.0, 45.0]]))
+    r = piecewise_maxima(*args, metrics=("omega",))
+    assert r.converged[:, 1].all() and np.all(r.evaluations == 1)
+    value, _, upper = branch_and_bound(args)
+    assert np.all(r.omega_max >= value * (1 - 1e-12)) and np.all(r.omega_max <= upper)

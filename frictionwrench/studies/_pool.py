@@ -100,17 +100,19 @@ def map_chunks(fn, items, workers, done=None):
         return out
     helpers = max(0, min(workers - 1, len(items) - 2))   # this process keeps one item at least
     t0 = time.perf_counter()
-    record(0, fn(items[0]))
+    first = fn(items[0])
     if not helpers or (len(items) - 1) * (time.perf_counter() - t0) < POOL_SECONDS:
+        record(0, first)
         for i in range(1, len(items)):
             record(i, fn(items[i]))
         return out
     others = {p.pid for p in multiprocessing.active_children()}
-    with ctrl_c_for_the_caller():
+    with ctrl_c_for_the_caller():           # before the first report: a Ctrl-C seen after it is not lost
         pool = multiprocessing.get_context("spawn").Pool(helpers, initializer=worker_start)
     workers_pids = {p.pid for p in multiprocessing.active_children()} - others
     previous = set_threads(1)
     try:
+        record(0, first)
         front, back = 1, len(items)             # this process takes items[front], the workers items[back - 1]
         held = {}                               # item -> AsyncResult of a worker
         while any(not h for h in have):
