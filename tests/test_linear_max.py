@@ -200,3 +200,56 @@ def test_grid_configurations_with_dependent_constraints_stay_exact():
     assert r.converged[:, 1].all() and np.all(r.evaluations == 1)
     value, _, upper = branch_and_bound(args)
     assert np.all(r.omega_max >= value * (1 - 1e-12)) and np.all(r.omega_max <= upper)
+
+
+@pytest.mark.parametrize("eps", [1e-4, 1e-6, 1e-9])
+def test_nearly_dependent_rows_against_the_socps(eps):
+    """Two wheel rows whose torque couplings differ by ``eps``: their constraints are nearly
+    parallel. The kernel's bound is never below the largest pattern SOCP, and its value equals it
+    where it certifies (value = bound)."""
+    rng = np.random.default_rng(800)
+    probs = [random_box_lcp(rng, 4, 3) for _ in range(3)]
+    for D, CT, c, lo, hi in probs:
+        CT[2] = CT[1] + eps * rng.normal(size=3)
+        lo[2], hi[2] = lo[1], hi[1]
+    D, CT, c, lo, hi = (np.array(a) for a in zip(*probs))
+    v, s = np.zeros((3, 4)), np.zeros(3)
+    v[:, 0] = 1.0
+    value, upper, _ = kernel(D, CT, c, lo, hi, v, s)
+    for k in range(3):
+        ref = socp_reference(D[k], CT[k], c[k], lo[k], hi[k], v[k], s[k])
+        assert upper[k] >= ref - 1e-7 * max(1.0, abs(ref))
+        if upper[k] == value[k]:
+            assert value[k] == pytest.approx(ref, rel=1e-6, abs=1e-7)
+
+
+def test_kernel_scales_with_the_data():
+    """``lambda`` unchanged when ``D``, ``c``, ``CT`` scale together; ``phi`` scales with
+    ``lambda`` when ``c``, ``CT`` and the bounds do: the same maximizer, the value scaled."""
+    rng = np.random.default_rng(900)
+    D, CT, c, lo, hi = (np.array(a) for a in zip(*[random_box_lcp(rng, 4, 3) for _ in range(4)]))
+    v, s = rng.normal(size=(4, 4)), np.zeros(4)
+    value, _, x = kernel(D, CT, c, lo, hi, v, s)
+    for g, f in ((1e6, 1.0), (1.0, 1e-5), (1e-3, 1e4)):
+        value2, upper2, x2 = kernel(g * D, g * f * CT, g * f * c, f * lo, f * hi, v, s)
+        np.testing.assert_allclose(value2, f * value, rtol=1e-10)
+        np.testing.assert_allclose(upper2, value2)
+        np.testing.assert_allclose(x2, x, atol=1e-8)
+
+
+def test_uncertified_configurations_go_to_branch_and_bound(monkeypatch):
+    """Where the kernel cannot certify (its bound above the attained value), the configuration is
+    searched by the branch and bound, with the result the branch and bound gives alone."""
+    rng = np.random.default_rng(1000)
+    args = arrays(snake_task(3), rng.uniform(-135, 135, (3, 3)))
+    kernel_ = lm.max_linear
+
+    def doubtful_first(*a):
+        kernel_(*a)
+        a[8][0] *= 2.0                       # upper of configuration 0
+
+    monkeypatch.setattr(lm, "max_linear", doubtful_first)
+    r = piecewise_maxima(*args, metrics=("omega",))
+    assert r.evaluations[0] > 1 and r.evaluations[1] == r.evaluations[2] == 1
+    value, _, upper = branch_and_bound([a if i in (6, 8) else a[[0]] for i, a in enumerate(args)])
+    np.testing.assert_allclose([r.omega_max[0], r.omega_max_upper[0]], [value[0], upper[0]], rtol=1e-12)

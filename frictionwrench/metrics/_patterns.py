@@ -8,8 +8,8 @@ an extreme point: a vertex of the region inside the ball (``m`` constraints acti
 of the sphere, where ``phi`` restricted to the sphere of an affine set ``{A_E x = d_E}`` has its
 only local maximum ``x0 + rho Pi a / |Pi a|``. The kernel takes the patterns in decreasing order
 of ``b + |a|`` (the maximum over the ball without the region) and stops when that cannot beat the
-best value; for the others it tries every such candidate (subsets ``E`` of the constraints that
-cut the ball) and keeps the feasible ones.
+best value; in each other one it searches these candidates from the relaxed maximizer, adding the
+constraints it violates (:func:`_best_in_region`).
 """
 
 import numpy as np
@@ -18,6 +18,11 @@ from ..solvers._jit import njit
 
 #: a candidate lies in a region when it violates no constraint by more than this (unit-ball distance)
 FEASIBLE_TOL = 1e-9
+#: a constraint added to a set counts as independent of the set's rows when its distance from their
+#: span is at least this (the Gram matrix then has a condition number below about 1e6); a smaller
+#: distance that a failed factorization cannot measure is taken as ``UNMEASURED``
+INDEPENDENT = 1e-3
+UNMEASURED = 1e-7
 
 
 @njit(inline="always")
@@ -33,7 +38,7 @@ def _statuses(lo, hi, code, status):
         if digit == 1 and lo[i] == -np.inf or digit == 2 and hi[i] == np.inf:
             return False
         status[i] = 0 if digit == 0 else (-1 if digit == 1 else 1)
-    return True
+    return code == 0                                        # fixed rows take no digit: one code each
 
 
 @njit(inline="always")
@@ -84,7 +89,8 @@ def _beta(lo, hi, status, j):
 def _pattern_bound(D, CT, c, lo, hi, v, s, status, F, M, R):
     """``b + |a|`` of the pattern ``status`` (``phi = a^T x + b`` there), its largest value over
     the whole ball, from one solve ``y = D_FF^-1 v_F``: ``a = -CT_F^T y``,
-    ``b = s + v_B^T beta_B - y^T (c_F + D_FB beta_B)``; NaN if ``D_FF`` is singular."""
+    ``b = s + v_B^T beta_B - y^T (c_F + D_FB beta_B)``, and the size of its terms (its round-off
+    is about ``eps`` times that); NaN if ``D_FF`` is singular."""
     n, m = CT.shape
     k = _free_rows(status, F)
     b = s
@@ -95,26 +101,28 @@ def _pattern_bound(D, CT, c, lo, hi, v, s, status, F, M, R):
     for u in range(k):
         used |= v[F[u]] != 0.0
     if not used:
-        return b                                             # phi does not depend on x
+        return b, abs(b)                                     # phi does not depend on x
     for u in range(k):
         for w in range(k):
             M[u, w] = D[F[u], F[w]]
         R[u, 0] = v[F[u]]
     if not _cholesky_solve(M, k, R):
-        return np.nan
+        return np.nan, 0.0
     an = 0.0
     for j in range(m):
         t = 0.0
         for u in range(k):
             t -= R[u, 0] * CT[F[u], j]
         an += t * t
+    size = abs(b)
     for u in range(k):
         r = c[F[u]]
         for j in range(n):
             if status[j] != 0:
                 r += D[F[u], j] * _beta(lo, hi, status, j)
         b -= R[u, 0] * r
-    return b + np.sqrt(an)
+        size += abs(R[u, 0] * r)
+    return b + np.sqrt(an), size + np.sqrt(an)
 
 
 @njit()
@@ -155,10 +163,15 @@ def _region(D, CT, c, lo, hi, status, P, p, A, d, rows):
     Returns their number, or -1 when the region misses the ball (a constraint violated on all of it).
     """
     n, m = CT.shape
+    p_scale = 0.0                                            # size of the terms of lambda's slopes
+    for i in range(n):
+        for j in range(m):
+            p_scale = max(p_scale, abs(P[i, j]))
     r = 0
     for i in range(n):
         for side in range(2):
             scale = 0.0
+            slope = p_scale
             if status[i] == 0:                               # free: lo <= lambda_i <= hi
                 bound = lo[i] if side == 0 else hi[i]
                 if not np.isfinite(bound):
@@ -174,11 +187,15 @@ def _region(D, CT, c, lo, hi, status, P, p, A, d, rows):
                 sg = -1.0 if status[i] < 0 else 1.0
                 wc = c[i]
                 scale = abs(c[i])
+                slope = 0.0
                 for j in range(m):
                     t = CT[i, j]
+                    terms = abs(CT[i, j])
                     for q in range(n):
                         t += D[i, q] * P[q, j]
+                        terms += abs(D[i, q] * P[q, j])
                     A[r, j] = sg * t
+                    slope = max(slope, terms)
                 for q in range(n):
                     wc += D[i, q] * p[q]
                     scale += abs(D[i, q] * p[q])
@@ -187,7 +204,7 @@ def _region(D, CT, c, lo, hi, status, P, p, A, d, rows):
             for j in range(m):
                 nrm += A[r, j] ** 2
             nrm = np.sqrt(nrm)
-            if nrm <= 1e-13 * scale or nrm == 0.0:         # constant in x
+            if nrm <= 1e-13 * slope or nrm == 0.0:         # constant in x (its terms cancel)
                 if d[r] < -1e-12 * scale:
                     return -1
                 continue
@@ -248,8 +265,8 @@ def _best_in_region(a, b, constant, A, d, rows, r, best, xbest, Gm, R, idx, x, s
             R[u, 0] = d[idx[u]]
             R[u, 1] = t
         ok = _cholesky_solve(Gm, e, R)                      # fails at the added row only (the parent's passed)
-        if not ok or e > 0 and not Gm[e - 1, e - 1] > 1e-6:
-            delta = Gm[e - 1, e - 1] if ok else 0.0          # the added row's distance from the others' span
+        if not ok or e > 0 and not Gm[e - 1, e - 1] >= INDEPENDENT:
+            delta = Gm[e - 1, e - 1] if ok else UNMEASURED  # the added row's distance from the others' span
             if violation <= 2.0 * delta + FEASIBLE_TOL:
                 degenerate = max(degenerate, parent)
             continue
@@ -289,6 +306,15 @@ def _best_in_region(a, b, constant, A, d, rows, r, best, xbest, Gm, R, idx, x, s
                 v += a[j] * x[j]
         if v <= best:
             continue
+        held = True                                          # the set's own rows, to round-off
+        for u in range(e):
+            t = -d[idx[u]]
+            for j in range(m):
+                t += A[idx[u], j] * x[j]
+            held &= abs(t) <= FEASIBLE_TOL
+        if not held:
+            degenerate = max(degenerate, parent)
+            continue
         feasible = True
         for q in range(r):
             if mask >> q & 1:
@@ -319,8 +345,9 @@ def _best_in_region(a, b, constant, A, d, rows, r, best, xbest, Gm, R, idx, x, s
 @njit()
 def max_linear(D, CT, c, lo, hi, v, s, value, upper, xbest):
     """For every configuration ``k``: ``value[k]`` the largest candidate ``v^T lambda(x) + s`` on the
-    unit ball, attained at ``xbest[k]``; ``upper[k]`` an upper bound of the maximum (``value[k]``,
-    or larger where ``phi`` is constant on an affine set that was not tried, or ``D_FF`` singular)."""
+    unit ball, attained at ``xbest[k]``; ``upper[k]`` an upper bound of the maximum: ``value[k]``, or
+    larger where a set was not searched (``phi`` constant on it, rows nearly dependent, ``D_FF``
+    singular)."""
     K, n, m = CT.shape
     total = 1
     for i in range(n):
@@ -346,11 +373,11 @@ def max_linear(D, CT, c, lo, hi, v, s, value, upper, xbest):
         for code in range(total):
             if not _statuses(lok, hik, code, status):
                 continue
-            U = _pattern_bound(Dk, CTk, ck, lok, hik, vk, s[k], status, F, M, R1)
+            U, size = _pattern_bound(Dk, CTk, ck, lok, hik, vk, s[k], status, F, M, R1)
             if np.isnan(U):
                 bad = np.inf
                 continue
-            Ub[count] = U
+            Ub[count] = U + 1e-12 * size                    # above the value, whatever the round-off
             codes[count] = code
             count += 1
         best = -np.inf
@@ -364,7 +391,9 @@ def max_linear(D, CT, c, lo, hi, v, s, value, upper, xbest):
                 break
             Ub[o] = -np.inf
             _statuses(lok, hik, codes[o], status)
-            _affine_map(Dk, CTk, ck, lok, hik, status, P, p, F, M, R)
+            if not _affine_map(Dk, CTk, ck, lok, hik, status, P, p, F, M, R):
+                degenerate = np.inf
+                continue
             r = _region(Dk, CTk, ck, lok, hik, status, P, p, A, d, rows)
             if r < 0:
                 continue

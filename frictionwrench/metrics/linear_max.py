@@ -25,9 +25,11 @@ RANK_TOL = 1e-12
 
 def rank_one(G, f_obj):
     """``(ok, g, v, s)``: per configuration whether ``G lambda + f_obj = g (v^T lambda + s)``;
-    ``g`` (K, 3) unit vectors, ``v`` (K, n), ``s`` (K,)."""
+    ``g`` (K, 3) unit vectors, ``v`` (K, n) with its largest entry (in magnitude) positive, ``s`` (K,)."""
     U, S, Vt = np.linalg.svd(G)
     g, v = U[:, :, 0], S[:, :1] * Vt[:, 0, :]
+    flip = np.where(np.take_along_axis(v, np.argmax(np.abs(v), axis=1)[:, None], axis=1) < 0, -1.0, 1.0)
+    g, v = g * flip, v * flip                                # the sign LAPACK picks: largest |v_i| positive
     s = g @ f_obj
     rest = np.linalg.norm(f_obj[None, :] - s[:, None] * g, axis=1)
     second = S[:, 1] if S.shape[1] > 1 else np.zeros(len(S))
@@ -75,6 +77,6 @@ def exact_omega(prob, rtol, safety):
     if found.any():
         f[found] = prob.evaluate(1, k[found], best_x[found])[0]
     up = c * np.maximum(best_up, 0.0) ** 2 * (1 + safety)
-    good = found & np.isfinite(up) & (up <= f * (1 + rtol) + 1e-300)
+    good = found & np.isfinite(up) & (up <= f * (1 + rtol) * (1 + 2 * safety) + 1e-300)
     done[k[good]] = True
     return done, f[good], best_x[good], np.maximum(up[good], f[good])

@@ -107,11 +107,11 @@ def map_chunks(fn, items, workers, done=None):
             record(i, fn(items[i]))
         return out
     others = {p.pid for p in multiprocessing.active_children()}
-    with ctrl_c_for_the_caller():           # before the first report: a Ctrl-C seen after it is not lost
-        pool = multiprocessing.get_context("spawn").Pool(helpers, initializer=worker_start)
-    workers_pids = {p.pid for p in multiprocessing.active_children()} - others
-    previous = set_threads(1)
+    pool, previous = None, set_threads(1)
     try:
+        with ctrl_c_for_the_caller():       # before the first report: a Ctrl-C seen after it is not lost
+            pool = multiprocessing.get_context("spawn").Pool(helpers, initializer=worker_start)
+        workers_pids = {p.pid for p in multiprocessing.active_children()} - others
         record(0, first)
         front, back = 1, len(items)             # this process takes items[front], the workers items[back - 1]
         held = {}                               # item -> AsyncResult of a worker
@@ -136,6 +136,7 @@ def map_chunks(fn, items, workers, done=None):
         pool.close()
     finally:
         set_threads(previous)
-        pool.terminate()
-        pool.join()
+        if pool is not None:
+            pool.terminate()
+            pool.join()
     return out

@@ -230,13 +230,15 @@ def _kernels_ahead(ctx):
     """Where the figure worker compiles the exact ``Omega_max`` kernel (it is not in the disk cache),
     compile the box-LCP kernel here meanwhile, and wait for the worker's before the sweeps use it."""
     from ..metrics._patterns import max_linear
-    from ..solvers import compiled, solve_box_lcp
-    from ..solvers._jit import cached
+    from ..solvers import _jit, compiled, solve_box_lcp
 
-    if ctx.ahead is None or cached(max_linear, _omega_tiny()):
-        return
+    if ctx.ahead is None or _jit._DIR is None or _jit.cached(max_linear, _omega_tiny()):
+        return                  # nothing to share (no disk cache), or nothing to compile
     compiled(solve_box_lcp, np.eye(3) * 2.0, np.array([-1.0, 0.5, 0.2]), np.zeros(3), np.ones(3))
-    ctx.ahead.result()
+    try:
+        ctx.ahead.result()
+    except Exception:  # noqa: BLE001 -- only a head start: the sweeps compile it themselves then
+        pass
 
 
 def _lemke_ahead():
