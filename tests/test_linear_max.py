@@ -242,14 +242,48 @@ def test_uncertified_configurations_go_to_branch_and_bound(monkeypatch):
     searched by the branch and bound, with the result the branch and bound gives alone."""
     rng = np.random.default_rng(1000)
     args = arrays(snake_task(3), rng.uniform(-135, 135, (3, 3)))
-    kernel_ = lm.max_linear
+    call = lm.call
 
-    def doubtful_first(*a):
-        kernel_(*a)
-        a[8][0] *= 2.0                       # upper of configuration 0
+    def doubtful_first(kernel, variant, work, *a):
+        call(kernel, variant, work, *a)
+        a[8][0] *= 2.0                       # the bound of configuration 0
 
-    monkeypatch.setattr(lm, "max_linear", doubtful_first)
+    monkeypatch.setattr(lm, "call", doubtful_first)
     r = piecewise_maxima(*args, metrics=("omega",))
     assert r.evaluations[0] > 1 and r.evaluations[1] == r.evaluations[2] == 1
     value, _, upper = branch_and_bound([a if i in (6, 8) else a[[0]] for i, a in enumerate(args)])
     np.testing.assert_allclose([r.omega_max[0], r.omega_max_upper[0]], [value[0], upper[0]], rtol=1e-12)
+
+
+def test_interpreted_kernel_gives_the_compiled_bits():
+    """A first small call may run the kernel's source interpreted (no compiling): the same bits."""
+    from frictionwrench.solvers import _interpreted
+
+    rng = np.random.default_rng(1100)
+    D, CT, c, lo, hi = (np.array(a) for a in zip(*[random_box_lcp(rng, 4, 3) for _ in range(5)]))
+    v, s = rng.normal(size=(5, 4)), 0.1 * rng.normal(size=5)
+    compiled = kernel(D, CT, c, lo, hi, v, s)
+    out = np.full(5, -np.inf), np.empty(5), np.zeros((5, 3))
+    _interpreted.run(max_linear, D, CT, c, lo, hi, v, s, *out)
+    for a, b in zip(out, compiled):
+        np.testing.assert_array_equal(a, b)
+
+
+def test_a_cold_process_interprets_a_few_configurations_and_compiles_a_sweep(monkeypatch):
+    """As in a cold start (nothing compiled or cached): the kernel runs interpreted for a few
+    configurations (one ``maxima`` call compiles nothing), compiled once the work passes the budget."""
+    from frictionwrench.solvers import _dispatch, _interpreted
+
+    seen = []
+    run = _interpreted.run
+    monkeypatch.setattr(_interpreted, "run", lambda k, *a: seen.append(k.__name__) or run(k, *a))
+    monkeypatch.setattr(_dispatch, "_compiled", set())
+    monkeypatch.setattr(_dispatch, "_interpreted_work", 0)
+    monkeypatch.setattr(_dispatch, "_on_disk", {})
+    monkeypatch.setattr(_dispatch, "cached", lambda *a: False)
+    rng = np.random.default_rng(1200)
+    piecewise_maxima(*arrays(snake_task(2), rng.uniform(-135, 135, (2, 2))), metrics=("omega",))
+    assert "max_linear" in seen and ("max_linear", 0) not in _dispatch._compiled
+    K = _dispatch.INTERPRETED_BUDGET // lm._work(3) + 1
+    piecewise_maxima(*arrays(snake_task(2), rng.uniform(-135, 135, (K, 2))), metrics=("omega",))
+    assert ("max_linear", 0) in _dispatch._compiled

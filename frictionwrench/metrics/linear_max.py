@@ -15,12 +15,20 @@ left to the branch and bound of :mod:`.piecewise`, which the caller runs on them
 
 import numpy as np
 
+from ..solvers._dispatch import call
 from ._patterns import max_linear
 
 #: the enumeration is used up to this many LCP rows (3^n patterns: 729 at n = 6, a 5-joint snake)
 MAX_ROWS = 6
 #: relative size of the second singular value of ``G`` below which it counts as rank one
 RANK_TOL = 1e-12
+
+
+def _work(n):
+    """Work of one configuration in the units of the solvers' interpreted budget
+    (:mod:`frictionwrench.solvers._dispatch`, about 2 us interpreted each): measured 0.48 ms
+    interpreted at n = 3, 7.6 ms at n = 5."""
+    return 3 ** n * (n + 2) ** 2 // 3
 
 
 def rank_one(G, f_obj):
@@ -66,8 +74,9 @@ def exact_omega(prob, rtol, safety):
             continue
         kj = k[j]
         value, upper, x = np.full(j.size, -np.inf), np.empty(j.size), np.zeros((j.size, m))
-        max_linear(prob.D[kj], np.ascontiguousarray(prob.CT[kj]), prob.c_ext[kj], prob.lo[kj], prob.hi[kj],
-                   sign * v[kj], sign * s[kj], value, upper, x)
+        # interpreted while small (a first maxima call compiles nothing), like the solvers' kernels
+        call(max_linear, 0, j.size * _work(n), prob.D[kj], np.ascontiguousarray(prob.CT[kj]),
+             prob.c_ext[kj], prob.lo[kj], prob.hi[kj], sign * v[kj], sign * s[kj], value, upper, x)
         gain = value > best[j]
         best[j[gain]], best_x[j[gain]] = value[gain], x[gain]
         best_up[j] = np.maximum(best_up[j], upper)
