@@ -244,8 +244,8 @@ def test_uncertified_configurations_go_to_branch_and_bound(monkeypatch):
     args = arrays(snake_task(3), rng.uniform(-135, 135, (3, 3)))
     call = lm.call
 
-    def doubtful_first(kernel, variant, work, *a):
-        call(kernel, variant, work, *a)
+    def doubtful_first(kernel, variant, work, *a, **options):
+        call(kernel, variant, work, *a, **options)
         a[8][0] *= 2.0                       # the bound of configuration 0
 
     monkeypatch.setattr(lm, "call", doubtful_first)
@@ -271,14 +271,16 @@ def test_interpreted_kernel_gives_the_compiled_bits():
 
 def test_a_cold_process_interprets_a_few_configurations_and_compiles_a_sweep(monkeypatch):
     """As in a cold start (nothing compiled or cached): the kernel runs interpreted for a few
-    configurations (one ``maxima`` call compiles nothing), compiled once the work passes the budget."""
+    configurations (one ``maxima`` call compiles nothing), even where the solvers' budget is spent
+    (it has its own), and compiled once its work passes the budget."""
     from frictionwrench.solvers import _dispatch, _interpreted
 
     seen = []
     run = _interpreted.run
     monkeypatch.setattr(_interpreted, "run", lambda k, *a: seen.append(k.__name__) or run(k, *a))
     monkeypatch.setattr(_dispatch, "_compiled", set())
-    monkeypatch.setattr(_dispatch, "_interpreted_work", 0)
+    monkeypatch.setattr(_dispatch, "_interpreted_work", _dispatch.INTERPRETED_BUDGET)   # the solvers' spent
+    monkeypatch.setattr(_dispatch, "_own_work", {})
     monkeypatch.setattr(_dispatch, "_on_disk", {})
     monkeypatch.setattr(_dispatch, "cached", lambda *a: False)
     rng = np.random.default_rng(1200)

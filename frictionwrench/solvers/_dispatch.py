@@ -10,7 +10,8 @@ compiled, or compiled on threads.
   compiled version is neither loaded nor in the disk cache (:func:`._jit.cached`: a warm start
   loads it at once): a single ``solve`` never compiles, a loop of small batches compiles once
   its interpretation would cost more than loading. Lemke's batches
-  (:func:`call`) share the budget, ``N (p + 2)^2`` for ``p`` rows, about the same time per unit.
+  (:func:`call`) share the budget, ``N (p + 2)^2`` for ``p`` rows, about the same time per unit;
+  a kernel outside the solvers (the exact ``Omega_max``'s) has one of its own.
 * Otherwise the compiled kernel, in one of two versions (:mod:`._kernel`): the generic one,
   compiled once for every ``n``, or the one compiled for that ``n <= UNROLL_N`` (1.1x to 1.5x
   faster per problem, but each ``n`` compiles for about 5 s). Rent or buy: a batch takes the version
@@ -54,6 +55,7 @@ INTERPRETED_BUDGET = 40_000  #: interpreted work per process, in units of N (n +
 UNROLL_AFTER = 4e9
 
 _interpreted_work = 0
+_own_work = {}  # kernel version -> interpreted work, for kernels with a budget of their own (:func:`call`)
 _compiled = set()  # the kernel versions called compiled in this process
 _on_disk = {}  # whether a kernel version was in the disk cache when first called
 _generic_work = {}  # n -> work of the generic box-LCP kernel compiled at that n in this process
@@ -94,14 +96,19 @@ def compiled(fn, *args, **kwargs):
         _compiling.on = before
 
 
-def _interpret(key, work, kernel, args):
-    """Whether the call ``kernel(*args)`` of ``work`` units runs interpreted (and counts it)."""
+def _interpret(key, work, kernel, args, own=False):
+    """Whether the call ``kernel(*args)`` of ``work`` units runs interpreted (and counts it, in the
+    solvers' shared budget or, with ``own``, in the kernel's own)."""
     global _interpreted_work
-    if key in _compiled or _interpreted_work + work > INTERPRETED_BUDGET or getattr(_compiling, "on", False):
+    spent = _own_work.get(key, 0) if own else _interpreted_work
+    if key in _compiled or spent + work > INTERPRETED_BUDGET or getattr(_compiling, "on", False):
         return False
     if _in_cache(key, kernel, args):  # loading it costs less than interpreting the budget
         return False
-    _interpreted_work += work
+    if own:
+        _own_work[key] = spent + work
+    else:
+        _interpreted_work += work
     return True
 
 
@@ -145,12 +152,14 @@ def _run(kernel, key, N, head, tail):
             f.result()
 
 
-def call(kernel, variant, work, *args):
-    """``kernel(*args)`` for a compiled function of the solvers: interpreted (:mod:`._interpreted`)
-    while the process's interpreted work plus ``work`` stays within ``INTERPRETED_BUDGET`` and
-    the compiled ``kernel`` (``variant``: which compiled version) has not run yet, else compiled."""
+def call(kernel, variant, work, *args, own_budget=False):
+    """``kernel(*args)`` for a compiled function: interpreted (:mod:`._interpreted`) while the
+    process's interpreted work plus ``work`` stays within ``INTERPRETED_BUDGET`` and the compiled
+    ``kernel`` (``variant``: which compiled version) has not run yet, else compiled. The solvers'
+    kernels share one budget; ``own_budget``: a kernel of its own (its compile time is its own,
+    whatever the solvers spent: the exact ``Omega_max``'s, :mod:`frictionwrench.metrics.linear_max`)."""
     key = (kernel.py_func.__name__, variant)
-    if _interpret(key, work, kernel, args):
+    if _interpret(key, work, kernel, args, own_budget):
         return _interpreted.run(kernel, *args)
     out = kernel(*args)
     _compiled.add(key)
