@@ -75,8 +75,8 @@ def exact_omega(prob, rtol, safety):
         kj = k[j]
         value, upper, x = np.full(j.size, -np.inf), np.empty(j.size), np.zeros((j.size, m))
         # interpreted while small (a first maxima call compiles nothing), like the solvers' kernels
-        call(max_linear, 0, j.size * _work(n), prob.D[kj], np.ascontiguousarray(prob.CT[kj]),
-             prob.c_ext[kj], prob.lo[kj], prob.hi[kj], sign * v[kj], sign * s[kj], value, upper, x, own_budget=True)
+        call(max_linear, 0, j.size * _work(n), prob.D[kj], np.ascontiguousarray(prob.CT[kj]), prob.c_ext[kj],
+             prob.lo[kj], prob.hi[kj], sign * v[kj], sign * s[kj], value, upper, x, own_budget=True)
         gain = value > best[j]
         best[j[gain]], best_x[j[gain]] = value[gain], x[gain]
         best_up[j] = np.maximum(best_up[j], upper)

@@ -848,8 +848,8 @@ def piecewise_maxima(D, C, c_ext, lo, hi, G, I_obj, W, f_obj, *, rtol=1e-6, max_
     solver : str
         Box-LCP backend (:func:`frictionwrench.solvers.solve_box_lcp`).
     metrics : sequence of {"psi", "omega"}
-        The maxima to search (each is a search of its own, ``Psi`` about two thirds of the
-        cost on the 4-joint grid); the others are NaN (values, torques and bounds).
+        The maxima to search (each is a search of its own, ``Psi`` 96% of the cost on the 4-joint
+        grid, ``benchmarks/results/one_metric.md``); the others are NaN (values, torques and bounds).
 
     Returns
     -------
