@@ -104,8 +104,10 @@ def main():
               "|---|" + "---|" * (len(trees) + bool(args.before))]
     for k in keys:
         cells = [f"{med[n][k]:.2f}" for n in trees]
-        both = min(med["before"][k], med["after"][k]) >= 0.05          # a step moved elsewhere: no ratio
-        ratio = [f"{med['before'][k] / med['after'][k]:.1f}x" if both else "-"] if args.before else []
+        ratio = []
+        if args.before:
+            both = min(med["before"][k], med["after"][k]) >= 0.05      # a step moved elsewhere: no ratio
+            ratio = [f"{med['before'][k] / med['after'][k]:.1f}x" if both else "-"]
         lines.append(f"| {k} | " + " | ".join(cells + ratio) + " |")
     non_sweep = {n: med[n]["total"] - med[n].get("sweeps", 0.0) for n in trees}
     lines += ["", "everything but the sweeps (total - sweeps): "

@@ -166,6 +166,10 @@ def test_mixed_solve_against_solve_friction_contact_and_enumeration():
         unique = st_e == "solved"
         np.testing.assert_allclose(lam_l[unique], lam_e[unique], rtol=1e-9, atol=1e-10)
         assert np.all(err_l <= 1e-10)
+        # without the pattern solve (the maxima search's call): Lemke's answers, as accurate
+        lam_u, err_u, st_u = solve_mixed(s2.D[None], c, s2.lo[None], s2.hi[None], *s2.cones, polish=False)
+        np.testing.assert_allclose(lam_u[unique], lam_e[unique], rtol=1e-9, atol=1e-10)
+        assert np.all(err_u <= 1e-10) and all(st.startswith("solved") for st in st_u)
     assert compared >= 5
 
 

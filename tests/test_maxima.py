@@ -228,3 +228,34 @@ def test_case_study_fig1_values():
     assert 0.5 < m[1].psi_max < 0.65 and 0.85 < m[3].psi_max < 1.05
     assert 0.006 < m[1].omega_max < 0.0075 and 0.0075 < m[3].omega_max < 0.009
     assert m[1].psi_max < m[2].psi_max <= m[3].psi_max * (1 + 1e-12)
+
+
+class _Cosine:
+    """A stand-in for the maxima search's stack: ``f(x) = |x| cos(angle(x) - 45 deg)`` in the unit
+    disc, largest (1) at ``x = (1, 1) / sqrt(2)``, where the compass move ``(1, 1) / sqrt(2)`` is radial."""
+
+    evaluations = 0
+
+    def evaluate(self, x):
+        self.evaluations += x.shape[0] * x.shape[1]
+        f = (x[..., 0] + x[..., 1]) / np.sqrt(2)
+        return f, f
+
+    def take(self, rows):
+        return self
+
+
+def test_compass_search_on_the_sphere_halves_its_step_rather_than_creep():
+    """From a start on the circle 0.5 deg off the maximizer, the only improving move of the step 2 deg is
+    the nearly radial diagonal one, whose projection creeps towards 45 deg by ever smaller gains; it is
+    not tried, so the step halves down to ``min_step`` (25 halvings) and the maximum is found."""
+    import sys
+
+    mx = sys.modules["frictionwrench.metrics.maxima"]
+    stack = _Cosine()
+    a = np.radians(45.5)
+    x0 = np.array([[[np.cos(a), np.sin(a)]]])
+    x, f = mx._refine(stack, 0, x0, stack.evaluate(x0)[0], np.radians(2.0), min_step=1e-9, max_iter=400)
+    assert f[0, 0] == pytest.approx(1.0, abs=1e-12)
+    np.testing.assert_allclose(x[0, 0], [np.sqrt(0.5)] * 2, atol=1e-6)
+    assert stack.evaluations <= 8 * 60        # rounds of 8 moves: 25 halvings and the moves between

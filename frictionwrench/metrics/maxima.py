@@ -386,7 +386,12 @@ def _model_ascent(stack, which, x, f, iterations=8, sphere=False):
 
 def _refine(stack, which, x0, f0, step, min_step=1e-10, max_iter=400, sphere=False):
     """Compass search from ``x0`` (K, P, n_a) maximizing metric ``which``, in the unit ball or,
-    with ``sphere``, on the unit sphere (2 joints: along the circle)."""
+    with ``sphere``, on the unit sphere (2 joints: along the circle).
+
+    A move that leaves the ball is projected back onto it; one whose projection moves the point
+    by less than half the step is not tried: such a move is nearly radial, and accepting it lets a
+    start on the sphere creep towards the point where that direction is radial, by ever smaller
+    gains that never halve the step (400 rounds where 60 suffice)."""
     K, P, n_a = x0.shape
     E = np.vstack([np.eye(n_a), -np.eye(n_a)])
     if n_a == 2 and not sphere:
@@ -414,6 +419,8 @@ def _refine(stack, which, x0, f0, step, min_step=1e-10, max_iter=400, sphere=Fal
         vals[rows] = sub.evaluate(cand[rows].reshape(rows.size, -1, n_a))[which].reshape(rows.size, P, -1)
         if sub is not stack:
             stack.evaluations += sub.evaluations
+        moved = np.linalg.norm(cand - x[:, :, None, :], axis=-1)
+        vals = np.where(moved >= 0.5 * h[:, :, None], vals, -np.inf)
         j = np.argmax(vals, axis=2)
         fbest = np.take_along_axis(vals, j[..., None], axis=2)[..., 0]
         better = live & (fbest > f)
@@ -774,7 +781,7 @@ class _ConeStack(_Stack):
         c = x @ self.CT_t + self.c_ext[:, None]
         n = c.shape[-1]
         lam, err, status = solve_mixed(self.D, c.reshape(K * S, n), self.lo, self.hi, *self.cones,
-                                       solver=self.mixed_solver)
+                                       solver=self.mixed_solver, polish=False)
         failed = ~np.char.startswith(status.astype(str), "solved")
         if failed.any():
             bad = np.flatnonzero(failed)[0]

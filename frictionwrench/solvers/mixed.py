@@ -202,7 +202,8 @@ def _enumerate_one(D, c, lo, hi, normal, tangent, mu, tol):
     return distinct[0], len(distinct)
 
 
-def solve_mixed(D, c, lo, hi, normal, tangent, mu, solver="lemke", tol=1e-10, pivot_tol=1e-11, max_iter=None):
+def solve_mixed(D, c, lo, hi, normal, tangent, mu, solver="lemke", tol=1e-10, pivot_tol=1e-11, max_iter=None,
+                polish=True):
     """Solve the mixed box-and-cone problem of the module docstring for a batch.
 
     Parameters
@@ -217,6 +218,10 @@ def solve_mixed(D, c, lo, hi, normal, tangent, mu, solver="lemke", tol=1e-10, pi
         where that fails; ``"enumerate"``: every pattern (small problems), the smallest solution.
     tol : float
         Natural-map error (:func:`mixed_error`) at or below which an answer is a solution.
+    polish : bool
+        With ``"lemke"``: solve every answer again on its pattern, so that the rows at a bound,
+        separated or sliding hold exactly (default); False: only the answers whose error exceeds
+        ``tol`` (a search that needs the values, not exact rows: about half the time).
 
     Returns
     -------
@@ -235,6 +240,8 @@ def solve_mixed(D, c, lo, hi, normal, tangent, mu, solver="lemke", tol=1e-10, pi
         lam = np.repeat(a, g, axis=0) + z @ E.T
         err = mixed_error(D, c, lo, hi, normal, tangent, mu, lam)
         ok = code == _lemke.SOLVED
+        if not polish:
+            ok &= ~(err <= tol)
         if ok.any():
             polished = np.full_like(lam, np.nan)
             idx = np.flatnonzero(ok)
