@@ -269,6 +269,26 @@ def test_interpreted_kernel_gives_the_compiled_bits():
         np.testing.assert_array_equal(a, b)
 
 
+def test_blocks_on_threads_give_the_serial_bits(monkeypatch):
+    """Compiled, a large call runs on blocks of configurations shared by threads: the same bits as
+    one serial call, whatever the blocks and however many threads take them."""
+    from frictionwrench.solvers import _dispatch
+
+    rng = np.random.default_rng(1300)
+    D, CT, c, lo, hi = (np.array(a) for a in zip(*[random_box_lcp(rng, 4, 3) for _ in range(37)]))
+    v, s = rng.normal(size=(37, 4)), 0.1 * rng.normal(size=37)
+    serial = kernel(D, CT, c, lo, hi, v, s)
+    blocks, run = [], _dispatch._blocks
+    monkeypatch.setattr(_dispatch, "_blocks", lambda key, count, block, workers: blocks.append(count)
+                        or run(key, count, block, workers))
+    monkeypatch.setattr(_dispatch, "threads", lambda: 3)
+    out = np.full(37, -np.inf), np.empty(37), np.zeros((37, 3))
+    _dispatch.call(max_linear, 0, 10 ** 9, D, CT, c, lo, hi, v, s, *out, own_budget=True, rows=5)
+    assert blocks == [8]
+    for a, b in zip(out, serial):
+        np.testing.assert_array_equal(a, b)
+
+
 def test_a_cold_process_interprets_a_few_configurations_and_compiles_a_sweep(monkeypatch):
     """As in a cold start (nothing compiled or cached): the kernel runs interpreted for a few
     configurations (one ``maxima`` call compiles nothing), even where the solvers' budget is spent

@@ -342,7 +342,7 @@ def _best_in_region(a, b, constant, A, d, rows, r, best, xbest, Gm, R, idx, x, s
     return best, degenerate
 
 
-@njit()
+@njit(nogil=True)
 def max_linear(D, CT, c, lo, hi, v, s, value, upper, xbest):
     """For every configuration ``k``: ``value[k]`` the largest candidate ``v^T lambda(x) + s`` on the
     unit ball, attained at ``xbest[k]``; ``upper[k]`` an upper bound of the maximum: ``value[k]``, or

@@ -20,6 +20,8 @@ from ._patterns import max_linear
 
 #: the enumeration is used up to this many LCP rows (3^n patterns: 729 at n = 6, a 5-joint snake)
 MAX_ROWS = 6
+#: configurations per block of a compiled call on threads (about 5 ms at n = 6)
+BLOCK = 64
 #: relative size of the second singular value of ``G`` below which it counts as rank one
 RANK_TOL = 1e-12
 
@@ -76,7 +78,7 @@ def exact_omega(prob, rtol, safety):
         value, upper, x = np.full(j.size, -np.inf), np.empty(j.size), np.zeros((j.size, m))
         # interpreted while small (a first maxima call compiles nothing), like the solvers' kernels
         call(max_linear, 0, j.size * _work(n), prob.D[kj], np.ascontiguousarray(prob.CT[kj]), prob.c_ext[kj],
-             prob.lo[kj], prob.hi[kj], sign * v[kj], sign * s[kj], value, upper, x, own_budget=True)
+             prob.lo[kj], prob.hi[kj], sign * v[kj], sign * s[kj], value, upper, x, own_budget=True, rows=BLOCK)
         gain = value > best[j]
         best[j[gain]], best_x[j[gain]] = value[gain], x[gain]
         best_up[j] = np.maximum(best_up[j], upper)

@@ -30,6 +30,8 @@ compiled, or compiled on threads.
   ``CHUNK`` problems shared by :func:`threads` threads (the calling one included, each taking the
   next chunk when done, so a thread the machine does not schedule costs nothing): the kernel
   releases the GIL. One compiled version serves both (numba's ``prange`` needs a second one).
+  A kernel called through :func:`call` with ``rows`` (the exact ``Omega_max``'s) runs likewise,
+  on blocks of ``rows`` problems.
 
 Every path gives the same bits: the chunks are independent (each refactors what it needs,
 the same factors), the interpreter runs the same operations in the same order, and the two
@@ -134,16 +136,22 @@ def _run(kernel, key, N, head, tail):
         kernel(*head, 0, N, *tail)
         _compiled.add(key)
         return
-    chunks = itertools.count()
-    total = (N + CHUNK - 1) // CHUNK
+    _blocks(key, (N + CHUNK - 1) // CHUNK, lambda b: kernel(*head, b * CHUNK, min(N, (b + 1) * CHUNK), *tail),
+            workers)
 
-    def work():  # the next chunk until none is left (next() of a count is atomic under the GIL)
-        while (ch := next(chunks)) < total:
-            kernel(*head, ch * CHUNK, min(N, (ch + 1) * CHUNK), *tail)
 
-    if key not in _compiled:  # compile (or load) in this thread, before the others call it
-        ch = next(chunks)
-        kernel(*head, ch * CHUNK, min(N, (ch + 1) * CHUNK), *tail)
+def _blocks(key, count, block, workers):
+    """``block(0) .. block(count - 1)`` on ``workers`` threads, the calling one included, each taking
+    the next block when done (so a thread the machine does not schedule costs nothing); the first
+    block runs alone where kernel version ``key`` has not run yet, so that it compiles (or loads) once."""
+    blocks = itertools.count()
+
+    def work():  # the next block until none is left (next() of a count is atomic under the GIL)
+        while (b := next(blocks)) < count:
+            block(b)
+
+    if key not in _compiled:
+        block(next(blocks))
         _compiled.add(key)
     with ThreadPoolExecutor(workers - 1) as pool:
         others = [pool.submit(work) for _ in range(workers - 1)]
@@ -152,15 +160,23 @@ def _run(kernel, key, N, head, tail):
             f.result()
 
 
-def call(kernel, variant, work, *args, own_budget=False):
+def call(kernel, variant, work, *args, own_budget=False, rows=None):
     """``kernel(*args)`` for a compiled function: interpreted (:mod:`._interpreted`) while the
     process's interpreted work plus ``work`` stays within ``INTERPRETED_BUDGET`` and the compiled
     ``kernel`` (``variant``: which compiled version) has not run yet, else compiled. The solvers'
     kernels share one budget; ``own_budget``: a kernel of its own (its compile time is its own,
-    whatever the solvers spent: the exact ``Omega_max``'s, :mod:`frictionwrench.metrics.linear_max`)."""
+    whatever the solvers spent: the exact ``Omega_max``'s, :mod:`frictionwrench.metrics.linear_max`).
+
+    ``rows``: for a kernel that releases the GIL, takes arrays with the batch's problems on their
+    first axis and writes its results into some of them (returning nothing): compiled, it runs on
+    blocks of ``rows`` problems (every argument sliced) shared by :func:`threads` threads."""
     key = (kernel.py_func.__name__, variant)
     if _interpret(key, work, kernel, args, own_budget):
         return _interpreted.run(kernel, *args)
+    count = 1 if rows is None else (len(args[0]) + rows - 1) // rows
+    if min(threads(), count) > 1:
+        return _blocks(key, count, lambda b: kernel(*(a[b * rows:(b + 1) * rows] for a in args)),
+                       min(threads(), count))
     out = kernel(*args)
     _compiled.add(key)
     return out
