@@ -48,7 +48,7 @@ def rest(repeat, pickle_path):
         sweeps = pickle.loads(pickle_path.read_bytes())
     else:
         with tempfile.TemporaryDirectory() as out:
-            sweeps = rep.reproduce(out, steps=rep.STEPS[:1], figure_worker=False).sweeps
+            sweeps = rep.reproduce(out, steps=[s for s in rep.STEPS if _is_sweep(s.name)], figure_worker=False).sweeps
         if pickle_path is not None:
             pickle_path.write_bytes(pickle.dumps(sweeps))
     cached = rep.Step("sweeps", lambda ctx: ctx.sweeps.update(sweeps) or [])
@@ -57,7 +57,8 @@ def rest(repeat, pickle_path):
     for _ in range(repeat):
         for name in runs:
             with tempfile.TemporaryDirectory() as out:
-                ctx = rep.reproduce(out, steps=[cached] + rep.STEPS[1:], figure_worker=name == "figure worker")
+                ctx = rep.reproduce(out, steps=[cached] + [s for s in rep.STEPS if not _is_sweep(s.name)],
+                                    figure_worker=name == "figure worker")
             runs[name].append(dict(ctx.timings, rest=ctx.timings["total"] - ctx.timings["sweeps"]))
             loads.append(os.getloadavg()[0])
     print(f"load average (1 min) at the start and after each run: {', '.join(f'{x:.1f}' for x in loads)}")
@@ -109,10 +110,15 @@ def main():
             both = min(med["before"][k], med["after"][k]) >= 0.05      # a step moved elsewhere: no ratio
             ratio = [f"{med['before'][k] / med['after'][k]:.1f}x" if both else "-"]
         lines.append(f"| {k} | " + " | ".join(cells + ratio) + " |")
-    non_sweep = {n: med[n]["total"] - med[n].get("sweeps", 0.0) for n in trees}
+    non_sweep = {n: med[n]["total"] - sum(v for k, v in med[n].items() if _is_sweep(k)) for n in trees}
     lines += ["", "everything but the sweeps (total - sweeps): "
               + ", ".join(f"{n} {v:.2f} s" for n, v in non_sweep.items())]
     publish(lines, "reproduce_steps", args.write)
+
+
+def _is_sweep(step):
+    """Whether a step of ``reproduce`` computes sweeps ("sweeps", "sweeps (2 joints)", ...)."""
+    return step.startswith("sweeps")
 
 
 def _revision(tree):

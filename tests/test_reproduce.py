@@ -214,7 +214,12 @@ def test_missing_matplotlib_is_a_clear_error_before_any_work(tmp_path, capsys, m
             raise ImportError("No module named 'matplotlib'")
         return real_import(name, *args, **kwargs)
 
+    import importlib.util
+
+    find_spec = importlib.util.find_spec
     monkeypatch.setattr(builtins, "__import__", no_matplotlib)
+    monkeypatch.setattr(importlib.util, "find_spec",
+                        lambda name, *a: None if name.startswith("matplotlib") else find_spec(name, *a))
     code = main(["reproduce", "--out", str(tmp_path / "r"), "--quick", "--no-progress"])
     assert code == 2
     assert 'pip install ".[plot]"' in capsys.readouterr().err     # as the README installs it

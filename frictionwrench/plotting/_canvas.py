@@ -34,6 +34,15 @@ def require_matplotlib():
     return FigureCanvasAgg, Figure
 
 
+def check_matplotlib():
+    """Raise :class:`MissingDependency` (saying how to install it) unless matplotlib is installed;
+    found, not imported (importing it takes about 0.4 s, in a process that may draw nothing)."""
+    import importlib.util
+
+    if importlib.util.find_spec("matplotlib") is None:
+        raise MissingDependency(f"figures need matplotlib (not installed); install it with: {install_hint('plot')}")
+
+
 def new_figure(width, height, layout="constrained"):
     """A matplotlib ``Figure`` of ``width`` x ``height`` inches on an Agg canvas."""
     FigureCanvasAgg, Figure = require_matplotlib()

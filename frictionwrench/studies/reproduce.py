@@ -83,14 +83,19 @@ class Step:
     run: object  #: ``run(ctx) -> list of Path``
 
 
-def step_sweeps(ctx):
+def _sweeps(ctx, key):
+    for s in SCENARIOS:
+        ctx.sweep(key, s)
+    return [ctx.out / "sweeps" / f"{PROBLEMS[key]}_scenario{s}.csv" for s in SCENARIOS]
+
+
+def step_sweeps_2joint(ctx):
     _kernels_ahead(ctx)
-    files = []
-    for key in PROBLEMS:
-        for s in SCENARIOS:
-            ctx.sweep(key, s)
-            files.append(ctx.out / "sweeps" / f"{PROBLEMS[key]}_scenario{s}.csv")
-    return files
+    return _sweeps(ctx, "2joint")
+
+
+def step_sweeps_4joint(ctx):
+    return _sweeps(ctx, "4joint")
 
 
 def step_fig1(ctx):
@@ -189,13 +194,16 @@ def step_summary(ctx):
     return [write_text(ctx.out / "summary.md", "\n".join(lines) + "\n")]
 
 
-#: the steps of :func:`reproduce`, in order
+#: the steps of :func:`reproduce`, in order: the 2-joint figures before the 4-joint sweeps, so that
+#: the figure worker draws them while this process computes (``ctx.sweep`` computes any sweep a
+#: step needs that was not computed before it, so the order is free otherwise)
 STEPS = [
-    Step("sweeps", step_sweeps),
+    Step("sweeps (2 joints)", step_sweeps_2joint),
     Step("Fig. 1(d)-(e)", step_fig1),
     Step("Fig. 2(a)-(d)", step_fig2),
-    Step("Fig. 2(e)", step_fig2e),
     Step("mu_crit map", step_mu_crit),
+    Step("sweeps (4 joints)", step_sweeps_4joint),
+    Step("Fig. 2(e)", step_fig2e),
     Step("object friction", step_object_friction),
     Step("summary", step_summary),
 ]
@@ -281,9 +289,9 @@ def reproduce(out="frictionwrench-reproduction", *, grids=None, map_points=201, 
     processes are started: a script must guard its main code with ``if __name__ == "__main__":``. A ``reproduction.json`` with versions, options and timings (``"figures (waiting)"``:
     the time spent waiting for the worker at the end) is written last.
     """
-    from ..plotting._canvas import require_matplotlib
+    from ..plotting._canvas import check_matplotlib
 
-    require_matplotlib()  # fail before the sweeps, not after them
+    check_matplotlib()  # fail before the sweeps, not after them (the figure worker imports it)
     t0 = time.perf_counter()
     ctx = Context(Path(out), dict(grids or {}), map_points, progress, workers=check_workers(workers))
     ctx.out.mkdir(parents=True, exist_ok=True)
