@@ -59,7 +59,8 @@ def test_the_figure_worker_draws_the_same_bytes_and_raises_the_figures_errors(ru
     pool, ahead = rep._figure_worker()
     there = rep.Context(tmp_path, pool=pool, ahead=ahead)
     try:
-        assert ahead.result() is None            # the exact Omega_max kernel, compiled (or loaded) there
+        assert ahead["omega"].result() is None   # the exact Omega_max kernel, compiled (or loaded) there
+        assert ahead["lemke"].result() is None   # and Lemke's
         a = here.draw(plot_com_polar, sweeps, "psi_max", tmp_path / "here.png", "t")
         b = there.draw(plot_com_polar, sweeps, "psi_max", tmp_path / "there.png", "t").result()
         assert a.read_bytes() == b.read_bytes()

@@ -51,7 +51,7 @@ class Context:
     timings: dict = field(default_factory=dict)       #: step name -> s
     files: list = field(default_factory=list)         #: every file written, in order
     pool: object = None                               #: the figure worker (an executor), or None
-    ahead: object = None                              #: its Future of :func:`_omega_ahead`, or None
+    ahead: dict = field(default_factory=dict)         #: its Futures: "omega", "lemke" (:func:`_figure_worker`)
 
     def draw(self, plot, *args, **kwargs):
         """``plot(*args, **kwargs)`` (a plotting function that writes a file and returns its path)
@@ -151,6 +151,7 @@ def step_object_friction(ctx):
     from .object_friction import object_friction, object_friction_summary, write_object_friction_csv
 
     problem = ctx.problem("2joint")
+    _wait_ahead(ctx, "lemke")       # a first (cold) run: the worker has been compiling Lemke's kernel
     study = object_friction(problem, grid_deg=ctx.grids.get("2joint"))
     n = {s: len(study.sweeps[s, 0.0]) for s in study.scenarios}
     ctx.summary += ["## Beyond the paper: Coulomb friction at the object contact", "",
@@ -240,12 +241,22 @@ def _kernels_ahead(ctx):
     from ..metrics._patterns import max_linear
     from ..solvers import _jit, compiled, solve_box_lcp
 
-    if ctx.ahead is None or _jit._DIR is None or _jit.cached(max_linear, _omega_tiny()):
+    if "omega" not in ctx.ahead or _jit._DIR is None or _jit.cached(max_linear, _omega_tiny()):
         return                  # nothing to share (no disk cache), or nothing to compile
     compiled(solve_box_lcp, np.eye(3) * 2.0, np.array([-1.0, 0.5, 0.2]), np.zeros(3), np.ones(3))
+    _wait_ahead(ctx, "omega")
+
+
+def _wait_ahead(ctx, name):
+    """Wait for the figure worker's task ``name`` (compiling a kernel) where its disk cache is shared,
+    so that this process loads the kernel rather than compile it a second time on the other core."""
+    from ..solvers import _jit
+
+    if name not in ctx.ahead or _jit._DIR is None:
+        return
     try:
-        ctx.ahead.result()
-    except Exception:  # noqa: BLE001 -- only a head start: the sweeps compile it themselves then
+        ctx.ahead[name].result()
+    except Exception:  # noqa: BLE001 -- only a head start: this process compiles it itself then
         pass
 
 
@@ -262,18 +273,17 @@ def _lemke_ahead():
 
 
 def _figure_worker():
-    """One spawned worker process for the figures and the Future of its first task, or (None, None)
-    where processes cannot be made here; its first tasks compile (or load) the kernels of the exact
-    ``Omega_max`` (:func:`_omega_ahead`) and of the object-friction step (:func:`_lemke_ahead`), then
-    load the plotting modules."""
+    """One spawned worker process for the figures and the Futures of its first tasks (``{"omega": ..,
+    "lemke": ..}``), or (None, {}) where processes cannot be made here; those tasks compile (or load)
+    the kernels of the exact ``Omega_max`` (:func:`_omega_ahead`) and of the object-friction step
+    (:func:`_lemke_ahead`), then it loads the plotting modules."""
     try:
         pool = ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("spawn"), initializer=worker_start)
         with ctrl_c_for_the_caller():       # the process starts with the first task
-            ahead = pool.submit(_omega_ahead)
-            pool.submit(_lemke_ahead)
+            ahead = {"omega": pool.submit(_omega_ahead), "lemke": pool.submit(_lemke_ahead)}
             pool.submit(_load_plotting)
     except (OSError, NotImplementedError):   # no semaphores or processes in this environment
-        return None, None
+        return None, {}
     return pool, ahead
 
 
@@ -295,7 +305,7 @@ def reproduce(out="frictionwrench-reproduction", *, grids=None, map_points=201, 
     t0 = time.perf_counter()
     ctx = Context(Path(out), dict(grids or {}), map_points, progress, workers=check_workers(workers))
     ctx.out.mkdir(parents=True, exist_ok=True)
-    ctx.pool, ctx.ahead = _figure_worker() if figure_worker else (None, None)
+    ctx.pool, ctx.ahead = _figure_worker() if figure_worker else (None, {})
     try:
         for step in STEPS if steps is None else steps:
             t = time.perf_counter()
