@@ -189,6 +189,28 @@ def test_threaded_chunks_give_the_serial_bits(monkeypatch, threads):
     assert (out[1][0][6] == _kernel.SOLVED).all()
 
 
+def test_lemke_on_threaded_chunks_gives_the_serial_bits(monkeypatch):
+    """Lemke's batches (grouped matrices, blocks of 9, straddling the chunks of 7; bimatrix games
+    among them) on 3 threads: the serial bits, every status and pivot count."""
+    rng = np.random.default_rng(350)
+    n, N = 4, 252
+    A = rng.normal(size=(N // 9, n, n))
+    M = A @ np.swapaxes(A, 1, 2) + 0.1 * np.eye(n)
+    M[::5] = np.block([[np.zeros((2, 2)), rng.uniform(1, 2, (2, 2))], [rng.uniform(1, 2, (2, 2)), np.zeros((2, 2))]])
+    q = rng.normal(size=(N, n))
+    args = (M, q, lemke.bimatrix_split(M), 1e-11, lemke.max_pivots(n, None))
+    monkeypatch.setattr(_dispatch, "INTERPRETED_BUDGET", 0)
+    monkeypatch.setattr(_dispatch, "CHUNK", 7)
+    monkeypatch.setattr(_dispatch, "PARALLEL_MIN", 1)
+    out = {}
+    for workers in (1, 3):
+        monkeypatch.setattr(_dispatch, "threads", lambda: workers)
+        out[workers] = lemke.solve_lcp_batch(*args)
+    for u, v in zip(out[1], out[3]):
+        np.testing.assert_array_equal(u, v)
+    assert out[1][3].any() and (out[1][1] == lemke.SOLVED).mean() > 0.5
+
+
 def test_solves_compile_only_when_the_interpreted_work_would_cost_more(monkeypatch):
     calls = []
     run = _dispatch._run
@@ -231,7 +253,7 @@ def test_compiled_runs_every_kernel_compiled_and_restores_the_budget(monkeypatch
     fw.solvers.compiled(fw.solve_box_lcp, D0, C0, -1, 1)
     _lemke_ahead()
     assert interpreted == [] and _dispatch._interpreted_work == 0
-    assert {("_solve_range", 0), ("_solve_lcp_batch", 0)} <= _dispatch._compiled
+    assert {("_solve_range", 0), ("_solve_lcp_range", 0)} <= _dispatch._compiled
     assert _dispatch.INTERPRETED_BUDGET == budget
     with pytest.raises(fw.InputError):
         fw.solvers.compiled(fw.solve_box_lcp, D0, C0, 1, -1)  # lo > hi

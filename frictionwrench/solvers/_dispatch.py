@@ -10,7 +10,7 @@ compiled, or compiled on threads.
   compiled version is neither loaded nor in the disk cache (:func:`._jit.cached`: a warm start
   loads it at once): a single ``solve`` never compiles, a loop of small batches compiles once
   its interpretation would cost more than loading. Lemke's batches
-  (:func:`call`) share the budget, ``N (p + 2)^2`` for ``p`` rows, about the same time per unit;
+  (:func:`call_range`) share the budget, ``N (p + 2)^2`` for ``p`` rows, about the same time per unit;
   a kernel outside the solvers (the exact ``Omega_max``'s) has one of its own.
 * Otherwise the compiled kernel, in one of two versions (:mod:`._kernel`): the generic one,
   compiled once for every ``n``, or the one compiled for that ``n <= UNROLL_N`` (1.1x to 1.5x
@@ -30,8 +30,8 @@ compiled, or compiled on threads.
   ``CHUNK`` problems shared by :func:`threads` threads (the calling one included, each taking the
   next chunk when done, so a thread the machine does not schedule costs nothing): the kernel
   releases the GIL. One compiled version serves both (numba's ``prange`` needs a second one).
-  A kernel called through :func:`call` with ``rows`` (the exact ``Omega_max``'s) runs likewise,
-  on blocks of ``rows`` problems.
+  Lemke's kernel runs likewise (:func:`call_range`), and a kernel called through :func:`call`
+  with ``rows`` (the exact ``Omega_max``'s) on blocks of ``rows`` problems.
 
 Every path gives the same bits: the chunks are independent (each refactors what it needs,
 the same factors), the interpreter runs the same operations in the same order, and the two
@@ -182,6 +182,17 @@ def call(kernel, variant, work, *args, own_budget=False, rows=None):
     return out
 
 
+def call_range(kernel, work, N, head, tail):
+    """``kernel(*head, start, stop, *tail)`` over the ``N`` problems of a batch (a kernel that writes
+    them into its outputs ``tail``): interpreted as :func:`call`, or compiled, serially or in chunks on
+    threads (:func:`_run`)."""
+    key = (kernel.py_func.__name__, 0)
+    if _interpret(key, work, kernel, (*head, 0, N, *tail)):
+        _interpreted.run(kernel, *head, 0, N, *tail)
+    else:
+        _run(kernel, key, N, head, tail)
+
+
 def _float_outputs(N, n, k, v):
     """``k`` arrays (N, n) and ``v`` (N,), contiguous views of one allocation: above 4 MB numpy
     asks the kernel for huge pages, so a large batch costs a few page faults instead of
@@ -247,9 +258,5 @@ def check_batch(D, c, lo, hi, x):
     N, n = c.shape
     w, residual, rel = _float_outputs(N, n, 1, 2)
     out = (w, np.empty((N, n), dtype=np.int8), residual, rel)
-    key = ("_check_range", 0)
-    if _interpret(key, N * (n + 2) ** 2, _kernel._check_range, (D, c, lo, hi, 0, N, x, *out)):
-        _interpreted.run(_kernel._check_range, D, c, lo, hi, 0, N, x, *out)
-    else:
-        _run(_kernel._check_range, key, N, (D, c, lo, hi), (x, *out))
+    call_range(_kernel._check_range, N * (n + 2) ** 2, N, (D, c, lo, hi), (x, *out))
     return out

@@ -225,24 +225,25 @@ def solve_lcp_batch(M, q, game, tol, max_iter):
 
     ``game[g] = m > 0`` marks ``M[g]`` as the LCP matrix of a bimatrix game (see
     :func:`bimatrix_split`): its problems with ``q < 0`` are solved by Lemke-Howson. Returns
-    ``(z, status, pivots, used Lemke-Howson)``. Compiled, or interpreted for a process's first
-    small batches (:func:`._dispatch.call`).
+    ``(z, status, pivots, used Lemke-Howson)``. Compiled (large batches on threads), or interpreted
+    for a process's first small batches (:func:`._dispatch.call_range`).
     """
     N, p = q.shape
-    return _dispatch.call(_solve_lcp_batch, 0, N * (p + 2) ** 2, M, q, game, tol, max_iter)
+    z, status = np.empty((N, p)), np.empty(N, dtype=np.int8)
+    pivots, howson = np.empty(N, dtype=np.int32), np.zeros(N, dtype=np.bool_)
+    _dispatch.call_range(_solve_lcp_range, N * (p + 2) ** 2, N, (M, q, game, tol, max_iter),
+                         (z, status, pivots, howson))
+    return z, status, pivots, howson
 
 
-@njit()
-def _solve_lcp_batch(M, q, game, tol, max_iter):
+@njit(nogil=True)
+def _solve_lcp_range(M, q, game, tol, max_iter, start, stop, z, status, pivots, howson):
+    """Problems ``start:stop`` of :func:`solve_lcp_batch`, into its outputs."""
     N, p = q.shape
     g = N // M.shape[0]
-    z = np.empty((N, p))
-    status = np.empty(N, dtype=np.int8)
-    pivots = np.empty(N, dtype=np.int32)
-    howson = np.zeros(N, dtype=np.bool_)
     d = np.ones(p)
     wzero = np.empty(p, dtype=np.int8)
-    for k in range(N):
+    for k in range(start, stop):
         m = game[k // g]
         howson[k] = m > 0 and np.all(q[k] < 0.0)
         if howson[k]:
@@ -251,7 +252,6 @@ def _solve_lcp_batch(M, q, game, tol, max_iter):
             status[k], pivots[k] = _lemke(M[k // g], q[k], d, z[k], wzero, tol, max_iter)
         if status[k] != SOLVED:
             z[k, :] = np.nan
-    return z, status, pivots, howson
 
 
 def bimatrix_split(M):
