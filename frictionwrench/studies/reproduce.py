@@ -11,7 +11,10 @@ run, so its imports overlap the sweeps), on the second core while the steps afte
 :func:`reproduce` waits for every figure before it returns, and a figure's error is raised there.
 """
 
+import atexit
 import multiprocessing
+import os
+import sys
 import time
 from concurrent.futures import Future, ProcessPoolExecutor
 from dataclasses import dataclass, field
@@ -272,13 +275,27 @@ def _lemke_ahead():
              np.array([[np.inf, np.inf, 0.5]]), np.array([0]), np.array([1]), np.array([0.2]))
 
 
+def _figure_worker_start():
+    """Initializer of the figure worker: a study's worker (:func:`worker_start`) whose exit skips the
+    interpreter's teardown of matplotlib and numba (0.3-0.45 s that ``reproduce`` would wait for):
+    it exits when ``reproduce`` is done with it, every result sent and every file renamed."""
+    worker_start()
+    atexit.register(_exit_now)
+
+
+def _exit_now():
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(0)
+
+
 def _figure_worker():
     """One spawned worker process for the figures and the Futures of its first tasks (``{"omega": ..,
     "lemke": ..}``), or (None, {}) where processes cannot be made here; those tasks compile (or load)
     the kernels of the exact ``Omega_max`` (:func:`_omega_ahead`) and of the object-friction step
     (:func:`_lemke_ahead`), then it loads the plotting modules."""
     try:
-        pool = ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("spawn"), initializer=worker_start)
+        pool = ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("spawn"), initializer=_figure_worker_start)
         with ctrl_c_for_the_caller():       # the process starts with the first task
             ahead = {"omega": pool.submit(_omega_ahead), "lemke": pool.submit(_lemke_ahead)}
             pool.submit(_load_plotting)
