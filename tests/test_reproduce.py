@@ -61,6 +61,7 @@ def test_the_figure_worker_draws_the_same_bytes_and_raises_the_figures_errors(ru
     try:
         assert ahead["omega"].result() is None   # the exact Omega_max kernel, compiled (or loaded) there
         assert ahead["lemke"].result() is None   # and Lemke's
+        workers = list(pool._processes.values())
         a = here.draw(plot_com_polar, sweeps, "psi_max", tmp_path / "here.png", "t")
         b = there.draw(plot_com_polar, sweeps, "psi_max", tmp_path / "there.png", "t").result()
         assert a.read_bytes() == b.read_bytes()
@@ -70,6 +71,7 @@ def test_the_figure_worker_draws_the_same_bytes_and_raises_the_figures_errors(ru
     finally:
         there.pool.shutdown()
     assert not (tmp_path / "bad.png").exists()
+    assert [p.exitcode for p in workers] == [0]      # it exited (skipping the teardown), cleanly
 
 
 def test_mu_crit_map_is_written_and_matches_the_exact_coefficient(run):
