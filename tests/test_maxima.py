@@ -259,3 +259,37 @@ def test_compass_search_on_the_sphere_halves_its_step_rather_than_creep():
     assert f[0, 0] == pytest.approx(1.0, abs=1e-12)
     np.testing.assert_allclose(x[0, 0], [np.sqrt(0.5)] * 2, atol=1e-6)
     assert stack.evaluations <= 8 * 60        # rounds of 8 moves: 25 halvings and the moves between
+
+
+class _Linear:
+    """A stand-in stack with ``f(x) = v . x``, largest (``|v| = 1``) on the sphere at ``x = v``."""
+
+    evaluations = 0
+
+    def __init__(self, v):
+        self.v = np.asarray(v, dtype=float)
+
+    def evaluate(self, x):
+        self.evaluations += x.shape[0] * x.shape[1]
+        f = x @ self.v
+        return f, f
+
+    def take(self, rows):
+        return self
+
+
+@pytest.mark.parametrize("n_a", [3, 4])
+def test_compass_search_in_the_ball_moves_along_the_sphere_near_an_axis(n_a):
+    """From a point of the sphere 20 deg from the first axis towards the second, the maximizer 10 deg
+    from it: the axis moves either leave the ball (projected back, moving the point by less than half
+    the step) or lose radius, so only moves along the sphere reach the maximum."""
+    import sys
+
+    mx = sys.modules["frictionwrench.metrics.maxima"]
+    a, b = np.radians(10.0), np.radians(20.0)
+    v, x0 = np.zeros(n_a), np.zeros((1, 1, n_a))
+    v[:2], x0[0, 0, :2] = [np.cos(a), np.sin(a)], [np.cos(b), np.sin(b)]
+    stack = _Linear(v)
+    x, f = mx._refine(stack, 0, x0, stack.evaluate(x0)[0], 600 ** (-1 / 2), min_step=1e-10, max_iter=400)
+    assert f[0, 0] == pytest.approx(1.0, abs=1e-12)
+    np.testing.assert_allclose(x[0, 0], v, atol=1e-6)

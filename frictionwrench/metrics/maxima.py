@@ -384,13 +384,29 @@ def _model_ascent(stack, which, x, f, iterations=8, sphere=False):
     return x, f
 
 
+def _ball_moves(x, E):
+    """Unit moves (K, P, M + 1, n_a) of a compass search in the unit ball from ``x`` (K, P, n_a): the
+    directions ``E`` (M, n_a) and the inward radius; from a point on the sphere, instead of ``E``, their
+    parts along the sphere (normalized; a radial one has none: 0), which positively span the moves
+    that stay in the ball with the inward one. (Outward parts would be projected away: near an axis
+    of ``E``, no move of ``E`` would reach a better point of the sphere nearby.)"""
+    r = np.linalg.norm(x, axis=-1, keepdims=True)
+    u = x / np.maximum(r, 1e-300)
+    along = E - np.einsum("mi,kpi->kpm", E, u)[..., None] * u[:, :, None, :]
+    size = np.linalg.norm(along, axis=-1, keepdims=True)
+    along = np.where(size > 1e-6, along / np.maximum(size, 1e-300), 0.0)
+    moves = np.where((r >= 1 - 1e-12)[..., None], along, E)
+    return np.concatenate([moves, -u[:, :, None, :]], axis=2)
+
+
 def _refine(stack, which, x0, f0, step, min_step=1e-10, max_iter=400, sphere=False):
     """Compass search from ``x0`` (K, P, n_a) maximizing metric ``which``, in the unit ball or,
     with ``sphere``, on the unit sphere (2 joints: along the circle).
 
-    A move that leaves the ball is projected back onto it; one whose projection moves the point
-    by less than half the step is not tried: such a move is nearly radial, and accepting it lets a
-    start on the sphere creep towards the point where that direction is radial, by ever smaller
+    In the ball, a move that leaves it is projected back onto it, and from a point on the sphere
+    the moves are those along the sphere and the inward one (:func:`_ball_moves`). A move that
+    changes the point by less than half the step is not tried: a nearly radial move, projected back,
+    would let a start on the sphere creep towards the point where it is radial, by ever smaller
     gains that never halve the step (400 rounds where 60 suffice)."""
     K, P, n_a = x0.shape
     E = np.vstack([np.eye(n_a), -np.eye(n_a)])
@@ -405,8 +421,10 @@ def _refine(stack, which, x0, f0, step, min_step=1e-10, max_iter=400, sphere=Fal
         if sphere and n_a == 2:     # the two tangent directions
             t = np.stack([-x[..., 1], x[..., 0]], axis=-1)
             moves = np.stack([t, -t], axis=2)
-        else:
+        elif sphere:
             moves = np.broadcast_to(E, (K, P) + E.shape)
+        else:
+            moves = _ball_moves(x, E)
         cand = x[:, :, None, :] + h[:, :, None, None] * moves
         if sphere:
             cand = cand / np.maximum(np.linalg.norm(cand, axis=-1, keepdims=True), 1e-300)
