@@ -48,7 +48,8 @@ def rest(repeat, pickle_path):
         sweeps = pickle.loads(pickle_path.read_bytes())
     else:
         with tempfile.TemporaryDirectory() as out:
-            sweeps = rep.reproduce(out, steps=[s for s in rep.STEPS if _is_sweep(s.name)], figure_worker=False).sweeps
+            steps = [s for s in rep.STEPS if _is_sweep(s.name)]
+            sweeps = rep.reproduce(out, steps=steps, figure_worker=False).sweeps
         if pickle_path is not None:
             pickle_path.write_bytes(pickle.dumps(sweeps))
     cached = rep.Step("sweeps", lambda ctx: ctx.sweeps.update(sweeps) or [])
@@ -97,6 +98,9 @@ def main():
         for name, tree in trees.items():
             runs[name].append(run(tree))
             loads.append(os.getloadavg()[0])
+    for rs in runs.values():        # the sweeps in one row, whatever steps a tree splits them into
+        for r in rs:
+            r["sweeps (all)"] = sum(v for k, v in r.items() if _is_sweep(k))
     keys = list(dict.fromkeys(k for rs in runs.values() for r in rs for k in r))
     med = {name: {k: statistics.median(r.get(k, 0.0) for r in rs) for k in keys} for name, rs in runs.items()}
     lines.append(f"load average (1 min) at the start and after each run: {', '.join(f'{x:.1f}' for x in loads)}")
@@ -110,7 +114,7 @@ def main():
             both = min(med["before"][k], med["after"][k]) >= 0.05      # a step moved elsewhere: no ratio
             ratio = [f"{med['before'][k] / med['after'][k]:.1f}x" if both else "-"]
         lines.append(f"| {k} | " + " | ".join(cells + ratio) + " |")
-    non_sweep = {n: med[n]["total"] - sum(v for k, v in med[n].items() if _is_sweep(k)) for n in trees}
+    non_sweep = {n: med[n]["total"] - med[n]["sweeps (all)"] for n in trees}
     lines += ["", "everything but the sweeps (total - sweeps): "
               + ", ".join(f"{n} {v:.2f} s" for n, v in non_sweep.items())]
     publish(lines, "reproduce_steps", args.write)
@@ -118,7 +122,7 @@ def main():
 
 def _is_sweep(step):
     """Whether a step of ``reproduce`` computes sweeps ("sweeps", "sweeps (2 joints)", ...)."""
-    return step.startswith("sweeps")
+    return step.startswith("sweeps") and step != "sweeps (all)"
 
 
 def _revision(tree):

@@ -71,7 +71,26 @@ def test_the_figure_worker_draws_the_same_bytes_and_raises_the_figures_errors(ru
     finally:
         there.pool.shutdown()
     assert not (tmp_path / "bad.png").exists()
-    assert [p.exitcode for p in workers] == [0]      # it exited (skipping the teardown), cleanly
+    assert [p.exitcode for p in workers] == [0]      # it exited, cleanly (by _exit_now: see below)
+
+
+def test_the_figure_worker_ends_without_the_interpreters_teardown(monkeypatch):
+    """Its initializer registers an exit handler that flushes the output and ends the process at once
+    with code 0 (its results are sent by then: ``reproduce`` has them all before it shuts it down)."""
+    import importlib
+
+    rep = importlib.import_module("frictionwrench.studies.reproduce")
+    handlers, exits = [], []
+    monkeypatch.setattr(rep.atexit, "register", handlers.append)
+    monkeypatch.setattr(rep.os, "_exit", exits.append)
+    monkeypatch.setattr(rep, "worker_start", lambda: None)
+    rep._figure_worker_start()
+    assert handlers == [rep._exit_now]
+    flushed = []
+    for name in ("stdout", "stderr"):
+        monkeypatch.setattr(rep.sys, name, type("Stream", (), {"flush": lambda self, n=name: flushed.append(n)})())
+    handlers[0]()
+    assert flushed == ["stdout", "stderr"] and exits == [0]
 
 
 def test_mu_crit_map_is_written_and_matches_the_exact_coefficient(run):

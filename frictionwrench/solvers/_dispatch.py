@@ -10,7 +10,7 @@ compiled, or compiled on threads.
   compiled version is neither loaded nor in the disk cache (:func:`._jit.cached`: a warm start
   loads it at once): a single ``solve`` never compiles, a loop of small batches compiles once
   its interpretation would cost more than loading. Lemke's batches
-  (:func:`call_range`) share the budget, ``N (p + 2)^2`` for ``p`` rows, about the same time per unit;
+  (:func:`call_range`, :func:`call`) share the budget, ``N (p + 2)^2`` for ``p`` rows, about the same time per unit;
   a kernel outside the solvers (the exact ``Omega_max``'s) has one of its own.
 * Otherwise the compiled kernel, in one of two versions (:mod:`._kernel`): the generic one,
   compiled once for every ``n``, or the one compiled for that ``n <= UNROLL_N`` (1.1x to 1.5x
@@ -30,8 +30,8 @@ compiled, or compiled on threads.
   ``CHUNK`` problems shared by :func:`threads` threads (the calling one included, each taking the
   next chunk when done, so a thread the machine does not schedule costs nothing): the kernel
   releases the GIL. One compiled version serves both (numba's ``prange`` needs a second one).
-  Lemke's kernel runs likewise (:func:`call_range`), and a kernel called through :func:`call`
-  with ``rows`` (the exact ``Omega_max``'s) on blocks of ``rows`` problems.
+  Lemke's LCP kernel runs likewise (:func:`call_range`), and a kernel called through :func:`call`
+  with ``rows`` (the exact ``Omega_max``'s) on blocks of ``rows`` problems, threaded from two blocks on.
 
 Every path gives the same bits: the chunks are independent (each refactors what it needs,
 the same factors), the interpreter runs the same operations in the same order, and the two

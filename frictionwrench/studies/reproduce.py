@@ -151,10 +151,11 @@ def step_mu_crit(ctx):
 def step_object_friction(ctx):
     """Beyond the paper: friction mu_o at the object contact (0, 0.2, 0.5, 1) over Table I's configurations."""
     from ..plotting.object_friction import plot_object_friction
+    from ..solvers.lemke import _solve_lcp_range
     from .object_friction import object_friction, object_friction_summary, write_object_friction_csv
 
     problem = ctx.problem("2joint")
-    _wait_ahead(ctx, "lemke")       # a first (cold) run: the worker has been compiling Lemke's kernel
+    _wait_ahead(ctx, "lemke", _solve_lcp_range, _lemke_tiny())   # a cold run: the worker compiles it
     study = object_friction(problem, grid_deg=ctx.grids.get("2joint"))
     n = {s: len(study.sweeps[s, 0.0]) for s in study.scenarios}
     ctx.summary += ["## Beyond the paper: Coulomb friction at the object contact", "",
@@ -242,25 +243,35 @@ def _kernels_ahead(ctx):
     """Where the figure worker compiles the exact ``Omega_max`` kernel (it is not in the disk cache),
     compile the box-LCP kernel here meanwhile, and wait for the worker's before the sweeps use it."""
     from ..metrics._patterns import max_linear
-    from ..solvers import _jit, compiled, solve_box_lcp
+    from ..solvers import compiled, solve_box_lcp
 
-    if "omega" not in ctx.ahead or _jit._DIR is None or _jit.cached(max_linear, _omega_tiny()):
-        return                  # nothing to share (no disk cache), or nothing to compile
-    compiled(solve_box_lcp, np.eye(3) * 2.0, np.array([-1.0, 0.5, 0.2]), np.zeros(3), np.ones(3))
-    _wait_ahead(ctx, "omega")
+    _wait_ahead(ctx, "omega", max_linear, _omega_tiny(), meanwhile=lambda: compiled(
+        solve_box_lcp, np.eye(3) * 2.0, np.array([-1.0, 0.5, 0.2]), np.zeros(3), np.ones(3)))
 
 
-def _wait_ahead(ctx, name):
-    """Wait for the figure worker's task ``name`` (compiling a kernel) where its disk cache is shared,
-    so that this process loads the kernel rather than compile it a second time on the other core."""
+def _wait_ahead(ctx, name, kernel, args, meanwhile=None):
+    """Where the figure worker's task ``name`` compiles ``kernel`` (for the types of ``args``) into a
+    disk cache shared with this process and the kernel is not there yet: run ``meanwhile()``, then
+    wait for the task, so that this process loads the kernel rather than compile it a second time on
+    the other core. Otherwise (no worker, no disk cache, the kernel cached) return at once."""
     from ..solvers import _jit
 
-    if name not in ctx.ahead or _jit._DIR is None:
+    if name not in ctx.ahead or _jit._DIR is None or _jit.cached(kernel, args):
         return
+    if meanwhile is not None:
+        meanwhile()
     try:
         ctx.ahead[name].result()
     except Exception:  # noqa: BLE001 -- only a head start: this process compiles it itself then
         pass
+
+
+def _lemke_tiny():
+    """The arguments of one tiny call of Lemke's kernel (:func:`~frictionwrench.solvers.lemke._solve_lcp_range`),
+    with the types of the real ones."""
+    p = 2
+    return (np.eye(p)[None], np.ones((1, p)), np.zeros(1, dtype=np.int64), 1e-11, 10, 0, 1, np.empty((1, p)),
+            np.empty(1, dtype=np.int8), np.empty(1, dtype=np.int32), np.zeros(1, dtype=np.bool_))
 
 
 def _lemke_ahead():
@@ -277,8 +288,9 @@ def _lemke_ahead():
 
 def _figure_worker_start():
     """Initializer of the figure worker: a study's worker (:func:`worker_start`) whose exit skips the
-    interpreter's teardown of matplotlib and numba (0.3-0.45 s that ``reproduce`` would wait for):
-    it exits when ``reproduce`` is done with it, every result sent and every file renamed."""
+    interpreter's teardown of matplotlib and numba (tenths of a second that ``reproduce`` would wait
+    for): it exits when ``reproduce`` is done with it, every result sent and every file renamed. Its
+    exit code is then 0; a task's error reaches ``reproduce`` through the task's Future."""
     worker_start()
     atexit.register(_exit_now)
 
@@ -316,9 +328,12 @@ def reproduce(out="frictionwrench-reproduction", *, grids=None, map_points=201, 
     processes are started: a script must guard its main code with ``if __name__ == "__main__":``. A ``reproduction.json`` with versions, options and timings (``"figures (waiting)"``:
     the time spent waiting for the worker at the end) is written last.
     """
-    from ..plotting._canvas import check_matplotlib
+    from ..plotting._canvas import check_matplotlib, require_matplotlib
 
-    check_matplotlib()  # fail before the sweeps, not after them (the figure worker imports it)
+    if figure_worker:       # fail before the sweeps, not after them
+        check_matplotlib()  # (found, not imported: the figure worker imports it)
+    else:
+        require_matplotlib()
     t0 = time.perf_counter()
     ctx = Context(Path(out), dict(grids or {}), map_points, progress, workers=check_workers(workers))
     ctx.out.mkdir(parents=True, exist_ok=True)
