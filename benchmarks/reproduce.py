@@ -78,11 +78,13 @@ def main():
     ap.add_argument("--repeat", type=int, default=3, help="runs of frictionwrench reproduce")
     ap.add_argument("--samples", type=int, default=40, help="cvxpy solves timed per configuration")
     args = ap.parse_args()
+    load = os.getloadavg()[0]
     times, steps = time_reproduce(args.repeat)
     lines = ["# `frictionwrench reproduce` against a per-sample cvxpy loop", "", machine_report(
         ("numpy", "scipy", "numba", "matplotlib", "cvxpy", "clarabel")), "",
         f"`frictionwrench reproduce` (fresh process, figures included): runs {', '.join(f'{t:.1f}' for t in times)} s, "
-        f"**median {statistics.median(times):.1f} s**.", "", "Steps of the median run (s): "
+        f"**median {statistics.median(times):.1f} s** (load average, 1 min: {load:.1f} before the runs, "
+        f"{os.getloadavg()[0]:.1f} after them; the machine is shared).", "", "Steps of the median run (s): "
         + ", ".join(f"{k} {v:.1f}" for k, v in steps[times.index(statistics.median(times))].items()), "",
         "| problem | scenario | configurations | cvxpy samples / configuration | cvxpy s / configuration "
         "(measured on 2, extrapolated) | cvxpy total (extrapolated) s |", "|---|---|---|---|---|---|"]
