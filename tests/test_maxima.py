@@ -278,18 +278,52 @@ class _Linear:
         return self
 
 
+@pytest.mark.parametrize("depth", [0.0, 1e-11, 1e-8, 1e-5])
 @pytest.mark.parametrize("n_a", [3, 4])
-def test_compass_search_in_the_ball_moves_along_the_sphere_near_an_axis(n_a):
-    """From a point of the sphere 20 deg from the first axis towards the second, the maximizer 10 deg
-    from it: the axis moves either leave the ball (projected back, moving the point by less than half
-    the step) or lose radius, so only moves along the sphere reach the maximum."""
+def test_compass_search_in_the_ball_moves_along_the_sphere_near_an_axis(n_a, depth):
+    """From a point of the sphere (or ``depth`` inside it) 20 deg from the first axis towards the
+    second, the maximizer 10 deg from it: the axis moves either leave the ball (projected back,
+    moving the point by less than half the step) or lose radius, so only moves along the sphere
+    (and onto it) reach the maximum."""
     import sys
 
     mx = sys.modules["frictionwrench.metrics.maxima"]
     a, b = np.radians(10.0), np.radians(20.0)
     v, x0 = np.zeros(n_a), np.zeros((1, 1, n_a))
-    v[:2], x0[0, 0, :2] = [np.cos(a), np.sin(a)], [np.cos(b), np.sin(b)]
+    v[:2], x0[0, 0, :2] = [np.cos(a), np.sin(a)], [(1 - depth) * np.cos(b), (1 - depth) * np.sin(b)]
     stack = _Linear(v)
     x, f = mx._refine(stack, 0, x0, stack.evaluate(x0)[0], 600 ** (-1 / 2), min_step=1e-10, max_iter=400)
     assert f[0, 0] == pytest.approx(1.0, abs=1e-12)
     np.testing.assert_allclose(x[0, 0], v, atol=1e-6)
+
+
+class _Bowl:
+    """A stand-in stack with ``f(x) = -|x - c|^2``, largest (0) at ``c`` inside the ball."""
+
+    evaluations = 0
+
+    def __init__(self, c):
+        self.c = np.asarray(c, dtype=float)
+
+    def evaluate(self, x):
+        self.evaluations += x.shape[0] * x.shape[1]
+        f = -np.sum((x - self.c) ** 2, axis=-1)
+        return f, f
+
+    def take(self, rows):
+        return self
+
+
+@pytest.mark.parametrize("n_a", [1, 2, 3, 4])
+def test_compass_search_leaves_the_sphere_inwards(n_a):
+    """From a point of the sphere whose maximizer lies inside along its radius (``c = x0 / 2``):
+    every move along the sphere loses, so the search needs its inward move."""
+    import sys
+
+    mx = sys.modules["frictionwrench.metrics.maxima"]
+    x0 = np.random.default_rng(7).normal(size=(1, 1, n_a))
+    x0 /= np.linalg.norm(x0)
+    stack = _Bowl(0.5 * x0[0, 0])
+    x, f = mx._refine(stack, 0, x0, stack.evaluate(x0)[0], 0.05, min_step=1e-10, max_iter=400)
+    assert f[0, 0] == pytest.approx(0.0, abs=1e-12)
+    np.testing.assert_allclose(x[0, 0], 0.5 * x0[0, 0], atol=1e-6)

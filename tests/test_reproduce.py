@@ -93,6 +93,37 @@ def test_the_figure_worker_ends_without_the_interpreters_teardown(monkeypatch):
     assert flushed == ["stdout", "stderr"] and exits == [0]
 
 
+def test_waiting_for_the_figure_workers_compiles(monkeypatch, tmp_path):
+    """``_wait_ahead``: no wait without the task or the disk cache or where the kernel is cached;
+    otherwise ``meanwhile`` first, then the task's result, whose failure (a lost or stuck worker)
+    only means this process compiles the kernel itself."""
+    import importlib
+    from concurrent.futures import Future
+
+    from frictionwrench.solvers import _jit
+
+    rep = importlib.import_module("frictionwrench.studies.reproduce")
+    events = []
+
+    class Task(Future):
+        def result(self, timeout=None):
+            events.append(("result", timeout))
+            raise RuntimeError("the worker is gone")
+
+    ctx = rep.Context(tmp_path, ahead={"lemke": Task()})
+    meanwhile = lambda: events.append("meanwhile")  # noqa: E731
+    monkeypatch.setattr(_jit, "_DIR", tmp_path)
+    monkeypatch.setattr(_jit, "cached", lambda kernel, args: kernel == "cached")
+    rep._wait_ahead(ctx, "omega", "not cached", (), meanwhile)       # no such task
+    rep._wait_ahead(ctx, "lemke", "cached", (), meanwhile)           # in the disk cache already
+    assert events == []
+    rep._wait_ahead(ctx, "lemke", "not cached", (), meanwhile)       # the error is swallowed
+    assert events == ["meanwhile", ("result", rep.AHEAD_TIMEOUT)]
+    monkeypatch.setattr(_jit, "_DIR", None)                          # no disk cache to share
+    rep._wait_ahead(ctx, "lemke", "not cached", (), meanwhile)
+    assert len(events) == 2
+
+
 def test_mu_crit_map_is_written_and_matches_the_exact_coefficient(run):
     from frictionwrench import ContactSystem, critical_friction, load_problem
 

@@ -384,30 +384,42 @@ def _model_ascent(stack, which, x, f, iterations=8, sphere=False):
     return x, f
 
 
-def _ball_moves(x, E):
-    """Unit moves (K, P, M + 1, n_a) of a compass search in the unit ball from ``x`` (K, P, n_a): the
-    directions ``E`` (M, n_a) and the inward radius; from a point on the sphere, instead of ``E``, their
-    parts along the sphere (normalized; a radial one has none: 0), which positively span the moves
-    that stay in the ball with the inward one. (Outward parts would be projected away: near an axis
-    of ``E``, no move of ``E`` would reach a better point of the sphere nearby.)"""
+def _ball_candidates(x, E, h):
+    """Candidates (K, P, M + 2, n_a) of a compass search of step ``h`` (K, P) in the unit ball from
+    ``x`` (K, P, n_a), projected onto the ball, and which of them are exempt from the short-move
+    rule of :func:`_refine` (K, P, M + 2).
+
+    From a point farther than ``h`` from the sphere: ``x + h e`` for the directions ``E`` (M, n_a)
+    and the inward radius. From one within ``h`` of it, instead of ``E``, their parts along the
+    sphere (normalized; a radial one has none: 0), the inward radius, and the point moved onto the
+    sphere along its radius (exempt, and taken at most once: it is then on the sphere): outward
+    moves of ``E`` would be projected away, and near an axis of ``E`` none would reach a better
+    point of the sphere nearby. The last candidate of the others is ``x`` itself (never taken)."""
     r = np.linalg.norm(x, axis=-1, keepdims=True)
     u = x / np.maximum(r, 1e-300)
     along = E - np.einsum("mi,kpi->kpm", E, u)[..., None] * u[:, :, None, :]
     size = np.linalg.norm(along, axis=-1, keepdims=True)
     along = np.where(size > 1e-6, along / np.maximum(size, 1e-300), 0.0)
-    moves = np.where((r >= 1 - 1e-12)[..., None], along, E)
-    return np.concatenate([moves, -u[:, :, None, :]], axis=2)
+    near = 1 - r[..., 0] < h
+    dirs = np.concatenate([np.where(near[..., None, None], along, E), -u[:, :, None, :]], axis=2)
+    snap = near & (1 - r[..., 0] > 1e-12)          # within a step of the sphere, not on it (round-off)
+    onto = np.where(snap[..., None], u, x)
+    cand = np.concatenate([x[:, :, None, :] + h[:, :, None, None] * dirs, onto[:, :, None, :]], axis=2)
+    exempt = np.zeros(cand.shape[:3], dtype=bool)
+    exempt[:, :, -1] = snap
+    return _project_ball(cand), exempt
 
 
 def _refine(stack, which, x0, f0, step, min_step=1e-10, max_iter=400, sphere=False):
     """Compass search from ``x0`` (K, P, n_a) maximizing metric ``which``, in the unit ball or,
     with ``sphere``, on the unit sphere (2 joints: along the circle).
 
-    In the ball, a move that leaves it is projected back onto it, and from a point on the sphere
-    the moves are those along the sphere and the inward one (:func:`_ball_moves`). A move that
-    changes the point by less than half the step is not tried: a nearly radial move, projected back,
-    would let a start on the sphere creep towards the point where it is radial, by ever smaller
-    gains that never halve the step (400 rounds where 60 suffice)."""
+    In the ball, a move that leaves it is projected back onto it, and from a point within a step of
+    the sphere the moves are those along the sphere, the inward one and the one onto the sphere
+    (:func:`_ball_candidates`). A move that changes the point by less than half the step is not
+    tried (but the one onto the sphere): a nearly radial move, projected back, would let a start on
+    the sphere creep towards the point where it is radial, by ever smaller gains that never halve
+    the step (400 rounds where 60 suffice)."""
     K, P, n_a = x0.shape
     E = np.vstack([np.eye(n_a), -np.eye(n_a)])
     if n_a == 2 and not sphere:
@@ -418,18 +430,16 @@ def _refine(stack, which, x0, f0, step, min_step=1e-10, max_iter=400, sphere=Fal
         live = h > min_step
         if not live.any():
             break
-        if sphere and n_a == 2:     # the two tangent directions
-            t = np.stack([-x[..., 1], x[..., 0]], axis=-1)
-            moves = np.stack([t, -t], axis=2)
-        elif sphere:
-            moves = np.broadcast_to(E, (K, P) + E.shape)
+        if not sphere:
+            cand, exempt = _ball_candidates(x, E, h)
         else:
-            moves = _ball_moves(x, E)
-        cand = x[:, :, None, :] + h[:, :, None, None] * moves
-        if sphere:
-            cand = cand / np.maximum(np.linalg.norm(cand, axis=-1, keepdims=True), 1e-300)
-        else:
-            cand = _project_ball(cand)
+            if n_a == 2:            # the two tangent directions
+                t = np.stack([-x[..., 1], x[..., 0]], axis=-1)
+                moves = np.stack([t, -t], axis=2)
+            else:
+                moves = np.broadcast_to(E, (K, P) + E.shape)
+            cand = x[:, :, None, :] + h[:, :, None, None] * moves
+            cand, exempt = cand / np.maximum(np.linalg.norm(cand, axis=-1, keepdims=True), 1e-300), False
         # only the systems with a live start are solved (the others' starts no longer move)
         rows = np.flatnonzero(live.any(axis=1))
         sub = stack if rows.size == K else stack.take(rows)
@@ -438,7 +448,7 @@ def _refine(stack, which, x0, f0, step, min_step=1e-10, max_iter=400, sphere=Fal
         if sub is not stack:
             stack.evaluations += sub.evaluations
         moved = np.linalg.norm(cand - x[:, :, None, :], axis=-1)
-        vals = np.where(moved >= 0.5 * h[:, :, None], vals, -np.inf)
+        vals = np.where((moved >= 0.5 * h[:, :, None]) | exempt, vals, -np.inf)
         j = np.argmax(vals, axis=2)
         fbest = np.take_along_axis(vals, j[..., None], axis=2)[..., 0]
         better = live & (fbest > f)

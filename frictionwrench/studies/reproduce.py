@@ -249,6 +249,11 @@ def _kernels_ahead(ctx):
         solve_box_lcp, np.eye(3) * 2.0, np.array([-1.0, 0.5, 0.2]), np.zeros(3), np.ones(3)))
 
 
+#: longest wait (s) for a kernel the figure worker compiles (each takes seconds); then this process
+#: compiles it itself
+AHEAD_TIMEOUT = 300.0
+
+
 def _wait_ahead(ctx, name, kernel, args, meanwhile=None):
     """Where the figure worker's task ``name`` compiles ``kernel`` (for the types of ``args``) into a
     disk cache shared with this process and the kernel is not there yet: run ``meanwhile()``, then
@@ -261,8 +266,8 @@ def _wait_ahead(ctx, name, kernel, args, meanwhile=None):
     if meanwhile is not None:
         meanwhile()
     try:
-        ctx.ahead[name].result()
-    except Exception:  # noqa: BLE001 -- only a head start: this process compiles it itself then
+        ctx.ahead[name].result(timeout=AHEAD_TIMEOUT)
+    except Exception:  # noqa: BLE001 -- only a head start (a failed, lost or stuck worker): compile it here
         pass
 
 
@@ -330,11 +335,11 @@ def reproduce(out="frictionwrench-reproduction", *, grids=None, map_points=201, 
     """
     from ..plotting._canvas import check_matplotlib, require_matplotlib
 
+    t0 = time.perf_counter()
     if figure_worker:       # fail before the sweeps, not after them
         check_matplotlib()  # (found, not imported: the figure worker imports it)
     else:
         require_matplotlib()
-    t0 = time.perf_counter()
     ctx = Context(Path(out), dict(grids or {}), map_points, progress, workers=check_workers(workers))
     ctx.out.mkdir(parents=True, exist_ok=True)
     ctx.pool, ctx.ahead = _figure_worker() if figure_worker else (None, {})
