@@ -230,16 +230,16 @@ def test_case_study_fig1_values():
     assert m[1].psi_max < m[2].psi_max <= m[3].psi_max * (1 + 1e-12)
 
 
-class _Cosine:
-    """A stand-in for the maxima search's stack: ``f(x) = |x| cos(angle(x) - 45 deg)`` in the unit
-    disc, largest (1) at ``x = (1, 1) / sqrt(2)``, where the compass move ``(1, 1) / sqrt(2)`` is radial."""
+class _Stub:
+    """A stand-in for the maxima search's stack: both metrics ``f(x)`` for points ``x`` (K, S, n_a)
+    of the unit ball, counting the evaluations."""
 
-    evaluations = 0
+    def __init__(self, f):
+        self.f, self.evaluations = f, 0
 
     def evaluate(self, x):
         self.evaluations += x.shape[0] * x.shape[1]
-        f = (x[..., 0] + x[..., 1]) / np.sqrt(2)
-        return f, f
+        return self.f(x), self.f(x)
 
     def take(self, rows):
         return self
@@ -252,30 +252,13 @@ def test_compass_search_on_the_sphere_halves_its_step_rather_than_creep():
     import sys
 
     mx = sys.modules["frictionwrench.metrics.maxima"]
-    stack = _Cosine()
+    stack = _Stub(lambda x: (x[..., 0] + x[..., 1]) / np.sqrt(2))    # largest (1) at (1, 1) / sqrt(2)
     a = np.radians(45.5)
     x0 = np.array([[[np.cos(a), np.sin(a)]]])
     x, f = mx._refine(stack, 0, x0, stack.evaluate(x0)[0], np.radians(2.0), min_step=1e-9, max_iter=400)
     assert f[0, 0] == pytest.approx(1.0, abs=1e-12)
     np.testing.assert_allclose(x[0, 0], [np.sqrt(0.5)] * 2, atol=1e-6)
     assert stack.evaluations <= 8 * 60        # rounds of 8 moves: 25 halvings and the moves between
-
-
-class _Linear:
-    """A stand-in stack with ``f(x) = v . x``, largest (``|v| = 1``) on the sphere at ``x = v``."""
-
-    evaluations = 0
-
-    def __init__(self, v):
-        self.v = np.asarray(v, dtype=float)
-
-    def evaluate(self, x):
-        self.evaluations += x.shape[0] * x.shape[1]
-        f = x @ self.v
-        return f, f
-
-    def take(self, rows):
-        return self
 
 
 @pytest.mark.parametrize("depth", [0.0, 1e-11, 1e-8, 1e-5])
@@ -291,27 +274,10 @@ def test_compass_search_in_the_ball_moves_along_the_sphere_near_an_axis(n_a, dep
     a, b = np.radians(10.0), np.radians(20.0)
     v, x0 = np.zeros(n_a), np.zeros((1, 1, n_a))
     v[:2], x0[0, 0, :2] = [np.cos(a), np.sin(a)], [(1 - depth) * np.cos(b), (1 - depth) * np.sin(b)]
-    stack = _Linear(v)
+    stack = _Stub(lambda x: x @ v)               # largest (|v| = 1) on the sphere at v
     x, f = mx._refine(stack, 0, x0, stack.evaluate(x0)[0], 600 ** (-1 / 2), min_step=1e-10, max_iter=400)
     assert f[0, 0] == pytest.approx(1.0, abs=1e-12)
     np.testing.assert_allclose(x[0, 0], v, atol=1e-6)
-
-
-class _Bowl:
-    """A stand-in stack with ``f(x) = -|x - c|^2``, largest (0) at ``c`` inside the ball."""
-
-    evaluations = 0
-
-    def __init__(self, c):
-        self.c = np.asarray(c, dtype=float)
-
-    def evaluate(self, x):
-        self.evaluations += x.shape[0] * x.shape[1]
-        f = -np.sum((x - self.c) ** 2, axis=-1)
-        return f, f
-
-    def take(self, rows):
-        return self
 
 
 @pytest.mark.parametrize("n_a", [1, 2, 3, 4])
@@ -323,7 +289,8 @@ def test_compass_search_leaves_the_sphere_inwards(n_a):
     mx = sys.modules["frictionwrench.metrics.maxima"]
     x0 = np.random.default_rng(7).normal(size=(1, 1, n_a))
     x0 /= np.linalg.norm(x0)
-    stack = _Bowl(0.5 * x0[0, 0])
+    c = 0.5 * x0[0, 0]
+    stack = _Stub(lambda x: -np.sum((x - c) ** 2, axis=-1))    # largest (0) at c, inside
     x, f = mx._refine(stack, 0, x0, stack.evaluate(x0)[0], 0.05, min_step=1e-10, max_iter=400)
     assert f[0, 0] == pytest.approx(0.0, abs=1e-12)
     np.testing.assert_allclose(x[0, 0], 0.5 * x0[0, 0], atol=1e-6)
