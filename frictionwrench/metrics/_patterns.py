@@ -85,6 +85,16 @@ def _beta(lo, hi, status, j):
     return lo[j] if status[j] < 0 else hi[j]
 
 
+@njit(inline="always")
+def _fixed_part(D, c, lo, hi, status, i):
+    """``c_i + D_iB beta_B``: row ``i`` of ``w`` at ``lambda_F = 0`` (the rows ``B`` at their bounds)."""
+    r = c[i]
+    for j in range(c.size):
+        if status[j] != 0:
+            r += D[i, j] * _beta(lo, hi, status, j)
+    return r
+
+
 @njit()
 def _pattern_bound(D, CT, c, lo, hi, v, s, status, F, M, R):
     """``b + |a|`` of the pattern ``status`` (``phi = a^T x + b`` there), its largest value over
@@ -116,10 +126,7 @@ def _pattern_bound(D, CT, c, lo, hi, v, s, status, F, M, R):
         an += t * t
     size = abs(b)
     for u in range(k):
-        r = c[F[u]]
-        for j in range(n):
-            if status[j] != 0:
-                r += D[F[u], j] * _beta(lo, hi, status, j)
+        r = _fixed_part(D, c, lo, hi, status, F[u])
         b -= R[u, 0] * r
         size += abs(R[u, 0] * r)
     return b + np.sqrt(an), size + np.sqrt(an)
@@ -137,11 +144,7 @@ def _affine_map(D, CT, c, lo, hi, status, P, p, F, M, R):
             M[a, b] = D[i, F[b]]
         for j in range(m):
             R[a, j] = -CT[i, j]
-        r = -c[i]
-        for j in range(n):
-            if status[j] != 0:
-                r -= D[i, j] * _beta(lo, hi, status, j)
-        R[a, m] = r
+        R[a, m] = -_fixed_part(D, c, lo, hi, status, i)
     if not _cholesky_solve(M, k, R):
         return False
     for i in range(n):
@@ -413,7 +416,8 @@ def max_linear(D, CT, c, lo, hi, v, s, value, upper, xbest):
             if constant:                                     # phi = b: any point of the region will do
                 for j in range(m):
                     a[j] = np.sqrt(j + 2.0)
-            best, deg = _best_in_region(a, bb, constant, A, d, rows, r, best, xbest[k], Gm, R2, idx, x, sets, sizes, bounds, seen)
+            best, deg = _best_in_region(a, bb, constant, A, d, rows, r, best, xbest[k], Gm, R2, idx, x, sets, sizes,
+                                        bounds, seen)
             degenerate = max(degenerate, deg)
         value[k] = best
         upper[k] = max(best, degenerate)
