@@ -18,11 +18,28 @@ from .studies.continuation import CriticalFriction, FrictionCurves, critical_fri
 from .studies.friction_path import FrictionPath, friction_path
 from .studies.mu_crit_map import MuCritMap, mu_crit_map, mu_crit_summary, write_mu_crit_csv
 from .studies import SweepResult, reproduce, sweep, write_sweep
-from .solvers.fc2d import FrictionContactResult, solve_friction_contact
-from .io.siconos import FrictionContactFile, read_siconos_friction_contact
 from .model.contact import Contact
 
 from ._version import __version__  # noqa: E402
+
+#: names imported on first use (PEP 562): their modules import scipy.sparse, which the rest of the
+#: package does without, so ``import frictionwrench`` and every command but ``fc2d`` skip it
+_LAZY = {"solve_friction_contact": "solvers.fc2d", "FrictionContactResult": "solvers.fc2d",
+         "read_siconos_friction_contact": "io.siconos", "FrictionContactFile": "io.siconos"}
+
+
+def __getattr__(name):
+    if name in _LAZY:
+        import importlib
+
+        value = getattr(importlib.import_module(f".{_LAZY[name]}", __name__), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def __dir__():
+    return sorted(set(globals()) | set(_LAZY))
 
 __all__ = [
     "Snake", "RigidObject", "PushingTask", "ContactSystem", "ContactSolution", "solve_contact",

@@ -121,7 +121,7 @@ def test_qhull_failure_is_a_solver_error(monkeypatch):
     def fail(points):
         raise QhullError("QH6154 Qhull precision error: initial simplex is flat\nmore lines")
 
-    monkeypatch.setattr(polytope, "ConvexHull", fail)
+    monkeypatch.setattr("scipy.spatial.ConvexHull", fail)      # (imported where the hull is taken)
     with pytest.raises(SolverError, match=r"convex hull of 4 points in 2 dimensions failed \(qhull: QH6154"):
         polytope.Polytope([[0, 0], [1, 0], [0, 1], [1, 1]])
 

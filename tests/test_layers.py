@@ -7,6 +7,8 @@ package root (the public API), commands, the command line.
 """
 
 import ast
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -134,3 +136,35 @@ def test_every_compiled_function_uses_the_owned_cache():
             if isinstance(node, ast.keyword) and node.arg == "cache":
                 offenders.append(f"{path.relative_to(PACKAGE)}:{node.value.lineno}: cache=...")
     assert offenders == []
+
+
+def test_the_command_line_starts_without_scipy_sparse():
+    """scipy.sparse (and the wrench sets' scipy modules) are imported where they are used: the
+    package root names the 2-D friction-contact API lazily and the fc2d command imports it in
+    ``run``, so a command other than ``fc2d`` does not import them at start."""
+    code = ("import sys, frictionwrench.cli, frictionwrench.studies.reproduce; "
+            "print(sorted(m for m in ('scipy.sparse', 'scipy.spatial', 'scipy.optimize', 'scipy.special') "
+            "if m in sys.modules))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
+                         cwd=PACKAGE.parent).stdout
+    assert out.strip() == "[]"
+
+
+def test_the_lazy_names_of_the_root():
+    import frictionwrench
+    from frictionwrench.io import siconos
+    from frictionwrench.solvers import fc2d
+
+    for name, module in [("solve_friction_contact", fc2d), ("FrictionContactResult", fc2d),
+                         ("read_siconos_friction_contact", siconos), ("FrictionContactFile", siconos)]:
+        assert getattr(frictionwrench, name) is getattr(module, name)
+        assert name in dir(frictionwrench) and name in frictionwrench.__all__
+    with pytest.raises(AttributeError, match="no_such_name"):
+        frictionwrench.no_such_name
+
+
+def test_the_fc2d_command_names_every_backend():
+    from frictionwrench.commands import fc2d as command
+    from frictionwrench.solvers.fc2d import BACKENDS
+
+    assert sorted(command.SOLVERS) == sorted(BACKENDS)

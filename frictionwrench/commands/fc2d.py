@@ -3,14 +3,16 @@
 import numpy as np
 
 from ..errors import InputError
-from ..io.siconos import read_siconos_friction_contact
-from ..solvers.fc2d import BACKENDS, solve_friction_contact
+
+#: the backends of :data:`frictionwrench.solvers.fc2d.BACKENDS` (named here: that package imports
+#: scipy.sparse, which every other command would then import at start; a test compares the two)
+SOLVERS = ("convex", "enumerate", "lemke", "nsgs")
 
 
 def add_parser(sub):
     p = sub.add_parser("fc2d", help="solve a 2-D friction-contact problem file (Siconos format)")
     p.add_argument("file", help="Siconos FrictionContactProblem text file (dense, sparse block or CSparse)")
-    p.add_argument("--solver", choices=sorted(BACKENDS),
+    p.add_argument("--solver", choices=SOLVERS,
                    help="backend (default: the fastest exact one for the size, with fallbacks)")
     p.add_argument("--json", action="store_true", help="print JSON")
     p.set_defaults(func=run)
@@ -21,6 +23,9 @@ def _finite(x):
 
 
 def run(args):
+    from ..io.siconos import read_siconos_friction_contact
+    from ..solvers.fc2d import solve_friction_contact
+
     problem = read_siconos_friction_contact(args.file)
     if problem.dimension != 2:
         raise InputError(f"{args.file}: dimension {problem.dimension}; fc2d solves 2-D problems only")

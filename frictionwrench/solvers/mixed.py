@@ -26,7 +26,7 @@ import numpy as np
 
 from ..errors import InputError
 from . import lemke as _lemke
-from .fc2d._core import project_cone
+from .cone import project_cone
 
 #: pattern codes of a box row (cone rows use the codes of :mod:`.fc2d._core`: 0 separated,
 #: 1 stick, 2 slide+, 3 slide-)

@@ -6,8 +6,9 @@ positive semidefinite, possibly singular). When ``Q`` has full rank this is
 ``c + range(Q)`` and its d-dimensional volume is 0.
 """
 
+import math
+
 import numpy as np
-from scipy.special import gammaln
 
 from .._checks import as_vector
 from ._set import RANK_TOL, ConvexSet
@@ -18,7 +19,7 @@ from ..errors import InputError
 
 def unit_ball_volume(d):
     """Volume of the unit ball of R^d: ``pi^(d/2) / Gamma(d/2 + 1)``."""
-    return float(np.exp(0.5 * d * np.log(np.pi) - gammaln(0.5 * d + 1)))
+    return math.exp(0.5 * d * math.log(math.pi) - math.lgamma(0.5 * d + 1))
 
 
 class Ellipsoid(ConvexSet):

@@ -10,7 +10,6 @@ convex hull (scipy's qhull) is taken in its coordinates, so segments, polygons i
 """
 
 import numpy as np
-from scipy.spatial import ConvexHull, QhullError
 
 from ._set import RANK_TOL, ConvexSet
 from ..errors import InputError, MissingDependency, SolverError, install_hint
@@ -70,6 +69,8 @@ class Polytope(ConvexSet):
             Az, bz = np.array([[1.0], [-1.0]]), np.array([Z[idx[1], 0], -Z[idx[0], 0]])
             rel = float(Z[idx[1], 0] - Z[idx[0], 0])
         else:
+            from scipy.spatial import ConvexHull, QhullError   # (here, not at import: see frictionwrench/__init__.py)
+
             try:
                 hull = ConvexHull(Z)
             except QhullError as exc:

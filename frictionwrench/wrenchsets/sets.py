@@ -17,7 +17,6 @@ output map (``"lambda"``, ``"object-wrench"`` ``w_obj = G lambda``,
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import linprog
 
 from .._checks import as_vector
 from ..errors import InputError, SolverError
@@ -99,6 +98,8 @@ def _box(lo, hi):
 
 def _inscribed_radius(A, b):
     """Radius of the largest ball in ``{A x <= b}`` (Chebyshev centre LP, HiGHS); -1 if empty."""
+    from scipy.optimize import linprog   # (here, not at import: see frictionwrench/__init__.py)
+
     norms = np.linalg.norm(A, axis=1)
     n = A.shape[1]
     c = np.zeros(n + 1)

@@ -18,6 +18,7 @@ import scipy.sparse.linalg as spla
 
 from ...errors import InputError
 from ..._checks import as_vector, real_array
+from ..cone import project_cone
 
 SEPARATED, STICK, SLIDE_PLUS, SLIDE_MINUS = 0, 1, 2, 3
 STATE_NAMES = ("separated", "stick", "slide+", "slide-")
@@ -48,16 +49,6 @@ def check_problem(M, q, mu):
     elif mu.size != n:
         raise InputError(f"mu must have 1 or {n} values (one per contact), got {mu.size}")
     return M, q, mu
-
-
-def project_cone(v_n, v_t, mu):
-    """Euclidean projection of ``(v_n, v_t)`` on the cone ``|r_t| <= mu r_n`` (per contact)."""
-    inside = np.abs(v_t) <= mu * v_n
-    polar = mu * np.abs(v_t) <= -v_n
-    a = np.maximum(v_n + mu * np.abs(v_t), 0.0) / (1.0 + mu * mu)
-    p_n = np.where(inside, v_n, np.where(polar, 0.0, a))
-    p_t = np.where(inside, v_t, np.where(polar, 0.0, mu * a * np.sign(v_t)))
-    return p_n, p_t
 
 
 def natural_map_error(M, q, mu, r):

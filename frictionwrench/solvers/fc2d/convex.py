@@ -22,7 +22,8 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from ...errors import InputError, MissingDependency
-from ._core import natural_map_error, project_cone
+from ..cone import project_cone
+from ._core import natural_map_error
 
 OPTIONS = {"tol": 1e-10, "engine": "clarabel", "ipm_tol": 1e-10, "max_iter": 200}
 ENGINES = ("clarabel", "cvxpy")
