@@ -810,9 +810,9 @@ class _ConeStack(_Stack):
         n = c.shape[-1]
         lam, err, status = solve_mixed(self.D, c.reshape(K * S, n), self.lo, self.hi, *self.cones,
                                        solver=self.mixed_solver, polish=False)
-        failed = ~np.char.startswith(status.astype(str), "solved")
-        if failed.any():
-            bad = np.flatnonzero(failed)[0]
+        failed = [k for k in np.flatnonzero(status != "solved") if not status[k].startswith("solved")]
+        if failed:
+            bad = failed[0]
             raise SolverError(f"box-and-cone solve failed during the maxima search: {status[bad]}",
                               status=status[bad], residual=err[bad])
         self.evaluations += K * S

@@ -101,13 +101,14 @@ def mixed_error(D, c, lo, hi, normal, tangent, mu, lam):
     ``||.||_2 / (1 + ||c||_2)`` per problem (0 exactly at the solutions; ``inf`` where ``lam`` is
     not finite). ``D``, ``lo``, ``hi`` (G, n...) shared by consecutive blocks of N / G problems."""
     N, n = lam.shape
-    g = N // D.shape[0]
+    G = D.shape[0]
+    g = N // G
     finite = np.all(np.isfinite(lam), axis=1)
     lam0 = np.where(finite[:, None], lam, 0.0)
-    w = np.einsum("nij,nj->ni", np.repeat(D, g, axis=0), lam0) + c
+    w = np.einsum("kij,ksj->ksi", D, lam0.reshape(G, g, n)).reshape(N, n) + c   # (D not repeated)
     box = _box_rows(n, normal, tangent)
-    lo_, hi_ = np.repeat(lo, g, axis=0), np.repeat(hi, g, axis=0)
-    e_box = lam0[:, box] - np.clip(lam0[:, box] - w[:, box], lo_[:, box], hi_[:, box])
+    x = lam0[:, box].reshape(G, g, -1)
+    e_box = (x - np.clip(x - w[:, box].reshape(G, g, -1), lo[:, None, box], hi[:, None, box])).reshape(N, -1)
     rn, rt, wn, wt = lam0[:, normal], lam0[:, tangent], w[:, normal], w[:, tangent]
     pn, pt = project_cone(rn - wn - mu * np.abs(wt), rt - wt, mu)
     err = np.sqrt((e_box ** 2).sum(1) + ((rn - pn) ** 2).sum(1) + ((rt - pt) ** 2).sum(1))
