@@ -233,10 +233,13 @@ def _omega_tiny():
 def _omega_ahead():
     """Compile (or load) the kernel of the exact ``Omega_max`` (:mod:`~frictionwrench.metrics.linear_max`),
     the figure worker's first task: a first (cold) run compiles it there while this process compiles
-    the box-LCP kernel (:func:`_kernels_ahead`)."""
+    the box-LCP kernel (:func:`_kernels_ahead`). Where the disk cache holds it, nothing is done
+    (the worker itself never calls it: loading it would only take its time from the figures)."""
     from ..metrics._patterns import max_linear
+    from ..solvers import _jit
 
-    max_linear(*_omega_tiny())
+    if not _jit.cached(max_linear, _omega_tiny()):
+        max_linear(*_omega_tiny())
 
 
 def _kernels_ahead(ctx):
