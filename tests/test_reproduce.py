@@ -44,9 +44,9 @@ def test_every_figure_and_sweep_is_written(run):
     assert len(ctx.sweeps["2joint", 1]) == 9 and len(ctx.sweeps["4joint", 2]) == 16
 
 
-def test_the_figure_worker_draws_the_same_bytes_and_raises_the_figures_errors(run, tmp_path):
-    """A figure drawn by the worker process equals, byte for byte, the one drawn here; an error
-    of a figure drawn there is raised by reproduce's wait."""
+def test_the_figure_worker_writes_the_same_bytes_and_raises_the_figures_errors(run, tmp_path):
+    """A figure drawn and a CSV written by the worker process equal, byte for byte, the ones written
+    here; an error of a figure drawn there is raised by reproduce's wait."""
     import importlib
 
     from frictionwrench.errors import InputError
@@ -62,10 +62,13 @@ def test_the_figure_worker_draws_the_same_bytes_and_raises_the_figures_errors(ru
         assert ahead["omega"].result() is None   # the exact Omega_max kernel, compiled (or loaded) there
         assert ahead["lemke"].result() is None   # and Lemke's
         workers = list(pool._processes.values())
-        a = here.draw(plot_com_polar, sweeps, "psi_max", tmp_path / "here.png", "t")
-        b = there.draw(plot_com_polar, sweeps, "psi_max", tmp_path / "there.png", "t").result()
+        a = here.write(plot_com_polar, sweeps, "psi_max", tmp_path / "here.png", "t")
+        b = there.write(plot_com_polar, sweeps, "psi_max", tmp_path / "there.png", "t").result()
         assert a.read_bytes() == b.read_bytes()
-        bad = there.draw(plot_com_polar, sweeps, "no_such_key", tmp_path / "bad.png", "t")
+        a = here.write(rep._write_sweep, sweeps[1], tmp_path / "here.csv")      # and the tables
+        b = there.write(rep._write_sweep, sweeps[1], tmp_path / "there.csv").result()
+        assert a.read_bytes() == b.read_bytes() and len(a.read_text().splitlines()) == len(sweeps[1]) + 1
+        bad = there.write(plot_com_polar, sweeps, "no_such_key", tmp_path / "bad.png", "t")
         with pytest.raises(InputError, match="key must be one of"):
             bad.result()
     finally:

@@ -6,9 +6,9 @@ are computed once and cached) and returns the files it wrote. To add a study, ap
 a :class:`Step` to :data:`STEPS` (before ``summary`` if the summary should mention it,
 adding its lines to ``ctx.summary``).
 
-Figures are drawn through ``ctx.draw``: by default in one worker process (started with the
-run, so its imports overlap the sweeps), on the second core while the steps after them go on;
-:func:`reproduce` waits for every figure before it returns, and a figure's error is raised there.
+Figures and tables are written through ``ctx.write``: by default in one worker process (started
+with the run, so its imports overlap the sweeps), on the second core while the steps after them go
+on; :func:`reproduce` waits for every file before it returns, and a file's error is raised there.
 """
 
 import atexit
@@ -53,15 +53,16 @@ class Context:
     summary: list = field(default_factory=list)       #: extra markdown lines appended to summary.md
     timings: dict = field(default_factory=dict)       #: step name -> s
     files: list = field(default_factory=list)         #: every file written, in order
-    pool: object = None                               #: the figure worker (an executor), or None
+    pool: object = None                               #: the worker that writes the files (an executor), or None
     ahead: dict = field(default_factory=dict)         #: its Futures: "omega", "lemke" (:func:`_figure_worker`)
 
-    def draw(self, plot, *args, **kwargs):
-        """``plot(*args, **kwargs)`` (a plotting function that writes a file and returns its path)
-        in the figure worker, where there is one (then a Future of the path), else here (the path)."""
+    def write(self, writer, *args, **kwargs):
+        """``writer(*args, **kwargs)`` (a function that writes one file, a figure or a table, and
+        returns its path) in the worker, where there is one (then a Future of the path), else here
+        (the path)."""
         if self.pool is None:
-            return plot(*args, **kwargs)
-        return self.pool.submit(plot, *args, **kwargs)
+            return writer(*args, **kwargs)
+        return self.pool.submit(writer, *args, **kwargs)
 
     def problem(self, key):
         if key not in self.problems:
@@ -69,14 +70,16 @@ class Context:
         return self.problems[key]
 
     def sweep(self, key, scenario):
-        """The sweep of problem ``key`` in ``scenario`` (computed once, written as CSV + JSON)."""
+        """The sweep of problem ``key`` in ``scenario`` (computed once, written as CSV + JSON: the
+        CSV's path joins ``files``)."""
         if (key, scenario) not in self.sweeps:
             label = f"sweep {PROBLEMS[key]} scenario {scenario}"
             report = None if self.progress is None else (lambda d, t: self.progress(label, d, t))
             result = sweep(self.problem(key), scenario, grid_deg=self.grids.get(key), progress=report,
                            workers=self.workers, options=SWEEP_OPTIONS.get((key, scenario)))
-            write_sweep(result, self.out / "sweeps" / f"{PROBLEMS[key]}_scenario{scenario}.csv")
             self.sweeps[key, scenario] = result
+            self.files.append(self.write(_write_sweep, result, self.out / "sweeps" /
+                                         f"{PROBLEMS[key]}_scenario{scenario}.csv"))
         return self.sweeps[key, scenario]
 
 
@@ -86,10 +89,14 @@ class Step:
     run: object  #: ``run(ctx) -> list of Path``
 
 
+def _write_sweep(result, path):
+    return write_sweep(result, path)[0]
+
+
 def _sweeps(ctx, key):
     for s in SCENARIOS:
         ctx.sweep(key, s)
-    return [ctx.out / "sweeps" / f"{PROBLEMS[key]}_scenario{s}.csv" for s in SCENARIOS]
+    return []       # (their CSVs are in ctx.files)
 
 
 def step_sweeps_2joint(ctx):
@@ -108,9 +115,9 @@ def step_fig1(ctx):
     joints = problem.example_deg
     maps = [torque_map(problem.task, joints, s, n=ctx.map_points) for s in SCENARIOS]
     config = "q_s = {0, 0, 0, " + ", ".join(f"{j:g} deg" for j in joints) + "}"
-    return [ctx.draw(plot_torque_maps, maps, "lambda_norm2", ctx.out / "fig1d_lambda_norm2.png",
+    return [ctx.write(plot_torque_maps, maps, "lambda_norm2", ctx.out / "fig1d_lambda_norm2.png",
                      f"Fig. 1(d): $\\|\\lambda\\|^2$ over the torque ellipse, {config}"),
-            ctx.draw(plot_torque_maps, maps, "a_obj_norm2", ctx.out / "fig1e_a_obj_norm2.png",
+            ctx.write(plot_torque_maps, maps, "a_obj_norm2", ctx.out / "fig1e_a_obj_norm2.png",
                      f"Fig. 1(e): $\\|a_{{obj}}\\|^2$ over the torque ellipse, {config}")]
 
 
@@ -119,13 +126,13 @@ def step_fig2(ctx):
 
     sweeps = [ctx.sweep("2joint", s) for s in SCENARIOS]
     n = len(sweeps[0])
-    return [ctx.draw(plot_com_scatter, sweeps, "psi_max", ctx.out / "fig2a_psi_max_scatter.png",
+    return [ctx.write(plot_com_scatter, sweeps, "psi_max", ctx.out / "fig2a_psi_max_scatter.png",
                      f"Fig. 2(a): $\\Psi_{{max}}$ of {n} configurations, 2 joints, $\\kappa$ = 100"),
-            ctx.draw(plot_com_polar, sweeps, "psi_max", ctx.out / "fig2b_psi_max_polar.png",
+            ctx.write(plot_com_polar, sweeps, "psi_max", ctx.out / "fig2b_psi_max_polar.png",
                      r"Fig. 2(b): $\Psi_{max}$ against the COM's polar coordinates, 2 joints"),
-            ctx.draw(plot_com_scatter, sweeps, "omega_max", ctx.out / "fig2c_omega_max_scatter.png",
+            ctx.write(plot_com_scatter, sweeps, "omega_max", ctx.out / "fig2c_omega_max_scatter.png",
                      f"Fig. 2(c): $\\Omega_{{max}}$ of {n} configurations, 2 joints, $\\kappa$ = 100"),
-            ctx.draw(plot_com_polar, sweeps, "omega_max", ctx.out / "fig2d_omega_max_polar.png",
+            ctx.write(plot_com_polar, sweeps, "omega_max", ctx.out / "fig2d_omega_max_polar.png",
                      r"Fig. 2(d): $\Omega_{max}$ against the COM's polar coordinates, 2 joints")]
 
 
@@ -133,7 +140,7 @@ def step_fig2e(ctx):
     from ..plotting import plot_com_polar
 
     sweeps = [ctx.sweep("4joint", s) for s in SCENARIOS]
-    return [ctx.draw(plot_com_polar, sweeps, "omega_max", ctx.out / "fig2e_omega_max_4joint.png",
+    return [ctx.write(plot_com_polar, sweeps, "omega_max", ctx.out / "fig2e_omega_max_4joint.png",
                      f"Fig. 2(e): $\\Omega_{{max}}$ of a 4-joint snake ({len(sweeps[0])} configurations)")]
 
 
@@ -144,8 +151,8 @@ def step_mu_crit(ctx):
     problem = ctx.problem("2joint")
     m = mu_crit_map(problem, joints=problem.grid(ctx.grids.get("2joint")))
     ctx.summary += ["## Friction: the critical coefficient mu_crit", "", mu_crit_summary(m, problem.task.mu), ""]
-    return [write_mu_crit_csv(m, ctx.out / "mu_crit.csv"),
-            ctx.draw(plot_mu_crit_map, m, ctx.out / "mu_crit.png", mu_s=problem.task.mu)]
+    return [ctx.write(write_mu_crit_csv, m, ctx.out / "mu_crit.csv"),
+            ctx.write(plot_mu_crit_map, m, ctx.out / "mu_crit.png", mu_s=problem.task.mu)]
 
 
 def step_object_friction(ctx):
@@ -163,8 +170,8 @@ def step_object_friction(ctx):
                     f"and 3 exact on {n[1]} configurations, scenario 2 sampled on {n[2]} (a coarser grid: its "
                     f"box-and-cone solves cost more). Ratios are per configuration, to mu_o = 0.", ""]
     ctx.summary += object_friction_summary(study) + [""]
-    return [write_object_friction_csv(study, ctx.out / "object_friction.csv"),
-            ctx.draw(plot_object_friction, study, ctx.out / "object_friction.png",
+    return [ctx.write(write_object_friction_csv, study, ctx.out / "object_friction.csv"),
+            ctx.write(plot_object_friction, study, ctx.out / "object_friction.png",
                      "Beyond the paper: friction $\\mu_o$ at the object contact, 2 joints, "
                      "maxima relative to the frictionless contact")]
 
@@ -200,7 +207,7 @@ def step_summary(ctx):
 
 
 #: the steps of :func:`reproduce`, in order: the 2-joint figures before the 4-joint sweeps, so that
-#: the figure worker draws them while this process computes (``ctx.sweep`` computes any sweep a
+#: the worker draws them while this process computes (``ctx.sweep`` computes any sweep a
 #: step needs that was not computed before it, so the order is free otherwise)
 STEPS = [
     Step("sweeps (2 joints)", step_sweeps_2joint),
@@ -331,8 +338,8 @@ def reproduce(out="frictionwrench-reproduction", *, grids=None, map_points=201, 
     ``grids`` maps ``"2joint"`` / ``"4joint"`` to joint values (deg) that replace the
     problem files' grids (for a quick run); ``steps`` a list of :class:`Step` instead of
     :data:`STEPS`; ``workers`` the processes of the sweeps (:func:`~frictionwrench.studies.sweep`);
-    ``figure_worker``: draw the figures in a worker process, alongside the steps (default False:
-    each in its step; ``frictionwrench reproduce`` sets it). With ``workers > 1`` or ``figure_worker``,
+    ``figure_worker``: write the figures and tables (CSV) in a worker process, alongside the steps
+    (default False: each in its step; ``frictionwrench reproduce`` sets it). With ``workers > 1`` or ``figure_worker``,
     processes are started: a script must guard its main code with ``if __name__ == "__main__":``. A ``reproduction.json`` with versions, options and timings (``"figures (waiting)"``:
     the time spent waiting for the worker at the end) is written last.
     """
