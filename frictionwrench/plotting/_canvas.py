@@ -43,11 +43,22 @@ def check_matplotlib():
         raise MissingDependency(f"figures need matplotlib (not installed); install it with: {install_hint('plot')}")
 
 
-def new_figure(width, height, layout="constrained"):
-    """A matplotlib ``Figure`` of ``width`` x ``height`` inches on an Agg canvas."""
+def new_figure(width, height, margins=None):
+    """A matplotlib ``Figure`` of ``width`` x ``height`` inches on an Agg canvas.
+
+    ``margins``: ``(left, right, bottom, top)`` in inches, with optional ``wspace``, ``hspace``
+    (fractions of a panel, as in ``subplots_adjust``): a fixed layout for the subplots made next
+    (for figures drawn often, such as those of ``reproduce``, which the constrained layout engine,
+    measuring every label on each save, makes 1.6 times as long to draw:
+    ``benchmarks/results/figures.md``); None (the default): matplotlib's constrained layout.
+    """
     FigureCanvasAgg, Figure = require_matplotlib()
-    fig = Figure(figsize=(width, height), layout=layout)
+    fig = Figure(figsize=(width, height), layout="constrained" if margins is None else None)
     FigureCanvasAgg(fig)
+    if margins is not None:
+        left, right, bottom, top, *space = margins
+        fig.subplots_adjust(left=left / width, right=1 - right / width, bottom=bottom / height,
+                            top=1 - top / height, **dict(zip(("wspace", "hspace"), space)))
     return fig
 
 

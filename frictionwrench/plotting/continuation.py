@@ -74,7 +74,7 @@ def plot_mu_crit_map(result, path, mu_s=None, title=None):
     ``result`` is a :class:`~frictionwrench.studies.mu_crit_map.MuCritMap`; with ``mu_s``
     the configurations whose ``mu_crit`` exceeds it are outlined.
     """
-    fig = new_figure(6.4, 5.0)
+    fig = new_figure(6.4, 5.0, margins=(0.5, 0.3, 0.55 if mu_s is not None else 0.35, 0.8))
     ax = fig.add_subplot(projection="polar")
     sc = polar_panel(ax, result.com_angle, result.com_r, result.mu_crit, float(np.min(result.mu_crit)),
                      float(np.max(result.mu_crit)))
@@ -82,7 +82,7 @@ def plot_mu_crit_map(result, path, mu_s=None, title=None):
         above = result.mu_crit > mu_s
         ax.scatter(result.com_angle[above], result.com_r[above], s=22, facecolors="none", edgecolors="r",
                    linewidths=0.6, label=rf"$\mu_{{crit}} > \mu_s$ = {mu_s:g} ({above.sum()} of {above.size})")
-        fig.legend(loc="outside lower center", fontsize=8)
+        fig.legend(loc="lower center", fontsize=8)
     fig.colorbar(sc, ax=ax, shrink=0.8, pad=0.08, label=r"$\mu_{crit}$")
     fig.suptitle((title or r"Critical wheel friction $\mu_{crit}$ against the COM's polar coordinates")
                  + "\nradius: |COM| [m], angle: $\\angle$COM (90° towards the object)", fontsize=10)

@@ -34,7 +34,7 @@ def plot_torque_maps(maps, key, path, title, dpi=100):
     shape of every map shows (scenario 1 is about half of scenario 3 in Fig. 1(d)).
     """
     _check_key(key)
-    fig = _figure(4.3 * len(maps), 3.7)
+    fig = _figure(4.3 * len(maps), 3.7, margins=(0.75, 0.6, 0.5, 0.8, 0.45))
     axes = fig.subplots(1, len(maps), sharex=True, sharey=True, squeeze=False)[0]
     for ax, m in zip(axes, maps):
         values = getattr(m, key)
@@ -44,7 +44,7 @@ def plot_torque_maps(maps, key, path, title, dpi=100):
         ax.set_xlabel(r"$\tau_1$ [N m]")
         ax.set_aspect("equal")
         ax.locator_params(nbins=5)
-        fig.colorbar(im, ax=ax, shrink=0.8, pad=0.02, format="%.3g")
+        fig.colorbar(im, ax=ax, shrink=0.8, pad=0.03, fraction=0.06, format="%.3g")
     axes[0].set_ylabel(r"$\tau_2$ [N m]")
     fig.suptitle(f"{title}\ncolour: {LABELS[key]}, one scale per panel", fontsize=11)
     return _save(fig, path, dpi)
@@ -61,7 +61,7 @@ def plot_com_scatter(sweeps, key, path, title, dpi=100):
     """``key`` (``"psi_max"`` or ``"omega_max"``) of every configuration against ``|COM|`` and
     ``angle COM``, the scenarios of ``sweeps`` (a list of SweepResult) together."""
     _check_key(key)
-    fig = _figure(10.0, 4.0)
+    fig = _figure(10.0, 4.0, margins=(0.7, 0.15, 0.9, 0.4, 0.05))
     ax_r, ax_a = fig.subplots(1, 2, sharey=True)
     by_scenario = {s.scenario: s for s in sweeps}
     for scenario in [k for k in SCATTER_ORDER if k in by_scenario]:
@@ -78,7 +78,7 @@ def plot_com_scatter(sweeps, key, path, title, dpi=100):
     ax_r.set_ylabel(LABELS[key])
     handles, labels = ax_a.get_legend_handles_labels()
     order = np.argsort(labels)                      # legend in scenario order 1, 2, 3
-    fig.legend([handles[i] for i in order], [labels[i] for i in order], loc="outside lower center", ncol=3,
+    fig.legend([handles[i] for i in order], [labels[i] for i in order], loc="lower center", ncol=3,
                fontsize=9, markerscale=1.5)
     for ax in (ax_r, ax_a):
         ax.grid(alpha=0.3)
@@ -111,7 +111,7 @@ def plot_com_polar(sweeps, key, path, title, dpi=100):
     scenario, with one colour scale; the title gets the axis description appended."""
     _check_key(key)
     vmax = max(float(np.max(getattr(s, key))) for s in sweeps)
-    fig = _figure(4.0 * len(sweeps) + 1.0, 4.4)
+    fig = _figure(4.0 * len(sweeps) + 1.0, 4.4, margins=(0.4, 0.1, 0.35, 1.0, 0.25))
     axes = fig.subplots(1, len(sweeps), subplot_kw={"projection": "polar"}, squeeze=False)[0]
     for ax, s in zip(axes, sweeps):
         sc = polar_panel(ax, s.com_angle, s.com_r, getattr(s, key), 0.0, vmax, SCENARIO_NAMES[s.scenario])

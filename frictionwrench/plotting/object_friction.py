@@ -22,7 +22,7 @@ def plot_object_friction(study, path, title, dpi=100):
     """
     scenarios = sorted({s for s, _ in study.sweeps})
     mus = [m for m in study.mu_object if m > 0]
-    fig = new_figure(4.2 * len(scenarios), 6.4)
+    fig = new_figure(4.2 * len(scenarios), 6.4, margins=(0.8, 0.15, 0.9, 0.6, 0.18, 0.08))
     axes = fig.subplots(2, len(scenarios), sharex=True, squeeze=False)
     for col, scenario in enumerate(scenarios):
         ref = study.sweeps[scenario, 0.0]
@@ -43,6 +43,6 @@ def plot_object_friction(study, path, title, dpi=100):
                 ax.set_xticks(np.pi * np.array([-1, -0.5, 0, 0.5, 1]),
                               [r"$-\pi$", r"$-\pi/2$", "0", r"$\pi/2$", r"$\pi$"])
     handles, labels = axes[0, 0].get_legend_handles_labels()
-    fig.legend(handles, labels, loc="outside lower center", ncol=len(mus), fontsize=9, markerscale=2)
+    fig.legend(handles, labels, loc="lower center", ncol=len(mus), fontsize=9, markerscale=2)
     fig.suptitle(title, fontsize=11)
     return save(fig, path, dpi)
