@@ -62,13 +62,13 @@ def test_the_figure_worker_writes_the_same_bytes_and_raises_the_figures_errors(r
         assert ahead["omega"].result() is None   # the exact Omega_max kernel, compiled (or loaded) there
         assert ahead["lemke"].result() is None   # and Lemke's
         workers = list(pool._processes.values())
-        a = here.write(plot_com_polar, sweeps, "psi_max", tmp_path / "here.png", "t")
-        b = there.write(plot_com_polar, sweeps, "psi_max", tmp_path / "there.png", "t").result()
+        a = here.submit(plot_com_polar, sweeps, "psi_max", tmp_path / "here.png", "t")
+        b = there.submit(plot_com_polar, sweeps, "psi_max", tmp_path / "there.png", "t").result()
         assert a.read_bytes() == b.read_bytes()
-        a = here.write(rep._write_sweep, sweeps[1], tmp_path / "here.csv")      # and the tables
-        b = there.write(rep._write_sweep, sweeps[1], tmp_path / "there.csv").result()
+        a = here.submit(rep._write_sweep, sweeps[1], tmp_path / "here.csv")      # and the tables
+        b = there.submit(rep._write_sweep, sweeps[1], tmp_path / "there.csv").result()
         assert a.read_bytes() == b.read_bytes() and len(a.read_text().splitlines()) == len(sweeps[1]) + 1
-        bad = there.write(plot_com_polar, sweeps, "no_such_key", tmp_path / "bad.png", "t")
+        bad = there.submit(plot_com_polar, sweeps, "no_such_key", tmp_path / "bad.png", "t")
         with pytest.raises(InputError, match="key must be one of"):
             bad.result()
     finally:
@@ -300,3 +300,20 @@ def test_object_friction_step(run):
         assert float(row[7]) == pytest.approx(m.omega_max, rel=1e-9)
     text = (out / "summary.md").read_text()
     assert "## Beyond the paper: Coulomb friction at the object contact" in text and "mu_o = 1" in text
+
+
+def test_the_object_friction_study_in_parts_equals_the_whole():
+    """``reproduce`` computes one sweep of the study in its worker (``object_friction_sweep``) and the
+    others with ``skip``: together they are the study computed at once, to the bit."""
+    from frictionwrench import load_problem
+    from frictionwrench.studies.object_friction import object_friction, object_friction_sweep
+
+    problem, grid = load_problem("reyes2017"), [-135.0, 0.0, 90.0]
+    whole = object_friction(problem, mu_object=(0.0, 0.5), grid_deg=grid)
+    part = object_friction(problem, mu_object=(0.0, 0.5), grid_deg=grid, skip=[(2, 0.5)])
+    assert set(whole.sweeps) - set(part.sweeps) == {(2, 0.5)}
+    part.sweeps[2, 0.5] = object_friction_sweep(problem, 2, 0.5, grid_deg=grid)
+    for key, s in whole.sweeps.items():
+        t = part.sweeps[key]
+        assert np.array_equal(s.joints_deg, t.joints_deg) and len(s) == 9
+        assert np.array_equal(s.psi_max, t.psi_max) and np.array_equal(s.omega_max, t.omega_max)

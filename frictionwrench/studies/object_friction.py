@@ -42,30 +42,42 @@ class ObjectFriction:
         return sorted({s for s, _ in self.sweeps})
 
 
-def object_friction(problem, mu_object=MU_OBJECT, scenarios=(1, 2, 3), grid_deg=None, scenario2_grid_deg=None):
+def _grids(problem, grid_deg, scenario2_grid_deg):
+    grid = problem.grid_deg if grid_deg is None else np.asarray(grid_deg, dtype=float)
+    if scenario2_grid_deg is None:
+        scenario2_grid_deg = grid if grid_deg is not None else np.arange(grid[0], grid[-1] + 1e-9, SCENARIO2_STEP)
+    return grid, scenario2_grid_deg
+
+
+def object_friction_sweep(problem, scenario, mu, grid_deg=None, scenario2_grid_deg=None):
+    """The study's sweep of ``scenario`` with ``mu_o = mu`` (the grids of :func:`object_friction`)."""
+    grid, grid2 = _grids(problem, grid_deg, scenario2_grid_deg)
+    return sweep(problem.with_task(problem.task.with_mu_object(float(mu))), scenario,
+                 grid_deg=grid2 if scenario == 2 else grid)
+
+
+def object_friction(problem, mu_object=MU_OBJECT, scenarios=(1, 2, 3), grid_deg=None, scenario2_grid_deg=None,
+                    skip=()):
     """Sweep ``problem`` with friction coefficient ``mu_o`` at every object contact, for each of ``mu_object``.
 
     ``grid_deg``: joint values (deg) of scenarios 1 and 3 (default the problem's grid);
     ``scenario2_grid_deg``: those of scenario 2 (default every :data:`SCENARIO2_STEP` deg of the
     problem's grid range, or ``grid_deg`` where given). ``mu_object`` must hold 0 (the reference).
+    ``skip``: ``(scenario, mu_o)`` pairs not swept here (computed elsewhere, for instance by
+    :func:`object_friction_sweep` in another process; the caller adds them to ``sweeps`` and ``seconds``).
     """
     mu_object = tuple(float(m) for m in mu_object)
     if 0.0 not in mu_object or any(not np.isfinite(m) or m < 0 for m in mu_object):
         raise InputError(f"mu_object must be friction coefficients >= 0 including 0 (the frictionless "
                          f"reference), got {list(mu_object)}")
-    if grid_deg is None:
-        grid = problem.grid_deg
-    else:
-        grid = np.asarray(grid_deg, dtype=float)
-    if scenario2_grid_deg is None:
-        scenario2_grid_deg = grid if grid_deg is not None else np.arange(grid[0], grid[-1] + 1e-9, SCENARIO2_STEP)
+    skip = {(int(sc), float(mu)) for sc, mu in skip}
     out = ObjectFriction(mu_object)
     for scenario in scenarios:
-        g = scenario2_grid_deg if scenario == 2 else grid
         for mu in mu_object:
-            result = sweep(problem.with_task(problem.task.with_mu_object(mu)), scenario, grid_deg=g)
-            out.sweeps[scenario, mu] = result
-            out.seconds[scenario, mu] = result.run_time
+            if (scenario, mu) not in skip:
+                result = object_friction_sweep(problem, scenario, mu, grid_deg, scenario2_grid_deg)
+                out.sweeps[scenario, mu] = result
+                out.seconds[scenario, mu] = result.run_time
     return out
 
 

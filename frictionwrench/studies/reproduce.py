@@ -6,9 +6,10 @@ are computed once and cached) and returns the files it wrote. To add a study, ap
 a :class:`Step` to :data:`STEPS` (before ``summary`` if the summary should mention it,
 adding its lines to ``ctx.summary``).
 
-Figures and tables are written through ``ctx.write``: by default in one worker process (started
+Figures and tables are written through ``ctx.submit``: by default in one worker process (started
 with the run, so its imports overlap the sweeps), on the second core while the steps after them go
 on; :func:`reproduce` waits for every file before it returns, and a file's error is raised there.
+The object-friction step also computes one of its sweeps there.
 """
 
 import atexit
@@ -56,13 +57,13 @@ class Context:
     pool: object = None                               #: the worker that writes the files (an executor), or None
     ahead: dict = field(default_factory=dict)         #: its Futures: "omega", "lemke" (:func:`_figure_worker`)
 
-    def write(self, writer, *args, **kwargs):
-        """``writer(*args, **kwargs)`` (a function that writes one file, a figure or a table, and
-        returns its path) in the worker, where there is one (then a Future of the path), else here
-        (the path)."""
+    def submit(self, fn, *args, **kwargs):
+        """``fn(*args, **kwargs)`` in the worker, where there is one (then a Future of its value),
+        else here (the value): the figures and tables (functions that write one file and return its
+        path), and parts of a study that run beside this process."""
         if self.pool is None:
-            return writer(*args, **kwargs)
-        return self.pool.submit(writer, *args, **kwargs)
+            return fn(*args, **kwargs)
+        return self.pool.submit(fn, *args, **kwargs)
 
     def problem(self, key):
         if key not in self.problems:
@@ -78,7 +79,7 @@ class Context:
             result = sweep(self.problem(key), scenario, grid_deg=self.grids.get(key), progress=report,
                            workers=self.workers, options=SWEEP_OPTIONS.get((key, scenario)))
             self.sweeps[key, scenario] = result
-            self.files.append(self.write(_write_sweep, result, self.out / "sweeps" /
+            self.files.append(self.submit(_write_sweep, result, self.out / "sweeps" /
                                          f"{PROBLEMS[key]}_scenario{scenario}.csv"))
         return self.sweeps[key, scenario]
 
@@ -115,9 +116,9 @@ def step_fig1(ctx):
     joints = problem.example_deg
     maps = [torque_map(problem.task, joints, s, n=ctx.map_points) for s in SCENARIOS]
     config = "q_s = {0, 0, 0, " + ", ".join(f"{j:g} deg" for j in joints) + "}"
-    return [ctx.write(plot_torque_maps, maps, "lambda_norm2", ctx.out / "fig1d_lambda_norm2.png",
+    return [ctx.submit(plot_torque_maps, maps, "lambda_norm2", ctx.out / "fig1d_lambda_norm2.png",
                      f"Fig. 1(d): $\\|\\lambda\\|^2$ over the torque ellipse, {config}"),
-            ctx.write(plot_torque_maps, maps, "a_obj_norm2", ctx.out / "fig1e_a_obj_norm2.png",
+            ctx.submit(plot_torque_maps, maps, "a_obj_norm2", ctx.out / "fig1e_a_obj_norm2.png",
                      f"Fig. 1(e): $\\|a_{{obj}}\\|^2$ over the torque ellipse, {config}")]
 
 
@@ -126,13 +127,13 @@ def step_fig2(ctx):
 
     sweeps = [ctx.sweep("2joint", s) for s in SCENARIOS]
     n = len(sweeps[0])
-    return [ctx.write(plot_com_scatter, sweeps, "psi_max", ctx.out / "fig2a_psi_max_scatter.png",
+    return [ctx.submit(plot_com_scatter, sweeps, "psi_max", ctx.out / "fig2a_psi_max_scatter.png",
                      f"Fig. 2(a): $\\Psi_{{max}}$ of {n} configurations, 2 joints, $\\kappa$ = 100"),
-            ctx.write(plot_com_polar, sweeps, "psi_max", ctx.out / "fig2b_psi_max_polar.png",
+            ctx.submit(plot_com_polar, sweeps, "psi_max", ctx.out / "fig2b_psi_max_polar.png",
                      r"Fig. 2(b): $\Psi_{max}$ against the COM's polar coordinates, 2 joints"),
-            ctx.write(plot_com_scatter, sweeps, "omega_max", ctx.out / "fig2c_omega_max_scatter.png",
+            ctx.submit(plot_com_scatter, sweeps, "omega_max", ctx.out / "fig2c_omega_max_scatter.png",
                      f"Fig. 2(c): $\\Omega_{{max}}$ of {n} configurations, 2 joints, $\\kappa$ = 100"),
-            ctx.write(plot_com_polar, sweeps, "omega_max", ctx.out / "fig2d_omega_max_polar.png",
+            ctx.submit(plot_com_polar, sweeps, "omega_max", ctx.out / "fig2d_omega_max_polar.png",
                      r"Fig. 2(d): $\Omega_{max}$ against the COM's polar coordinates, 2 joints")]
 
 
@@ -140,7 +141,7 @@ def step_fig2e(ctx):
     from ..plotting import plot_com_polar
 
     sweeps = [ctx.sweep("4joint", s) for s in SCENARIOS]
-    return [ctx.write(plot_com_polar, sweeps, "omega_max", ctx.out / "fig2e_omega_max_4joint.png",
+    return [ctx.submit(plot_com_polar, sweeps, "omega_max", ctx.out / "fig2e_omega_max_4joint.png",
                      f"Fig. 2(e): $\\Omega_{{max}}$ of a 4-joint snake ({len(sweeps[0])} configurations)")]
 
 
@@ -151,27 +152,32 @@ def step_mu_crit(ctx):
     problem = ctx.problem("2joint")
     m = mu_crit_map(problem, joints=problem.grid(ctx.grids.get("2joint")))
     ctx.summary += ["## Friction: the critical coefficient mu_crit", "", mu_crit_summary(m, problem.task.mu), ""]
-    return [ctx.write(write_mu_crit_csv, m, ctx.out / "mu_crit.csv"),
-            ctx.write(plot_mu_crit_map, m, ctx.out / "mu_crit.png", mu_s=problem.task.mu)]
+    return [ctx.submit(write_mu_crit_csv, m, ctx.out / "mu_crit.csv"),
+            ctx.submit(plot_mu_crit_map, m, ctx.out / "mu_crit.png", mu_s=problem.task.mu)]
 
 
 def step_object_friction(ctx):
     """Beyond the paper: friction mu_o at the object contact (0, 0.2, 0.5, 1) over Table I's configurations."""
     from ..plotting.object_friction import plot_object_friction
     from ..solvers.lemke import _solve_lcp_range
-    from .object_friction import object_friction, object_friction_summary, write_object_friction_csv
+    from .object_friction import (MU_OBJECT, object_friction, object_friction_summary, object_friction_sweep,
+                                  write_object_friction_csv)
 
-    problem = ctx.problem("2joint")
+    problem, grid = ctx.problem("2joint"), ctx.grids.get("2joint")
     _wait_ahead(ctx, "lemke", _solve_lcp_range, _lemke_tiny())   # a cold run: the worker compiles it
-    study = object_friction(problem, grid_deg=ctx.grids.get("2joint"))
+    last = (2, MU_OBJECT[-1])       # one of the three costly sweeps, in the worker (where there is one) meanwhile
+    far = ctx.submit(object_friction_sweep, problem, *last, grid_deg=grid)
+    study = object_friction(problem, grid_deg=grid, skip=[last])
+    study.sweeps[last] = far.result() if isinstance(far, Future) else far
+    study.seconds[last] = study.sweeps[last].run_time
     n = {s: len(study.sweeps[s, 0.0]) for s in study.scenarios}
     ctx.summary += ["## Beyond the paper: Coulomb friction at the object contact", "",
                     f"The contact of Table I with a friction coefficient mu_o (docs/model.md section 9); scenarios 1 "
                     f"and 3 exact on {n[1]} configurations, scenario 2 sampled on {n[2]} (a coarser grid: its "
                     f"box-and-cone solves cost more). Ratios are per configuration, to mu_o = 0.", ""]
     ctx.summary += object_friction_summary(study) + [""]
-    return [ctx.write(write_object_friction_csv, study, ctx.out / "object_friction.csv"),
-            ctx.write(plot_object_friction, study, ctx.out / "object_friction.png",
+    return [ctx.submit(write_object_friction_csv, study, ctx.out / "object_friction.csv"),
+            ctx.submit(plot_object_friction, study, ctx.out / "object_friction.png",
                      "Beyond the paper: friction $\\mu_o$ at the object contact, 2 joints, "
                      "maxima relative to the frictionless contact")]
 
