@@ -34,9 +34,10 @@ def figure_calls(out):
     calls = []
 
     class Capture(reproduce_module.Context):
-        def write(self, writer, *args, **kwargs):
-            if writer.__module__.startswith("frictionwrench.plotting"):
-                calls.append((writer, args, kwargs))
+        def submit(self, fn, *args, **kwargs):
+            if not fn.__module__.startswith("frictionwrench.plotting"):
+                return fn(*args, **kwargs)          # the tables and the study's parts
+            calls.append((fn, args, kwargs))
             return Path(out) / "unused"
 
     ctx = Capture(Path(out))

@@ -79,8 +79,8 @@ class Context:
             result = sweep(self.problem(key), scenario, grid_deg=self.grids.get(key), progress=report,
                            workers=self.workers, options=SWEEP_OPTIONS.get((key, scenario)))
             self.sweeps[key, scenario] = result
-            self.files.append(self.submit(_write_sweep, result, self.out / "sweeps" /
-                                         f"{PROBLEMS[key]}_scenario{scenario}.csv"))
+            path = self.out / "sweeps" / f"{PROBLEMS[key]}_scenario{scenario}.csv"
+            self.files.append(self.submit(_write_sweep, result, path))
         return self.sweeps[key, scenario]
 
 
@@ -117,9 +117,9 @@ def step_fig1(ctx):
     maps = [torque_map(problem.task, joints, s, n=ctx.map_points) for s in SCENARIOS]
     config = "q_s = {0, 0, 0, " + ", ".join(f"{j:g} deg" for j in joints) + "}"
     return [ctx.submit(plot_torque_maps, maps, "lambda_norm2", ctx.out / "fig1d_lambda_norm2.png",
-                     f"Fig. 1(d): $\\|\\lambda\\|^2$ over the torque ellipse, {config}"),
+                       f"Fig. 1(d): $\\|\\lambda\\|^2$ over the torque ellipse, {config}"),
             ctx.submit(plot_torque_maps, maps, "a_obj_norm2", ctx.out / "fig1e_a_obj_norm2.png",
-                     f"Fig. 1(e): $\\|a_{{obj}}\\|^2$ over the torque ellipse, {config}")]
+                       f"Fig. 1(e): $\\|a_{{obj}}\\|^2$ over the torque ellipse, {config}")]
 
 
 def step_fig2(ctx):
@@ -128,13 +128,13 @@ def step_fig2(ctx):
     sweeps = [ctx.sweep("2joint", s) for s in SCENARIOS]
     n = len(sweeps[0])
     return [ctx.submit(plot_com_scatter, sweeps, "psi_max", ctx.out / "fig2a_psi_max_scatter.png",
-                     f"Fig. 2(a): $\\Psi_{{max}}$ of {n} configurations, 2 joints, $\\kappa$ = 100"),
+                       f"Fig. 2(a): $\\Psi_{{max}}$ of {n} configurations, 2 joints, $\\kappa$ = 100"),
             ctx.submit(plot_com_polar, sweeps, "psi_max", ctx.out / "fig2b_psi_max_polar.png",
-                     r"Fig. 2(b): $\Psi_{max}$ against the COM's polar coordinates, 2 joints"),
+                       r"Fig. 2(b): $\Psi_{max}$ against the COM's polar coordinates, 2 joints"),
             ctx.submit(plot_com_scatter, sweeps, "omega_max", ctx.out / "fig2c_omega_max_scatter.png",
-                     f"Fig. 2(c): $\\Omega_{{max}}$ of {n} configurations, 2 joints, $\\kappa$ = 100"),
+                       f"Fig. 2(c): $\\Omega_{{max}}$ of {n} configurations, 2 joints, $\\kappa$ = 100"),
             ctx.submit(plot_com_polar, sweeps, "omega_max", ctx.out / "fig2d_omega_max_polar.png",
-                     r"Fig. 2(d): $\Omega_{max}$ against the COM's polar coordinates, 2 joints")]
+                       r"Fig. 2(d): $\Omega_{max}$ against the COM's polar coordinates, 2 joints")]
 
 
 def step_fig2e(ctx):
@@ -142,7 +142,7 @@ def step_fig2e(ctx):
 
     sweeps = [ctx.sweep("4joint", s) for s in SCENARIOS]
     return [ctx.submit(plot_com_polar, sweeps, "omega_max", ctx.out / "fig2e_omega_max_4joint.png",
-                     f"Fig. 2(e): $\\Omega_{{max}}$ of a 4-joint snake ({len(sweeps[0])} configurations)")]
+                       f"Fig. 2(e): $\\Omega_{{max}}$ of a 4-joint snake ({len(sweeps[0])} configurations)")]
 
 
 def step_mu_crit(ctx):
@@ -178,8 +178,8 @@ def step_object_friction(ctx):
     ctx.summary += object_friction_summary(study) + [""]
     return [ctx.submit(write_object_friction_csv, study, ctx.out / "object_friction.csv"),
             ctx.submit(plot_object_friction, study, ctx.out / "object_friction.png",
-                     "Beyond the paper: friction $\\mu_o$ at the object contact, 2 joints, "
-                     "maxima relative to the frictionless contact")]
+                       "Beyond the paper: friction $\\mu_o$ at the object contact, 2 joints, "
+                       "maxima relative to the frictionless contact")]
 
 
 def step_summary(ctx):
