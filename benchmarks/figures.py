@@ -59,34 +59,44 @@ def main():
     with tempfile.TemporaryDirectory() as out:
         calls = figure_calls(out)
         _canvas.require_matplotlib()
-        rows, totals = [], {"fixed": 0.0, "engine": 0.0}
-        for plot, a, k in calls:
-            times = {"fixed": [], "engine": []}
-            for r in range(args.repeat + 1):            # the first round untimed (caches)
-                for name, make in (("fixed", fixed), ("engine", engine)):
-                    for m in MODULES:
-                        setattr(m, "_figure" if m is figures else "new_figure", make)
-                    path = next(v for v in a if isinstance(v, Path)).name
-                    a2 = [Path(out) / f"{name}_{path}" if isinstance(v, Path) else v for v in a]
-                    t = cpu()
-                    plot(*a2, **k)
-                    if r:
-                        times[name].append(cpu() - t)
-            med = {name: statistics.median(v) for name, v in times.items()}
-            for name in totals:
-                totals[name] += med[name]
-            rows.append(f"| {plot.__name__} ({path}) | {med['engine']:.3f} | {med['fixed']:.3f} | "
-                        f"{med['engine'] / med['fixed']:.2f}x |")
-        for m in MODULES:
-            setattr(m, "_figure" if m is figures else "new_figure", fixed)
+        try:
+            rows, totals = time_figures(calls, out, args.repeat, fixed, engine)
+        finally:
+            for m in MODULES:
+                setattr(m, "_figure" if m is figures else "new_figure", fixed)
     lines = [f"# The figures of `reproduce`: fixed layout against the constrained layout engine "
              f"(`python benchmarks/figures.py`)", "", machine_report(("numpy", "matplotlib")),
              f"Load average (1, 5, 15 min): {', '.join(f'{x:.1f}' for x in os.getloadavg())}", "",
-             f"CPU seconds per figure (this process), median of {args.repeat}, the two layouts alternating:", "",
+             f"CPU seconds per figure (this process), median of {args.repeat}, the two layouts alternating. "
+             "The engine's figures keep everything else of the fixed ones (legends placed below the "
+             "panels, colour bar sizes): the time of the layout alone.", "",
              "| figure | constrained layout s | fixed layout s | ratio |", "|---|---|---|---|", *rows,
              f"| **all {len(rows)}** | {totals['engine']:.2f} | {totals['fixed']:.2f} | "
              f"{totals['engine'] / totals['fixed']:.2f}x |"]
     publish(lines, "figures", write=args.write)
+
+
+def time_figures(calls, out, repeat, fixed, engine):
+    """Per figure the median CPU time of each layout: table rows and the totals."""
+    rows, totals = [], {"fixed": 0.0, "engine": 0.0}
+    for plot, a, k in calls:
+        times = {"fixed": [], "engine": []}
+        path = next(v for v in a if isinstance(v, Path)).name
+        for r in range(repeat + 1):            # the first round untimed (caches)
+            for name, make in (("fixed", fixed), ("engine", engine)):
+                for m in MODULES:
+                    setattr(m, "_figure" if m is figures else "new_figure", make)
+                a2 = [Path(out) / f"{name}_{path}" if isinstance(v, Path) else v for v in a]
+                t = cpu()
+                plot(*a2, **k)
+                if r:
+                    times[name].append(cpu() - t)
+        med = {name: statistics.median(v) for name, v in times.items()}
+        for name in totals:
+            totals[name] += med[name]
+        rows.append(f"| {plot.__name__} ({path}) | {med['engine']:.3f} | {med['fixed']:.3f} | "
+                    f"{med['engine'] / med['fixed']:.2f}x |")
+    return rows, totals
 
 
 if __name__ == "__main__":

@@ -142,12 +142,12 @@ def test_the_command_line_starts_without_scipy_sparse():
     """scipy.sparse (and the wrench sets' scipy modules) are imported where they are used: the
     package root names the 2-D friction-contact API lazily and the fc2d command imports it in
     ``run``, so a command other than ``fc2d`` does not import them at start."""
-    code = ("import sys, frictionwrench.cli, frictionwrench.studies.reproduce; "
+    code = ("import sys, frictionwrench, frictionwrench.cli, frictionwrench.studies.reproduce; "
             "print(sorted(m for m in ('scipy.sparse', 'scipy.spatial', 'scipy.optimize', 'scipy.special') "
-            "if m in sys.modules))")
+            "if m in sys.modules), set(frictionwrench._LAZY) <= set(dir(frictionwrench)))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
                          cwd=PACKAGE.parent).stdout
-    assert out.strip() == "[]"
+    assert out.strip() == "[] True"       # (and dir() names them before their first use)
 
 
 def test_the_lazy_names_of_the_root():
@@ -158,7 +158,7 @@ def test_the_lazy_names_of_the_root():
     for name, module in [("solve_friction_contact", fc2d), ("FrictionContactResult", fc2d),
                          ("read_siconos_friction_contact", siconos), ("FrictionContactFile", siconos)]:
         assert getattr(frictionwrench, name) is getattr(module, name)
-        assert name in dir(frictionwrench) and name in frictionwrench.__all__
+        assert name in frictionwrench.__all__
     with pytest.raises(AttributeError, match="no_such_name"):
         frictionwrench.no_such_name
 

@@ -46,7 +46,8 @@ def test_every_figure_and_sweep_is_written(run):
 
 def test_the_figure_worker_writes_the_same_bytes_and_raises_the_figures_errors(run, tmp_path):
     """A figure drawn and a CSV written by the worker process equal, byte for byte, the ones written
-    here; an error of a figure drawn there is raised by reproduce's wait."""
+    here, and so does a sweep of the object-friction study computed there; an error of a figure
+    drawn there is raised by reproduce's wait."""
     import importlib
 
     from frictionwrench.errors import InputError
@@ -68,6 +69,11 @@ def test_the_figure_worker_writes_the_same_bytes_and_raises_the_figures_errors(r
         a = here.submit(rep._write_sweep, sweeps[1], tmp_path / "here.csv")      # and the tables
         b = there.submit(rep._write_sweep, sweeps[1], tmp_path / "there.csv").result()
         assert a.read_bytes() == b.read_bytes() and len(a.read_text().splitlines()) == len(sweeps[1]) + 1
+        from frictionwrench.studies.object_friction import object_friction_sweep     # and a study's sweep
+        args = (ctx.problem("2joint"), 2, 1.0)
+        a, b = here.submit(object_friction_sweep, *args, grid_deg=GRIDS["2joint"]), there.submit(
+            object_friction_sweep, *args, grid_deg=GRIDS["2joint"]).result()
+        assert len(a) == 9 and np.array_equal(a.psi_max, b.psi_max) and np.array_equal(a.omega_max, b.omega_max)
         bad = there.submit(plot_com_polar, sweeps, "no_such_key", tmp_path / "bad.png", "t")
         with pytest.raises(InputError, match="key must be one of"):
             bad.result()
@@ -303,17 +309,41 @@ def test_object_friction_step(run):
 
 
 def test_the_object_friction_study_in_parts_equals_the_whole():
-    """``reproduce`` computes one sweep of the study in its worker (``object_friction_sweep``) and the
-    others with ``skip``: together they are the study computed at once, to the bit."""
-    from frictionwrench import load_problem
+    """``reproduce`` computes one sweep of the study in its worker (``object_friction_sweep``), given to
+    the rest as a Future: together they are the study computed at once, to the bit, in its order."""
+    from concurrent.futures import Future
+
+    from frictionwrench import InputError, load_problem
     from frictionwrench.studies.object_friction import object_friction, object_friction_sweep
 
     problem, grid = load_problem("reyes2017"), [-135.0, 0.0, 90.0]
     whole = object_friction(problem, mu_object=(0.0, 0.5), grid_deg=grid)
-    part = object_friction(problem, mu_object=(0.0, 0.5), grid_deg=grid, skip=[(2, 0.5)])
-    assert set(whole.sweeps) - set(part.sweeps) == {(2, 0.5)}
-    part.sweeps[2, 0.5] = object_friction_sweep(problem, 2, 0.5, grid_deg=grid)
+    far = Future()
+    far.set_result(object_friction_sweep(problem, 2, 0.5, grid_deg=grid))
+    part = object_friction(problem, mu_object=(0.0, 0.5), grid_deg=grid, given={(2, 0.5): far})
+    assert list(part.sweeps) == list(whole.sweeps) and part.sweeps[2, 0.5] is far.result()
+    assert part.seconds[2, 0.5] == far.result().run_time
     for key, s in whole.sweeps.items():
         t = part.sweeps[key]
         assert np.array_equal(s.joints_deg, t.joints_deg) and len(s) == 9
         assert np.array_equal(s.psi_max, t.psi_max) and np.array_equal(s.omega_max, t.omega_max)
+    with pytest.raises(InputError, match=r"given holds sweeps \[\(2, 0.7\)\]"):
+        object_friction(problem, mu_object=(0.0, 0.5), grid_deg=grid, given={(2, 0.7): far})
+
+
+def test_a_fixed_layout_ignores_the_users_matplotlibrc():
+    """The figures of ``reproduce`` place their panels by ``margins`` (inches), whatever a matplotlibrc
+    asks for (tight or constrained layout by default); bad margins are refused."""
+    matplotlib = pytest.importorskip("matplotlib")
+    from frictionwrench.errors import InputError
+    from frictionwrench.plotting._canvas import new_figure
+
+    for rc in ({"figure.autolayout": True}, {"figure.constrained_layout.use": True}):
+        with matplotlib.rc_context(rc):
+            fig = new_figure(8.0, 4.0, margins=(0.8, 0.4, 1.0, 0.5, 0.2))
+            ax = fig.subplots(1, 2)[0]
+            assert fig.get_layout_engine() is None
+            assert ax.get_position().x0 == pytest.approx(0.1) and ax.get_position().y0 == pytest.approx(0.25)
+            assert new_figure(8.0, 4.0).get_layout_engine() is not None         # (the default: constrained)
+    with pytest.raises(InputError, match=r"margins must be \(left, right, bottom, top"):
+        new_figure(8.0, 4.0, margins=(1.0, 2.0))

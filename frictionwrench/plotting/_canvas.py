@@ -51,9 +51,12 @@ def new_figure(width, height, margins=None):
     (for figures drawn often, such as those of ``reproduce``, which the constrained layout engine,
     measuring every label on each save, makes 1.6 times as long to draw:
     ``benchmarks/results/figures.md``); None (the default): matplotlib's constrained layout.
+    Either way the layout is set explicitly, whatever a matplotlibrc asks for.
     """
+    if margins is not None and not 4 <= len(margins) <= 6:
+        raise InputError(f"margins must be (left, right, bottom, top[, wspace[, hspace]]), got {margins!r}")
     FigureCanvasAgg, Figure = require_matplotlib()
-    fig = Figure(figsize=(width, height), layout="constrained" if margins is None else None)
+    fig = Figure(figsize=(width, height), layout="constrained" if margins is None else "none")
     FigureCanvasAgg(fig)
     if margins is not None:
         left, right, bottom, top, *space = margins

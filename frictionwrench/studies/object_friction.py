@@ -9,6 +9,7 @@ through the mixed box-and-cone solve, on a coarser sub-grid by default (its cost
 """
 
 import csv
+from concurrent.futures import Future
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -57,27 +58,31 @@ def object_friction_sweep(problem, scenario, mu, grid_deg=None, scenario2_grid_d
 
 
 def object_friction(problem, mu_object=MU_OBJECT, scenarios=(1, 2, 3), grid_deg=None, scenario2_grid_deg=None,
-                    skip=()):
+                    given=None):
     """Sweep ``problem`` with friction coefficient ``mu_o`` at every object contact, for each of ``mu_object``.
 
     ``grid_deg``: joint values (deg) of scenarios 1 and 3 (default the problem's grid);
     ``scenario2_grid_deg``: those of scenario 2 (default every :data:`SCENARIO2_STEP` deg of the
     problem's grid range, or ``grid_deg`` where given). ``mu_object`` must hold 0 (the reference).
-    ``skip``: ``(scenario, mu_o)`` pairs not swept here (computed elsewhere, for instance by
-    :func:`object_friction_sweep` in another process; the caller adds them to ``sweeps`` and ``seconds``).
+    ``given``: ``{(scenario, mu_o): sweep}`` of sweeps computed elsewhere (by
+    :func:`object_friction_sweep`), each a :class:`~frictionwrench.studies.SweepResult` or a Future
+    of one (another process computing it: waited for after the sweeps computed here).
     """
     mu_object = tuple(float(m) for m in mu_object)
     if 0.0 not in mu_object or any(not np.isfinite(m) or m < 0 for m in mu_object):
         raise InputError(f"mu_object must be friction coefficients >= 0 including 0 (the frictionless "
                          f"reference), got {list(mu_object)}")
-    skip = {(int(sc), float(mu)) for sc, mu in skip}
+    pairs = [(scenario, mu) for scenario in scenarios for mu in mu_object]
+    given = {(int(sc), float(mu)): s for (sc, mu), s in (given or {}).items()}
+    if not set(given) <= set(pairs):
+        raise InputError(f"given holds sweeps {sorted(set(given) - set(pairs))} that are not (scenario, mu_o) "
+                         f"pairs of the study, {pairs}")
+    here = {p: object_friction_sweep(problem, *p, grid_deg, scenario2_grid_deg) for p in pairs if p not in given}
     out = ObjectFriction(mu_object)
-    for scenario in scenarios:
-        for mu in mu_object:
-            if (scenario, mu) not in skip:
-                result = object_friction_sweep(problem, scenario, mu, grid_deg, scenario2_grid_deg)
-                out.sweeps[scenario, mu] = result
-                out.seconds[scenario, mu] = result.run_time
+    for p in pairs:                     # (in the order of the pairs)
+        s = here[p] if p in here else given[p]
+        out.sweeps[p] = s.result() if isinstance(s, Future) else s
+        out.seconds[p] = out.sweeps[p].run_time
     return out
 
 

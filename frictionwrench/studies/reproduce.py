@@ -2,7 +2,8 @@
 
 :func:`reproduce` runs the steps of :data:`STEPS` in order; each step is a function
 ``step(ctx)`` that computes what it needs through the shared :class:`Context` (sweeps
-are computed once and cached) and returns the files it wrote. To add a study, append
+are computed once and cached, their CSVs written as they come) and returns the other files it
+wrote (paths, or Futures of paths written in the worker). To add a study, append
 a :class:`Step` to :data:`STEPS` (before ``summary`` if the summary should mention it,
 adding its lines to ``ctx.summary``).
 
@@ -53,8 +54,8 @@ class Context:
     sweeps: dict = field(default_factory=dict)
     summary: list = field(default_factory=list)       #: extra markdown lines appended to summary.md
     timings: dict = field(default_factory=dict)       #: step name -> s
-    files: list = field(default_factory=list)         #: every file written, in order
-    pool: object = None                               #: the worker that writes the files (an executor), or None
+    files: list = field(default_factory=list)         #: every file written, in order (paths; Futures until the end)
+    pool: object = None                               #: the worker (an executor: figures, tables, a sweep), or None
     ahead: dict = field(default_factory=dict)         #: its Futures: "omega", "lemke" (:func:`_figure_worker`)
 
     def submit(self, fn, *args, **kwargs):
@@ -74,6 +75,8 @@ class Context:
         """The sweep of problem ``key`` in ``scenario`` (computed once, written as CSV + JSON: the
         CSV's path joins ``files``)."""
         if (key, scenario) not in self.sweeps:
+            if not self.sweeps:                 # the first sweep: the kernels of a cold run, on both cores
+                _kernels_ahead(self)
             label = f"sweep {PROBLEMS[key]} scenario {scenario}"
             report = None if self.progress is None else (lambda d, t: self.progress(label, d, t))
             result = sweep(self.problem(key), scenario, grid_deg=self.grids.get(key), progress=report,
@@ -87,7 +90,7 @@ class Context:
 @dataclass(frozen=True)
 class Step:
     name: str
-    run: object  #: ``run(ctx) -> list of Path``
+    run: object  #: ``run(ctx) -> list of Path (or Futures of Paths)``
 
 
 def _write_sweep(result, path):
@@ -101,7 +104,6 @@ def _sweeps(ctx, key):
 
 
 def step_sweeps_2joint(ctx):
-    _kernels_ahead(ctx)
     return _sweeps(ctx, "2joint")
 
 
@@ -167,9 +169,7 @@ def step_object_friction(ctx):
     _wait_ahead(ctx, "lemke", _solve_lcp_range, _lemke_tiny())   # a cold run: the worker compiles it
     last = (2, MU_OBJECT[-1])       # one of the three costly sweeps, in the worker (where there is one) meanwhile
     far = ctx.submit(object_friction_sweep, problem, *last, grid_deg=grid)
-    study = object_friction(problem, grid_deg=grid, skip=[last])
-    study.sweeps[last] = far.result() if isinstance(far, Future) else far
-    study.seconds[last] = study.sweeps[last].run_time
+    study = object_friction(problem, grid_deg=grid, given={last: far})
     n = {s: len(study.sweeps[s, 0.0]) for s in study.scenarios}
     ctx.summary += ["## Beyond the paper: Coulomb friction at the object contact", "",
                     f"The contact of Table I with a friction coefficient mu_o (docs/model.md section 9); scenarios 1 "
@@ -228,7 +228,7 @@ STEPS = [
 
 
 def _load_plotting():
-    """Import what the figures need (the figure worker's first task, during the sweeps)."""
+    """Import what the figures need (the worker's third task, after the kernels', during the sweeps)."""
     from ..plotting import continuation, figures, object_friction  # noqa: F401
     from ..plotting._canvas import require_matplotlib
 
@@ -247,11 +247,12 @@ def _omega_ahead():
     """Compile (or load) the kernel of the exact ``Omega_max`` (:mod:`~frictionwrench.metrics.linear_max`),
     the figure worker's first task: a first (cold) run compiles it there while this process compiles
     the box-LCP kernel (:func:`_kernels_ahead`). Where the disk cache holds it, nothing is done
-    (the worker itself never calls it: loading it would only take its time from the figures)."""
+    (the worker itself never calls it: loading it would only take its time from the figures), and
+    so is it without a disk cache (a compiled kernel would stay in this process)."""
     from ..metrics._patterns import max_linear
     from ..solvers import _jit
 
-    if not _jit.cached(max_linear, _omega_tiny()):
+    if _jit._DIR is not None and not _jit.cached(max_linear, _omega_tiny()):
         max_linear(*_omega_tiny())
 
 
@@ -323,9 +324,10 @@ def _exit_now():
 
 
 def _figure_worker():
-    """One spawned worker process for the figures and the Futures of its first tasks (``{"omega": ..,
-    "lemke": ..}``), or (None, {}) where processes cannot be made here; those tasks compile (or load)
-    the kernels of the exact ``Omega_max`` (:func:`_omega_ahead`) and of the object-friction step
+    """One spawned worker process (figures, tables, a sweep of the object-friction step: everything
+    :meth:`Context.submit` sends) and the Futures of its first tasks (``{"omega": .., "lemke": ..}``),
+    or (None, {}) where processes cannot be made here; those tasks compile (or load) the kernels of
+    the exact ``Omega_max`` (:func:`_omega_ahead`) and of the object-friction step
     (:func:`_lemke_ahead`), then it loads the plotting modules."""
     try:
         pool = ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("spawn"), initializer=_figure_worker_start)
@@ -346,8 +348,9 @@ def reproduce(out="frictionwrench-reproduction", *, grids=None, map_points=201, 
     :data:`STEPS`; ``workers`` the processes of the sweeps (:func:`~frictionwrench.studies.sweep`);
     ``figure_worker``: write the figures and tables (CSV) in a worker process, alongside the steps
     (default False: each in its step; ``frictionwrench reproduce`` sets it). With ``workers > 1`` or ``figure_worker``,
-    processes are started: a script must guard its main code with ``if __name__ == "__main__":``. A ``reproduction.json`` with versions, options and timings (``"figures (waiting)"``:
-    the time spent waiting for the worker at the end) is written last.
+    processes are started: a script must guard its main code with ``if __name__ == "__main__":``.
+    A ``reproduction.json`` with versions, options and timings (``"figures (waiting)"``: the time
+    spent waiting for the worker's files at the end) is written last.
     """
     from ..plotting._canvas import check_matplotlib, require_matplotlib
 
