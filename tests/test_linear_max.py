@@ -185,6 +185,23 @@ def test_the_figure_workers_call_has_the_types_of_the_search():
     assert len(real) == 1 and set(max_linear.signatures) == real
 
 
+def test_reproduces_trust_region_calls_have_the_types_of_the_branch_and_bound():
+    """In a cold run ``reproduce`` compiles the branch and bound's trust-region kernels while the
+    worker compiles ``max_linear`` (``_compile_here``), for the argument types of the search's own
+    calls (``_trs_tiny``), so the search finds them compiled."""
+    from frictionwrench.metrics._trs import dual_bound, sphere_multiplier
+    from frictionwrench.studies.reproduce import _trs_tiny
+
+    rng = np.random.default_rng(610)
+    r = piecewise_maxima(*arrays(snake_task(2), rng.uniform(-135, 135, (4, 2))), metrics=("psi",))
+    real = (set(sphere_multiplier.signatures), set(dual_bound.signatures))
+    sphere_args, dual_args = _trs_tiny()
+    sphere_multiplier(*sphere_args)
+    dual_bound(*dual_args)
+    assert r.converged[:, 0].all() and [len(s) for s in real] == [1, 1]
+    assert (set(sphere_multiplier.signatures), set(dual_bound.signatures)) == real
+
+
 def test_grid_configurations_with_dependent_constraints_stay_exact():
     """On the 30-deg grid of the 4-joint case study some regions have exactly dependent
     constraints (three in four dimensions at (45, -135, 45, 45) deg); every configuration is still

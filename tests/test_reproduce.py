@@ -310,7 +310,8 @@ def test_object_friction_step(run):
 
 def test_the_object_friction_study_in_parts_equals_the_whole():
     """``reproduce`` computes one sweep of the study in its worker (``object_friction_sweep``), given to
-    the rest as a Future: together they are the study computed at once, to the bit, in its order."""
+    the rest as a Future: together they are the study computed at once, to the bit, in its order; a
+    Future the worker has not started is taken back."""
     from concurrent.futures import Future
 
     from frictionwrench import InputError, load_problem
@@ -327,6 +328,9 @@ def test_the_object_friction_study_in_parts_equals_the_whole():
         t = part.sweeps[key]
         assert np.array_equal(s.joints_deg, t.joints_deg) and len(s) == 9
         assert np.array_equal(s.psi_max, t.psi_max) and np.array_equal(s.omega_max, t.omega_max)
+    pending = Future()                  # not started by then (a busy worker): cancelled, computed here
+    again = object_friction(problem, mu_object=(0.0, 0.5), grid_deg=grid, given={(2, 0.5): pending})
+    assert pending.cancelled() and np.array_equal(again.sweeps[2, 0.5].omega_max, whole.sweeps[2, 0.5].omega_max)
     with pytest.raises(InputError, match=r"given holds sweeps \[\(2, 0.7\)\]"):
         object_friction(problem, mu_object=(0.0, 0.5), grid_deg=grid, given={(2, 0.7): far})
 

@@ -66,7 +66,8 @@ def object_friction(problem, mu_object=MU_OBJECT, scenarios=(1, 2, 3), grid_deg=
     problem's grid range, or ``grid_deg`` where given). ``mu_object`` must hold 0 (the reference).
     ``given``: ``{(scenario, mu_o): sweep}`` of sweeps computed elsewhere (by
     :func:`object_friction_sweep`), each a :class:`~frictionwrench.studies.SweepResult` or a Future
-    of one (another process computing it: waited for after the sweeps computed here).
+    of one (another process computing it: waited for after the sweeps computed here, unless it has
+    not started by then: then it is cancelled and computed here).
     """
     mu_object = tuple(float(m) for m in mu_object)
     if 0.0 not in mu_object or any(not np.isfinite(m) or m < 0 for m in mu_object):
@@ -81,7 +82,9 @@ def object_friction(problem, mu_object=MU_OBJECT, scenarios=(1, 2, 3), grid_deg=
     out = ObjectFriction(mu_object)
     for p in pairs:                     # (in the order of the pairs)
         s = here[p] if p in here else given[p]
-        out.sweeps[p] = s.result() if isinstance(s, Future) else s
+        if isinstance(s, Future):
+            s = object_friction_sweep(problem, *p, grid_deg, scenario2_grid_deg) if s.cancel() else s.result()
+        out.sweeps[p] = s
         out.seconds[p] = out.sweeps[p].run_time
     return out
 

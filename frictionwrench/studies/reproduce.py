@@ -256,14 +256,32 @@ def _omega_ahead():
         max_linear(*_omega_tiny())
 
 
-def _kernels_ahead(ctx):
-    """Where the figure worker compiles the exact ``Omega_max`` kernel (it is not in the disk cache),
-    compile the box-LCP kernel here meanwhile, and wait for the worker's before the sweeps use it."""
-    from ..metrics._patterns import max_linear
+def _trs_tiny():
+    """The arguments of tiny calls of the branch and bound's trust-region kernels (:mod:`~frictionwrench.
+    metrics._trs`: ``sphere_multiplier``, ``dual_bound``), with the types of the real ones."""
+    e, b, r = np.zeros((1, 2)), np.ones((1, 2)), np.ones(1)
+    return (e, b, r, 30), (e, b, r, np.zeros(1), 30)
+
+
+def _compile_here():
+    """What this process compiles while the worker compiles the exact ``Omega_max`` kernel: the
+    box-LCP kernel and the trust-region kernels of the scenario 2 branch and bound."""
+    from ..metrics._trs import dual_bound, sphere_multiplier
     from ..solvers import compiled, solve_box_lcp
 
-    _wait_ahead(ctx, "omega", max_linear, _omega_tiny(), meanwhile=lambda: compiled(
-        solve_box_lcp, np.eye(3) * 2.0, np.array([-1.0, 0.5, 0.2]), np.zeros(3), np.ones(3)))
+    compiled(solve_box_lcp, np.eye(3) * 2.0, np.array([-1.0, 0.5, 0.2]), np.zeros(3), np.ones(3))
+    sphere_args, dual_args = _trs_tiny()
+    sphere_multiplier(*sphere_args)
+    dual_bound(*dual_args)
+
+
+def _kernels_ahead(ctx):
+    """Where the figure worker compiles the exact ``Omega_max`` kernel (it is not in the disk cache),
+    compile the others here meanwhile (:func:`_compile_here`), and wait for the worker's before the
+    sweeps use it."""
+    from ..metrics._patterns import max_linear
+
+    _wait_ahead(ctx, "omega", max_linear, _omega_tiny(), meanwhile=_compile_here)
 
 
 #: longest wait (s) for a kernel the figure worker compiles (each takes seconds); then this process
