@@ -49,7 +49,7 @@ def new_figure(width, height, margins=None):
     ``margins``: ``(left, right, bottom, top)`` in inches, with optional ``wspace``, ``hspace``
     (fractions of a panel, as in ``subplots_adjust``): a fixed layout for the subplots made next
     (for figures drawn often, such as those of ``reproduce``, which the constrained layout engine,
-    measuring every label on each save, makes 1.6 times as long to draw:
+    measuring every label on each save, makes 1.55 times as long to draw:
     ``benchmarks/results/figures.md``); None (the default): matplotlib's constrained layout.
     Either way the layout is set explicitly, whatever a matplotlibrc asks for.
     """
