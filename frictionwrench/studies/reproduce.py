@@ -250,9 +250,8 @@ def _omega_ahead():
     (the worker itself never calls it: loading it would only take its time from the figures), and
     so is it without a disk cache (a compiled kernel would stay in this process)."""
     from ..metrics._patterns import max_linear
-    from ..solvers import _jit
 
-    if _jit._DIR is not None and not _jit.cached(max_linear, _omega_tiny()):
+    if _to_compile(max_linear, _omega_tiny()):
         max_linear(*_omega_tiny())
 
 
@@ -289,14 +288,19 @@ def _kernels_ahead(ctx):
 AHEAD_TIMEOUT = 300.0
 
 
+def _to_compile(kernel, args):
+    """Whether a disk cache shared by the processes lacks ``kernel`` compiled for the types of ``args``."""
+    from ..solvers import _jit
+
+    return _jit._DIR is not None and not _jit.cached(kernel, args)
+
+
 def _wait_ahead(ctx, name, kernel, args, meanwhile=None):
     """Where the figure worker's task ``name`` compiles ``kernel`` (for the types of ``args``) into a
     disk cache shared with this process and the kernel is not there yet: run ``meanwhile()``, then
     wait for the task, so that this process loads the kernel rather than compile it a second time on
     the other core. Otherwise (no worker, no disk cache, the kernel cached) return at once."""
-    from ..solvers import _jit
-
-    if name not in ctx.ahead or _jit._DIR is None or _jit.cached(kernel, args):
+    if name not in ctx.ahead or not _to_compile(kernel, args):
         return
     if meanwhile is not None:
         meanwhile()
