@@ -326,3 +326,35 @@ def test_a_cold_process_interprets_a_few_configurations_and_compiles_a_sweep(mon
     K = _dispatch.INTERPRETED_BUDGET // lm._work(3) + 1
     piecewise_maxima(*arrays(snake_task(2), rng.uniform(-135, 135, (K, 2))), metrics=("omega",))
     assert ("max_linear", 0) in _dispatch._compiled
+
+
+def test_pattern_bounds_from_the_free_sets_terms():
+    """The bound ``b + |a|`` of every pattern, from the terms its free set shares with the others
+    (``_free_set_terms``), is the pattern's own affine ``phi = v^T (P x + p) + s`` written out here."""
+    from frictionwrench.metrics import _patterns
+    from frictionwrench.solvers import _interpreted
+
+    rng = np.random.default_rng(1200)
+    n, m = 4, 3
+    D, CT, c, lo, hi = random_box_lcp(rng, n, m)
+    v, s = rng.normal(size=n), 0.3
+    g, terms, F, M, R = np.empty(n), np.empty(3 + n), np.empty(n, np.int64), np.empty((n, n)), np.empty((n, 1))
+    options = [[-1] if lo[i] == hi[i] else [0] + [-1] * int(np.isfinite(lo[i])) + [1] * int(np.isfinite(hi[i]))
+               for i in range(n)]
+    checked = 0
+    for status in itertools.product(*options):
+        st = np.array(status)
+        free, bound = st == 0, st != 0
+        beta = np.where(st < 0, lo, np.where(st > 0, hi, 0.0))
+        P, p = np.zeros((n, m)), np.where(bound, beta, 0.0)
+        if free.any():
+            P[free] = -np.linalg.solve(D[np.ix_(free, free)], CT[free])
+            p[free] = -np.linalg.solve(D[np.ix_(free, free)], c[free] + D[np.ix_(free, bound)] @ beta[bound])
+        want = v @ p + s + np.linalg.norm(P.T @ v)
+        mask = int(sum(1 << i for i in range(n) if free[i]))
+        assert _interpreted.run(_patterns._free_set_terms, D, CT, c, v, s, mask, g, terms, F, M, R)
+        got = terms[1] + terms[0] + beta[bound] @ g[bound]
+        size = terms[2] + np.abs(beta[bound]) @ terms[3:][bound]
+        assert got == pytest.approx(want, rel=1e-12, abs=1e-12 * size)
+        checked += 1
+    assert checked == 2 * 3      # rows: unilateral (free, lower), two-sided (3), free (1), fixed (1)

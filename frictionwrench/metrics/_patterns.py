@@ -96,40 +96,52 @@ def _fixed_part(D, c, lo, hi, status, i):
 
 
 @njit()
-def _pattern_bound(D, CT, c, lo, hi, v, s, status, F, M, R):
-    """``b + |a|`` of the pattern ``status`` (``phi = a^T x + b`` there), its largest value over
-    the whole ball, from one solve ``y = D_FF^-1 v_F``: ``a = -CT_F^T y``,
-    ``b = s + v_B^T beta_B - y^T (c_F + D_FB beta_B)``, and the size of its terms (its round-off
-    is about ``eps`` times that); NaN if ``D_FF`` is singular."""
+def _free_set_terms(D, CT, c, v, s, mask, g, terms, F, M, R):
+    """The terms of the bound ``b + |a|`` (``phi = a^T x + b``: its largest value over the whole ball)
+    shared by every pattern whose free rows ``F`` are the bits of ``mask``, from one solve
+    ``y = D_FF^-1 v_F``: ``a = -CT_F^T y`` and ``b = base + sum_{j in B} beta_j g_j`` for the rows ``B``
+    at their bounds ``beta``, with ``base = s - y^T c_F`` and ``g_j = v_j - (D_FB^T y)_j``. Writes ``g``
+    (n,) and ``terms``: ``|a|``, ``base``, the size of their terms and those of each ``g_j`` (``3 + n``;
+    the round-off is about ``eps`` times the size); False if ``D_FF`` is singular. (``3^n`` patterns
+    share ``2^n`` free sets: one solve per free set instead of one per pattern.)"""
     n, m = CT.shape
-    k = _free_rows(status, F)
-    b = s
-    for j in range(n):
-        if status[j] != 0:
-            b += v[j] * _beta(lo, hi, status, j)
+    k = 0
+    for i in range(n):
+        if mask >> i & 1:
+            F[k] = i
+            k += 1
     used = False
     for u in range(k):
         used |= v[F[u]] != 0.0
-    if not used:
-        return b, abs(b)                                     # phi does not depend on x
     for u in range(k):
-        for w in range(k):
-            M[u, w] = D[F[u], F[w]]
-        R[u, 0] = v[F[u]]
-    if not _cholesky_solve(M, k, R):
-        return np.nan, 0.0
+        R[u, 0] = 0.0
+    if used:
+        for u in range(k):
+            for w in range(k):
+                M[u, w] = D[F[u], F[w]]
+            R[u, 0] = v[F[u]]
+        if not _cholesky_solve(M, k, R):
+            return False
     an = 0.0
     for j in range(m):
         t = 0.0
         for u in range(k):
             t -= R[u, 0] * CT[F[u], j]
         an += t * t
-    size = abs(b)
+    an = np.sqrt(an)
+    base, size = s, abs(s)
     for u in range(k):
-        r = _fixed_part(D, c, lo, hi, status, F[u])
-        b -= R[u, 0] * r
-        size += abs(R[u, 0] * r)
-    return b + np.sqrt(an), size + np.sqrt(an)
+        base -= R[u, 0] * c[F[u]]
+        size += abs(R[u, 0] * c[F[u]])
+    for j in range(n):
+        t, ts = v[j], abs(v[j])
+        for u in range(k):
+            t -= D[F[u], j] * R[u, 0]
+            ts += abs(D[F[u], j] * R[u, 0])
+        g[j] = t
+        terms[3 + j] = ts
+    terms[0], terms[1], terms[2] = an, base, size + an
+    return True
 
 
 @njit()
@@ -365,21 +377,39 @@ def max_linear(D, CT, c, lo, hi, v, s, value, upper, xbest):
     bounds, seen = np.empty((1 << 2 * n, 2)), np.empty(1 << 2 * n, np.bool_)
     Ub = np.empty(total)
     codes = np.empty(total, np.int64)
+    g, terms, ok = np.empty((1 << n, n)), np.empty((1 << n, 3 + n)), np.empty(1 << n, np.bool_)
     for k in range(K):
         Dk, CTk, ck, lok, hik, vk = D[k], CT[k], c[k], lo[k], hi[k], v[k]
+        fixed = 0                                           # rows with lo = hi: never free
+        for i in range(n):
+            if lok[i] == hik[i]:
+                fixed |= 1 << i
         vn2 = 0.0
         for i in range(n):
             vn2 += vk[i] ** 2
-        # pass 1: the bound b + |a| of every pattern (its largest value over the whole ball)
+        # pass 1: the bound b + |a| of every pattern (its largest value over the whole ball), from
+        # the terms of its free rows
+        for mask in range(1 << n):
+            ok[mask] = mask & fixed == 0 and _free_set_terms(Dk, CTk, ck, vk, s[k], mask, g[mask], terms[mask],
+                                                             F, M, R1)
         count = 0
         bad = -np.inf
         for code in range(total):
             if not _statuses(lok, hik, code, status):
                 continue
-            U, size = _pattern_bound(Dk, CTk, ck, lok, hik, vk, s[k], status, F, M, R1)
-            if np.isnan(U):
+            mask = 0
+            for i in range(n):
+                if status[i] == 0:
+                    mask |= 1 << i
+            if not ok[mask]:
                 bad = np.inf
                 continue
+            U, size = terms[mask, 1] + terms[mask, 0], terms[mask, 2]
+            for j in range(n):
+                if status[j] != 0:
+                    beta = _beta(lok, hik, status, j)
+                    U += beta * g[mask, j]
+                    size += abs(beta) * terms[mask, 3 + j]
             Ub[count] = U + 1e-12 * size                    # above the value, whatever the round-off
             codes[count] = code
             count += 1
