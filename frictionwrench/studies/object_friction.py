@@ -25,7 +25,7 @@ MU_OBJECT = (0.0, 0.2, 0.5, 1.0)
 #: joint-grid step (deg) of scenario 2 in the full study: 10 x 10 of the 28 x 28 configurations.
 #: The sampled maxima through the box-and-cone solve take 7.2 s per ``mu_o`` on all 784
 #: configurations, 16 times the frictionless sweep (``benchmarks/results/object_friction.md``,
-#: 2 cores), which for three ``mu_o`` would make ``reproduce`` about four times as long; the sub-grid
+#: 2 cores), which for three ``mu_o`` would add 3 x 7.2 s to ``reproduce``; the sub-grid
 #: takes 0.5-0.7 s per ``mu_o``.
 SCENARIO2_STEP = 30.0
 
