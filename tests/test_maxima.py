@@ -262,7 +262,7 @@ def test_compass_search_on_the_sphere_halves_its_step_rather_than_creep():
 
 
 @pytest.mark.parametrize("depth", [0.0, 1e-11, 1e-8, 1e-5])
-@pytest.mark.parametrize("n_a", [3, 4])
+@pytest.mark.parametrize("n_a", [2, 3, 4])
 def test_compass_search_in_the_ball_moves_along_the_sphere_near_an_axis(n_a, depth):
     """From a point of the sphere (or ``depth`` inside it) 20 deg from the first axis towards the
     second, the maximizer 10 deg from it: the axis moves either leave the ball (projected back,
@@ -278,6 +278,42 @@ def test_compass_search_in_the_ball_moves_along_the_sphere_near_an_axis(n_a, dep
     x, f = mx._refine(stack, 0, x0, stack.evaluate(x0)[0], 600 ** (-1 / 2), min_step=1e-10, max_iter=400)
     assert f[0, 0] == pytest.approx(1.0, abs=1e-12)
     np.testing.assert_allclose(x[0, 0], v, atol=1e-6)
+
+
+def test_two_joint_candidates_near_the_circle_are_its_two_tangents():
+    """For 2 joints the parts along the circle of the 8 compass directions are the tangents +-t (or 0):
+    near the circle the search tries those two (4 candidates where every start is near it, else the
+    rest are ``x`` itself, never taken: the same candidates whatever the other starts), and from a start
+    farther inside, the 8 directions."""
+    import sys
+
+    mx = sys.modules["frictionwrench.metrics.maxima"]
+    E = np.vstack([np.eye(2), -np.eye(2), np.array([[1, 1], [1, -1], [-1, 1], [-1, -1]]) / np.sqrt(2)])
+    a = np.random.default_rng(3).uniform(0, 2 * np.pi, 5)
+    x = np.stack([np.cos(a), np.sin(a)], axis=-1)[None] * np.array([1.0, 1 - 1e-4, 1.0, 1 - 1e-14, 1.0])[None, :, None]
+    h = np.full((1, 5), 1e-3)
+    near, exempt_near = mx._ball_candidates(x, E, h)
+    assert near.shape == (1, 5, 4, 2)
+    u = x / np.linalg.norm(x, axis=-1, keepdims=True)
+    for p in range(5):                          # the generic rule: each direction's part along the circle
+        along = E - (E @ u[0, p])[:, None] * u[0, p]
+        along = along / np.linalg.norm(along, axis=1, keepdims=True)
+        moves = mx._project_ball(x[0, p] + h[0, p] * along)
+        for cand in near[0, p, :2]:
+            assert np.min(np.linalg.norm(moves - cand, axis=1)) < 1e-15
+        for move in moves:                      # and nothing else, to round-off
+            assert np.min(np.linalg.norm(near[0, p, :2] - move, axis=1)) < 1e-15
+    far = x.copy()
+    far[0, 2] *= 0.5                            # one start far inside: every start gets M + 2 candidates
+    mixed, exempt = mx._ball_candidates(far, E, h)
+    assert mixed.shape == (1, 5, 10, 2)
+    np.testing.assert_array_equal(mixed[0, 2, :8], mx._project_ball(far[0, 2] + h[0, 2] * E))
+    for p in (0, 1, 3, 4):
+        np.testing.assert_array_equal(mixed[0, p, :2], near[0, p, :2])
+        np.testing.assert_array_equal(mixed[0, p, 2:8], np.broadcast_to(x[0, p], (6, 2)))
+        np.testing.assert_array_equal(mixed[0, p, 8:], near[0, p, 2:])
+    np.testing.assert_array_equal(exempt[:, :, -1], exempt_near[:, :, -1])
+    assert exempt_near[0].tolist() == [[False] * 3 + [s] for s in (False, True, False, False, False)]
 
 
 @pytest.mark.parametrize("n_a", [1, 2, 3, 4])

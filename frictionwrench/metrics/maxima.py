@@ -385,23 +385,35 @@ def _model_ascent(stack, which, x, f, iterations=8, sphere=False):
 
 
 def _ball_candidates(x, E, h):
-    """Candidates (K, P, M + 2, n_a) of a compass search of step ``h`` (K, P) in the unit ball from
+    """Candidates (K, P, C, n_a) of a compass search of step ``h`` (K, P) in the unit ball from
     ``x`` (K, P, n_a), projected onto the ball, and which of them are exempt from the short-move
-    rule of :func:`_refine` (K, P, M + 2).
+    rule of :func:`_refine` (K, P, C).
 
     From a point farther than ``h`` from the sphere: ``x + h e`` for the directions ``E`` (M, n_a)
     and the inward radius. From one within ``h`` of it, instead of ``E``, their parts along the
     sphere (normalized; a radial one has none: 0), the inward radius, and the point moved onto the
     sphere along its radius (exempt, and taken at most once: it is then on the sphere): outward
     moves of ``E`` would be projected away, and near an axis of ``E`` none would reach a better
-    point of the sphere nearby. The last candidate of the others is ``x`` itself (never taken)."""
+    point of the sphere nearby. The last candidate of the others is ``x`` itself (never taken).
+    For 2 joints the parts along the circle are the two tangents ``+-t``, whatever ``E``: those two
+    (``C = 4`` where every start is near the circle, else ``C = M + 2``, the rest ``x``)."""
     r = np.linalg.norm(x, axis=-1, keepdims=True)
     u = x / np.maximum(r, 1e-300)
-    along = E - np.einsum("mi,kpi->kpm", E, u)[..., None] * u[:, :, None, :]
-    size = np.linalg.norm(along, axis=-1, keepdims=True)
-    along = np.where(size > 1e-6, along / np.maximum(size, 1e-300), 0.0)
     near = 1 - r[..., 0] < h
-    dirs = np.concatenate([np.where(near[..., None, None], along, E), -u[:, :, None, :]], axis=2)
+    if x.shape[-1] == 2:                            # the parts along the circle: +-t
+        t = np.stack([-u[..., 1], u[..., 0]], axis=-1)[:, :, None, :]
+        along = np.concatenate([t, -t], axis=2)
+        if near.all():
+            moves = along
+        else:                                       # (moves of 0: x itself, never taken)
+            along = np.concatenate([along, np.zeros((*x.shape[:2], len(E) - 2, 2))], axis=2)
+            moves = np.where(near[..., None, None], along, E)
+    else:
+        along = E - np.einsum("mi,kpi->kpm", E, u)[..., None] * u[:, :, None, :]
+        size = np.linalg.norm(along, axis=-1, keepdims=True)
+        along = np.where(size > 1e-6, along / np.maximum(size, 1e-300), 0.0)
+        moves = np.where(near[..., None, None], along, E)
+    dirs = np.concatenate([moves, -u[:, :, None, :]], axis=2)
     snap = near & (1 - r[..., 0] > 1e-12)          # within a step of the sphere, not on it (round-off)
     onto = np.where(snap[..., None], u, x)
     cand = np.concatenate([x[:, :, None, :] + h[:, :, None, None] * dirs, onto[:, :, None, :]], axis=2)
