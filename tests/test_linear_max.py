@@ -64,7 +64,7 @@ def socp_reference(D, CT, c, lo, hi, v, s):
 def kernel(D, CT, c, lo, hi, v, s):
     K, m = len(D), CT.shape[2]
     value, upper, x = np.full(K, -np.inf), np.empty(K), np.zeros((K, m))
-    max_linear(D, CT, c, lo, hi, v, s, value, upper, x)
+    max_linear(D, CT, c, lo, hi, v, s, 0, K, value, upper, x)
     return value, upper, x
 
 
@@ -259,13 +259,13 @@ def test_uncertified_configurations_go_to_branch_and_bound(monkeypatch):
     searched by the branch and bound, with the result the branch and bound gives alone."""
     rng = np.random.default_rng(1000)
     args = arrays(snake_task(3), rng.uniform(-135, 135, (3, 3)))
-    call = lm.call
+    call_range = lm.call_range
 
-    def doubtful_first(kernel, variant, work, *a, **options):
-        call(kernel, variant, work, *a, **options)
-        a[8][0] *= 2.0                       # the bound of configuration 0
+    def doubtful_first(kernel, work, N, head, tail, **options):
+        call_range(kernel, work, N, head, tail, **options)
+        tail[1][0] *= 2.0                    # the bound of configuration 0
 
-    monkeypatch.setattr(lm, "call", doubtful_first)
+    monkeypatch.setattr(lm, "call_range", doubtful_first)
     r = piecewise_maxima(*args, metrics=("omega",))
     assert r.evaluations[0] > 1 and r.evaluations[1] == r.evaluations[2] == 1
     value, _, upper = branch_and_bound([a if i in (6, 8) else a[[0]] for i, a in enumerate(args)])
@@ -281,7 +281,7 @@ def test_interpreted_kernel_gives_the_compiled_bits():
     v, s = rng.normal(size=(5, 4)), 0.1 * rng.normal(size=5)
     compiled = kernel(D, CT, c, lo, hi, v, s)
     out = np.full(5, -np.inf), np.empty(5), np.zeros((5, 3))
-    _interpreted.run(max_linear, D, CT, c, lo, hi, v, s, *out)
+    _interpreted.run(max_linear, D, CT, c, lo, hi, v, s, 0, 5, *out)
     for a, b in zip(out, compiled):
         np.testing.assert_array_equal(a, b)
 
@@ -300,7 +300,8 @@ def test_blocks_on_threads_give_the_serial_bits(monkeypatch):
                         or run(key, count, block, workers))
     monkeypatch.setattr(_dispatch, "threads", lambda: 3)
     out = np.full(37, -np.inf), np.empty(37), np.zeros((37, 3))
-    _dispatch.call(max_linear, 0, 10 ** 9, D, CT, c, lo, hi, v, s, *out, own_budget=True, rows=5)
+    _dispatch.call_range(max_linear, 10 ** 9, 37, (D, CT, c, lo, hi, v, s), out, chunk=5, parallel_min=6,
+                         own_budget=True)
     assert blocks == [8]
     for a, b in zip(out, serial):
         np.testing.assert_array_equal(a, b)

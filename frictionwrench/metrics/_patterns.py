@@ -358,12 +358,12 @@ def _best_in_region(a, b, constant, A, d, rows, r, best, xbest, Gm, R, idx, x, s
 
 
 @njit(nogil=True)
-def max_linear(D, CT, c, lo, hi, v, s, value, upper, xbest):
-    """For every configuration ``k``: ``value[k]`` the largest candidate ``v^T lambda(x) + s`` on the
-    unit ball, attained at ``xbest[k]``; ``upper[k]`` an upper bound of the maximum: ``value[k]``, or
-    larger where a set was not searched (``phi`` constant on it, rows nearly dependent, ``D_FF``
-    singular)."""
-    K, n, m = CT.shape
+def max_linear(D, CT, c, lo, hi, v, s, start, stop, value, upper, xbest):
+    """For every configuration ``k`` of ``start:stop``: ``value[k]`` the largest candidate
+    ``v^T lambda(x) + s`` on the unit ball, attained at ``xbest[k]``; ``upper[k]`` an upper bound of
+    the maximum: ``value[k]``, or larger where a set was not searched (``phi`` constant on it, rows
+    nearly dependent, ``D_FF`` singular)."""
+    n, m = CT.shape[1:]
     total = 1
     for i in range(n):
         total *= 3
@@ -378,7 +378,7 @@ def max_linear(D, CT, c, lo, hi, v, s, value, upper, xbest):
     Ub = np.empty(total)
     codes = np.empty(total, np.int64)
     g, terms, ok = np.empty((1 << n, n)), np.empty((1 << n, 3 + n)), np.empty(1 << n, np.bool_)
-    for k in range(K):
+    for k in range(start, stop):
         Dk, CTk, ck, lok, hik, vk = D[k], CT[k], c[k], lo[k], hi[k], v[k]
         fixed = 0                                           # rows with lo = hi: never free
         for i in range(n):

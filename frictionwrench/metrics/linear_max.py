@@ -15,7 +15,7 @@ left to the branch and bound of :mod:`.piecewise`, which the caller runs on them
 
 import numpy as np
 
-from ..solvers._dispatch import call
+from ..solvers._dispatch import call_range
 from ._patterns import max_linear
 
 #: the enumeration is used up to this many LCP rows (3^n patterns: 729 at n = 6, a 5-joint snake)
@@ -77,8 +77,9 @@ def exact_omega(prob, rtol, safety):
         kj = k[j]
         value, upper, x = np.full(j.size, -np.inf), np.empty(j.size), np.zeros((j.size, m))
         # interpreted while small (a first maxima call compiles nothing), like the solvers' kernels
-        call(max_linear, 0, j.size * _work(n), prob.D[kj], np.ascontiguousarray(prob.CT[kj]), prob.c_ext[kj],
-             prob.lo[kj], prob.hi[kj], sign * v[kj], sign * s[kj], value, upper, x, own_budget=True, rows=BLOCK)
+        call_range(max_linear, j.size * _work(n), j.size, (prob.D[kj], np.ascontiguousarray(prob.CT[kj]),
+                   prob.c_ext[kj], prob.lo[kj], prob.hi[kj], sign * v[kj], sign * s[kj]), (value, upper, x),
+                   chunk=BLOCK, parallel_min=BLOCK + 1, own_budget=True)
         gain = value > best[j]
         best[j[gain]], best_x[j[gain]] = value[gain], x[gain]
         best_up[j] = np.maximum(best_up[j], upper)

@@ -30,8 +30,8 @@ compiled, or compiled on threads.
   ``CHUNK`` problems shared by :func:`threads` threads (the calling one included, each taking the
   next chunk when done, so a thread the machine does not schedule costs nothing): the kernel
   releases the GIL. One compiled version serves both (numba's ``prange`` needs a second one).
-  Lemke's LCP kernel runs likewise (:func:`call_range`), and a kernel called through :func:`call`
-  with ``rows`` (the exact ``Omega_max``'s) on blocks of ``rows`` problems, threaded from two blocks on.
+  Lemke's LCP kernel and the exact ``Omega_max``'s run likewise (:func:`call_range`), the latter in
+  chunks of its own size, threaded from two chunks on.
 
 Every path gives the same bits: the chunks are independent (each refactors what it needs,
 the same factors), the interpreter runs the same operations in the same order, and the two
@@ -129,15 +129,18 @@ def _in_cache(key, kernel, args):
     return _on_disk[key]
 
 
-def _run(kernel, key, N, head, tail):
-    """``kernel(*head, start, stop, *tail)`` over ``0:N``: serially, or in chunks on threads."""
-    workers = threads() if N >= PARALLEL_MIN else 1
+def _run(kernel, key, N, head, tail, chunk=None, parallel_min=None):
+    """``kernel(*head, start, stop, *tail)`` over ``0:N``: serially below ``parallel_min`` problems,
+    else in chunks of ``chunk`` on threads (None: ``PARALLEL_MIN``, ``CHUNK``)."""
+    chunk = CHUNK if chunk is None else chunk
+    parallel_min = PARALLEL_MIN if parallel_min is None else parallel_min
+    count = (N + chunk - 1) // chunk
+    workers = min(threads(), count) if N >= parallel_min else 1
     if workers == 1:
         kernel(*head, 0, N, *tail)
         _compiled.add(key)
         return
-    _blocks(key, (N + CHUNK - 1) // CHUNK, lambda b: kernel(*head, b * CHUNK, min(N, (b + 1) * CHUNK), *tail),
-            workers)
+    _blocks(key, count, lambda b: kernel(*head, b * chunk, min(N, (b + 1) * chunk), *tail), workers)
 
 
 def _blocks(key, count, block, workers):
@@ -160,37 +163,29 @@ def _blocks(key, count, block, workers):
             f.result()
 
 
-def call(kernel, variant, work, *args, own_budget=False, rows=None):
+def call(kernel, variant, work, *args, own_budget=False):
     """``kernel(*args)`` for a compiled function: interpreted (:mod:`._interpreted`) while the
     process's interpreted work plus ``work`` stays within ``INTERPRETED_BUDGET`` and the compiled
     ``kernel`` (``variant``: which compiled version) has not run yet, else compiled. The solvers'
     kernels share one budget; ``own_budget``: a kernel of its own (its compile time is its own,
-    whatever the solvers spent: the exact ``Omega_max``'s, :mod:`frictionwrench.metrics.linear_max`).
-
-    ``rows``: for a kernel that releases the GIL, takes arrays with the batch's problems on their
-    first axis and writes its results into some of them (returning nothing): compiled, it runs on
-    blocks of ``rows`` problems (every argument sliced) shared by :func:`threads` threads."""
+    whatever the solvers spent: the exact ``Omega_max``'s, :mod:`frictionwrench.metrics.linear_max`)."""
     key = (kernel.py_func.__name__, variant)
     if _interpret(key, work, kernel, args, own_budget):
         return _interpreted.run(kernel, *args)
-    count = 1 if rows is None else (len(args[0]) + rows - 1) // rows
-    if min(threads(), count) > 1:
-        return _blocks(key, count, lambda b: kernel(*(a[b * rows:(b + 1) * rows] for a in args)),
-                       min(threads(), count))
     out = kernel(*args)
     _compiled.add(key)
     return out
 
 
-def call_range(kernel, work, N, head, tail):
-    """``kernel(*head, start, stop, *tail)`` over the ``N`` problems of a batch (a kernel that writes
-    them into its outputs ``tail``): interpreted as :func:`call`, or compiled, serially or in chunks on
-    threads (:func:`_run`)."""
+def call_range(kernel, work, N, head, tail, chunk=None, parallel_min=None, own_budget=False):
+    """``kernel(*head, start, stop, *tail)`` over the ``N`` problems of a batch (a kernel that releases
+    the GIL and writes them into its outputs ``tail``): interpreted as :func:`call`, or compiled,
+    serially or, from ``parallel_min`` problems on, in chunks of ``chunk`` on threads (:func:`_run`)."""
     key = (kernel.py_func.__name__, 0)
-    if _interpret(key, work, kernel, (*head, 0, N, *tail)):
+    if _interpret(key, work, kernel, (*head, 0, N, *tail), own_budget):
         _interpreted.run(kernel, *head, 0, N, *tail)
     else:
-        _run(kernel, key, N, head, tail)
+        _run(kernel, key, N, head, tail, chunk, parallel_min)
 
 
 def _float_outputs(N, n, k, v):

@@ -240,7 +240,7 @@ def _omega_tiny():
     array types of the real ones."""
     n, m = 2, 2
     return (np.eye(n)[None] * 2.0, np.ones((1, n, m)), np.zeros((1, n)), np.array([[0.0, -1.0]]),
-            np.array([[np.inf, 1.0]]), np.ones((1, n)), np.zeros(1), np.empty(1), np.empty(1), np.zeros((1, m)))
+            np.array([[np.inf, 1.0]]), np.ones((1, n)), np.zeros(1), 0, 1, np.empty(1), np.empty(1), np.zeros((1, m)))
 
 
 def _omega_ahead():
