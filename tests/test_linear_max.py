@@ -359,3 +359,47 @@ def test_pattern_bounds_from_the_free_sets_terms():
         assert got == pytest.approx(want, rel=1e-12, abs=1e-12 * size)
         checked += 1
     assert checked == 2 * 3      # rows: unilateral (free, lower), two-sided (3), free (1), fixed (1)
+
+
+def test_a_singular_free_block_leaves_the_bound_open():
+    """Where ``D_FF`` is singular for a pattern's free rows (two equal rows of an ``D`` that is only
+    semidefinite), that pattern has no bound: the kernel's upper bound is infinite (the configuration
+    goes to the branch and bound), while a ``v`` that vanishes on the free rows needs no solve."""
+    rng = np.random.default_rng(1250)
+    D, CT, c, lo, hi = random_box_lcp(rng, 4, 3)
+    D[2], D[:, 2] = D[1], D[:, 1]                   # rows 1 and 2 alike: D_FF singular where both free
+    D[2, 2] = D[1, 1]
+    v = rng.normal(size=4)
+    value, upper, _ = kernel(D[None], CT[None], c[None], lo[None], hi[None], v[None], np.zeros(1))
+    assert np.isfinite(value[0]) and upper[0] == np.inf
+    from frictionwrench.metrics import _patterns
+    from frictionwrench.solvers import _interpreted
+
+    g, terms, F, M, R = np.empty(4), np.empty(7), np.empty(4, np.int64), np.empty((4, 4)), np.empty((4, 1))
+    assert not _interpreted.run(_patterns._free_set_terms, D, CT, c, v, 0.1, 0b0110, g, terms, F, M, R)
+    w = v.copy()
+    w[1:3] = 0.0                                    # phi does not depend on x where rows 1, 2 are free
+    assert _interpreted.run(_patterns._free_set_terms, D, CT, c, w, 0.1, 0b0110, g, terms, F, M, R)
+    np.testing.assert_array_equal(terms[:3], [0.0, 0.1, 0.1])
+    np.testing.assert_array_equal(g, w)
+
+
+@pytest.mark.parametrize("K,blocks", [(lm.BLOCK, None), (lm.BLOCK + 1, 2)])
+def test_the_search_threads_from_two_blocks_on(monkeypatch, K, blocks):
+    """Compiled, ``exact_omega``'s kernel call runs serially up to one block of configurations and on
+    blocks shared by the threads from two on."""
+    from frictionwrench.solvers import _dispatch
+
+    seen, run = [], _dispatch._blocks
+    monkeypatch.setattr(_dispatch, "_blocks", lambda key, count, block, workers: seen.append(count)
+                        or run(key, count, block, workers))
+    monkeypatch.setattr(_dispatch, "threads", lambda: 2)
+    monkeypatch.setattr(_dispatch, "_compiled", {("max_linear", 0)})
+    rng = np.random.default_rng(1260)
+    calls = []
+    call_range = lm.call_range
+    monkeypatch.setattr(lm, "call_range", lambda kernel, work, N, *a, **o: calls.append(N)
+                        or call_range(kernel, work, N, *a, **o))
+    piecewise_maxima(*arrays(snake_task(2), rng.uniform(-135, 135, (K, 2))), metrics=("omega",))
+    assert calls and all(N == K for N in calls)
+    assert seen == ([] if blocks is None else [blocks] * len(calls))

@@ -292,7 +292,8 @@ def test_two_joint_candidates_near_the_circle_are_its_two_tangents():
     a = np.random.default_rng(3).uniform(0, 2 * np.pi, 5)
     x = np.stack([np.cos(a), np.sin(a)], axis=-1)[None] * np.array([1.0, 1 - 1e-4, 1.0, 1 - 1e-14, 1.0])[None, :, None]
     h = np.full((1, 5), 1e-3)
-    near, exempt_near = mx._ball_candidates(x, E, h)
+    live = np.ones((1, 5), dtype=bool)
+    near, exempt_near = mx._ball_candidates(x, E, h, live)
     assert near.shape == (1, 5, 4, 2)
     u = x / np.linalg.norm(x, axis=-1, keepdims=True)
     for p in range(5):                          # the generic rule: each direction's part along the circle
@@ -305,7 +306,7 @@ def test_two_joint_candidates_near_the_circle_are_its_two_tangents():
             assert np.min(np.linalg.norm(near[0, p, :2] - move, axis=1)) < 1e-15
     far = x.copy()
     far[0, 2] *= 0.5                            # one start far inside: every start gets M + 2 candidates
-    mixed, exempt = mx._ball_candidates(far, E, h)
+    mixed, exempt = mx._ball_candidates(far, E, h, live)
     assert mixed.shape == (1, 5, 10, 2)
     np.testing.assert_array_equal(mixed[0, 2, :8], mx._project_ball(far[0, 2] + h[0, 2] * E))
     for p in (0, 1, 3, 4):
@@ -314,6 +315,23 @@ def test_two_joint_candidates_near_the_circle_are_its_two_tangents():
         np.testing.assert_array_equal(mixed[0, p, 8:], near[0, p, 2:])
     np.testing.assert_array_equal(exempt[:, :, -1], exempt_near[:, :, -1])
     assert exempt_near[0].tolist() == [[False] * 3 + [s] for s in (False, True, False, False, False)]
+
+
+def test_two_joint_compass_search_gives_a_systems_bits_whatever_the_batch():
+    """A start near the circle searched alone (4 candidates a round) and beside a system whose start
+    lies far inside (every start then gets the 8 directions' 10 slots): the same bits."""
+    import sys
+
+    mx = sys.modules["frictionwrench.metrics.maxima"]
+    v = np.array([np.cos(0.3), np.sin(0.3)])
+    stack = _Stub(lambda x: x @ v + 0.1 * np.sin(7 * x[..., 0]))     # a maximum on the circle
+    a = np.array([[[np.cos(0.9), np.sin(0.9)]]])
+    both = np.concatenate([a, 0.3 * a[:, :, ::-1]])
+    alone = mx._refine(stack, 0, a, stack.evaluate(a)[0], 0.05, min_step=1e-10, max_iter=400)
+    batch = mx._refine(stack, 0, both, stack.evaluate(both)[0], 0.05, min_step=1e-10, max_iter=400)
+    np.testing.assert_array_equal(batch[0][:1], alone[0])
+    np.testing.assert_array_equal(batch[1][:1], alone[1])
+    assert np.linalg.norm(alone[0]) == pytest.approx(1.0, abs=1e-12)
 
 
 @pytest.mark.parametrize("n_a", [1, 2, 3, 4])

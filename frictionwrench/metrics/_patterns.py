@@ -410,6 +410,9 @@ def max_linear(D, CT, c, lo, hi, v, s, start, stop, value, upper, xbest):
                     beta = _beta(lok, hik, status, j)
                     U += beta * g[mask, j]
                     size += abs(beta) * terms[mask, 3 + j]
+            if np.isnan(U):                                 # (terms that overflow): no bound
+                bad = np.inf
+                continue
             Ub[count] = U + 1e-12 * size                    # above the value, whatever the round-off
             codes[count] = code
             count += 1

@@ -28,8 +28,8 @@ RANK_TOL = 1e-12
 
 def _work(n):
     """Work of one configuration in the units of the solvers' interpreted budget
-    (:mod:`frictionwrench.solvers._dispatch`, about 2 us interpreted each): measured 0.48 ms
-    interpreted at n = 3, 7.6 ms at n = 5."""
+    (:mod:`frictionwrench.solvers._dispatch`, about 2 us interpreted each): about 0.5 ms
+    interpreted at n = 3, 8 ms at n = 5."""
     return 3 ** n * (n + 2) ** 2 // 3
 
 

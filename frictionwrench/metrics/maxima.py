@@ -384,7 +384,13 @@ def _model_ascent(stack, which, x, f, iterations=8, sphere=False):
     return x, f
 
 
-def _ball_candidates(x, E, h):
+def _tangents(u):
+    """The two tangents ``+-t`` (K, P, 2, 2) of the circle at the unit vectors ``u`` (K, P, 2)."""
+    t = np.stack([-u[..., 1], u[..., 0]], axis=-1)
+    return np.stack([t, -t], axis=2)
+
+
+def _ball_candidates(x, E, h, live):
     """Candidates (K, P, C, n_a) of a compass search of step ``h`` (K, P) in the unit ball from
     ``x`` (K, P, n_a), projected onto the ball, and which of them are exempt from the short-move
     rule of :func:`_refine` (K, P, C).
@@ -396,14 +402,14 @@ def _ball_candidates(x, E, h):
     moves of ``E`` would be projected away, and near an axis of ``E`` none would reach a better
     point of the sphere nearby. The last candidate of the others is ``x`` itself (never taken).
     For 2 joints the parts along the circle are the two tangents ``+-t``, whatever ``E``: those two
-    (``C = 4`` where every start is near the circle, else ``C = M + 2``, the rest ``x``)."""
+    (``C = 4`` where every ``live`` start (K, P) is near the circle, else ``C = M + 2``, the rest
+    ``x``: the same candidates to take either way)."""
     r = np.linalg.norm(x, axis=-1, keepdims=True)
     u = x / np.maximum(r, 1e-300)
     near = 1 - r[..., 0] < h
     if x.shape[-1] == 2:                            # the parts along the circle: +-t
-        t = np.stack([-u[..., 1], u[..., 0]], axis=-1)[:, :, None, :]
-        along = np.concatenate([t, -t], axis=2)
-        if near.all():
+        along = _tangents(u)
+        if (near | ~live).all():                    # (a start that no longer moves takes nothing)
             moves = along
         else:                                       # (moves of 0: x itself, never taken)
             along = np.concatenate([along, np.zeros((*x.shape[:2], len(E) - 2, 2))], axis=2)
@@ -443,11 +449,10 @@ def _refine(stack, which, x0, f0, step, min_step=1e-10, max_iter=400, sphere=Fal
         if not live.any():
             break
         if not sphere:
-            cand, exempt = _ball_candidates(x, E, h)
+            cand, exempt = _ball_candidates(x, E, h, live)
         else:
             if n_a == 2:            # the two tangent directions
-                t = np.stack([-x[..., 1], x[..., 0]], axis=-1)
-                moves = np.stack([t, -t], axis=2)
+                moves = _tangents(x)
             else:
                 moves = np.broadcast_to(E, (K, P) + E.shape)
             cand = x[:, :, None, :] + h[:, :, None, None] * moves

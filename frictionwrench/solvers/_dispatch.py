@@ -57,7 +57,7 @@ INTERPRETED_BUDGET = 40_000  #: interpreted work per process, in units of N (n +
 UNROLL_AFTER = 4e9
 
 _interpreted_work = 0
-_own_work = {}  # kernel version -> interpreted work, for kernels with a budget of their own (:func:`call`)
+_own_work = {}  # kernel version -> interpreted work, for kernels with a budget of their own (:func:`call_range`)
 _compiled = set()  # the kernel versions called compiled in this process
 _on_disk = {}  # whether a kernel version was in the disk cache when first called
 _generic_work = {}  # n -> work of the generic box-LCP kernel compiled at that n in this process
@@ -131,12 +131,12 @@ def _in_cache(key, kernel, args):
 
 def _run(kernel, key, N, head, tail, chunk=None, parallel_min=None):
     """``kernel(*head, start, stop, *tail)`` over ``0:N``: serially below ``parallel_min`` problems,
-    else in chunks of ``chunk`` on threads (None: ``PARALLEL_MIN``, ``CHUNK``)."""
+    else in chunks of ``chunk`` on threads (None: ``CHUNK``, ``PARALLEL_MIN``)."""
     chunk = CHUNK if chunk is None else chunk
     parallel_min = PARALLEL_MIN if parallel_min is None else parallel_min
     count = (N + chunk - 1) // chunk
     workers = min(threads(), count) if N >= parallel_min else 1
-    if workers == 1:
+    if workers <= 1:
         kernel(*head, 0, N, *tail)
         _compiled.add(key)
         return
@@ -163,14 +163,12 @@ def _blocks(key, count, block, workers):
             f.result()
 
 
-def call(kernel, variant, work, *args, own_budget=False):
+def call(kernel, variant, work, *args):
     """``kernel(*args)`` for a compiled function: interpreted (:mod:`._interpreted`) while the
     process's interpreted work plus ``work`` stays within ``INTERPRETED_BUDGET`` and the compiled
-    ``kernel`` (``variant``: which compiled version) has not run yet, else compiled. The solvers'
-    kernels share one budget; ``own_budget``: a kernel of its own (its compile time is its own,
-    whatever the solvers spent: the exact ``Omega_max``'s, :mod:`frictionwrench.metrics.linear_max`)."""
+    ``kernel`` (``variant``: which compiled version) has not run yet, else compiled."""
     key = (kernel.py_func.__name__, variant)
-    if _interpret(key, work, kernel, args, own_budget):
+    if _interpret(key, work, kernel, args):
         return _interpreted.run(kernel, *args)
     out = kernel(*args)
     _compiled.add(key)
@@ -180,7 +178,10 @@ def call(kernel, variant, work, *args, own_budget=False):
 def call_range(kernel, work, N, head, tail, chunk=None, parallel_min=None, own_budget=False):
     """``kernel(*head, start, stop, *tail)`` over the ``N`` problems of a batch (a kernel that releases
     the GIL and writes them into its outputs ``tail``): interpreted as :func:`call`, or compiled,
-    serially or, from ``parallel_min`` problems on, in chunks of ``chunk`` on threads (:func:`_run`)."""
+    serially or, from ``parallel_min`` problems on, in chunks of ``chunk`` on threads (:func:`_run`).
+    The solvers' kernels share one interpreted budget; ``own_budget``: a kernel of its own (its compile
+    time is its own, whatever the solvers spent: the exact ``Omega_max``'s,
+    :mod:`frictionwrench.metrics.linear_max`)."""
     key = (kernel.py_func.__name__, 0)
     if _interpret(key, work, kernel, (*head, 0, N, *tail), own_budget):
         _interpreted.run(kernel, *head, 0, N, *tail)
