@@ -3,6 +3,7 @@ how it publishes its report (printed, and written to ``benchmarks/results/``).""
 
 import os
 import platform
+import subprocess
 import time
 from importlib import metadata
 from pathlib import Path
@@ -25,6 +26,20 @@ def machine_report(packages=("numpy", "scipy", "numba")):
             versions.append(f"{name} (absent)")
     return (f"Machine: {cpu}, {os.cpu_count()} cores, Python {platform.python_version()}; "
             + ", ".join(versions))
+
+
+def revision(tree):
+    """The git commit of source tree ``tree`` (short), with `` + changes`` where files other than
+    ``benchmarks/results`` differ from it, or a note that it is not a git checkout."""
+    git = ["git", "-C", str(tree)]
+    try:
+        commit = subprocess.run(git + ["rev-parse", "--short", "HEAD"], capture_output=True, text=True,
+                                check=True).stdout.strip()
+        changed = subprocess.run(git + ["status", "--porcelain", "--", ".", ":!benchmarks/results"],
+                                 capture_output=True, text=True, check=True).stdout.strip()
+    except (subprocess.CalledProcessError, FileNotFoundError):
+        return "(not a git checkout)"
+    return commit + (" + changes" if changed else "")
 
 
 def median_time(fn, repeats, warmup=False):

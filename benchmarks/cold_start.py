@@ -24,7 +24,7 @@ import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).parent))
-from _machine import machine_report, publish  # noqa: E402
+from _machine import machine_report, publish, revision  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -53,16 +53,6 @@ def run(source, argv, cache):
 
 def load():
     return os.getloadavg()[0]
-
-
-def revision(source):
-    try:
-        return subprocess.run(["git", "-C", str(source), "rev-parse", "--short", "HEAD"], capture_output=True,
-                              text=True, check=True).stdout.strip() + (
-            " + changes" if subprocess.run(["git", "-C", str(source), "status", "--porcelain"], capture_output=True,
-                                           text=True).stdout.strip() else "")
-    except (subprocess.CalledProcessError, FileNotFoundError):
-        return "(not a git checkout)"
 
 
 def main():

@@ -25,7 +25,7 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).parent))
-from _machine import machine_report, publish  # noqa: E402
+from _machine import machine_report, publish, revision  # noqa: E402
 
 import frictionwrench as fw  # noqa: E402
 
@@ -81,7 +81,7 @@ def main():
     load = os.getloadavg()[0]
     times, steps = time_reproduce(args.repeat)
     lines = ["# `frictionwrench reproduce` against a per-sample cvxpy loop", "", machine_report(
-        ("numpy", "scipy", "numba", "matplotlib", "cvxpy", "clarabel")), "",
+        ("numpy", "scipy", "numba", "matplotlib", "cvxpy", "clarabel")), "", f"Source: {revision(ROOT)}.", "",
         f"`frictionwrench reproduce` (fresh process, figures included): runs {', '.join(f'{t:.1f}' for t in times)} s, "
         f"**median {statistics.median(times):.1f} s** (load average, 1 min: {load:.1f} before the runs, "
         f"{os.getloadavg()[0]:.1f} after them; the machine is shared).", "", "Steps of the median run (s): "

@@ -22,7 +22,7 @@ import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).parent))
-from _machine import machine_report, publish  # noqa: E402
+from _machine import machine_report, publish, revision  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -88,8 +88,8 @@ def main():
     lines = ["# Per-step times of a warm `frictionwrench reproduce`", "",
              machine_report(("numpy", "scipy", "numba", "matplotlib")), "",
              "Command: `python benchmarks/reproduce_steps.py" + (" --before DIR" if args.before else "")
-             + f" --repeat {args.repeat}`" + (f" (DIR: {_revision(args.before)})" if args.before else "")
-             + f"; this tree: {_revision(ROOT)}.", ""]
+             + f" --repeat {args.repeat}`" + (f" (DIR: {revision(args.before)})" if args.before else "")
+             + f"; this tree: {revision(ROOT)}.", ""]
     for tree in trees.values():
         run(tree, quick=True)
     runs = {name: [] for name in trees}
@@ -123,12 +123,6 @@ def main():
 def _is_sweep(step):
     """Whether a step of ``reproduce`` computes sweeps ("sweeps", "sweeps (2 joints)", ...)."""
     return step.startswith("sweeps") and step != "sweeps (all)"
-
-
-def _revision(tree):
-    """The git commit of ``tree`` (short), or a note that it is none."""
-    r = subprocess.run(["git", "-C", str(tree), "rev-parse", "--short", "HEAD"], capture_output=True, text=True)
-    return r.stdout.strip() if r.returncode == 0 else "not a git checkout"
 
 
 if __name__ == "__main__":
