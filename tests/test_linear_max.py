@@ -31,13 +31,12 @@ def random_box_lcp(rng, n, m):
     return D, CT, c, lo, hi
 
 
-def socp_reference(D, CT, c, lo, hi, v, s):
-    """``max v^T lambda(x) + s`` over the unit ball: the largest of one SOCP per pattern of active
-    bounds (its region written out here, independently of the kernel), solved by cvxpy."""
+def pattern_maps(D, CT, c, lo, hi):
+    """Every pattern of active bounds (``status``: -1 lower, 0 free, 1 upper) and its affine map
+    ``lambda = P x + p``, written out here independently of the kernel."""
     n, m = CT.shape
     options = [[-1] if lo[i] == hi[i] else [0] + [-1] * int(np.isfinite(lo[i])) + [1] * int(np.isfinite(hi[i]))
                for i in range(n)]
-    best = -np.inf
     for status in itertools.product(*options):
         st = np.array(status)
         F, B = st == 0, st != 0
@@ -46,6 +45,15 @@ def socp_reference(D, CT, c, lo, hi, v, s):
         if F.any():
             P[F] = -np.linalg.solve(D[np.ix_(F, F)], CT[F])
             p[F] = -np.linalg.solve(D[np.ix_(F, F)], c[F] + D[np.ix_(F, B)] @ beta[B])
+        yield st, P, p
+
+
+def socp_reference(D, CT, c, lo, hi, v, s):
+    """``max v^T lambda(x) + s`` over the unit ball: the largest of one SOCP per pattern of active
+    bounds (its region written out here, independently of the kernel), solved by cvxpy."""
+    n, m = CT.shape
+    best = -np.inf
+    for st, P, p in pattern_maps(D, CT, c, lo, hi):
         x = cp.Variable(m)
         lam, w = P @ x + p, (D @ P + CT) @ x + D @ p + c
         cons = [cp.norm(x) <= 1]
@@ -340,17 +348,10 @@ def test_pattern_bounds_from_the_free_sets_terms():
     D, CT, c, lo, hi = random_box_lcp(rng, n, m)
     v, s = rng.normal(size=n), 0.3
     g, terms, F, M, R = np.empty(n), np.empty(3 + n), np.empty(n, np.int64), np.empty((n, n)), np.empty((n, 1))
-    options = [[-1] if lo[i] == hi[i] else [0] + [-1] * int(np.isfinite(lo[i])) + [1] * int(np.isfinite(hi[i]))
-               for i in range(n)]
     checked = 0
-    for status in itertools.product(*options):
-        st = np.array(status)
+    for st, P, p in pattern_maps(D, CT, c, lo, hi):
         free, bound = st == 0, st != 0
-        beta = np.where(st < 0, lo, np.where(st > 0, hi, 0.0))
-        P, p = np.zeros((n, m)), np.where(bound, beta, 0.0)
-        if free.any():
-            P[free] = -np.linalg.solve(D[np.ix_(free, free)], CT[free])
-            p[free] = -np.linalg.solve(D[np.ix_(free, free)], c[free] + D[np.ix_(free, bound)] @ beta[bound])
+        beta = np.where(st < 0, lo, hi)
         want = v @ p + s + np.linalg.norm(P.T @ v)
         mask = int(sum(1 << i for i in range(n) if free[i]))
         assert _interpreted.run(_patterns._free_set_terms, D, CT, c, v, s, mask, g, terms, F, M, R)
