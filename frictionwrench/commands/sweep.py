@@ -21,8 +21,8 @@ def add_parser(sub):
     p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
     p.add_argument("--metrics", default="psi,omega",
                    help="the maxima searched where they are not exact (scenario 2): psi, omega or psi,omega; the "
-                        "other one is NaN in the CSV (on the 4-joint grid Omega_max alone, exact, takes 0.03x "
-                        "the time of both, Psi_max alone 1.00x)")
+                        "other one is NaN in the CSV (on the 4-joint grid Omega_max alone, exact, takes 0.02x "
+                        "the time of both, Psi_max alone 1.01x: benchmarks/results/one_metric.md)")
     add_mu_object(p)
     add_study_options(p)
     p.set_defaults(func=run)
