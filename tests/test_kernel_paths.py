@@ -211,22 +211,6 @@ def test_lemke_on_threaded_chunks_gives_the_serial_bits(monkeypatch):
     assert out[1][3].any() and (out[1][1] == lemke.SOLVED).mean() > 0.5
 
 
-def test_the_figure_workers_lemke_call_has_the_types_of_the_object_friction_step(monkeypatch):
-    """``reproduce`` waits for the figure worker's compile of Lemke's kernel unless the disk cache
-    holds it for the types of ``_lemke_tiny``: those of the mixed solve's own calls."""
-    from frictionwrench.solvers.mixed import solve_mixed
-    from frictionwrench.studies.reproduce import _lemke_tiny
-
-    seen, run = [], _dispatch.call_range
-    monkeypatch.setattr(_dispatch, "call_range", lambda kernel, work, N, head, tail:
-                        seen.append((*head, 0, N, *tail)) or run(kernel, work, N, head, tail))
-    D = np.array([[[2.0, 0.5, 0.1], [0.5, 1.5, 0.2], [0.1, 0.2, 1.0]]])
-    solve_mixed(D, np.array([[-1.0, 0.3, 0.2]]), np.array([[0.0, -np.inf, -0.5]]), np.array([[np.inf, np.inf, 0.5]]),
-                np.array([0]), np.array([1]), np.array([0.2]))
-    types = lambda args: tuple(lemke._solve_lcp_range.typeof_pyval(a) for a in args)  # noqa: E731
-    assert len(seen) == 1 and types(seen[0]) == types(_lemke_tiny())
-
-
 def test_solves_compile_only_when_the_interpreted_work_would_cost_more(monkeypatch):
     calls = []
     run = _dispatch._run
@@ -253,10 +237,10 @@ def test_compiled_runs_every_kernel_compiled_and_restores_the_budget(monkeypatch
     """``solvers.compiled``: within the budget a cold process would interpret the box LCP and
     Lemke's kernel (here recorded as interpreted runs); inside it both run compiled, other threads
     still interpret, and afterwards (also after an error) the calling thread interprets again. The
-    figure worker's ``_lemke_ahead`` (step "object friction") compiles Lemke's kernel this way."""
+    first (cold) ``reproduce`` compiles both this way (``_compile_here``)."""
     import threading
 
-    from frictionwrench.studies.reproduce import _lemke_ahead
+    from frictionwrench.studies.reproduce import _compile_here
 
     interpreted = []
     run = _interpreted.run
@@ -266,8 +250,7 @@ def test_compiled_runs_every_kernel_compiled_and_restores_the_budget(monkeypatch
     monkeypatch.setattr(_dispatch, "_on_disk", {})
     monkeypatch.setattr(_dispatch, "cached", lambda *a: False)  # as in a cold start
     budget = _dispatch.INTERPRETED_BUDGET
-    fw.solvers.compiled(fw.solve_box_lcp, D0, C0, -1, 1)
-    _lemke_ahead()
+    _compile_here()
     assert interpreted == [] and _dispatch._interpreted_work == 0
     assert {("_solve_range", 0), ("_solve_lcp_range", 0)} <= _dispatch._compiled
     assert _dispatch.INTERPRETED_BUDGET == budget

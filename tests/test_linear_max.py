@@ -182,7 +182,7 @@ def test_more_rows_than_the_enumeration_takes_go_to_branch_and_bound():
 
 
 def test_the_figure_workers_call_has_the_types_of_the_search():
-    """``reproduce``'s figure worker compiles the kernel ahead (``_omega_ahead``) for the argument
+    """``reproduce``'s figure worker compiles the kernel ahead (``_kernels_there``) for the argument
     types of the search's own calls, so the search loads that compiled version."""
     from frictionwrench.studies.reproduce import _omega_tiny
 
@@ -194,9 +194,9 @@ def test_the_figure_workers_call_has_the_types_of_the_search():
 
 
 def test_reproduces_trust_region_calls_have_the_types_of_the_branch_and_bound():
-    """In a cold run ``reproduce`` compiles the branch and bound's trust-region kernels while the
-    worker compiles ``max_linear`` (``_compile_here``), for the argument types of the search's own
-    calls (``_trs_tiny``), so the search finds them compiled."""
+    """In a cold run ``reproduce``'s figure worker compiles the branch and bound's trust-region kernels
+    with ``max_linear`` (``_kernels_there``), for the argument types of the search's own calls
+    (``_trs_tiny``), so the search finds them compiled."""
     from frictionwrench.metrics._trs import dual_bound, sphere_multiplier
     from frictionwrench.studies.reproduce import _trs_tiny
 

@@ -60,8 +60,7 @@ def test_the_figure_worker_writes_the_same_bytes_and_raises_the_figures_errors(r
     pool, ahead = rep._figure_worker()
     there = rep.Context(tmp_path, pool=pool, ahead=ahead)
     try:
-        assert ahead["omega"].result() is None   # the exact Omega_max kernel, compiled (or loaded) there
-        assert ahead["lemke"].result() is None   # and Lemke's
+        assert ahead["kernels"].result() is None   # the kernels of a cold run, compiled there where not cached
         workers = list(pool._processes.values())
         a = here.submit(plot_com_polar, sweeps, "psi_max", tmp_path / "here.png", "t")
         b = there.submit(plot_com_polar, sweeps, "psi_max", tmp_path / "there.png", "t").result()
@@ -103,34 +102,57 @@ def test_the_figure_worker_ends_without_the_interpreters_teardown(monkeypatch):
 
 
 def test_waiting_for_the_figure_workers_compiles(monkeypatch, tmp_path):
-    """``_wait_ahead``: no wait without the task or the disk cache or where the kernel is cached;
-    otherwise ``meanwhile`` first, then the task's result, whose failure (a lost or stuck worker)
-    only means this process compiles the kernel itself."""
+    """``_kernels_ahead``: no compile and no wait without the task or the disk cache or where the
+    worker's kernels are all cached; otherwise this process's kernels first, then the task's result,
+    whose failure (a lost or stuck worker) only means this process compiles the kernel itself."""
     import importlib
     from concurrent.futures import Future
 
     from frictionwrench.solvers import _jit
 
     rep = importlib.import_module("frictionwrench.studies.reproduce")
-    events = []
+    events, cached = [], set()
 
     class Task(Future):
         def result(self, timeout=None):
             events.append(("result", timeout))
             raise RuntimeError("the worker is gone")
 
-    ctx = rep.Context(tmp_path, ahead={"lemke": Task()})
-    meanwhile = lambda: events.append("meanwhile")  # noqa: E731
+    kernels = [kernel for kernel, _ in rep._worker_kernels()]
+    monkeypatch.setattr(rep, "_compile_here", lambda: events.append("here"))
     monkeypatch.setattr(_jit, "_DIR", tmp_path)
-    monkeypatch.setattr(_jit, "cached", lambda kernel, args: kernel == "cached")
-    rep._wait_ahead(ctx, "omega", "not cached", (), meanwhile)       # no such task
-    rep._wait_ahead(ctx, "lemke", "cached", (), meanwhile)           # in the disk cache already
+    monkeypatch.setattr(_jit, "cached", lambda kernel, args: kernel in cached)
+    rep._kernels_ahead(rep.Context(tmp_path))                        # no worker
+    cached.update(kernels)
+    ctx = rep.Context(tmp_path, ahead={"kernels": Task()})
+    rep._kernels_ahead(ctx)                                          # all in the disk cache already
     assert events == []
-    rep._wait_ahead(ctx, "lemke", "not cached", (), meanwhile)       # the error is swallowed
-    assert events == ["meanwhile", ("result", rep.AHEAD_TIMEOUT)]
+    cached.discard(kernels[-1])                                      # one of them not: the error is swallowed
+    rep._kernels_ahead(ctx)
+    assert events == ["here", ("result", rep.AHEAD_TIMEOUT)]
     monkeypatch.setattr(_jit, "_DIR", None)                          # no disk cache to share
-    rep._wait_ahead(ctx, "lemke", "not cached", (), meanwhile)
+    rep._kernels_ahead(ctx)
     assert len(events) == 2
+
+
+def test_the_figure_workers_first_task_compiles_only_what_the_cache_lacks(monkeypatch):
+    """``_kernels_there`` calls a kernel of ``_worker_kernels`` only where the disk cache lacks it
+    (the worker never uses them itself), and none without a disk cache."""
+    import importlib
+
+    from frictionwrench.solvers import _jit
+
+    rep = importlib.import_module("frictionwrench.studies.reproduce")
+    calls = []
+    kernels = [lambda *a, i=i: calls.append((i, len(a))) for i in range(3)]
+    monkeypatch.setattr(rep, "_worker_kernels", lambda: [(k, (0,) * (i + 1)) for i, k in enumerate(kernels)])
+    monkeypatch.setattr(_jit, "_DIR", "somewhere")
+    monkeypatch.setattr(_jit, "cached", lambda kernel, args: kernel is kernels[1])
+    rep._kernels_there()
+    assert calls == [(0, 1), (2, 3)]
+    monkeypatch.setattr(_jit, "_DIR", None)
+    rep._kernels_there()
+    assert len(calls) == 2
 
 
 def test_mu_crit_map_is_written_and_matches_the_exact_coefficient(run):

@@ -56,7 +56,7 @@ class Context:
     timings: dict = field(default_factory=dict)       #: step name -> s
     files: list = field(default_factory=list)         #: every file written, in order (paths; Futures until the end)
     pool: object = None                               #: the worker (an executor: figures, tables, a sweep), or None
-    ahead: dict = field(default_factory=dict)         #: its Futures: "omega", "lemke" (:func:`_figure_worker`)
+    ahead: dict = field(default_factory=dict)         #: its Futures: "kernels" (:func:`_figure_worker`)
 
     def submit(self, fn, *args, **kwargs):
         """``fn(*args, **kwargs)`` in the worker, where there is one (then a Future of its value),
@@ -161,12 +161,10 @@ def step_mu_crit(ctx):
 def step_object_friction(ctx):
     """Beyond the paper: friction mu_o at the object contact (0, 0.2, 0.5, 1) over Table I's configurations."""
     from ..plotting.object_friction import plot_object_friction
-    from ..solvers.lemke import _solve_lcp_range
     from .object_friction import (MU_OBJECT, object_friction, object_friction_summary, object_friction_sweep,
                                   write_object_friction_csv)
 
     problem, grid = ctx.problem("2joint"), ctx.grids.get("2joint")
-    _wait_ahead(ctx, "lemke", _solve_lcp_range, _lemke_tiny())   # a cold run: the worker compiles it
     last = (2, MU_OBJECT[-1])       # one of the three costly sweeps, in the worker (where there is one) meanwhile
     far = ctx.submit(object_friction_sweep, problem, *last, grid_deg=grid)
     study = object_friction(problem, grid_deg=grid, given={last: far})
@@ -228,7 +226,7 @@ STEPS = [
 
 
 def _load_plotting():
-    """Import what the figures need (the worker's third task, after the kernels', during the sweeps)."""
+    """Import what the figures need (the worker's second task, after the kernels', during the sweeps)."""
     from ..plotting import continuation, figures, object_friction  # noqa: F401
     from ..plotting._canvas import require_matplotlib
 
@@ -243,18 +241,6 @@ def _omega_tiny():
             np.array([[np.inf, 1.0]]), np.ones((1, n)), np.zeros(1), 0, 1, np.empty(1), np.empty(1), np.zeros((1, m)))
 
 
-def _omega_ahead():
-    """Compile (or load) the kernel of the exact ``Omega_max`` (:mod:`~frictionwrench.metrics.linear_max`),
-    the figure worker's first task: a first (cold) run compiles it there while this process compiles
-    the box-LCP kernel (:func:`_kernels_ahead`). Where the disk cache holds it, nothing is done
-    (the worker itself never calls it: loading it would only take its time from the figures), and
-    so is it without a disk cache (a compiled kernel would stay in this process)."""
-    from ..metrics._patterns import max_linear
-
-    if _to_compile(max_linear, _omega_tiny()):
-        max_linear(*_omega_tiny())
-
-
 def _trs_tiny():
     """The arguments of tiny calls of the branch and bound's trust-region kernels (:mod:`~frictionwrench.
     metrics._trs`: ``sphere_multiplier``, ``dual_bound``), with the types of the real ones."""
@@ -262,52 +248,16 @@ def _trs_tiny():
     return (e, b, r, 30), (e, b, r, np.zeros(1), 30)
 
 
-def _compile_here():
-    """What this process compiles while the worker compiles the exact ``Omega_max`` kernel: the
-    box-LCP kernel and the trust-region kernels of the scenario 2 branch and bound."""
-    from ..metrics._trs import dual_bound, sphere_multiplier
-    from ..solvers import compiled, solve_box_lcp
-
-    compiled(solve_box_lcp, np.eye(3) * 2.0, np.array([-1.0, 0.5, 0.2]), np.zeros(3), np.ones(3))
-    sphere_args, dual_args = _trs_tiny()
-    sphere_multiplier(*sphere_args)
-    dual_bound(*dual_args)
-
-
-def _kernels_ahead(ctx):
-    """Where the figure worker compiles the exact ``Omega_max`` kernel (it is not in the disk cache),
-    compile the others here meanwhile (:func:`_compile_here`), and wait for the worker's before the
-    sweeps use it."""
+def _worker_kernels():
+    """The kernels the figure worker compiles in a first (cold) run, as ``(kernel, args)`` with tiny
+    arguments of the real calls' types: the exact ``Omega_max``'s (:mod:`~frictionwrench.metrics.
+    linear_max`) and the branch and bound's trust-region kernels, about as long to compile as the
+    kernels this process compiles meanwhile (:func:`_compile_here`)."""
     from ..metrics._patterns import max_linear
+    from ..metrics._trs import dual_bound, sphere_multiplier
 
-    _wait_ahead(ctx, "omega", max_linear, _omega_tiny(), meanwhile=_compile_here)
-
-
-#: longest wait (s) for a kernel the figure worker compiles (each takes seconds); then this process
-#: compiles it itself
-AHEAD_TIMEOUT = 300.0
-
-
-def _to_compile(kernel, args):
-    """Whether a disk cache shared by the processes lacks ``kernel`` compiled for the types of ``args``."""
-    from ..solvers import _jit
-
-    return _jit._DIR is not None and not _jit.cached(kernel, args)
-
-
-def _wait_ahead(ctx, name, kernel, args, meanwhile=None):
-    """Where the figure worker's task ``name`` compiles ``kernel`` (for the types of ``args``) into a
-    disk cache shared with this process and the kernel is not there yet: run ``meanwhile()``, then
-    wait for the task, so that this process loads the kernel rather than compile it a second time on
-    the other core. Otherwise (no worker, no disk cache, the kernel cached) return at once."""
-    if name not in ctx.ahead or not _to_compile(kernel, args):
-        return
-    if meanwhile is not None:
-        meanwhile()
-    try:
-        ctx.ahead[name].result(timeout=AHEAD_TIMEOUT)
-    except Exception:  # noqa: BLE001 -- only a head start (a failed, lost or stuck worker): compile it here
-        pass
+    sphere_args, dual_args = _trs_tiny()
+    return [(max_linear, _omega_tiny()), (sphere_multiplier, sphere_args), (dual_bound, dual_args)]
 
 
 def _lemke_tiny():
@@ -318,16 +268,69 @@ def _lemke_tiny():
             np.empty(1, dtype=np.int8), np.empty(1, dtype=np.int32), np.zeros(1, dtype=np.bool_))
 
 
-def _lemke_ahead():
-    """Compile (or load) the kernel of the mixed box-and-cone solve that step "object friction" uses,
-    in the figure worker while the sweeps run, so that a first (cold) run finds it in the disk cache
-    there: one LCP of a contact with a friction cone (rows: normal 0, tangent 1, wheel 2)."""
+def _mixed_solve():
+    """One mixed box-and-cone solve, compiled (rows: normal 0, tangent 1, wheel 2): compiles or loads
+    Lemke's kernel (step "object friction")."""
     from ..solvers import compiled
     from ..solvers.mixed import solve_mixed
 
     D = np.array([[[2.0, 0.5, 0.1], [0.5, 1.5, 0.2], [0.1, 0.2, 1.0]]])
     compiled(solve_mixed, D, np.array([[-1.0, 0.3, 0.2]]), np.array([[0.0, -np.inf, -0.5]]),
              np.array([[np.inf, np.inf, 0.5]]), np.array([0]), np.array([1]), np.array([0.2]))
+
+
+def _kernels_there():
+    """The figure worker's first task: compile each kernel of :func:`_worker_kernels` that the disk
+    cache lacks (what it holds is not loaded: the worker never calls these kernels itself), then
+    load Lemke's kernel where the cache holds it, for the worker's own sweep of step "object
+    friction" (a process's first kernel load takes about 0.4 s more: better now, while this process
+    runs the sweeps, than then; in a cold run this process compiles it). Nothing is done without a
+    disk cache (a compiled kernel would stay in the worker)."""
+    from ..solvers import _jit
+    from ..solvers.lemke import _solve_lcp_range
+
+    for kernel, args in _worker_kernels():
+        if _to_compile(kernel, args):
+            kernel(*args)
+    if _jit.cached(_solve_lcp_range, _lemke_tiny()):
+        _mixed_solve()
+
+
+def _compile_here():
+    """What this process compiles while the worker compiles its kernels (:func:`_kernels_there`): the
+    box-LCP kernel and Lemke's (:func:`_mixed_solve`)."""
+    from ..solvers import compiled, solve_box_lcp
+
+    compiled(solve_box_lcp, np.eye(3) * 2.0, np.array([-1.0, 0.5, 0.2]), np.zeros(3), np.ones(3))
+    _mixed_solve()
+
+
+def _kernels_ahead(ctx):
+    """In a first (cold) run, where the figure worker compiles its kernels (:func:`_kernels_there`),
+    compile the others here meanwhile (:func:`_compile_here`), and wait for the worker's before the
+    sweeps use them, so that this process loads them from the disk cache rather than compile them
+    a second time. Otherwise (no worker, no disk cache, the kernels cached) return at once; a failed,
+    lost or stuck worker only means this process compiles them itself."""
+    task = ctx.ahead.get("kernels")
+    if task is None or not any(_to_compile(kernel, args) for kernel, args in _worker_kernels()):
+        return
+    _compile_here()
+    try:
+        task.result(timeout=AHEAD_TIMEOUT)
+    except Exception:  # noqa: BLE001 -- only a head start: compile them here
+        pass
+
+
+#: longest wait (s) for the kernels the figure worker compiles (each takes seconds); then this
+#: process compiles them itself
+AHEAD_TIMEOUT = 300.0
+
+
+def _to_compile(kernel, args):
+    """Whether a disk cache shared by the processes lacks ``kernel`` compiled for the types of ``args``."""
+    from ..solvers import _jit
+
+    return _jit._DIR is not None and not _jit.cached(kernel, args)
 
 
 def _figure_worker_start():
@@ -347,14 +350,13 @@ def _exit_now():
 
 def _figure_worker():
     """One spawned worker process (figures, tables, a sweep of the object-friction step: everything
-    :meth:`Context.submit` sends) and the Futures of its first tasks (``{"omega": .., "lemke": ..}``),
-    or (None, {}) where processes cannot be made here; those tasks compile (or load) the kernels of
-    the exact ``Omega_max`` (:func:`_omega_ahead`) and of the object-friction step
-    (:func:`_lemke_ahead`), then it loads the plotting modules."""
+    :meth:`Context.submit` sends) and the Future of its first task (``{"kernels": ..}``), or (None, {})
+    where processes cannot be made here; that task compiles the kernels of a cold run that this
+    process does not (:func:`_kernels_there`), the next loads the plotting modules."""
     try:
         pool = ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("spawn"), initializer=_figure_worker_start)
         with ctrl_c_for_the_caller():       # the process starts with the first task
-            ahead = {"omega": pool.submit(_omega_ahead), "lemke": pool.submit(_lemke_ahead)}
+            ahead = {"kernels": pool.submit(_kernels_there)}
             pool.submit(_load_plotting)
     except (OSError, NotImplementedError):   # no semaphores or processes in this environment
         return None, {}
