@@ -2,7 +2,9 @@
 
 Each job runs as a fresh process twice with one new, empty ``NUMBA_CACHE_DIR``: first cold
 (every numba kernel compiled and written to that cache), then warm (loaded from it);
-``--repeat`` such pairs, medians and the ratio cold / warm. Jobs: a single ``solve`` (the
+``--repeat`` such pairs, medians and the ratio cold / warm, with the CPU time of each run (its
+processes, the figure worker's included) and the lowest cold / warm that this CPU time allows on
+this machine's cores: a cold run cannot take less wall time than its CPU time over the cores. Jobs: a single ``solve`` (the
 default problem, scenario 2, ``--tau 1,1``), ``maxima`` of the default configuration in the
 three scenarios, a ``sweep`` of scenario 2 on ``--samples`` configurations, and with
 ``--reproduce`` the whole ``reproduce`` (minutes; ``--quick``: ``reproduce --quick``, its coarse
@@ -16,6 +18,7 @@ Run: ``python benchmarks/cold_start.py [--compare DIR] [--reproduce] [--write]``
 
 import argparse
 import os
+import resource
 import statistics
 import subprocess
 import sys
@@ -42,13 +45,20 @@ def jobs(samples, reproduce, quick=False, workers=None):
 
 
 def run(source, argv, cache):
-    """Seconds of one fresh process of ``frictionwrench argv`` from ``source`` with ``cache``."""
+    """Wall and CPU seconds of one fresh process of ``frictionwrench argv`` from ``source`` with ``cache``
+    (the CPU of every process it started and waited for included)."""
     env = dict(os.environ, PYTHONPATH=str(source), NUMBA_CACHE_DIR=str(cache))
     with tempfile.TemporaryDirectory() as out:
         cmd = [sys.executable, "-m", "frictionwrench"] + [a.replace("{out}", out) for a in argv]
-        t0 = time.perf_counter()
+        before, t0 = cpu(), time.perf_counter()
         subprocess.run(cmd, check=True, env=env, cwd=out, stdout=subprocess.DEVNULL)
-        return time.perf_counter() - t0
+        return time.perf_counter() - t0, cpu() - before
+
+
+def cpu():
+    """CPU seconds (user + system) of the waited-for child processes so far."""
+    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return usage.ru_utime + usage.ru_stime
 
 
 def load():
@@ -69,7 +79,7 @@ def main():
     for source in sources.values():  # bytecode written, imports warm: only numba's caches stay cold
         subprocess.run([sys.executable, "-m", "frictionwrench", "--version"], check=True, stdout=subprocess.DEVNULL,
                        env=dict(os.environ, PYTHONPATH=str(source)))
-    loads = [load()]
+    loads, cores = [load()], len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
     times = {}
     for name, argv in jobs(args.samples, args.reproduce, args.quick, args.workers).items():
         for _ in range(args.repeat):
@@ -78,20 +88,26 @@ def main():
                     cold = run(source, argv, cache)
                     warm = run(source, argv, cache)
                 times.setdefault((name, label), []).append((cold, warm))
-                print(f"{name} [{label}]: cold {cold:.2f} s, warm {warm:.2f} s (load {load():.2f})", file=sys.stderr)
+                print(f"{name} [{label}]: cold {cold[0]:.2f} s (CPU {cold[1]:.2f} s), warm {warm[0]:.2f} s "
+                      f"(CPU {warm[1]:.2f} s), load {load():.2f}", file=sys.stderr)
         loads.append(load())
     lines = ["# Cold against warm start (`benchmarks/cold_start.py`)", "",
              machine_report(), f"numba threads (NUMBA_NUM_THREADS) {os.environ.get('NUMBA_NUM_THREADS', 'default')}; "
              f"load average (1 min) {min(loads):.2f} to {max(loads):.2f} during the run.", "",
              *(f"- {label}: `{source}` at {revision(source)}" for label, source in sources.items()), "",
              f"Median of {args.repeat} pairs; cold: a fresh empty `NUMBA_CACHE_DIR`, warm: the same directory "
-             "again (each run a fresh process; times include Python's start and imports).", "",
-             "| job | source | cold s | warm s | cold / warm |", "|---|---|---|---|---|"]
+             "again (each run a fresh process; times include Python's start and imports). CPU: user + system "
+             f"time of the run's processes. Lowest cold / warm: the cold run's CPU time over the {cores} cores, "
+             "divided by the warm run's wall time (a cold run on every core all the time).", "",
+             "| job | source | cold s | warm s | cold / warm | cold CPU s | warm CPU s | lowest cold / warm |",
+             "|---|---|---|---|---|---|---|---|"]
     for (name, label), pairs in times.items():
-        cold = statistics.median(p[0] for p in pairs)
-        warm = statistics.median(p[1] for p in pairs)
-        ratio = statistics.median(p[0] / p[1] for p in pairs)
-        lines.append(f"| `{name}` | {label} | {cold:.2f} | {warm:.2f} | {ratio:.2f} |")
+        cold, warm = (statistics.median(p[i][0] for p in pairs) for i in (0, 1))
+        cold_cpu, warm_cpu = (statistics.median(p[i][1] for p in pairs) for i in (0, 1))
+        ratio = statistics.median(p[0][0] / p[1][0] for p in pairs)
+        floor = statistics.median(p[0][1] / cores / p[1][0] for p in pairs)
+        lines.append(f"| `{name}` | {label} | {cold:.2f} | {warm:.2f} | {ratio:.2f} | {cold_cpu:.2f} | {warm_cpu:.2f} "
+                     f"| {floor:.2f} |")
     publish(lines, "cold_start", args.write)
 
 
