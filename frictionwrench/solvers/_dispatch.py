@@ -163,11 +163,11 @@ def _blocks(key, count, block, workers):
             f.result()
 
 
-def call(kernel, variant, work, *args):
+def call(kernel, work, *args):
     """``kernel(*args)`` for a compiled function: interpreted (:mod:`._interpreted`) while the
     process's interpreted work plus ``work`` stays within ``INTERPRETED_BUDGET`` and the compiled
-    ``kernel`` (``variant``: which compiled version) has not run yet, else compiled."""
-    key = (kernel.py_func.__name__, variant)
+    ``kernel`` has not run yet, else compiled."""
+    key = (kernel.py_func.__name__, 0)
     if _interpret(key, work, kernel, args):
         return _interpreted.run(kernel, *args)
     out = kernel(*args)

@@ -271,7 +271,7 @@ def solve_box_batch(D, c, lo, hi, tol, max_iter):
     of the module docstring: ``(x, status, pivots)``; compiled, or interpreted for a process's
     first small batches (:func:`._dispatch.call`)."""
     N, n = c.shape
-    return _dispatch.call(_solve_box_batch, 0, N * (2 * n + 2) ** 2, D, c, lo, hi, tol, max_iter)
+    return _dispatch.call(_solve_box_batch, N * (2 * n + 2) ** 2, D, c, lo, hi, tol, max_iter)
 
 
 @njit()
