@@ -211,6 +211,22 @@ def test_lemke_on_threaded_chunks_gives_the_serial_bits(monkeypatch):
     assert out[1][3].any() and (out[1][1] == lemke.SOLVED).mean() > 0.5
 
 
+def test_the_figure_workers_lemke_check_has_the_types_of_the_object_friction_step(monkeypatch):
+    """``reproduce``'s figure worker loads Lemke's kernel first where the disk cache holds it for the
+    types of ``_lemke_tiny``: those of the mixed solve's own calls."""
+    from frictionwrench.solvers.mixed import solve_mixed
+    from frictionwrench.studies.reproduce import _lemke_tiny
+
+    seen, run = [], _dispatch.call_range
+    monkeypatch.setattr(_dispatch, "call_range", lambda kernel, work, N, head, tail:
+                        seen.append((*head, 0, N, *tail)) or run(kernel, work, N, head, tail))
+    D = np.array([[[2.0, 0.5, 0.1], [0.5, 1.5, 0.2], [0.1, 0.2, 1.0]]])
+    solve_mixed(D, np.array([[-1.0, 0.3, 0.2]]), np.array([[0.0, -np.inf, -0.5]]), np.array([[np.inf, np.inf, 0.5]]),
+                np.array([0]), np.array([1]), np.array([0.2]))
+    types = lambda args: tuple(lemke._solve_lcp_range.typeof_pyval(a) for a in args)  # noqa: E731
+    assert len(seen) == 1 and types(seen[0]) == types(_lemke_tiny())
+
+
 def test_solves_compile_only_when_the_interpreted_work_would_cost_more(monkeypatch):
     calls = []
     run = _dispatch._run

@@ -137,22 +137,30 @@ def test_waiting_for_the_figure_workers_compiles(monkeypatch, tmp_path):
 
 def test_the_figure_workers_first_task_compiles_only_what_the_cache_lacks(monkeypatch):
     """``_kernels_there`` calls a kernel of ``_worker_kernels`` only where the disk cache lacks it
-    (the worker never uses them itself), and none without a disk cache."""
+    (the worker never uses them itself), and none without a disk cache; it loads Lemke's kernel
+    (which its own sweep uses) only where the cache holds it."""
     import importlib
 
     from frictionwrench.solvers import _jit
+    from frictionwrench.solvers.lemke import _solve_lcp_range
 
     rep = importlib.import_module("frictionwrench.studies.reproduce")
-    calls = []
+    calls, cached = [], set()
     kernels = [lambda *a, i=i: calls.append((i, len(a))) for i in range(3)]
     monkeypatch.setattr(rep, "_worker_kernels", lambda: [(k, (0,) * (i + 1)) for i, k in enumerate(kernels)])
+    monkeypatch.setattr(rep, "_mixed_solve", lambda: calls.append("lemke"))
     monkeypatch.setattr(_jit, "_DIR", "somewhere")
-    monkeypatch.setattr(_jit, "cached", lambda kernel, args: kernel is kernels[1])
-    rep._kernels_there()
+    monkeypatch.setattr(_jit, "cached", lambda kernel, args: kernel in cached)
+    cached.add(kernels[1])
+    rep._kernels_there()                        # a cold run: Lemke's kernel is compiled by the other process
     assert calls == [(0, 1), (2, 3)]
-    monkeypatch.setattr(_jit, "_DIR", None)
+    cached.update(kernels + [_solve_lcp_range])  # a warm one
     rep._kernels_there()
-    assert len(calls) == 2
+    assert calls == [(0, 1), (2, 3), "lemke"]
+    monkeypatch.setattr(_jit, "_DIR", None)
+    monkeypatch.setattr(_jit, "cached", lambda kernel, args: False)   # (as it is without a cache)
+    rep._kernels_there()
+    assert len(calls) == 3
 
 
 def test_mu_crit_map_is_written_and_matches_the_exact_coefficient(run):
