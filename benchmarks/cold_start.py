@@ -9,8 +9,8 @@ default problem, scenario 2, ``--tau 1,1``), ``maxima`` of the default configura
 three scenarios, a ``sweep`` of scenario 2 on ``--samples`` configurations, and with
 ``--reproduce`` the whole ``reproduce`` (minutes; ``--quick``: ``reproduce --quick``, its coarse
 grids; ``--workers N``: passed to ``reproduce``). ``--compare DIR`` times a second source tree
-(e.g. ``git archive <commit> | tar -x -C DIR``) in the same run, job by job alternately, so the
-two are measured under the same load. Prints a markdown table (machine, load, versions);
+(e.g. ``git archive <commit> | tar -x -C DIR``) in the same run, job by job alternately in the
+order A B B A, so the two are measured under the same load. Prints a markdown table (machine, load, versions);
 ``--write`` also writes it to ``benchmarks/results/cold_start.md``.
 
 Run: ``python benchmarks/cold_start.py [--compare DIR] [--reproduce] [--write]``.
@@ -82,8 +82,8 @@ def main():
     loads, cores = [load()], len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
     times = {}
     for name, argv in jobs(args.samples, args.reproduce, args.quick, args.workers).items():
-        for _ in range(args.repeat):
-            for label, source in sources.items():
+        for i in range(args.repeat):    # in turn, in the order A B B A (a run second in turn is often slower)
+            for label, source in (list(sources.items()) if i % 2 == 0 else list(sources.items())[::-1]):
                 with tempfile.TemporaryDirectory() as cache:
                     cold = run(source, argv, cache)
                     warm = run(source, argv, cache)

@@ -1,8 +1,9 @@
 """Per-step times of a warm ``frictionwrench reproduce``, this tree against another (a baseline).
 
 Each run is a fresh process (``python -m frictionwrench reproduce --no-progress``) whose step
-timings come from its ``reproduction.json``; the trees run alternately, after one ``--quick``
-warm-up run each (numba's cache), so both see the same machine load. Prints the median per step
+timings come from its ``reproduction.json``; the trees run alternately, in the order A B B A
+(a run second in turn is often slower), after one ``--quick`` warm-up run each (numba's cache),
+so both see the same machine load. Prints the median per step
 of each tree, the ratio, and the load. Run: ``python benchmarks/reproduce_steps.py --before DIR``
 (``DIR``: a checkout of the baseline, e.g. from ``git worktree add``); without ``--before``
 only this tree. With ``--rest``: the steps after the sweeps only, in this process, on sweeps computed
@@ -94,8 +95,8 @@ def main():
         run(tree, quick=True)
     runs = {name: [] for name in trees}
     loads = [os.getloadavg()[0]]
-    for _ in range(args.repeat):
-        for name, tree in trees.items():
+    for i in range(args.repeat):    # in turn, and in the other order every second time: ABBA
+        for name, tree in (list(trees.items()) if i % 2 == 0 else list(trees.items())[::-1]):
             runs[name].append(run(tree))
             loads.append(os.getloadavg()[0])
     for rs in runs.values():        # the sweeps in one row, whatever steps a tree splits them into
