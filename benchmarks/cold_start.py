@@ -4,7 +4,8 @@ Each job runs as a fresh process twice with one new, empty ``NUMBA_CACHE_DIR``: 
 (every numba kernel compiled and written to that cache), then warm (loaded from it);
 ``--repeat`` such pairs, medians and the ratio cold / warm, with the CPU time of each run (its
 processes, the figure worker's included) and the lowest cold / warm that this CPU time allows on
-this machine's cores: a cold run cannot take less wall time than its CPU time over the cores. Jobs: a single ``solve`` (the
+this machine's cores: a cold run cannot take less wall time than its CPU time over the cores.
+Jobs: a single ``solve`` (the
 default problem, scenario 2, ``--tau 1,1``), ``maxima`` of the default configuration in the
 three scenarios, a ``sweep`` of scenario 2 on ``--samples`` configurations, and with
 ``--reproduce`` the whole ``reproduce`` (minutes; ``--quick``: ``reproduce --quick``, its coarse

@@ -182,30 +182,31 @@ def test_more_rows_than_the_enumeration_takes_go_to_branch_and_bound():
 
 
 def test_the_figure_workers_call_has_the_types_of_the_search():
-    """``reproduce``'s figure worker compiles the kernel ahead (``_kernels_there``) for the argument
-    types of the search's own calls, so the search loads that compiled version."""
-    from frictionwrench.studies.reproduce import _omega_tiny
+    """``reproduce``'s figure worker compiles the kernel ahead (``_kernels_there``, with the arguments
+    of ``_worker_kernels``) for the argument types of the search's own calls, so the search loads
+    that compiled version."""
+    from frictionwrench.studies.reproduce import _worker_kernels
 
     rng = np.random.default_rng(600)
     piecewise_maxima(*arrays(snake_task(2), rng.uniform(-135, 135, (2, 2))), metrics=("omega",))
     real = set(max_linear.signatures)
-    max_linear(*_omega_tiny())
+    max_linear(*dict(_worker_kernels())[max_linear])
     assert len(real) == 1 and set(max_linear.signatures) == real
 
 
 def test_reproduces_trust_region_calls_have_the_types_of_the_branch_and_bound():
     """In a cold run ``reproduce``'s figure worker compiles the branch and bound's trust-region kernels
-    with ``max_linear`` (``_kernels_there``), for the argument types of the search's own calls
-    (``_trs_tiny``), so the search finds them compiled."""
+    with ``max_linear`` (``_kernels_there``, with the arguments of ``_worker_kernels``), for the
+    argument types of the search's own calls, so the search finds them compiled."""
     from frictionwrench.metrics._trs import dual_bound, sphere_multiplier
-    from frictionwrench.studies.reproduce import _trs_tiny
+    from frictionwrench.studies.reproduce import _worker_kernels
 
     rng = np.random.default_rng(610)
     r = piecewise_maxima(*arrays(snake_task(2), rng.uniform(-135, 135, (4, 2))), metrics=("psi",))
     real = (set(sphere_multiplier.signatures), set(dual_bound.signatures))
-    sphere_args, dual_args = _trs_tiny()
-    sphere_multiplier(*sphere_args)
-    dual_bound(*dual_args)
+    ahead = dict(_worker_kernels())
+    sphere_multiplier(*ahead[sphere_multiplier])
+    dual_bound(*ahead[dual_bound])
     assert r.converged[:, 0].all() and [len(s) for s in real] == [1, 1]
     assert (set(sphere_multiplier.signatures), set(dual_bound.signatures)) == real
 

@@ -102,9 +102,9 @@ def test_the_figure_worker_ends_without_the_interpreters_teardown(monkeypatch):
 
 
 def test_waiting_for_the_figure_workers_compiles(monkeypatch, tmp_path):
-    """``_kernels_ahead``: no compile and no wait without the task or the disk cache or where the
-    worker's kernels are all cached; otherwise this process's kernels first, then the task's result,
-    whose failure (a lost or stuck worker) only means this process compiles the kernel itself."""
+    """``_kernels_ahead``: nothing without a worker; with one, once per run: this process's kernels,
+    then a wait for the worker's task only where the disk cache lacks one of its kernels; the task's
+    failure (a lost or stuck worker) only means this process compiles the kernel itself."""
     import importlib
     from concurrent.futures import Future
 
@@ -123,22 +123,25 @@ def test_waiting_for_the_figure_workers_compiles(monkeypatch, tmp_path):
     monkeypatch.setattr(_jit, "_DIR", tmp_path)
     monkeypatch.setattr(_jit, "cached", lambda kernel, args: kernel in cached)
     rep._kernels_ahead(rep.Context(tmp_path))                        # no worker
+    assert events == []
     cached.update(kernels)
     ctx = rep.Context(tmp_path, ahead={"kernels": Task()})
-    rep._kernels_ahead(ctx)                                          # all in the disk cache already
-    assert events == []
+    rep._kernels_ahead(ctx)                                          # the worker's kernels cached: no wait
+    rep._kernels_ahead(ctx)                                          # and once per run
+    assert events == ["here"]
     cached.discard(kernels[-1])                                      # one of them not: the error is swallowed
-    rep._kernels_ahead(ctx)
-    assert events == ["here", ("result", rep.AHEAD_TIMEOUT)]
-    monkeypatch.setattr(_jit, "_DIR", None)                          # no disk cache to share
-    rep._kernels_ahead(ctx)
-    assert len(events) == 2
+    rep._kernels_ahead(rep.Context(tmp_path, ahead={"kernels": Task()}))
+    assert events == ["here", "here", ("result", rep.AHEAD_TIMEOUT)]
+    monkeypatch.setattr(_jit, "_DIR", None)                          # no disk cache: nothing to wait for
+    rep._kernels_ahead(rep.Context(tmp_path, ahead={"kernels": Task()}))
+    assert events == ["here", "here", ("result", rep.AHEAD_TIMEOUT), "here"]
 
 
-def test_the_figure_workers_first_task_compiles_only_what_the_cache_lacks(monkeypatch):
+def test_the_figure_workers_first_tasks_compile_only_what_the_cache_lacks(monkeypatch):
     """``_kernels_there`` calls a kernel of ``_worker_kernels`` only where the disk cache lacks it
-    (the worker never uses them itself), and none without a disk cache; it loads Lemke's kernel
-    (which its own sweep uses) only where the cache holds it."""
+    (the worker never uses them itself), and none without a disk cache; ``_lemke_there`` loads
+    Lemke's kernel (which the worker's own sweep uses) where the cache holds it, and compiles it
+    where there is no cache, but not where the cache lacks it (the main process compiles it)."""
     import importlib
 
     from frictionwrench.solvers import _jit
@@ -152,15 +155,18 @@ def test_the_figure_workers_first_task_compiles_only_what_the_cache_lacks(monkey
     monkeypatch.setattr(_jit, "_DIR", "somewhere")
     monkeypatch.setattr(_jit, "cached", lambda kernel, args: kernel in cached)
     cached.add(kernels[1])
-    rep._kernels_there()                        # a cold run: Lemke's kernel is compiled by the other process
+    rep._kernels_there()
+    rep._lemke_there()                          # a cold run: Lemke's kernel is compiled by the main process
     assert calls == [(0, 1), (2, 3)]
     cached.update(kernels + [_solve_lcp_range])  # a warm one
     rep._kernels_there()
+    rep._lemke_there()
     assert calls == [(0, 1), (2, 3), "lemke"]
     monkeypatch.setattr(_jit, "_DIR", None)
     monkeypatch.setattr(_jit, "cached", lambda kernel, args: False)   # (as it is without a cache)
     rep._kernels_there()
-    assert len(calls) == 3
+    rep._lemke_there()
+    assert calls == [(0, 1), (2, 3), "lemke", "lemke"]
 
 
 def test_mu_crit_map_is_written_and_matches_the_exact_coefficient(run):

@@ -88,7 +88,7 @@ _compiling = threading.local()
 def compiled(fn, *args, **kwargs):
     """``fn(*args, **kwargs)`` with every kernel it reaches compiled (or loaded from the disk cache),
     none interpreted: for a process that prepares the kernels of later work, which every process
-    then loads from the cache (the figure worker of ``reproduce`` does so for its later steps).
+    then loads from the cache (``reproduce`` does so for the kernels of its later steps).
     Only the calling thread's calls are affected."""
     before = getattr(_compiling, "on", False)
     _compiling.on = True

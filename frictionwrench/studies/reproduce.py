@@ -56,7 +56,7 @@ class Context:
     timings: dict = field(default_factory=dict)       #: step name -> s
     files: list = field(default_factory=list)         #: every file written, in order (paths; Futures until the end)
     pool: object = None                               #: the worker (an executor: figures, tables, a sweep), or None
-    ahead: dict = field(default_factory=dict)         #: its Futures: "kernels" (:func:`_figure_worker`)
+    ahead: dict = field(default_factory=dict)         #: its Future "kernels" until waited for (:func:`_figure_worker`)
 
     def submit(self, fn, *args, **kwargs):
         """``fn(*args, **kwargs)`` in the worker, where there is one (then a Future of its value),
@@ -75,8 +75,7 @@ class Context:
         """The sweep of problem ``key`` in ``scenario`` (computed once, written as CSV + JSON: the
         CSV's path joins ``files``)."""
         if (key, scenario) not in self.sweeps:
-            if not self.sweeps:                 # the first sweep: the kernels of a cold run, on both cores
-                _kernels_ahead(self)
+            _kernels_ahead(self)                # (the first time:) the kernels of a cold run, on both cores
             label = f"sweep {PROBLEMS[key]} scenario {scenario}"
             report = None if self.progress is None else (lambda d, t: self.progress(label, d, t))
             result = sweep(self.problem(key), scenario, grid_deg=self.grids.get(key), progress=report,
@@ -165,6 +164,7 @@ def step_object_friction(ctx):
                                   write_object_friction_csv)
 
     problem, grid = ctx.problem("2joint"), ctx.grids.get("2joint")
+    _kernels_ahead(ctx)             # (where no sweep came before:) Lemke's kernel compiled here, not twice
     last = (2, MU_OBJECT[-1])       # one of the three costly sweeps, in the worker (where there is one) meanwhile
     far = ctx.submit(object_friction_sweep, problem, *last, grid_deg=grid)
     study = object_friction(problem, grid_deg=grid, given={last: far})
@@ -226,7 +226,7 @@ STEPS = [
 
 
 def _load_plotting():
-    """Import what the figures need (the worker's second task, after the kernels', during the sweeps)."""
+    """Import what the figures need (the worker's third task, after the kernels', during the sweeps)."""
     from ..plotting import continuation, figures, object_friction  # noqa: F401
     from ..plotting._canvas import require_matplotlib
 
@@ -281,24 +281,29 @@ def _mixed_solve():
 
 def _kernels_there():
     """The figure worker's first task: compile each kernel of :func:`_worker_kernels` that the disk
-    cache lacks (what it holds is not loaded: the worker never calls these kernels itself), then
-    load Lemke's kernel where the cache holds it, for the worker's own sweep of step "object
-    friction" (a process's first kernel load takes about 0.4 s more: better now, while this process
-    runs the sweeps, than then; in a cold run this process compiles it). Nothing is done without a
-    disk cache (a compiled kernel would stay in the worker)."""
-    from ..solvers import _jit
-    from ..solvers.lemke import _solve_lcp_range
-
+    cache lacks. What it holds is not loaded (the worker never calls these kernels itself), and
+    nothing is done without a disk cache (a compiled kernel would stay in the worker)."""
     for kernel, args in _worker_kernels():
         if _to_compile(kernel, args):
             kernel(*args)
-    if _jit.cached(_solve_lcp_range, _lemke_tiny()):
+
+
+def _lemke_there():
+    """The figure worker's second task: load Lemke's kernel for the worker's own sweep of step
+    "object friction" where the disk cache holds it (a process's first kernel load takes about 0.4 s
+    more: better now, while the main process runs the sweeps, than then), or compile it where there
+    is no disk cache. In a first (cold) run the main process compiles it (:func:`_compile_here`)."""
+    from ..solvers import _jit
+    from ..solvers.lemke import _solve_lcp_range
+
+    if _jit._DIR is None or _jit.cached(_solve_lcp_range, _lemke_tiny()):
         _mixed_solve()
 
 
 def _compile_here():
-    """What this process compiles while the worker compiles its kernels (:func:`_kernels_there`): the
-    box-LCP kernel and Lemke's (:func:`_mixed_solve`)."""
+    """The kernels this process compiles (or loads) while the worker compiles its own
+    (:func:`_kernels_there`): the box-LCP kernel and Lemke's (:func:`_mixed_solve`), both used here
+    later in any case."""
     from ..solvers import compiled, solve_box_lcp
 
     compiled(solve_box_lcp, np.eye(3) * 2.0, np.array([-1.0, 0.5, 0.2]), np.zeros(3), np.ones(3))
@@ -306,19 +311,20 @@ def _compile_here():
 
 
 def _kernels_ahead(ctx):
-    """In a first (cold) run, where the figure worker compiles its kernels (:func:`_kernels_there`),
-    compile the others here meanwhile (:func:`_compile_here`), and wait for the worker's before the
-    sweeps use them, so that this process loads them from the disk cache rather than compile them
-    a second time. Otherwise (no worker, no disk cache, the kernels cached) return at once; a failed,
-    lost or stuck worker only means this process compiles them itself."""
-    task = ctx.ahead.get("kernels")
-    if task is None or not any(_to_compile(kernel, args) for kernel, args in _worker_kernels()):
+    """Once per run with a figure worker, before the first step that needs the kernels: compile (or
+    load) this process's kernels (:func:`_compile_here`), then, where the worker compiles its own (a
+    first, cold run: they are not in the disk cache yet), wait for them, so that this process loads
+    them rather than compile them a second time. A failed, lost or stuck worker only means this
+    process compiles them itself. Without a worker: nothing (each kernel is compiled where needed)."""
+    task = ctx.ahead.pop("kernels", None)
+    if task is None:
         return
     _compile_here()
-    try:
-        task.result(timeout=AHEAD_TIMEOUT)
-    except Exception:  # noqa: BLE001 -- only a head start: compile them here
-        pass
+    if any(_to_compile(kernel, args) for kernel, args in _worker_kernels()):
+        try:
+            task.result(timeout=AHEAD_TIMEOUT)
+        except Exception:  # noqa: BLE001 -- only a head start: compile them here
+            pass
 
 
 #: longest wait (s) for the kernels the figure worker compiles (each takes seconds); then this
@@ -352,11 +358,13 @@ def _figure_worker():
     """One spawned worker process (figures, tables, a sweep of the object-friction step: everything
     :meth:`Context.submit` sends) and the Future of its first task (``{"kernels": ..}``), or (None, {})
     where processes cannot be made here; that task compiles the kernels of a cold run that this
-    process does not (:func:`_kernels_there`), the next loads the plotting modules."""
+    process does not (:func:`_kernels_there`), the next ones load Lemke's kernel (:func:`_lemke_there`)
+    and the plotting modules."""
     try:
         pool = ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("spawn"), initializer=_figure_worker_start)
         with ctrl_c_for_the_caller():       # the process starts with the first task
             ahead = {"kernels": pool.submit(_kernels_there)}
+            pool.submit(_lemke_there)
             pool.submit(_load_plotting)
     except (OSError, NotImplementedError):   # no semaphores or processes in this environment
         return None, {}
