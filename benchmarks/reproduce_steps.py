@@ -40,7 +40,7 @@ def run(tree, quick=False):
 
 
 def rest(repeat, pickle_path):
-    """Medians of the steps after the sweeps, with and without the figure worker, alternately."""
+    """Medians of the steps after the sweeps, with and without the figure worker, alternately (A B B A)."""
     import importlib
     import pickle
 
@@ -56,8 +56,8 @@ def rest(repeat, pickle_path):
     cached = rep.Step("sweeps", lambda ctx: ctx.sweeps.update(sweeps) or [])
     runs = {"figure worker": [], "no worker": []}
     loads = [os.getloadavg()[0]]
-    for _ in range(repeat):
-        for name in runs:
+    for i in range(repeat):         # A B B A, as the trees below
+        for name in (list(runs) if i % 2 == 0 else list(runs)[::-1]):
             with tempfile.TemporaryDirectory() as out:
                 ctx = rep.reproduce(out, steps=[cached] + [s for s in rep.STEPS if not _is_sweep(s.name)],
                                     figure_worker=name == "figure worker")
