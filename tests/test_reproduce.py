@@ -57,10 +57,10 @@ def test_the_figure_worker_writes_the_same_bytes_and_raises_the_figures_errors(r
     _, ctx = run
     sweeps = [ctx.sweeps["2joint", s] for s in (1, 2, 3)]
     here = rep.Context(tmp_path)
-    pool, ahead = rep._figure_worker()
-    there = rep.Context(tmp_path, pool=pool, ahead=ahead)
+    pool, kernels = rep._figure_worker()
+    there = rep.Context(tmp_path, pool=pool, kernels=kernels)
     try:
-        assert ahead["kernels"].result() is None   # the kernels of a cold run, compiled there where not cached
+        assert kernels.result() is None   # the kernels of a cold run, compiled there where not cached
         workers = list(pool._processes.values())
         a = here.submit(plot_com_polar, sweeps, "psi_max", tmp_path / "here.png", "t")
         b = there.submit(plot_com_polar, sweeps, "psi_max", tmp_path / "there.png", "t").result()
@@ -125,15 +125,15 @@ def test_waiting_for_the_figure_workers_compiles(monkeypatch, tmp_path):
     rep._kernels_ahead(rep.Context(tmp_path))                        # no worker
     assert events == []
     cached.update(kernels)
-    ctx = rep.Context(tmp_path, ahead={"kernels": Task()})
+    ctx = rep.Context(tmp_path, kernels=Task())
     rep._kernels_ahead(ctx)                                          # the worker's kernels cached: no wait
     rep._kernels_ahead(ctx)                                          # and once per run
     assert events == ["here"]
     cached.discard(kernels[-1])                                      # one of them not: the error is swallowed
-    rep._kernels_ahead(rep.Context(tmp_path, ahead={"kernels": Task()}))
+    rep._kernels_ahead(rep.Context(tmp_path, kernels=Task()))
     assert events == ["here", "here", ("result", rep.AHEAD_TIMEOUT)]
     monkeypatch.setattr(_jit, "_DIR", None)                          # no disk cache: nothing to wait for
-    rep._kernels_ahead(rep.Context(tmp_path, ahead={"kernels": Task()}))
+    rep._kernels_ahead(rep.Context(tmp_path, kernels=Task()))
     assert events == ["here", "here", ("result", rep.AHEAD_TIMEOUT), "here"]
 
 

@@ -56,7 +56,7 @@ class Context:
     timings: dict = field(default_factory=dict)       #: step name -> s
     files: list = field(default_factory=list)         #: every file written, in order (paths; Futures until the end)
     pool: object = None                               #: the worker (an executor: figures, tables, a sweep), or None
-    ahead: dict = field(default_factory=dict)         #: its Future "kernels" until waited for (:func:`_figure_worker`)
+    kernels: object = None                            #: its Future of a cold run's kernels, until waited for
 
     def submit(self, fn, *args, **kwargs):
         """``fn(*args, **kwargs)`` in the worker, where there is one (then a Future of its value),
@@ -316,7 +316,7 @@ def _kernels_ahead(ctx):
     first, cold run: they are not in the disk cache yet), wait for them, so that this process loads
     them rather than compile them a second time. A failed, lost or stuck worker only means this
     process compiles them itself. Without a worker: nothing (each kernel is compiled where needed)."""
-    task = ctx.ahead.pop("kernels", None)
+    task, ctx.kernels = ctx.kernels, None
     if task is None:
         return
     _compile_here()
@@ -356,19 +356,19 @@ def _exit_now():
 
 def _figure_worker():
     """One spawned worker process (figures, tables, a sweep of the object-friction step: everything
-    :meth:`Context.submit` sends) and the Future of its first task (``{"kernels": ..}``), or (None, {})
-    where processes cannot be made here; that task compiles the kernels of a cold run that this
+    :meth:`Context.submit` sends) and the Future of its first task, or (None, None) where processes
+    cannot be made here; that task compiles the kernels of a cold run that this
     process does not (:func:`_kernels_there`), the next ones load Lemke's kernel (:func:`_lemke_there`)
     and the plotting modules."""
     try:
         pool = ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("spawn"), initializer=_figure_worker_start)
         with ctrl_c_for_the_caller():       # the process starts with the first task
-            ahead = {"kernels": pool.submit(_kernels_there)}
+            kernels = pool.submit(_kernels_there)
             pool.submit(_lemke_there)
             pool.submit(_load_plotting)
     except (OSError, NotImplementedError):   # no semaphores or processes in this environment
-        return None, {}
-    return pool, ahead
+        return None, None
+    return pool, kernels
 
 
 def reproduce(out="frictionwrench-reproduction", *, grids=None, map_points=201, progress=None, steps=None,
@@ -393,7 +393,7 @@ def reproduce(out="frictionwrench-reproduction", *, grids=None, map_points=201, 
         require_matplotlib()
     ctx = Context(Path(out), dict(grids or {}), map_points, progress, workers=check_workers(workers))
     ctx.out.mkdir(parents=True, exist_ok=True)
-    ctx.pool, ctx.ahead = _figure_worker() if figure_worker else (None, {})
+    ctx.pool, ctx.kernels = _figure_worker() if figure_worker else (None, None)
     try:
         for step in STEPS if steps is None else steps:
             t = time.perf_counter()
