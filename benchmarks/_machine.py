@@ -42,6 +42,12 @@ def revision(tree):
     return commit + (" + changes" if changed else "")
 
 
+def in_turn(items, i):
+    """The list ``items`` in round ``i`` of alternating runs: in order for even ``i``, reversed for odd
+    (A B B A: a run second in its round is often slower, so each goes second as often)."""
+    return items if i % 2 == 0 else items[::-1]
+
+
 def median_time(fn, repeats, warmup=False):
     """``(median seconds of repeats calls of fn(), the last result)``; one untimed call first if ``warmup``."""
     if warmup:

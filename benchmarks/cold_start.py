@@ -5,14 +5,15 @@ Each job runs as a fresh process twice with one new, empty ``NUMBA_CACHE_DIR``: 
 ``--repeat`` such pairs, medians and the ratio cold / warm, with the CPU time of each run (its
 processes, the figure worker's included) and the lowest cold / warm that this CPU time allows on
 this machine's cores: a cold run cannot take less wall time than its CPU time over the cores.
-Jobs: a single ``solve`` (the
-default problem, scenario 2, ``--tau 1,1``), ``maxima`` of the default configuration in the
-three scenarios, a ``sweep`` of scenario 2 on ``--samples`` configurations, and with
-``--reproduce`` the whole ``reproduce`` (minutes; ``--quick``: ``reproduce --quick``, its coarse
-grids; ``--workers N``: passed to ``reproduce``). ``--compare DIR`` times a second source tree
-(e.g. ``git archive <commit> | tar -x -C DIR``) in the same run, job by job alternately in the
-order A B B A, so the two are measured under the same load. Prints a markdown table (machine, load, versions);
-``--write`` also writes it to ``benchmarks/results/cold_start.md``.
+
+Jobs: a single ``solve`` (the default problem, scenario 2, ``--tau 1,1``), ``maxima`` of the
+default configuration in the three scenarios, a ``sweep`` of scenario 2 on ``--samples``
+configurations, and with ``--reproduce`` the whole ``reproduce`` (minutes; ``--quick``:
+``reproduce --quick``, its coarse grids; ``--workers N``: passed to ``reproduce``). ``--compare
+DIR`` times a second source tree (e.g. ``git archive <commit> | tar -x -C DIR``) in the same run,
+job by job alternately in the order A B B A, so the two are measured under the same load. Prints
+a markdown table (machine, load, versions); ``--write`` also writes it to
+``benchmarks/results/cold_start.md``.
 
 Run: ``python benchmarks/cold_start.py [--compare DIR] [--reproduce] [--write]``.
 """
@@ -28,7 +29,7 @@ import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).parent))
-from _machine import machine_report, publish, revision  # noqa: E402
+from _machine import in_turn, machine_report, publish, revision  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -83,8 +84,8 @@ def main():
     loads, cores = [load()], len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
     times = {}
     for name, argv in jobs(args.samples, args.reproduce, args.quick, args.workers).items():
-        for i in range(args.repeat):    # in turn, in the order A B B A (a run second in turn is often slower)
-            for label, source in (list(sources.items()) if i % 2 == 0 else list(sources.items())[::-1]):
+        for i in range(args.repeat):
+            for label, source in in_turn(list(sources.items()), i):
                 with tempfile.TemporaryDirectory() as cache:
                     cold = run(source, argv, cache)
                     warm = run(source, argv, cache)

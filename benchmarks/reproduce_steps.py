@@ -23,7 +23,7 @@ import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).parent))
-from _machine import machine_report, publish, revision  # noqa: E402
+from _machine import in_turn, machine_report, publish, revision  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -56,8 +56,8 @@ def rest(repeat, pickle_path):
     cached = rep.Step("sweeps", lambda ctx: ctx.sweeps.update(sweeps) or [])
     runs = {"figure worker": [], "no worker": []}
     loads = [os.getloadavg()[0]]
-    for i in range(repeat):         # A B B A, as the trees below
-        for name in (list(runs) if i % 2 == 0 else list(runs)[::-1]):
+    for i in range(repeat):
+        for name in in_turn(list(runs), i):
             with tempfile.TemporaryDirectory() as out:
                 ctx = rep.reproduce(out, steps=[cached] + [s for s in rep.STEPS if not _is_sweep(s.name)],
                                     figure_worker=name == "figure worker")
@@ -95,8 +95,8 @@ def main():
         run(tree, quick=True)
     runs = {name: [] for name in trees}
     loads = [os.getloadavg()[0]]
-    for i in range(args.repeat):    # in turn, and in the other order every second time: ABBA
-        for name, tree in (list(trees.items()) if i % 2 == 0 else list(trees.items())[::-1]):
+    for i in range(args.repeat):
+        for name, tree in in_turn(list(trees.items()), i):
             runs[name].append(run(tree))
             loads.append(os.getloadavg()[0])
     for rs in runs.values():        # the sweeps in one row, whatever steps a tree splits them into
