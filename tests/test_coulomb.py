@@ -9,7 +9,7 @@ from frictionwrench import ContactSystem, InputError, ProblemFileError, PushingT
     solve_box_lcp, solve_contact, solve_friction_contact
 from frictionwrench.cli import main
 from frictionwrench.model.contact import Contact
-from frictionwrench.solvers.mixed import mixed_error, solve_mixed
+from frictionwrench.solvers.mixed import mixed_residual, solve_mixed
 from helpers import pinocchio_model, random_q, random_task, reyes_task
 
 
@@ -80,9 +80,30 @@ def test_coulomb_conditions_row_by_row(kind, scenario):
         system = ContactSystem.assemble(task, random_q(rng, task.snake), scenario)
         for tau in rng.normal(scale=2.0, size=(5, 3)):
             sol = solve_contact(system, tau)
-            assert sol.status.startswith("solved") and sol.kkt_residual <= 1e-10
+            assert sol.status.startswith("solved") and sol.relative_residual <= 1e-10
             seen.update(check_coulomb(system, sol, tau))
     assert {"stick", "separated"} & seen and seen & {"slide+", "slide-"}   # the tests reach sliding
+
+
+@pytest.mark.parametrize("mu", [0.0, 1e-9, 1e-3, 1.0, 1e3, 1e6])
+@pytest.mark.parametrize("kind", sorted(BUILDERS))
+def test_every_friction_coefficient_solves(kind, mu):
+    """From frictionless to sticking (1e6, the problem files' largest ``mu``), on one and two object
+    contacts and an obstacle, each answer checked row by row by Coulomb's conditions (issue 29: at
+    ``mu = 1e6`` the acceptance test used to reject every state pattern on some processors)."""
+    rng = np.random.default_rng([29, len(kind), int(np.log10(mu)) + 20 if mu else 99])
+    for trial in range(4):
+        task = BUILDERS[kind](rng, 4, mu=mu)
+        q = random_q(rng, task.snake)
+        for scenario in (1, 2, 3):
+            system = ContactSystem.assemble(task, q, scenario)
+            tau = rng.normal(scale=2.0, size=(6, 3))
+            batch = solve_contact(system, tau)
+            for j in range(len(tau)):
+                sol = solve_contact(system, tau[j])
+                assert sol.status.startswith("solved") and sol.relative_residual <= 1e-10
+                check_coulomb(system, sol, tau[j])
+                np.testing.assert_allclose(batch.lam[j], sol.lam, rtol=1e-9, atol=1e-12 * np.abs(sol.lam).max())
 
 
 def test_batch_equals_single_solves():
@@ -173,17 +194,37 @@ def test_mixed_solve_against_solve_friction_contact_and_enumeration():
     assert compared >= 5
 
 
-def test_natural_map_error_detects_violations():
+def test_mixed_residual_is_row_wise_and_detects_violations():
+    """The acceptance test of the mixed solve: unchanged by any positive row scaling of (D, c) and by
+    the units of a contact's forces, zero at the exact answer, and large at a perturbed one."""
     rng = np.random.default_rng(2)
-    task = one_contact(rng, 3, 0.5)
+    task = with_obstacle(rng, 4, 0.5)
     s = ContactSystem.assemble(task, random_q(rng, task.snake), 2)
-    c = s.c(rng.normal(size=(1, 2)))
-    lam, err, _ = solve_mixed(s.D[None], c, s.lo[None], s.hi[None], *s.cones)
-    assert err[0] <= 1e-12
-    for row, delta in ((0, 1e-3), (1, 1e-3), (2, 1e-3)):
-        bad = lam.copy()
-        bad[0, row] += delta * (1 + abs(bad[0, row]))
-        assert mixed_error(s.D[None], c, s.lo[None], s.hi[None], *s.cones, bad)[0] > 1e-6
+    c = s.c(rng.normal(size=(1, 3)))
+    args = (s.D[None], c, s.lo[None], s.hi[None], *s.cones)
+    lam, res, _ = solve_mixed(*args)
+    assert res[0] <= 1e-12
+    n = s.n_rows
+    rows = np.exp(rng.uniform(-20, 20, n))                      # any row scaling
+    units = np.ones(n)                                          # per contact (n, t rows together), and a wheel
+    units[:2], units[2:4], units[4:] = 1e-7, 1e6, 1e3
+    D2, c2 = rows[:, None] * s.D * units[None, :], rows * c
+    lam2 = lam / units
+    scaled = mixed_residual(D2[None], c2, s.lo[None] / units, s.hi[None] / units, *s.cones, lam2)[1][0]
+    assert scaled <= 1e-12
+    rejected = 0
+    for row in range(n):                # a perturbed answer: rejected, or projected back onto the solution
+        for sign in (1.0, -1.0):
+            bad = lam.copy()
+            bad[0, row] += sign * 1e-3 * (1 + abs(bad[0, row]))
+            moved, ref = mixed_residual(*args, bad)
+            if np.array_equal(moved, lam):
+                continue
+            assert ref[0] > 1e-6, (row, sign, ref)
+            again = mixed_residual(D2[None], c2, s.lo[None] / units, s.hi[None] / units, *s.cones, bad / units)[1][0]
+            np.testing.assert_allclose(again, ref[0], rtol=1e-6)
+            rejected += 1
+    assert rejected >= n
 
 
 @pytest.mark.parametrize("scenario", [1, 3])

@@ -22,7 +22,9 @@ class ContactSolution:
     ``[ax, ay, alpha]`` at its COM in {N}), the invariant lengths (W/s), ``contact``
     (``"active"`` when ``lambda_c > 0``, ``"bilateral"`` for a point contact), ``wheels``
     (``"stick"``, ``"slide+"``: ``lambda_k = +b_k``, the link slides along ``+t_k``,
-    ``"slide-"``), and the natural-map ``kkt_residual``. With several contacts, friction or
+    ``"slide-"``), the natural-map ``kkt_residual`` (N, the largest ``|lam_i - clip(lam_i - w_i, lo_i,
+    hi_i)|``) and the ``relative_residual`` that accepted the answer (dimensionless: each row against
+    its own terms, :func:`frictionwrench.solvers.row_residuals`). With several contacts, friction or
     obstacles (docs/model.md section 9) ``contact`` is a list with one state per contact
     (``"separated"``, ``"stick"``, ``"slide+"``: ``lambda_t = +mu lambda_n``, ``w_t <= 0``,
     ``"slide-"`` for ``mu > 0``; ``"active"`` or ``"separated"`` for a frictionless contact).
@@ -40,6 +42,7 @@ class ContactSolution:
     kkt_residual: object
     status: object
     solver: str
+    relative_residual: object = None
 
     def to_dict(self):
         """JSON-ready dict of a single solution (the ``frictionwrench solve --json`` keys)."""
@@ -52,6 +55,7 @@ class ContactSolution:
             "contact": self.contact if isinstance(self.contact, str) else list(map(str, self.contact)),
             "wheels": list(self.wheels),
             "kkt_residual": float(self.kkt_residual),
+            "relative_residual": float(self.relative_residual),
             "status": self.status,
             "solver": self.solver,
         }
@@ -77,7 +81,9 @@ def solve_contact(system: ContactSystem, tau, solver="exact", *, fallback=True, 
     solved as one mixed problem of box rows and cone rows (:func:`frictionwrench.solvers.mixed.
     solve_mixed`): ``solver`` ``"exact"`` (default) or ``"lemke"`` for Lemke's method on its LCP
     followed by the exact pattern solve, ``"enumerate"`` for every state pattern;
-    ``kkt_residual`` is then the natural-map error of the box and cone rows together.
+    ``kkt_residual`` and ``relative_residual`` are then those of the box rows and the cone rows
+    together, a cone row judged as a box row with the bounds ``[-mu lambda_n, mu lambda_n]``
+    (:mod:`frictionwrench.solvers.cone`).
     """
     if not isinstance(system, ContactSystem):
         raise InputError(f"system must be a ContactSystem, got {type(system).__name__}")
@@ -122,7 +128,8 @@ def solve_contact(system: ContactSystem, tau, solver="exact", *, fallback=True, 
         contact=str(contact) if single and not isinstance(contact, list) else contact,
         wheels=list(map(str, wheels)) if single else wheels,
         kkt_residual=float(residual) if single else residual, status=str(status) if single else status,
-        solver=res.solver)
+        solver=res.solver, relative_residual=float(res.relative_residual) if single else
+        np.reshape(res.relative_residual, lead))
 
 
 # -- box rows and cone rows together (docs/model.md section 9) ------------------------------
@@ -151,7 +158,9 @@ def contact_states(task, lam, w, scale):
 
 def _solve_with_cones(system, tau, solver, options):
     """:func:`solve_contact` for a system with cone rows: one mixed box-and-cone solve."""
+    from ..solvers.cone import coulomb_box
     from ..solvers.mixed import solve_mixed
+    from ..solvers.result import natural_map_residual
 
     if solver not in CONE_SOLVERS:
         raise InputError(f"solver {solver!r} solves box LCPs only; a task with friction at a contact (cone rows) "
@@ -165,13 +174,14 @@ def _solve_with_cones(system, tau, solver, options):
     n = system.n_rows
     lead = c.shape[:-1]
     normal, tangent, mu = system.cones
-    lam, err, status = solve_mixed(batch.D, c.reshape(-1, n), batch.lo, batch.hi, normal, tangent, mu,
+    lam, rel, status = solve_mixed(batch.D, c.reshape(-1, n), batch.lo, batch.hi, normal, tangent, mu,
                                    solver=CONE_SOLVERS[solver], **options)
     failed = ~np.char.startswith(status.astype(str), "solved")
     if failed.any():
         first = np.flatnonzero(failed)[0]
         raise SolverError(f"the box-and-cone solve failed on {failed.sum()} problem(s), first: status "
-                          f"'{status[first]}'", status=status.reshape(lead), residual=err.reshape(lead))
+                          f"'{status[first]}', relative residual {rel[first]:.3g}", status=status.reshape(lead),
+                          residual=rel.reshape(lead))
     lam = lam.reshape(lead + (n,))
     w = system._apply(system.D, lam) + c
     qdd, a_obj = system.accelerations(tau, lam)
@@ -183,7 +193,10 @@ def _solve_with_cones(system, tau, solver, options):
     wheels = _wheel_states(lam[..., k:], w[..., k:], bounds_lo, bounds_hi, scale)
     contact = contact_states(system.task, lam, w, scale)
     single = len(lead) == 0
-    residual, status = err.reshape(lead), status.reshape(lead)
+    lo_c, hi_c = (system.lo[:, None], system.hi[:, None]) if per else (system.lo, system.hi)
+    _, lo_c, hi_c = coulomb_box(lam, lo_c, hi_c, normal, tangent, mu)
+    residual, status = natural_map_residual(lam, w, lo_c, hi_c), status.reshape(lead)
+    rel = rel.reshape(lead)
     return ContactSolution(
         lam=lam, w=w, qdd=qdd, a_obj=a_obj,
         lambda_norm2=system.lambda_norm2(lam), a_obj_norm2=system.a_obj_norm2(a_obj),
@@ -191,4 +204,4 @@ def _solve_with_cones(system, tau, solver, options):
         contact=list(map(str, contact)) if single else contact,
         wheels=list(map(str, wheels)) if single else wheels,
         kkt_residual=float(residual) if single else residual, status=str(status) if single else status,
-        solver=f"box-and-cone {CONE_SOLVERS[solver]}")
+        solver=f"box-and-cone {CONE_SOLVERS[solver]}", relative_residual=float(rel) if single else rel)

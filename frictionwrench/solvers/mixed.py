@@ -15,9 +15,10 @@ for only an upper one, ``lambda = y_+ - y_-`` for a free row), cone pairs as in
 :mod:`.fc2d.lemke` (``lambda_t = b_+ - b_-`` and a sliding multiplier ``l``). Lemke's method
 solves it; the answer is then solved again exactly on its pattern (each box row at ``lo``, at
 ``hi`` or inside; each cone separated, stick, slide+ or slide-: one linear system), and checked
-by the natural-map error :func:`mixed_error`. Where Lemke ends on a ray or the error stays above
-``tol``, every pattern of a small problem is tried (``enumerate``), so no problem is given up
-while one of its patterns solves it; otherwise the failure is reported with the error.
+by the row-wise residual :func:`mixed_residual` (each row against its own terms, at any ``mu``).
+Where Lemke ends on a ray or the residual stays above ``tol``, every pattern of a small problem is
+tried (``enumerate``), so no problem is given up while one of its patterns solves it; otherwise
+the failure is reported with the residual.
 """
 
 import itertools
@@ -26,7 +27,8 @@ import numpy as np
 
 from ..errors import InputError
 from . import lemke as _lemke
-from .cone import project_cone
+from .cone import coulomb_box
+from .result import rows_relative
 
 #: pattern codes of a box row (cone rows use the codes of :mod:`.fc2d._core`: 0 separated,
 #: 1 stick, 2 slide+, 3 slide-)
@@ -95,25 +97,25 @@ def lcp_of(D, c, lo, hi, normal, tangent, mu):
     return M, q, a, E
 
 
-def mixed_error(D, c, lo, hi, normal, tangent, mu, lam):
-    """Natural-map error of ``lam`` (N, n): box rows ``lambda - clip(lambda - w, lo, hi)``, cone
-    pairs De Saxce's ``lambda - P_C(lambda - (w + [mu |w_t|, 0]))``, together
-    ``||.||_2 / (1 + ||c||_2)`` per problem (0 exactly at the solutions; ``inf`` where ``lam`` is
-    not finite). ``D``, ``lo``, ``hi`` (G, n...) shared by consecutive blocks of N / G problems."""
+def mixed_residual(D, c, lo, hi, normal, tangent, mu, lam):
+    """``(lam, residual)``: ``lam`` (N, n) put into the feasible set and its row-wise relative
+    residual (N,) (:func:`.cone.coulomb_box`: each row against its own terms, invariant under any
+    positive scaling of a row and under the units of a contact, at any ``mu``; 0 exactly at the
+    solutions, ``inf`` where ``lam`` is not finite). ``D``, ``lo``, ``hi`` (G, n...) are shared by
+    consecutive blocks of N / G problems."""
     N, n = lam.shape
     G = D.shape[0]
     g = N // G
     finite = np.all(np.isfinite(lam), axis=1)
-    lam0 = np.where(finite[:, None], lam, 0.0)
-    w = np.einsum("kij,ksj->ksi", D, lam0.reshape(G, g, n)).reshape(N, n) + c   # (D not repeated)
-    box = _box_rows(n, normal, tangent)
-    x = lam0[:, box].reshape(G, g, -1)
-    e_box = (x - np.clip(x - w[:, box].reshape(G, g, -1), lo[:, None, box], hi[:, None, box])).reshape(N, -1)
-    rn, rt, wn, wt = lam0[:, normal], lam0[:, tangent], w[:, normal], w[:, tangent]
-    pn, pt = project_cone(rn - wn - mu * np.abs(wt), rt - wt, mu)
-    err = np.sqrt((e_box ** 2).sum(1) + ((rn - pn) ** 2).sum(1) + ((rt - pt) ** 2).sum(1))
-    err = err / (1.0 + np.linalg.norm(c, axis=1))
-    return np.where(finite, err, np.inf)
+    lam, lo_k, hi_k = coulomb_box(np.where(finite[:, None], lam, 0.0), np.repeat(lo, g, axis=0),
+                                  np.repeat(hi, g, axis=0), normal, tangent, mu)
+    L = lam.reshape(G, g, n)
+    with np.errstate(over="ignore", invalid="ignore"):
+        w = np.einsum("kij,ksj->ksi", D, L).reshape(N, n) + c
+        terms = np.einsum("kij,ksj->ksi", np.abs(D), np.abs(L)).reshape(N, n) + np.abs(c)
+    diag = np.repeat(np.diagonal(D, axis1=1, axis2=2), g, axis=0)
+    rel = rows_relative(w, terms, diag, lam, lo_k, hi_k).max(axis=1, initial=0.0)
+    return np.where(finite[:, None], lam, np.nan), np.where(finite & np.isfinite(rel), rel, np.inf)
 
 
 def identify(D, c, lo, hi, normal, tangent, mu, lam):
@@ -180,27 +182,30 @@ def solve_patterns(D, c, lo, hi, normal, tangent, mu, codes_b, codes_c):
 
 
 def _enumerate_one(D, c, lo, hi, normal, tangent, mu, tol):
-    """Every pattern of one problem: the solution of smallest norm and the number of distinct ones
-    (``(None, 0)`` without a solution, ``(None, -patterns)`` where there are too many patterns)."""
+    """Every pattern of one problem: the solution of smallest norm, its residual and the number of
+    distinct solutions (``(None, inf, 0)`` without a solution, ``(None, inf, -patterns)`` where
+    there are too many patterns)."""
     n = c.size
     box = _box_rows(n, normal, tangent)
     choices = [[INSIDE] + ([AT_LO] if np.isfinite(lo[i]) else []) + ([AT_HI] if np.isfinite(hi[i]) else [])
                for i in box]
     count = int(np.prod([len(ch) for ch in choices])) * 4 ** len(normal)
     if count > MAX_PATTERNS:
-        return None, -count
+        return None, np.inf, -count
     pats = np.array(list(itertools.product(*choices, *[range(4)] * len(normal))), dtype=np.int8).reshape(count, -1)
     lam = solve_patterns(D, c, lo, hi, normal, tangent, mu, pats[:, :box.size], pats[:, box.size:])
-    err = mixed_error(D[None], np.broadcast_to(c, (count, n)), lo[None], hi[None], normal, tangent, mu, lam)
-    good = lam[err <= tol]
-    if not len(good):
-        return None, 0
-    good = good[np.argsort(np.linalg.norm(good, axis=1))]
-    distinct = [good[0]]
-    for x in good[1:]:
+    lam, res = mixed_residual(D[None], np.broadcast_to(c, (count, n)), lo[None], hi[None], normal, tangent, mu, lam)
+    good = res <= tol
+    if not good.any():
+        return None, np.inf, 0
+    lam, res = lam[good], res[good]
+    order = np.argsort(np.linalg.norm(lam, axis=1))
+    lam, res = lam[order], res[order]
+    distinct = [lam[0]]
+    for x in lam[1:]:
         if all(np.abs(x - s).max() > 1e-8 * (1 + np.abs(s).max()) for s in distinct):
             distinct.append(x)
-    return distinct[0], len(distinct)
+    return lam[0], res[0], len(distinct)
 
 
 def solve_mixed(D, c, lo, hi, normal, tangent, mu, solver="lemke", tol=1e-10, pivot_tol=1e-11, max_iter=None,
@@ -218,15 +223,15 @@ def solve_mixed(D, c, lo, hi, normal, tangent, mu, solver="lemke", tol=1e-10, pi
         ``"lemke"``: the LCP of :func:`lcp_of`, then the exact pattern solve, and the enumeration
         where that fails; ``"enumerate"``: every pattern (small problems), the smallest solution.
     tol : float
-        Natural-map error (:func:`mixed_error`) at or below which an answer is a solution.
+        Row-wise relative residual (:func:`mixed_residual`) at or below which an answer is a solution.
     polish : bool
         With ``"lemke"``: solve every answer again on its pattern, so that the rows at a bound,
-        separated or sliding hold exactly (default); False: only the answers whose error exceeds
-        ``tol`` (a search that needs the values, not exact rows: about half the time).
+        separated or sliding hold exactly (default); False: only the answers whose residual exceeds
+        ``tol`` (a search that needs the values, not exact rows).
 
     Returns
     -------
-    lam (N, n), error (N,), status (N,) object array: ``"solved"``, ``"solved: one of K
+    lam (N, n), residual (N,), status (N,) object array: ``"solved"``, ``"solved: one of K
     solutions"`` (enumeration found several), or the reason of failure (``lam`` NaN).
     """
     normal, tangent = np.asarray(normal, dtype=int), np.asarray(tangent, dtype=int)
@@ -235,42 +240,47 @@ def solve_mixed(D, c, lo, hi, normal, tangent, mu, solver="lemke", tol=1e-10, pi
     g = N // D.shape[0]
     status = np.full(N, "solved", dtype=object)
     if solver == "lemke":
-        M, q, a, E = lcp_of(D, c, lo, hi, normal, tangent, mu)
-        z, code, _, _ = _lemke.solve_lcp_batch(M, q, np.zeros(M.shape[0], dtype=np.int64), float(pivot_tol),
-                                               _lemke.max_pivots(q.shape[1], max_iter))
-        lam = np.repeat(a, g, axis=0) + z @ E.T
-        err = mixed_error(D, c, lo, hi, normal, tangent, mu, lam)
-        ok = code == _lemke.SOLVED
-        if not polish:
-            ok &= ~(err <= tol)
-        if ok.any():
-            polished = np.full_like(lam, np.nan)
-            idx = np.flatnonzero(ok)
-            cb, cc = identify(D[idx // g], c[idx], lo[idx // g], hi[idx // g], normal, tangent, mu, lam[idx])
-            polished[idx] = solve_patterns(D[idx // g], c[idx], lo[idx // g], hi[idx // g], normal, tangent, mu,
-                                           cb, cc)
-            p_err = mixed_error(D, c, lo, hi, normal, tangent, mu, polished)
-            better = p_err <= np.maximum(err, tol)
-            lam = np.where(better[:, None], polished, lam)
-            err = np.where(better, p_err, err)
-        retry = np.flatnonzero(~(err <= tol))
+        lam, res = _lemke_polished(D, c, lo, hi, normal, tangent, mu, tol, pivot_tol, max_iter, polish)
+        retry = np.flatnonzero(~(res <= tol))
     elif solver == "enumerate":
-        lam, err = np.full((N, n), np.nan), np.full(N, np.inf)
+        lam, res = np.full((N, n), np.nan), np.full(N, np.inf)
         retry = np.arange(N)
     else:
         raise InputError(f"solver must be 'lemke' or 'enumerate', got {solver!r}")
     for k in retry:
-        x, count = _enumerate_one(D[k // g], c[k], lo[k // g], hi[k // g], normal, tangent, mu, tol)
+        x, res_k, count = _enumerate_one(D[k // g], c[k], lo[k // g], hi[k // g], normal, tangent, mu, tol)
         if x is None:
-            first = "" if solver == "enumerate" else f"Lemke's answer has natural-map error {err[k]:.3g} and "
+            first = "" if solver == "enumerate" else f"Lemke's answer has residual {res[k]:.3g} and "
             status[k] = ("no solution: none of the problem's state patterns solves it" if count == 0 else
                          f"failed: {first}the {-count} state patterns are too many to enumerate "
                          f"(at most {MAX_PATTERNS})")
             lam[k] = np.nan
             continue
-        lam[k] = x
-        err[k] = mixed_error(D[k // g][None], c[k][None], lo[k // g][None], hi[k // g][None], normal, tangent,
-                             mu, x[None])[0]
+        lam[k], res[k] = x, res_k
         if count > 1:
             status[k] = f"solved: one of {count} solutions"
-    return lam, err, status
+    return lam, res, status
+
+
+def _lemke_polished(D, c, lo, hi, normal, tangent, mu, tol, pivot_tol, max_iter, polish):
+    """Lemke's answers (the LCP of :func:`lcp_of`), each replaced by the exact solve of the pattern it
+    points to where that is at least as good (every answer with ``polish``, else those above ``tol``):
+    ``(lam, residual)``."""
+    g = c.shape[0] // D.shape[0]
+    M, q, a, E = lcp_of(D, c, lo, hi, normal, tangent, mu)
+    z, code, _, _ = _lemke.solve_lcp_batch(M, q, np.zeros(M.shape[0], dtype=np.int64), float(pivot_tol),
+                                           _lemke.max_pivots(q.shape[1], max_iter))
+    lam, res = mixed_residual(D, c, lo, hi, normal, tangent, mu, np.repeat(a, g, axis=0) + z @ E.T)
+    ok = code == _lemke.SOLVED
+    if not polish:
+        ok &= ~(res <= tol)
+    if ok.any():
+        polished = np.full_like(lam, np.nan)
+        idx = np.flatnonzero(ok)
+        cb, cc = identify(D[idx // g], c[idx], lo[idx // g], hi[idx // g], normal, tangent, mu, lam[idx])
+        polished[idx] = solve_patterns(D[idx // g], c[idx], lo[idx // g], hi[idx // g], normal, tangent, mu, cb, cc)
+        polished, p_res = mixed_residual(D, c, lo, hi, normal, tangent, mu, polished)
+        better = p_res <= np.maximum(res, tol)
+        lam = np.where(better[:, None], polished, lam)
+        res = np.where(better, p_res, res)
+    return lam, res

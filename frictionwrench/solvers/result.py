@@ -31,15 +31,22 @@ def row_residuals(D, c, lo, hi, lam):
     computes the same (``_kernel._check_one``).
     """
     D, c, lam = np.asarray(D, float), np.asarray(c, float), np.asarray(lam, float)
-    lo, hi = np.broadcast_to(lo, lam.shape).astype(float), np.broadcast_to(hi, lam.shape).astype(float)
     terms = D * lam
-    w, s = c + terms.sum(axis=1), np.abs(c) + np.abs(terms).sum(axis=1)
-    d = np.diag(D)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        el = np.abs(lam - np.clip(lam - w / np.where(d > 0, d, 1.0), lo, hi))
+    return rows_relative(c + terms.sum(axis=1), np.abs(c) + np.abs(terms).sum(axis=1), np.diag(D), lam, lo, hi)
+
+
+def rows_relative(w, s, d, lam, lo, hi):
+    """:func:`row_residuals` from ``w = D lam + c``, the rows' terms ``s = |c| + |D| |lam|`` and the
+    diagonal ``d`` of ``D`` (arrays over the last axis, any leading axes): for callers that hold
+    ``D`` sparse or apply it themselves."""
+    lam = np.asarray(lam, float)
+    lo, hi = np.broadcast_to(lo, lam.shape).astype(float), np.broadcast_to(hi, lam.shape).astype(float)
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        safe_d = np.where(d > 0, d, 1.0)
+        el = np.abs(lam - np.clip(lam - w / safe_d, lo, hi))
         box = np.where(np.isfinite(lo) & np.isfinite(hi), np.maximum(np.abs(lo), np.abs(hi)), np.inf)
         ws = np.sign(w) * np.maximum(0.0, np.abs(w) - ROUNDOFF * s)           # w less its round-off
-        el_box = np.abs(lam - np.clip(lam - ws / np.where(d > 0, d, 1.0), lo, hi))
+        el_box = np.abs(lam - np.clip(lam - ws / safe_d, lo, hi))
         q_pos = np.where(el > 0, np.maximum(d * el / s, el_box / box), 0.0)
         e = np.where((lam > lo) & (lam < hi), np.abs(w),
                      np.where(lo == hi, 0.0, np.where(lam <= lo, np.maximum(0, -w), np.maximum(0, w))))
