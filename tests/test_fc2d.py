@@ -26,22 +26,23 @@ def dense(M):
 
 
 def assert_coulomb(M, q, mu, r, rel=1e-9):
-    """Signorini and Coulomb's 2-D law checked row by row, independently of the solver's error;
-    each contact against its own scales (Siconos' 00394 and 00667 have |q| ~ 1e-15 and 1e-19,
-    where an absolute tolerance accepts any r near 0)."""
+    """Signorini and Coulomb's 2-D law checked row by row, independently of the solver's residual:
+    each velocity against its own row's terms, each force against its contact's force scale
+    (Siconos' 00394 and 00667 have |q| ~ 1e-15 and 1e-19, where an absolute tolerance accepts any r
+    near 0; a row scaled far below its partner must not hide its own violation)."""
     M = dense(M)
     u = M @ r + q
     terms = np.abs(q) + np.abs(M) @ np.abs(r)
     for i, m in enumerate(np.broadcast_to(mu, q.size // 2)):
         rn, rt, un, ut = r[2 * i], r[2 * i + 1], u[2 * i], u[2 * i + 1]
         tr = rel * max(abs(rn), abs(rt)) + 1e-300
-        tu = rel * max(terms[2 * i], terms[2 * i + 1]) + 1e-300
-        assert rn >= -tr and un >= -tu, (i, rn, un)
-        assert min(abs(rn) / tr, abs(un) / tu) <= 1, (i, rn, un)         # complementarity
+        tn, tt = rel * terms[2 * i] + 1e-300, rel * terms[2 * i + 1] + 1e-300
+        assert rn >= -tr and un >= -tn, (i, rn, un)
+        assert min(abs(rn) / tr, abs(un) / tn) <= 1, (i, rn, un)         # complementarity
         assert abs(rt) <= m * rn + tr, (i, rt, rn)                        # in the cone
-        if ut > tu:
+        if ut > tt:
             assert abs(rt + m * rn) <= tr, (i, ut, rt, rn)                # slides along +t: r_t = -mu r_n
-        if ut < -tu:
+        if ut < -tt:
             assert abs(rt - m * rn) <= tr, (i, ut, rt, rn)                # slides along -t: r_t = +mu r_n
 
 
@@ -392,6 +393,55 @@ def test_huge_mu_does_not_accept_a_penetrating_answer():
         res = solve_friction_contact(M, q, mu, "enumerate")
         assert res.success and res.unique is True and res.states == ["stick"], (mu, res.status)
         np.testing.assert_allclose(res.r, stick, rtol=1e-14)
+
+
+def row_scales(rng, n, kind):
+    if kind == "normal small":
+        return np.tile([1e-8, 1e8], n)
+    if kind == "normal large":
+        return np.tile([1e8, 1e-8], n)
+    return 10.0 ** rng.uniform(-8, 8, 2 * n)
+
+
+@pytest.mark.parametrize("kind", ["normal small", "normal large", "random"])
+@pytest.mark.parametrize("solver", [None, "lemke", "nsgs", "enumerate"])
+def test_an_accepted_answer_of_a_row_scaled_problem_solves_the_original(solver, kind):
+    """A positive scaling of the rows of (M, q) leaves the solutions of the 2-D Coulomb problem as
+    they are (each condition involves only the signs of u_n, u_t and the ratio r_t / r_n): an answer
+    accepted for the scaled problem must solve the original one (issue 29: with normal rows 1e16
+    below their tangential rows the acceptance accepted every contact separated while u_n < 0)."""
+    rng = np.random.default_rng([29, len(kind), len(str(solver))])
+    solved = 0
+    for trial in range(8):
+        A = rng.normal(size=(6, 6))
+        M = A @ A.T / 6 + 0.1 * np.eye(6)
+        q = rng.normal(size=6)
+        q[0::2] -= 0.7
+        if trial == 0 and kind == "normal small":      # the issue's case
+            rng2 = np.random.default_rng(131)
+            A = rng2.normal(size=(6, 6))
+            M = A @ A.T / 6 + 0.1 * np.eye(6)
+            q = rng2.normal(size=6)
+            q[0::2] -= 0.7
+        s = row_scales(rng, 3, kind)
+        ref = solve_friction_contact(M, q, 0.3, "enumerate")
+        res = solve_friction_contact(s[:, None] * M, s * q, 0.3, solver)
+        if res.success:
+            assert_coulomb(M, q, 0.3, res.r)
+            assert any(np.allclose(res.r, x, rtol=1e-8, atol=1e-12) for x in ref.extras["solutions"])
+            solved += 1
+        else:
+            assert not res.status.startswith("solved")
+    assert solved == 8          # equilibrated by rows, every backend solves them
+
+
+def test_large_sparse_chain_with_random_row_scales():
+    rng = np.random.default_rng(500)
+    M, q, mu = random_friction_contact(rng, 500, mu=0.4)
+    s = 10.0 ** rng.uniform(-8, 8, q.size)
+    res = solve_friction_contact(sp.diags(s) @ M, s * q, mu)
+    assert res.success, res.status
+    assert_coulomb(M, q, mu, res.r)
 
 
 @pytest.mark.parametrize("solver", [None, "lemke", "nsgs", "enumerate"])

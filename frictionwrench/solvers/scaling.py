@@ -29,26 +29,43 @@ def asymmetric(D):
     return np.any(np.abs(D - np.swapaxes(D, 1, 2)) > SYMMETRY_TOL * scale, axis=(1, 2))
 
 
-def row_symmetrizer(Dk):
-    """Positive ``r`` with ``Dk / r[:, None]`` symmetric (``Dk`` a symmetric matrix with scaled
-    rows), or None when there is none."""
-    n = Dk.shape[0]
-    rows, b = [], []
-    for i in range(n):
-        for j in range(i + 1, n):
-            a, t = Dk[i, j], Dk[j, i]
-            if (a == 0) != (t == 0) or a * t < 0:
-                return None
-            if a != 0:
-                e = np.zeros(n)
-                e[i], e[j] = 1.0, -1.0
-                rows.append(e)
-                b.append(np.log(a / t))  # log r_i - log r_j
-    u = np.linalg.lstsq(np.array(rows), np.array(b), rcond=None)[0] if rows else np.zeros(n)
-    r = np.exp(u - u.max())
-    if asymmetric((Dk / r[:, None])[None])[0]:
+def sparse_asymmetric(M):
+    """:func:`asymmetric` of one scipy sparse matrix."""
+    import scipy.sparse as sp
+
+    C = sp.coo_matrix(M - M.T)
+    d = np.sqrt(np.abs(M.diagonal()))
+    scale = np.maximum(d[C.row] * d[C.col], 1e-3 * abs(M).max())
+    return bool(np.any(np.abs(C.data) > SYMMETRY_TOL * scale))
+
+
+def row_symmetrizer(M):
+    """Positive ``r`` with ``M / r[:, None]`` symmetric (``M`` a symmetric matrix with scaled rows),
+    or None when there is none. ``M`` dense (n, n) or scipy sparse: ``log r_i - log r_j =
+    log(M_ij / M_ji)`` over the off-diagonal nonzeros, solved in the least-squares sense."""
+    import scipy.sparse as sp            # (imported here: ``import frictionwrench`` does without it)
+    import scipy.sparse.linalg as spla
+
+    C = sp.coo_matrix(M)
+    off = (C.row != C.col) & (C.data != 0)
+    i, j, a = C.row[off], C.col[off], C.data[off]
+    T = sp.csr_matrix((a, (j, i)), shape=M.shape)          # entry (i, j) of T is M_ji
+    t = np.asarray(T[i, j]).ravel()
+    if np.any(t == 0) or np.any(a * t < 0):                # not the pattern or signs of a scaled symmetric M
         return None
-    return r
+    n = M.shape[0]
+    if a.size:
+        upper = i < j
+        rows = np.arange(upper.sum())
+        E = sp.csr_matrix((np.r_[np.ones(rows.size), -np.ones(rows.size)], (np.r_[rows, rows],
+                          np.r_[i[upper], j[upper]])), shape=(rows.size, n))
+        u = spla.lsqr(E, np.log(a[upper] / t[upper]), atol=1e-15, btol=1e-15)[0]
+    else:
+        u = np.zeros(n)
+    r = np.exp(u - u.max())
+    if sp.issparse(M):
+        return None if sparse_asymmetric(sp.diags(1.0 / r) @ M) else r
+    return None if asymmetric((M / r[:, None])[None])[0] else r
 
 
 class Equilibrated:

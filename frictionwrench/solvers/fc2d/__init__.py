@@ -12,14 +12,16 @@ and ``convex`` (the convex relaxation: a different model, see its module).
 import time
 from dataclasses import dataclass, field
 from types import SimpleNamespace
+from typing import NamedTuple
 
 import numpy as np
 import scipy.sparse as sp
 
 from ...errors import InputError, MissingDependency
+from .. import scaling
 from . import convex, enumerate_, lemke, nsgs
 from ..._checks import as_vector
-from ._core import STATE_NAMES, check_problem, coulomb_residual, diagonal_blocks, natural_map_error, states
+from ._core import STATE_NAMES, check_problem, coulomb_residual, diagonal_blocks, feasible, natural_map_error, states
 
 BACKENDS = {"lemke": lemke, "nsgs": nsgs, "enumerate": enumerate_, "convex": convex}
 #: the default's order, by measurement (benchmarks/results/fc2d.md, median times on random chains):
@@ -86,13 +88,33 @@ class FrictionContactResult:
     residual: float = np.inf
 
 
+def _row_scale(M):
+    """Positive ``r`` such that ``M / r`` (row ``i`` divided by ``r_i``) is symmetric where ``M`` is a
+    symmetric matrix with scaled rows (:func:`..scaling.row_symmetrizer`), else has a unit diagonal:
+    a positive scaling of a row of ``(M, q)`` leaves the solutions of the Coulomb problem as they are
+    (each condition involves the sign of a velocity only)."""
+    symmetric = not (scaling.sparse_asymmetric(M) if sp.issparse(M) else scaling.asymmetric(M[None])[0])
+    if symmetric:
+        return np.ones(M.shape[0])
+    r = scaling.row_symmetrizer(M)
+    if r is not None:
+        return r
+    diag = np.abs(M.diagonal())
+    rows = np.asarray(abs(M).max(axis=1).todense()).ravel() if sp.issparse(M) else np.abs(M).max(axis=1)
+    return np.where(diag > 0, diag, np.where(rows > 0, rows, 1.0))
+
+
 def _equilibrate(M, q, n):
-    """The same problem with ``M`` and ``q`` scaled: ``(Ms, qs, scale)`` with ``Ms = D M D``,
-    ``qs = D q / sigma``, ``r = scale * rs`` (``scale = sigma D``, per row). ``D`` is constant per
-    contact (``1 / sqrt(max |W_ii|)``, else of the contact's rows), which keeps the cone, the
-    symmetry and the definiteness of ``M``; ``sigma = max |D q|``. Every backend then sees a
-    problem of unit scale: their absolute thresholds (pivots, conditions) act the same for any
-    units of ``M`` and ``q``."""
+    """The same problem scaled: ``(Ms, qs, scale)`` with ``Ms = D R^-1 M D``, ``qs = D R^-1 q / sigma``,
+    ``r = scale * rs`` (``scale = sigma D``, per row). ``R`` scales rows independently
+    (:func:`_row_scale`: back to symmetric, or to a unit diagonal); ``D`` is constant per contact
+    (``1 / sqrt(max |W_ii|)`` of its diagonal block, else of the contact's rows), which keeps the cone,
+    the symmetry and the definiteness of ``M``; ``sigma = max |D R^-1 q|``. Every backend then sees
+    a problem of unit scale: their absolute thresholds (pivots, conditions) act the same for any
+    units of ``M`` and ``q`` and any scaling of its rows."""
+    r = _row_scale(M)
+    M = sp.csr_matrix(sp.diags(1.0 / r) @ M) if sp.issparse(M) else M / r[:, None]
+    q = q / r
     W = np.abs(diagonal_blocks(M, n)).max(axis=(1, 2))
     rows = np.asarray(abs(M).max(axis=1).todense()).ravel() if sp.issparse(M) else np.abs(M).max(axis=1)
     rows = np.maximum(rows[0::2], rows[1::2])
@@ -104,9 +126,23 @@ def _equilibrate(M, q, n):
     return Ms, d * q / sigma, sigma * d
 
 
+class _Attempt(NamedTuple):
+    """One backend's answer in the caller's units, judged: ``ok`` where the backend solved its problem
+    and the Coulomb residual is within ``tol``."""
+
+    solver: str
+    r: np.ndarray
+    status: str
+    extras: dict
+    unique: object
+    error: float
+    residual: float
+    ok: bool
+
+
 def _run(name, P, mu, tol, options):
-    """Backend ``name`` on the equilibrated problem ``P`` (``M, q, Ms, qs, scale``), its answer
-    in the caller's units."""
+    """Backend ``name`` on the equilibrated problem ``P`` (``M, q, Ms, qs, scale``): an :class:`_Attempt`
+    whose ``r`` is put into the cones (:func:`._core.feasible`) before it is judged."""
     backend = BACKENDS[name]
     unknown = set(options) - set(backend.OPTIONS)
     if unknown:
@@ -115,12 +151,12 @@ def _run(name, P, mu, tol, options):
         options = {**options, "r0": as_vector("r0", options["r0"], P.q.size) / P.scale}
     out = backend.solve(P.Ms, P.qs, mu, tol=tol, **options)
     r, status, extras = out[:3]
-    r = r * P.scale
+    r = feasible(r * P.scale, mu) if np.all(np.isfinite(r)) else r * P.scale
     if "solutions" in extras:
         extras = {**extras, "solutions": [s * P.scale for s in extras["solutions"]]}
-    unique = out[3] if len(out) > 3 else None
-    error = natural_map_error(P.M, P.q, mu, r)
-    return r, status, extras, unique, error, status.startswith("solved") and coulomb_residual(P.M, P.q, mu, r) <= tol
+    residual = coulomb_residual(P.M, P.q, mu, r)
+    return _Attempt(name, r, status, extras, out[3] if len(out) > 3 else None, natural_map_error(P.M, P.q, mu, r),
+                    residual, status.startswith("solved") and residual <= tol)
 
 
 def _default_chain(n):
@@ -131,6 +167,29 @@ def _default_chain(n):
     if n <= enumerate_.OPTIONS["max_contacts"]:
         chain.append("enumerate")
     return chain
+
+
+def _chain(P, mu, tol):
+    """The default: the backends of :func:`_default_chain` in turn until one solves the problem; the
+    best answer of all (smallest residual) where none does, never a worse later one."""
+    tried, unique, best = [], None, None
+    for name in _default_chain(mu.size):
+        try:
+            if name == "convex+nsgs":
+                r0 = _run("convex", P, mu, tol, {}).r
+                attempt = _run("nsgs", P, mu, tol, {"r0": r0} if np.all(np.isfinite(r0)) else {})._replace(solver=name)
+            else:
+                attempt = _run(name, P, mu, tol, {})
+        except (InputError, MissingDependency) as exc:  # convex: nonsymmetric M, or no clarabel
+            tried.append({"solver": name, "status": str(exc), "error": np.inf, "residual": np.inf})
+            continue
+        unique = attempt.unique if attempt.unique is not None else unique
+        tried.append({"solver": name, "status": attempt.status, "error": attempt.error, "residual": attempt.residual})
+        if best is None or attempt.ok or (not best.ok and attempt.residual < best.residual):
+            best = attempt
+        if attempt.ok or name == "enumerate":
+            break
+    return best._replace(extras={**best.extras, "tried": tried}, unique=unique)
 
 
 def solve_friction_contact(M, q, mu, solver=None, *, tol=1e-10, **options):
@@ -146,7 +205,8 @@ def solve_friction_contact(M, q, mu, solver=None, *, tol=1e-10, **options):
         Friction coefficients, ``>= 0``.
     solver : {None, "lemke", "nsgs", "enumerate", "convex"}
         None: the fastest exact backend for the problem's size, then the next ones while the
-        answer's error is above ``tol`` (``extras["tried"]``); a failed answer is never a success.
+        answer's residual is above ``tol`` (``extras["tried"]``), returning the best answer found; a
+        failed answer is never a success.
     tol : float
         Coulomb residual (``FrictionContactResult.residual``) at or below which an answer counts
         as a solution (default 1e-10).
@@ -162,40 +222,20 @@ def solve_friction_contact(M, q, mu, solver=None, *, tol=1e-10, **options):
     tol = float(tol)
     if not tol > 0:
         raise InputError(f"tol must be > 0, got {tol}")
-    n = mu.size
-    Ms, qs, scale = _equilibrate(M, q, n)
+    Ms, qs, scale = _equilibrate(M, q, mu.size)
     P = SimpleNamespace(M=M, q=q, Ms=Ms, qs=qs, scale=scale)
-    if solver is not None:
-        if solver not in BACKENDS:
-            raise InputError(f"solver must be None or one of {sorted(BACKENDS)}, got {solver!r}")
-        r, status, extras, unique, error, ok = _run(solver, P, mu, tol, options)
-    else:
+    if solver is None:
         if options:
             raise InputError(f"options {sorted(options)} need a named solver (solver=None picks one)")
-        tried, unique = [], None
-        for name in _default_chain(n):
-            try:
-                if name == "convex+nsgs":
-                    r0 = _run("convex", P, mu, tol, {})[0]
-                    r, status, extras, unique_k, error, ok = _run("nsgs", P, mu, tol,
-                                                                  {"r0": r0} if np.all(np.isfinite(r0)) else {})
-                else:
-                    r, status, extras, unique_k, error, ok = _run(name, P, mu, tol, {})
-            except (InputError, MissingDependency) as exc:  # convex: nonsymmetric M, or no clarabel
-                tried.append({"solver": name, "status": str(exc), "error": np.inf})
-                continue
-            unique = unique_k if unique_k is not None else unique
-            tried.append({"solver": name, "status": status, "error": error})
-            solver = name
-            if ok or name == "enumerate":
-                break
-        extras = {**extras, "tried": tried}
-    u = M @ r + q
-    residual = coulomb_residual(M, q, mu, r)
-    ok = status.startswith("solved") and residual <= tol
-    return FrictionContactResult(r, u, bool(ok), status if ok or not status.startswith("solved") else
-                                 f"inaccurate: Coulomb residual {residual:.3g} above tol {tol:.3g}", error,
-                                 states(Ms, qs, mu, r / scale), solver, unique, time.perf_counter() - t0, extras, residual)
+        out = _chain(P, mu, tol)
+    elif solver in BACKENDS:
+        out = _run(solver, P, mu, tol, options)
+    else:
+        raise InputError(f"solver must be None or one of {sorted(BACKENDS)}, got {solver!r}")
+    status = out.status if out.ok or not out.status.startswith("solved") else \
+        f"inaccurate: Coulomb residual {out.residual:.3g} above tol {tol:.3g}"
+    return FrictionContactResult(out.r, M @ out.r + q, out.ok, status, out.error, states(Ms, qs, mu, out.r / scale),
+                                 out.solver, out.unique, time.perf_counter() - t0, out.extras, out.residual)
 
 
 __all__ = ["solve_friction_contact", "FrictionContactResult", "BACKENDS", "STATE_NAMES"]

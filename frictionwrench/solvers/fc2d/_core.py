@@ -18,7 +18,8 @@ import scipy.sparse.linalg as spla
 
 from ...errors import InputError
 from ..._checks import as_vector, real_array
-from ..cone import project_cone
+from ..cone import coulomb_box, project_cone
+from ..result import rows_relative
 
 SEPARATED, STICK, SLIDE_PLUS, SLIDE_MINUS = 0, 1, 2, 3
 STATE_NAMES = ("separated", "stick", "slide+", "slide-")
@@ -67,36 +68,40 @@ def natural_map_error(M, q, mu, r):
     return err if np.isfinite(err) else np.inf
 
 
-def coulomb_residual(M, q, mu, r):
-    """Largest violation of Signorini's condition and Coulomb's law, contact by contact, each
-    relative to that contact's own terms (dimensionless, scale-invariant).
+def feasible(r, mu):
+    """``r`` put into the cones (``r_n >= 0``, ``|r_t| <= mu r_n``), as an answer is before it is
+    judged (:func:`frictionwrench.solvers.cone.coulomb_box`)."""
+    n = r.shape[-1] // 2
+    return coulomb_box(r, 0.0, np.inf, 2 * np.arange(n), 2 * np.arange(n) + 1, mu)[0]
 
-    Per contact ``i``, with the force scale ``s_r = max|r_i|`` and the velocity scale
-    ``s_u = max over rows 2i, 2i+1 of (|q_k| + sum_j |M_kj| |r_j|)`` (the row's own terms, so
-    round-off in ``u`` counts as ``eps``): ``-r_n / s_r``, ``(|r_t| - mu r_n) / s_r``,
-    ``-u_n / s_u``, ``min(r_n / s_r, u_n / s_u)`` (complementarity), ``min(|u_t| / s_u,
-    |r_t + sign(u_t) mu r_n| / s_r)`` (sliding opposes ``u_t``), the largest of them that is
-    positive. Unlike :func:`natural_map_error` (normalised by ``1 + ||q||``) it is unchanged by
-    any scaling of ``M``, ``q``, ``r`` (globally or per contact) and loses no precision for a
-    large ``mu |u_t|``. ``inf`` when ``r`` is not finite.
+
+def coulomb_residual(M, q, mu, r):
+    """Largest violation of Signorini's condition and Coulomb's law, row by row, each row
+    against its own terms (dimensionless, scale-invariant; :mod:`frictionwrench.solvers.cone`).
+
+    Each contact's rows are judged as box-LCP rows with the bounds ``[0, inf)`` (normal) and
+    ``[-mu r_n, mu r_n]`` (tangential): the natural map of each row in its Jacobi-scaled variable
+    against the row's terms ``|q_k| + sum_j |M_kj r_j|`` (so round-off in ``u`` counts as
+    ``eps``). Unlike :func:`natural_map_error` (normalised by ``1 + ||q||``) it is unchanged by
+    a positive scaling of any row of ``(M, q)`` (which leaves the solutions as they are), by the
+    units of any contact, and loses no precision for a large ``mu |u_t|``. ``r`` is first put into
+    the cones (:func:`feasible`); ``inf`` when ``r`` is not finite.
     """
     if not np.all(np.isfinite(r)):
         return np.inf
+    r = feasible(r, mu)
     with np.errstate(over="ignore", invalid="ignore"):
-        res = float(residuals(r, M @ r + q, np.abs(q) + abs(M) @ np.abs(r), mu))
+        res = float(residuals(r, M @ r + q, np.abs(q) + abs(M) @ np.abs(r), M.diagonal(), mu))
     return res if np.isfinite(res) else np.inf
 
 
-def residuals(r, u, terms, mu):
-    """:func:`coulomb_residual` from ``r``, ``u`` and the rows' terms ``|q| + |M| |r|``, over the
-    last axis (a batch of answers in the rows of 2-D arrays)."""
-    tiny = np.finfo(float).tiny
-    s_r = np.maximum(np.maximum(np.abs(r[..., 0::2]), np.abs(r[..., 1::2])), tiny)
-    s_u = np.maximum(np.maximum(terms[..., 0::2], terms[..., 1::2]), tiny)
-    r_n, r_t, u_n, u_t = r[..., 0::2] / s_r, r[..., 1::2] / s_r, u[..., 0::2] / s_u, u[..., 1::2] / s_u
-    slide = np.where(u_t != 0, np.abs(r_t + np.sign(u_t) * mu * r_n), 0.0)
-    parts = [-r_n, np.abs(r_t) - mu * r_n, -u_n, np.minimum(r_n, u_n), np.minimum(np.abs(u_t), slide)]
-    worst = np.maximum.reduce(parts).max(axis=-1, initial=0.0)
+def residuals(r, u, terms, diag, mu):
+    """:func:`coulomb_residual` of feasible answers ``r`` from ``u``, the rows' terms ``|q| + |M| |r|``
+    and the diagonal of ``M``, over the last axis (a batch of answers in the rows of 2-D arrays)."""
+    n = r.shape[-1] // 2
+    _, lo, hi = coulomb_box(r, 0.0, np.inf, 2 * np.arange(n), 2 * np.arange(n) + 1, mu)
+    with np.errstate(over="ignore", invalid="ignore"):
+        worst = rows_relative(u, terms, diag, r, lo, hi).max(axis=-1, initial=0.0)
     return np.where(np.isfinite(worst), worst, np.inf)
 
 
@@ -192,15 +197,15 @@ def exact_rows(r, mu, codes):
 
 def polish(M, q, mu, r, tol):
     """The exact answer of the pattern ``r`` points to, when it solves the problem better
-    (natural-map error) than ``r``: ``(r, error, polished)``."""
-    err = natural_map_error(M, q, mu, r)
+    (:func:`coulomb_residual`) than ``r``: ``(r, residual, polished)``."""
+    res = coulomb_residual(M, q, mu, r)
     if not np.all(np.isfinite(r)):
-        return r, err, False
+        return r, res, False
     new = solve_pattern(M, q, mu, identify(M, q, mu, r))
     if new is None:
-        return r, err, False
-    new_err = natural_map_error(M, q, mu, new)
-    return (new, new_err, True) if new_err < err or new_err <= tol else (r, err, False)
+        return r, res, False
+    new_res = coulomb_residual(M, q, mu, new)
+    return (new, new_res, True) if new_res < res or new_res <= tol else (r, res, False)
 
 
 def states(M, q, mu, r):

@@ -24,9 +24,10 @@ CHUNK = 4096
 
 
 def _batch_errors(M, q, mu, R):
-    """Coulomb residual (``_core.coulomb_residual``, scale-invariant) of each row of ``R`` (P, 2n)."""
+    """Coulomb residual (``_core.coulomb_residual``, row by row) of each row of ``R`` (P, 2n); a pattern
+    whose answer leaves the cones gets ``inf``."""
     with np.errstate(over="ignore", invalid="ignore"):
-        return residuals(R, R @ M.T + q, np.abs(q) + np.abs(R) @ np.abs(M).T, mu)
+        return residuals(R, R @ M.T + q, np.abs(q) + np.abs(R) @ np.abs(M).T, np.diag(M), mu)
 
 
 def _systems(M, q, mu, codes):
