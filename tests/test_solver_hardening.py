@@ -99,6 +99,38 @@ def test_ill_conditioned_d_is_right_or_reported(name):
         assert solved == 12
 
 
+@pytest.mark.parametrize("name", ALL)
+def test_a_singular_problem_without_a_solution_is_never_solved(name):
+    """Singular PSD ``D`` (rank n - 1) with ``c`` off its range on the free set: no solution, yet an
+    answer ~1e15 along the null direction has a row-wise residual at round-off (its terms dwarf
+    ``c``); the forward-error estimate must see the inconsistency (issue 29: qpsolvers-quadprog and
+    qpsolvers-highs returned such answers as solved). Lemke's secondary ray proves that a monotone
+    LCP has no solution: whatever a backend solves, Lemke solves too, with the same ``w``."""
+    import warnings
+
+    backend_or_skip(name)
+    rng = np.random.default_rng(2929)
+    solved = 0
+    for trial in range(40):
+        n = int(rng.integers(2, 6))
+        A = rng.normal(size=(n, n - 1))
+        D = A @ A.T
+        c = rng.normal(size=n) if trial % 2 else D @ rng.normal(size=n)     # off the range, or on it
+        lo = np.where(rng.random(n) < 0.5, -np.inf, np.where(rng.random(n) < 0.5, 0.0, -rng.uniform(0, 2, n)))
+        hi = np.where(rng.random(n) < 0.5, np.inf, rng.uniform(0, 2, n))
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            res = fw.solve_box_lcp(D, c, lo, hi, solver=name)
+        if res.status != "solved":
+            continue
+        ref = fw.solve_box_lcp(D, c, lo, hi, solver="lemke")
+        assert ref.status == "solved", (trial, res.lam)
+        scale = np.abs(c).max() + np.abs(D).max() * np.abs(ref.lam).max()
+        np.testing.assert_allclose(res.w, ref.w, atol=1e-4 * scale)        # (to the backend's tolerance)
+        solved += 1
+    assert solved >= 5          # (quadprog refuses most singular D outright)
+
+
 def test_exact_refines_ill_conditioned_blocks_to_round_off():
     rng = np.random.default_rng(42)
     for D, c, lo, hi, ref in ill_conditioned(rng, n=5):

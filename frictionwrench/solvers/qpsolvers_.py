@@ -32,7 +32,8 @@ TOLERANCES = {
     "clarabel": lambda t: {"tol_gap_abs": t, "tol_gap_rel": t, "tol_feas": t},
     "osqp": lambda t: {"eps_abs": t, "eps_rel": t, "polishing": True, "max_iter": 100000, "verbose": False},
     "daqp": lambda t: {"primal_tol": t},
-    "proxqp": lambda t: {"eps_abs": t, "eps_rel": 0.0},
+    # (with proxqp's default of 10^4 iterations an unbounded problem keeps it busy for a long time)
+    "proxqp": lambda t: {"eps_abs": t, "eps_rel": 0.0, "max_iter": 200},
     "piqp": lambda t: {"eps_abs": t, "eps_rel": t, "eps_duality_gap_abs": t, "eps_duality_gap_rel": t},
     # HiGHS regularizes its QP by 1e-7 by default (errors near 1e-5 in lam); 0 fails on singular D
     "highs": lambda t: {"primal_feasibility_tolerance": t, "dual_feasibility_tolerance": t,
