@@ -7,17 +7,15 @@ be written (the message names the argument or file), 3 a solver failure, 130 int
 """
 
 import argparse
+import importlib
 import os
 import sys
 
 from ._version import __version__
-from .commands import continuation, fc2d, maxima, optimize, reproduce, solve, sweep, wrenchset
-from .commands._progress import ProgressBar
 from .errors import FrictionWrenchError, SolverError
-from .io.output import dumps
 
-#: subcommand modules, in the order of ``frictionwrench --help``
-COMMANDS = [solve, maxima, sweep, reproduce, continuation, wrenchset, fc2d, optimize]
+#: subcommand modules (``frictionwrench.commands.<name>``), in the order of ``frictionwrench --help``
+COMMANDS = ["solve", "maxima", "sweep", "reproduce", "continuation", "wrenchset", "fc2d", "optimize"]
 
 #: options whose value may start with a minus sign (``--tau -0.05,0.01``)
 VALUE_OPTIONS = {"--joints", "--tau", "--base", "--mu", "--tau-max", "--tau-min", "--grid", "--mu-grid"}
@@ -45,8 +43,8 @@ def build_parser():
     parser.add_argument("--traceback", action="store_true",
                         help=f"print the traceback of an internal error (or set {TRACEBACK_ENV}=1)")
     sub = parser.add_subparsers(dest="command", required=True)
-    for command in COMMANDS:
-        command.add_parser(sub)
+    for name in COMMANDS:
+        importlib.import_module(f".commands.{name}", __package__).add_parser(sub)
     for p in sub.choices.values():
         p.formatter_class = HelpFormatter
     return parser
@@ -82,13 +80,16 @@ def main(argv=None):
     argv = sys.argv[1:] if argv is None else list(argv)
     debug = "--traceback" in argv or os.environ.get(TRACEBACK_ENV, "") not in ("", "0")
     argv = [a for a in argv if a != "--traceback"]     # accepted anywhere on the line
-    try:
+    try:    # (the commands import numpy, scipy and numba: a Ctrl-C during those imports is caught too)
         args = build_parser().parse_args(_join_negative_values(argv))
         out = args.func(args)
+        from .io.output import dumps
+
         sys.stdout.write((dumps(out) if args.json else str(out)) + "\n")
         sys.stdout.flush()
     except KeyboardInterrupt:
-        if ProgressBar.open_line:          # end the progress bar's line first
+        progress = sys.modules.get(f"{__package__}.commands._progress")
+        if progress is not None and progress.ProgressBar.open_line:      # end the progress bar's line first
             sys.stderr.write("\n")
         _error("interrupted")
         return 130

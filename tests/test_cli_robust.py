@@ -10,6 +10,7 @@ import csv
 import errno
 import json
 import os
+import re
 import resource
 import signal
 import subprocess
@@ -210,6 +211,33 @@ def test_ctrl_c_exits_130_without_traceback_or_files(tmp_path):
     out, err = proc.communicate()
     err = (seen + err).decode()
     assert proc.returncode == 130 and "\nfrictionwrench: interrupted\n" in err and "Traceback" not in err
+    assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.subprocess
+@pytest.mark.parametrize("argv", [("solve", "--tau", "0.01,-0.02"), ("maxima",),
+                                  ("fc2d", "tests/data/fc2d-siconos/FrictionContactProblem00031.dat"),
+                                  ("sweep", "--scenario", "2", "--out", "{tmp}/s.csv"),
+                                  ("sweep", "--scenario", "2", "--out", "{tmp}/s.csv", "--workers", "2")])
+@pytest.mark.parametrize("module", ["numpy", "scipy"])
+def test_ctrl_c_while_the_command_starts_exits_130_quietly(tmp_path, argv, module):
+    """SIGINT while the command imports its modules (issue 29: a traceback within the first half second):
+    sent when ``-X importtime`` reports that ``module`` has been imported, so without a fixed delay."""
+    argv = [a.replace("{tmp}", str(tmp_path)) for a in argv]
+    env = {**os.environ, "PYTHONPATH": str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", "")}
+    env.pop("FRICTIONWRENCH_TRACEBACK", None)
+    proc = subprocess.Popen([sys.executable, "-X", "importtime", "-m", "frictionwrench.cli", *argv], env=env,
+                            cwd=ROOT, preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    seen, done = b"", re.compile(rf"\|\s+{module}\n".encode())
+    while not done.search(seen):
+        chunk = os.read(proc.stderr.fileno(), 4096)
+        assert chunk, f"the command ended before {module} was imported: {seen[-300:]!r}"
+        seen += chunk
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate()
+    err = (seen + err).decode()
+    assert proc.returncode == 130 and "frictionwrench: interrupted" in err and "Traceback" not in err
     assert list(tmp_path.iterdir()) == []
 
 

@@ -140,24 +140,25 @@ def test_every_compiled_function_uses_the_owned_cache():
 
 def test_the_command_line_starts_without_scipy_sparse():
     """scipy.sparse (and the wrench sets' scipy modules) are imported where they are used: the
-    package root names the 2-D friction-contact API lazily and the fc2d command imports it in
-    ``run``, so a command other than ``fc2d`` does not import them at start."""
-    code = ("import sys, frictionwrench, frictionwrench.cli, frictionwrench.studies.reproduce; "
+    package root names its API lazily and the fc2d command imports it in ``run``, so a command
+    other than ``fc2d`` does not import them at start; ``import frictionwrench`` and the command
+    line's own module import no numpy at all (a Ctrl-C from the first instant is caught)."""
+    code = ("import sys, frictionwrench, frictionwrench.cli; light = 'numpy' not in sys.modules; "
+            "frictionwrench.cli.build_parser(); import frictionwrench.studies.reproduce; "
             "print(sorted(m for m in ('scipy.sparse', 'scipy.spatial', 'scipy.optimize', 'scipy.special') "
-            "if m in sys.modules), set(frictionwrench._LAZY) <= set(dir(frictionwrench)))")
+            "if m in sys.modules), light, set(frictionwrench.__all__) <= set(dir(frictionwrench)))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
                          cwd=PACKAGE.parent).stdout
-    assert out.strip() == "[] True"       # (and dir() names them before their first use)
+    assert out.strip() == "[] True True"       # (and dir() names them before their first use)
 
 
 def test_the_lazy_names_of_the_root():
-    import frictionwrench
-    from frictionwrench.io import siconos
-    from frictionwrench.solvers import fc2d
+    import importlib
 
-    for name, module in [("solve_friction_contact", fc2d), ("FrictionContactResult", fc2d),
-                         ("read_siconos_friction_contact", siconos), ("FrictionContactFile", siconos)]:
-        assert getattr(frictionwrench, name) is getattr(module, name)
+    import frictionwrench
+
+    for name, module in frictionwrench._PUBLIC.items():
+        assert getattr(frictionwrench, name) is getattr(importlib.import_module(f"frictionwrench.{module}"), name)
         assert name in frictionwrench.__all__
     with pytest.raises(AttributeError, match="no_such_name"):
         frictionwrench.no_such_name
