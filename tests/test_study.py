@@ -119,6 +119,92 @@ def test_interrupted_run_resumes_and_changed_inputs_reuse_nothing(problem, refer
     assert_same(read_parquet(out), reference)
 
 
+def _damage(kind, work):
+    """Damage chunk 1 of the work directory ``work`` (chunk 2 for a swap) as a crash, a full disk or
+    a careless hand might."""
+    f1, f2 = work / "000000001.npz", work / "000000002.npz"
+    if kind == "truncated":
+        with open(f1, "r+b") as f:
+            f.truncate(50)
+    elif kind == "garbage":
+        f1.write_bytes(np.random.default_rng(1).bytes(300))
+    elif kind == "empty":
+        f1.write_bytes(b"")
+    elif kind == "text":
+        f1.write_text("psi_max 1.0\n")
+    elif kind == "other columns":
+        np.savez(f1, x=np.zeros(3))
+    elif kind == "a folder":
+        f1.unlink()
+        f1.mkdir()
+    elif kind == "one row short":
+        data = dict(np.load(f1))
+        np.savez(f1, **{k: v[:-1] if v.ndim == 1 and not k.startswith("__") else v for k, v in data.items()})
+    elif kind == "swapped":
+        tmp = work / "x"
+        f1.rename(tmp), f2.rename(f1), tmp.rename(f2)
+
+
+@pytest.mark.parametrize("kind", ["truncated", "garbage", "empty", "text", "other columns", "a folder",
+                                  "one row short", "swapped"])
+@pytest.mark.parametrize("suffix", [".csv", ".parquet"])
+def test_a_damaged_chunk_is_computed_again(problem, reference, tmp_path, kind, suffix):
+    """Issue 29: a resumed study trusted whatever lay in its work directory (tracebacks, or a table
+    that differed from an uninterrupted run); a chunk is reused only when it reads back whole, with
+    its own index, range, columns and digest."""
+    out = tmp_path / f"s{suffix}"
+    with pytest.raises(Stop):
+        study(problem, 2, source=GridSource(GRID, 2), chunk_size=3, out=out, progress=stop_after(9))
+    [work] = [d for d in tmp_path.iterdir() if d.name.endswith(".chunks")]
+    assert len(list(work.glob("*.npz"))) == 3
+    _damage(kind, work)
+    again = study(problem, 2, source=GridSource(GRID, 2), chunk_size=3, out=out)
+    assert again.chunks_reused == (2 if kind != "swapped" else 1)
+    assert_same(read_parquet(out) if suffix == ".parquet" else read_sweep(out), reference)
+    assert sorted(os.listdir(tmp_path)) == sorted([out.name] + (["s.json"] if suffix == ".csv" else []))
+
+
+def test_a_second_run_on_the_same_output_is_refused(problem, tmp_path):
+    """Two studies writing one ``out`` raced (FileNotFoundError, work folders left behind); the
+    second now stops at once, naming the file, and leaves the first's files as they are."""
+    from frictionwrench.errors import OutputError
+    from frictionwrench.io.output import output_lock
+
+    out = tmp_path / "s.csv"
+    with output_lock(out):
+        with pytest.raises(OutputError, match="another frictionwrench run"):
+            study(problem, 2, source=GridSource(GRID, 2), chunk_size=3, out=out)
+        assert [p.name for p in tmp_path.iterdir()] == [".s.csv.lock"]
+    assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.subprocess
+def test_two_commands_on_one_output_one_wins_one_is_refused(tmp_path):
+    argv = ["sweep", "--scenario", "2", "--grid=-135,135,30", "--chunk-size", "4", "--out", "t.csv", "--no-progress",
+            "--yes"]
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    procs = [subprocess.Popen([sys.executable, "-m", "frictionwrench.cli", *argv], cwd=tmp_path, env=env,
+                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True) for _ in range(2)]
+    results = [p.communicate() + (p.returncode,) for p in procs]
+    codes = sorted(r[2] for r in results)
+    refused = [r for r in results if r[2] == 2]
+    assert codes in ([0, 0], [0, 2]), results           # (the second may start after the first ended)
+    assert all("is being written by another frictionwrench run" in r[1] and "Traceback" not in r[1]
+               for r in refused)
+    assert sorted(os.listdir(tmp_path)) == ["t.csv", "t.json"]
+    check_csv(tmp_path / "t.csv")
+
+
+def test_stale_part_files_of_a_killed_write_are_removed(problem, reference, tmp_path):
+    """A SIGKILL during the final write leaves ``.s.csv.XXXX.part`` (and of its JSON); the next run removes them."""
+    out = tmp_path / "s.csv"
+    for name in (".s.csv.abc123.part", ".s.json.def456.part"):
+        (tmp_path / name).write_text("half a table")
+    study(problem, 2, source=GridSource(GRID, 2), chunk_size=7, out=out)
+    assert sorted(os.listdir(tmp_path)) == ["s.csv", "s.json"]
+    assert_same(read_sweep(out), reference)
+
+
 def test_killed_process_resumes_with_the_same_result(tmp_path):
     """A sweep process killed with SIGKILL mid-run; the same command reuses its finished chunks."""
     p = fw.load_problem("reyes2017")

@@ -3,6 +3,7 @@
 import math
 import shutil
 
+import numpy as np
 import pytest
 
 import frictionwrench as fw
@@ -74,7 +75,29 @@ def test_the_pilot_times_the_maxima_not_the_sampler(monkeypatch):
             return super().at(indices)
 
     p = fw.load_problem("reyes2017")
-    assert distributed.pilot_rate(p, 1, source=SlowSource(GRID, 2), largest=4) > 1e6
+    cost = distributed.pilot(p, 1, source=SlowSource(GRID, 2))
+    assert cost.per_call == 0.0 and cost.seconds(1000, 10) < 1e-3
+
+
+def test_the_pilot_cost_model_is_linear_in_calls_and_configurations(monkeypatch):
+    """``a`` per chunk plus ``b`` per configuration: two pilot runs of 8 and 32 configurations that took
+    1.08 s and 1.32 s give a = 1 s, b = 10 ms; a run of 1000 in chunks of 100 is 10 a + 1000 b, over
+    two processes half of that plus their start."""
+    import types
+
+    clock, runs = [0.0], []
+
+    def fake_sweep(problem, scenario, mu=None, configurations=None):
+        runs.append(len(configurations))
+        clock[0] += 1.0 + 0.01 * len(configurations) if len(runs) > 1 else 50.0   # the first: compiling
+
+    monkeypatch.setattr(distributed, "time", types.SimpleNamespace(perf_counter=lambda: clock[0]))
+    monkeypatch.setattr(distributed, "sweep", fake_sweep)
+    cost = distributed.pilot(fw.load_problem("reyes2017"), 2)
+    assert runs == [1, 8, 32]
+    assert np.isclose(cost.per_call, 1.0) and np.isclose(cost.per_configuration, 0.01)
+    assert np.isclose(cost.seconds(1000, 100), 20.0) and np.isclose(cost.seconds(1000, 100, 2, 3.0), 13.0)
+    assert np.isclose(cost.seconds(50, 100, 2, 3.0), 1.5)          # one chunk: one process, no start
 
 
 def test_a_resumed_sweep_is_estimated_by_the_chunks_left(tmp_path, monkeypatch, capsys):
@@ -82,7 +105,7 @@ def test_a_resumed_sweep_is_estimated_by_the_chunks_left(tmp_path, monkeypatch, 
     chunks the rerun is estimated at 4 s and starts without --yes."""
     from frictionwrench.cli import main
 
-    monkeypatch.setattr(distributed, "pilot_rate", lambda *args, **kw: 1.0)
+    monkeypatch.setattr(distributed, "pilot", lambda *args, **kw: distributed.Pilot(0.0, 1.0))
     p = fw.load_problem("reyes2017")
     out = tmp_path / "g.parquet"
     argv = ["sweep", "--scenario", "1", "--grid=-135,135,90", "--chunk-size", "4", "--out", str(out),

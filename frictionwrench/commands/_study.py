@@ -5,6 +5,7 @@ import sys
 import time
 
 from ..errors import InputError
+from ._common import wrote
 from ..studies._pool import available_cores
 
 #: default largest estimated run time (s) started without ``--yes``
@@ -129,26 +130,37 @@ def _source(args, problem, grid):
 
 
 def _estimate(args, problem, source, workers, chunk_size, reused=0):
-    """The guard of a sweep whose finished chunks hold ``reused`` configurations already."""
-    from ..studies.distributed import pilot_rate
+    """The guard of a chunked sweep whose finished chunks hold ``reused`` configurations already."""
+    from ..studies.distributed import pilot
+    from ..studies._pool import WORKER_START
 
-    rate = pilot_rate(problem, args.scenario, source=source)
+    cost = pilot(problem, args.scenario, source=source)
     chunks = -(-len(source) // chunk_size)
     left = len(source) - reused
-    what = (f"sweep of {len(source)} configurations in {chunks} chunk(s) on {workers} worker(s) "
-            f"(pilot: {rate:.0f} configurations/s in one process)")
+    what = f"sweep of {len(source)} configurations in {chunks} chunk(s) on {workers} worker(s)"
     if reused:
         what += f", {left} of them left to compute"
-    guard(args, what, left / (rate * max(1, min(workers, -(-left // chunk_size)))))
+    guard(args, what, cost.seconds(left, chunk_size, workers, WORKER_START if args.scheduler == "local" else 0.0))
 
 
 def guard_plain(args, problem, grid):
-    """The guard of an in-process sweep (its scenario 2 chunks on ``--workers`` processes)."""
+    """The guard of an in-process sweep, chunked as :func:`~frictionwrench.sweep` chunks it (its scenario 2
+    chunks on ``--workers`` processes where the work repays their start, as ``map_chunks`` decides)."""
+    from ..studies.distributed import is_exact, pilot
     from ..studies.sampling import GridSource
+    from ..studies.sweep import chunk_step
+    from ..studies._pool import POOL_SECONDS, WORKER_START, check_workers
 
     source = GridSource(problem.grid_deg if grid is None else grid, problem.task.snake.n_joints)
-    workers = (args.workers or available_cores()) if args.scenario == 2 else 1    # exact methods: one piece
-    _estimate(args, problem, source, workers, max(1, -(-len(source) // (10 * workers))))
+    n = len(source)
+    workers = check_workers(args.workers)
+    step = chunk_step(n, is_exact(problem, args.scenario), workers)
+    cost = pilot(problem, args.scenario, source=source)
+    serial = cost.seconds(n, step)
+    chunks = -(-n // step)
+    processes = min(workers, max(1, chunks - 1)) if serial * (chunks - 1) / chunks >= POOL_SECONDS else 1
+    guard(args, f"sweep of {n} configurations in {chunks} chunk(s) on {processes} process(es)",
+          cost.seconds(n, step, processes, WORKER_START))
 
 
 def run_study(args, problem, grid, progress=None):
@@ -167,8 +179,16 @@ def run_study(args, problem, grid, progress=None):
             progress = StudyProgress(f"sweep {problem.name} scenario {args.scenario}")
         result = study(problem, args.scenario, source=source, out=args.out, scheduler=args.scheduler,
                        client=client, chunk_size=chunk_size, progress=progress)
+    wrote(*written(result.out))
     if args.json:
         return result.summary()
     return (f"{problem.name}, scenario {args.scenario}: {result.configurations} configurations in "
             f"{result.chunks} chunks ({result.chunks_reused} reused) in {result.seconds:.1f} s on "
-            f"{result.scheduler}\nwrote {result.out}")
+            f"{result.scheduler}")
+
+
+def written(out):
+    """The files a study with output ``out`` wrote: the table, and beside a CSV its JSON."""
+    from ..io.tables import csv_metadata_path
+
+    return (out,) if out.suffix.lower() == ".parquet" else (out, csv_metadata_path(out))

@@ -23,22 +23,16 @@ def add_parser(sub):
 
 def _estimate(args, problem, workers):
     """Upper estimate (s): the design in one batch plus every search at its evaluation limit."""
-    from ..studies.distributed import pilot_rate
+    from ..studies.distributed import pilot
+    from ..studies.optimize import design_size
     from ..studies.sampling import SampleSource, joint_limits
-    from ..studies.sweep import sweep
 
     n_a = problem.task.snake.n_joints
-    design = args.design or max(64, 16 * args.starts)
-    source = SampleSource(design, "sobol", args.seed, *joint_limits(problem))
-    rate = pilot_rate(problem, args.scenario, source=source)
-    x = source.configurations(0, 1)
-    t = time.perf_counter()
-    for _ in range(3):
-        sweep(problem, args.scenario, configurations=x)
-    single = (time.perf_counter() - t) / 3
-    searches = -(-args.starts // workers) * 200 * n_a * single
+    design = design_size(args.design, args.starts)
+    cost = pilot(problem, args.scenario, source=SampleSource(design, "sobol", args.seed, *joint_limits(problem)))
+    searches = -(-args.starts // workers) * 200 * n_a * cost.seconds(1, 1)
     guard(args, f"optimization: {design} design samples, {args.starts} local searches of at most {200 * n_a} "
-                f"evaluations on {workers} worker(s)", design / rate + searches)
+                f"evaluations on {workers} worker(s)", cost.seconds(design, design) + searches)
 
 
 def run(args):
@@ -50,10 +44,12 @@ def run(args):
     with client_for(args) as (client, workers):
         if args.scheduler not in (None, "local"):
             _estimate(args, problem, workers)
+        t0 = time.perf_counter()
         result = optimize_posture(problem, args.scenario, args.objective, starts=args.starts, design=args.design,
                                   seed=args.seed, client=client)
+        seconds = time.perf_counter() - t0
     if args.json:
-        return result.to_dict()
+        return {**result.to_dict(), "seconds": seconds}
     return (f"{problem.name}, scenario {args.scenario}: {args.objective}_max = {result.value:.6g} W/s at joints "
             f"{np.round(result.joints_deg, 4).tolist()} deg (Psi_max {result.psi_max:.6g}, Omega_max "
             f"{result.omega_max:.6g} W/s; {result.evaluations} evaluations)")

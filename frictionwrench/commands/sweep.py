@@ -3,7 +3,7 @@
 import numpy as np
 
 from ..errors import InputError
-from ..io.output import check_output_path
+from ..io.output import check_output_path, output_lock
 from ..io.problem import LIMITS, check_grid_size, grid_values
 from ..studies import sweep, write_sweep
 from ..io.tables import csv_metadata_path
@@ -54,18 +54,20 @@ def run(args, progress=None):
     if metrics != METRICS and args.scenario == 2 and problem.task.has_friction:
         raise InputError(f"--metrics {args.metrics} applies to the piecewise method; a task with friction at a "
                          "contact (--mu-object > 0) is searched by the method 'sampled', which searches both")
-    guard_plain(args, problem, grid)
-    if progress is None and not args.no_progress:
-        progress = ProgressBar(f"sweep {problem.name} scenario {args.scenario}")
-    result = sweep(problem, args.scenario, grid_deg=grid, progress=progress, workers=args.workers,
-                   options=None if metrics == METRICS else {"metrics": metrics})
-    csv_path, json_path = write_sweep(result, csv_path)
+    with output_lock(csv_path, csv_metadata_path(csv_path)):      # (one run at a time writes this pair)
+        guard_plain(args, problem, grid)
+        if progress is None and not args.no_progress:
+            progress = ProgressBar(f"sweep {problem.name} scenario {args.scenario}")
+        result = sweep(problem, args.scenario, grid_deg=grid, progress=progress, workers=args.workers,
+                       options=None if metrics == METRICS else {"metrics": metrics})
+        csv_path, json_path = write_sweep(result, csv_path)
     wrote(csv_path, json_path)
     if args.json:
         return {"csv": str(csv_path), "metadata": str(json_path), "configurations": len(result),
                 "psi_max": _stats(result.psi_max), "omega_max": _stats(result.omega_max),
-                "run_time": result.run_time, "out": str(csv_path), "chunks": 1, "chunks_reused": 0,
-                "seconds": result.run_time, "scheduler": "in-process"}
+                "run_time": result.run_time, "out": str(csv_path), "chunks": result.chunks, "chunks_reused": 0,
+                "seconds": result.run_time,
+                "scheduler": "in-process" if result.processes == 1 else f"processes:{result.processes}"}
     ranges = ", ".join(f"{name} " + ("not computed" if _stats(v) is None else f"{v.min():.4g}..{v.max():.4g} W/s")
                        for name, v in (("Psi_max", result.psi_max), ("Omega_max", result.omega_max)))
     return f"{problem.name}, scenario {args.scenario}: {len(result)} configurations in {result.run_time:.1f} s; {ranges}"

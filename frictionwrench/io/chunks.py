@@ -65,8 +65,24 @@ def inputs_key(inputs):
     return hashlib.sha256(text.encode()).hexdigest()
 
 
+def _digest(index, start, stop, columns):
+    """SHA-256 (hex) of a chunk: its index, configuration range, and each column's name, dtype and bytes."""
+    digest = hashlib.sha256(f"{index}:{start}:{stop}".encode())
+    for name, col in columns.items():
+        col = np.ascontiguousarray(col)
+        digest.update(f"\0{name}\0{col.dtype.str}\0{col.shape}\0".encode())
+        digest.update(col.tobytes())
+    return digest.hexdigest()
+
+
 class ChunkStore:
-    """The chunk files of output ``out`` for inputs with key ``key`` (see module doc)."""
+    """The chunk files of output ``out`` for inputs with key ``key`` (see module doc).
+
+    A chunk file holds its columns, its index and configuration range and a SHA-256 of all three
+    (:func:`_digest`); it is reused only if it reads back whole with the expected range, column
+    names and lengths and its digest matches. Anything else in its place (truncated, garbage, a
+    chunk of another index or size, a folder) is removed and the chunk computed again.
+    """
 
     def __init__(self, out, key):
         self.out, self.key = Path(out), key
@@ -75,22 +91,53 @@ class ChunkStore:
     def path(self, index):
         return self.dir / f"{index:09d}.npz"
 
-    def finished(self):
-        """Indices of the chunks already on disk."""
-        if not self.dir.is_dir():
-            return set()
-        return {int(p.stem) for p in self.dir.glob("*.npz") if p.stem.isdigit()}
-
-    def save(self, index, columns):
-        """Write chunk ``index`` (name -> 1-D array, in column order) atomically."""
+    def save(self, index, start, stop, columns):
+        """Write chunk ``index`` (configurations ``start:stop``; name -> 1-D array, in column order)
+        atomically, with its range and digest."""
         self.dir.mkdir(parents=True, exist_ok=True)
+        columns = {name: np.ascontiguousarray(col) for name, col in columns.items()}
         with atomic_path(self.path(index)) as tmp, open(tmp, "wb") as f:
-            np.savez(f, **columns)
+            np.savez(f, __range__=np.array([index, start, stop], dtype=np.int64),
+                     __sha256__=np.array(_digest(index, start, stop, columns)), **columns)
 
-    def load(self, index):
-        """Chunk ``index`` as name -> array, in the order it was saved."""
-        with np.load(self.path(index)) as data:
-            return {name: data[name] for name in data.files}
+    def load(self, index, start, stop, names):
+        """Chunk ``index`` as name -> array in ``names``' order, or None where the file is missing or
+        is not the whole chunk of configurations ``start:stop`` with the columns ``names``."""
+        try:
+            with np.load(self.path(index), allow_pickle=False) as data:
+                files = [f for f in data.files if f not in ("__range__", "__sha256__")]
+                if files != list(names) or data["__range__"].tolist() != [index, start, stop]:
+                    return None
+                columns = {name: data[name] for name in files}
+                digest = str(data["__sha256__"])
+        except Exception:  # noqa: BLE001 -- any file that does not read back whole is not a chunk
+            return None
+        if any(col.shape != (stop - start,) for col in columns.values()) or \
+                digest != _digest(index, start, stop, columns):
+            return None
+        return columns
+
+    def valid(self, ranges, names):
+        """``(good, bad)``: the indices of the chunks (``ranges[i] = (start, stop)``) on disk that
+        :meth:`load` accepts, and the paths of the other files under a chunk's name."""
+        good, bad = set(), []
+        for path in self.dir.glob("*.npz") if self.dir.is_dir() else ():
+            index = int(path.stem) if path.stem.isdigit() else -1
+            if 0 <= index < len(ranges) and self.load(index, *ranges[index], names) is not None:
+                good.add(index)
+            else:
+                bad.append(path)
+        return good, bad
+
+    def finished(self, ranges, names):
+        """The chunks of :meth:`valid`, once whatever else lies under a chunk's name is removed."""
+        good, bad = self.valid(ranges, names)
+        for path in bad:
+            if path.is_dir() and not path.is_symlink():
+                shutil.rmtree(path, ignore_errors=True)
+            else:
+                path.unlink(missing_ok=True)
+        return good
 
     def remove(self):
         """Delete this store's work directory."""

@@ -85,6 +85,45 @@ def atomic_path(path):
         raise
 
 
+@contextlib.contextmanager
+def output_lock(path, *companions):
+    """Hold the lock of output ``path`` while a run writes it (and its work files): the sibling file
+    ``.<name>.lock``, locked with ``flock`` (released by the system if the process dies, even by
+    SIGKILL). A second run on the same output raises :class:`OutputError` at once instead of racing
+    the first; under the lock the temporary ``.part`` files that a killed run left beside ``path``
+    and ``companions`` (the JSON of a CSV) are removed."""
+    import fcntl
+
+    path = Path(path)
+    lock = path.parent / f".{path.name}.lock"
+    lock.parent.mkdir(parents=True, exist_ok=True)
+    while True:
+        fd = os.open(lock, os.O_RDWR | os.O_CREAT, 0o666 & ~_umask())
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            os.close(fd)
+            raise OutputError(f"{str(path)!r} is being written by another frictionwrench run (it holds "
+                              f"{str(lock)!r}): wait for it to end, or write to another file") from None
+        try:
+            same = os.fstat(fd).st_ino == os.stat(lock).st_ino    # not a lock file a finishing run unlinked
+        except FileNotFoundError:
+            same = False
+        if same:
+            break
+        os.close(fd)
+    try:
+        for target in (path, *map(Path, companions)):
+            for stale in target.parent.glob(f".{target.name}.*.part"):
+                with contextlib.suppress(OSError):
+                    stale.unlink()
+        yield
+    finally:
+        with contextlib.suppress(OSError):
+            lock.unlink()
+        os.close(fd)
+
+
 def _umask():
     mask = os.umask(0)
     os.umask(mask)

@@ -47,6 +47,16 @@ def check_workers(workers):
 #: takes a second or two to start
 POOL_SECONDS = 5.0
 
+#: seconds a worker process takes to start (spawn, imports, the kernels from the disk cache): the
+#: time estimates of the command line add it once where workers start
+WORKER_START = 2.0
+
+
+class Results(list):
+    """The results of :func:`map_chunks`, with the number of ``processes`` that computed them."""
+
+    processes = 1
+
 
 def worker_start():
     """Initializer of a study's worker process: one kernel thread (the processes share the cores)."""
@@ -97,7 +107,7 @@ def map_chunks(fn, items, workers, done=None):
                 done(i)
 
     if not items:
-        return out
+        return Results(out)
     helpers = max(0, min(workers - 1, len(items) - 2))   # this process keeps one item at least
     t0 = time.perf_counter()
     first = fn(items[0])
@@ -105,7 +115,7 @@ def map_chunks(fn, items, workers, done=None):
         record(0, first)
         for i in range(1, len(items)):
             record(i, fn(items[i]))
-        return out
+        return Results(out)
     others = {p.pid for p in multiprocessing.active_children()}
     pool, previous = None, set_threads(1)
     try:
@@ -139,4 +149,6 @@ def map_chunks(fn, items, workers, done=None):
         if pool is not None:
             pool.terminate()
             pool.join()
+    out = Results(out)
+    out.processes = helpers + 1
     return out

@@ -32,12 +32,12 @@ from ..contact import ContactSystem
 from ..errors import InputError
 from ..metrics import choose_method
 from ..io.chunks import ChunkStore, code_sha256, inputs_key
-from ..io.output import run_metadata, versions
-from ..io.tables import write_csv, write_parquet
+from ..io.output import output_lock, run_metadata, versions
+from ..io.tables import csv_metadata_path, write_csv, write_parquet
 from ..model.task import check_scenario
 from ._pool import available_cores
 from .sampling import GridSource
-from .sweep import column_unit, sweep
+from .sweep import column_names, column_unit, sweep
 
 #: default configurations per chunk: scenario 2 (sampled maxima, ~60 configurations/s) and exact
 CHUNK_SIZE = {"sampled": 256, "exact": 16384}
@@ -89,17 +89,36 @@ def compute_chunk(problem, scenario, mu, source, start, stop, code=None):
     return {name: np.asarray(col, dtype=float) for name, col in result.columns().items()}
 
 
-def default_chunk_size(problem, scenario, mu=None):
-    """:data:`CHUNK_SIZE` for the maxima method the scenario uses."""
+def is_exact(problem, scenario, mu=None):
+    """Whether the scenario's maxima are exact eigenvalues (one batch), not searched (in chunks)."""
     task = problem.task if mu is None else problem.task.with_(mu=mu)
     system = ContactSystem.assemble(task, task.snake.configuration(np.zeros(task.snake.n_joints)),
                                     check_scenario(scenario))
-    return CHUNK_SIZE["exact" if choose_method(system) == "eigen" else "sampled"]
+    return choose_method(system) == "eigen"
 
 
-def chunk_ranges(n, chunk_size):
-    """``[(start, stop), ..]`` of the chunks of ``n`` configurations."""
-    return [(a, min(a + chunk_size, n)) for a in range(0, n, chunk_size)]
+def default_chunk_size(problem, scenario, mu=None):
+    """:data:`CHUNK_SIZE` for the maxima method the scenario uses."""
+    return CHUNK_SIZE["exact" if is_exact(problem, scenario, mu) else "sampled"]
+
+
+class chunk_ranges:  # noqa: N801 (a sequence, used like the list it stands for)
+    """The ``(start, stop)`` of each chunk of ``n`` configurations, as a sequence computed on demand
+    (a billion configurations make millions of chunks)."""
+
+    def __init__(self, n, chunk_size):
+        self.n, self.size = int(n), int(chunk_size)
+
+    def __len__(self):
+        return -(-self.n // self.size)
+
+    def __getitem__(self, i):
+        if not 0 <= i < len(self):
+            raise IndexError(i)
+        return i * self.size, min((i + 1) * self.size, self.n)
+
+    def __iter__(self):
+        return (self[i] for i in range(len(self)))
 
 
 def _check_count(name, value):
@@ -123,10 +142,9 @@ def reusable_configurations(problem, scenario, source, chunk_size, out, mu=None)
     finished chunks of ``out`` (0 without ``out``), for the time estimate of a resumed run."""
     if out is None:
         return 0
-    mu = float(problem.task.mu if mu is None else mu)
-    key = inputs_key(study_inputs(problem, check_scenario(scenario), mu, source, chunk_size))
-    n = len(source)
-    return sum(min(chunk_size, n - i * chunk_size) for i in ChunkStore(out, key).finished() if i * chunk_size < n)
+    plan = _plan(problem, scenario, mu, source, chunk_size)
+    good, _ = ChunkStore(out, plan.key).valid(plan.ranges, plan.names)
+    return sum(plan.ranges[i][1] - plan.ranges[i][0] for i in good)
 
 
 @contextlib.contextmanager
@@ -223,67 +241,109 @@ def study(problem, scenario, *, mu=None, source=None, out=None, scheduler=None, 
     StudyResult
     """
     t0 = time.perf_counter()
-    scenario = check_scenario(scenario)
-    mu = float(problem.task.mu if mu is None else mu)
-    source = GridSource(problem.grid_deg, problem.task.snake.n_joints) if source is None else source
-    if source.n_joints != problem.task.snake.n_joints:
-        raise InputError(f"the source has {source.n_joints} joints, the problem {problem.task.snake.n_joints}")
-    _check_count("chunk_size", chunk_size)
-    chunk_size = int(chunk_size or default_chunk_size(problem, scenario, mu))
+    plan = _plan(problem, scenario, mu, source, chunk_size)
     if out is not None and Path(out).suffix.lower() not in (".parquet", ".csv"):
         raise InputError(f"out must end in .parquet or .csv, got {str(out)!r}")
-    n = len(source)
-    ranges = chunk_ranges(n, chunk_size)
-    inputs = study_inputs(problem, scenario, mu, source, chunk_size)
-    key = inputs_key(inputs)
-    store = None if out is None else ChunkStore(out, key)
-    reused = set() if store is None else store.finished() & set(range(len(ranges)))
-    todo = [(i, r) for i, r in enumerate(ranges) if i not in reused]
-    kept = {}
-    label = "in-process" if client is None and scheduler is None else None
-
-    def run(chunks):
-        done, computed, left = len(reused), 0, sum(b - a for _, (a, b) in todo)
-        for index, columns in chunks:
-            if store is None:
-                kept[index] = columns
-            else:
-                store.save(index, columns)
-            done += 1
-            a, b = ranges[index]
-            computed, left = computed + b - a, left - (b - a)
-            if progress is not None:
-                progress(done, len(ranges), computed, left)
-
-    if client is not None:
-        label = scheduler_label(client, scheduler)
-        run(_on_dask(client, key, problem, scenario, mu, source, todo, inputs["code_sha256"]))
-    elif scheduler is not None:
-        with dask_client(scheduler, workers) as c:
-            label = scheduler_label(c, scheduler)
-            run(_on_dask(c, key, problem, scenario, mu, source, todo, inputs["code_sha256"]))
-    else:
-        run(_serial(problem, scenario, mu, source, todo))
-    options = {"scenario": scenario, "mu": mu, "configurations": n, "source": source.spec(),
-               "chunk_size": chunk_size, "chunks": len(ranges), "inputs_sha256": key}
-    meta = run_metadata(problem, options, time.perf_counter() - t0)
-    meta["versions"].update({k: v for k, v in versions_of("dask", "distributed", "pyarrow").items() if v})
-    columns = None
-    if store is None:
-        parts = [kept[i] for i in range(len(ranges))]
-        columns = {name: np.concatenate([p[name] for p in parts]) for name in parts[0]}
-    else:
-        chunks = (store.load(i) for i in range(len(ranges)))
-        first = store.load(0)
-        meta["columns"] = {name: column_unit(name) for name in first}
-        if Path(out).suffix.lower() == ".parquet":
-            write_parquet(out, chunks, meta)
-        else:
-            write_csv(out, chunks, meta)
+    if out is None:
+        kept = {}
+        label = _run_chunks(plan, set(), kept.__setitem__, scheduler, workers, client, progress)
+        parts = [kept[i] for i in range(len(plan.ranges))]
+        columns = {name: np.concatenate([p[name] for p in parts]) for name in plan.names}
+        return StudyResult(None, len(plan.source), len(plan.ranges), 0, time.perf_counter() - t0, label, columns,
+                           _metadata(plan, t0))
+    companion = () if Path(out).suffix.lower() == ".parquet" else (csv_metadata_path(out),)
+    with output_lock(out, *companion):
+        store = ChunkStore(out, plan.key)
+        reused = store.finished(plan.ranges, plan.names)
+        label = _run_chunks(plan, reused, lambda i, cols: store.save(i, *plan.ranges[i], cols), scheduler, workers,
+                            client, progress)
+        meta = _metadata(plan, t0)
+        meta["columns"] = {name: column_unit(name) for name in plan.names}
+        chunks = (_stored(store, plan, i) for i in range(len(plan.ranges)))
+        (write_parquet if Path(out).suffix.lower() == ".parquet" else write_csv)(out, chunks, meta)
         store.remove()
         store.remove_others()
-    return StudyResult(None if out is None else Path(out), n, len(ranges), len(reused),
-                       time.perf_counter() - t0, label, columns, meta)
+    return StudyResult(Path(out), len(plan.source), len(plan.ranges), len(reused), time.perf_counter() - t0, label,
+                       None, meta)
+
+
+@dataclass
+class _Plan:
+    """The inputs of a study as it runs them: its configurations, chunks, expected columns and key."""
+
+    problem: object
+    scenario: int
+    mu: float
+    source: object
+    chunk_size: int
+    ranges: list
+    names: list
+    inputs: dict
+    key: str
+
+    def todo(self, reused):
+        """``(index, (start, stop))`` of the chunks to compute, generated as they are taken."""
+        return ((i, self.ranges[i]) for i in range(len(self.ranges)) if i not in reused)
+
+
+def _plan(problem, scenario, mu, source, chunk_size):
+    scenario = check_scenario(scenario)
+    mu = float(problem.task.mu if mu is None else mu)
+    n_a = problem.task.snake.n_joints
+    source = GridSource(problem.grid_deg, n_a) if source is None else source
+    if source.n_joints != n_a:
+        raise InputError(f"the source has {source.n_joints} joints, the problem {n_a}")
+    _check_count("chunk_size", chunk_size)
+    chunk_size = int(chunk_size or default_chunk_size(problem, scenario, mu))
+    inputs = study_inputs(problem, scenario, mu, source, chunk_size)
+    return _Plan(problem, scenario, mu, source, chunk_size, chunk_ranges(len(source), chunk_size),
+                 column_names(n_a), inputs, inputs_key(inputs))
+
+
+def _run_chunks(plan, reused, keep, scheduler, workers, client, progress):
+    """Compute the chunks not in ``reused`` in process or on Dask, ``keep(index, columns)`` each as it
+    comes (and report ``progress``); returns the scheduler's label."""
+    todo = plan.todo(reused)
+    done, computed = len(reused), 0
+    left = len(plan.source) - sum(plan.ranges[i][1] - plan.ranges[i][0] for i in reused)
+
+    def run(chunks):
+        nonlocal done, computed, left
+        for index, columns in chunks:
+            keep(index, columns)
+            a, b = plan.ranges[index]
+            done, computed, left = done + 1, computed + b - a, left - (b - a)
+            if progress is not None:
+                progress(done, len(plan.ranges), computed, left)
+
+    args = (plan.problem, plan.scenario, plan.mu, plan.source, todo)
+    if client is not None:
+        run(_on_dask(client, plan.key, *args, plan.inputs["code_sha256"]))
+        return scheduler_label(client, scheduler)
+    if scheduler is not None:
+        with dask_client(scheduler, workers) as c:
+            run(_on_dask(c, plan.key, *args, plan.inputs["code_sha256"]))
+            return scheduler_label(c, scheduler)
+    run(_serial(*args))
+    return "in-process"
+
+
+def _stored(store, plan, index):
+    """Chunk ``index`` from the store, computed again here if its file no longer reads back whole."""
+    columns = store.load(index, *plan.ranges[index], plan.names)
+    if columns is None:
+        columns = compute_chunk(plan.problem, plan.scenario, plan.mu, plan.source, *plan.ranges[index])
+        store.save(index, *plan.ranges[index], columns)
+    return columns
+
+
+def _metadata(plan, t0):
+    options = {"scenario": plan.scenario, "mu": plan.mu, "configurations": len(plan.source),
+               "source": plan.source.spec(), "chunk_size": plan.chunk_size, "chunks": len(plan.ranges),
+               "inputs_sha256": plan.key}
+    meta = run_metadata(plan.problem, options, time.perf_counter() - t0)
+    meta["versions"].update({k: v for k, v in versions_of("dask", "distributed", "pyarrow").items() if v})
+    return meta
 
 
 def scheduler_label(client, scheduler=None):
@@ -306,22 +366,42 @@ def versions_of(*names):
     return out
 
 
-def pilot_rate(problem, scenario, *, mu=None, source=None, budget=0.5, largest=256):
-    """Configurations per second of one process, timed on a short pilot chunk of ``source``.
+@dataclass(frozen=True)
+class Pilot:
+    """The cost of a sweep in one process, from a pilot: ``per_call`` (s) for each chunk (assembly,
+    the method's set-up) plus ``per_configuration`` (s) for each configuration in it."""
 
-    One configuration is computed first (compilation, caches), then ``4, 8, ..`` evenly
-    spread configurations until a run lasts ``budget`` s or has ``largest`` of them.
-    """
+    per_call: float
+    per_configuration: float
+
+    def seconds(self, n, chunk_size, processes=1, start=0.0):
+        """Estimated wall time (s) of ``n`` configurations in chunks of ``chunk_size`` shared by
+        ``processes`` processes that take ``start`` s to start."""
+        chunks = -(-n // chunk_size)
+        share = min(processes, chunks)
+        return (chunks * self.per_call + n * self.per_configuration) / max(1, share) + (start if share > 1 else 0.0)
+
+
+#: configurations of the two timed pilot runs (the cost model ``a + b K`` has two unknowns)
+PILOT_SIZES = (8, 32)
+
+
+def pilot(problem, scenario, *, mu=None, source=None):
+    """The :class:`Pilot` cost of ``problem``'s sweep, timed on configurations of ``source`` spread over it
+    (:meth:`GridSource.pilot`). One configuration is computed first (the kernels' compile or load),
+    then two runs of :data:`PILOT_SIZES` configurations, compiled (a pilot must not run the
+    interpreted path that a process's first small batches take, which a whole run does not)."""
+    from ..solvers import compiled
+
     source = GridSource(problem.grid_deg, problem.task.snake.n_joints) if source is None else source
-    n = len(source)
-    sweep(problem, scenario, mu=mu, configurations=source.at([0]))
-    m = 4
-    while True:
-        idx = np.unique(np.linspace(0, n - 1, min(m, n)).astype(np.int64))
-        configurations = source.at(idx)     # not timed: reaching spread indices is not a chunk's cost
+    small, large = PILOT_SIZES
+    configurations = source.pilot(large)
+    compiled(sweep, problem, scenario, mu=mu, configurations=configurations[:1])
+    times = []
+    for part in (configurations[::max(1, len(configurations) // small)][:small], configurations):
         t = time.perf_counter()
-        sweep(problem, scenario, mu=mu, configurations=configurations)
-        t = time.perf_counter() - t
-        if t >= budget or len(idx) >= min(largest, n):
-            return len(idx) / max(t, 1e-9)
-        m *= 2
+        compiled(sweep, problem, scenario, mu=mu, configurations=part)
+        times.append((len(part), time.perf_counter() - t))
+    (k1, t1), (k2, t2) = times
+    per = max(t2 - t1, 0.0) / (k2 - k1) if k2 > k1 else t2 / k2
+    return Pilot(max(t1 - per * k1, 0.0), per if per > 0 else t2 / k2)

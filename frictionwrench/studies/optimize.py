@@ -18,6 +18,7 @@ import numpy as np
 
 from ..contact import ContactSystem
 from ..errors import InputError
+from ..io.problem import MAX_CONFIGURATIONS
 from ..metrics import maxima
 from ..model.task import check_scenario
 from .sampling import SampleSource, joint_limits
@@ -50,6 +51,22 @@ class PostureOptimum:
         return {"joints": [float(v) for v in self.joints_deg], "value": float(self.value),
                 "objective": self.objective, "psi_max": float(self.psi_max), "omega_max": float(self.omega_max),
                 "evaluations": int(self.evaluations)}
+
+
+def design_size(design, starts):
+    """The number of design samples: ``design``, default ``max(64, 16 starts)``; at most
+    :data:`~frictionwrench.io.problem.MAX_CONFIGURATIONS` (the design is swept in one batch, held in
+    memory) and at least ``starts`` (each search starts from a design sample)."""
+    for name, v in (("starts", starts), ("design", design)):
+        if v is not None and (isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 1):
+            raise InputError(f"{name} must be a positive integer, got {v!r}")
+    size = max(64, 16 * int(starts)) if design is None else int(design)
+    if size > MAX_CONFIGURATIONS:
+        raise InputError(f"the design has {size:.3g} samples ({'--design' if design else '16 --starts'}): at most "
+                         f"{MAX_CONFIGURATIONS:.0e} are swept in one batch; give fewer")
+    if starts > size:
+        raise InputError(f"starts={starts} local searches need as many design samples, the design has {size}")
+    return size
 
 
 def _objective_values(problem, scenario, mu, objective, joints):
@@ -122,15 +139,15 @@ def optimize_posture(problem, scenario, objective="psi", *, mu=None, starts=8, d
     scenario = check_scenario(scenario)
     if objective not in OBJECTIVES:
         raise InputError(f"objective must be one of {OBJECTIVES}, got {objective!r}")
-    for name, v in (("starts", starts), ("max_evaluations", max_evaluations)):
-        if v is not None and (isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 1):
-            raise InputError(f"{name} must be a positive integer, got {v!r}")
+    if max_evaluations is not None and (isinstance(max_evaluations, bool) or
+                                        not isinstance(max_evaluations, (int, np.integer)) or max_evaluations < 1):
+        raise InputError(f"max_evaluations must be a positive integer, got {max_evaluations!r}")
     mu = float(problem.task.mu if mu is None else mu)
     lower, upper = joint_limits(problem)
     n_a = lower.size
     max_evaluations = max_evaluations or 200 * n_a
     if design is None or isinstance(design, (int, np.integer)):
-        size = max(64, 16 * starts) if design is None else int(design)
+        size = design_size(design, starts)
         points = SampleSource(size, "sobol", seed, lower, upper).configurations(0, size)
     else:
         points = np.atleast_2d(np.asarray(design, float))

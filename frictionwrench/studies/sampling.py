@@ -29,6 +29,11 @@ RANDOM_BLOCK = 4096
 MAX_GRID = 2 ** 63 - 1
 
 
+def spread(n, k):
+    """At most ``k`` distinct indices spread evenly over ``0 .. n - 1``."""
+    return np.unique(np.linspace(0, n - 1, min(k, n)).astype(np.int64))
+
+
 def joint_limits(problem):
     """The joint range ``(lower, upper)`` (deg, each (n_a,)) of ``problem``: its grid's start and stop."""
     n_a = problem.task.snake.n_joints
@@ -64,6 +69,10 @@ class GridSource:
         """Joint angles (deg) of the configurations with these indices."""
         idx = np.unravel_index(np.asarray(indices, dtype=np.int64), (self.values.size,) * self.n_joints)
         return np.stack([self.values[i] for i in idx], axis=1)
+
+    def pilot(self, k):
+        """``k`` configurations spread evenly over the grid (its first ones share their first joints)."""
+        return self.at(spread(len(self), k))
 
     def spec(self):
         """JSON-ready description (recorded in the output's metadata and hashed into the chunk keys)."""
@@ -126,6 +135,11 @@ class SampleSource:
             warnings.simplefilter("ignore", UserWarning)
             return engine.random(stop - start)
 
+    def pilot(self, k):
+        """The first ``k`` samples: a low-discrepancy (or uniform) sequence covers the range from its
+        start, and reaching a far index can cost as much as drawing every point before it."""
+        return self.configurations(0, min(k, self.n))
+
     def spec(self):
         """JSON-ready description (recorded in the output's metadata and hashed into the chunk keys)."""
         return {"kind": "samples", "sampler": self.sampler, "samples": self.n, "seed": self.seed,
@@ -167,6 +181,9 @@ class SubsetSource:
 
     def at(self, indices):
         return self.base.at(self.indices[np.asarray(indices, dtype=np.int64)])
+
+    def pilot(self, k):
+        return self.at(spread(len(self), k))
 
     def spec(self):
         import hashlib

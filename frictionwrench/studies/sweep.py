@@ -55,21 +55,18 @@ class SweepResult:
     method: str
     settings: dict = field(default_factory=dict)
     run_time: float = 0.0
+    chunks: int = 1          #: chunks the configurations were computed in
+    processes: int = 1       #: processes that computed them (this one and the workers it started)
 
     def __len__(self):
         return self.joints_deg.shape[0]
 
     def columns(self):
-        """The CSV columns, name -> (K,) array, in file order; the unit ends each name
-        (:data:`COLUMN_UNITS`), angles in deg as everywhere a user reads them."""
-        n_a = self.joints_deg.shape[1]
-        cols = {f"phi_{i + 1}_deg": self.joints_deg[:, i] for i in range(n_a)}
-        cols.update(com_r_m=self.com_r, com_angle_deg=np.degrees(self.com_angle), psi_max_W_per_s=self.psi_max,
-                    omega_max_W_per_s=self.omega_max, psi_max_upper_W_per_s=self.psi_max_upper,
-                    omega_max_upper_W_per_s=self.omega_max_upper)
-        cols.update({f"tau_psi_max_{i + 1}_Nm": self.tau_psi_max[:, i] for i in range(n_a)})
-        cols.update({f"tau_omega_max_{i + 1}_Nm": self.tau_omega_max[:, i] for i in range(n_a)})
-        return cols
+        """The CSV columns, name -> (K,) array, in file order (:func:`column_names`); the unit ends
+        each name (:data:`COLUMN_UNITS`), angles in deg as everywhere a user reads them."""
+        values = [*self.joints_deg.T, self.com_r, np.degrees(self.com_angle), self.psi_max, self.omega_max,
+                  self.psi_max_upper, self.omega_max_upper, *self.tau_psi_max.T, *self.tau_omega_max.T]
+        return dict(zip(column_names(self.joints_deg.shape[1]), values))
 
     def options(self):
         """The options of the run, as recorded in the JSON metadata."""
@@ -78,6 +75,14 @@ class SweepResult:
         return {"scenario": self.scenario, "mu": self.mu, "configurations": len(self),
                 "grid_deg": _grid_of(self.joints_deg), "method": self.method, "method_options": self.settings,
                 "contacts": contacts}
+
+
+def column_names(n_joints):
+    """The names of a sweep's columns for a snake of ``n_joints`` joints, in file order."""
+    joints = range(1, n_joints + 1)
+    return ([f"phi_{i}_deg" for i in joints] + ["com_r_m", "com_angle_deg", "psi_max_W_per_s", "omega_max_W_per_s",
+                                                "psi_max_upper_W_per_s", "omega_max_upper_W_per_s"]
+            + [f"tau_psi_max_{i}_Nm" for i in joints] + [f"tau_omega_max_{i}_Nm" for i in joints])
 
 
 def _grid_of(joints_deg):
@@ -139,7 +144,7 @@ def sweep(problem, scenario, *, mu=None, grid_deg=None, configurations=None, opt
     settings = dict(options or {})
     # the exact method takes every configuration at once; the others go in chunks (memory, progress)
     exact = choose_method(ContactSystem.assemble(task, q[:1], scenario)) == "eigen"
-    step = len(q) if exact else min(chunk, max(200, -(-len(q) // (10 * workers))))   # up to 10 per worker
+    step = chunk_step(len(q), exact, workers, chunk)
     starts = range(0, len(q), step)
     finished = [0]
 
@@ -154,7 +159,13 @@ def sweep(problem, scenario, *, mu=None, grid_deg=None, configurations=None, opt
     method = parts[0].method
     return SweepResult(problem, scenario, task.mu, joints, com_r, com_angle, cat("psi_max"), cat("omega_max"),
                        cat("tau_psi_max"), cat("tau_omega_max"), cat("psi_max_upper"), cat("omega_max_upper"), method,
-                       settings if method != "eigen" else {}, time.perf_counter() - t0)
+                       settings if method != "eigen" else {}, time.perf_counter() - t0, len(parts), parts.processes)
+
+
+def chunk_step(n, exact, workers, chunk=CHUNK):
+    """Configurations per chunk of a sweep of ``n``: all at once for an exact method, else up to ten
+    chunks per worker, each of 200 (the method's per-chunk cost then counts little) to ``chunk``."""
+    return n if exact else min(chunk, max(200, -(-n // (10 * workers))))
 
 
 def _chunk_maxima(job):
