@@ -8,7 +8,9 @@ raises :class:`~frictionwrench.errors.ProblemFileError` naming the file and the 
 file (``tests/data/lcp-siconos``) is ``n``, the matrix in the same storages, ``q``, then free text.
 """
 
+import os
 import re
+import stat
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -19,8 +21,14 @@ from ..errors import ProblemFileError
 
 STORAGES = {0: "dense", 1: "sparse block", 2: "sparse"}
 
-_COL = re.compile(r"^\s*col\s+(\d+)\s*:\s*locations\s+(\d+)\s+to\s+(-?\d+)\s*$")
-_ENTRY = re.compile(r"^\s*(\d+)\s*:\s*(\S+)\s*$")
+_COL = re.compile(r"^\s*col\s+(\d+)\s*:\s*locations\s+(\d+)\s+to\s+(-?\d+)\s*$", re.ASCII)
+_ENTRY = re.compile(r"^\s*(\d+)\s*:\s*(\S+)\s*$", re.ASCII)
+#: the numbers of a Siconos file, as C's ``strtod``/``strtol`` write them: ASCII digits, no
+#: ``_`` separators (Python's ``int("1_0")`` and ``float("1_0")`` read 10), no other scripts' digits
+_INT = re.compile(r"[+-]?[0-9]+")
+_FLOAT = re.compile(r"[+-]?(?:(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?|inf(?:inity)?|nan)", re.IGNORECASE)
+#: the largest integer of a size or an index (C's int64): a larger one is refused, naming it
+INT_MAX = 2**63 - 1
 
 
 @dataclass
@@ -67,14 +75,18 @@ class _Tokens:
                       f"{len(self.tokens) - self.pos} left")
         chunk = self.tokens[self.pos:self.pos + count]
         self.pos += count
-        try:
-            if kind is int:
-                return np.array([int(t) for t in chunk], dtype=np.int64)
-            values = np.array(chunk, dtype=float)
-        except ValueError:
-            self.fail(f"{what} must be {'integers' if kind is int else 'numbers'}, got {' '.join(chunk[:4])!r}")
+        pattern = _INT if kind is int else _FLOAT
+        bad = [t for t in chunk if not pattern.fullmatch(t)]
+        if bad:
+            self.fail(f"{what} must be {'integers' if kind is int else 'numbers'}, got {' '.join(bad[:4])!r}")
+        if kind is int:
+            big = [t for t in chunk if abs(int(t)) > INT_MAX]
+            if big:
+                self.fail(f"{what}: {big[0]} is beyond the largest size a file may declare (2^63 - 1)")
+            return np.array([int(t) for t in chunk], dtype=np.int64)
+        values = np.array(chunk, dtype=float)
         if not np.all(np.isfinite(values)):
-            self.fail(f"{what} must be finite")
+            self.fail(f"{what} must be finite, got {chunk[int(np.argmin(np.isfinite(values)))]!r}")
         return values
 
     def integer(self, what, lo=None):
@@ -130,7 +142,7 @@ def _csparse(path, tok, rows, cols):
     start = next((i for i, line in enumerate(text) if line.startswith("CSparse")), None)
     if start is None or start + 1 >= len(text):
         tok.fail("storage 2 needs a CSparse dump ('CSparse Version ...' line)")
-    head = re.match(r"^\s*(\d+)-by-(\d+), nzmax: (\d+) nnz: (\d+)", text[start + 1])
+    head = re.match(r"^\s*(\d+)-by-(\d+), nzmax: (\d+) nnz: (\d+)", text[start + 1], re.ASCII)
     if head is None:
         tok.fail(f"the CSparse dump must be compressed columns ('m-by-n, nzmax: ... nnz: ...'), "
                  f"got {text[start + 1].strip()!r}")
@@ -144,10 +156,11 @@ def _csparse(path, tok, rows, cols):
         if m := _COL.match(line):
             col = int(m[1])
         elif (m := _ENTRY.match(line)) and col >= 0:
-            try:
-                vals.append(float(m[2]))
-            except ValueError:
+            if not _FLOAT.fullmatch(m[2]):
                 tok.fail(f"line {line_no + 1}: value {m[2]!r} is not a number")
+            vals.append(float(m[2]))
+            if not np.isfinite(vals[-1]):
+                tok.fail(f"line {line_no + 1}: the CSparse matrix's values must be finite, got {m[2]!r}")
             ri.append(int(m[1]))
             ci.append(col)
         else:
@@ -176,6 +189,8 @@ def _matrix(path, tok, rows, cols, storage):
 def _tokens(path):
     path = Path(path)
     try:
+        if not stat.S_ISREG(os.stat(path).st_mode):   # a named pipe would block, a device never end
+            raise ProblemFileError(f"{path}: not a regular file (a problem file must be one)")
         return path, _Tokens(path, path.read_text().split())
     except (OSError, UnicodeDecodeError) as exc:
         raise ProblemFileError(f"{path}: cannot read the file ({exc})") from None
