@@ -163,8 +163,9 @@ def test_the_lazy_names_of_the_root():
         frictionwrench.no_such_name
 
 
-def test_the_fc2d_command_names_every_backend():
-    from frictionwrench.commands import fc2d as command
-    from frictionwrench.solvers.fc2d import BACKENDS
+def test_the_fc_command_names_every_backend():
+    from frictionwrench.commands import fc as command
+    from frictionwrench.solvers import fc2d, fc3d
 
-    assert sorted(command.SOLVERS) == sorted(BACKENDS)
+    assert sorted(command.SOLVERS[2]) == sorted(fc2d.BACKENDS)
+    assert sorted(command.SOLVERS[3]) == sorted(fc3d.BACKENDS)

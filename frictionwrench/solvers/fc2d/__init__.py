@@ -133,11 +133,15 @@ def _default_chain(n):
     return chain
 
 
-def solve_friction_contact(M, q, mu, solver=None, *, tol=1e-10, **options):
-    """Solve the 2-D friction-contact problem ``u = M r + q`` with Coulomb's law per contact.
+def solve_friction_contact(M, q=None, mu=None, solver=None, *, dimension=2, tol=1e-10, **options):
+    """Solve the 2-D friction-contact problem ``u = M r + q`` with Coulomb's law per contact
+    (``dimension=3``: the 3-D problem, :func:`frictionwrench.solvers.fc3d.solve_friction_contact_3d`).
 
     Parameters
     ----------
+    M : array_like, scipy.sparse matrix, or a problem read by ``read_siconos_friction_contact``
+        The problem file's ``M``, ``q``, ``mu`` and ``dimension`` where ``q`` and ``mu`` are None.
+    dimension : {2, 3}
     M : array_like or scipy.sparse matrix, (2n, 2n)
         Delassus matrix in the contact frames (rows/columns ``2i`` normal, ``2i+1`` tangential).
     q : array_like, (2n,)
@@ -157,6 +161,13 @@ def solve_friction_contact(M, q, mu, solver=None, *, tol=1e-10, **options):
     -------
     FrictionContactResult
     """
+    if q is None and mu is None and hasattr(M, "dimension"):   # a FrictionContactFile
+        M, q, mu, dimension = M.M, M.q, M.mu, M.dimension
+    if dimension == 3:
+        from ..fc3d import solve_friction_contact_3d
+        return solve_friction_contact_3d(M, q, mu, solver, tol=tol, **options)
+    if dimension != 2:
+        raise InputError(f"dimension must be 2 or 3, got {dimension!r}")
     t0 = time.perf_counter()
     M, q, mu = check_problem(M, q, mu)
     tol = float(tol)
