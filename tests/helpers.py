@@ -138,3 +138,62 @@ def random_friction_contact(rng, n_contacts, mu=0.5, sparse=True):
     M = (J @ inv @ J.T).tocsr()
     q = J @ rng.normal(size=3 * n_bodies)
     return (M if sparse else M.toarray()), q, np.full(n_contacts, mu)
+
+
+def random_friction_contact_3d(rng, n_contacts, mu=0.3):
+    """A 3-D friction-contact problem ``(M, q, mu)`` of a chain of ``n_contacts + 1`` rigid bodies
+    in space, contact ``k`` between bodies ``k`` and ``k + 1`` with a random frame and lever arms:
+    ``M = J M_b^-1 J^T`` (sparse, positive definite for the generic ``J``), ``q = J v`` with random
+    body velocities (some contacts approach, some separate, some slide)."""
+    import scipy.sparse as sp
+
+    rows, cols, vals = [], [], []
+    for k in range(n_contacts):
+        frame, _ = np.linalg.qr(rng.normal(size=(3, 3)))
+        for body, sign in ((k + 1, 1.0), (k, -1.0)):
+            arm = rng.uniform(-1, 1, 3)
+            for a in range(3):
+                d = frame[:, a]
+                rows += [3 * k + a] * 6
+                cols += list(range(6 * body, 6 * body + 6))
+                vals += list(sign * np.concatenate([d, np.cross(arm, d)]))
+    J = sp.csr_matrix((vals, (rows, cols)), shape=(3 * n_contacts, 6 * (n_contacts + 1)))
+    inv = sp.diags(np.repeat(1.0 / rng.uniform(0.5, 2.0, n_contacts + 1), 6))
+    M = (J @ inv @ J.T).tocsr()
+    return M, J @ rng.normal(size=6 * (n_contacts + 1)), np.full(n_contacts, mu)
+
+
+def pin_solve_3d(M, q, mu, kind="admm", tol=1e-10, max_iterations=10000):
+    """A 3-D friction-contact problem in Siconos' form solved by Pinocchio's ``ADMMConstraintSolver``
+    (``kind="admm"``) or ``PGSConstraintSolver`` (``"pgs"``): ``(r, converged)``. Pinocchio's cone
+    has its normal last (``(t1, t2, n)``), so rows and columns are permuted there and back; the
+    constraint models only carry the friction coefficients (the Delassus operator is ``M``)."""
+    import pinocchio as pin
+
+    n = mu.size
+    model = pin.Model()
+    model.addJoint(0, pin.JointModelFreeFlyer(), pin.SE3.Identity(), "base")
+    models, datas = pin.StdVec_ConstraintModel(), pin.StdVec_ConstraintData()
+    for m in mu:
+        c = pin.PointContactConstraintModel(model, 1)
+        c.setFriction(float(m))
+        models.append(pin.ConstraintModel(c))
+    for c in models:
+        datas.append(c.createData())
+    perm = (3 * np.arange(n)[:, None] + np.array([1, 2, 0])).ravel()
+    A = (M.toarray() if hasattr(M, "toarray") else np.asarray(M, float))[np.ix_(perm, perm)]
+    delassus = pin.DelassusOperatorDense(np.ascontiguousarray(A))
+    if kind == "admm":
+        settings, solver, result = pin.ADMMSolverSettings(), pin.ADMMConstraintSolver(3 * n), pin.ADMMSolverResult()
+        settings.solve_ncp = True   # De Saxce's problem, not the relaxation
+    else:
+        settings, solver, result = pin.PGSSolverSettings(), pin.PGSConstraintSolver(3 * n), pin.PGSSolverResult()
+    settings.max_iterations = int(max_iterations)
+    for name in ("absolute_feasibility_tol", "relative_feasibility_tol", "absolute_complementarity_tol",
+                 "relative_complementarity_tol"):
+        setattr(settings, name, float(tol))
+    converged = solver.solve(delassus, np.ascontiguousarray(np.asarray(q, float)[perm]), models, datas, settings,
+                             result)
+    r = np.empty(3 * n)
+    r[perm] = np.asarray(result.retrieveConstraintImpulses()).ravel()
+    return r, bool(converged)

@@ -28,8 +28,8 @@ from ._core import DIM, diagonal_blocks
 from ._local import MAX_CANDIDATES, candidates
 
 #: the largest number of contacts of the sufficient condition (dense eigenvalues, 3n rows)
-MAX_CONTACTS = 60
-EPS_GRID = np.logspace(-4, 4, 33)
+MAX_CONTACTS = 20
+EPS_GRID = np.logspace(-3, 3, 13)
 
 
 def _one_contact(M, q, mu):

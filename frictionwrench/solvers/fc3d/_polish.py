@@ -10,6 +10,8 @@ the steps solve ``(J + eps E) d = -G`` with ``E`` the identity on the velocity e
 and slide contacts, a proximal regularization whose repetition converges on consistent systems.
 """
 
+import warnings
+
 import numpy as np
 import scipy.linalg as la
 import scipy.sparse as sp
@@ -66,7 +68,8 @@ def _factor(J, E, eps):
             return None
     A = J + np.diag(eps * E)
     try:
-        with np.errstate(all="ignore"):
+        with np.errstate(all="ignore"), warnings.catch_warnings():   # singular: refused below
+            warnings.simplefilter("ignore", la.LinAlgWarning)
             lu = la.lu_factor(A, check_finite=False)
     except (ValueError, np.linalg.LinAlgError):
         return None

@@ -16,6 +16,8 @@ polished (``_polish``) once its natural-map error (``_core.abh_error``) is below
 limit, or the conic solver's failure.
 """
 
+import warnings
+
 import numpy as np
 import scipy.sparse as sp
 
@@ -101,8 +103,10 @@ class SOCP:
         import cvxpy as cp
         self._c.value = c
         try:
-            self._problem.solve(solver=cp.CLARABEL, tol_gap_abs=self._ipm_tol, tol_gap_rel=self._ipm_tol,
-                                tol_feas=self._ipm_tol)
+            with warnings.catch_warnings():   # "may be inaccurate": the status says it, the residual decides
+                warnings.simplefilter("ignore", UserWarning)
+                self._problem.solve(solver=cp.CLARABEL, tol_gap_abs=self._ipm_tol, tol_gap_rel=self._ipm_tol,
+                                    tol_feas=self._ipm_tol)
         except cp.error.SolverError as exc:
             return np.full(c.size, np.nan), f"cvxpy: {exc}"
         x = self._r.value
