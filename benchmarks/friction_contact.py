@@ -7,7 +7,7 @@ this branch; ``convex`` is Clarabel on the convex relaxation, a different model)
 subprocess on the same files: ``_siconos_fc.py``), Pinocchio's ``ADMMConstraintSolver`` and
 ``PGSConstraintSolver`` (3-D). One error function for all, computed from each solver's ``r``:
 Acary-Bremond-Huber's ``||F(r)|| / ||q||`` and frictionwrench's row-wise residual. Times: median
-of up to 5 calls after one untimed call (frictionwrench, Pinocchio), median of 3 driver calls
+of up to 5 calls after one untimed call (frictionwrench, Pinocchio), one driver call
 (Siconos). Then a Dolan-More performance profile at ABH error <= 1e-8 and the issue's targets.
 
 Writes ``benchmarks/results/friction_contact.md`` and ``friction_contact.png``. Run:
@@ -34,7 +34,7 @@ from frictionwrench.solvers.fc3d import _core as core3  # noqa: E402
 
 PROFILE_TOL = 1e-8
 FW = {2: [None, "nsgs", "lemke", "enumerate", "convex"], 3: [None, "nsgs", "newton", "fixed_point", "convex"]}
-SICONOS_TOL, SICONOS_MAX_ITER = 1e-10, 10000
+SICONOS_TOL, SICONOS_MAX_ITER = 1e-10, 2000
 
 
 def errors(p, r):
@@ -89,7 +89,7 @@ def pinocchio_rows(p):
 def siconos_rows(paths):
     """Siconos' solvers on every file: ``{path: [rows]}`` (empty where Siconos is not installed)."""
     cmd = ["/usr/bin/python3", str(Path(__file__).parent / "_siconos_fc.py"), str(SICONOS_TOL),
-           str(SICONOS_MAX_ITER), "3", *map(str, paths)]
+           str(SICONOS_MAX_ITER), "1", *map(str, paths)]
     try:
         out = subprocess.run(cmd, capture_output=True, text=True, timeout=3600).stdout
     except (OSError, subprocess.TimeoutExpired):
