@@ -21,8 +21,8 @@ MEDIUM = ["Confeti-ex03-Fc3D-SBM.dat", "OneObject-i100000-316.hdf5.dat", "OneObj
 LARGE = ["BoxesStack1-i100000-32.hdf5.dat", "Capsules-i100-1090.dat", "Capsules-i100-889.dat",
          "Capsules-i101-404.dat", "RockPile_tob1.dat"]
 ROCKPILE = ("RockPile_tob1: 463 contacts, mu = 1, a rank-deficient M (1389 rows); every backend stalls "
-            "at a residual of 1e-3 to 1e-2, and so do Siconos' and Pinocchio's solvers "
-            "(benchmarks/results/friction_contact.md)")
+            "at a residual of 1e-3 to 1e-2 (whether a peer solves it is for benchmarks/friction_contact.py "
+            "to show; not yet measured)")
 #: (solver, problem) pairs expected to fail, with the reason; every other pair must solve to 1e-10
 EXPECTED_FAILURES = {
     **{(s, "RockPile_tob1.dat"): ROCKPILE for s in (None, "nsgs", "newton", "fixed_point")},
