@@ -15,7 +15,7 @@ from ._version import __version__
 from .errors import FrictionWrenchError, SolverError
 
 #: subcommand modules (``frictionwrench.commands.<name>``), in the order of ``frictionwrench --help``
-COMMANDS = ["solve", "maxima", "sweep", "reproduce", "continuation", "wrenchset", "fc2d", "optimize"]
+COMMANDS = ["solve", "maxima", "sweep", "reproduce", "continuation", "wrenchset", "fc", "optimize"]
 
 #: options whose value may start with a minus sign (``--tau -0.05,0.01``)
 VALUE_OPTIONS = {"--joints", "--tau", "--base", "--mu", "--tau-max", "--tau-min", "--grid", "--mu-grid"}
