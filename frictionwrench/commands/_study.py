@@ -63,6 +63,8 @@ def client_for(args):
 
 def duration(seconds):
     """``seconds`` as ``12 s``, ``3.4 min`` or ``2.1 h``."""
+    if seconds < 10:
+        return f"{seconds:.2g} s"
     if seconds < 90:
         return f"{seconds:.0f} s"
     if seconds < 5400:

@@ -382,26 +382,31 @@ class Pilot:
         return (chunks * self.per_call + n * self.per_configuration) / max(1, share) + (start if share > 1 else 0.0)
 
 
-#: configurations of the two timed pilot runs (the cost model ``a + b K`` has two unknowns)
-PILOT_SIZES = (8, 32)
+#: configurations of a pilot, and the calls they are split into for the per-call cost
+PILOT_SIZE, PILOT_SPLIT = 128, 4
 
 
 def pilot(problem, scenario, *, mu=None, source=None):
-    """The :class:`Pilot` cost of ``problem``'s sweep, timed on configurations of ``source`` spread over it
-    (:meth:`GridSource.pilot`). One configuration is computed first (the kernels' compile or load),
-    then two runs of :data:`PILOT_SIZES` configurations, compiled (a pilot must not run the
-    interpreted path that a process's first small batches take, which a whole run does not)."""
+    """The :class:`Pilot` cost of ``problem``'s sweep, timed on :data:`PILOT_SIZE` configurations of
+    ``source`` spread over it (:meth:`GridSource.pilot`): once in one call (``a + K b``) and once in
+    :data:`PILOT_SPLIT` calls (``PILOT_SPLIT a + K b``), so the configurations' own costs, which vary
+    between postures, cancel. A quarter of them is computed first, untimed (the kernels' compile or
+    load); everything runs compiled (a pilot must not run the interpreted path that a process's first
+    small batches take, which a whole run does not)."""
     from ..solvers import compiled
 
     source = GridSource(problem.grid_deg, problem.task.snake.n_joints) if source is None else source
-    small, large = PILOT_SIZES
-    configurations = source.pilot(large)
-    compiled(sweep, problem, scenario, mu=mu, configurations=configurations[:1])
-    times = []
-    for part in (configurations[::max(1, len(configurations) // small)][:small], configurations):
-        t = time.perf_counter()
-        compiled(sweep, problem, scenario, mu=mu, configurations=part)
-        times.append((len(part), time.perf_counter() - t))
-    (k1, t1), (k2, t2) = times
-    per = max(t2 - t1, 0.0) / (k2 - k1) if k2 > k1 else t2 / k2
-    return Pilot(max(t1 - per * k1, 0.0), per if per > 0 else t2 / k2)
+    configurations = source.pilot(PILOT_SIZE)
+    k = len(configurations)
+    split = min(PILOT_SPLIT, k)
+    run = lambda part: compiled(sweep, problem, scenario, mu=mu, configurations=part)  # noqa: E731
+    run(configurations[::split])
+    t = time.perf_counter()
+    run(configurations)
+    whole = time.perf_counter() - t
+    t = time.perf_counter()
+    for i in range(split):
+        run(configurations[i::split])
+    parts = time.perf_counter() - t
+    per_call = max(parts - whole, 0.0) / (split - 1) if split > 1 else 0.0
+    return Pilot(per_call, max(whole - per_call, 0.0) / k)
