@@ -10,9 +10,10 @@ import argparse
 import importlib
 import os
 import sys
+import warnings
 
 from ._version import __version__
-from .errors import FrictionWrenchError, SolverError
+from .errors import FrictionWrenchError, FrictionWrenchWarning, SolverError
 
 #: subcommand modules (``frictionwrench.commands.<name>``), in the order of ``frictionwrench --help``
 COMMANDS = ["solve", "maxima", "sweep", "reproduce", "continuation", "wrenchset", "fc", "optimize"]
@@ -67,6 +68,14 @@ def _error(message):
     print(f"frictionwrench: {message}", file=sys.stderr)
 
 
+def _warn(message, category, *args, **kwargs):
+    """Warnings of frictionwrench as one line on stderr (no source line); others as Python shows them."""
+    if issubclass(category, FrictionWrenchWarning):
+        _error(f"warning: {message}")
+    else:
+        warnings._showwarnmsg_impl(warnings.WarningMessage(message, category, *args, **kwargs))
+
+
 def _quiet_stdout():
     """After a closed pipe: point stdout at /dev/null so the interpreter's last flush is silent."""
     try:
@@ -82,7 +91,10 @@ def main(argv=None):
     argv = [a for a in argv if a != "--traceback"]     # accepted anywhere on the line
     try:    # (the commands import numpy, scipy and numba: a Ctrl-C during those imports is caught too)
         args = build_parser().parse_args(_join_negative_values(argv))
-        out = args.func(args)
+        with warnings.catch_warnings():
+            warnings.simplefilter("always", FrictionWrenchWarning)
+            warnings.showwarning = _warn
+            out = args.func(args)
         from .io.output import dumps
 
         sys.stdout.write((dumps(out) if args.json else str(out)) + "\n")

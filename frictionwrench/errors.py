@@ -42,3 +42,7 @@ class WorkerLost(FrictionWrenchError, RuntimeError):
 def install_hint(extra):
     """How to install an optional extra, as the README installs it (from the source folder)."""
     return f'pip install ".[{extra}]" (in the frictionwrench source folder)'
+
+
+class FrictionWrenchWarning(UserWarning):
+    """Input that is valid but probably not what was meant (the command line prints it on stderr)."""

@@ -29,6 +29,33 @@ def test_solve_json_contract_and_values(capsys):
     np.testing.assert_allclose(data["lambda"], sol.lam, rtol=1e-15)
     assert data["contact"] == "active" and data["wheels"] == ["stick", "stick"]
     assert len(data["a_obj"]) == 3 and data["kkt_residual"] < 1e-15
+    assert data["rows"] == ["contact", "wheel 2", "wheel 3"] and len(data["rows"]) == len(data["lambda"])
+
+
+def test_solve_json_names_every_row_with_friction_at_the_contact(capsys):
+    data = json.loads(run(capsys, "solve", "--tau", "1,0.5", "--mu-object", "0.3", "--json")[1])
+    assert data["rows"] == ["contact n", "contact t", "wheel 2", "wheel 3"] and len(data["lambda"]) == 4
+
+
+def test_a_snake_without_wheels_is_said_so(capsys, tmp_path):
+    """``[wheels] links = []`` (issue 29: accepted silently, the output still said mu_s = 0.2)."""
+    from pathlib import Path
+
+    text = (Path(__file__).parents[1] / "problems" / "reyes2017.toml").read_text()
+    path = tmp_path / "nowheels.toml"
+    path.write_text(text.replace("# links = [2, 3]", "links = []").replace("mu = 0.1", "mu = 0.2"))
+    code, out, err = run(capsys, "maxima", "--problem", str(path), "--json")
+    data = json.loads(out)
+    assert code == 0 and data["mu"] is None and data["wheels"] == []
+    assert err.count("warning") == 1 and "no wheels" in err and "scenario 2 then equals scenario 1" in err
+    assert data["scenarios"]["2"]["psi_max"] == data["scenarios"]["1"]["psi_max"]
+    code, out, err = run(capsys, "maxima", "--problem", str(path), "--scenario", "2")
+    assert "no wheels" in out and "mu_s" not in out
+    import frictionwrench as fw
+    from frictionwrench.errors import FrictionWrenchWarning
+
+    with pytest.warns(FrictionWrenchWarning, match="no wheels"):
+        assert fw.load_problem(path).task.wheel_links == ()
 
 
 def test_negative_values_in_both_forms(capsys):
@@ -44,10 +71,10 @@ def test_maxima_json_contract(capsys):
     one = json.loads(out)
     code_all, out, _ = run(capsys, "maxima", "--problem", "reyes2017", "--joints=-135,-135", "--json")
     every = json.loads(out)
-    assert code == code_all == 0 and set(one) == set(every) == {"problem", "joints_deg", "mu", "scenarios"}
+    assert code == code_all == 0 and set(one) == set(every) == {"problem", "joints_deg", "mu", "wheels", "scenarios"}
     assert list(one["scenarios"]) == ["1"] and list(every["scenarios"]) == ["1", "2", "3"]
     assert one["scenarios"]["1"] == every["scenarios"]["1"]
-    assert one["joints_deg"] == [-135.0, -135.0] and one["mu"] == 0.1
+    assert one["joints_deg"] == [-135.0, -135.0] and one["mu"] == 0.1 and one["wheels"] == [2, 3]
     data = one["scenarios"]["1"]
     assert data["method"] == "eigen"
     task = reyes_task()

@@ -20,11 +20,13 @@ def run(args):
     scenarios = (1, 2, 3) if args.scenario is None else (args.scenario,)
     results = {s: maxima(ContactSystem.assemble(problem.task, q, s)) for s in scenarios}
     if args.json:   # one shape, with or without --scenario
-        return {"problem": problem.name, "joints_deg": joints.tolist(), "mu": problem.task.mu,
+        wheels = [k + 1 for k in problem.task.wheel_links]
+        return {"problem": problem.name, "joints_deg": joints.tolist(), "mu": problem.task.mu if wheels else None,
+                "wheels": wheels,
                 "scenarios": {str(s): {k: v for k, v in m.to_dict().items() if k != "evaluations"}
                               for s, m in results.items()}}
-    lines = [f"{problem.name}: maxima over the torque ellipsoid, joints {joints.tolist()} deg, "
-             f"mu_s = {problem.task.mu}",
+    wheels = f"mu_s = {problem.task.mu}" if problem.task.wheel_links else "no wheels (scenario 2 is scenario 1)"
+    lines = [f"{problem.name}: maxima over the torque ellipsoid, joints {joints.tolist()} deg, {wheels}",
              f"{'scenario':>9} {'Psi_max [W/s]':>14} {'(upper)':>10} {'Omega_max [W/s]':>16} {'(upper)':>10}  "
              "method     tau at Psi_max [N m]"]
     for s, m in results.items():

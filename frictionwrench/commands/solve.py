@@ -23,7 +23,7 @@ def run(args):
     system = ContactSystem.assemble(problem.task, q, args.scenario)
     sol = solve_contact(system, tau, solver=args.solver)
     if args.json:
-        return sol.to_dict()
+        return {**sol.to_dict(), "rows": system.row_names}
     return "\n".join([
         f"{problem.name}, joints {joints.tolist()} deg, scenario {args.scenario}, tau {tau.tolist()} N m",
         f"  contact {sol.contact if isinstance(sol.contact, str) else ', '.join(sol.contact)}, wheels "

@@ -39,7 +39,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import FrictionWrenchError, InputError, ProblemFileError
+from ..errors import FrictionWrenchError, FrictionWrenchWarning, InputError, ProblemFileError
 from ..model import PushingTask, RigidObject, Snake
 from ..model.contact import TOUCHES, Contact
 
@@ -364,6 +364,11 @@ def _task(r, snake, obj):
         positions = tuple(positions)
     mu = r.number("wheels.mu", r.get("wheels.mu", 0.1))
     g = r.number("wheels.g", r.get("wheels.g", 9.81))
+    if wheels == ():
+        import warnings
+
+        warnings.warn(FrictionWrenchWarning(f"{r.where}: [wheels] links = [] gives the snake no wheels: scenario 2 "
+                                            f"then equals scenario 1 and mu = {mu:g} has no effect"), stacklevel=2)
     return PushingTask(snake, obj, c, position, 1 if side == "left" else -1, wheels, positions, mu, g,
                        contacts=contacts)
 
