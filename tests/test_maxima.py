@@ -348,3 +348,24 @@ def test_compass_search_leaves_the_sphere_inwards(n_a):
     x, f = mx._refine(stack, 0, x0, stack.evaluate(x0)[0], 0.05, min_step=1e-10, max_iter=400)
     assert f[0, 0] == pytest.approx(0.0, abs=1e-12)
     np.testing.assert_allclose(x[0, 0], 0.5 * x0[0, 0], atol=1e-6)
+
+
+def test_psi_max_one_is_the_snake_held_still_by_its_wheels():
+    """4 joints, scenario 3: Psi_max reaches its bound 1 (max ||f||^2 on the torque ellipsoid, eq. 34)
+    because four ideal wheels can hold the snake still: at the maximizing torque the contact force is 0
+    and nothing accelerates (issue 29 asked whether Psi_max = 1 everywhere is a defect). Two wheels
+    (2 joints) cannot, and stay below 1."""
+    import frictionwrench as fw
+
+    rng = np.random.default_rng(29)
+    four = fw.load_problem("reyes2017_4joint").task
+    for joints in rng.uniform(-2.3, 2.3, (5, 4)):
+        system = ContactSystem.assemble(four, four.snake.configuration(joints), 3)
+        m = maxima(system)
+        sol = solve_contact(system, m.tau_psi_max)
+        np.testing.assert_allclose([m.psi_max, sol.lambda_norm2, sol.f_norm2], 1.0, rtol=1e-12)
+        assert abs(sol.lam[0]) <= 1e-12 * np.abs(sol.lam).max()
+        assert np.abs(sol.qdd).max() <= 1e-12 and np.abs(sol.a_obj).max() <= 1e-12
+    two = fw.load_problem("reyes2017").task
+    for joints in rng.uniform(-2.3, 2.3, (5, 2)):
+        assert maxima(ContactSystem.assemble(two, two.snake.configuration(joints), 3)).psi_max < 1 - 1e-3

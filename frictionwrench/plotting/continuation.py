@@ -29,11 +29,13 @@ def plot_friction_curves(curves, path, mu_s=None, title=None):
         ax.axhline(getattr(curves.s3, s_key), color="C2", ls="--", lw=1, label="scenario 3 (ideal wheels)")
         ax.axvline(curves.mu_crit, color="k", ls=":", lw=1)
         ax.annotate(rf"$\mu_{{crit}}$ = {curves.mu_crit:.4g}", (curves.mu_crit, 0.5), xycoords=("data", "axes fraction"),
-                    rotation=90, ha="left", va="center", fontsize=8)
+                    xytext=(3, 0), textcoords="offset points", rotation=90, ha="left", va="center", fontsize=8)
         if mu_s is not None:
             ax.axvline(mu_s, color="C1", ls="-.", lw=1)
+            right = mu_s <= curves.mu_crit
             ax.annotate(rf"$\mu_s$ = {mu_s:g}", (mu_s, 0.5), xycoords=("data", "axes fraction"), rotation=90,
-                        ha="right" if mu_s <= curves.mu_crit else "left", va="center", fontsize=8, color="C1")
+                        xytext=(-3 if right else 3, 0), textcoords="offset points",
+                        ha="right" if right else "left", va="center", fontsize=8, color="C1")
         ax.set_xlim(0, x_max)
         ax.set_xlabel(r"wheel friction coefficient $\mu_s$")
         ax.set_ylabel(label)

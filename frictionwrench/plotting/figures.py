@@ -38,8 +38,10 @@ def plot_torque_maps(maps, key, path, title, dpi=100):
     axes = fig.subplots(1, len(maps), sharex=True, sharey=True, squeeze=False)[0]
     for ax, m in zip(axes, maps):
         values = getattr(m, key)
-        im = ax.pcolormesh(m.tau_1, m.tau_2, values, vmin=0.0, vmax=float(np.nanmax(values)) or 1.0,
-                           cmap="viridis", shading="nearest")
+        im = ax.pcolormesh(m.tau_1, m.tau_2, _filled(values), vmin=0.0, vmax=float(np.nanmax(values)) or 1.0,
+                           cmap="viridis", shading="gouraud")
+        edge = _ellipse(ax, m.W)      # the map is clipped to the true ellipse: a smooth edge, not the grid's steps
+        im.set_clip_path(edge)
         ax.set_title(SCENARIO_NAMES[m.scenario], fontsize=10)
         ax.set_xlabel(r"$\tau_1$ [N m]")
         ax.set_aspect("equal")
@@ -48,6 +50,32 @@ def plot_torque_maps(maps, key, path, title, dpi=100):
     axes[0].set_ylabel(r"$\tau_2$ [N m]")
     fig.suptitle(f"{title}\ncolour: {LABELS[key]}, one scale per panel", fontsize=11)
     return _save(fig, path, dpi)
+
+
+def _filled(values):
+    """``values`` with the NaN cells outside the ellipse filled from their nearest row neighbour inside,
+    so that the shading reaches the ellipse's edge (where the image is clipped)."""
+    out = np.array(values, dtype=float)
+    for row in out:
+        inside = np.flatnonzero(np.isfinite(row))
+        if inside.size:
+            row[:inside[0]], row[inside[-1] + 1:] = row[inside[0]], row[inside[-1]]
+    cols = np.isfinite(out).any(axis=1)
+    first, last = np.argmax(cols), len(cols) - 1 - np.argmax(cols[::-1])
+    out[:first], out[last + 1:] = out[first], out[last]
+    return out
+
+
+def _ellipse(ax, W, points=361):
+    """Draw the torque ellipse ``tau^T W tau = 1`` (eq. 34) on ``ax`` and return it as a patch (for clipping)."""
+    from matplotlib.patches import Polygon
+
+    vals, vecs = np.linalg.eigh(W)
+    t = np.linspace(0.0, 2 * np.pi, points)
+    xy = (vecs * (1.0 / np.sqrt(vals))) @ np.stack([np.cos(t), np.sin(t)])
+    patch = Polygon(xy.T, closed=True, transform=ax.transData, facecolor="none", edgecolor="0.3", lw=0.8)
+    ax.add_patch(patch)
+    return patch
 
 
 #: drawing order of the scatter plots: scenario 3 as large open markers underneath, then 1, then 2
@@ -61,7 +89,7 @@ def plot_com_scatter(sweeps, key, path, title, dpi=100):
     """``key`` (``"psi_max"`` or ``"omega_max"``) of every configuration against ``|COM|`` and
     ``angle COM``, the scenarios of ``sweeps`` (a list of SweepResult) together."""
     _check_key(key)
-    fig = _figure(10.0, 4.0, margins=(0.7, 0.15, 0.9, 0.4, 0.05))
+    fig = _figure(10.0, 4.4, margins=(0.7, 0.15, 0.9, 0.8, 0.05))
     ax_r, ax_a = fig.subplots(1, 2, sharey=True)
     by_scenario = {s.scenario: s for s in sweeps}
     for scenario in [k for k in SCATTER_ORDER if k in by_scenario]:
@@ -73,8 +101,7 @@ def plot_com_scatter(sweeps, key, path, title, dpi=100):
         ax_r.scatter(s.com_r, getattr(s, key), **kw)
         ax_a.scatter(s.com_angle, getattr(s, key), **kw)
     ax_r.set_xlabel("|COM| [m]")
-    ax_a.set_xlabel(r"$\angle$COM [rad]")
-    ax_a.set_xticks(np.pi * np.array([-1, -0.5, 0, 0.5, 1]), [r"$-\pi$", r"$-\pi/2$", "0", r"$\pi/2$", r"$\pi$"])
+    angle_axis(ax_a)
     ax_r.set_ylabel(LABELS[key])
     handles, labels = ax_a.get_legend_handles_labels()
     order = np.argsort(labels)                      # legend in scenario order 1, 2, 3
@@ -86,20 +113,33 @@ def plot_com_scatter(sweeps, key, path, title, dpi=100):
     return _save(fig, path, dpi)
 
 
+def angle_axis(ax):
+    """``angle COM`` in rad below the axis, as in the paper's Fig. 2, and in deg above it."""
+    ax.set_xlabel(r"$\angle$COM [rad] (as in the paper; degrees above)")
+    ax.set_xticks(np.pi * np.array([-1, -0.5, 0, 0.5, 1]), [r"$-\pi$", r"$-\pi/2$", "0", r"$\pi/2$", r"$\pi$"])
+    top = ax.secondary_xaxis("top", functions=(np.degrees, np.radians))
+    top.set_xticks([-180, -90, 0, 90, 180], ["-180°", "-90°", "0°", "90°", "180°"])
+    top.tick_params(labelsize=8)
+
+
 def polar_panel(ax, com_angle, com_r, values, vmin, vmax, title=None, cmap="viridis"):
     """One polar panel as in Fig. 2: angle = ``angle COM`` (rad), radius = ``|COM|`` (m), colour = ``values``.
 
-    Four radial tick labels placed between the angle labels and four angle labels, so they do not
-    overlap; the largest values are drawn last, on top. Returns the scatter (for a colour bar).
+    Radial tick labels (the last with its unit, m) on a white box above the data, between the angle
+    labels; the points farthest from the median value are drawn last, so neither the largest nor the
+    smallest values hide under the others. Returns the scatter (for a colour bar).
     """
-    order = np.argsort(values)
+    order = np.argsort(np.abs(values - np.median(values)), kind="stable")
     sc = ax.scatter(com_angle[order], com_r[order], c=values[order], vmin=vmin, vmax=vmax, cmap=cmap, s=9,
                     linewidths=0)
     r_max = float(np.max(com_r))
     step = float(np.format_float_positional(r_max / 3, precision=1, fractional=False))
     ticks = np.arange(step, r_max * 1.001, step)
     ax.set_rlim(0, r_max * 1.05)
-    ax.set_rgrids(ticks, [f"{t:g}" for t in ticks], angle=135, fontsize=7)
+    _, labels = ax.set_rgrids(ticks, [f"{t:g}" for t in ticks[:-1]] + [f"{ticks[-1]:g} m"], angle=135, fontsize=8)
+    for label in labels:
+        label.set_bbox(dict(facecolor="white", edgecolor="none", alpha=0.8, pad=1))
+        label.set_zorder(5)
     ax.set_thetagrids([0, 90, 180, 270], ["0°", "90°", "180°", "-90°"], fontsize=8)
     if title:
         ax.set_title(title, fontsize=10, pad=12)

@@ -30,7 +30,7 @@ def plot_object_friction(study, path, title, dpi=100):
             ax = axes[row, col]
             for mu, colour in zip(mus, COLOURS):
                 s = study.sweeps[scenario, mu]
-                ax.scatter(s.com_angle, getattr(s, key) / getattr(ref, key), s=6, linewidths=0, alpha=0.8,
+                ax.scatter(np.degrees(s.com_angle), getattr(s, key) / getattr(ref, key), s=6, linewidths=0, alpha=0.8,
                            color=colour, label=rf"$\mu_o$ = {mu:g}")
             ax.axhline(1.0, color="0.4", lw=0.8, ls="--")
             ax.grid(alpha=0.3)
@@ -39,9 +39,8 @@ def plot_object_friction(study, path, title, dpi=100):
             if row == 0:
                 ax.set_title(f"{SCENARIO_NAMES[scenario]}, {len(ref)} configurations", fontsize=10)
             else:
-                ax.set_xlabel(r"$\angle$COM [rad]")
-                ax.set_xticks(np.pi * np.array([-1, -0.5, 0, 0.5, 1]),
-                              [r"$-\pi$", r"$-\pi/2$", "0", r"$\pi/2$", r"$\pi$"])
+                ax.set_xlabel(r"$\angle$COM [deg]")
+                ax.set_xticks([-180, -90, 0, 90, 180])
     handles, labels = axes[0, 0].get_legend_handles_labels()
     fig.legend(handles, labels, loc="lower center", ncol=len(mus), fontsize=9, markerscale=2)
     fig.suptitle(title, fontsize=11)

@@ -23,7 +23,8 @@ PAPER = {
 def summary_table(sweeps):
     """Markdown table: min / mean / max of ``Psi_max`` and ``Omega_max`` (W/s) per scenario
     ("not computed" for a metric a sweep did not search: NaN in every row)."""
-    lines = ["| scenario | Psi_max min | mean | max | Omega_max min | mean | max |", "|---|---|---|---|---|---|---|"]
+    lines = ["| scenario | Psi_max min (W/s) | mean (W/s) | max (W/s) | Omega_max min (W/s) | mean (W/s) | max (W/s) |",
+             "|---|---|---|---|---|---|---|"]
 
     def cells(v):
         if np.all(np.isnan(v)):
@@ -139,7 +140,23 @@ def findings(problem, two, four=(), psi_match=None):
                      f"{med(r):.3f} for Omega_max against {med(rp):.3f} for Psi_max. Criterion, as in finding 2 "
                      "(the relative increase of Omega_max less than half that of Psi_max): "
                      f"{_verdict(med(r) - 1 < 0.5 * (med(rp) - 1))}.")
+        lines.append(_held_still(f3))
     return lines
+
+
+def _held_still(sweep):
+    """Why ``Psi_max`` of scenario 3 is 1 (its upper bound ``max ||f||^2 = max tau^T W tau = 1``, eq. 34)
+    where it is: the ideal wheels hold the snake still against some torque."""
+    at_bound = np.abs(sweep.psi_max - 1.0) <= 1e-9
+    wheels = len(sweep.problem.task.wheel_links)
+    return (f"7. *Psi_max = 1 in scenario 3 ({100 * at_bound.mean():.0f}% of the {len(sweep)} 4-joint "
+            "configurations)* is not a defect: 1 is the largest input ``||f||^2 = tau^T W tau`` on the torque "
+            "ellipsoid (eq. 34), and ``||lambda||^2 <= ||f||^2``. It is reached where the constraint forces take "
+            f"all of the input: with {wheels} ideal wheels, whose lateral forces can balance the three equations of "
+            "the free base with one degree of freedom to spare, some torque is held by the wheels alone, the "
+            "contact force is 0 and nothing accelerates (a_obj = 0, qdd = 0). The 2-joint snake has two wheels, "
+            "too few to hold it still, and stays below 1.")
+
 
 
 def friction_for_psi(task, joints_deg, target, rtol=1e-3):

@@ -16,13 +16,15 @@ from ..errors import InputError
 @dataclass
 class TorqueMap:
     """Values on a grid: ``tau_1`` (n,), ``tau_2`` (n,) in N m; ``lambda_norm2`` and
-    ``a_obj_norm2`` (n, n) in W/s (rows along ``tau_2``), NaN outside the ellipse."""
+    ``a_obj_norm2`` (n, n) in W/s (rows along ``tau_2``), NaN outside the ellipse ``tau^T W tau <= 1``
+    (``W`` (2, 2), eq. 34)."""
 
     scenario: int
     tau_1: np.ndarray
     tau_2: np.ndarray
     lambda_norm2: np.ndarray
     a_obj_norm2: np.ndarray
+    W: np.ndarray
 
 
 def torque_map(task, joints_deg, scenario, n=201):
@@ -43,4 +45,4 @@ def torque_map(task, joints_deg, scenario, n=201):
     aobj2 = np.full(tau.shape[0], np.nan)
     sol = solve_contact(system, tau[inside])
     lam2[inside], aobj2[inside] = sol.lambda_norm2, sol.a_obj_norm2
-    return TorqueMap(scenario, t1, t2, lam2.reshape(n, n), aobj2.reshape(n, n))
+    return TorqueMap(scenario, t1, t2, lam2.reshape(n, n), aobj2.reshape(n, n), system.W)
