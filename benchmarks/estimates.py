@@ -3,7 +3,9 @@
 Each case runs the command as a user would (a child process, ``--json``), reads the estimate it
 printed on stderr (``...: estimated 12 s``) and the run's own time from its JSON (``seconds``,
 which leaves out the imports and the pilot itself), and prints their ratio: the target is that the
-estimate lies within a factor of 2 of the run it announces. The cases: the paper's 2-joint problem
+estimate lies within a factor of 2 of the run it announces, for runs of a second or more (below, the
+one-time costs of a fresh process dominate both; the optimization's estimate is an upper bound by
+design: every local search to its evaluation limit). The cases: the paper's 2-joint problem
 in its three scenarios, the 3- and 4-joint snakes of ``problems/`` in scenario 2, in process (the
 default: worker processes where the run repays them) and in chunks (``--chunk-size``), and a
 posture optimization. Writes ``benchmarks/results/estimates.md``.
@@ -66,18 +68,21 @@ def main():
              "run of the command in a child process, its stderr estimate against its JSON `seconds` (the run "
              "itself: neither the imports nor the pilot).", "",
              "| case | estimate (s) | run (s) | run / estimate | within 2x | process wall (s) |", "|---|---|---|---|---|---|"]
-    worst = 1.0
+    worst = 1.0   # over the sweeps of a second or more
     for label, argv in CASES:
         if args.quick and not label.startswith("reyes2017,"):
             continue
         with tempfile.TemporaryDirectory() as folder:
             estimate, seconds, wall, said = run(argv, folder)
         ratio = seconds / estimate if estimate > 0 else float("inf")
-        worst = max(worst, ratio, 1 / ratio if ratio > 0 else float("inf"))
-        lines.append(f"| {label} | {estimate:.2f} | {seconds:.2f} | {ratio:.2f} | "
-                     f"{'yes' if 0.5 <= ratio <= 2 else 'NO'} | {wall:.1f} |")
+        bound = argv[0] == "optimize"
+        if seconds >= 1 and not bound:
+            worst = max(worst, ratio, 1 / ratio if ratio > 0 else float("inf"))
+        verdict = ("upper bound: " + ("yes" if ratio <= 1 else "NO")) if bound else \
+            ("yes" if 0.5 <= ratio <= 2 else "NO") + ("" if seconds >= 1 else " (under 1 s)")
+        lines.append(f"| {label} | {estimate:.2f} | {seconds:.2f} | {ratio:.2f} | {verdict} | {wall:.1f} |")
         print(lines[-1], "--", said, flush=True)
-    lines += ["", f"Largest factor between estimate and run: {worst:.2f} (target: at most 2).",
+    lines += ["", f"Largest factor between estimate and run, sweeps of a second or more: {worst:.2f} (target: at most 2).",
               f"Load average (1 min) at the start and the end: {load0:.2f}, {os.getloadavg()[0]:.2f}."]
     publish(lines, "estimates", write=not args.quick)
 

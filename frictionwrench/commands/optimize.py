@@ -32,7 +32,8 @@ def _estimate(args, problem, workers):
     cost = pilot(problem, args.scenario, source=SampleSource(design, "sobol", args.seed, *joint_limits(problem)))
     searches = -(-args.starts // workers) * 200 * n_a * cost.seconds(1, 1)
     guard(args, f"optimization: {design} design samples, {args.starts} local searches of at most {200 * n_a} "
-                f"evaluations on {workers} worker(s)", cost.seconds(design, design) + searches)
+                f"evaluations on {workers} worker(s) (an upper bound: every search to its limit)",
+          cost.seconds(design, design) + searches)
 
 
 def run(args):
