@@ -24,6 +24,7 @@ LAYERS = [
     ("contact",),
     ("metrics",),
     ("wrenchsets",),
+    ("simulation",),
     ("plotting",),
     ("studies",),
     ("<root>",),

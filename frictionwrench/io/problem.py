@@ -5,9 +5,12 @@ links 1..n_links from the tail, as in the paper)::
 
     name, description                 strings
     [snake]   n_links (integer 2..1000), length, mass, inertia (one value or a list per link),
-              com (m from each link's tail, optional), base_point (m from link 1's tail, optional)
+              com (m from each link's tail, optional), base_point (m from link 1's tail, optional),
+              radius (m, optional: the links as capsules in a simulation, default 0)
     [object]  kappa (mass = kappa * m_1) or mass (kg); inertia (kg m^2);
-              com_offset = [along the link, along the normal] (m, optional)
+              com_offset = [along the link, along the normal] (m, optional); for a simulation
+              (docs/simulation.md): shape ("disk" with radius, or "box" with sides = [along the
+              link, along the normal], m), mu_ground (>= 0, the object's friction on the ground)
     [contact] link (1..n_links), position (m from the link's tail, optional),
               side ("left" or "right")
     [[contacts]] instead of [contact]: an array of tables, one per contact (docs/model.md
@@ -17,6 +20,9 @@ links 1..n_links from the tail, as in the paper)::
     [wheels]  links (list, optional: default every link but the contact link(s)),
               positions (m, optional), mu (>= 0), g (m/s^2, optional)
     [grid]    start, stop, step (deg): the joint values of each joint
+    [[obstacles]] fixed bodies of a simulation (docs/simulation.md): type ("half-plane" with
+              point and normal = [x, y], the normal out of the obstacle; or "segment" with a, b =
+              [x, y] and radius, m), mu (>= 0), restitution (0..1); counted from 1
     [example] joints (deg, n_links - 1 values)
 
 Reading is strict: unknown keys are errors (a typo is never silently ignored); numbers
@@ -33,7 +39,7 @@ try:
     import tomllib
 except ModuleNotFoundError:  # Python 3.10
     import tomli as tomllib
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from importlib import resources
 from pathlib import Path
 
@@ -42,19 +48,22 @@ import numpy as np
 from ..errors import FrictionWrenchError, InputError, ProblemFileError
 from ..model import PushingTask, RigidObject, Snake
 from ..model.contact import TOUCHES, Contact
+from ..model.shapes import Geometry
+from .geometry import read_geometry
 
 KEYS = {
-    "": {"name", "description", "snake", "object", "contact", "contacts", "wheels", "grid", "example"},
-    "snake": {"n_links", "length", "mass", "inertia", "com", "base_point"},
-    "object": {"kappa", "mass", "inertia", "com_offset"},
+    "": {"name", "description", "snake", "object", "contact", "contacts", "wheels", "grid", "example", "obstacles"},
+    "snake": {"n_links", "length", "mass", "inertia", "com", "base_point", "radius"},
+    "object": {"kappa", "mass", "inertia", "com_offset", "shape", "radius", "sides", "mu_ground"},
     "contact": {"link", "position", "side"},
     "contacts": {"link", "position", "side", "touches", "mu"},
     "wheels": {"links", "positions", "mu", "g"},
     "grid": {"start", "stop", "step"},
     "example": {"joints"},
+    "obstacles": {"type", "point", "normal", "a", "b", "radius", "mu", "restitution"},
 }
 REQUIRED = {"": {"snake", "object"}, "snake": {"n_links", "length", "mass", "inertia"},
-            "object": {"inertia"}, "contact": {"link"}, "contacts": {"link"}}
+            "object": {"inertia"}, "contact": {"link"}, "contacts": {"link"}, "obstacles": {"type"}}
 
 #: physical ranges (lowest, highest, unit) of a problem file's numbers; positions (com,
 #: base_point, contact.position, wheels.positions) must lie on their link (0 .. its length)
@@ -73,6 +82,17 @@ LIMITS = {
     "grid.stop": (-360.0, 360.0, "deg"),
     "grid.step": (0.0, 720.0, "deg"),
     "example.joints": (-360.0, 360.0, "deg"),
+    "snake.radius": (0.0, 1e3, "m"),
+    "object.radius": (1e-6, 1e3, "m"),
+    "object.sides": (1e-6, 1e3, "m"),
+    "object.mu_ground": (0.0, 1e6, ""),
+    "obstacles.point": (-1e6, 1e6, "m"),
+    "obstacles.normal": (-1e6, 1e6, ""),
+    "obstacles.a": (-1e6, 1e6, "m"),
+    "obstacles.b": (-1e6, 1e6, "m"),
+    "obstacles.radius": (0.0, 1e3, "m"),
+    "obstacles.mu": (0.0, 1e6, ""),
+    "obstacles.restitution": (0.0, 1.0, ""),
 }
 
 #: largest number of configurations of a joint grid (values per joint ** joints)
@@ -95,6 +115,7 @@ class Problem:
     grid_range: tuple
     example_deg: np.ndarray
     source: str
+    geometry: Geometry = field(default_factory=Geometry)
 
     @property
     def grid_deg(self):
@@ -375,7 +396,7 @@ def load_problem(problem):
     data = read_toml(path)
     _check_keys(data, "", where)
     for section in KEYS:
-        if section and section != "contacts" and section in data:
+        if section and section not in ("contacts", "obstacles") and section in data:
             _check_keys(data[section], section, where)
     r = _Reader(data, where)
     section = "snake"
@@ -391,6 +412,8 @@ def load_problem(problem):
         if not step > 0 or stop < start:
             raise ProblemFileError(f"{where}: [grid] needs step > 0 and stop >= start, got start = {start:g}, "
                                    f"stop = {stop:g}, step = {step:g} (deg)")
+        section = "object"
+        geometry = read_geometry(r, _check_keys)
         section = "example"
         n_a = snake.n_joints
         example = (np.zeros(n_a) if r.get("example.joints") is None
@@ -401,4 +424,4 @@ def load_problem(problem):
         raise
     except (FrictionWrenchError, TypeError, ValueError) as exc:   # a check of the model the reader lacks
         raise ProblemFileError(f"{where}: in [{section}]: {exc}") from None
-    return Problem(name, description, task, (start, stop, step), example, where)
+    return Problem(name, description, task, (start, stop, step), example, where, geometry)
