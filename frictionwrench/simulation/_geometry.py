@@ -7,12 +7,19 @@ vertices against the link and the link's two ends against the box), then per obs
 against it). A slot's row is its gap ``g`` (m, < 0 in penetration), the unit normal ``n`` from the
 link into the other body (world frame {N}), the contact point on the link's surface and the one on
 the other body. A slot whose feature does not apply (a box vertex nearest the link's end is the
-vertex feature's, not the end's) has ``g = inf``. Units m; angles rad.
+vertex feature's, not the end's; a joint is the head of the link below it, never also the tail of the
+link above, so that one point has one row) has ``g = inf``. Units m; angles rad.
 """
+
+from pathlib import Path
 
 import numpy as np
 
 from ..solvers._jit import njit
+
+#: the compiled modules of the simulation: each kernel's disk cache is stamped with all of them
+KERNEL_SOURCES = tuple(str(Path(__file__).with_name(f"{m}.py"))
+                       for m in ("_geometry", "_step", "_nsgs", "_loop"))
 
 #: columns of a slot's record: gap, nx, ny, link, x_link, y_link, x_body, y_body, body (-1 object, j obstacle)
 GAP, NX, NY, LINK, XL, YL, XB, YB, BODY = range(9)
@@ -22,7 +29,7 @@ DISK, BOX = 0, 1
 HALF_PLANE, SEGMENT = 0, 1
 
 
-@njit(cache=True)
+@njit(depends=KERNEL_SOURCES)
 def slots_per_link(shape, kinds):
     """Number of slots of one link: the object's features and every obstacle's."""
     n = 1 if shape == DISK else (6 if shape == BOX else 0)
@@ -90,7 +97,7 @@ def _end_vs_box(rec, ex, ey, X, hx, hy, ccx, ccy, r_link, link):
     _put(rec, sd - r_link, -wx, -wy, link, ex - r_link * wx, ey - r_link * wy, ex - sd * wx, ey - sd * wy, -1)
 
 
-@njit(cache=True)
+@njit(depends=KERNEL_SOURCES)
 def detect(P, X, radius, body, obstacles, out):
     """Fill ``out`` (n_slots, RECORD) for link tails/heads ``P`` (n_l + 1, 2) and object pose ``X``.
 
@@ -114,13 +121,19 @@ def detect(P, X, radius, body, obstacles, out):
                 vy = ccy + sa * sx * hx + ca * sy * hy
                 _point_vs_link(out[slot], ax, ay, bx, by, vx, vy, ccx, ccy, radius, 0.0, i, -1)
                 slot += 1
-            _end_vs_box(out[slot], ax, ay, X, hx, hy, ccx, ccy, radius, i)
+            out[slot, GAP] = np.inf
+            if i == 0:
+                _end_vs_box(out[slot], ax, ay, X, hx, hy, ccx, ccy, radius, i)
             _end_vs_box(out[slot + 1], bx, by, X, hx, hy, ccx, ccy, radius, i)
             slot += 2
         for j in range(obstacles.shape[0]):
             ob = obstacles[j]
             if int(ob[0]) == HALF_PLANE:             # point (ob[1], ob[2]), outward unit normal (ob[3], ob[4])
                 for ex, ey in ((ax, ay), (bx, by)):
+                    if i > 0 and ex == ax and ey == ay:   # a joint: the head slot of the link below has it
+                        out[slot, GAP] = np.inf
+                        slot += 1
+                        continue
                     d = ob[3] * (ex - ob[1]) + ob[4] * (ey - ob[2])
                     _put(out[slot], d - radius, -ob[3], -ob[4], i, ex - radius * ob[3], ey - radius * ob[4],
                          ex - d * ob[3], ey - d * ob[4], j)
@@ -135,7 +148,8 @@ def detect(P, X, radius, body, obstacles, out):
                 for ex, ey in ((ax, ay), (bx, by)):
                     out[slot, GAP] = np.inf
                     t = _closest(ob[1], ob[2], ob[3], ob[4], ex, ey)
-                    if 0.0 < t < 1.0:                # an end of the obstacle is the other slots'
+                    joint = i > 0 and ex == ax and ey == ay
+                    if 0.0 < t < 1.0 and not joint:  # an end of the obstacle is the other slots'
                         px, py = ob[1] + t * (ob[3] - ob[1]), ob[2] + t * (ob[4] - ob[2])
                         _point_vs_link(out[slot], ex, ey, ex, ey, px, py, px, py, radius, ob[5], i, j)
                     slot += 1

@@ -14,7 +14,7 @@ Then ``work = (T - T_0) + dissipated + scheme + velocity terms`` holds to round-
 import numpy as np
 
 from ..solvers._jit import njit
-from ._geometry import RECORD
+from ._geometry import KERNEL_SOURCES, RECORD
 from ._nsgs import solve_step
 from ._step import CONE, delassus, kinematics, mass_and_bias, rows
 
@@ -36,7 +36,7 @@ def _kinetic(M, v, body, V):
     return 0.5 * (v @ (M @ v)) + 0.5 * (body[0] * (V[0] ** 2 + V[1] ** 2) + body[1] * V[2] ** 2)
 
 
-@njit(cache=True)
+@njit(depends=KERNEL_SOURCES)
 def _states(R, btype, bpar, lo, hi, rslot, P, n_slots, n_w, st, lam, wh, gr, dt):
     """Per slot, wheel and ground row: its state code and force (impulse / dt)."""
     st[:] = SEPARATED
@@ -68,7 +68,7 @@ def _states(R, btype, bpar, lo, hi, rslot, P, n_slots, n_w, st, lam, wh, gr, dt)
         r += 1
 
 
-@njit(cache=True)
+@njit(depends=KERNEL_SOURCES)
 def workspace(n, n_slots, n_w):
     """Scratch arrays of one simulation's steps (module functions fill them)."""
     m = 2 * n_slots + n_w + 2
@@ -76,7 +76,7 @@ def workspace(n, n_slots, n_w):
             np.zeros(m), np.empty((n_slots, RECORD)), np.zeros(n - 3), np.zeros(m))
 
 
-@njit(cache=True)
+@njit(depends=KERNEL_SOURCES)
 def begin(state, t, dt, theta, gamma, tt, tv, links, misc, wheels, body, obstacles, warm, ws):
     """The contact problem of the step from ``state`` at ``t``: ``(R, W, c, MiAt, vf, Vf, M, h)``;
     ``ws[9]`` (P) holds the warm start, ``ws[8]`` the torques at ``t + theta dt``."""
@@ -103,7 +103,7 @@ def begin(state, t, dt, theta, gamma, tt, tv, links, misc, wheels, body, obstacl
     return R, W, c, MiAt, vf, Vf, M, h
 
 
-@njit(cache=True)
+@njit(depends=KERNEL_SOURCES)
 def finish(state, dt, theta, R, ws, MiAt, vf, Vf, M, h, links, misc, wheels, body, warm, acc, st, lam, wh, gr,
            slip):
     """Apply the impulses ``ws[9][:R]``: the new state, energies (module docstring), forces, states."""
@@ -141,7 +141,7 @@ def finish(state, dt, theta, R, ws, MiAt, vf, Vf, M, h, links, misc, wheels, bod
     warm[n_slots + n_w] = gr * dt
 
 
-@njit(cache=True, nogil=True)
+@njit(nogil=True, depends=KERNEL_SOURCES)
 def advance(state, t0, dt, theta, gamma, n_steps, start, every, tt, tv, links, misc, wheels, body, obstacles,
             warm, acc, tol, max_iter, rec, rec_lam, rec_wh, rec_slip, rec_st, rec_E, rec_res):
     """Advance ``state = [q (n_s), v (n_s), X (3), V (3)]`` by up to ``n_steps`` steps from step ``start``

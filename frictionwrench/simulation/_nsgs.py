@@ -15,6 +15,7 @@ the same problem with :func:`frictionwrench.solve_box_lcp` or ``solve_mixed`` in
 import numpy as np
 
 from ..solvers._jit import njit
+from ._geometry import KERNEL_SOURCES
 from ._step import BOX_ROW, CONE
 
 #: pattern codes per row: FREE (u_r = 0), FIXED (P_r held at its value), SLIDE (P_t = sign mu P_n)
@@ -65,7 +66,7 @@ def _disk(Wxx, Wxy, Wyy, qx, qy, rho):
     return rho * px / nrm, rho * py / nrm
 
 
-@njit(cache=True)
+@njit(depends=KERNEL_SOURCES)
 def residual(W, c, R, btype, bpar, lo, hi, P):
     """Largest violation of a block's law against its own terms (dimensionless; 0 at a solution)."""
     worst = 0.0
@@ -107,7 +108,7 @@ def residual(W, c, R, btype, bpar, lo, hi, P):
     return worst
 
 
-@njit(cache=True)
+@njit(depends=KERNEL_SOURCES)
 def sweep(W, c, R, btype, bpar, lo, hi, P):
     """One Gauss-Seidel sweep over the blocks, in place."""
     r = 0
@@ -131,7 +132,7 @@ def sweep(W, c, R, btype, bpar, lo, hi, P):
         r += 2
 
 
-@njit(cache=True)
+@njit(depends=KERNEL_SOURCES)
 def polish(W, c, R, btype, bpar, lo, hi, P):
     """``P`` solved again on its pattern (module docstring); returns the new P (NaN: singular)."""
     Q = np.zeros((R, R))
@@ -169,7 +170,7 @@ def polish(W, c, R, btype, bpar, lo, hi, P):
     return out
 
 
-@njit(cache=True)
+@njit(depends=KERNEL_SOURCES)
 def solve_step(W, c, R, btype, bpar, lo, hi, P, tol, max_iter):
     """Solve in place from the warm start ``P``; returns ``(residual, sweeps)``."""
     k = 0

@@ -11,7 +11,8 @@ evaluated at ``(q_k, v_k)``,
 
 with ``P`` the impulses (N s) of the contact problem of the step: the rows of docs/model.md
 (``A = [-J_s, G^T]``) on velocities instead of accelerations. Rows, in this order: for each closing
-slot (:mod:`._geometry`: gap predicted at ``g + gamma dt dg/dt <= 0``) its normal row and, with
+slot (:mod:`._geometry`: gap predicted at ``g + gamma dt dg/dt <= eps``, ``eps`` the round-off of
+the gaps, ``1e-12`` times the snake's length) its normal row and, with
 friction, its tangential row ``t = (n_y, -n_x)``; the wheels' lateral rows (eq. 10); the object's
 ground rows (world x, y at its COM) where ``mu_ground > 0``. Blocks (``btype``): 0 a box row
 ``lo <= P <= hi`` (a frictionless contact ``[0, inf)``, a wheel ``[-dt b_k, dt b_k]``), 1 a Coulomb
@@ -22,12 +23,12 @@ A ground model of another kind adds its rows after these and a block type of its
 import numpy as np
 
 from ..solvers._jit import njit
-from ._geometry import BODY, GAP, LINK, NX, NY, RECORD, XB, XL, YB, YL, detect
+from ._geometry import KERNEL_SOURCES, BODY, GAP, LINK, NX, NY, RECORD, XB, XL, YB, YL, detect
 
 BOX_ROW, CONE, DISK_PAIR = 0, 1, 2
 
 
-@njit(cache=True)
+@njit(depends=KERNEL_SOURCES)
 def kinematics(q, links, base_point):
     """Link directions ``u`` (n_l, 2) and tails ``P`` (n_l + 1, 2, the last the head tip) in {N}."""
     n_l = links.shape[0]
@@ -55,7 +56,7 @@ def point_row(row, q, P, link, x, y, dx, dy):
         row[3 + k] = -dx * (y - P[k + 1, 1]) + dy * (x - P[k + 1, 0])
 
 
-@njit(cache=True)
+@njit(depends=KERNEL_SOURCES)
 def mass_and_bias(q, v, links, u, P):
     """``M_s`` (n_s, n_s) and ``h(q, v)`` (n_s) of :mod:`frictionwrench.model.dynamics`."""
     n_l, n = links.shape[0], q.shape[0]
@@ -73,6 +74,8 @@ def mass_and_bias(q, v, links, u, P):
         point_row(Jx, q, P, i, cx, cy, 1.0, 0.0)
         point_row(Jy, q, P, i, cx, cy, 0.0, 1.0)
         bx, by = -links[i, 3] * omega[i] ** 2 * u[i, 0], -links[i, 3] * omega[i] ** 2 * u[i, 1]
+        bx += omega[0] ** 2 * (q[0] - P[0, 0])            # the base point's lever, base_point u_0
+        by += omega[0] ** 2 * (q[1] - P[0, 1])
         for j in range(i):
             bx -= links[j, 0] * omega[j] ** 2 * u[j, 0]
             by -= links[j, 0] * omega[j] ** 2 * u[j, 1]
@@ -90,7 +93,7 @@ def mass_and_bias(q, v, links, u, P):
     return M, h
 
 
-@njit(cache=True)
+@njit(depends=KERNEL_SOURCES)
 def rows(q, X, u, P, links, misc, wheels, body, obstacles, dt, gamma, v, V, slots, A, btype, bpar, lo, hi,
          rslot, e_row):
     """Detect the slots and fill the rows of the step (module docstring); returns the row count.
@@ -119,7 +122,7 @@ def rows(q, X, u, P, links, misc, wheels, body, obstacles, dt, gamma, v, V, slot
                 A[r, n + 2] = (slots[s, XB] - X[0]) * dy - (slots[s, YB] - X[1]) * dx
             if k == 0:
                 un = np.dot(A[r, :n], v) + np.dot(A[r, n:], V)
-                if g + gamma * dt * un > 0.0:         # not closing: no row
+                if g + gamma * dt * un > misc[2]:     # not closing (beyond the round-off of gaps): no row
                     break
             btype[r] = CONE if mu > 0 else BOX_ROW
             bpar[r], lo[r], hi[r] = mu, (0.0 if k == 0 else -np.inf), np.inf
@@ -144,7 +147,7 @@ def rows(q, X, u, P, links, misc, wheels, body, obstacles, dt, gamma, v, V, slot
     return r
 
 
-@njit(cache=True)
+@njit(depends=KERNEL_SOURCES)
 def delassus(A, R, M, body, v_free, V_free, u_prev, e_row):
     """``W = A I^-1 A^T`` (R, R), ``c`` (R) and ``Minv A_s^T`` (n_s, R) of the first R rows."""
     n = M.shape[0]

@@ -25,7 +25,7 @@ class Scene:
     geometry: Geometry
     scenario: int
     links: np.ndarray       #: (n_l, 4) length, mass, inertia, com
-    misc: np.ndarray        #: (2,) base_point, link radius
+    misc: np.ndarray        #: (3,) base_point, link radius, the gaps' round-off (m)
     wheels: np.ndarray      #: (n_w, 3) link, position, bound b_k (N; inf for ideal wheels)
     body: np.ndarray        #: (13,) mass, inertia, shape, r | hx, hy, cx, cy, mu, e, mu_ground m g, f_obj (3)
     obstacles: np.ndarray   #: (n_o, 8) kind, x0, y0, x1 | nx, y1 | ny, radius, mu, e
@@ -113,7 +113,7 @@ def build_scene(task, q0, scenario=2, geometry=None, restitution=0.0):
             obstacles.append(_obstacle_row(Segment(centre_c, centre_c, geometry.post_radius, ct.mu, e)))
     obstacles = np.array(obstacles, dtype=float).reshape(-1, 8)
     X0 = np.array([com[0], com[1], np.arctan2(t_vec[1], t_vec[0])])
-    return Scene(task, geometry, scenario, links, np.array([snake.base_point, r_link]), wheels, body, obstacles, X0)
+    return Scene(task, geometry, scenario, links, np.array([snake.base_point, r_link, 1e-12 * snake.lengths.sum()]), wheels, body, obstacles, X0)
 
 
 def _unit(theta):

@@ -145,15 +145,21 @@ class _Run:
         """One step with the contact problem solved by the library's solvers, recorded as the loop does."""
         sc, dt = self.scene, self.dt
         tt, tv = self._tables()
-        ws = _loop.workspace(self.n, sc.n_slots, sc.n_wheels)
-        g = self.done
-        R, W, c, MiAt, vf, Vf, M, h = _loop.begin(self.state, g * dt, dt, self.theta, self.gamma, tt, tv, sc.links,
-                                                  sc.misc, sc.wheels, sc.body, sc.obstacles, self.warm, ws)
-        P, err = solve_reference(W, c, R, ws[1], ws[2], ws[3], ws[4], self.tol)
+        self.ws = _loop.workspace(self.n, sc.n_slots, sc.n_wheels)
+        begun = _loop.begin(self.state, self.done * dt, dt, self.theta, self.gamma, tt, tv, sc.links, sc.misc,
+                            sc.wheels, sc.body, sc.obstacles, self.warm, self.ws)
+        ws = self.ws
+        P, err = solve_reference(begun[1], begun[2], begun[0], ws[1], ws[2], ws[3], ws[4], self.tol)
         if not err <= self.tol * 1e3:
             extra = "" if compiled_error is None else f" (the compiled solver's residual: {compiled_error:.3g})"
-            raise SolverError(f"the contact problem of step {g} (t = {g * dt:g} s) has no accepted solution: "
-                              f"residual {err:.3g}{extra}", status="failed", residual=err)
+            raise SolverError(f"the contact problem of step {self.done} (t = {self.done * dt:g} s) has no accepted "
+                              f"solution: residual {err:.3g}{extra}", status="failed", residual=err)
+        self.finish_step(begun, P, err)
+
+    def finish_step(self, begun, P, err):
+        """Apply the impulses ``P`` of the step ``begun`` (:func:`._loop.begin`'s output) and record it."""
+        sc, dt, ws = self.scene, self.dt, self.ws
+        R, W, c, MiAt, vf, Vf, M, h = begun[:8]
         ws[9][:R] = P
         S, nw = sc.n_slots, sc.n_wheels
         st, lam = np.zeros(S + nw + 1, np.int8), np.zeros((S, 2))

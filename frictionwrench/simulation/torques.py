@@ -30,7 +30,7 @@ def torque_profile(torques, n_a):
                              f"(time, then the torques) or a callable tau(t, q, v); got shape {arr.shape}")
     values = np.atleast_2d(values)
     if times.ndim != 1 or values.shape != (times.size, n_a) or times.size == 0:
-        raise InputError(f"torque table: times must have shape (m,) and values (m, {n_a}), got {times.shape} "
+        raise InputError(f"torques: a table needs times of shape (m,) and values (m, {n_a}), got {times.shape} "
                          f"and {values.shape}")
     if not (np.all(np.isfinite(times)) and np.all(np.isfinite(values))):
         raise InputError("torque table: times and values must be finite")

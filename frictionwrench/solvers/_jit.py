@@ -108,13 +108,21 @@ class _CheckedFile(caching.IndexDataCacheFile):
             return None
 
 
+def _stamp(path):
+    st = os.stat(path)
+    return st.st_mtime, st.st_size
+
+
 class _Cache(caching.FunctionCache):
     _impl_class = _Impl
 
-    def __init__(self, py_func):
+    def __init__(self, py_func, depends=()):
         super().__init__(py_func)
+        stamp = self._impl.locator.get_source_stamp()
+        if depends:        # the kernels it calls in other files: a change there invalidates it too
+            stamp = (stamp, tuple(_stamp(p) for p in depends))
         self._cache_file = _CheckedFile(cache_path=self._cache_path, filename_base=self._impl.filename_base,
-                                        source_stamp=self._impl.locator.get_source_stamp())
+                                        source_stamp=stamp)
 
     def load_overload(self, sig, target_context):
         try:
@@ -123,13 +131,16 @@ class _Cache(caching.FunctionCache):
             return None
 
 
-def njit(func=None, **options):
-    """``numba.njit(**options)`` cached in :func:`cache_dir` (in memory if there is none)."""
+def njit(func=None, depends=(), **options):
+    """``numba.njit(**options)`` cached in :func:`cache_dir` (in memory if there is none).
+
+    ``depends``: the source files of the compiled functions it calls from other modules (numba
+    stamps a cache entry with its own file only, so an edit there would load stale machine code)."""
     def wrap(f):
         dispatcher = numba.njit(**options)(f)
         if _DIR is not None:
             try:
-                dispatcher._cache = _Cache(dispatcher.py_func)
+                dispatcher._cache = _Cache(dispatcher.py_func, tuple(depends))
             except Exception:  # noqa: BLE001 -- numba internals changed: no disk cache
                 pass
         return dispatcher
