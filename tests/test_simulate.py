@@ -222,3 +222,31 @@ def test_bad_inputs_name_the_argument():
         fw.simulate(task, q0, [1.0, 2.0, 3.0], 0.1, 1e-3)
     with pytest.raises(fw.InputError, match="callable"):
         fw.simulate(task, q0, lambda t, q, v: [1.0], 0.1, 1e-3)
+
+
+def test_an_obstacle_contact_becomes_a_post_and_the_first_step_matches():
+    """A task whose second contact touches a fixed obstacle (docs/model.md section 9): the simulation
+    stands a post there, and its first step from rest is the instantaneous answer (with friction)."""
+    from frictionwrench import Contact
+
+    task = reyes_task().with_(contacts=(Contact(0, 0.075, 1), Contact(2, 0.1, -1, "obstacle", 0.4)))
+    q0 = fig1(task)
+    sol = fw.solve_contact(fw.ContactSystem.assemble(task, q0, 2), TAU)
+    tr = fw.simulate(task, q0, TAU, 1e-3, 1e-3)
+    assert np.abs((tr.v[1] - tr.v[0]) / 1e-3 - sol.qdd).max() <= 1e-11 * np.abs(sol.qdd).max()
+
+
+def test_a_box_lies_flat_on_the_link_and_is_pushed_at_two_corners():
+    """A box of side 0.1 m along the 0.15 m contact link touches it at its two near corners; the first
+    step equals the instantaneous problem of those two contacts."""
+    from frictionwrench import Box, Contact
+
+    task = reyes_task()
+    q0 = fig1(task)
+    tr = fw.simulate(task, q0, TAU, 1e-3, 1e-3, geometry=Geometry(Box((0.1, 0.2))))
+    names = [n for n, s in zip(tr.state_names, tr.states[1]) if s != 0]
+    assert names == ["link 1 object vertex 3", "link 1 object vertex 4", "wheel 2", "wheel 3"]
+    two = task.with_(contacts=(Contact(0, 0.025, 1), Contact(0, 0.125, 1)))
+    two = two.with_(obj=fw.RigidObject(task.obj.mass, task.obj.inertia, (0.05, 0.1)))
+    sol = fw.solve_contact(fw.ContactSystem.assemble(two, q0, 2), TAU)
+    assert np.abs((tr.v[1] - tr.v[0]) / 1e-3 - sol.qdd).max() <= 1e-11 * np.abs(sol.qdd).max()

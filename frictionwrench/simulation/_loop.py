@@ -68,6 +68,19 @@ def _states(R, btype, bpar, lo, hi, rslot, P, n_slots, n_w, st, lam, wh, gr, dt)
         r += 1
 
 
+@njit(inline="always")
+def _rows_times(A, R, v, V):
+    """``A[:R] [v; V]``, the rows' velocities."""
+    n = v.shape[0]
+    out = np.empty(R)
+    for r in range(R):
+        acc = 0.0
+        for j in range(n):
+            acc += A[r, j] * v[j]
+        out[r] = acc + A[r, n] * V[0] + A[r, n + 1] * V[1] + A[r, n + 2] * V[2]
+    return out
+
+
 @njit(depends=KERNEL_SOURCES)
 def workspace(n, n_slots, n_w):
     """Scratch arrays of one simulation's steps (module functions fill them)."""
@@ -77,7 +90,7 @@ def workspace(n, n_slots, n_w):
 
 
 @njit(depends=KERNEL_SOURCES)
-def begin(state, t, dt, theta, gamma, tt, tv, links, misc, wheels, body, obstacles, warm, ws):
+def begin(state, t, dt, theta, gamma, tt, tv, links, misc, wheels, body, obstacles, warm, ws, ghost):
     """The contact problem of the step from ``state`` at ``t``: ``(R, W, c, MiAt, vf, Vf, M, h)``;
     ``ws[9]`` (P) holds the warm start, ``ws[8]`` the torques at ``t + theta dt``."""
     A, btype, bpar, lo, hi, rslot, e_row, slots, tau, P = ws
@@ -93,8 +106,8 @@ def begin(state, t, dt, theta, gamma, tt, tv, links, misc, wheels, body, obstacl
     vf = v + dt * np.linalg.solve(M, rhs)
     Vf = V + dt * body[10:13] / np.array([body[0], body[0], body[1]])
     R = rows(q, X, u, Pj, links, misc, wheels, body, obstacles, dt, gamma, v, V, slots, A, btype, bpar, lo, hi,
-             rslot, e_row)
-    u_prev = A[:R, :n] @ v + A[:R, n:] @ V
+             rslot, e_row, ghost)
+    u_prev = _rows_times(A, R, v, V)
     W, c, MiAt = delassus(A, R, M, body, vf, Vf, u_prev, e_row)
     for r in range(R):                                 # warm start from the last step's impulses
         s = rslot[r]
@@ -114,16 +127,16 @@ def finish(state, dt, theta, R, ws, MiAt, vf, Vf, M, h, links, misc, wheels, bod
     Io = np.array([body[0], body[0], body[1]])
     Pr = P[:R].copy()
     v1 = vf + MiAt @ Pr
-    V1 = Vf + (A[:R, n:].T @ Pr) / Io
+    V1 = Vf + (np.ascontiguousarray(A[:R, n:]).T @ Pr) / Io
     vt, Vt = (1 - theta) * v + theta * v1, (1 - theta) * V + theta * V1
     dv, dV = v1 - v, V1 - V
     acc[WORK] += dt * (tau @ vt[3:] + body[10:13] @ Vt)
-    acc[DISSIPATED] -= Pr @ (A[:R, :n] @ vt + A[:R, n:] @ Vt)
+    acc[DISSIPATED] -= Pr @ _rows_times(A, R, vt, Vt)
     acc[SCHEME] += (theta - 0.5) * (dv @ (M @ dv) + Io @ (dV * dV))
     hv = dt * (h @ vt)
     T_pred = _kinetic(M, v1, body, V1)
     _states(R, btype, bpar, lo, hi, rslot, Pr, n_slots, n_w, st, lam, wh, gr, dt)
-    u_new = -(A[:R, :n] @ v1)                          # t_k . v_k+1 on the wheel rows of the step
+    u_new = -_rows_times(A, R, v1, np.zeros(3))        # t_k . v_k+1 on the wheel rows of the step
     for r in range(R):
         if rslot[r] < 0 and rslot[r] > -1000:
             slip[-1 - rslot[r]] = u_new[r]
@@ -143,13 +156,14 @@ def finish(state, dt, theta, R, ws, MiAt, vf, Vf, M, h, links, misc, wheels, bod
 
 @njit(nogil=True, depends=KERNEL_SOURCES)
 def advance(state, t0, dt, theta, gamma, n_steps, start, every, tt, tv, links, misc, wheels, body, obstacles,
-            warm, acc, tol, max_iter, rec, rec_lam, rec_wh, rec_slip, rec_st, rec_E, rec_res):
+            warm, acc, ghost, tol, max_iter, rec, rec_lam, rec_wh, rec_slip, rec_st, rec_E, rec_res):
     """Advance ``state = [q (n_s), v (n_s), X (3), V (3)]`` by up to ``n_steps`` steps from step ``start``
     (at time ``t0 + start dt``).
 
     Row ``j`` of the records holds the time and state after step ``j * every`` (row 0 is the caller's)
     and the forces of that step. ``warm`` (n_slots + n_w + 1, 2) holds the last impulses per slot,
-    wheel and ground; ``acc`` (5) the energy accumulators. Returns ``(steps done, last residual)``:
+    wheel and ground; ``acc`` (5) the energy accumulators; ``ghost`` the slots without rows
+    (:func:`._step.rows`). Returns ``(steps done, last residual)``:
     fewer steps than asked where a step's residual exceeds ``accept = tol * 1e3`` (that step is not
     taken: the caller solves it otherwise).
     """
@@ -163,7 +177,7 @@ def advance(state, t0, dt, theta, gamma, n_steps, start, every, tt, tv, links, m
     for i in range(n_steps):
         g = start + i
         R, W, c, MiAt, vf, Vf, M, h = begin(state, t0 + g * dt, dt, theta, gamma, tt, tv, links, misc, wheels, body,
-                                            obstacles, warm, ws)
+                                            obstacles, warm, ws, ghost)
         err, _ = solve_step(W, c, R, ws[1], ws[2], ws[3], ws[4], ws[9], tol, max_iter)
         if not err <= tol * 1e3:
             return i, err

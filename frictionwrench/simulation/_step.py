@@ -95,11 +95,13 @@ def mass_and_bias(q, v, links, u, P):
 
 @njit(depends=KERNEL_SOURCES)
 def rows(q, X, u, P, links, misc, wheels, body, obstacles, dt, gamma, v, V, slots, A, btype, bpar, lo, hi,
-         rslot, e_row):
+         rslot, e_row, ghost):
     """Detect the slots and fill the rows of the step (module docstring); returns the row count.
 
-    ``A`` (max_rows, n_s + 3); per row its block type, parameter, bounds, slot (-1 wheel, -2 ground)
-    and restitution. ``slots`` (n_slots, RECORD) receives the detection.
+    ``A`` (max_rows, n_s + 3); per row its block type, parameter, bounds, slot (-1 - k wheel k, -1000
+    ground) and restitution. ``slots`` (n_slots, RECORD) receives the detection. A slot with
+    ``ghost[s]`` (a link inside the object at the start) has no row until its gap opens; then
+    ``ghost[s]`` is cleared.
     """
     n = q.shape[0]
     detect(P, X, misc[1], body, obstacles, slots)
@@ -107,6 +109,10 @@ def rows(q, X, u, P, links, misc, wheels, body, obstacles, dt, gamma, v, V, slot
     r = 0
     for s in range(slots.shape[0]):
         g = slots[s, GAP]
+        if ghost[s]:
+            if g > misc[2]:
+                ghost[s] = False
+            continue
         if not g < np.inf:
             continue
         j = int(slots[s, BODY])

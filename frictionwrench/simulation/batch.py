@@ -104,5 +104,5 @@ def _begin(run):
     tt, tv = run._tables()
     run.ws = _loop.workspace(run.n, sc.n_slots, sc.n_wheels)
     out = _loop.begin(run.state, run.done * dt, dt, run.theta, run.gamma, tt, tv, sc.links, sc.misc, sc.wheels,
-                      sc.body, sc.obstacles, run.warm, run.ws)
+                      sc.body, sc.obstacles, run.warm, run.ws, run.ghost)
     return out + (run.ws[1],)

@@ -14,7 +14,8 @@ import numpy as np
 from ..errors import InputError
 from ..model.shapes import Box, Disk, Geometry, Segment
 from ..model.task import PushingTask, check_scenario
-from ._geometry import BOX, DISK, HALF_PLANE, SEGMENT, slots_per_link
+from ._geometry import BOX, DISK, GAP, HALF_PLANE, RECORD, SEGMENT, detect, slots_per_link
+from ._step import kinematics
 
 
 @dataclass(frozen=True, eq=False)
@@ -38,6 +39,20 @@ class Scene:
     @property
     def n_wheels(self):
         return self.wheels.shape[0]
+
+    def gaps(self, q, X=None):
+        """The gap (m) of every slot at ``q`` and object pose ``X`` (default the start), (n_slots,)."""
+        slots = np.empty((self.n_slots, RECORD))
+        u, P = kinematics(np.asarray(q, dtype=float), self.links, self.misc[0])
+        detect(P, self.X0 if X is None else np.asarray(X, dtype=float), self.misc[1], self.body, self.obstacles,
+               slots)
+        return slots[:, GAP]
+
+    def initial_penetration(self, q0):
+        """True for the slots of links that start inside the object or an obstacle (a posture the
+        instantaneous analysis allows, whose links need no room): they get no row until they come
+        out (:func:`._step.rows`), so the simulation does not start with an impact nobody asked for."""
+        return self.gaps(q0) < -self.misc[2]
 
     def slot_names(self):
         """One name per slot: ``"link 1 object"``, ``"link 2 obstacle 1"`` (links and obstacles from 1)."""

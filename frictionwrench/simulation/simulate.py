@@ -104,13 +104,15 @@ class _Run:
         self.rec_slip, self.rec_st = np.zeros((rows, W)), np.zeros((rows, S + W + 1), np.int8)
         self.rec_E, self.rec_res = np.zeros((rows, 5)), np.zeros(rows)
         self.warm, self.acc = np.zeros((S + W + 1, 2)), np.zeros(5)
+        self.ghost = sc.initial_penetration(q0).copy()
         self.rec[0, 0], self.rec[0, 1:] = 0.0, self.state
         self.acc[_loop.KINETIC] = _kinetic0(task, self.state, n)
         self.rec_E[0] = self.acc
         self.done = 0
         self.options = {"duration": float(duration), "dt": self.dt, "theta": self.theta, "scenario": sc.scenario,
                         "restitution": float(restitution), "gamma": self.gamma, "record_every": self.every,
-                        "engine": engine, "steps": self.n_steps, "mu": task.mu}
+                        "engine": engine, "steps": self.n_steps, "mu": task.mu,
+                        "initially_inside": [name for name, g in zip(sc.slot_names(), self.ghost) if g]}
 
     def _tables(self):
         if self.callback is None:
@@ -124,7 +126,7 @@ class _Run:
         sc = self.scene
         tt, tv = self._tables()
         return _loop.advance(self.state, 0.0, self.dt, self.theta, self.gamma, count, self.done, self.every, tt, tv,
-                             sc.links, sc.misc, sc.wheels, sc.body, sc.obstacles, self.warm, self.acc, self.tol,
+                             sc.links, sc.misc, sc.wheels, sc.body, sc.obstacles, self.warm, self.acc, self.ghost, self.tol,
                              self.max_iter, self.rec, self.rec_lam, self.rec_wh, self.rec_slip, self.rec_st,
                              self.rec_E, self.rec_res)
 
@@ -147,7 +149,7 @@ class _Run:
         tt, tv = self._tables()
         self.ws = _loop.workspace(self.n, sc.n_slots, sc.n_wheels)
         begun = _loop.begin(self.state, self.done * dt, dt, self.theta, self.gamma, tt, tv, sc.links, sc.misc,
-                            sc.wheels, sc.body, sc.obstacles, self.warm, self.ws)
+                            sc.wheels, sc.body, sc.obstacles, self.warm, self.ws, self.ghost)
         ws = self.ws
         P, err = solve_reference(begun[1], begun[2], begun[0], ws[1], ws[2], ws[3], ws[4], self.tol)
         if not err <= self.tol * 1e3:
