@@ -28,7 +28,7 @@ def simulate_batch(task, q0, torques, duration, dt, *, mu=None, v0=None, workers
     q0 = task.snake.check_q(q0, "q0")
     q0 = q0[None] if q0.ndim == 1 else q0
     K = len(q0)
-    if isinstance(torques, list) and len(torques) == K and K > 1:
+    if isinstance(torques, list) and len(torques) == K and not any(np.isscalar(t) for t in torques):
         per_torque = torques
     else:
         per_torque = [torques] * K
