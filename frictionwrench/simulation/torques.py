@@ -9,7 +9,7 @@ from ..errors import InputError
 def torque_profile(torques, n_a):
     """``(times (m,), values (m, n_a), callback)`` for the compiled step (:mod:`._loop`).
 
-    ``torques``: a vector (n_a,) held constant (N m); a pair ``(times, values)`` with increasing times
+    ``torques``: a vector (n_a,) held constant (N m); a tuple of two arrays ``(times, values)``, increasing times
     (s) and values (m, n_a) interpolated linearly and held constant outside; an array (m, 1 + n_a)
     whose first column is the time; or a callable ``tau(t, q, v) -> (n_a,)`` (feedback, evaluated
     at each step's ``t_k + theta dt`` with ``q_k``, ``v_k``): ``callback`` is then that callable and
@@ -17,7 +17,7 @@ def torque_profile(torques, n_a):
     """
     if callable(torques):
         return np.zeros(1), np.zeros((1, n_a)), torques
-    if isinstance(torques, tuple) and len(torques) == 2:
+    if isinstance(torques, tuple) and len(torques) == 2 and all(np.ndim(x) >= 1 for x in torques):
         times, values = real_array("torque times", torques[0]), real_array("torque values", torques[1])
     else:
         arr = real_array("torques", torques)
