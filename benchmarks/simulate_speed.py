@@ -9,6 +9,7 @@ Writes ``benchmarks/results/simulate_speed.md``. Run: ``python benchmarks/simula
 
 import os
 import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -54,28 +55,34 @@ def main(quick=False):
             times[name].append(median_time(fn, 1)[0])
     for name, _, steps in cases:
         t = float(np.median(times[name]))
-        rows.append(f"| {name} | {t * 1e3:.2f} ms | {steps / t:,.0f} | {t / steps * 1e6:.1f} |")
+        rows.append(f"| {name} | {t * 1e3:.2f} ms | {steps / t:,.0f} | {t / steps * 1e6:.1f} | |")
     rng = np.random.default_rng(26)
     Q = np.array([task2.snake.configuration(rng.uniform(-2.36, 2.36, 2)) for _ in range(K)])
     torques = [rng.normal(scale=0.05, size=2) for _ in range(K)]
     batch = {w: (lambda w=w: simulate_batch(task2, Q, torques, 0.5, 1e-3, workers=w, record_every=10))
              for w in (1, 2)}
     batch[2]()
-    bt = {1: [], 2: []}
+    bt, cpu = {1: [], 2: []}, {1: [], 2: []}
     for i in range(max(2, repeats // 2)):
         for w in in_turn([1, 2], i):
+            c0 = time.process_time()
             bt[w].append(median_time(batch[w], 1)[0])
+            cpu[w].append(time.process_time() - c0)
     steps = K * 500
     for w in (1, 2):
         t = float(np.median(bt[w]))
         rows.append(f"| batch of {K} 2-joint simulations, 0.5 s each, {w} thread{'s' if w > 1 else ''} | {t:.2f} s | "
-                    f"{steps / t:,.0f} | {t / steps * 1e6:.1f} |")
+                    f"{steps / t:,.0f} | {t / steps * 1e6:.1f} | {np.median(cpu[w]) / t:.2f} |")
     speedup = np.median(bt[1]) / np.median(bt[2])
     lines = ["# Simulation speed (issue 26)", "",
              f"{machine_report()}; load average {os.getloadavg()[0]:.1f} at the start (2 cores shared)",
              f"frictionwrench at {revision(Path(__file__).parent.parent)}; command: `python benchmarks/simulate_speed.py`",
-             "", "| case | median wall time | steps per second | us per step |", "|---|---|---|---|", *rows, "",
-             f"The batch on 2 threads is {speedup:.2f}x the batch on 1 (the compiled loop releases the GIL).",
+             "", "| case | median wall time | steps per second | us per step | CPU time / wall time |",
+             "|---|---|---|---|---|", *rows, "",
+             f"The batch on 2 threads is {speedup:.2f}x the batch on 1. The compiled loop releases the GIL (a Python "
+             "thread runs on while it does), so the threads can use both cores; how much they do depends on the "
+             "machine's load: CPU time over wall time above 1 is the second core at work, and a load average above "
+             "2 (other processes on the 2 cores) leaves it little.",
              f"Medians of {repeats} runs (the batch: {max(2, repeats // 2)}), alternating A B B A; the kernels loaded "
              "from the disk cache, not compiled, in the timed runs. Target of the issue: at least 10^4 steps "
              "per second for one 2-joint simulation."]
