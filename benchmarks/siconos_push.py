@@ -85,12 +85,14 @@ def main():
             moved = tr.object_displacement()[-1]
             rows.append(f"| {dt:g} | {len(tr.t) - 1} | {moved * 1e3:.4f} | {dX:.2e} | {dq:.2e} | {dlam:.2e} | "
                         f"{t_fw * 1e6:.1f} | {float(s['seconds_per_step']) * 1e6:.0f} | "
-                        f"{float(s['seconds_per_step']) / t_fw:.0f}x | {decisions} |" + (" links 2, 3 touched |" if other else ""))
+                        f"{float(s['seconds_per_step']) / t_fw:.0f}x | {decisions} |"
+                        + (" links 2, 3 touched |" if other else ""))
     trend = "shrinks" if all(b <= a for a, b in zip(diffs, diffs[1:])) else "does not shrink monotonically"
     lines = ["# frictionwrench against Siconos' Moreau-Jean integrator (issue 26)", "",
              f"{machine_report()}; Siconos {siconos_version()} (Debian python3-siconos, system Python); "
              f"load average {os.getloadavg()[0]:.1f}",
-             f"frictionwrench at {revision(Path(__file__).parent.parent)}; command: `python benchmarks/siconos_push.py`",
+             f"frictionwrench at {revision(Path(__file__).parent.parent)}; "
+             "command: `python benchmarks/siconos_push.py`",
              "", f"Case: reyes2017, scenario 2 (mu = 0.1), joints {JOINTS} deg, tau {TAU} N m constant, {DURATION} s, "
              "theta = 1, the disk of the problem file pushed by link 1.", "",
              "| dt (s) | steps | object moved (mm) | max abs difference of the object pose (m) | of q | of the "

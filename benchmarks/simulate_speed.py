@@ -76,7 +76,8 @@ def main(quick=False):
     speedup = np.median(bt[1]) / np.median(bt[2])
     lines = ["# Simulation speed (issue 26)", "",
              f"{machine_report()}; load average {os.getloadavg()[0]:.1f} at the start (2 cores shared)",
-             f"frictionwrench at {revision(Path(__file__).parent.parent)}; command: `python benchmarks/simulate_speed.py`",
+             f"frictionwrench at {revision(Path(__file__).parent.parent)}; "
+             "command: `python benchmarks/simulate_speed.py`",
              "", "| case | median wall time | steps per second | us per step | CPU time / wall time |",
              "|---|---|---|---|---|", *rows, "",
              f"The batch on 2 threads is {speedup:.2f}x the batch on 1. The compiled loop releases the GIL (a Python "

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 import frictionwrench as fw
-from frictionwrench.studies.push import CRITERION, PushStudy, push_study, write_push_study
+from frictionwrench.studies.push import CRITERION, PushStudy, push_study, push_summary_lines, write_push_study
 from frictionwrench.studies.sweep import sweep
 
 
@@ -27,6 +27,8 @@ def test_each_row_is_its_own_simulation(small, tmp_path):
 
     assert res.rho == spearmanr(res.omega_max, res.displacement).statistic
     assert res.finding == next((f for f, v in CRITERION.items() if res.rho >= v), "does not hold")
+    text = "\n".join(push_summary_lines(res))
+    assert f"{res.rho:.3f}" in text and res.finding in text
     csv, meta = write_push_study(res, tmp_path / "push.csv")
     assert csv.read_text().count("\n") == len(sw) + 1 and meta.is_file()
 

@@ -47,7 +47,7 @@ def test_geometry_keys_are_read(tmp_path):
                                 '[[obstacles]]\ntype = "segment"\na = [0.3, 0]\nb = [0.3, 0.5]\nradius = 0.01'))
     g = p.geometry
     assert g.link_radius == 0.01 and g.mu_ground == 0.3 and g.shape == fw.Box((0.1, 0.2))
-    assert g.obstacles == (fw.HalfPlane((0, -0.3), (0, 1), 0.2), fw.Segment((0.3, 0), (0.3, 0.5), 0.01))
+    assert g.obstacles == (fw.HalfPlane((0, -0.3), (0, 1), mu=0.2), fw.Segment((0.3, 0), (0.3, 0.5), 0.01))
     assert fw.load_problem("reyes2017").geometry == fw.Geometry()
 
 

@@ -9,8 +9,9 @@ SHAPES = ("disk", "box")
 OBSTACLE_TYPES = ("half-plane", "segment")
 
 
-def read_geometry(r, check_keys):
-    """The :class:`Geometry` of the file read by ``r`` (a ``problem._Reader``)."""
+def read_geometry(r, array_of_tables):
+    """The :class:`Geometry` of the file read by ``r`` (the problem reader), its ``[[obstacles]]``
+    listed by ``array_of_tables`` (:func:`.problem.array_of_tables`)."""
     shape_name = r.string("object.shape", "disk", SHAPES)
     if shape_name == "disk":
         if r.get("object.sides") is not None:
@@ -25,19 +26,13 @@ def read_geometry(r, check_keys):
         shape = Box(tuple(r.numbers("object.sides", 2, scalar=False)))
     link_radius = 0.0 if r.get("snake.radius") is None else r.number("snake.radius", r.get("snake.radius"))
     mu_ground = r.number("object.mu_ground", r.get("object.mu_ground", 0.0))
-    return Geometry(shape, link_radius, _obstacles(r, check_keys), mu_ground)
+    obstacles = () if r.get("obstacles") is None else _obstacles(r, array_of_tables(r, "obstacles"))
+    return Geometry(shape, link_radius, obstacles, mu_ground)
 
 
-def _obstacles(r, check_keys):
-    tables = r.get("obstacles")
-    if tables is None:
-        return ()
-    if not isinstance(tables, list) or not tables:
-        r.fail("obstacles", f"must be a non-empty array of tables ([[obstacles]]), got {tables!r}")
+def _obstacles(r, tables):
     out = []
-    for i, table in enumerate(tables):
-        label = f"obstacles[{i + 1}]"
-        check_keys(table, "obstacles", r.where, label)
+    for label, table in tables:
         kind = table["type"]
         if kind not in OBSTACLE_TYPES:
             r.fail(f"{label}.type", f"must be one of {OBSTACLE_TYPES}, got {kind!r}")
@@ -57,12 +52,12 @@ def _obstacles(r, check_keys):
         if kind == "half-plane":
             if values["normal"][0] == 0 and values["normal"][1] == 0:
                 r.fail(f"{label}.normal", "must be a non-zero vector")
-            out.append(HalfPlane(values["point"], values["normal"], mu, e))
+            out.append(HalfPlane(values["point"], values["normal"], mu=mu, restitution=e))
         else:
             radius = _scalar(r, label, "radius", table.get("radius", 0.0))
             if values["a"] == values["b"] and radius <= 0:
                 r.fail(f"{label}.radius", "must be > 0 for a segment with a == b (a post)")
-            out.append(Segment(values["a"], values["b"], radius, mu, e))
+            out.append(Segment(values["a"], values["b"], radius, mu=mu, restitution=e))
     return tuple(out)
 
 

@@ -325,15 +325,24 @@ def _object(r, snake):
     return RigidObject(mass, r.number("object.inertia", r.get("object.inertia")), tuple(offset))
 
 
-def _contacts(r, snake):
-    """The ``[[contacts]]`` tables as Contact objects (docs/model.md section 9)."""
-    tables = r.get("contacts")
+def array_of_tables(r, section):
+    """``[(label, table), ...]`` of the ``[[section]]`` tables of the file read by ``r``, each checked
+    against :data:`KEYS` (labels ``section[1]``, ``section[2]``, ...)."""
+    tables = r.get(section)
     if not isinstance(tables, list) or not tables:
-        r.fail("contacts", f"must be a non-empty array of tables ([[contacts]]), got {tables!r}")
+        r.fail(section, f"must be a non-empty array of tables ([[{section}]]), got {tables!r}")
     out = []
     for i, table in enumerate(tables):
-        label = f"contacts[{i + 1}]"
-        _check_keys(table, "contacts", r.where, label)
+        label = f"{section}[{i + 1}]"
+        _check_keys(table, section, r.where, label)
+        out.append((label, table))
+    return out
+
+
+def _contacts(r, snake):
+    """The ``[[contacts]]`` tables as Contact objects (docs/model.md section 9)."""
+    out = []
+    for label, table in array_of_tables(r, "contacts"):
         sub = _Reader({label: table}, r.where)
         link = sub.link(f"{label}.link", table["link"], snake.n_links)
         position = None
@@ -413,7 +422,7 @@ def load_problem(problem):
             raise ProblemFileError(f"{where}: [grid] needs step > 0 and stop >= start, got start = {start:g}, "
                                    f"stop = {stop:g}, step = {step:g} (deg)")
         section = "object"
-        geometry = read_geometry(r, _check_keys)
+        geometry = read_geometry(r, array_of_tables)
         section = "example"
         n_a = snake.n_joints
         example = (np.zeros(n_a) if r.get("example.joints") is None

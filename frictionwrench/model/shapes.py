@@ -41,49 +41,52 @@ class Box:
         object.__setattr__(self, "sides", tuple(as_vector("box sides", self.sides, 2, positive=True)))
 
 
-@dataclass(frozen=True)
-class HalfPlane:
-    """The obstacle ``{x : normal . (x - point) <= 0}``; ``normal`` points out of it (into free space)."""
+@dataclass(frozen=True, kw_only=True)
+class Obstacle:
+    """What every obstacle has: Coulomb friction ``mu`` (>= 0) and Newton's ``restitution`` (0..1)."""
 
-    point: tuple
-    normal: tuple
     mu: float = 0.0
     restitution: float = 0.0
 
     def __post_init__(self):
+        object.__setattr__(self, "mu", as_scalar("obstacle mu", self.mu, nonnegative=True))
+        e = as_scalar("obstacle restitution", self.restitution, nonnegative=True)
+        if e > 1:
+            raise InputError(f"obstacle restitution must lie in 0..1, got {e}")
+        object.__setattr__(self, "restitution", e)
+
+
+@dataclass(frozen=True)
+class HalfPlane(Obstacle):
+    """The obstacle ``{x : normal . (x - point) <= 0}``; ``normal`` points out of it (into free space)."""
+
+    point: tuple
+    normal: tuple
+
+    def __post_init__(self):
+        super().__post_init__()
         object.__setattr__(self, "point", tuple(as_vector("half-plane point", self.point, 2)))
         n = as_vector("half-plane normal", self.normal, 2)
         if not np.hypot(*n) > 0:
             raise InputError(f"half-plane normal must be a non-zero vector, got {n.tolist()}")
         object.__setattr__(self, "normal", tuple(n / np.hypot(*n)))
-        _friction(self)
 
 
 @dataclass(frozen=True)
-class Segment:
+class Segment(Obstacle):
     """A fixed segment from ``a`` to ``b`` (m) thickened by ``radius`` (a post where a == b, radius > 0)."""
 
     a: tuple
     b: tuple
     radius: float = 0.0
-    mu: float = 0.0
-    restitution: float = 0.0
 
     def __post_init__(self):
+        super().__post_init__()
         object.__setattr__(self, "a", tuple(as_vector("segment a", self.a, 2)))
         object.__setattr__(self, "b", tuple(as_vector("segment b", self.b, 2)))
         object.__setattr__(self, "radius", as_scalar("segment radius", self.radius, nonnegative=True))
         if self.a == self.b and self.radius <= 0:
             raise InputError(f"a segment with a == b = {list(self.a)} is a post and needs radius > 0")
-        _friction(self)
-
-
-def _friction(ob):
-    object.__setattr__(ob, "mu", as_scalar("obstacle mu", ob.mu, nonnegative=True))
-    e = as_scalar("obstacle restitution", ob.restitution, nonnegative=True)
-    if e > 1:
-        raise InputError(f"obstacle restitution must lie in 0..1, got {e}")
-    object.__setattr__(ob, "restitution", e)
 
 
 @dataclass(frozen=True)

@@ -22,7 +22,8 @@ from .simulate import _Run, solve_reference
 def simulate_batch(task, q0, torques, duration, dt, *, mu=None, v0=None, workers=2, engine="compiled",
                    progress=None, **options):
     """Simulate ``K`` pushes: ``q0`` (K, n_s); ``torques`` one profile for all, or a Python list of K
-    profiles, one per member (each as :func:`frictionwrench.simulate` takes it); ``mu`` None, a float or (K,) wheel friction coefficients
+    profiles, one per member (each as :func:`frictionwrench.simulate` takes it); ``mu`` None, a float or
+    (K,) wheel friction coefficients
     (scenario 2); ``v0`` None or (K, n_s). Other keywords as :func:`frictionwrench.simulate`.
     Returns a list of K :class:`~frictionwrench.simulation.Trajectory`."""
     q0 = task.snake.check_q(q0, "q0")

@@ -92,6 +92,23 @@ def build_scene(task, q0, scenario=2, geometry=None, restitution=0.0):
     if scenario != 1:
         b = task.friction_bounds() if scenario == 2 else np.full(len(task.wheel_links), np.inf)
         wheels = np.stack([np.array(task.wheel_links, float), np.array(task.wheel_positions, float), b], axis=1)
+    body, X0 = _place_object(task, geometry, q0, r_link, e)
+    obstacles = [_obstacle_row(ob) for ob in geometry.obstacles]
+    for ct in task.contacts:       # each fixed body of the instantaneous analysis: a post at its contact
+        if ct.touches == "obstacle":
+            tc = _unit(snake.link_angles(q0)[ct.link])
+            nc = ct.side * np.array([-tc[1], tc[0]])
+            centre_c = snake.point_position(q0, ct.link, ct.position) + (r_link + geometry.post_radius) * nc
+            post = Segment(centre_c, centre_c, geometry.post_radius, mu=ct.mu, restitution=e)
+            obstacles.append(_obstacle_row(post))
+    obstacles = np.array(obstacles, dtype=float).reshape(-1, 8)
+    misc = np.array([snake.base_point, r_link, 1e-12 * snake.lengths.sum()])
+    return Scene(task, geometry, scenario, links, misc, wheels, body, obstacles, X0)
+
+
+def _place_object(task, geometry, q0, r_link, e):
+    """The object's record of :class:`Scene` and its pose at ``q0`` (the module docstring)."""
+    snake = task.snake
     on_object = [ct for ct in task.contacts if ct.touches == "object"]
     ref = on_object[0] if on_object else task.contacts[0]
     t_vec = _unit(snake.link_angles(q0)[ref.link])
@@ -119,16 +136,7 @@ def build_scene(task, q0, scenario=2, geometry=None, restitution=0.0):
     body[8] = e
     body[9] = geometry.mu_ground * task.obj.mass * task.g
     body[10:13] = task.external_wrench
-    obstacles = [_obstacle_row(ob) for ob in geometry.obstacles]
-    for ct in task.contacts:       # each fixed body of the instantaneous analysis: a post at its contact
-        if ct.touches == "obstacle":
-            tc = _unit(snake.link_angles(q0)[ct.link])
-            nc = ct.side * np.array([-tc[1], tc[0]])
-            centre_c = snake.point_position(q0, ct.link, ct.position) + (r_link + geometry.post_radius) * nc
-            obstacles.append(_obstacle_row(Segment(centre_c, centre_c, geometry.post_radius, ct.mu, e)))
-    obstacles = np.array(obstacles, dtype=float).reshape(-1, 8)
-    X0 = np.array([com[0], com[1], np.arctan2(t_vec[1], t_vec[0])])
-    return Scene(task, geometry, scenario, links, np.array([snake.base_point, r_link, 1e-12 * snake.lengths.sum()]), wheels, body, obstacles, X0)
+    return body, np.array([com[0], com[1], np.arctan2(t_vec[1], t_vec[0])])
 
 
 def _unit(theta):

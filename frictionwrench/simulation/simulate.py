@@ -126,7 +126,8 @@ class _Run:
         sc = self.scene
         tt, tv = self._tables()
         return _loop.advance(self.state, 0.0, self.dt, self.theta, self.gamma, count, self.done, self.every, tt, tv,
-                             sc.links, sc.misc, sc.wheels, sc.body, sc.obstacles, self.warm, self.acc, self.ghost, self.tol,
+                             sc.links, sc.misc, sc.wheels, sc.body, sc.obstacles, self.warm, self.acc, self.ghost,
+                             self.tol,
                              self.max_iter, self.rec, self.rec_lam, self.rec_wh, self.rec_slip, self.rec_st,
                              self.rec_E, self.rec_res)
 

@@ -75,7 +75,9 @@ class Trajectory:
     def contact_time(self):
         """Time (s) during which some link touched the object (a closed row with a force)."""
         object_slots = [i for i, name in enumerate(self.scene.slot_names()) if " object" in name]
-        touching = np.any(self.states[:, object_slots] != SEPARATED, axis=1) if object_slots else np.zeros(len(self.t), bool)
+        touching = np.zeros(len(self.t), bool)
+        if object_slots:
+            touching = np.any(self.states[:, object_slots] != SEPARATED, axis=1)
         dt = self.t[1] - self.t[0] if len(self.t) > 1 else 0.0
         return float(np.count_nonzero(touching[1:]) * dt)
 

@@ -138,3 +138,18 @@ def write_push_study(result, path):
     from ..io.tables import write_csv
 
     return write_csv(path, [result.columns()], {"push_study": result.summary()})
+
+
+def push_summary_lines(result):
+    """Markdown lines of the finding for a report (``reproduce``'s summary)."""
+    s = result.summary()
+    return [f"## After the first instant: the push in {s['duration_s']:g} s", "",
+            f"{s['configurations']} configurations of scenario {s['scenario']}, each driven by the constant torques "
+            f"tau_omega_max of its first instant (Moreau-Jean, dt = {s['dt_s']:g} s, docs/simulation.md). "
+            f"Spearman's rho between Omega_max and the object's displacement: {s['spearman_rho']:.3f}: the first "
+            f"instant's ranking **{s['finding']}** ({s['criterion']}). {s['top_decile_overlap']:.0%} of the top "
+            f"tenth by Omega_max are in the top tenth by displacement; the farthest push, "
+            f"{s['largest_displacement_m'] * 1e3:.3g} mm, at joints {s['largest_displacement_joints_deg']} deg; "
+            f"the best first instant, joints {s['omega_max_best_joints_deg']} deg, moves it "
+            f"{s['omega_max_best_displacement_m'] * 1e3:.3g} mm. In {s['started_inside']} postures a link starts "
+            "inside the object (the paper ignores the geometry); it touches nothing until it comes out.", ""]
