@@ -20,7 +20,7 @@ from .studies.mu_crit_map import MuCritMap, mu_crit_map, mu_crit_summary, write_
 from .studies import SweepResult, reproduce, sweep, write_sweep
 from .model.contact import Contact
 from .model.shapes import Box, Disk, Geometry, HalfPlane, Segment
-from .simulation import Trajectory, simulate
+from .simulation import Trajectory, simulate, simulate_batch
 
 from ._version import __version__  # noqa: E402
 
@@ -55,5 +55,5 @@ __all__ = [
     "friction_path", "FrictionPath", "critical_friction", "CriticalFriction", "friction_curves",
     "FrictionCurves", "mu_crit_map", "MuCritMap", "write_mu_crit_csv", "mu_crit_summary",
     "solve_friction_contact", "FrictionContactResult", "read_siconos_friction_contact", "FrictionContactFile",
-    "Contact", "simulate", "Trajectory", "Geometry", "Disk", "Box", "HalfPlane", "Segment",
+    "Contact", "simulate", "simulate_batch", "Trajectory", "Geometry", "Disk", "Box", "HalfPlane", "Segment",
 ]

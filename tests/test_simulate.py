@@ -81,12 +81,12 @@ def test_wheels_below_their_bound_do_not_slip(scenario):
     assert np.abs(tr.wheel_slip).max() <= 1e-13 * v_scale
 
 
-def _impact_push(dt, duration=0.3):
+def _impact_push(dt, duration=0.3, theta=1.0):
     """A push with an impact and stick-slip: the object leaves slowly, braked by the ground; the
     snake, driven, catches it; the wheels stick and slide."""
     task = reyes_task(mu=0.1)
     return fw.simulate(task, fig1(task), [0.3, -0.1], duration, dt, geometry=Geometry(mu_ground=0.02),
-                       object_velocity=[0.0, 0.02, 0.0])
+                       object_velocity=[0.0, 0.02, 0.0], theta=theta)
 
 
 def test_the_impact_push_has_an_impact_and_stick_slip():
@@ -107,11 +107,13 @@ def test_convergence_in_dt_at_order_one():
 
 
 def test_energy_balance_closes_to_round_off_with_torques():
-    for theta in (1.0, 0.5):
-        tr = _impact_push(1e-3)
+    for theta in (1.0, 0.5, 0.7):
+        tr = _impact_push(1e-3, theta=theta)
         scale = np.abs(tr.energy).max()
         assert np.abs(tr.energy_balance).max() <= 1e-12 * scale
         assert tr.energy[-1, ENERGY_NAMES.index("dissipated")] > 0
+        scheme = tr.energy[:, ENERGY_NAMES.index("scheme")]
+        assert (scheme[-1] == 0) == (theta == 0.5) and np.all(np.diff(scheme) >= 0)
 
 
 @pytest.mark.parametrize("scenario", [1, 2, 3])

@@ -106,7 +106,10 @@ def run(args):
         f"  contact time {summary['contact_time']:.4g} s, largest wheel slip {summary['largest_wheel_slip']:.3g} m/s",
         f"  energy: work {e['work']:.6g} J = kinetic {e['kinetic_final'] - e['kinetic_initial']:.6g} + dissipated "
         f"{e['dissipated']:.6g} + scheme {e['scheme']:.6g} + velocity terms {e['velocity_terms']:.3g} "
-        f"(balance error {e['balance_error']:.2e} J)"])
+        f"(balance error {e['balance_error']:.2e} J)",
+        f"  largest rotation of a link in one step {summary['largest_rotation_per_step_deg']:.3g} deg"
+        + ("  (large: the explicit velocity terms want a smaller --dt)"
+           if summary["largest_rotation_per_step_deg"] > 2 else "")])
 
 
 def _write(args, problem, traj, summary, run_time):

@@ -81,6 +81,15 @@ class Trajectory:
         dt = self.t[1] - self.t[0] if len(self.t) > 1 else 0.0
         return float(np.count_nonzero(touching[1:]) * dt)
 
+    def largest_rotation_per_step(self):
+        """The largest angle (deg) a link turns in one step: the velocity terms are explicit, so a run is
+        accurate while this stays small (a degree or two); large values ask for a smaller dt."""
+        if len(self.t) < 2:
+            return 0.0
+        theta = self.q[:, 2:3] + np.concatenate([np.zeros((len(self.t), 1)), np.cumsum(self.q[:, 3:], 1)], 1)
+        per_row = np.abs(np.diff(theta, axis=0)).max()
+        return float(np.degrees(per_row) / self.options.get("record_every", 1))
+
     def summary(self):
         """JSON-ready summary: the final object pose, the largest wheel slip, the contact time, energies."""
         E = self.energy
@@ -99,6 +108,7 @@ class Trajectory:
                        "balance_error": float(np.abs(self.energy_balance).max()),
                        "balance_error_relative": float(np.abs(self.energy_balance).max() / scale)},
             "largest_residual": float(self.residual.max(initial=0.0)),
+            "largest_rotation_per_step_deg": self.largest_rotation_per_step(),
             "options": self.options,
         }
 
