@@ -252,3 +252,12 @@ def test_a_box_lies_flat_on_the_link_and_is_pushed_at_two_corners():
     two = two.with_(obj=fw.RigidObject(task.obj.mass, task.obj.inertia, (0.05, 0.1)))
     sol = fw.solve_contact(fw.ContactSystem.assemble(two, q0, 2), TAU)
     assert np.abs((tr.v[1] - tr.v[0]) / 1e-3 - sol.qdd).max() <= 1e-11 * np.abs(sol.qdd).max()
+
+
+def test_a_step_nobody_solves_raises_with_its_residual():
+    """An unreachable acceptance (tol = 1e-40): the compiled step hands the step to the reference
+    solvers, which fail it too; the error names the step and the residual, nothing is returned."""
+    task = reyes_task()
+    with pytest.raises(fw.SolverError, match=r"step \d+ .*residual") as err:
+        fw.simulate(task, fig1(task), TAU, 0.01, 1e-3, tol=1e-40)
+    assert err.value.residual > 0
