@@ -38,6 +38,31 @@ def single(task, joints_deg, seconds, dt=1e-3, engine="compiled"):
     return lambda: fw.simulate(task, q0, tau, seconds, dt, engine=engine)
 
 
+def gil_released(task):
+    """A Python thread counting while one long compiled simulation runs: its rate relative to its rate
+    alone (about 0 if the loop held the GIL)."""
+    import threading
+
+    q0 = task.snake.configuration(np.radians([-135, -135]))
+    count, stop = [0], [False]
+
+    def spin():
+        while not stop[0]:
+            count[0] += 1
+
+    thread = threading.Thread(target=spin)
+    thread.start()
+    t0 = time.perf_counter()
+    time.sleep(0.3)                              # the thread alone (this one sleeps)
+    alone = count[0] / (time.perf_counter() - t0)
+    c0, t0 = count[0], time.perf_counter()
+    fw.simulate(task, q0, TAU2, 20.0, 1e-3, record_every=100)
+    rate = (count[0] - c0) / (time.perf_counter() - t0)
+    stop[0] = True
+    thread.join()
+    return rate / alone
+
+
 def main(quick=False):
     repeats = 3 if quick else 7
     K = 200 if quick else 1000
@@ -74,6 +99,7 @@ def main(quick=False):
         rows.append(f"| batch of {K} 2-joint simulations, 0.5 s each, {w} thread{'s' if w > 1 else ''} | {t:.2f} s | "
                     f"{steps / t:,.0f} | {t / steps * 1e6:.1f} | {np.median(cpu[w]) / t:.2f} |")
     speedup = np.median(bt[1]) / np.median(bt[2])
+    spin = gil_released(task2)
     lines = ["# Simulation speed (issue 26)", "",
              f"{machine_report()}; load average {os.getloadavg()[0]:.1f} at the start (2 cores shared)",
              f"frictionwrench at {revision(Path(__file__).parent.parent)}; "
@@ -81,7 +107,8 @@ def main(quick=False):
              "", "| case | median wall time | steps per second | us per step | CPU time / wall time |",
              "|---|---|---|---|---|", *rows, "",
              f"The batch on 2 threads is {speedup:.2f}x the batch on 1. The compiled loop releases the GIL (a Python "
-             "thread runs on while it does), so the threads can use both cores; how much they do depends on the "
+             f"thread counted at {spin:.0%} of its rate alone while one simulation ran), so the threads can use both "
+             "cores; how much they do depends on the "
              "machine's load: CPU time over wall time above 1 is the second core at work, and a load average above "
              "2 (other processes on the 2 cores) leaves it little.",
              f"Medians of {repeats} runs (the batch: {max(2, repeats // 2)}), alternating A B B A; the kernels loaded "
