@@ -22,6 +22,8 @@ _PUBLIC = {
     **dict.fromkeys(["Maxima", "MaximaBatch", "maxima", "torque_region"], "metrics"),
     **dict.fromkeys(["PushingTask", "RigidObject", "Snake"], "model"),
     "Contact": "model.contact",
+    **dict.fromkeys(["Box", "Disk", "Geometry", "HalfPlane", "Segment"], "model.shapes"),
+    **dict.fromkeys(["Trajectory", "simulate", "simulate_batch"], "simulation"),
     **dict.fromkeys(["BoxLCPResult", "available_solvers", "solve_box_lcp", "solve_lcp"], "solvers"),
     **dict.fromkeys(["Ellipsoid", "Polytope", "PolytopeUnion", "TorqueLimitSet", "compute_ellipsoid",
                      "compute_static_polytope", "compute_torque_polytope"], "wrenchsets"),
