@@ -5,7 +5,7 @@ import json
 import numpy as np
 import pytest
 
-from frictionwrench import ContactSystem, InputError, ProblemFileError, PushingTask, load_problem, maxima, \
+from frictionwrench import ContactSystem, InputError, ProblemFileError, PushingTask, SolverError, load_problem, maxima, \
     solve_box_lcp, solve_contact, solve_friction_contact
 from frictionwrench.cli import main
 from frictionwrench.model.contact import Contact
@@ -558,3 +558,31 @@ def test_sampled_cone_maxima_of_a_batch_equal_each_systems_own():
     # the searches end at different steps, and the converged systems are not solved again
     assert len({one.evaluations for one in singles}) > 1
     assert out.evaluations < max(one.evaluations for one in singles)
+
+
+@pytest.mark.parametrize("n_links", [4, 11])
+def test_ten_contacts_are_not_enumerated(n_links):
+    """Ten contacts with friction have 4^10 patterns (issue 29: maxima, sweep --scenario 2 and
+    continuation hung on them): the exact enumeration is refused with its size, maxima samples
+    instead and reports a failed solve with its reason, quickly."""
+    from frictionwrench import Snake, critical_friction
+    from frictionwrench.metrics.maxima import MAX_PATTERNS, _Arrays, choose_method, contact_patterns
+
+    task = reyes_task(n_links=n_links)
+    contacts = tuple(Contact(k % n_links, 0.01 + 0.013 * k, 1 if k % 2 else -1, "object" if k < 5 else "obstacle",
+                             mu=0.3) for k in range(10))
+    task = task.with_(contacts=contacts)
+    q = task.snake.configuration(np.radians(np.linspace(-120, 100, n_links - 1)))
+    for scenario in (1, 2, 3):
+        system = ContactSystem.assemble(task, q, scenario)
+        assert choose_method(system) == "sampled"
+        with pytest.raises(InputError, match=rf"1\.05e\+06 contact patterns.*\(at most {MAX_PATTERNS}\)"):
+            contact_patterns(_Arrays.of(system))
+        try:
+            m = maxima(system)
+            assert m.method == "sampled" and np.isfinite(m.psi_max)
+        except SolverError as exc:
+            assert "too many to enumerate" in str(exc) or "patterns" in str(exc)
+    if task.wheel_links:
+        with pytest.raises(InputError, match="contact patterns"):
+            critical_friction(ContactSystem.assemble(task, q, 2))

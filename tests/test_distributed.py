@@ -107,3 +107,23 @@ def test_chunks_are_submitted_a_few_at_a_time(client):
     assert r.chunks == 100 and len(seen) == 100
     assert max(seen) <= IN_FLIGHT * 2
     assert_same(r.columns, fw.sweep(p, 1, grid_deg=grid).columns())
+
+
+def test_a_closed_port_is_refused_without_waiting_for_dask(monkeypatch):
+    """Issue 29: a closed port answered after Dask's connect timeout (11.5 s); a refused TCP connection
+    is now reported at once, before any Dask client is made."""
+    import distributed
+
+    from frictionwrench.errors import InputError
+    from frictionwrench.studies.distributed import dask_client
+
+    def no_client(*args, **kwargs):
+        raise AssertionError("a Dask client was made for a port where nothing listens")
+
+    monkeypatch.setattr(distributed, "Client", no_client)
+    with pytest.raises(InputError, match="nothing answers on 127.0.0.1:9"):
+        with dask_client("tcp://127.0.0.1:9"):
+            pass
+    with pytest.raises(InputError, match="needs a host and a port"):
+        with dask_client("tcp://127.0.0.1"):
+            pass

@@ -174,6 +174,31 @@ def _row_kinds(lo, hi):
     return free, unilateral, zero
 
 
+#: largest number of contact patterns (each frictionless contact active or separated, each cone
+#: separated, stick, slide+ or slide-) enumerated exactly; beyond, the maxima are sampled
+MAX_PATTERNS = 4 ** 6
+
+
+def pattern_layout(arrays):
+    """``(n_u, cones)``: the frictionless unilateral rows that are not a cone's normal row, and the
+    number of cone pairs, of the batched arrays of a system (the factors of its pattern count)."""
+    _, unilateral, _ = _row_kinds(arrays.lo, arrays.hi)
+    normal = set(arrays.cones[0])
+    return sum(1 for i in np.flatnonzero(unilateral) if i not in normal), len(normal)
+
+
+def contact_patterns(arrays):
+    """Every contact pattern ``(codes of the unilateral rows (0, 1) ..., codes of the cones (0..3) ...)``
+    of ``arrays``, or :class:`InputError` naming their number where it exceeds :data:`MAX_PATTERNS`."""
+    n_u, m = pattern_layout(arrays)
+    count = 2 ** n_u * 4 ** m
+    if count > MAX_PATTERNS:
+        raise InputError(f"{m} contacts with friction and {n_u} without have {count:.3g} contact patterns "
+                         f"(4 per contact with friction, 2 per one without), too many to enumerate exactly "
+                         f"(at most {MAX_PATTERNS})")
+    return itertools.product(*[(0, 1)] * n_u, *[range(4)] * m)
+
+
 def _eigen_reason(arrays):
     """None where the method "eigen" applies to every system of ``arrays``, else why not."""
     if np.any(arrays.f_obj != 0):
@@ -181,6 +206,10 @@ def _eigen_reason(arrays):
     free, unilateral, zero = _row_kinds(arrays.lo, arrays.hi)
     if not np.all(free | unilateral | zero):
         return "finite nonzero bounds (scenario 2 with mu > 0) make lambda not homogeneous in tau"
+    n_u, m = pattern_layout(arrays)
+    if (m or n_u > 1) and 2 ** n_u * 4 ** m > MAX_PATTERNS:
+        return (f"{m} contacts with friction and {n_u} without have {2 ** n_u * 4 ** m:.3g} contact patterns, "
+                f"more than the {MAX_PATTERNS} enumerated exactly")
     return None
 
 
@@ -785,15 +814,13 @@ def _eigen_patterns(arrays):
     slide+ or slide-) is linear in ``tau`` on a polyhedral cone of torques, where each metric is
     maximized exactly by :func:`_cone_max`; the best pattern wins. Where a torque has several
     solutions, this is the maximum over all of them."""
-    _, unilateral, _ = _row_kinds(arrays.lo, arrays.hi)
-    normal = set(arrays.cones[0])
-    n_u = sum(1 for i in np.flatnonzero(unilateral) if i not in normal)
+    n_u, _ = pattern_layout(arrays)
     K, n, n_a = arrays.C.shape
     L = np.linalg.cholesky(arrays.W)
     Li = np.linalg.inv(L)                      # x = L^T tau on the unit sphere: tau = L^-T x
     Ioi = np.linalg.inv(arrays.I_obj)
     best = {key: (np.zeros(K), np.zeros((K, n_a))) for key in ("psi", "omega")}
-    for codes in itertools.product(*[(0, 1)] * n_u, *[range(4)] * len(normal)):
+    for codes in contact_patterns(arrays):
         maps = _pattern_maps(arrays, codes[:n_u], codes[n_u:])
         if maps is None:
             continue

@@ -241,7 +241,7 @@ def _critical_friction_patterns(system):
     forces of scenario 3 are linear in ``tau`` on a polyhedral cone of torques, and the largest
     ``|lambda_k|`` on it is found exactly as the maxima are (``metrics.maxima._cone_max``).
     ``contact`` names the pattern, one state per contact joined by ``","``."""
-    from ..metrics.maxima import _Arrays, _cone_max, _pattern_maps, _row_kinds
+    from ..metrics.maxima import _Arrays, _cone_max, _pattern_maps, contact_patterns, pattern_layout
 
     batch = system.as_batch()
     s3 = system if system.scenario == 3 else ContactSystem.assemble(system.task, system.q, 3)
@@ -250,16 +250,12 @@ def _critical_friction_patterns(system):
     k0 = system.n_contact_rows
     b = system.task.friction_bounds(1.0)
     wheels = np.array(system.task.wheel_links, dtype=int)
-    _, unilateral, _ = _row_kinds(arrays.lo, arrays.hi)
-    normal = set(arrays.cones[0])
-    n_u = sum(1 for i in np.flatnonzero(unilateral) if i not in normal)
+    n_u, _ = pattern_layout(arrays)
     Li = np.linalg.inv(np.linalg.cholesky(batch.W))
     per_wheel = np.zeros((K, b.size))
     best = [np.zeros(K), np.full(K, -1), np.full(K, "", dtype=object), np.zeros((K, n_a))]
     names = {0: "separated", 1: "stick", 2: "slide+", 3: "slide-"}
-    import itertools
-
-    for codes in (itertools.product(*[(0, 1)] * n_u, *[range(4)] * len(normal)) if b.size else []):
+    for codes in (contact_patterns(arrays) if b.size else []):
         maps = _pattern_maps(arrays, codes[:n_u], codes[n_u:])
         if maps is None:
             continue

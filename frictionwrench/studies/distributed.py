@@ -168,6 +168,7 @@ def dask_client(scheduler, workers=None):
                          "has the workers started with `dask worker`")
     if not isinstance(scheduler, str) or not scheduler:
         raise InputError(f"scheduler must be 'local' or an address such as 'tcp://host:8786', got {scheduler!r}")
+    _reachable(scheduler)
     try:
         client = Client(scheduler, timeout=CONNECT_TIMEOUT)
     except (OSError, TimeoutError, ValueError) as exc:
@@ -175,6 +176,28 @@ def dask_client(scheduler, workers=None):
                          f"printed by `dask scheduler`, e.g. tcp://host:8786): {exc}") from None
     with client:
         yield client
+
+
+def _reachable(address):
+    """Refuse at once a ``tcp://host:port`` where nothing listens (Dask's client would retry for
+    :data:`CONNECT_TIMEOUT` s before it says so); other addresses are left to Dask."""
+    import socket
+    from urllib.parse import urlsplit
+
+    parts = urlsplit(address)
+    if parts.scheme != "tcp":
+        return
+    try:
+        host, port = parts.hostname, parts.port
+    except ValueError:
+        raise InputError(f"scheduler {address!r}: the port must be a number, as in tcp://host:8786") from None
+    if not host or port is None:
+        raise InputError(f"scheduler {address!r} needs a host and a port, as in tcp://host:8786")
+    try:
+        socket.create_connection((host, port), timeout=CONNECT_TIMEOUT).close()
+    except OSError as exc:
+        raise InputError(f"cannot reach the Dask scheduler at {address!r} (nothing answers on {host}:{port}: "
+                         f"{exc.strerror or exc}); start one with `dask scheduler`, or give --scheduler local") from None
 
 
 def _serial(problem, scenario, mu, source, todo):
