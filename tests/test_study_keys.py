@@ -80,8 +80,8 @@ def test_the_pilot_times_the_maxima_not_the_sampler(monkeypatch):
 
 
 def test_the_pilot_cost_model_is_linear_in_calls_and_configurations(monkeypatch):
-    """``a`` per chunk plus ``b`` per configuration: the 128 pilot configurations in one call (2.28 s)
-    and in four (5.28 s) give a = 1 s, b = 10 ms; a run of 1000 in chunks of 100 is 10 a + 1000 b, over
+    """``a`` per chunk plus ``b`` per configuration: the 49 pilot configurations in one call (1.49 s)
+    and in four (4.49 s) give a = 1 s, b = 10 ms; a run of 1000 in chunks of 100 is 10 a + 1000 b, over
     two processes half of that plus their start."""
     import types
 
@@ -94,7 +94,7 @@ def test_the_pilot_cost_model_is_linear_in_calls_and_configurations(monkeypatch)
     monkeypatch.setattr(distributed, "time", types.SimpleNamespace(perf_counter=lambda: clock[0]))
     monkeypatch.setattr(distributed, "sweep", fake_sweep)
     cost = distributed.pilot(fw.load_problem("reyes2017"), 2)
-    assert runs == [32, 128, 32, 32, 32, 32]
+    assert runs == [13, 49, 13, 12, 12, 12]          # 784 configurations: a pilot of 49, 13 first (untimed)
     assert np.isclose(cost.per_call, 1.0) and np.isclose(cost.per_configuration, 0.01)
     assert np.isclose(cost.seconds(1000, 100), 20.0) and np.isclose(cost.seconds(1000, 100, 2, 3.0), 13.0)
     assert np.isclose(cost.seconds(50, 100, 2, 3.0), 1.5)          # one chunk: one process, no start

@@ -527,7 +527,32 @@ def _sampled(arrays, *, n_directions=None, n_radii=8, refine=3, polish=None, min
         Largest number of region-quadratic ascent steps.
     solver : str
         Box-LCP backend (:func:`frictionwrench.available_solvers`).
+
+    Systems whose finite bounds are reached nowhere on the ellipsoid (:func:`_never_binding`:
+    ``mu_s >= mu_crit``) get the exact maxima of the opened system instead (method "eigen").
     """
+    easy = _never_binding(arrays)
+    if not easy.any():
+        return _search(arrays, n_directions, n_radii, refine, polish, min_step, polish_iterations, ascent_iterations,
+                       solver)
+    K = len(easy)
+    out = [np.empty(K), np.empty(K), np.empty((K, arrays.W.shape[1])), np.empty((K, arrays.W.shape[1]))]
+    exact = _eigen(_opened(arrays.take(easy)))
+    for o, v in zip(out, exact[:4]):
+        o[easy] = v
+    evaluations = 0
+    if not easy.all():
+        found = _search(arrays.take(~easy), n_directions, n_radii, refine, polish, min_step, polish_iterations,
+                        ascent_iterations, solver)
+        for o, v in zip(out, found[:4]):
+            o[~easy] = v
+        evaluations = found.evaluations * int((~easy).sum()) // K
+    bound = np.where(easy, out[0], np.nan), np.where(easy, out[1], np.nan)   # exact where easy, none elsewhere
+    return _Result(*out, evaluations, *bound)
+
+
+def _search(arrays, n_directions, n_radii, refine, polish, min_step, polish_iterations, ascent_iterations, solver):
+    """The sampling and refinement of :func:`_sampled` on every system of ``arrays``."""
     K, n_a = arrays.W.shape[:2]
     if n_directions is None:
         n_directions = 180 if n_a == 2 else 200 * n_a
@@ -619,8 +644,12 @@ def _never_binding(arrays, margin=1e-9):
     opened = _opened(arrays)
     K, n = arrays.lo.shape
     free, unilateral, _ = _row_kinds(opened.lo, opened.hi)
-    if _eigen_reason(opened) is not None or opened.cones[0].size or unilateral.sum() > 1:
+    room = np.minimum(np.where(_finite(arrays.hi), arrays.hi, np.inf), np.where(_finite(arrays.lo), -arrays.lo, np.inf))
+    if _eigen_reason(opened) is not None:
         return np.zeros(K, dtype=bool)
+    if opened.cones[0].size or unilateral.sum() > 1:          # contact patterns: their exact reach
+        bounded = np.flatnonzero(np.any(np.isfinite(room), axis=0))
+        return np.all(row_reach(opened, bounded).value <= (1 - margin) * room[:, bounded], axis=1)
     rows = np.arange(n)
     reach = np.zeros((K, n))
     Winv = np.linalg.inv(arrays.W)
@@ -629,7 +658,6 @@ def _never_binding(arrays, margin=1e-9):
             continue
         g = np.linalg.pinv(arrays.D[:, S[:, None], S]) @ arrays.C[:, S]          # lambda_S = -g tau
         reach[:, S] = np.maximum(reach[:, S], np.sqrt(np.maximum(np.einsum("kia,kab,kib->ki", g, Winv, g), 0)))
-    room = np.minimum(np.where(_finite(arrays.hi), arrays.hi, np.inf), np.where(_finite(arrays.lo), -arrays.lo, np.inf))
     return np.all(reach <= (1 - margin) * room, axis=1)
 
 
@@ -808,6 +836,43 @@ def _cone_max(H, h):
     return best, arg
 
 
+class RowReach(NamedTuple):
+    """The largest ``|lambda_i|`` of some rows over the torque ellipsoid (:func:`row_reach`), per system:
+    ``value`` (K, r) in N, the ``pattern`` (K, r) index that attains it (-1: none, ``lambda_i = 0``)
+    and a torque ``tau`` (K, r, n_a) in N m on the ellipsoid's boundary where it is attained."""
+
+    value: np.ndarray
+    pattern: np.ndarray
+    tau: np.ndarray
+
+
+def row_reach(arrays, rows):
+    """:class:`RowReach` of ``rows`` where ``lambda(tau)`` is positively homogeneous (bounds 0 or
+    infinite, no external wrench: scenario 3, or the wheels' boxes removed): on each contact pattern
+    of :func:`contact_patterns` ``lambda = P tau`` on a polyhedral cone of torques, and the largest
+    ``|(P tau)_i|`` there is the largest eigenvalue of ``P_i^T P_i`` on that cone (:func:`_cone_max`),
+    so ``value`` is exact. ``pattern`` indexes the patterns in the order ``contact_patterns`` gives them."""
+    rows = np.asarray(rows, dtype=int)
+    K, n, n_a = arrays.C.shape
+    Li = np.linalg.inv(np.linalg.cholesky(arrays.W))        # x = L^T tau on the unit sphere: tau = L^-T x
+    n_u, _ = pattern_layout(arrays)
+    value, pattern, tau = np.zeros((K, rows.size)), np.full((K, rows.size), -1), np.zeros((K, rows.size, n_a))
+    for index, codes in enumerate(contact_patterns(arrays) if rows.size else ()):
+        maps = _pattern_maps(arrays, codes[:n_u], codes[n_u:])
+        if maps is None:
+            continue
+        P, g = maps
+        h = g @ np.swapaxes(Li, 1, 2)
+        for r, i in enumerate(rows):
+            grad = Li @ P[:, i, :, None]                                   # (K, n_a, 1): x-space gradient
+            val, x = _cone_max(grad @ np.swapaxes(grad, 1, 2), h)
+            better = np.sqrt(val) > value[:, r]
+            value[:, r] = np.where(better, np.sqrt(val), value[:, r])
+            pattern[:, r] = np.where(better, index, pattern[:, r])
+            tau[:, r] = np.where(better[:, None], np.einsum("kba,kb->ka", Li, x), tau[:, r])
+    return RowReach(value, pattern, tau)
+
+
 def _eigen_patterns(arrays):
     """Exact maxima where ``lambda(tau)`` is positively homogeneous, for several unilateral rows
     and cone rows: every pattern (unilateral rows active or separated, cones separated, stick,
@@ -848,19 +913,26 @@ class _ConeStack(_Stack):
             raise InputError(f"solver {solver!r} solves box LCPs only; with friction at a contact (cone rows) "
                              "use 'exact', 'lemke' or 'enumerate'")
 
+    #: mixed problems solved in one call at most (the solve's work arrays grow with them)
+    BLOCK = 65536
+
     def evaluate(self, x, patterns=False):
         K, S, n_a = x.shape
         c = x @ self.CT_t + self.c_ext[:, None]
         n = c.shape[-1]
-        lam, err, status = solve_mixed(self.D, c.reshape(K * S, n), self.lo, self.hi, *self.cones,
-                                       solver=self.mixed_solver, polish=False)
-        failed = [k for k in np.flatnonzero(status != "solved") if not status[k].startswith("solved")]
-        if failed:
-            bad = failed[0]
-            raise SolverError(f"box-and-cone solve failed during the maxima search: {status[bad]}",
-                              status=status[bad], residual=err[bad])
+        lam = np.empty((K, S, n))
+        step = max(1, self.BLOCK // S)              # whole systems per block: memory flat in K
+        for k in range(0, K, step):
+            part = slice(k, k + step)
+            out, res, status = solve_mixed(self.D[part], c[part].reshape(-1, n), self.lo[part], self.hi[part],
+                                           *self.cones, solver=self.mixed_solver, polish=False)
+            failed = [j for j in np.flatnonzero(status != "solved") if not status[j].startswith("solved")]
+            if failed:
+                bad = failed[0]
+                raise SolverError(f"box-and-cone solve failed during the maxima search: {status[bad]}",
+                                  status=status[bad], residual=res[bad])
+            lam[part] = out.reshape(-1, S, n)
         self.evaluations += K * S
-        lam = lam.reshape(K, S, n)
         psi = np.sum((lam @ self.D) * lam, axis=-1)
         a = (lam @ self.G_t + self.f_obj) @ self.Ioi.T
         omega = np.sum((a @ self.I_obj) * a, axis=-1)

@@ -140,6 +140,16 @@ def identify(D, c, lo, hi, normal, tangent, mu, lam):
     return codes_b.astype(np.int8), codes_c.astype(np.int8)
 
 
+def refined_solve(A, b, steps=2):
+    """``x`` with ``A x = b`` (batched), with ``steps`` of iterative refinement: LU alone leaves each
+    row an error of round-off in the size of the whole system, which the row-wise acceptance sees
+    in a row whose own terms are small (a contact whose forces are 1e-8 of its neighbours')."""
+    x = np.linalg.solve(A, b[..., None])
+    for _ in range(steps):
+        x += np.linalg.solve(A, b[..., None] - A @ x)
+    return x[..., 0]
+
+
 def solve_patterns(D, c, lo, hi, normal, tangent, mu, codes_b, codes_c):
     """``lambda`` (N, n) of each problem's pattern (one linear system each, exact rows made exact);
     NaN where the system is singular (the answer of a nearly singular one is left to the natural-map
@@ -165,12 +175,12 @@ def solve_patterns(D, c, lo, hi, normal, tangent, mu, codes_b, codes_c):
         A[slide, i_t] = eye[i_t] - sign[:, None] * mu[j] * eye[i_n]
         b[slide, i_t] = 0.0
     lam = np.full((N, n), np.nan)
-    try:        # (a nearly singular pattern's answer fails the natural-map check of the callers)
-        lam[:] = np.linalg.solve(A, b[..., None])[..., 0]
+    try:        # (a nearly singular pattern's answer fails the row-wise check of the callers)
+        lam[:] = refined_solve(A, b)
     except np.linalg.LinAlgError:   # some pattern exactly singular: solve the others
         ok = np.linalg.cond(A) < 1e13
         if ok.any():
-            lam[ok] = np.linalg.solve(A[ok], b[ok][..., None])[..., 0]
+            lam[ok] = refined_solve(A[ok], b[ok])
     for k, i in enumerate(box):                           # exact rows: bounds, separation, sliding
         lam[:, i] = np.where(codes_b[:, k] == AT_LO, lo[:, i], np.where(codes_b[:, k] == AT_HI, hi[:, i], lam[:, i]))
     for j, (i_n, i_t) in enumerate(zip(normal, tangent)):

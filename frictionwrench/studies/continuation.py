@@ -235,46 +235,43 @@ def friction_curves(task, q, mu=None, *, n_initial=17, rounds=3, rtol=2e-3, max_
 
 
 # -- several contacts, friction at them (docs/model.md section 9) ---------------------------
+def _pattern_names(task, arrays):
+    """The name of each contact pattern (in :func:`frictionwrench.metrics.contact_patterns`' order):
+    one state per contact of ``task``, joined by ``","``."""
+    from ..metrics.maxima import contact_patterns, pattern_layout
+
+    names = {0: "separated", 1: "stick", 2: "slide+", 3: "slide-"}
+    n_u, _ = pattern_layout(arrays)
+    out = []
+    for codes in contact_patterns(arrays):
+        it_u, it_c = iter(codes[:n_u]), iter(codes[n_u:])
+        out.append(",".join(names[next(it_c)] if ct.mu > 0 else ("active" if next(it_u) else "separated")
+                            for ct in task.contacts))
+    return np.array(out)
+
+
 def _critical_friction_patterns(system):
     """:func:`critical_friction` for several contacts or cone rows: over every contact pattern
     (frictionless contacts active or separated; cones separated, stick, slide+, slide-), the wheel
     forces of scenario 3 are linear in ``tau`` on a polyhedral cone of torques, and the largest
-    ``|lambda_k|`` on it is found exactly as the maxima are (``metrics.maxima._cone_max``).
+    ``|lambda_k|`` on it is found exactly (:func:`frictionwrench.metrics.maxima.row_reach`).
     ``contact`` names the pattern, one state per contact joined by ``","``."""
-    from ..metrics.maxima import _Arrays, _cone_max, _pattern_maps, contact_patterns, pattern_layout
+    from ..metrics.maxima import _Arrays, row_reach
 
-    batch = system.as_batch()
     s3 = system if system.scenario == 3 else ContactSystem.assemble(system.task, system.q, 3)
     arrays = _Arrays.of(s3)
     K, n, n_a = arrays.C.shape
-    k0 = system.n_contact_rows
     b = system.task.friction_bounds(1.0)
-    wheels = np.array(system.task.wheel_links, dtype=int)
-    n_u, _ = pattern_layout(arrays)
-    Li = np.linalg.inv(np.linalg.cholesky(batch.W))
-    per_wheel = np.zeros((K, b.size))
-    best = [np.zeros(K), np.full(K, -1), np.full(K, "", dtype=object), np.zeros((K, n_a))]
-    names = {0: "separated", 1: "stick", 2: "slide+", 3: "slide-"}
-    for codes in (contact_patterns(arrays) if b.size else []):
-        maps = _pattern_maps(arrays, codes[:n_u], codes[n_u:])
-        if maps is None:
-            continue
-        P, g = maps
-        h = g @ np.swapaxes(Li, 1, 2)
-        it_u, it_c = iter(codes[:n_u]), iter(codes[n_u:])
-        label = ",".join(names[next(it_c)] if ct.mu > 0 else ("active" if next(it_u) else "separated")
-                         for ct in system.task.contacts)
-        for w in range(b.size):
-            row = (Li @ P[:, k0 + w, :, None])                            # (K, n_a, 1): x-space gradient
-            val, x = _cone_max(row @ np.swapaxes(row, 1, 2), h)
-            value = np.sqrt(val) / b[w]
-            per_wheel[:, w] = np.maximum(per_wheel[:, w], value)
-            better = value > best[0]
-            best[0] = np.where(better, value, best[0])
-            best[1] = np.where(better, wheels[w], best[1])
-            best[2] = np.where(better, label, best[2])
-            best[3] = np.where(better[:, None], np.einsum("kba,kb->ka", Li, x), best[3])
-    best[2] = best[2].astype(str)
+    if not b.size:
+        best = [np.zeros(K), np.full(K, -1), np.full(K, ""), np.zeros((K, n_a))]
+        per_wheel = np.zeros((K, 0))
+    else:
+        reach = row_reach(arrays, system.n_contact_rows + np.arange(b.size))
+        per_wheel = reach.value / b
+        w, k = np.argmax(per_wheel, axis=1), np.arange(K)
+        pattern = reach.pattern[k, w]
+        best = [per_wheel[k, w], np.where(per_wheel[k, w] > 0, np.array(system.task.wheel_links)[w], -1),
+                np.where(pattern >= 0, _pattern_names(system.task, arrays)[pattern], ""), reach.tau[k, w]]
     if system.is_batch:
         return CriticalFriction(best[0], best[1], best[2], best[3], per_wheel)
     link = int(best[1][0])

@@ -405,7 +405,8 @@ class Pilot:
         return (chunks * self.per_call + n * self.per_configuration) / max(1, share) + (start if share > 1 else 0.0)
 
 
-#: configurations of a pilot, and the calls they are split into for the per-call cost
+#: configurations of a pilot (at most; a sixteenth of a smaller source), and the calls they are split
+#: into for the per-call cost
 PILOT_SIZE, PILOT_SPLIT = 128, 4
 
 
@@ -419,7 +420,7 @@ def pilot(problem, scenario, *, mu=None, source=None):
     from ..solvers import compiled
 
     source = GridSource(problem.grid_deg, problem.task.snake.n_joints) if source is None else source
-    configurations = source.pilot(PILOT_SIZE)
+    configurations = source.pilot(min(PILOT_SIZE, max(4 * PILOT_SPLIT, len(source) // 16)))
     k = len(configurations)
     split = min(PILOT_SPLIT, k)
     run = lambda part: compiled(sweep, problem, scenario, mu=mu, configurations=part)  # noqa: E731
