@@ -8,7 +8,7 @@ studies and command line (docs/model.md section 8; the model: docs/model.md).
 from .contact import ContactSolution, ContactSystem, solve_contact
 from .errors import (FrictionWrenchError, InputError, MissingDependency, ProblemFileError, SolverError,
                      SolverNotAvailable)
-from .io import Problem, known_problems, load_problem
+from .io import Problem, UrdfChain, known_problems, load_problem, load_urdf, read_urdf
 from .metrics import Maxima, MaximaBatch, maxima, torque_region
 from .model import PushingTask, RigidObject, Snake
 from .solvers import BoxLCPResult, available_solvers, solve_box_lcp, solve_lcp
@@ -53,5 +53,5 @@ __all__ = [
     "friction_path", "FrictionPath", "critical_friction", "CriticalFriction", "friction_curves",
     "FrictionCurves", "mu_crit_map", "MuCritMap", "write_mu_crit_csv", "mu_crit_summary",
     "solve_friction_contact", "FrictionContactResult", "read_siconos_friction_contact", "FrictionContactFile",
-    "Contact",
+    "Contact", "load_urdf", "read_urdf", "UrdfChain",
 ]

@@ -138,3 +138,65 @@ def random_friction_contact(rng, n_contacts, mu=0.5, sparse=True):
     M = (J @ inv @ J.T).tocsr()
     q = J @ rng.normal(size=3 * n_bodies)
     return (M if sparse else M.toarray()), q, np.full(n_contacts, mu)
+
+
+# -- URDF files written by the tests (frictionwrench.io.urdf) --------------------------------
+def urdf_link(name, mass=None, com=(0.0, 0.0, 0.0), inertia=(1e-4, 0.0, 0.0, 1e-4, 0.0, 1e-3), rpy=(0.0, 0.0, 0.0)):
+    """A ``<link>``; ``inertia`` = (ixx, ixy, ixz, iyy, iyz, izz) in the inertial frame (``rpy``); no mass: no inertial."""
+    if mass is None:
+        return f'  <link name="{name}"/>\n'
+    keys = ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")
+    values = " ".join(f'{k}="{v!r}"' for k, v in zip(keys, inertia))
+    return (f'  <link name="{name}">\n    <inertial>\n      <origin xyz="{" ".join(map(repr, com))}" '
+            f'rpy="{" ".join(map(repr, rpy))}"/>\n      <mass value="{mass!r}"/>\n      <inertia {values}/>\n'
+            "    </inertial>\n  </link>\n")
+
+
+def urdf_joint(name, parent, child, xyz, rpy=(0.0, 0.0, 0.0), kind="revolute", axis=(0.0, 0.0, 1.0)):
+    """A ``<joint>``: origin ``xyz``, ``rpy`` in the parent's frame, ``axis`` in the child's."""
+    limit = '\n    <limit lower="-3" upper="3" effort="10" velocity="1"/>' if kind in ("revolute", "prismatic") else ""
+    return (f'  <joint name="{name}" type="{kind}">\n    <parent link="{parent}"/>\n    <child link="{child}"/>\n'
+            f'    <origin xyz="{" ".join(map(repr, xyz))}" rpy="{" ".join(map(repr, rpy))}"/>\n'
+            f'    <axis xyz="{" ".join(map(repr, axis))}"/>{limit}\n  </joint>\n')
+
+
+def urdf_robot(*parts, name="snake"):
+    return f'<?xml version="1.0"?>\n<robot name="{name}">\n' + "".join(parts) + "</robot>\n"
+
+
+def reyes_urdf():
+    """The paper's robot (problems/reyes2017.toml: 3 links of 0.15 m, 1 kg, 0.002 kg m^2 about the
+    COM at the middle) as URDF, with a massless tip link at the head end."""
+    parts = [urdf_link(f"link{i}", 1.0, (0.075, 0.0, 0.0), (1e-4, 0.0, 0.0, 2e-3, 0.0, 0.002)) for i in (1, 2, 3)]
+    parts += [urdf_joint(f"joint{i}", f"link{i}", f"link{i + 1}", (0.15, 0.0, 0.0)) for i in (1, 2)]
+    parts += [urdf_link("tip"), urdf_joint("tip_joint", "link3", "tip", (0.15, 0.0, 0.0), kind="fixed")]
+    return urdf_robot(*parts, name="reyes2017")
+
+
+#: the snake of :func:`unequal_urdf`: frictionwrench's lengths (m), masses (kg), COMs (m from each tail),
+#: inertias about the plane normal (kg m^2), joint signs and the joint angles at the URDF's zero posture
+UNEQUAL = {"lengths": [0.1, 0.22, 0.15, 0.3], "masses": [0.8, 1.5, 0.6, 2.0], "signs": [1.0, -1.0, 1.0],
+           "offsets": [0.0, 0.3, 0.2]}
+
+
+def unequal_urdf():
+    """A 4-link snake with unequal links written the ways URDF allows: a joint axis ``-z``, joints
+    rotated about z at the zero posture, a flipped frame (roll pi), heights along the axis, a
+    rotated inertial frame with products of inertia, a battery fixed to link 2 (merged into it)
+    and a tip link. Its planar data: :data:`UNEQUAL` (COMs and inertias follow from the file)."""
+    parts = [
+        urdf_link("tail", 0.8, (0.04, 0.0, 0.01), (2e-4, 1e-5, 0.0, 3e-4, 2e-5, 1.1e-3)),
+        urdf_link("body", 1.2, (0.1, 0.0, 0.0), (1e-3, 0.0, 2e-5, 2e-3, 0.0, 4e-3), rpy=(0.0, 0.0, 0.7)),
+        urdf_link("battery", 0.3, (0.0, 0.0, 0.0), (1e-5, 0.0, 0.0, 1e-5, 0.0, 2e-5)),
+        # link 3's frame is turned by 0.3 rad about z: its head joint lies along its own x axis
+        urdf_link("neck", 0.6, (0.05, 0.0, 0.0), (1e-4, 0.0, 0.0, 1e-4, 0.0, 5e-4), rpy=(0.4, 0.0, 0.0)),
+        # the head's frame is flipped (roll pi): its y and z axes point the other way
+        urdf_link("head", 2.0, (0.12, 0.0, -0.02), (1e-3, 2e-4, 0.0, 1e-3, 0.0, 6e-3)),
+        urdf_link("head_tip"),
+        urdf_joint("j1", "tail", "body", (0.1, 0.0, 0.02)),
+        urdf_joint("battery_mount", "body", "battery", (0.05, 0.0, 0.03), rpy=(0.0, 0.0, 1.0), kind="fixed"),
+        urdf_joint("j2", "body", "neck", (0.22, 0.0, 0.0), rpy=(0.0, 0.0, 0.3), axis=(0.0, 0.0, -1.0)),
+        urdf_joint("j3", "neck", "head", (0.15, 0.0, 0.0), rpy=(np.pi, 0.0, 0.2), axis=(0.0, 0.0, -1.0)),
+        urdf_joint("tip", "head", "head_tip", (0.3, 0.0, 0.0), kind="fixed"),
+    ]
+    return urdf_robot(*parts, name="unequal")

@@ -5,7 +5,9 @@ links 1..n_links from the tail, as in the paper)::
 
     name, description                 strings
     [snake]   n_links (integer 2..1000), length, mass, inertia (one value or a list per link),
-              com (m from each link's tail, optional), base_point (m from link 1's tail, optional)
+              com (m from each link's tail, optional), base_point (m from link 1's tail, optional);
+              or urdf (a URDF file's path, relative to this file: frictionwrench.io.urdf), head_length
+              (m, for a URDF without a tip link, optional) and base_point
     [object]  kappa (mass = kappa * m_1) or mass (kg); inertia (kg m^2);
               com_offset = [along the link, along the normal] (m, optional)
     [contact] link (1..n_links), position (m from the link's tail, optional),
@@ -46,6 +48,7 @@ from ..model.contact import TOUCHES, Contact
 KEYS = {
     "": {"name", "description", "snake", "object", "contact", "contacts", "wheels", "grid", "example"},
     "snake": {"n_links", "length", "mass", "inertia", "com", "base_point"},
+    "snake:urdf": {"urdf", "head_length", "base_point"},     # [snake] with urdf: the links from the URDF
     "object": {"kappa", "mass", "inertia", "com_offset"},
     "contact": {"link", "position", "side"},
     "contacts": {"link", "position", "side", "touches", "mu"},
@@ -53,7 +56,7 @@ KEYS = {
     "grid": {"start", "stop", "step"},
     "example": {"joints"},
 }
-REQUIRED = {"": {"snake", "object"}, "snake": {"n_links", "length", "mass", "inertia"},
+REQUIRED = {"": {"snake", "object"}, "snake": {"n_links", "length", "mass", "inertia"}, "snake:urdf": {"urdf"},
             "object": {"inertia"}, "contact": {"link"}, "contacts": {"link"}}
 
 #: physical ranges (lowest, highest, unit) of a problem file's numbers; positions (com,
@@ -278,6 +281,14 @@ class _Reader:
 
 
 def _snake(r):
+    if r.get("snake.urdf") is not None:
+        from .urdf import problem_snake
+
+        head, base = r.get("snake.head_length"), r.get("snake.base_point")
+        snake = problem_snake(r.where, r.string("snake.urdf", None),
+                              None if head is None else r.number("snake.head_length", head, 1e-6, 1e3, "m"))
+        return snake if base is None else replace(
+            snake, base_point=r.number("snake.base_point", base, 0.0, snake.lengths[0], "m"))
     n = r.integer("snake.n_links", 2, 1000)
     lengths = r.numbers("snake.length", n)
     com = None
@@ -375,8 +386,9 @@ def load_problem(problem):
     data = read_toml(path)
     _check_keys(data, "", where)
     for section in KEYS:
-        if section and section != "contacts" and section in data:
-            _check_keys(data[section], section, where)
+        if section and section not in ("contacts", "snake:urdf") and section in data:
+            urdf = section == "snake" and isinstance(data[section], dict) and "urdf" in data[section]
+            _check_keys(data[section], "snake:urdf" if urdf else section, where, section)
     r = _Reader(data, where)
     section = "snake"
     try:
