@@ -11,13 +11,13 @@ import os
 import sys
 
 from ._version import __version__
-from .commands import continuation, fc2d, maxima, optimize, reproduce, solve, sweep, wrenchset
+from .commands import continuation, explore, fc2d, maxima, optimize, reproduce, solve, sweep, wrenchset
 from .commands._progress import ProgressBar
 from .errors import FrictionWrenchError, SolverError
 from .io.output import dumps
 
 #: subcommand modules, in the order of ``frictionwrench --help``
-COMMANDS = [solve, maxima, sweep, reproduce, continuation, wrenchset, fc2d, optimize]
+COMMANDS = [solve, maxima, sweep, reproduce, continuation, wrenchset, fc2d, optimize, explore]
 
 #: options whose value may start with a minus sign (``--tau -0.05,0.01``)
 VALUE_OPTIONS = {"--joints", "--tau", "--base", "--mu", "--tau-max", "--tau-min", "--grid", "--mu-grid"}

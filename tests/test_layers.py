@@ -3,7 +3,8 @@
 The order is the one the imports follow (docs/model.md section 8): errors/_checks, then the box-LCP
 solvers (a leaf: nothing of model, contact, metrics, ...), model, io (the problem reader builds
 tasks), contact, metrics, wrench sets, plotting, studies (the reproduction draws figures), the
-package root (the public API), commands, the command line.
+package root (the public API), the explorer (its page shows the public API's numbers), commands,
+the command line.
 """
 
 import ast
@@ -27,6 +28,7 @@ LAYERS = [
     ("plotting",),
     ("studies",),
     ("<root>",),
+    ("explore",),
     ("commands",),
     ("cli", "__main__"),
 ]
