@@ -35,8 +35,8 @@ def test_the_paper_robot_as_urdf_is_its_problem_file(tmp_path):
     paper = fw.load_problem("reyes2017")
     problem = fw.load_problem(urdf_problem(tmp_path))
     a, b = paper.task.snake, problem.task.snake
-    for field in ("lengths", "masses", "inertias", "com"):
-        np.testing.assert_allclose(getattr(b, field), getattr(a, field), rtol=1e-15, atol=0)
+    for field in ("lengths", "masses", "inertias", "com"):     # the same numbers, not merely close ones
+        np.testing.assert_array_equal(getattr(b, field), getattr(a, field))
     grid = np.radians(paper.grid(np.arange(-135.0, 136.0, 45.0)))
     for scenario in (1, 2, 3):
         q = np.column_stack([np.zeros((len(grid), 3)), grid])

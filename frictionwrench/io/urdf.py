@@ -236,13 +236,12 @@ def _bodies(where, links, joints):
     return bodies, chain[:-1]
 
 
-def _poses(chain):
-    """World rotations and positions (zero posture, root link = identity) of each body's first frame."""
-    R, p = [np.eye(3)], [np.zeros(3)]
-    for j, Rl, pl in chain:          # the joint's parent link at (Rl, pl) in its body's first frame
-        p.append(p[-1] + R[-1] @ (pl + Rl @ j.p))
+def _rotations(chain):
+    """World rotations (zero posture, root link = identity) of each body's first frame."""
+    R = [np.eye(3)]
+    for j, Rl, _ in chain:           # the joint's parent link is turned by Rl in its body's first frame
         R.append(R[-1] @ Rl @ j.R)
-    return R, p
+    return R
 
 
 def _merged(links, body, normal):
@@ -252,7 +251,9 @@ def _merged(links, body, normal):
     mass = sum(part.mass for part, _, _ in parts)
     if not mass > 0:
         return 0.0, np.zeros(3), 0.0
-    com = sum(part.mass * (p + R @ part.com) for part, R, p in parts) / mass
+    massive = [(part, R, p) for part, R, p in parts if part.mass > 0]
+    com = (massive[0][2] + massive[0][1] @ massive[0][0].com if len(massive) == 1 else
+           sum(part.mass * (p + R @ part.com) for part, R, p in massive) / mass)
     inertia = 0.0
     for part, R, p in parts:
         d = p + R @ part.com - com
@@ -295,10 +296,9 @@ def _plane(where, chain, R, tol):
     return normal, np.array(signs)
 
 
-def _on_link(where, name, com, tail, u, length, normal, tol):
-    """The COM's distance (m) from the link's tail along ``u``, checked to lie on the link."""
-    d = com - tail
-    along, off = d @ u, d @ np.cross(normal, u)
+def _on_link(where, name, com, u, length, normal, tol):
+    """The distance (m) along ``u`` of ``com`` (from the link's tail), checked to lie on the link."""
+    along, off = com @ u, com @ np.cross(normal, u)
     if abs(off) > tol * length or not -tol * length <= along <= (1 + tol) * length:
         raise ProblemFileError(
             f"{where}: the centre of mass of link {name!r} lies {along:.6g} m along and {off:.3g} m across the "
@@ -337,13 +337,13 @@ def read_urdf(path, *, tip_link=None, head_length=None, tol=TOL):
         raise InputError(f"tol must be a number in 0 .. 0.1 (relative), got {tol!r}")
     where, links, joints = _parse(Path(path))
     bodies, chain = _bodies(where, links, joints)
-    R, p = _poses(chain)
+    R = _rotations(chain)
     normal, signs = _plane(where, chain, R, tol)
-    tip = _tip(where, links, bodies[-1], tip_link, head_length)
-    ends = [_project(x, normal) for x in p + [p[-1] + R[-1] @ tip]]
+    # each link in its own body's frame (its tail at the origin), so that exact numbers stay exact
+    heads = [pl + Rl @ j.p for j, Rl, pl in chain] + [_tip(where, links, bodies[-1], tip_link, head_length)]
     lengths, u = [], []
     for i, body in enumerate(bodies):
-        d = ends[i + 1] - ends[i]
+        d = _project(heads[i], R[i].T @ normal)
         lengths.append(float(np.linalg.norm(d)))
         if not lengths[-1] > 0:
             raise ProblemFileError(f"{where}: link {body[0][0]!r} has zero length in the plane: its tail and head "
@@ -358,8 +358,9 @@ def read_urdf(path, *, tip_link=None, head_length=None, tol=TOL):
                                    f"{inertia:g} kg m^2")
         masses.append(mass)
         inertias.append(inertia)
-        com.append(_on_link(where, body[0][0], _project(p[i] + R[i] @ c, normal), ends[i], u[i], lengths[i],
-                            normal, tol))
+        n_b = R[i].T @ normal
+        com.append(_on_link(where, body[0][0], _project(c, n_b), u[i], lengths[i], n_b, tol))
+    u = [Ri @ v for Ri, v in zip(R, u)]                                     # in the root link's frame
     x_axis = u[0]
     angle = [math.atan2(np.cross(x_axis, v) @ normal, x_axis @ v) for v in u]
     offsets = np.angle(np.exp(1j * np.diff(angle)))
