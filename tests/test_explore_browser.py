@@ -33,7 +33,7 @@ def driver():
         if os.environ.get("CI"):
             pytest.fail(reason + ": CI must run this test, not skip it")
         pytest.skip(reason)
-    d = chromium_driver()
+    d = chromium_driver(1500, 1250)      # tall enough for the whole page in the screenshot
     yield d
     d.quit()
 
