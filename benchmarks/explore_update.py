@@ -76,7 +76,7 @@ def in_process(n, rng):
         view_ms, page_ms = [], []
         for _ in range(n):
             if kind != "torque direction":    # every change computes its numbers; a direction reuses the posture's
-                explorer._postures.clear(), explorer._ellipses.clear()
+                explorer.clear()
             settings = change(explorer.defaults(direction_deg=45.0))
             t0 = time.perf_counter()
             explorer.view(settings)

@@ -189,3 +189,22 @@ def test_settings_of_a_problem(paper):
     s = Settings.of(paper.problem)
     assert (s.joints_deg, s.mu, s.mu_object, s.scenario) == ((-135.0, -135.0), 0.1, 0.0, 2)
     assert replace(s, mu=0.2).checked(2).mu == 0.2
+
+
+def test_without_bokeh_the_command_names_the_extra(capsys, monkeypatch):
+    import sys
+
+    monkeypatch.setitem(sys.modules, "bokeh", None)          # as if Bokeh were not installed
+    assert main(["explore", "--no-browser", "--port", "0"]) == 2
+    assert 'needs Bokeh (not installed); install it with: pip install ".[explore]"' in capsys.readouterr().err
+
+
+def test_a_busy_port_is_bad_input(capsys):
+    import socket
+
+    with socket.socket() as busy:
+        busy.bind(("127.0.0.1", 0))
+        busy.listen()
+        port = busy.getsockname()[1]
+        assert main(["explore", "--no-browser", "--port", str(port)]) == 2
+    assert f"--port {port}: cannot listen on 127.0.0.1:{port}" in capsys.readouterr().err

@@ -140,6 +140,11 @@ class Explorer:
         self.limits = tuple(np.asarray(v, dtype=float) for v in joint_limits(problem))
         self._postures, self._ellipses = _Cache(), _Cache()
 
+    def clear(self):
+        """Forget the cached numbers (every view is computed again)."""
+        self._postures.clear()
+        self._ellipses.clear()
+
     def defaults(self, **changes):
         """The :class:`Settings` a page opens with."""
         return Settings.of(self.problem, **changes)

@@ -36,7 +36,8 @@ if (navigator.clipboard && window.isSecureContext) {
 """
 
 
-def _require_bokeh():
+def require_bokeh():
+    """Bokeh, or a :class:`~frictionwrench.errors.MissingDependency` naming the extra that installs it."""
     try:
         import bokeh  # noqa: F401
     except ImportError as exc:
@@ -49,7 +50,7 @@ class Page:
     :class:`~.numbers.View` it shows, ``layout`` its Bokeh root."""
 
     def __init__(self, explorer, settings=None):
-        _require_bokeh()
+        require_bokeh()
         self.explorer = explorer
         self.settings = settings or explorer.defaults()
         self._controls()

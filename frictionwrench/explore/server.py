@@ -22,11 +22,12 @@ def free_port():
 
 def make_server(explorer, port=0, io_loop=None):
     """A Bokeh ``Server`` of ``explorer``'s page on ``127.0.0.1:port`` (0: a free port), not started."""
+    from .page import build_page, require_bokeh
+
+    require_bokeh()
     from bokeh.application import Application
     from bokeh.application.handlers.function import FunctionHandler
     from bokeh.server.server import Server
-
-    from .page import build_page
 
     def document(doc):
         page = build_page(explorer)
