@@ -18,7 +18,7 @@ _PUBLIC = {
     **dict.fromkeys(["ContactSolution", "ContactSystem", "solve_contact"], "contact"),
     **dict.fromkeys(["FrictionWrenchError", "InputError", "MissingDependency", "ProblemFileError", "SolverError",
                      "SolverNotAvailable"], "errors"),
-    **dict.fromkeys(["Problem", "known_problems", "load_problem"], "io"),
+    **dict.fromkeys(["Problem", "known_problems", "load_problem", "UrdfChain", "load_urdf", "read_urdf"], "io"),
     **dict.fromkeys(["Maxima", "MaximaBatch", "maxima", "torque_region"], "metrics"),
     **dict.fromkeys(["PushingTask", "RigidObject", "Snake"], "model"),
     "Contact": "model.contact",

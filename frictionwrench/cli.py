@@ -16,7 +16,7 @@ from ._version import __version__
 from .errors import FrictionWrenchError, FrictionWrenchWarning, SolverError
 
 #: subcommand modules (``frictionwrench.commands.<name>``), in the order of ``frictionwrench --help``
-COMMANDS = ["solve", "maxima", "sweep", "reproduce", "continuation", "wrenchset", "fc", "optimize", "simulate"]
+COMMANDS = ["solve", "maxima", "sweep", "reproduce", "continuation", "wrenchset", "fc", "optimize", "simulate", "explore"]
 
 #: options whose value may start with a minus sign (``--tau -0.05,0.01``)
 VALUE_OPTIONS = {"--joints", "--tau", "--base", "--mu", "--tau-max", "--tau-min", "--grid", "--mu-grid"}
