@@ -13,6 +13,10 @@ theme:
     - navigation.sections
     - content.code.copy
 
+# benchmarks/results (docs/results links to it): the pages link the tables they quote, not the nav
+not_in_nav: |
+  /results/*
+
 validation:
   omitted_files: warn
   not_found: warn
@@ -52,6 +56,20 @@ nav:
   - Home: index.md
   - The model: model.md
   - Explore a posture: explore.md
+  - Using frictionwrench:
+      - The command line: cli.md
+      - Problem files: problem_files.md
+      - How the numbers are computed: algorithms.md
+      - Box-LCP solvers: solvers.md
+      - Wrench sets: wrench_sets.md
+      - Friction continuation: continuation.md
+      - Reproducing the paper: reproduce.md
+      - Large studies and Dask: studies.md
+  - Beyond the paper:
+      - Contacts with friction, obstacles: contacts.md
+      - Friction-contact problems (2-D, 3-D): friction_contact.md
+      - Simulation of the push: simulation.md
+  - Developing: developing.md
   - Tutorials:
       - The paper step by step: tutorials/paper.ipynb
       - Your own robot: tutorials/own_robot.ipynb

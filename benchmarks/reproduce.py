@@ -9,7 +9,8 @@
    with the sample counts of the defaults of ``maxima``'s method ``"sampled"`` (2 joints: 180 directions x 8
    rings = 1440 samples; 4 joints: 800 x 8 = 6400), which without refinement is still
    less accurate than the reproduction's maxima.
-Writes ``benchmarks/results/reproduce.md``. Run: ``python benchmarks/reproduce.py``.
+Writes ``benchmarks/results/reproduce.md`` and the last run's ``summary.md`` as ``benchmarks/results/summary.md``.
+Run: ``python benchmarks/reproduce.py``.
 """
 
 import argparse
@@ -43,6 +44,8 @@ def time_reproduce(repeat):
                            check=True, env=env, cwd=ROOT, stdout=subprocess.DEVNULL)
             times.append(time.perf_counter() - t0)
             steps.append(json.loads((Path(out) / "reproduction.json").read_text())["options"]["timings_s"])
+            summary = (Path(out) / "summary.md").read_text()
+    (Path(__file__).parent / "results" / "summary.md").write_text(summary)   # the last run's, as published
     return times, steps
 
 
