@@ -299,7 +299,7 @@ def test_reproduce_command(tmp_path, capsys, monkeypatch):
     code = main(["reproduce", "--out", str(tmp_path / "r"), "--quick", "--no-progress", "--json"])
     assert code == 0
     data = json.loads(capsys.readouterr().out)
-    assert len(data["files"]) == 6 + 7 + 2 + 2 + 1 and (tmp_path / "r" / "summary.md").is_file()
+    assert len(data["files"]) == 6 + 7 + 2 + 2 + 2 + 1 and (tmp_path / "r" / "summary.md").is_file()   # push.csv, push.png
 
 
 def test_missing_matplotlib_is_a_clear_error_before_any_work(tmp_path, capsys, monkeypatch):

@@ -180,6 +180,27 @@ def step_object_friction(ctx):
                        "maxima relative to the frictionless contact")]
 
 
+#: joint step (deg) of the push study's postures in ``reproduce``: a sub-grid of Fig. 2's (each one a
+#: simulation of ``PUSH_DURATION`` s)
+PUSH_STEP, PUSH_DURATION = 30.0, 0.5
+
+
+def step_push(ctx):
+    """Beyond the paper: the push after the first instant (:mod:`.push`), scenario 2, the postures of a
+    sub-grid of Fig. 2, each driven by its first instant's ``tau_omega_max`` for ``PUSH_DURATION`` s."""
+    from ..plotting.push import plot_push_study
+    from .push import push_study, push_summary_lines, write_push_study
+
+    problem, whole = ctx.problem("2joint"), ctx.sweep("2joint", 2)
+    grid = np.unique(whole.joints_deg)
+    keep = np.all(np.isin(whole.joints_deg, grid[::max(1, int(round(PUSH_STEP / np.diff(grid).min())))]), axis=1) \
+        if grid.size > 1 else np.ones(len(whole), dtype=bool)
+    result = push_study(problem, whole.subset(keep), duration=PUSH_DURATION, workers=1)
+    ctx.summary += push_summary_lines(result)
+    return [write_push_study(result, ctx.out / "push.csv")[0],
+            ctx.submit(plot_push_study, result, ctx.out / "push.png")]
+
+
 def step_summary(ctx):
     lines = ["# Reproduction of Reyes & Ma (IROS 2017), case study", ""]
     if ctx.grids:
@@ -221,6 +242,7 @@ STEPS = [
     Step("sweeps (4 joints)", step_sweeps_4joint),
     Step("Fig. 2(e)", step_fig2e),
     Step("object friction", step_object_friction),
+    Step("push after the first instant", step_push),
     Step("summary", step_summary),
 ]
 

@@ -13,7 +13,7 @@ certified upper bounds (``psi_max_upper``, ``omega_max_upper``; accuracy and cos
 
 import csv
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -60,6 +60,12 @@ class SweepResult:
 
     def __len__(self):
         return self.joints_deg.shape[0]
+
+    def subset(self, keep):
+        """The result of the configurations ``keep`` (a boolean or index array over K), in their order."""
+        per = ("joints_deg", "com_r", "com_angle", "psi_max", "omega_max", "tau_psi_max", "tau_omega_max",
+               "psi_max_upper", "omega_max_upper")
+        return replace(self, **{name: getattr(self, name)[keep] for name in per})
 
     def columns(self):
         """The CSV columns, name -> (K,) array, in file order (:func:`column_names`); the unit ends
