@@ -20,7 +20,7 @@ from ._patterns import max_linear
 
 #: the enumeration is used up to this many LCP rows (3^n patterns: 729 at n = 6, a 5-joint snake)
 MAX_ROWS = 6
-#: configurations per block of a compiled call on threads (about 5 ms at n = 6)
+#: configurations per block of a compiled call on threads
 BLOCK = 64
 #: relative size of the second singular value of ``G`` below which it counts as rank one
 RANK_TOL = 1e-12
@@ -28,8 +28,8 @@ RANK_TOL = 1e-12
 
 def _work(n):
     """Work of one configuration in the units of the solvers' interpreted budget
-    (:mod:`frictionwrench.solvers._dispatch`, about 2 us interpreted each): about 0.5 ms
-    interpreted at n = 3, 8 ms at n = 5."""
+    (:mod:`frictionwrench.solvers._dispatch`): one unit per pattern bound and squared row
+    (``benchmarks/results/kernel_paths.md`` gives the time of a unit)."""
     return 3 ** n * (n + 2) ** 2 // 3
 
 

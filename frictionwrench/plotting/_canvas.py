@@ -36,7 +36,7 @@ def require_matplotlib():
 
 def check_matplotlib():
     """Raise :class:`MissingDependency` (saying how to install it) unless matplotlib is installed;
-    found, not imported (importing it takes about 0.4 s, in a process that may draw nothing)."""
+    found, not imported (importing it takes a noticeable time, in a process that may draw nothing)."""
     import importlib.util
 
     if importlib.util.find_spec("matplotlib") is None:
@@ -49,8 +49,8 @@ def new_figure(width, height, margins=None):
     ``margins``: ``(left, right, bottom, top)`` in inches, with optional ``wspace``, ``hspace``
     (fractions of a panel, as in ``subplots_adjust``): a fixed layout for the subplots made next
     (for figures drawn often, such as those of ``reproduce``, which the constrained layout engine,
-    measuring every label on each save, makes 1.55 times as long to draw:
-    ``benchmarks/results/figures.md``); None (the default): matplotlib's constrained layout.
+    measuring every label on each save, makes slower to draw: ``benchmarks/results/figures.md``);
+    None (the default): matplotlib's constrained layout.
     Either way the layout is set explicitly, whatever a matplotlibrc asks for.
     """
     if margins is not None and not 4 <= len(margins) <= 6:

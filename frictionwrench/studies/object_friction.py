@@ -22,11 +22,9 @@ from .sweep import sweep
 
 #: friction coefficients at the object of the study (0: the paper's frictionless contact)
 MU_OBJECT = (0.0, 0.2, 0.5, 1.0)
-#: joint-grid step (deg) of scenario 2 in the full study: 10 x 10 of the 28 x 28 configurations.
-#: The sampled maxima through the box-and-cone solve take 3.0 s per ``mu_o`` on all 784
-#: configurations, 5 times the frictionless sweep (``benchmarks/results/object_friction.md``,
-#: 2 cores), which for three ``mu_o`` would add 3 x 3.0 s to ``reproduce``; the sub-grid
-#: takes 0.4-0.6 s per ``mu_o``.
+#: joint-grid step (deg) of scenario 2 in the full study: 10 x 10 of the 28 x 28 configurations. The
+#: sampled maxima through the box-and-cone solve cost several times the frictionless sweep per
+#: configuration (``benchmarks/results/object_friction.md``), three times over in ``reproduce``.
 SCENARIO2_STEP = 30.0
 
 

@@ -37,7 +37,7 @@ PROBLEMS = {"2joint": "reyes2017", "4joint": "reyes2017_4joint"}
 SCENARIOS = (1, 2, 3)
 #: options of the sweeps whose maxima are searched (scenario 2): the 4-joint grid searches only the
 #: Omega_max that Fig. 2(e) shows (exact; searching its Psi_max too, by branch and bound, takes
-#: about 50 times as long, ``benchmarks/results/one_metric.md``); scenarios 1 and 3 are exact, with both
+#: much longer, ``benchmarks/results/one_metric.md``); scenarios 1 and 3 are exact, with both
 SWEEP_OPTIONS = {("4joint", 2): {"metrics": ("omega",)}}
 
 
