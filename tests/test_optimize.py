@@ -37,7 +37,7 @@ def test_cli_value_is_the_maxima_command_value(capsys):
     assert main(["optimize", "--scenario", "3", "--objective", "omega", "--starts", "2", "--json"]) == 0
     o, err = capsys.readouterr()
     data = json.loads(o)
-    assert set(data) == {"joints", "value", "objective", "psi_max", "omega_max", "evaluations"}
+    assert set(data) == {"joints", "value", "objective", "psi_max", "omega_max", "evaluations", "seconds"}
     assert "optimization: 64 design samples, 2 local searches" in err and "estimated" in err
     joints = ",".join(repr(v) for v in data["joints"])
     assert main(["maxima", "--scenario", "3", f"--joints={joints}", "--json"]) == 0
