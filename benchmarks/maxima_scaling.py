@@ -30,6 +30,7 @@ sys.path.insert(0, str(Path(__file__).parent))
 from _machine import machine_report, publish  # noqa: E402
 
 import frictionwrench as fw  # noqa: E402
+from frictionwrench.metrics import MaximaProblem  # noqa: E402
 from frictionwrench.metrics import piecewise as pw  # noqa: E402
 from frictionwrench.model.snake import Snake  # noqa: E402
 
@@ -67,7 +68,7 @@ def arrays(task, q):
 
 def dense_reference(args, rng):
     """(reference values (K,) per metric, largest dense sample per metric) by sampling and polishing."""
-    prob = pw._Problem(*args, "exact")
+    prob = pw.Region(MaximaProblem(*args), "exact")
     K, m = prob.K, prob.m
     out, samples = {}, {}
     for which in (0, 1):

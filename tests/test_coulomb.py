@@ -566,7 +566,7 @@ def test_ten_contacts_are_not_enumerated(n_links):
     continuation hung on them): the exact enumeration is refused with its size, maxima samples
     instead and reports a failed solve with its reason, quickly."""
     from frictionwrench import Snake, critical_friction
-    from frictionwrench.metrics.maxima import MAX_PATTERNS, _Arrays, choose_method, contact_patterns
+    from frictionwrench.metrics import MAX_PATTERNS, MaximaProblem, choose_method, contact_patterns
 
     task = reyes_task(n_links=n_links)
     contacts = tuple(Contact(k % n_links, 0.01 + 0.013 * k, 1 if k % 2 else -1, "object" if k < 5 else "obstacle",
@@ -577,7 +577,7 @@ def test_ten_contacts_are_not_enumerated(n_links):
         system = ContactSystem.assemble(task, q, scenario)
         assert choose_method(system) == "sampled"
         with pytest.raises(InputError, match=rf"1\.05e\+06 contact patterns.*\(at most {MAX_PATTERNS}\)"):
-            contact_patterns(_Arrays.of(system))
+            contact_patterns(MaximaProblem.of(system))
         try:
             m = maxima(system)
             assert m.method == "sampled" and np.isfinite(m.psi_max)

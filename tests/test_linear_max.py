@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from frictionwrench.metrics import linear_max as lm
+from frictionwrench.metrics import MaximaProblem
 from frictionwrench.metrics import piecewise as pw
 from frictionwrench.metrics._patterns import max_linear
 from frictionwrench.metrics.piecewise import piecewise_maxima
@@ -111,7 +112,7 @@ def test_kernel_beats_every_sample():
 
 def branch_and_bound(args):
     """The branch and bound's Omega search on the same problem (value, x, bound)."""
-    return pw._search(pw._Problem(*args, "exact"), 1, True, 1e-6, 600)
+    return pw._search(pw.Region(MaximaProblem(*args), "exact"), 1, True, 1e-6, 600)
 
 
 @pytest.mark.parametrize("n_joints", [1, 2, 3, 4, 5])
@@ -121,7 +122,7 @@ def test_snake_omega_is_exact_and_agrees_with_branch_and_bound(n_joints):
     rng = np.random.default_rng(200 + n_joints)
     args = arrays(snake_task(n_joints), rng.uniform(-135, 135, (4, n_joints)))
     r = piecewise_maxima(*args, metrics=("omega",))
-    assert np.all(r.evaluations == 1) and r.converged[:, 1].all()
+    assert np.all(r.evaluations == 1) and pw.certified(r, 1e-6)[:, 1].all()
     np.testing.assert_allclose(r.omega_max_upper, r.omega_max, rtol=1e-9)
     tau = r.tau_omega_max
     W = args[7]
@@ -147,7 +148,7 @@ def test_wrench_along_the_normal_keeps_it_exact(alpha):
     assert plus.all() and minus.all() == (alpha < 0)
     r = piecewise_maxima(*args)
     check_result(args, r)
-    assert r.converged[:, 1].all()
+    assert pw.certified(r, 1e-6)[:, 1].all()
     value, _, upper = branch_and_bound(args)
     assert np.all(r.omega_max >= value * (1 - 1e-12)) and np.all(r.omega_max <= upper)
     _, omega_d = dense(args, 3000, rng, ball=True)
@@ -177,7 +178,7 @@ def test_other_configurations_go_to_branch_and_bound():
 def test_more_rows_than_the_enumeration_takes_go_to_branch_and_bound():
     rng = np.random.default_rng(500)
     args = arrays(snake_task(lm.MAX_ROWS), rng.uniform(-135, 135, (2, lm.MAX_ROWS)))
-    done = lm.exact_omega(pw._Problem(*args, "exact"), 1e-6, pw.BOUND_SAFETY)[0]
+    done = lm.exact_omega(pw.Region(MaximaProblem(*args), "exact"), 1e-6, pw.BOUND_SAFETY)[0]
     assert args[0].shape[1] == lm.MAX_ROWS + 1 and not done.any()
 
 
@@ -207,7 +208,7 @@ def test_reproduces_trust_region_calls_have_the_types_of_the_branch_and_bound():
     ahead = dict(_worker_kernels())
     sphere_multiplier(*ahead[sphere_multiplier])
     dual_bound(*ahead[dual_bound])
-    assert r.converged[:, 0].all() and [len(s) for s in real] == [1, 1]
+    assert pw.certified(r, 1e-6)[:, 0].all() and [len(s) for s in real] == [1, 1]
     assert (set(sphere_multiplier.signatures), set(dual_bound.signatures)) == real
 
 
@@ -223,7 +224,7 @@ def test_grid_configurations_with_dependent_constraints_stay_exact():
     pick = np.random.default_rng(700).choice(len(joints), 150, replace=False)
     args = arrays(problem.task, np.vstack([joints[pick], [45.0, -135.0, 45.0, 45.0]]))
     r = piecewise_maxima(*args, metrics=("omega",))
-    assert r.converged[:, 1].all() and np.all(r.evaluations == 1)
+    assert pw.certified(r, 1e-6)[:, 1].all() and np.all(r.evaluations == 1)
     value, _, upper = branch_and_bound(args)
     assert np.all(r.omega_max >= value * (1 - 1e-12)) and np.all(r.omega_max <= upper)
 

@@ -251,7 +251,7 @@ def test_compass_search_on_the_sphere_halves_its_step_rather_than_creep():
     not tried, so the step halves down to ``min_step`` (25 halvings) and the maximum is found."""
     import sys
 
-    mx = sys.modules["frictionwrench.metrics.maxima"]
+    mx = sys.modules["frictionwrench.metrics.sampled"]
     stack = _Stub(lambda x: (x[..., 0] + x[..., 1]) / np.sqrt(2))    # largest (1) at (1, 1) / sqrt(2)
     a = np.radians(45.5)
     x0 = np.array([[[np.cos(a), np.sin(a)]]])
@@ -270,7 +270,7 @@ def test_compass_search_in_the_ball_moves_along_the_sphere_near_an_axis(n_a, dep
     (and onto it) reach the maximum."""
     import sys
 
-    mx = sys.modules["frictionwrench.metrics.maxima"]
+    mx = sys.modules["frictionwrench.metrics.sampled"]
     a, b = np.radians(10.0), np.radians(20.0)
     v, x0 = np.zeros(n_a), np.zeros((1, 1, n_a))
     v[:2], x0[0, 0, :2] = [np.cos(a), np.sin(a)], [(1 - depth) * np.cos(b), (1 - depth) * np.sin(b)]
@@ -287,7 +287,7 @@ def test_two_joint_candidates_near_the_circle_are_its_two_tangents():
     farther inside, the 8 directions."""
     import sys
 
-    mx = sys.modules["frictionwrench.metrics.maxima"]
+    mx = sys.modules["frictionwrench.metrics.sampled"]
     E = np.vstack([np.eye(2), -np.eye(2), np.array([[1, 1], [1, -1], [-1, 1], [-1, -1]]) / np.sqrt(2)])
     a = np.random.default_rng(3).uniform(0, 2 * np.pi, 5)
     x = np.stack([np.cos(a), np.sin(a)], axis=-1)[None] * np.array([1.0, 1 - 1e-4, 1.0, 1 - 1e-14, 1.0])[None, :, None]
@@ -322,7 +322,7 @@ def test_two_joint_compass_search_gives_a_systems_bits_whatever_the_batch():
     lies far inside (every start then gets the 8 directions' 10 slots): the same bits."""
     import sys
 
-    mx = sys.modules["frictionwrench.metrics.maxima"]
+    mx = sys.modules["frictionwrench.metrics.sampled"]
     v = np.array([np.cos(0.3), np.sin(0.3)])
     stack = _Stub(lambda x: x @ v + 0.1 * np.sin(7 * x[..., 0]))     # a maximum on the circle
     a = np.array([[[np.cos(0.9), np.sin(0.9)]]])
@@ -340,7 +340,7 @@ def test_compass_search_leaves_the_sphere_inwards(n_a):
     every move along the sphere loses, so the search needs its inward move."""
     import sys
 
-    mx = sys.modules["frictionwrench.metrics.maxima"]
+    mx = sys.modules["frictionwrench.metrics.sampled"]
     x0 = np.random.default_rng(7).normal(size=(1, 1, n_a))
     x0 /= np.linalg.norm(x0)
     c = 0.5 * x0[0, 0]

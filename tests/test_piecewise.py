@@ -5,6 +5,7 @@ import pytest
 
 from frictionwrench.contact import ContactSystem
 from frictionwrench.errors import InputError
+from frictionwrench.metrics import MaximaProblem
 from frictionwrench.metrics import piecewise as pw
 from frictionwrench.metrics.piecewise import piecewise_maxima
 from frictionwrench.model.snake import Snake
@@ -90,7 +91,7 @@ def test_mu_zero_is_the_eigenvalue_maximum():
     omega = psi * np.einsum("kr,kr->k", g0, np.linalg.solve(I_obj, g0.T).T) / D[:, 0, 0]
     np.testing.assert_allclose(r.psi_max, psi, rtol=1e-12)
     np.testing.assert_allclose(r.omega_max, omega, rtol=1e-12)
-    assert np.all(r.converged)
+    assert np.all(pw.certified(r, 1e-6))
 
 
 def test_huge_bounds_give_the_scenario_3_eigenvalue_maximum():
@@ -190,7 +191,7 @@ def test_cell_bounds_hold_at_every_point_of_the_cell(which):
     """The certified bound of a cell (Lipschitz, per-pattern Lagrangian) is above f at samples in it."""
     rng = np.random.default_rng(11 + which)
     args = arrays(snake_task(3), rng.uniform(-135, 135, (4, 3)))
-    prob = pw._Problem(*args, "exact")
+    prob = pw.Region(MaximaProblem(*args), "exact")
     K, m = prob.K, prob.m
     for radius in (0.3, 0.05, 0.005):
         C = 100
@@ -244,10 +245,10 @@ def test_certificate_holds_when_the_budget_ends(budget, f_obj):
     psi_d, omega_d = dense(args, 3000, rng, ball=True)
     assert np.all(r.psi_max_upper >= psi_d) and np.all(r.omega_max_upper >= omega_d)
     gap = np.stack([r.psi_max_upper / r.psi_max, r.omega_max_upper / r.omega_max], axis=1) - 1
-    np.testing.assert_array_equal(r.converged, gap <= (1 + 1e-6) * (1 + 2 * pw.BOUND_SAFETY) - 1)
+    np.testing.assert_array_equal(pw.certified(r, 1e-6), gap <= (1 + 1e-6) * (1 + 2 * pw.BOUND_SAFETY) - 1)
     if budget == 1:
-        assert not r.converged[:, 0].any()
-        assert r.converged[:, 1].all() == (f_obj is None)
+        assert not pw.certified(r, 1e-6)[:, 0].any()
+        assert pw.certified(r, 1e-6)[:, 1].all() == (f_obj is None)
 
 
 @pytest.mark.parametrize("only", ["psi", "omega"])
@@ -264,8 +265,8 @@ def test_one_metric_searches_it_as_both_do(only):
     for name in (f"{other}_max", f"tau_{other}_max", f"{other}_max_upper"):
         assert np.all(np.isnan(getattr(one, name)))
     col = pw.METRICS.index(only)
-    np.testing.assert_array_equal(one.converged[:, col], both.converged[:, col])
-    assert not one.converged[:, 1 - col].any()
+    np.testing.assert_array_equal(pw.certified(one, 1e-6)[:, col], pw.certified(both, 1e-6)[:, col])
+    assert not pw.certified(one, 1e-6)[:, 1 - col].any()
     assert np.all(one.evaluations < both.evaluations)
 
 

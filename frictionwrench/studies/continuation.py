@@ -22,7 +22,7 @@ import numpy as np
 
 from ..contact.system import ContactSystem
 from ..errors import InputError
-from ..metrics.maxima import Maxima, maxima
+from ..metrics import Maxima, maxima
 from .friction_path import friction_path
 
 
@@ -113,19 +113,23 @@ def critical_friction(system: ContactSystem):
 class FrictionCurves:
     """``Psi_max`` and ``Omega_max`` (W/s) against ``mu_s``, with the scenario 1 and 3 levels.
 
-    ``tau_psi_max``, ``tau_omega_max`` (N, n_a) are the maximizing torques (N m); ``method``
-    per point is ``"eigen"`` (``mu_s = 0`` or ``mu_s >= mu_crit``: exact) or ``"sampled"``.
+    ``maxima`` is the batch :class:`~frictionwrench.Maxima` of the points ``mu`` (N,), whose fields
+    the curves also have: ``psi_max``, ``omega_max`` (N,) W/s, the maximizing torques
+    ``tau_psi_max``, ``tau_omega_max`` (N, n_a) N m; ``method`` per point is ``"eigen"``
+    (``mu_s = 0`` or ``mu_s >= mu_crit``: exact) or ``"sampled"``.
     """
 
     mu: np.ndarray
-    psi_max: np.ndarray
-    omega_max: np.ndarray
-    tau_psi_max: np.ndarray
-    tau_omega_max: np.ndarray
+    maxima: Maxima
     method: list
     critical: CriticalFriction
     s1: Maxima
     s3: Maxima
+
+    def __getattr__(self, name):
+        if name in ("psi_max", "omega_max", "tau_psi_max", "tau_omega_max"):   # the fields of the maxima
+            return getattr(self.maxima, name)
+        raise AttributeError(f"{type(self).__name__!r} object has no attribute {name!r}")
 
     @property
     def mu_crit(self):
@@ -229,16 +233,17 @@ def friction_curves(task, q, mu=None, *, n_initial=17, rounds=3, rtol=2e-3, max_
         values = _evaluate(task, q, sorted(set(mu.tolist())), mu_crit, s1, s3, sampling)
     mus = np.array(sorted(values))
     ms = [values[m] for m in mus]
-    return FrictionCurves(mus, np.array([m.psi_max for m in ms]), np.array([m.omega_max for m in ms]),
-                          np.array([m.tau_psi_max for m in ms]), np.array([m.tau_omega_max for m in ms]),
-                          [m.method for m in ms], critical, s1, s3)
+    field = lambda f: np.array([getattr(m, f) for m in ms])  # noqa: E731
+    curve = Maxima(field("psi_max"), field("omega_max"), field("tau_psi_max"), field("tau_omega_max"), "continuation",
+                   0, field("psi_max_upper"), field("omega_max_upper"))
+    return FrictionCurves(mus, curve, [m.method for m in ms], critical, s1, s3)
 
 
 # -- several contacts, friction at them (docs/model.md section 9) ---------------------------
 def _pattern_names(task, arrays):
     """The name of each contact pattern (in :func:`frictionwrench.metrics.contact_patterns`' order):
     one state per contact of ``task``, joined by ``","``."""
-    from ..metrics.maxima import contact_patterns, pattern_layout
+    from ..metrics import contact_patterns, pattern_layout
 
     names = {0: "separated", 1: "stick", 2: "slide+", 3: "slide-"}
     n_u, _ = pattern_layout(arrays)
@@ -256,10 +261,10 @@ def _critical_friction_patterns(system):
     forces of scenario 3 are linear in ``tau`` on a polyhedral cone of torques, and the largest
     ``|lambda_k|`` on it is found exactly (:func:`frictionwrench.metrics.maxima.row_reach`).
     ``contact`` names the pattern, one state per contact joined by ``","``."""
-    from ..metrics.maxima import _Arrays, row_reach
+    from ..metrics import MaximaProblem, row_reach
 
     s3 = system if system.scenario == 3 else ContactSystem.assemble(system.task, system.q, 3)
-    arrays = _Arrays.of(s3)
+    arrays = MaximaProblem.of(s3)
     K, n, n_a = arrays.C.shape
     b = system.task.friction_bounds(1.0)
     if not b.size:

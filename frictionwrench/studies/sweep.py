@@ -22,9 +22,12 @@ from ..errors import InputError
 from ..io.output import run_metadata
 from ..io.problem import grid_configurations
 from ..io.tables import check_csv, csv_metadata_path, write_csv
-from ..metrics import choose_method, maxima
+from ..metrics import Maxima, choose_method, maxima
 from ..model.task import check_scenario
 from ._pool import check_workers, map_chunks
+
+#: the fields of a SweepResult that are its maxima's
+_MAXIMA = ("psi_max", "omega_max", "tau_psi_max", "tau_omega_max", "psi_max_upper", "omega_max_upper", "method")
 
 #: largest number of configurations per chunk of the scenario 2 sweep (memory, progress steps)
 CHUNK = 1000
@@ -34,10 +37,10 @@ CHUNK = 1000
 class SweepResult:
     """Maxima of every configuration of a grid, in grid order (the first joint slowest).
 
-    ``joints_deg`` (K, n_a) deg; ``com_r`` (K,) m; ``com_angle`` (K,) rad in (-pi, pi];
-    ``psi_max``, ``omega_max`` (K,) W/s; ``tau_psi_max``, ``tau_omega_max`` (K, n_a) N m;
-    ``psi_max_upper``, ``omega_max_upper`` (K,) W/s certified upper bounds of the true maxima
-    (equal to the values where exact, NaN where the method gives none).
+    ``joints_deg`` (K, n_a) deg; ``com_r`` (K,) m; ``com_angle`` (K,) rad in (-pi, pi]; ``maxima``
+    the batch :class:`~frictionwrench.Maxima` of the configurations (``psi_max``, ``omega_max`` (K,)
+    W/s, ``tau_psi_max``, ``tau_omega_max`` (K, n_a) N m, their certified upper bounds and the
+    method), whose fields the result also has.
     """
 
     problem: object
@@ -46,13 +49,7 @@ class SweepResult:
     joints_deg: np.ndarray
     com_r: np.ndarray
     com_angle: np.ndarray
-    psi_max: np.ndarray
-    omega_max: np.ndarray
-    tau_psi_max: np.ndarray
-    tau_omega_max: np.ndarray
-    psi_max_upper: np.ndarray
-    omega_max_upper: np.ndarray
-    method: str
+    maxima: Maxima
     settings: dict = field(default_factory=dict)
     run_time: float = 0.0
     chunks: int = 1          #: chunks the configurations were computed in
@@ -61,11 +58,15 @@ class SweepResult:
     def __len__(self):
         return self.joints_deg.shape[0]
 
+    def __getattr__(self, name):
+        if name in _MAXIMA:                  # the fields of the maxima
+            return getattr(self.maxima, name)
+        raise AttributeError(f"{type(self).__name__!r} object has no attribute {name!r}")
+
     def subset(self, keep):
         """The result of the configurations ``keep`` (a boolean or index array over K), in their order."""
-        per = ("joints_deg", "com_r", "com_angle", "psi_max", "omega_max", "tau_psi_max", "tau_omega_max",
-               "psi_max_upper", "omega_max_upper")
-        return replace(self, **{name: getattr(self, name)[keep] for name in per})
+        return replace(self, joints_deg=self.joints_deg[keep], com_r=self.com_r[keep], com_angle=self.com_angle[keep],
+                       maxima=self.maxima[np.arange(len(self))[keep]])
 
     def columns(self):
         """The CSV columns, name -> (K,) array, in file order (:func:`column_names`); the unit ends
@@ -161,11 +162,10 @@ def sweep(problem, scenario, *, mu=None, grid_deg=None, configurations=None, opt
 
     parts = map_chunks(_chunk_maxima, [(task, q[s:s + step], scenario, solver, settings) for s in starts],
                        1 if exact else workers, done)
-    cat = lambda name: np.concatenate([getattr(p, name) for p in parts])  # noqa: E731
-    method = parts[0].method
-    return SweepResult(problem, scenario, task.mu, joints, com_r, com_angle, cat("psi_max"), cat("omega_max"),
-                       cat("tau_psi_max"), cat("tau_omega_max"), cat("psi_max_upper"), cat("omega_max_upper"), method,
-                       settings if method != "eigen" else {}, time.perf_counter() - t0, len(parts), parts.processes)
+    found = Maxima.concatenate(parts)
+    return SweepResult(problem, scenario, task.mu, joints, com_r, com_angle, found,
+                       settings if found.method != "eigen" else {}, time.perf_counter() - t0, len(parts),
+                       parts.processes)
 
 
 def chunk_step(n, exact, workers, chunk=CHUNK):
