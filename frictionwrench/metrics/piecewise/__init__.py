@@ -31,9 +31,37 @@ def _check(name, a, shape):
 
 
 def _search(prob, which, ball, rtol, budget):
-    """Branch and bound of metric ``which`` (0: Psi, 1: Omega) for every configuration."""
-    K, m = prob.K, prob.m
+    """Branch and bound of metric ``which`` (0: Psi, 1: Omega) for every configuration:
+    ``(values, their x, certified upper bounds)``."""
     spent0 = prob.evaluations.copy()
+    cells, ub, bx, bf = _start(prob, which, ball, rtol)
+    pruned = np.zeros(prob.K)
+    while True:
+        thresh = bf * (1 + rtol) + 1e-300
+        open_ = ub > thresh[cells.k]
+        np.maximum.at(pruned, cells.k[~open_], ub[~open_])
+        cells, ub = cells.take(np.flatnonzero(open_)), ub[open_]
+        left = budget - (prob.evaluations - spent0)
+        if cells.k.size == 0:
+            break
+        go = _rank_within(cells.k, ub) < left[cells.k] // 2
+        if not go.any():
+            np.maximum.at(pruned, cells.k, ub)                             # budget spent: their bounds stand
+            break
+        stay_k, stay_ub = cells.k[~go], ub[~go]
+        cells, ub = _split_round(prob, which, cells.take(np.flatnonzero(go)), (stay_k, stay_ub), pruned, bx, bf, ball,
+                                 rtol)
+        if stay_k.size:
+            # cells left unsplit for lack of budget: their bounds stand
+            np.maximum.at(pruned, stay_k, stay_ub)
+    upper = np.maximum(pruned, bf * (1 + BOUND_SAFETY))     # the value itself carries round-off
+    return bf, bx, upper
+
+
+def _start(prob, which, ball, rtol):
+    """The first cells and their bounds, and the incumbent: the best of the local ascents from the best
+    cell centres and the proposals of the patterns seen. Returns ``(cells, bounds, x, values)``."""
+    K, m = prob.K, prob.m
     cells = _Cells.initial(K, m, ball)
     while cells.k.size < INITIAL_CELLS * K and cells.radii().max() > 0:
         cells = cells.split()
@@ -60,52 +88,35 @@ def _search(prob, which, ball, rtol, budget):
     ax, af, _, _ = _ascend(prob, which, pk[top], px[top], pf[top], pl[top], pa[top], ball, bound / (1 + rtol))
     best = np.flatnonzero(_rank_within(pk[top], af) == 0)
     best = best[np.argsort(pk[top][best])]
-    bx, bf = ax[best], af[best]
-    pruned = np.zeros(K)
-    while True:
-        thresh = bf * (1 + rtol) + 1e-300
-        open_ = ub > thresh[cells.k]
-        np.maximum.at(pruned, cells.k[~open_], ub[~open_])
-        cells, ub = cells.take(np.flatnonzero(open_)), ub[open_]
-        left = budget - (prob.evaluations - spent0)
-        if cells.k.size == 0:
-            break
-        allowed = left[cells.k] // 2
-        r = _rank_within(cells.k, ub)
-        go = r < allowed
-        if not go.any():
-            np.maximum.at(pruned, cells.k, ub)                             # budget spent: their bounds stand
-            break
-        stay_k, stay_ub = cells.k[~go], ub[~go]
-        children = cells.take(np.flatnonzero(go)).split()
-        xc = children.centres()
-        fc, lc, ac = prob.evaluate(which, children.k, xc)
-        fc_best = np.full(K, -np.inf)
-        np.maximum.at(fc_best, children.k, fc)
-        ubc = _cell_bounds(prob, which, children, xc, fc, lc, ac, np.maximum(bf, fc_best) * (1 + rtol))
-        # local ascents from the child centre with the largest bound (where the maximum may be) and
-        # from the best child centre when it beats the best value (a basin not climbed yet)
-        live = ubc > bf[children.k] * (1 + rtol)
-        st = np.flatnonzero(live)[_rank_within(children.k[live], ubc[live]) == 0]
-        better = np.flatnonzero(fc > bf[children.k])
-        st = np.union1d(st, better[_rank_within(children.k[better], fc[better]) == 0])
-        if st.size:
-            bound = np.full(K, -np.inf)
-            np.maximum.at(bound, children.k, ubc)
-            np.maximum.at(bound, stay_k, stay_ub)
-            ax, af, _, _ = _ascend(prob, which, children.k[st], xc[st], fc[st], lc[st], ac[st], ball,
-                                   np.maximum(bound, pruned) / (1 + rtol))
-            kk = children.k[st]
-            for i in np.argsort(af):     # ascending: the best of a configuration's two is written last
-                if af[i] > bf[kk[i]]:
-                    bf[kk[i]], bx[kk[i]] = af[i], ax[i]
-        cells, ub = children, ubc
-        if stay_k.size:
-            # cells left unsplit for lack of budget: their bounds stand
-            np.maximum.at(pruned, stay_k, stay_ub)
-    upper = np.maximum(pruned, bf * (1 + BOUND_SAFETY))     # the value itself carries round-off
-    return bf, bx, upper
+    return cells, ub, ax[best], af[best]
 
+
+def _split_round(prob, which, cells, stay, pruned, bx, bf, ball, rtol):
+    """One round: bisect ``cells``, bound the children, and climb from the child centre with the largest
+    bound (where the maximum may be) and from the best child centre where it beats the best value (a
+    basin not climbed yet), improving ``bx``, ``bf`` in place. Returns ``(children, their bounds)``."""
+    K = prob.K
+    children = cells.split()
+    xc = children.centres()
+    fc, lc, ac = prob.evaluate(which, children.k, xc)
+    fc_best = np.full(K, -np.inf)
+    np.maximum.at(fc_best, children.k, fc)
+    ubc = _cell_bounds(prob, which, children, xc, fc, lc, ac, np.maximum(bf, fc_best) * (1 + rtol))
+    live = ubc > bf[children.k] * (1 + rtol)
+    st = np.flatnonzero(live)[_rank_within(children.k[live], ubc[live]) == 0]
+    better = np.flatnonzero(fc > bf[children.k])
+    st = np.union1d(st, better[_rank_within(children.k[better], fc[better]) == 0])
+    if st.size:
+        bound = np.full(K, -np.inf)
+        np.maximum.at(bound, children.k, ubc)
+        np.maximum.at(bound, *stay)
+        ax, af, _, _ = _ascend(prob, which, children.k[st], xc[st], fc[st], lc[st], ac[st], ball,
+                               np.maximum(bound, pruned) / (1 + rtol))
+        kk = children.k[st]
+        for i in np.argsort(af):     # ascending: the best of a configuration's two is written last
+            if af[i] > bf[kk[i]]:
+                bf[kk[i]], bx[kk[i]] = af[i], ax[i]
+    return children, ubc
 
 
 def _omega(prob, ball, rtol, budget):
@@ -138,6 +149,30 @@ def check_metrics(metrics, name="metrics"):
 
 
 
+def _checked(D, C, c_ext, lo, hi, G, I_obj, W, f_obj):
+    """The arrays of :func:`piecewise_maxima` checked (shapes, bounds, definiteness) as a
+    :class:`~..problem.MaximaProblem`, ``D`` and ``W`` symmetrized."""
+    C = np.asarray(C, dtype=float)
+    if C.ndim != 3 or C.shape[0] == 0 or C.shape[2] == 0:
+        raise InputError(f"C must have shape (K, n, n_a) with K, n_a >= 1, got {C.shape}")
+    K, n, m = C.shape
+    C = _check("C", C, (K, n, m))
+    D = _check("D", D, (K, n, n))
+    c_ext = _check("c_ext", c_ext, (K, n))
+    lo, hi = _check("lo", lo, (K, n)), _check("hi", hi, (K, n))
+    G = _check("G", G, (K, 3, n))
+    I_obj = _check("I_obj", I_obj, (3, 3))
+    W = _check("W", W, (K, m, m))
+    f_obj = _check("f_obj", f_obj, (3,))
+    if np.any(lo > hi) or np.any(lo == np.inf) or np.any(hi == -np.inf):
+        raise InputError("lo and hi must satisfy lo <= hi, lo < inf, hi > -inf in every row")
+    for name, M in (("D", D), ("I_obj", I_obj[None])):
+        if not np.all(np.linalg.eigvalsh(0.5 * (M + np.swapaxes(M, -1, -2)))[..., 0] > 0):
+            raise InputError(f"{name} must be symmetric positive definite")
+    return MaximaProblem(0.5 * (D + np.swapaxes(D, 1, 2)), C, c_ext, lo, hi, G, I_obj, 0.5 * (W + np.swapaxes(W, 1, 2)),
+                         f_obj)
+
+
 def piecewise_maxima(D, C, c_ext, lo, hi, G, I_obj, W, f_obj, *, rtol=1e-6, max_evaluations=600, solver="exact",
                      metrics=METRICS):
     """Scenario 2 maxima ``Psi_max``, ``Omega_max`` (eqs. 32-34) with certified upper bounds.
@@ -168,39 +203,22 @@ def piecewise_maxima(D, C, c_ext, lo, hi, G, I_obj, W, f_obj, *, rtol=1e-6, max_
     solver : str
         Box-LCP backend (:func:`frictionwrench.solvers.solve_box_lcp`).
     metrics : sequence of {"psi", "omega"}
-        The maxima to search (each is a search of its own, ``Psi`` 96% of the cost on the 4-joint
-        grid, ``benchmarks/results/one_metric.md``); the others are NaN (values, torques and bounds).
+        The maxima to search (each is a search of its own, their costs compared in
+        ``benchmarks/results/one_metric.md``); the others are NaN (values, torques and bounds).
 
     Returns
     -------
     Maxima
         A batch; ``evaluations`` (K,) the box LCPs of each configuration (every metric searched).
     """
-    C = np.asarray(C, dtype=float)
-    if C.ndim != 3 or C.shape[0] == 0 or C.shape[2] == 0:
-        raise InputError(f"C must have shape (K, n, n_a) with K, n_a >= 1, got {C.shape}")
-    K, n, m = C.shape
-    C = _check("C", C, (K, n, m))
-    D = _check("D", D, (K, n, n))
-    c_ext = _check("c_ext", c_ext, (K, n))
-    lo, hi = _check("lo", lo, (K, n)), _check("hi", hi, (K, n))
-    G = _check("G", G, (K, 3, n))
-    I_obj = _check("I_obj", I_obj, (3, 3))
-    W = _check("W", W, (K, m, m))
-    f_obj = _check("f_obj", f_obj, (3,))
-    if np.any(lo > hi) or np.any(lo == np.inf) or np.any(hi == -np.inf):
-        raise InputError("lo and hi must satisfy lo <= hi, lo < inf, hi > -inf in every row")
-    if not (isinstance(rtol, (int, float)) and rtol >= 0):
-        raise InputError(f"rtol must be a number >= 0, got {rtol!r}")
+    problem = _checked(D, C, c_ext, lo, hi, G, I_obj, W, f_obj)
     metrics = check_metrics(metrics)
-    if isinstance(max_evaluations, bool) or not isinstance(max_evaluations, (int, np.integer)) or max_evaluations < 1:
-        raise InputError(f"max_evaluations must be an integer >= 1, got {max_evaluations!r}")
-    for name, M in (("D", D), ("I_obj", I_obj[None])):
-        if not np.all(np.linalg.eigvalsh(0.5 * (M + np.swapaxes(M, -1, -2)))[..., 0] > 0):
-            raise InputError(f"{name} must be symmetric positive definite")
-    prob = Region(MaximaProblem(0.5 * (D + np.swapaxes(D, 1, 2)), C, c_ext, lo, hi, G, I_obj,
-                                 0.5 * (W + np.swapaxes(W, 1, 2)), f_obj), solver)
-    radial = not np.any(c_ext)
+    from ..maxima import check_options
+
+    check_options("piecewise", {"rtol": rtol, "max_evaluations": max_evaluations})
+    K, m = problem.K, problem.n_joints
+    prob = Region(problem, solver)
+    radial = not np.any(problem.c_ext)
     out = {}
     for which, name in enumerate(METRICS):
         ball = which == 1 or not radial

@@ -138,6 +138,68 @@ def _best_trial(prob, which, kl, cands, oks, xl, ball):
 
 
 
+def _trials(H, h, A, g0, xl, ball, cap):
+    """The trial points of one step of :func:`_ascend` from ``xl`` (N, m) under the pattern quadratics
+    ``(H, h)`` and region constraints ``A x + g0 <= 0``: the maximizer on the kinks ``E`` the points lie
+    on, the one with the first kink crossed on the way there added, points on the way, Newton and
+    gradient steps along the manifold, and a snap onto the nearest other kink with steps along it.
+    Returns ``(candidates, their validity, E)``."""
+    N, J = g0.shape
+    g = np.einsum("nja,na->nj", A, xl) + g0
+    near = np.abs(g) <= KINK_TOL
+    order = np.argsort(np.where(near, np.abs(g), np.inf), axis=1)
+    rank = np.empty_like(order)
+    np.put_along_axis(rank, order, np.arange(J)[None].repeat(N, 0), axis=1)
+    E = near & (rank < cap)
+    cands, oks = [], []
+    aff_E = affine(A, g0, E)
+    x_a, ok_a = affine_trs(H, h, aff_E, xl)
+    cands.append(x_a)
+    oks.append(ok_a)
+    # first constraint crossed on the way to x_a
+    ga = np.einsum("nja,na->nj", A, x_a) + g0
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = np.where(~E & (ga > 0) & (g <= 0), -g / (ga - g), np.inf)
+    j = np.argmin(t, axis=1)
+    tj = t[np.arange(N), j]
+    has = np.isfinite(tj) & (np.sum(E, axis=1) < cap + (1 if ball else 0))
+    Ej = E.copy()
+    Ej[np.arange(N), j] |= has
+    aff_Ej = affine(A, g0, Ej)
+    x_b, ok_b = affine_trs(H, h, aff_Ej, xl)
+    cands.append(x_b)
+    oks.append(ok_b & has)
+    # the way towards x_a: its crossing point (mapped onto the manifold with the kink crossed,
+    # so that it lies on that kink) and fractions of the way (mapped onto the manifold)
+    x_t, ok_s = _snap(aff_Ej, xl + np.where(has, tj, 0.0)[:, None] * (x_a - xl), ball)
+    cands.append(x_t)
+    oks.append(has & ok_s)
+    for frac in (0.5 ** i for i in range(1, 6)):
+        x_t, ok_s = _snap(aff_E, xl + frac * (x_a - xl), ball)
+        cands.append(x_t)
+        oks.append(ok_a & ok_s)
+    # Newton and gradient steps of q_P on the manifold {|x| = 1, g_E = 0} (local maxima of q_P
+    # that are not its maximum on the sphere, and slow progress along kinks)
+    for step in _tangent_steps(H, h, aff_E, xl, ball):
+        cands.append(step)
+        oks.append(np.ones(N, dtype=bool))
+    # the nearest other kink: snap onto it (nearest point of the manifold) and step along it
+    dist = np.where(E | ~np.isfinite(g), np.inf, np.abs(g))
+    jn = np.argmin(dist, axis=1)
+    has_n = np.isfinite(dist[np.arange(N), jn]) & (np.sum(E, axis=1) < cap)
+    En = E.copy()
+    En[np.arange(N), jn] |= has_n
+    aff_n = affine(A, g0, En)
+    x_s, ok_s = _snap(aff_n, xl, ball)
+    ok_s &= has_n
+    cands.append(x_s)
+    oks.append(ok_s)
+    for step in _tangent_steps(H, h, aff_n, np.where(ok_s[:, None], x_s, xl), ball)[:3]:
+        cands.append(step)
+        oks.append(ok_s)
+    return cands, oks, E
+
+
 def _ascend(prob, which, k, x, f, lam, active, ball, done_at, max_iter=60):
     """Local ascent by the region quadratics with kink handling (see module doc); batched over starts.
 
@@ -155,59 +217,7 @@ def _ascend(prob, which, k, x, f, lam, active, ball, done_at, max_iter=60):
             break
         kl, xl = k[live], x[live]
         H, h, q0, A, g0, flip = prob.model(which, kl, active[live])
-        N, J = g0.shape
-        g = np.einsum("nja,na->nj", A, xl) + g0
-        near = np.abs(g) <= KINK_TOL
-        order = np.argsort(np.where(near, np.abs(g), np.inf), axis=1)
-        rank = np.empty_like(order)
-        np.put_along_axis(rank, order, np.arange(J)[None].repeat(N, 0), axis=1)
-        E = near & (rank < cap)
-        cands, oks = [], []
-        aff_E = affine(A, g0, E)
-        x_a, ok_a = affine_trs(H, h, aff_E, xl)
-        cands.append(x_a)
-        oks.append(ok_a)
-        # first constraint crossed on the way to x_a
-        ga = np.einsum("nja,na->nj", A, x_a) + g0
-        with np.errstate(divide="ignore", invalid="ignore"):
-            t = np.where(~E & (ga > 0) & (g <= 0), -g / (ga - g), np.inf)
-        j = np.argmin(t, axis=1)
-        tj = t[np.arange(N), j]
-        has = np.isfinite(tj) & (np.sum(E, axis=1) < cap + (1 if ball else 0))
-        Ej = E.copy()
-        Ej[np.arange(N), j] |= has
-        aff_Ej = affine(A, g0, Ej)
-        x_b, ok_b = affine_trs(H, h, aff_Ej, xl)
-        cands.append(x_b)
-        oks.append(ok_b & has)
-        # the way towards x_a: its crossing point (mapped onto the manifold with the kink crossed,
-        # so that it lies on that kink) and fractions of the way (mapped onto the manifold)
-        x_t, ok_s = _snap(aff_Ej, xl + np.where(has, tj, 0.0)[:, None] * (x_a - xl), ball)
-        cands.append(x_t)
-        oks.append(has & ok_s)
-        for frac in (0.5 ** i for i in range(1, 6)):
-            x_t, ok_s = _snap(aff_E, xl + frac * (x_a - xl), ball)
-            cands.append(x_t)
-            oks.append(ok_a & ok_s)
-        # Newton and gradient steps of q_P on the manifold {|x| = 1, g_E = 0} (local maxima of q_P
-        # that are not its maximum on the sphere, and slow progress along kinks)
-        for step in _tangent_steps(H, h, aff_E, xl, ball):
-            cands.append(step)
-            oks.append(np.ones(N, dtype=bool))
-        # the nearest other kink: snap onto it (nearest point of the manifold) and step along it
-        dist = np.where(E | ~np.isfinite(g), np.inf, np.abs(g))
-        jn = np.argmin(dist, axis=1)
-        has_n = np.isfinite(dist[np.arange(N), jn]) & (np.sum(E, axis=1) < cap)
-        En = E.copy()
-        En[np.arange(N), jn] |= has_n
-        aff_n = affine(A, g0, En)
-        x_s, ok_s = _snap(aff_n, xl, ball)
-        ok_s &= has_n
-        cands.append(x_s)
-        oks.append(ok_s)
-        for step in _tangent_steps(H, h, aff_n, np.where(ok_s[:, None], x_s, xl), ball)[:3]:
-            cands.append(step)
-            oks.append(ok_s)
+        cands, oks, E = _trials(H, h, A, g0, xl, ball, cap)
         xb, fb, lb, ab = _best_trial(prob, which, kl, cands, oks, xl, ball)
         better = fb > f[live] * (1 + STEP_GAIN) + 1e-300
         # releases of the kinks only where the other trials gain nothing (they rarely do better)
