@@ -92,14 +92,11 @@ def solve_contact(system: ContactSystem, tau, solver="exact", *, fallback=True, 
         return _solve_with_cones(system, tau, solver, options)
     c = system.c(tau)
     n = system.n_rows
-    lead = c.shape[:-1]
     per = system.is_batch and tau.ndim == 3          # N torques per configuration: share D and bounds
-    D = system.D
-    lo, hi = system.lo, system.hi
     c2 = c.reshape(-1, n) if per else c
-    res = solve_box_lcp(D, c2, lo, hi, solver=solver, **options)
+    res = solve_box_lcp(system.D, c2, system.lo, system.hi, solver=solver, **options)
     if not res.found and fallback and solver != "exact":
-        res = solve_box_lcp(D, c2, lo, hi, solver="exact")
+        res = solve_box_lcp(system.D, c2, system.lo, system.hi, solver="exact")
     if not res.found:
         bad = np.flatnonzero(~np.atleast_1d(res.success))
         first = bad[0]
@@ -107,29 +104,34 @@ def solve_contact(system: ContactSystem, tau, solver="exact", *, fallback=True, 
                           f"'{np.atleast_1d(res.status)[first]}', natural-map residual "
                           f"{np.atleast_1d(res.residual)[first]:.3g}",
                           status=res.status, residual=res.residual)
+    lead = c.shape[:-1]
     lam, w = res.lam.reshape(lead + (n,)), res.w.reshape(lead + (n,))
-    residual, status = np.reshape(res.residual, lead), np.reshape(res.status, lead)
-    qdd, a_obj = system.accelerations(tau, lam)
     scale = np.max(np.abs(c), axis=-1, initial=0.0)[..., None] + 1e-300
+    if len(system.task.contacts) > 1 or system.task.contacts[0].touches != "object":  # docs/model.md section 9
+        contact = contact_states(system.task, lam, w, scale)
+    else:
+        contact = np.where(lam[..., 0] > 0, "active", "separated") if system.n_contact_rows == 1 else \
+            np.full(lead, "bilateral")
+    return _solution(system, tau, lam, w, scale, contact, np.reshape(res.residual, lead),
+                     np.reshape(res.relative_residual, lead), np.reshape(res.status, lead), res.solver)
+
+
+def _solution(system, tau, lam, w, scale, contact, residual, rel, status, solver):
+    """The :class:`ContactSolution` of ``lam`` and ``w`` (the leading axes of the torques ``tau``): the
+    accelerations, the invariant lengths, the wheels' states (each contact's given)."""
+    per = system.is_batch and tau.ndim == 3
     k = system.n_contact_rows
     bounds_lo = system.lo[:, None, k:] if per else system.lo[..., k:]
     bounds_hi = system.hi[:, None, k:] if per else system.hi[..., k:]
     wheels = _wheel_states(lam[..., k:], w[..., k:], bounds_lo, bounds_hi, scale)
-    if len(system.task.contacts) > 1 or system.task.contacts[0].touches != "object":  # docs/model.md section 9
-        contact = contact_states(system.task, lam, w, scale)
-        contact = list(map(str, contact)) if len(lead) == 0 else contact
-    else:
-        contact = np.where(lam[..., 0] > 0, "active", "separated") if k == 1 else np.full(lead, "bilateral")
-    single = len(lead) == 0
-    return ContactSolution(
-        lam=lam, w=w, qdd=qdd, a_obj=a_obj,
-        lambda_norm2=system.lambda_norm2(lam), a_obj_norm2=system.a_obj_norm2(a_obj),
-        f_norm2=system.f_norm2(tau),
-        contact=str(contact) if single and not isinstance(contact, list) else contact,
-        wheels=list(map(str, wheels)) if single else wheels,
-        kkt_residual=float(residual) if single else residual, status=str(status) if single else status,
-        solver=res.solver, relative_residual=float(res.relative_residual) if single else
-        np.reshape(res.relative_residual, lead))
+    qdd, a_obj = system.accelerations(tau, lam)
+    single = lam.ndim == 1
+    if single:
+        contact = str(contact) if np.ndim(contact) == 0 else list(map(str, contact))
+        wheels, residual, rel, status = list(map(str, wheels)), float(residual), float(rel), str(status)
+    return ContactSolution(lam=lam, w=w, qdd=qdd, a_obj=a_obj, lambda_norm2=system.lambda_norm2(lam),
+                           a_obj_norm2=system.a_obj_norm2(a_obj), f_norm2=system.f_norm2(tau), contact=contact,
+                           wheels=wheels, kkt_residual=residual, status=status, solver=solver, relative_residual=rel)
 
 
 # -- box rows and cone rows together (docs/model.md section 9) ------------------------------
@@ -184,24 +186,10 @@ def _solve_with_cones(system, tau, solver, options):
                           residual=rel.reshape(lead))
     lam = lam.reshape(lead + (n,))
     w = system._apply(system.D, lam) + c
-    qdd, a_obj = system.accelerations(tau, lam)
     scale = np.max(np.abs(c), axis=-1, initial=0.0)[..., None] + 1e-300
-    k = system.n_contact_rows
     per = system.is_batch and tau.ndim == 3
-    bounds_lo = system.lo[:, None, k:] if per else system.lo[..., k:]
-    bounds_hi = system.hi[:, None, k:] if per else system.hi[..., k:]
-    wheels = _wheel_states(lam[..., k:], w[..., k:], bounds_lo, bounds_hi, scale)
-    contact = contact_states(system.task, lam, w, scale)
-    single = len(lead) == 0
     lo_c, hi_c = (system.lo[:, None], system.hi[:, None]) if per else (system.lo, system.hi)
     _, lo_c, hi_c = coulomb_box(lam, lo_c, hi_c, normal, tangent, mu)
-    residual, status = natural_map_residual(lam, w, lo_c, hi_c), status.reshape(lead)
-    rel = rel.reshape(lead)
-    return ContactSolution(
-        lam=lam, w=w, qdd=qdd, a_obj=a_obj,
-        lambda_norm2=system.lambda_norm2(lam), a_obj_norm2=system.a_obj_norm2(a_obj),
-        f_norm2=system.f_norm2(tau),
-        contact=list(map(str, contact)) if single else contact,
-        wheels=list(map(str, wheels)) if single else wheels,
-        kkt_residual=float(residual) if single else residual, status=str(status) if single else status,
-        solver=f"box-and-cone {CONE_SOLVERS[solver]}", relative_residual=float(rel) if single else rel)
+    return _solution(system, tau, lam, w, scale, contact_states(system.task, lam, w, scale),
+                     natural_map_residual(lam, w, lo_c, hi_c), rel.reshape(lead), status.reshape(lead),
+                     f"box-and-cone {CONE_SOLVERS[solver]}")

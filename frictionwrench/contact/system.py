@@ -85,28 +85,12 @@ class ContactSystem:
         mu = task.mu if mu is None else as_scalar("mu", mu, nonnegative=True)
         Q = q[None] if q.ndim == 1 else q
         K = Q.shape[0]
-        c = task.contact_link
         wheels = list(task.wheel_links) if scenario != 1 else []
         m = len(task.contacts)
         u, Jp, M_s = snake.assembly_terms(Q, [ct.link for ct in task.contacts] + wheels,
                                           [ct.position for ct in task.contacts]
                                           + list(task.wheel_positions)[:len(wheels)])
-        t_vec = u[:, c]
-        n_vec = task.side * perp(t_vec)
-        off = task.obj.com_offset
-        r = -(off[0] * t_vec + off[1] * n_vec)                              # contact point - object COM
-        if _general_contacts(task):         # several contacts, friction, obstacles: docs/model.md section 9
-            J_c, G_c, lo, hi = _contact_rows(task, Q, u, Jp[:, :m])
-        elif task.contact_type == "point":  # bilateral: world x and y components, both free
-            J_c = Jp[:, 0]
-            G_c = np.zeros((K, 3, 2))
-            G_c[:, 0, 0] = G_c[:, 1, 1] = 1.0
-            G_c[:, 2, 0], G_c[:, 2, 1] = -r[:, 1], r[:, 0]
-            lo, hi = [-np.inf, -np.inf], [np.inf, np.inf]
-        else:                               # n . (v_obj,p - v_link,p) >= 0, eqs. 7-9
-            J_c = (n_vec[:, :1] * Jp[:, 0, 0] + n_vec[:, 1:] * Jp[:, 0, 1])[:, None]
-            G_c = np.stack([n_vec[:, 0], n_vec[:, 1], r[:, 0] * n_vec[:, 1] - r[:, 1] * n_vec[:, 0]], 1)[..., None]
-            lo, hi = [0.0], [np.inf]
+        J_c, G_c, lo, hi = _contact_block(task, Q, u, Jp[:, :m])
         if wheels:                          # no lateral slip t_k . v_k = 0, eq. 10; |lambda_k| <= b_k, eq. 11
             t_w = perp(u[:, wheels])[..., None]                            # (K, n_w, 2, 1)
             J_w = t_w[:, :, 0] * Jp[:, m:, 0] + t_w[:, :, 1] * Jp[:, m:, 1]
@@ -315,6 +299,27 @@ class ContactSystem:
         tau = np.asarray(tau, dtype=float)
         f_obj = np.asarray(self.task.external_wrench)
         return np.einsum("...i,...i->...", tau, self._apply(self.W, tau)) + f_obj @ np.linalg.solve(self.I_obj, f_obj)
+
+
+def _contact_block(task, Q, u, Jp):
+    """The contacts' rows: ``J_c`` (K, rows, n_s), ``G_c`` (K, 3, rows) and their bounds (lists): the
+    paper's unilateral normal (eqs. 7-9), a bilateral point contact's world x and y, or several
+    contacts with friction and obstacles (:func:`_contact_rows`, docs/model.md section 9)."""
+    K = Q.shape[0]
+    t_vec = u[:, task.contact_link]
+    n_vec = task.side * perp(t_vec)
+    off = task.obj.com_offset
+    r = -(off[0] * t_vec + off[1] * n_vec)                              # contact point - object COM
+    if _general_contacts(task):
+        return _contact_rows(task, Q, u, Jp)
+    if task.contact_type == "point":        # bilateral: world x and y components, both free
+        G_c = np.zeros((K, 3, 2))
+        G_c[:, 0, 0] = G_c[:, 1, 1] = 1.0
+        G_c[:, 2, 0], G_c[:, 2, 1] = -r[:, 1], r[:, 0]
+        return Jp[:, 0], G_c, [-np.inf, -np.inf], [np.inf, np.inf]
+    J_c = (n_vec[:, :1] * Jp[:, 0, 0] + n_vec[:, 1:] * Jp[:, 0, 1])[:, None]    # n . (v_obj,p - v_link,p) >= 0
+    G_c = np.stack([n_vec[:, 0], n_vec[:, 1], r[:, 0] * n_vec[:, 1] - r[:, 1] * n_vec[:, 0]], 1)[..., None]
+    return J_c, G_c, [0.0], [np.inf]
 
 
 # -- several contacts, friction at them, obstacles (docs/model.md section 9) ----------------

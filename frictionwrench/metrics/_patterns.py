@@ -176,6 +176,8 @@ def _region(D, CT, c, lo, hi, status, P, p, A, d, rows):
     ``rows``: the LCP row of each (a free row's two sides are parallel: never both active).
 
     Returns their number, or -1 when the region misses the ball (a constraint violated on all of it).
+    One compiled function: its loops over rows and constraints share the scratch arrays; split,
+    each part would need its own.
     """
     n, m = CT.shape
     p_scale = 0.0                                            # size of the terms of lambda's slopes
@@ -252,6 +254,8 @@ def _best_in_region(a, b, constant, A, d, rows, r, best, xbest, Gm, R, idx, x, s
     then any direction, whose search finds a point of it. ``sets`` (rows in the order added),
     ``sizes``, ``bounds`` (the parent's value and the added row's violation), ``seen``: scratch of
     ``2^r`` entries; ``idx`` (m,) the set being tried.
+    One compiled function: the search over active sets keeps its stack of sets in scratch arrays
+    that a call boundary would copy.
     """
     m = a.size
     degenerate = -np.inf
@@ -362,7 +366,11 @@ def max_linear(D, CT, c, lo, hi, v, s, start, stop, value, upper, xbest):
     """For every configuration ``k`` of ``start:stop``: ``value[k]`` the largest candidate
     ``v^T lambda(x) + s`` on the unit ball, attained at ``xbest[k]``; ``upper[k]`` an upper bound of
     the maximum: ``value[k]``, or larger where a set was not searched (``phi`` constant on it, rows
-    nearly dependent, ``D_FF`` singular)."""
+    nearly dependent, ``D_FF`` singular).
+
+    One compiled function that releases the GIL over a range of configurations (threads): its
+    scratch is allocated once per range.
+    """
     n, m = CT.shape[1:]
     total = 1
     for i in range(n):
