@@ -55,13 +55,27 @@ def findings(problem, two, four=(), psi_match=None):
     and, if given, the 4-joint sweeps ``four``; each ends in a verdict from a stated criterion.
     ``psi_match``: the interval of ``mu_s`` at which scenario 2's ``Psi_max`` of the Fig. 1 configuration
     matches the paper's colour bar (:func:`friction_for_psi`), or None."""
+    lines = _wheels_change_lambda(two) + [_com_near_90(two)]
+    k = _row(two[0], problem.example_deg)
+    if k is not None:
+        lines.append(_fig1_values(problem, two, k, psi_match))
+    lines.append(_fig2_ranges(two))
+    if len(four) == 3:
+        lines += [_four_joints(four), _held_still(four[2])]
+    return lines
+
+
+def _median(a):
+    return float(np.nanmedian(a))
+
+
+def _wheels_change_lambda(two):
+    """Findings 1 and 2: the wheels change ``||lambda||^2`` clearly, ``||a_obj||^2`` only a little."""
     s1, s2, s3 = two
-    lines = []
-    # 1. wheels change ||lambda||^2 clearly, ||a_obj||^2 only a little
     psi_ratio = {k: _ratio(s.psi_max, s1.psi_max) for k, s in ((2, s2), (3, s3))}
     omega_ratio = {k: _ratio(s.omega_max, s1.omega_max) for k, s in ((2, s2), (3, s3))}
-    med = lambda a: float(np.nanmedian(a))  # noqa: E731
-    lines += [
+    med = _median
+    return [
         "1. *The passive wheels change the constraint force ||lambda||^2 clearly.* Per configuration, "
         f"Psi_max of scenario 3 / scenario 1 has median {med(psi_ratio[3]):.3f} (range "
         f"{np.nanmin(psi_ratio[3]):.3f} to {np.nanmax(psi_ratio[3]):.3f}); scenario 2 / scenario 1 median "
@@ -76,7 +90,10 @@ def findings(problem, two, four=(), psi_match=None):
         f"{med(omega_ratio[3]) - 1:.3f} vs {med(psi_ratio[3]) - 1:.3f}: "
         f"{_verdict(med(omega_ratio[3]) - 1 < 0.5 * (med(psi_ratio[3]) - 1))}.",
     ]
-    # 2. a COM close to the object at about +-90 deg maximizes the object's acceleration
+
+
+def _com_near_90(two):
+    """Finding 3: a COM close to the object at about +-90 deg maximizes the object's acceleration."""
     parts, ok_all = [], True
     for s in two:
         k = int(np.argmax(s.omega_max))
@@ -92,56 +109,64 @@ def findings(problem, two, four=(), psi_match=None):
                      f"{np.degrees(s.com_angle[k]):.1f} deg; of the top 5% configurations by Omega_max "
                      f"{100 * near90.mean():.0f}% have |angle COM| within 90 +- 30 deg, {100 * close.mean():.0f}% "
                      f"a |COM| below the median, {100 * share:.0f}% both")
-    lines.append("3. *A COM close to the object at about +-90 deg maximizes the object's acceleration.* "
-                 + "; ".join(parts) + ". Criterion: in every scenario at least 80% of the top 5% configurations "
-                 f"have both: {_verdict(ok_all)}. (Angle COM is measured from the contact link's direction, "
-                 "tail to head, towards the contact normal, i.e. the object.)")
-    # 3. the values of the paper's figures
-    k = _row(s1, problem.example_deg)
-    if k is not None:
-        parts, agree = [], True
-        for s in two:
-            for key, fig, name in (("psi_max", "fig1d_top", "Psi_max"), ("omega_max", "fig1e_top", "Omega_max")):
-                lo, hi = PAPER[fig][s.scenario]
-                v = float(getattr(s, key)[k])
-                inside = lo <= v <= hi
-                agree &= inside or (key, s.scenario) == ("psi_max", 2)
-                off = "" if inside else f", {100 * (v / hi - 1):+.0f}% above its top" if v > hi else \
-                    f", {100 * (v / lo - 1):+.0f}% below its bottom"
-                parts.append(f"scenario {s.scenario} {name} {v:.4g} (paper {lo:g}-{hi:g}{off})")
-        s2_top = PAPER["fig1d_top"][2]
-        match = ("" if psi_match is None else
-                 f" Our scenario 2 Psi_max at this configuration equals the paper's {s2_top[0]:g}-{s2_top[1]:g} "
-                 f"for mu_s between {psi_match[0]:.4g} and {psi_match[1]:.4g} instead of {problem.task.mu:g}: the "
-                 "paper's Fig. 1(d) would be consistent with a smaller wheel friction (a smaller torque region would "
-                 "lower scenarios 1 and 3 too, which agree), or its colour bar is misread.")
-        lines.append(f"4. *Fig. 1(d)-(e)*, configuration {problem.example_deg.tolist()} deg: " + "; ".join(parts)
-                     + " (W/s). Criterion: every value inside the paper's colour-bar interval, scenario 2's "
-                     f"Psi_max aside (its reading is uncertain): {_verdict(agree)}. Scenario 2's Psi_max "
-                     f"{'agrees' if s2_top[0] <= s2.psi_max[k] <= s2_top[1] else 'disagrees'}." + match)
+    return ("3. *A COM close to the object at about +-90 deg maximizes the object's acceleration.* "
+            + "; ".join(parts) + ". Criterion: in every scenario at least 80% of the top 5% configurations "
+            f"have both: {_verdict(ok_all)}. (Angle COM is measured from the contact link's direction, "
+            "tail to head, towards the contact normal, i.e. the object.)")
+
+
+def _fig1_values(problem, two, k, psi_match):
+    """Finding 4: the values of Fig. 1(d)-(e) at the configuration ``k`` of the sweeps."""
+    s2 = two[1]
+    parts, agree = [], True
+    for s in two:
+        for key, fig, name in (("psi_max", "fig1d_top", "Psi_max"), ("omega_max", "fig1e_top", "Omega_max")):
+            lo, hi = PAPER[fig][s.scenario]
+            v = float(getattr(s, key)[k])
+            inside = lo <= v <= hi
+            agree &= inside or (key, s.scenario) == ("psi_max", 2)
+            off = "" if inside else f", {100 * (v / hi - 1):+.0f}% above its top" if v > hi else \
+                f", {100 * (v / lo - 1):+.0f}% below its bottom"
+            parts.append(f"scenario {s.scenario} {name} {v:.4g} (paper {lo:g}-{hi:g}{off})")
+    s2_top = PAPER["fig1d_top"][2]
+    match = ("" if psi_match is None else
+             f" Our scenario 2 Psi_max at this configuration equals the paper's {s2_top[0]:g}-{s2_top[1]:g} "
+             f"for mu_s between {psi_match[0]:.4g} and {psi_match[1]:.4g} instead of {problem.task.mu:g}: the "
+             "paper's Fig. 1(d) would be consistent with a smaller wheel friction (a smaller torque region would "
+             "lower scenarios 1 and 3 too, which agree), or its colour bar is misread.")
+    return (f"4. *Fig. 1(d)-(e)*, configuration {problem.example_deg.tolist()} deg: " + "; ".join(parts)
+            + " (W/s). Criterion: every value inside the paper's colour-bar interval, scenario 2's "
+            f"Psi_max aside (its reading is uncertain): {_verdict(agree)}. Scenario 2's Psi_max "
+            f"{'agrees' if s2_top[0] <= s2.psi_max[k] <= s2_top[1] else 'disagrees'}." + match)
+
+
+def _fig2_ranges(two):
+    """Finding 5: the ranges of Fig. 2's axes and markers."""
     om = max(float(s.omega_max.max()) for s in two)
     r_lo, r_hi = min(s.com_r.min() for s in two), max(s.com_r.max() for s in two)
     ticks_in = all(r_lo <= t <= r_hi for t in PAPER["fig2a_com_ticks"])
     near = abs(om / PAPER["fig2c_omega_markers"] - 1) <= 0.15
-    lines.append(f"5. *Fig. 2 ranges*: |COM| spans {r_lo:.3f} to {r_hi:.3f} m (the paper's Fig. 2(a) |COM| tick "
-                 f"labels: {', '.join(map(str, PAPER['fig2a_com_ticks']))} m, "
-                 f"{'all' if ticks_in else 'not all'} inside our span); the largest Omega_max is {om:.4f} W/s, "
-                 f"{100 * (om / PAPER['fig2c_omega_markers'] - 1):+.0f}% from the paper's Fig. 2(c) markers near "
-                 f"{PAPER['fig2c_omega_markers']:g} W/s (its tick labels: "
-                 f"{', '.join(map(str, PAPER['fig2c_omega_ticks']))}). Criterion: the tick labels inside our span "
-                 f"and the largest Omega_max within 15% of the markers: {_verdict(ticks_in and near)}.")
-    if len(four) == 3:
-        f1, f2, f3 = four
-        r = _ratio(f3.omega_max, f1.omega_max)
-        rp = _ratio(f3.psi_max, f1.psi_max)
-        lines.append(f"6. *Fig. 2(e), 4 joints*: Omega_max ranges {f1.omega_max.min():.4g} to {f1.omega_max.max():.4g}"
-                     f" W/s (scenario 1), {f2.omega_max.min():.4g} to {f2.omega_max.max():.4g} (2), "
-                     f"{f3.omega_max.min():.4g} to {f3.omega_max.max():.4g} (3); scenario 3 / scenario 1 median "
-                     f"{med(r):.3f} for Omega_max against {med(rp):.3f} for Psi_max. Criterion, as in finding 2 "
-                     "(the relative increase of Omega_max less than half that of Psi_max): "
-                     f"{_verdict(med(r) - 1 < 0.5 * (med(rp) - 1))}.")
-        lines.append(_held_still(f3))
-    return lines
+    return (f"5. *Fig. 2 ranges*: |COM| spans {r_lo:.3f} to {r_hi:.3f} m (the paper's Fig. 2(a) |COM| tick "
+            f"labels: {', '.join(map(str, PAPER['fig2a_com_ticks']))} m, "
+            f"{'all' if ticks_in else 'not all'} inside our span); the largest Omega_max is {om:.4f} W/s, "
+            f"{100 * (om / PAPER['fig2c_omega_markers'] - 1):+.0f}% from the paper's Fig. 2(c) markers near "
+            f"{PAPER['fig2c_omega_markers']:g} W/s (its tick labels: "
+            f"{', '.join(map(str, PAPER['fig2c_omega_ticks']))}). Criterion: the tick labels inside our span "
+            f"and the largest Omega_max within 15% of the markers: {_verdict(ticks_in and near)}.")
+
+
+def _four_joints(four):
+    """Finding 6: Fig. 2(e), as finding 2 for the 4-joint snake."""
+    f1, f2, f3 = four
+    med = _median
+    r = _ratio(f3.omega_max, f1.omega_max)
+    rp = _ratio(f3.psi_max, f1.psi_max)
+    return (f"6. *Fig. 2(e), 4 joints*: Omega_max ranges {f1.omega_max.min():.4g} to {f1.omega_max.max():.4g}"
+            f" W/s (scenario 1), {f2.omega_max.min():.4g} to {f2.omega_max.max():.4g} (2), "
+            f"{f3.omega_max.min():.4g} to {f3.omega_max.max():.4g} (3); scenario 3 / scenario 1 median "
+            f"{med(r):.3f} for Omega_max against {med(rp):.3f} for Psi_max. Criterion, as in finding 2 "
+            "(the relative increase of Omega_max less than half that of Psi_max): "
+            f"{_verdict(med(r) - 1 < 0.5 * (med(rp) - 1))}.")
 
 
 def _held_still(sweep):
