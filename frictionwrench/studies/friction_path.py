@@ -69,6 +69,56 @@ def _states(on_lo, on_hi):
     return [contact] + wheels
 
 
+def _piece(D, c, beta, lam, mu, tol, tol_lam, tol_w):
+    """The piece of the path that starts at ``mu`` with ``lam``: ``(its pattern, the mu_s where it ends,
+    lambda there)``, the last two None where it never ends (the pattern holds for every larger mu_s).
+
+    The right derivative ``d = dlambda/dmu_s`` solves the sensitivity box LCP; along the piece
+    ``mu = mu_j + t`` the pattern's conditions are ``h0 + t h1 >= 0``, and the first to fail ends it,
+    where ``lambda`` is solved again on the piece's pattern (re-anchored at the breakpoint)."""
+    n = len(c)
+    wheel = np.arange(n) > 0
+    w = D @ lam + c
+    at_lo = lam - np.where(wheel, -mu * beta, 0.0) <= tol_lam
+    at_hi = wheel & (mu * beta - lam <= tol_lam)
+    L = np.where(at_lo, -beta, -np.inf)
+    H = np.where(at_hi, beta, np.inf)
+    slide_hi = at_hi & (w < -tol_w)
+    slide_lo = at_lo & (w > tol_w)
+    L, H = np.where(slide_hi, beta, L), np.where(slide_hi, beta, H)
+    L, H = np.where(slide_lo, -beta, L), np.where(slide_lo, -beta, H)
+    res = solve_box_lcp(D, np.zeros(n), L, H)
+    if not res.found:
+        raise SolverError(f"friction path at mu_s = {mu:.6g}: sensitivity LCP failed ({res.status})",
+                          status=res.status, residual=res.residual)
+    d = res.lam
+    dw = D @ d
+    d_scale = np.max(beta) + np.max(np.abs(d))
+    on_hi = at_hi & (d >= beta - tol * d_scale)
+    on_lo = at_lo & ~on_hi & (d <= -beta + tol * d_scale)
+    free = ~(on_hi | on_lo)
+    h0 = np.concatenate([np.where(on_hi, -w, np.where(on_lo, w, np.inf)),      # bounded rows: sign of w
+                         np.where(free, lam + np.where(wheel, mu * beta, 0.0), np.inf),  # free: above lo
+                         np.where(free & wheel, mu * beta - lam, np.inf)])     # free wheels: below hi
+    h1 = np.concatenate([np.where(on_hi, -dw, np.where(on_lo, dw, 0.0)), np.where(free, d + beta, 0.0),
+                         np.where(free & wheel, beta - d, 0.0)])
+    slope_tol = np.concatenate([np.full(n, tol * np.max(np.abs(D)) * d_scale), np.full(2 * n, tol * d_scale)])
+    falling = h1 < -slope_tol
+    pattern = _states(on_lo, on_hi)
+    if not falling.any():
+        if np.max(np.abs(d)) > tol * d_scale:
+            raise SolverError(f"friction path at mu_s = {mu:.6g}: a wheel slides for every larger mu_s "
+                              "(inconsistent data)", status="unbounded path", residual=None)
+        return pattern, None, None
+    mu = mu + np.min(np.maximum(h0[falling], 0.0) / -h1[falling])
+    lam_new = np.where(on_hi, mu * beta, np.where(on_lo, np.where(wheel, -mu * beta, 0.0), 0.0))
+    F = np.flatnonzero(free)
+    if F.size:
+        rhs = -(c[F] + D[np.ix_(F, ~free)] @ lam_new[~free])
+        lam_new[F] = np.linalg.lstsq(D[np.ix_(F, F)], rhs, rcond=None)[0]
+    return pattern, mu, lam_new
+
+
 def friction_path(system: ContactSystem, tau, *, tol=1e-10, max_pieces=None):
     """The exact path ``lambda(mu_s)``, ``mu_s >= 0``, of the scenario 2 box LCP for torques ``tau``.
 
@@ -100,61 +150,19 @@ def friction_path(system: ContactSystem, tau, *, tol=1e-10, max_pieces=None):
     D, c = system.D, system.c(tau)
     n = len(c)
     beta = np.concatenate([[0.0], system.task.friction_bounds(1.0)])   # bound growth per unit mu_s
-    wheel = np.arange(n) > 0
     max_pieces = 50 * (n + 1) if max_pieces is None else int(max_pieces)
-
     lam = np.zeros(n)
     lam[0] = max(0.0, -c[0] / D[0, 0])          # mu_s = 0: only the contact row can carry force
     lam_scale = np.max(np.abs(np.linalg.solve(D, c)), initial=0.0) + 1e-300
-    w_scale = np.max(np.abs(c), initial=0.0) + np.max(np.abs(D)) * lam_scale
-    tol_lam, tol_w = tol * lam_scale, tol * w_scale
+    tol_lam, tol_w = tol * lam_scale, tol * (np.max(np.abs(c), initial=0.0) + np.max(np.abs(D)) * lam_scale)
     mu = 0.0
     mus, lams, states = [0.0], [lam.copy()], []
     for _ in range(max_pieces):
-        w = D @ lam + c
-        at_lo = lam - np.where(wheel, -mu * beta, 0.0) <= tol_lam
-        at_hi = wheel & (mu * beta - lam <= tol_lam)
-        # sensitivity box LCP for the right derivative d = dlambda/dmu_s
-        L = np.where(at_lo, -beta, -np.inf)
-        H = np.where(at_hi, beta, np.inf)
-        slide_hi = at_hi & (w < -tol_w)
-        slide_lo = at_lo & (w > tol_w)
-        L, H = np.where(slide_hi, beta, L), np.where(slide_hi, beta, H)
-        L, H = np.where(slide_lo, -beta, L), np.where(slide_lo, -beta, H)
-        res = solve_box_lcp(D, np.zeros(n), L, H)
-        if not res.found:
-            raise SolverError(f"friction path at mu_s = {mu:.6g}: sensitivity LCP failed ({res.status})",
-                              status=res.status, residual=res.residual)
-        d = res.lam
-        dw = D @ d
-        d_scale = np.max(beta) + np.max(np.abs(d))
-        on_hi = at_hi & (d >= beta - tol * d_scale)
-        on_lo = at_lo & ~on_hi & (d <= -beta + tol * d_scale)
-        free = ~(on_hi | on_lo)
-        states.append(_states(on_lo, on_hi))
-        # conditions h0 + t h1 >= 0 along the piece mu = mu_j + t
-        h0 = np.concatenate([np.where(on_hi, -w, np.where(on_lo, w, np.inf)),      # bounded rows: sign of w
-                             np.where(free, lam + np.where(wheel, mu * beta, 0.0), np.inf),  # free: above lo
-                             np.where(free & wheel, mu * beta - lam, np.inf)])     # free wheels: below hi
-        h1 = np.concatenate([np.where(on_hi, -dw, np.where(on_lo, dw, 0.0)),
-                             np.where(free, d + beta, 0.0),
-                             np.where(free & wheel, beta - d, 0.0)])
-        slope_tol = np.concatenate([np.full(n, tol * np.max(np.abs(D)) * d_scale), np.full(2 * n, tol * d_scale)])
-        falling = h1 < -slope_tol
-        if not falling.any():
-            if np.max(np.abs(d)) > tol * d_scale:
-                raise SolverError(f"friction path at mu_s = {mu:.6g}: a wheel slides for every larger mu_s "
-                                  "(inconsistent data)", status="unbounded path", residual=None)
+        piece = _piece(D, c, beta, lam, mu, tol, tol_lam, tol_w)
+        states.append(piece[0])
+        if piece[1] is None:
             break
-        t = np.min(np.maximum(h0[falling], 0.0) / -h1[falling])
-        mu = mu + t
-        # re-anchor at the breakpoint: the pattern of the piece just ended holds there
-        lam_new = np.where(on_hi, mu * beta, np.where(on_lo, np.where(wheel, -mu * beta, 0.0), 0.0))
-        F = np.flatnonzero(free)
-        if F.size:
-            rhs = -(c[F] + D[np.ix_(F, ~free)] @ lam_new[~free])
-            lam_new[F] = np.linalg.lstsq(D[np.ix_(F, F)], rhs, rcond=None)[0]
-        lam = lam_new
+        mu, lam = piece[1], piece[2]
         mus.append(mu)
         lams.append(lam.copy())
     else:
