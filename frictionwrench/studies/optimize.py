@@ -144,15 +144,8 @@ def optimize_posture(problem, scenario, objective="psi", *, mu=None, starts=8, d
         raise InputError(f"max_evaluations must be a positive integer, got {max_evaluations!r}")
     mu = float(problem.task.mu if mu is None else mu)
     lower, upper = joint_limits(problem)
-    n_a = lower.size
-    max_evaluations = max_evaluations or 200 * n_a
-    if design is None or isinstance(design, (int, np.integer)):
-        size = design_size(design, starts)
-        points = SampleSource(size, "sobol", seed, lower, upper).configurations(0, size)
-    else:
-        points = np.atleast_2d(np.asarray(design, float))
-        if points.shape[1] != n_a or np.any(points < lower) or np.any(points > upper):
-            raise InputError(f"design postures must have {n_a} joint angles within {lower[0]}..{upper[0]} deg")
+    max_evaluations = max_evaluations or 200 * lower.size
+    points = _design_points(design, starts, seed, lower, upper)
     values = _objective_values(problem, scenario, mu, objective, points)
     order = diverse_best(points, values, starts, lower, upper)
     args = [(problem, scenario, mu, objective, points[i], lower, upper, max_evaluations) for i in order]
@@ -166,10 +159,20 @@ def optimize_posture(problem, scenario, objective="psi", *, mu=None, starts=8, d
     # the candidates (every search's end and the best design sample) are ranked by the values
     # maxima gives them (the searches used the sweep's settings, which may rank them otherwise)
     candidates = np.vstack([x for x, _, _, _ in found] + [points[order[0]]])
-    task = problem.task.with_(mu=mu)
     q = np.hstack([np.zeros((len(candidates), 3)), np.radians(candidates)])
-    m = maxima(ContactSystem.assemble(task, q, scenario))
+    m = maxima(ContactSystem.assemble(problem.task.with_(mu=mu), q, scenario))
     j = int(np.argmax(m.psi_max if objective == "psi" else m.omega_max))
-    value = m.psi_max[j] if objective == "psi" else m.omega_max[j]
-    return PostureOptimum(np.asarray(candidates[j], float), float(value), objective, float(m.psi_max[j]),
-                          float(m.omega_max[j]), evaluations + len(candidates), runs)
+    return PostureOptimum(np.asarray(candidates[j], float), float(getattr(m, f"{objective}_max")[j]), objective,
+                          float(m.psi_max[j]), float(m.omega_max[j]), evaluations + len(candidates), runs)
+
+
+def _design_points(design, starts, seed, lower, upper):
+    """The postures (S, n_a) in deg whose best start the searches: a Sobol design of ``design``
+    samples (default :func:`design_size`), or the given postures (within the joint range)."""
+    if design is None or isinstance(design, (int, np.integer)):
+        size = design_size(design, starts)
+        return SampleSource(size, "sobol", seed, lower, upper).configurations(0, size)
+    points = np.atleast_2d(np.asarray(design, float))
+    if points.shape[1] != lower.size or np.any(points < lower) or np.any(points > upper):
+        raise InputError(f"design postures must have {lower.size} joint angles within {lower[0]}..{upper[0]} deg")
+    return points

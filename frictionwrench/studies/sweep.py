@@ -136,13 +136,7 @@ def sweep(problem, scenario, *, mu=None, grid_deg=None, configurations=None, opt
     scenario = check_scenario(scenario)
     task = problem.task if mu is None else problem.task.with_(mu=mu)
     n_a = task.snake.n_joints
-    if configurations is not None:
-        joints = np.asarray(configurations, dtype=float)
-        if joints.ndim != 2 or joints.shape[1] != n_a or len(joints) == 0 or not np.all(np.isfinite(joints)):
-            raise InputError(f"configurations must be finite joint angles (deg) with shape (K, {n_a}), "
-                             f"got {joints.shape}")
-    else:
-        joints = grid_configurations(problem.grid_deg if grid_deg is None else grid_deg, n_a)
+    joints = _joints(problem, n_a, grid_deg, configurations)
     if isinstance(chunk, bool) or not isinstance(chunk, (int, np.integer)) or chunk < 1:
         raise InputError(f"chunk must be a positive integer, got {chunk!r}")
     workers = check_workers(workers)
@@ -172,6 +166,16 @@ def chunk_step(n, exact, workers, chunk=CHUNK):
     """Configurations per chunk of a sweep of ``n``: all at once for an exact method, else up to ten
     chunks per worker, each of 200 (the method's per-chunk cost then counts little) to ``chunk``."""
     return n if exact else min(chunk, max(200, -(-n // (10 * workers))))
+
+
+def _joints(problem, n_a, grid_deg, configurations):
+    """The joint angles (K, n_a) in deg of a sweep: ``configurations``, else the grid's combinations."""
+    if configurations is None:
+        return grid_configurations(problem.grid_deg if grid_deg is None else grid_deg, n_a)
+    joints = np.asarray(configurations, dtype=float)
+    if joints.ndim != 2 or joints.shape[1] != n_a or len(joints) == 0 or not np.all(np.isfinite(joints)):
+        raise InputError(f"configurations must be finite joint angles (deg) with shape (K, {n_a}), got {joints.shape}")
+    return joints
 
 
 def _chunk_maxima(job):
