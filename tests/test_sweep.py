@@ -205,7 +205,7 @@ def test_workers_accepts_numpy_integers():
     assert check_workers(np.int64(2)) == 2 and type(check_workers(np.int32(3))) is int
 
 
-def test_map_chunks_uses_the_workers_and_keeps_the_order(monkeypatch):
+def test_map_chunks_uses_the_workers_and_keeps_the_order(monkeypatch, tmp_path):
     """Every item once, in order, whoever computes it; a worker's error reaches the caller."""
     from frictionwrench.studies import _pool
 
@@ -213,18 +213,24 @@ def test_map_chunks_uses_the_workers_and_keeps_the_order(monkeypatch):
     seen = []
     assert _pool.map_chunks(os.getpid, [()] * 0, 2) == []
     me = os.getpid()
-    pids = _pool.map_chunks(_pid_slow_here, [(me, 0.0)] + [(me, 0.5)] * 7, 2, done=seen.append)
+    jobs = [(me, str(tmp_path), False)] + [(me, str(tmp_path), True)] * 7
+    pids = _pool.map_chunks(_pid_after_a_worker, jobs, 2, done=seen.append)
     assert sorted(seen) == list(range(8)) and len(set(pids)) == 2 and pids[0] == me
     assert _pool.map_chunks(abs, [-3, 1, -2, 5, -7], 2) == [3, 1, 2, 5, 7]
     with pytest.raises(TypeError):              # the last item goes to the worker: its error
         _pool.map_chunks(abs, [-1, 2, 3, "x"], 2)
 
 
-def _pid_slow_here(job):
-    """The pid of the process that runs it, after ``seconds`` in the process ``pid`` (the caller)."""
-    pid, seconds = job
-    if os.getpid() == pid:
-        time.sleep(seconds)
+def _pid_after_a_worker(job):
+    """The pid of the process that runs it. A worker leaves a file in ``folder``; the caller
+    (``pid``), where ``wait``, polls for one (60 s at most), so a worker has computed an item."""
+    pid, folder, wait = job
+    if os.getpid() != pid:
+        open(os.path.join(folder, str(os.getpid())), "w").close()
+    elif wait:
+        deadline = time.monotonic() + 60.0
+        while not os.listdir(folder) and time.monotonic() < deadline:
+            time.sleep(0.01)
     return os.getpid()
 
 
@@ -238,10 +244,9 @@ def test_a_worker_that_dies_is_reported_not_waited_for(monkeypatch):
 
 
 def _die_in_worker(parent):
-    """Ends the process abruptly unless it is ``parent`` (the caller), after a moment there."""
+    """Ends the process abruptly unless it is ``parent`` (the caller)."""
     if os.getpid() != parent:
         os._exit(3)
-    time.sleep(0.2)
     return parent
 
 

@@ -90,6 +90,22 @@ def _wait(result, pids):
     return result.get()
 
 
+class _Collected:
+    """The results of :func:`map_chunks` as they arrive, each recorded once."""
+
+    def __init__(self, n, done):
+        self.out, self.have, self.done = Results([None] * n), [False] * n, done
+
+    def __call__(self, i, result):
+        if not self.have[i]:
+            self.out[i], self.have[i] = result, True
+            if self.done is not None:
+                self.done(i)
+
+    def complete(self):
+        return all(self.have)
+
+
 def map_chunks(fn, items, workers, done=None):
     """``[fn(item) for item in items]`` on this process and ``workers - 1`` worker processes
     (see the module docstring). The workers are started only where the items after the first
@@ -97,17 +113,9 @@ def map_chunks(fn, items, workers, done=None):
     ``done(i)`` is called once per item as its result arrives.
     ``fn`` and the items must be picklable (a module-level function, plain data)."""
     items = list(items)
-    out = [None] * len(items)
-    have = [False] * len(items)
-
-    def record(i, result):
-        if not have[i]:
-            out[i], have[i] = result, True
-            if done is not None:
-                done(i)
-
+    record = _Collected(len(items), done)
     if not items:
-        return Results(out)
+        return record.out
     helpers = max(0, min(workers - 1, len(items) - 2))   # this process keeps one item at least
     t0 = time.perf_counter()
     first = fn(items[0])
@@ -115,7 +123,7 @@ def map_chunks(fn, items, workers, done=None):
         record(0, first)
         for i in range(1, len(items)):
             record(i, fn(items[i]))
-        return Results(out)
+        return record.out
     others = {p.pid for p in multiprocessing.active_children()}
     pool, previous = None, set_threads(1)
     try:
@@ -123,32 +131,36 @@ def map_chunks(fn, items, workers, done=None):
             pool = multiprocessing.get_context("spawn").Pool(helpers, initializer=worker_start)
         workers_pids = {p.pid for p in multiprocessing.active_children()} - others
         record(0, first)
-        front, back = 1, len(items)             # this process takes items[front], the workers items[back - 1]
-        held = {}                               # item -> AsyncResult of a worker
-        while any(not h for h in have):
-            while len(held) < 2 * helpers and back > front + 1:     # one queued behind each running
-                back -= 1
-                held[back] = pool.apply_async(fn, (items[back],))
-            for i in [i for i, r in held.items() if r.ready()]:
-                record(i, held.pop(i).get())
-            if front < back:
-                record(front, fn(items[front]))
-                front += 1
-            else:   # the rest is held by workers: wait for the ones they run, compute the queued ones here
-                order = sorted(held)[::-1]              # submission order (from the back)
-                for i in order[helpers:]:
-                    if not held[i].ready():
-                        record(i, fn(items[i]))
-                for i in order:
-                    if not have[i]:
-                        record(i, _wait(held[i], workers_pids))
-                held.clear()
+        _share(pool, fn, items, helpers, record, workers_pids)
         pool.close()
     finally:
         set_threads(previous)
         if pool is not None:
             pool.terminate()
             pool.join()
-    out = Results(out)
-    out.processes = helpers + 1
-    return out
+    record.out.processes = helpers + 1
+    return record.out
+
+
+def _share(pool, fn, items, helpers, record, workers_pids):
+    """Items 1 and on: this process from the front, the ``helpers`` workers of ``pool`` from the back."""
+    front, back = 1, len(items)             # this process takes items[front], the workers items[back - 1]
+    held = {}                               # item -> AsyncResult of a worker
+    while not record.complete():
+        while len(held) < 2 * helpers and back > front + 1:     # one queued behind each running
+            back -= 1
+            held[back] = pool.apply_async(fn, (items[back],))
+        for i in [i for i, r in held.items() if r.ready()]:
+            record(i, held.pop(i).get())
+        if front < back:
+            record(front, fn(items[front]))
+            front += 1
+        else:   # the rest is held by workers: wait for the ones they run, compute the queued ones here
+            order = sorted(held)[::-1]              # submission order (from the back)
+            for i in order[helpers:]:
+                if not held[i].ready():
+                    record(i, fn(items[i]))
+            for i in order:
+                if not record.have[i]:
+                    record(i, _wait(held[i], workers_pids))
+            held.clear()
