@@ -20,7 +20,7 @@ sys.path.insert(0, str(Path(__file__).parent))
 from _machine import machine_report  # noqa: E402
 
 from frictionwrench import ContactSystem, load_problem, maxima  # noqa: E402
-from frictionwrench.io.problem import grid_configurations  # noqa: E402
+from frictionwrench.io.grid import grid_configurations  # noqa: E402
 from frictionwrench.studies.object_friction import MU_OBJECT, SCENARIO2_STEP  # noqa: E402
 
 SETTINGS = {

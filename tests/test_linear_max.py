@@ -217,7 +217,7 @@ def test_grid_configurations_with_dependent_constraints_stay_exact():
     constraints (three in four dimensions at (45, -135, 45, 45) deg); every configuration is still
     certified exact, at least the branch and bound's value and within its bound."""
     from frictionwrench.io import load_problem
-    from frictionwrench.io.problem import grid_configurations
+    from frictionwrench.io.grid import grid_configurations
 
     problem = load_problem("reyes2017_4joint")
     joints = grid_configurations(problem.grid_deg, 4)

@@ -148,7 +148,7 @@ def test_unreadable_file_is_a_problem_file_error():
 
 def test_grid_is_built_when_used_and_bounded(tmp_path):
     """A tiny step does not stop loading (or ``solve``); the grid itself is refused with the limit."""
-    from frictionwrench.io.problem import MAX_CONFIGURATIONS, grid_configurations
+    from frictionwrench.io.grid import MAX_CONFIGURATIONS, grid_configurations
 
     f = tmp_path / "fine.toml"
     f.write_text(GOOD.replace("step = 45", "step = 1e-9"))

@@ -6,7 +6,7 @@ from scipy.stats import qmc
 
 import frictionwrench as fw
 from frictionwrench.errors import InputError
-from frictionwrench.io.problem import grid_configurations
+from frictionwrench.io.grid import grid_configurations
 from frictionwrench.studies.sampling import RANDOM_BLOCK, GridSource, SampleSource, joint_limits, problem_source
 
 

@@ -6,7 +6,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..io import load_problem
-from ..io.problem import LIMITS
+from ..io.schema import LIMITS
 
 #: a decimal number as written on a command line: no ``1_0``, hexadecimal, ``nan`` or ``inf``
 NUMBER = re.compile(r"[+-]?(?:\d+(?:\.\d*)?|\.\d+)(?:[eE][+-]?\d+)?")

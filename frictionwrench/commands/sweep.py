@@ -4,7 +4,8 @@ import numpy as np
 
 from ..errors import InputError
 from ..io.output import check_output_path, output_lock
-from ..io.problem import LIMITS, check_grid_size, grid_values
+from ..io.grid import check_grid_size, grid_values
+from ..io.schema import LIMITS
 from ..studies import sweep, write_sweep
 from ..io.tables import csv_metadata_path
 from ..metrics.piecewise import METRICS, check_metrics

@@ -1,9 +1,10 @@
 """The simulation's keys of a problem file (docs/simulation.md): ``[snake] radius``, ``[object] shape``,
 ``radius``, ``sides``, ``mu_ground`` and the ``[[obstacles]]`` tables, read as strictly as the rest
-(:mod:`.problem`: unknown keys refused, numbers in :data:`.problem.LIMITS`, errors naming the file
+(:mod:`.problem`: unknown keys refused, numbers in :data:`.schema.LIMITS`, errors naming the file
 and the key)."""
 
 from ..model.shapes import Box, Disk, Geometry, HalfPlane, Segment
+from .schema import LIMITS
 
 SHAPES = ("disk", "box")
 OBSTACLE_TYPES = ("half-plane", "segment")
@@ -62,8 +63,6 @@ def _obstacles(r, tables):
 
 
 def _scalar(r, label, key, value):
-    from .problem import LIMITS      # (problem imports this module)
-
     lo, hi, unit = LIMITS[f"obstacles.{key}"]
     return r.number(f"{label}.{key}", value, lo, hi, unit)
 

@@ -31,7 +31,7 @@ Reading is strict: unknown keys are errors (a typo is never silently ignored); n
 must be TOML numbers (``true`` or ``"10"`` are errors, not 1 or 10), integers where a
 count or a link is meant; every number must lie in its physical range (:data:`LIMITS`,
 positions on their link). Errors name the file and the key. The grid is built only when
-it is used (:attr:`Problem.grid_deg`), and at most :data:`MAX_CONFIGURATIONS`
+it is used (:attr:`Problem.grid_deg`), and at most :data:`~frictionwrench.io.grid.MAX_CONFIGURATIONS`
 configurations are allowed.
 """
 
@@ -47,64 +47,17 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import FrictionWrenchError, FrictionWrenchWarning, InputError, ProblemFileError
+from ..errors import FrictionWrenchError, FrictionWrenchWarning, ProblemFileError
 from ..model import PushingTask, RigidObject, Snake
 from ..model.contact import TOUCHES, Contact
 from ..model.shapes import Geometry
 from .geometry import read_geometry
-
-KEYS = {
-    "": {"name", "description", "snake", "object", "contact", "contacts", "wheels", "grid", "example", "obstacles"},
-    "snake": {"n_links", "length", "mass", "inertia", "com", "base_point", "radius"},
-    "snake:urdf": {"urdf", "head_length", "base_point", "radius"},     # [snake] with urdf: the links from the URDF
-    "object": {"kappa", "mass", "inertia", "com_offset", "shape", "radius", "sides", "mu_ground"},
-    "contact": {"link", "position", "side"},
-    "contacts": {"link", "position", "side", "touches", "mu"},
-    "wheels": {"links", "positions", "mu", "g"},
-    "grid": {"start", "stop", "step"},
-    "example": {"joints"},
-    "obstacles": {"type", "point", "normal", "a", "b", "radius", "mu", "restitution"},
-}
-REQUIRED = {"": {"snake", "object"}, "snake": {"n_links", "length", "mass", "inertia"}, "snake:urdf": {"urdf"},
-            "object": {"inertia"}, "contact": {"link"}, "contacts": {"link"}, "obstacles": {"type"}}
-
-#: physical ranges (lowest, highest, unit) of a problem file's numbers; positions (com,
-#: base_point, contact.position, wheels.positions) must lie on their link (0 .. its length)
-LIMITS = {
-    "snake.length": (1e-6, 1e3, "m"),
-    "snake.mass": (1e-6, 1e6, "kg"),
-    "snake.inertia": (1e-12, 1e6, "kg m^2"),
-    "object.kappa": (1e-6, 1e9, ""),
-    "object.mass": (1e-6, 1e9, "kg"),
-    "object.inertia": (1e-12, 1e9, "kg m^2"),
-    "object.com_offset": (-1e3, 1e3, "m"),
-    "wheels.mu": (0.0, 1e6, ""),
-    "contacts.mu": (0.0, 1e6, ""),
-    "wheels.g": (1e-3, 1e3, "m/s^2"),
-    "grid.start": (-360.0, 360.0, "deg"),
-    "grid.stop": (-360.0, 360.0, "deg"),
-    "grid.step": (0.0, 720.0, "deg"),
-    "example.joints": (-360.0, 360.0, "deg"),
-    "snake.radius": (0.0, 1e3, "m"),
-    "object.radius": (1e-6, 1e3, "m"),
-    "object.sides": (1e-6, 1e3, "m"),
-    "object.mu_ground": (0.0, 1e6, ""),
-    "obstacles.point": (-1e6, 1e6, "m"),
-    "obstacles.normal": (-1e6, 1e6, ""),
-    "obstacles.a": (-1e6, 1e6, "m"),
-    "obstacles.b": (-1e6, 1e6, "m"),
-    "obstacles.radius": (0.0, 1e3, "m"),
-    "obstacles.mu": (0.0, 1e6, ""),
-    "obstacles.restitution": (0.0, 1.0, ""),
-}
-
-#: largest number of configurations of a joint grid (values per joint ** joints)
-MAX_CONFIGURATIONS = 10 ** 6
+from .grid import GRID_DEFAULT, grid_configurations, grid_values
+from .schema import KEYS, LIMITS, REQUIRED
 
 #: largest problem file read (bytes): problem files are a few kB
 MAX_FILE_BYTES = 1 << 20
 
-GRID_DEFAULT = (-135.0, 135.0, 10.0)
 
 
 @dataclass(frozen=True)
@@ -133,40 +86,6 @@ class Problem:
         """All configurations of the grid (or of ``values_deg`` for every joint), joint angles
         in deg, shape (n_conf, n_a), the first joint varying slowest."""
         return grid_configurations(self.grid_deg if values_deg is None else values_deg, self.task.snake.n_joints)
-
-
-def grid_values(start, stop, step, name="grid"):
-    """``start, start + step, .. <= stop`` (deg), at most :data:`MAX_CONFIGURATIONS` values;
-    errors name ``name``."""
-    if not (math.isfinite(start) and math.isfinite(stop) and math.isfinite(step)) or not step > 0 or stop < start:
-        raise InputError(f"{name} needs STEP > 0 and STOP >= START (deg), got START = {start:g}, STOP = {stop:g}, "
-                         f"STEP = {step:g}")
-    count = math.floor((stop - start) / step + 1e-9) + 1
-    if count > MAX_CONFIGURATIONS:
-        raise InputError(f"{name} {start:g}..{stop:g} every {step:g} deg has {count:.3g} values per joint; "
-                         f"at most {MAX_CONFIGURATIONS:.0e} configurations are allowed: use a larger step")
-    return start + step * np.arange(count)
-
-
-def check_grid_size(n_values, n_joints, name="grid"):
-    """The number of configurations ``n_values ** n_joints``, or an :class:`InputError` above
-    :data:`MAX_CONFIGURATIONS` naming ``name``."""
-    count = int(n_values) ** int(n_joints)
-    if count > MAX_CONFIGURATIONS:
-        raise InputError(f"{name}: {n_values} values for each of {n_joints} joints give {float(count):.3g} "
-                         f"configurations; at most {MAX_CONFIGURATIONS:.0e} are allowed: use fewer values per joint "
-                         "(a larger step)")
-    return count
-
-
-def grid_configurations(values_deg, n_joints, name="grid"):
-    """Every combination of ``values_deg`` for ``n_joints`` joints (K, n_a), the first joint slowest."""
-    values = np.asarray(values_deg, dtype=float)
-    if values.ndim != 1 or values.size == 0 or not np.all(np.isfinite(values)):
-        raise InputError(f"{name} values must be a non-empty list of finite angles (deg), got {values_deg!r}")
-    check_grid_size(values.size, n_joints, name)
-    mesh = np.meshgrid(*([values] * n_joints), indexing="ij")
-    return np.stack([m.ravel() for m in mesh], axis=1)
 
 
 def _search_dirs():

@@ -18,7 +18,7 @@ import numpy as np
 
 from ..contact import ContactSystem
 from ..errors import InputError
-from ..io.problem import MAX_CONFIGURATIONS
+from ..io.grid import MAX_CONFIGURATIONS
 from ..metrics import maxima
 from ..model.task import check_scenario
 from .sampling import SampleSource, joint_limits
@@ -55,7 +55,7 @@ class PostureOptimum:
 
 def design_size(design, starts):
     """The number of design samples: ``design``, default ``max(64, 16 starts)``; at most
-    :data:`~frictionwrench.io.problem.MAX_CONFIGURATIONS` (the design is swept in one batch, held in
+    :data:`~frictionwrench.io.grid.MAX_CONFIGURATIONS` (the design is swept in one batch, held in
     memory) and at least ``starts`` (each search starts from a design sample)."""
     for name, v in (("starts", starts), ("design", design)):
         if v is not None and (isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 1):

@@ -6,7 +6,7 @@ chunks asked for (tested), so a chunk can be computed on any worker from its ind
 range alone.
 
 * :class:`GridSource`: every combination of the per-joint values, the first joint
-  slowest (the order of :func:`~frictionwrench.io.problem.grid_configurations`).
+  slowest (the order of :func:`~frictionwrench.io.grid.grid_configurations`).
 * :class:`SampleSource`: ``n`` points of a scrambled Sobol or Halton sequence
   (``scipy.stats.qmc``) or uniform random points, seeded, mapped onto the joint
   range of the problem: ``[grid] start .. stop`` for every joint (problem files have

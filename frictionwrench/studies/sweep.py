@@ -20,7 +20,7 @@ import numpy as np
 from ..contact import ContactSystem
 from ..errors import InputError
 from ..io.output import run_metadata
-from ..io.problem import grid_configurations
+from ..io.grid import grid_configurations
 from ..io.tables import check_csv, csv_metadata_path, write_csv
 from ..metrics import Maxima, choose_method, maxima
 from ..model.task import check_scenario
