@@ -8,7 +8,7 @@ import pytest
 
 import frictionwrench as fw
 from frictionwrench.io.chunks import code_sha256, inputs_key
-from frictionwrench.studies import distributed
+from frictionwrench.studies import distributed, estimate
 from frictionwrench.studies.distributed import study
 from frictionwrench.studies.sampling import GridSource
 
@@ -67,7 +67,7 @@ def test_the_pilot_times_the_maxima_not_the_sampler(monkeypatch):
     import types
 
     clock = [0.0]
-    monkeypatch.setattr(distributed, "time", types.SimpleNamespace(perf_counter=lambda: clock[0]))
+    monkeypatch.setattr(estimate, "time", types.SimpleNamespace(perf_counter=lambda: clock[0]))
 
     class SlowSource(GridSource):
         def at(self, indices):
@@ -75,7 +75,7 @@ def test_the_pilot_times_the_maxima_not_the_sampler(monkeypatch):
             return super().at(indices)
 
     p = fw.load_problem("reyes2017")
-    cost = distributed.pilot(p, 1, source=SlowSource(GRID, 2))
+    cost = estimate.pilot(p, 1, source=SlowSource(GRID, 2))
     assert cost.per_call == 0.0 and cost.seconds(1000, 10) < 1e-3
 
 
@@ -91,9 +91,9 @@ def test_the_pilot_cost_model_is_linear_in_calls_and_configurations(monkeypatch)
         runs.append(len(configurations))
         clock[0] += 1.0 + 0.01 * len(configurations) if len(runs) > 1 else 50.0   # the first: compiling
 
-    monkeypatch.setattr(distributed, "time", types.SimpleNamespace(perf_counter=lambda: clock[0]))
-    monkeypatch.setattr(distributed, "sweep", fake_sweep)
-    cost = distributed.pilot(fw.load_problem("reyes2017"), 2)
+    monkeypatch.setattr(estimate, "time", types.SimpleNamespace(perf_counter=lambda: clock[0]))
+    monkeypatch.setattr(estimate, "sweep", fake_sweep)
+    cost = estimate.pilot(fw.load_problem("reyes2017"), 2)
     assert runs == [13, 49, 13, 12, 12, 12]          # 784 configurations: a pilot of 49, 13 first (untimed)
     assert np.isclose(cost.per_call, 1.0) and np.isclose(cost.per_configuration, 0.01)
     assert np.isclose(cost.seconds(1000, 100), 20.0) and np.isclose(cost.seconds(1000, 100, 2, 3.0), 13.0)
@@ -105,7 +105,7 @@ def test_a_resumed_sweep_is_estimated_by_the_chunks_left(tmp_path, monkeypatch, 
     chunks the rerun is estimated at 4 s and starts without --yes."""
     from frictionwrench.cli import main
 
-    monkeypatch.setattr(distributed, "pilot", lambda *args, **kw: distributed.Pilot(0.0, 1.0))
+    monkeypatch.setattr(estimate, "pilot", lambda *args, **kw: estimate.Pilot(0.0, 1.0))
     p = fw.load_problem("reyes2017")
     out = tmp_path / "g.parquet"
     argv = ["sweep", "--scenario", "1", "--grid=-135,135,90", "--chunk-size", "4", "--out", str(out),

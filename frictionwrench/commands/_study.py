@@ -133,7 +133,7 @@ def _source(args, problem, grid):
 
 def _estimate(args, problem, source, workers, chunk_size, reused=0):
     """The guard of a chunked sweep whose finished chunks hold ``reused`` configurations already."""
-    from ..studies.distributed import pilot
+    from ..studies.estimate import pilot
     from ..studies._pool import WORKER_START
 
     cost = pilot(problem, args.scenario, source=source)
@@ -148,7 +148,8 @@ def _estimate(args, problem, source, workers, chunk_size, reused=0):
 def guard_plain(args, problem, grid):
     """The guard of an in-process sweep, chunked as :func:`~frictionwrench.sweep` chunks it (its scenario 2
     chunks on ``--workers`` processes where the work repays their start, as ``map_chunks`` decides)."""
-    from ..studies.distributed import is_exact, pilot
+    from ..studies.distributed import is_exact
+    from ..studies.estimate import pilot
     from ..studies.sampling import GridSource
     from ..studies.sweep import chunk_step
     from ..studies._pool import POOL_SECONDS, WORKER_START, check_workers

@@ -23,7 +23,7 @@ def add_parser(sub):
 
 def _estimate(args, problem, workers):
     """Upper estimate (s): the design in one batch plus every search at its evaluation limit."""
-    from ..studies.distributed import pilot
+    from ..studies.estimate import pilot
     from ..studies.optimize import design_size
     from ..studies.sampling import SampleSource, joint_limits
 

@@ -137,10 +137,10 @@ def write_text(path, text):
     return Path(path)
 
 
-def versions():
-    """Versions of Python, frictionwrench and its dependencies (``None`` if absent)."""
+def versions(*extra):
+    """Versions of Python, frictionwrench, its dependencies and the packages ``extra`` (``None`` if absent)."""
     out = {"python": platform.python_version()}
-    for name in ("frictionwrench",) + DEPENDENCIES:
+    for name in ("frictionwrench",) + DEPENDENCIES + extra:
         try:
             out[name] = metadata.version(name)
         except metadata.PackageNotFoundError:
