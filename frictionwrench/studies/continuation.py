@@ -116,7 +116,8 @@ class FrictionCurves:
     ``maxima`` is the batch :class:`~frictionwrench.Maxima` of the points ``mu`` (N,), whose fields
     the curves also have: ``psi_max``, ``omega_max`` (N,) W/s, the maximizing torques
     ``tau_psi_max``, ``tau_omega_max`` (N, n_a) N m; ``method`` per point is ``"eigen"``
-    (``mu_s = 0`` or ``mu_s >= mu_crit``: exact) or ``"sampled"``.
+    (``mu_s = 0`` or ``mu_s >= mu_crit``: exact) or the searched maxima's ``"piecewise"``
+    (``"sampled"`` where contacts have friction cones).
     """
 
     mu: np.ndarray
@@ -146,13 +147,13 @@ class FrictionCurves:
 
 
 def _evaluate(task, q, mus, mu_crit, s1, s3, sampling):
-    """Maxima at each ``mu``: exact at 0 and from ``mu_crit`` on, sampled in between."""
+    """Maxima at each ``mu``: exact at 0 and from ``mu_crit`` on, searched in between."""
     out = {}
     inner = [m for m in mus if 0 < m < mu_crit]
     if inner:
-        sampled = maxima(ContactSystem.stack([ContactSystem.assemble(task, q, 2, mu=m) for m in inner]),
+        searched = maxima(ContactSystem.stack([ContactSystem.assemble(task, q, 2, mu=m) for m in inner]),
                          **sampling)
-        out.update((m, sampled[k]) for k, m in enumerate(inner))
+        out.update((m, searched[k]) for k, m in enumerate(inner))
     out.update({m: s1 for m in mus if m == 0})
     out.update({m: s3 for m in mus if m >= mu_crit and m > 0})
     return out

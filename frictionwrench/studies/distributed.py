@@ -39,8 +39,8 @@ from ._pool import available_cores
 from .sampling import GridSource
 from .sweep import column_names, column_unit, sweep
 
-#: default configurations per chunk: scenario 2 (sampled maxima, ~60 configurations/s) and exact
-CHUNK_SIZE = {"sampled": 256, "exact": 16384}
+#: default configurations per chunk: searched maxima (scenario 2, the costly ones) and exact
+CHUNK_SIZE = {"searched": 256, "exact": 16384}
 
 #: environment of local Dask workers: one thread for numba, BLAS and OpenMP
 WORKER_ENV = {"NUMBA_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1",
@@ -99,7 +99,7 @@ def is_exact(problem, scenario, mu=None):
 
 def default_chunk_size(problem, scenario, mu=None):
     """:data:`CHUNK_SIZE` for the maxima method the scenario uses."""
-    return CHUNK_SIZE["exact" if is_exact(problem, scenario, mu) else "sampled"]
+    return CHUNK_SIZE["exact" if is_exact(problem, scenario, mu) else "searched"]
 
 
 class chunk_ranges:  # noqa: N801 (a sequence, used like the list it stands for)
