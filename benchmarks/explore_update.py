@@ -19,7 +19,6 @@ writes ``benchmarks/results/explore_update.md``.
 
 import argparse
 import os
-import statistics
 import sys
 import time
 from dataclasses import replace

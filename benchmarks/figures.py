@@ -18,7 +18,7 @@ sys.path.insert(0, str(Path(__file__).parent))
 from _machine import machine_report, publish  # noqa: E402
 
 import frictionwrench.studies.reproduce  # noqa: E402
-from frictionwrench.plotting import _canvas, continuation, figures, object_friction  # noqa: E402
+from frictionwrench.plotting import canvas, continuation, figures, object_friction  # noqa: E402
 
 reproduce_module = sys.modules["frictionwrench.studies.reproduce"]   # (the package names the function so)
 MODULES = (figures, continuation, object_friction)   # the modules whose figures reproduce draws
@@ -51,20 +51,20 @@ def main():
     parser.add_argument("--repeat", type=int, default=5)
     parser.add_argument("--write", action="store_true")
     args = parser.parse_args()
-    fixed = _canvas.new_figure
+    fixed = canvas.new_figure
 
     def engine(width, height, margins=None):
         return fixed(width, height)
 
     with tempfile.TemporaryDirectory() as out:
         calls = figure_calls(out)
-        _canvas.require_matplotlib()
+        canvas.require_matplotlib()
         try:
             rows, totals = time_figures(calls, out, args.repeat, fixed, engine)
         finally:
             for m in MODULES:
                 setattr(m, "_figure" if m is figures else "new_figure", fixed)
-    lines = [f"# The figures of `reproduce`: fixed layout against the constrained layout engine "
+    lines = ["# The figures of `reproduce`: fixed layout against the constrained layout engine "
              f"(`python benchmarks/figures.py`)", "", machine_report(("numpy", "matplotlib")),
              f"Load average (1, 5, 15 min): {', '.join(f'{x:.1f}' for x in os.getloadavg())}", "",
              f"CPU seconds per figure (this process), median of {args.repeat}, the two layouts alternating. "

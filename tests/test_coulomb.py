@@ -565,7 +565,7 @@ def test_ten_contacts_are_not_enumerated(n_links):
     """Ten contacts with friction have 4^10 patterns (issue 29: maxima, sweep --scenario 2 and
     continuation hung on them): the exact enumeration is refused with its size, maxima samples
     instead and reports a failed solve with its reason, quickly."""
-    from frictionwrench import Snake, critical_friction
+    from frictionwrench import critical_friction
     from frictionwrench.metrics import MAX_PATTERNS, MaximaProblem, choose_method, contact_patterns
 
     task = reyes_task(n_links=n_links)

@@ -7,7 +7,6 @@ import pytest
 
 from frictionwrench.cli import main
 from frictionwrench.studies import STEPS, reproduce, torque_map
-from frictionwrench.studies.summary import summary_table
 
 GRIDS = {"2joint": [-135.0, 0.0, 135.0], "4joint": [-135.0, 135.0]}
 PNG = b"\x89PNG\r\n\x1a\n"
@@ -376,7 +375,7 @@ def test_a_fixed_layout_ignores_the_users_matplotlibrc():
     asks for (tight or constrained layout by default); bad margins are refused."""
     matplotlib = pytest.importorskip("matplotlib")
     from frictionwrench.errors import InputError
-    from frictionwrench.plotting._canvas import new_figure
+    from frictionwrench.plotting.canvas import new_figure
 
     for rc in ({"figure.autolayout": True}, {"figure.constrained_layout.use": True}):
         with matplotlib.rc_context(rc):

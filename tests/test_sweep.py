@@ -181,9 +181,9 @@ def test_worker_processes_give_the_serial_results_bit_for_bit(problem, monkeypat
     """The chunks of a scenario 2 sweep computed here and by a spawned worker (started however
     short the sweep): the same numbers, the progress reported once per chunk and complete at
     the end."""
-    from frictionwrench.studies import _pool
+    from frictionwrench.studies import pool
 
-    monkeypatch.setattr(_pool, "POOL_SECONDS", 0.0)
+    monkeypatch.setattr(pool, "POOL_SECONDS", 0.0)
     grid = [-135.0, -75.0, -15.0, 45.0, 105.0]
     calls = []
     serial = sweep(problem, 2, grid_deg=grid, chunk=5)
@@ -200,25 +200,25 @@ def test_bad_workers_name_the_argument(problem, workers):
 
 
 def test_workers_accepts_numpy_integers():
-    from frictionwrench.studies._pool import check_workers
+    from frictionwrench.studies.pool import check_workers
 
     assert check_workers(np.int64(2)) == 2 and type(check_workers(np.int32(3))) is int
 
 
 def test_map_chunks_uses_the_workers_and_keeps_the_order(monkeypatch, tmp_path):
     """Every item once, in order, whoever computes it; a worker's error reaches the caller."""
-    from frictionwrench.studies import _pool
+    from frictionwrench.studies import pool
 
-    monkeypatch.setattr(_pool, "POOL_SECONDS", 0.0)
+    monkeypatch.setattr(pool, "POOL_SECONDS", 0.0)
     seen = []
-    assert _pool.map_chunks(os.getpid, [()] * 0, 2) == []
+    assert pool.map_chunks(os.getpid, [()] * 0, 2) == []
     me = os.getpid()
     jobs = [(me, str(tmp_path), False)] + [(me, str(tmp_path), True)] * 7
-    pids = _pool.map_chunks(_pid_after_a_worker, jobs, 2, done=seen.append)
+    pids = pool.map_chunks(_pid_after_a_worker, jobs, 2, done=seen.append)
     assert sorted(seen) == list(range(8)) and len(set(pids)) == 2 and pids[0] == me
-    assert _pool.map_chunks(abs, [-3, 1, -2, 5, -7], 2) == [3, 1, 2, 5, 7]
+    assert pool.map_chunks(abs, [-3, 1, -2, 5, -7], 2) == [3, 1, 2, 5, 7]
     with pytest.raises(TypeError):              # the last item goes to the worker: its error
-        _pool.map_chunks(abs, [-1, 2, 3, "x"], 2)
+        pool.map_chunks(abs, [-1, 2, 3, "x"], 2)
 
 
 def _pid_after_a_worker(job):
@@ -235,12 +235,12 @@ def _pid_after_a_worker(job):
 
 
 def test_a_worker_that_dies_is_reported_not_waited_for(monkeypatch):
-    from frictionwrench.studies import _pool
+    from frictionwrench.studies import pool
 
-    monkeypatch.setattr(_pool, "POOL_SECONDS", 0.0)
+    monkeypatch.setattr(pool, "POOL_SECONDS", 0.0)
     me = os.getpid()
     with pytest.raises(fw.errors.WorkerLost, match="worker process of the sweep ended"):
-        _pool.map_chunks(_die_in_worker, [me] * 4, 2)
+        pool.map_chunks(_die_in_worker, [me] * 4, 2)
 
 
 def _die_in_worker(parent):

@@ -139,7 +139,7 @@ def test_torque_limits_are_checked():
 # -- static force polytope ---------------------------------------------------------------------
 def static_support_lp(system, lo, hi, d):
     """max d . G lambda over B tau = J_s^T lambda, bounds: an LP in (tau, lambda), HiGHS."""
-    n_a, n = system.C.shape[1], system.n_rows
+    n_a = system.C.shape[1]
     c = -np.concatenate([np.zeros(n_a), system.G.T @ d])
     bounds = list(zip(lo, hi)) + [(None if np.isinf(a) else a, None if np.isinf(b) else b)
                                   for a, b in zip(system.lo, system.hi)]

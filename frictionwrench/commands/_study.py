@@ -6,7 +6,7 @@ import time
 
 from ..errors import InputError
 from ._common import wrote
-from ..studies._pool import available_cores
+from ..studies.pool import available_cores
 
 #: default largest estimated run time (s) started without ``--yes``
 MAX_TIME = 3600.0
@@ -134,7 +134,7 @@ def _source(args, problem, grid):
 def _estimate(args, problem, source, workers, chunk_size, reused=0):
     """The guard of a chunked sweep whose finished chunks hold ``reused`` configurations already."""
     from ..studies.estimate import pilot
-    from ..studies._pool import WORKER_START
+    from ..studies.pool import WORKER_START
 
     cost = pilot(problem, args.scenario, source=source)
     chunks = -(-len(source) // chunk_size)
@@ -152,7 +152,7 @@ def guard_plain(args, problem, grid):
     from ..studies.estimate import pilot
     from ..studies.sampling import GridSource
     from ..studies.sweep import chunk_step
-    from ..studies._pool import POOL_SECONDS, WORKER_START, check_workers
+    from ..studies.pool import POOL_SECONDS, WORKER_START, check_workers
 
     source = GridSource(problem.grid_deg if grid is None else grid, problem.task.snake.n_joints)
     n = len(source)

@@ -7,7 +7,7 @@ from ..errors import InputError
 from ..io.output import check_output_path
 from ..studies.continuation import friction_curves
 from ..studies.friction_path import friction_path
-from ..plotting._canvas import check_figure_path
+from ..plotting.canvas import check_figure_path
 from ._common import MU_HELP, configuration, load, numbers, wrote
 
 

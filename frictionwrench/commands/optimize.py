@@ -5,7 +5,7 @@ import time
 import numpy as np
 
 from ._common import add_problem_options, load
-from ..studies._pool import available_cores
+from ..studies.pool import available_cores
 from ._study import add_scheduler_options, client_for, guard, non_negative_int, positive_int
 
 

@@ -53,7 +53,7 @@ def _torques(args, n_a):
 
 
 def _check_outputs(args):
-    from ..plotting._canvas import check_figure_path, check_matplotlib
+    from ..plotting.canvas import check_figure_path, check_matplotlib
     from ..plotting.simulation import check_animation_path
 
     if args.out is not None:

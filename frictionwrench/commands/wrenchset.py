@@ -7,7 +7,7 @@ from ..errors import InputError
 from ..wrenchsets import MAPS, compute_ellipsoid, compute_static_polytope, compute_torque_polytope
 from ..wrenchsets.maps import coordinate_names
 from ..io.output import check_output_path
-from ..plotting._canvas import check_figure_path
+from ..plotting.canvas import check_figure_path
 from ._common import add_problem_options, configuration, load, numbers, wrote
 
 SETS = ("ellipsoid", "polytope", "static")

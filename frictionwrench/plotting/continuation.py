@@ -6,7 +6,7 @@ file (the format follows its suffix: .png, .pdf, .svg) and returns its path.
 
 import numpy as np
 
-from ._canvas import new_figure, save as _save
+from .canvas import new_figure, save as _save
 from .figures import polar_panel
 
 

@@ -8,8 +8,8 @@ the Fig. 1 maps have one per panel, as in the paper.
 import numpy as np
 
 from ..errors import InputError
-from ._canvas import new_figure as _figure
-from ._canvas import save as _save
+from .canvas import new_figure as _figure
+from .canvas import save as _save
 
 LABELS = {
     "lambda_norm2": r"$\|\lambda\|^2$ [W/s]",

@@ -6,7 +6,7 @@ against the COM angle of Fig. 2, one colour per friction coefficient ``mu_o`` at
 
 import numpy as np
 
-from ._canvas import new_figure, save
+from .canvas import new_figure, save
 from .figures import SCENARIO_NAMES
 
 COLOURS = ("tab:blue", "tab:orange", "tab:red", "tab:purple", "tab:brown")

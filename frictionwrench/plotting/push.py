@@ -4,7 +4,7 @@ over the polar COM coordinates of Fig. 2."""
 
 import numpy as np
 
-from ._canvas import new_figure, save
+from .canvas import new_figure, save
 from .figures import polar_panel
 
 

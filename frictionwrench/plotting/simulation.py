@@ -14,7 +14,7 @@ import numpy as np
 
 from ..errors import InputError, MissingDependency
 from ..io.output import atomic_path
-from ._canvas import new_figure, save
+from .canvas import new_figure, save
 
 ANIMATION_FORMATS = (".gif", ".mp4")
 

@@ -5,7 +5,7 @@ from itertools import combinations
 import numpy as np
 
 from ..wrenchsets import Ellipsoid, Polytope
-from ._canvas import new_figure, save
+from .canvas import new_figure, save
 
 #: line widths of overlaid sets, widest first, so that sets on one line stay visible
 _WIDTHS = (7.0, 4.5, 2.0, 1.0)

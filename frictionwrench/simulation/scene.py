@@ -12,7 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import InputError
-from ..model.shapes import Box, Disk, Geometry, Segment
+from ..model.shapes import Disk, Geometry, Segment
 from ..model.task import PushingTask, check_scenario
 from ._geometry import BOX, DISK, GAP, HALF_PLANE, RECORD, SEGMENT, detect, slots_per_link
 from ._step import kinematics

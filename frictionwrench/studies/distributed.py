@@ -35,7 +35,7 @@ from ..io.chunks import ChunkStore, code_sha256, inputs_key
 from ..io.output import output_lock, run_metadata, versions
 from ..io.tables import csv_metadata_path, write_csv, write_parquet
 from ..model.task import check_scenario
-from ._pool import available_cores
+from .pool import available_cores
 from .sampling import GridSource
 from .sweep import column_names, column_unit, sweep
 

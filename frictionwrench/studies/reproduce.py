@@ -30,7 +30,7 @@ from .summary import PAPER, findings, friction_for_psi, summary_table
 from .mu_crit_map import mu_crit_map, mu_crit_summary, write_mu_crit_csv
 from .sweep import sweep, write_sweep
 from .torque_map import torque_map
-from ._pool import check_workers, ctrl_c_for_the_caller, worker_start
+from .pool import check_workers, ctrl_c_for_the_caller, worker_start
 
 #: the problems of the case study: the 2-joint snake (Table I) and the 4-joint one (Fig. 2(e))
 PROBLEMS = {"2joint": "reyes2017", "4joint": "reyes2017_4joint"}
@@ -250,7 +250,7 @@ STEPS = [
 def _load_plotting():
     """Import what the figures need (the worker's third task, after the kernels', during the sweeps)."""
     from ..plotting import continuation, figures, object_friction  # noqa: F401
-    from ..plotting._canvas import require_matplotlib
+    from ..plotting.canvas import require_matplotlib
 
     require_matplotlib()
 
@@ -406,7 +406,7 @@ def reproduce(out="frictionwrench-reproduction", *, grids=None, map_points=201, 
     A ``reproduction.json`` with versions, options and timings (``"figures (waiting)"``: the time
     spent waiting for the worker's files at the end) is written last.
     """
-    from ..plotting._canvas import check_matplotlib, require_matplotlib
+    from ..plotting.canvas import check_matplotlib, require_matplotlib
 
     t0 = time.perf_counter()
     if figure_worker:       # fail before the sweeps, not after them

@@ -24,7 +24,7 @@ from ..io.grid import grid_configurations
 from ..io.tables import check_csv, csv_metadata_path, write_csv
 from ..metrics import Maxima, choose_method, maxima
 from ..model.task import check_scenario
-from ._pool import check_workers, map_chunks
+from .pool import check_workers, map_chunks
 
 #: the fields of a SweepResult that are its maxima's
 _MAXIMA = ("psi_max", "omega_max", "tau_psi_max", "tau_omega_max", "psi_max_upper", "omega_max_upper", "method")
