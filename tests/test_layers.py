@@ -125,6 +125,70 @@ def test_the_checker_finds_upward_imports(source, module, is_package, bad):
     assert bool(list(violations(source, module, is_package))) == bad
 
 
+def private_imports(source, module, is_package):
+    """Imports of ``source`` (of ``module``) that reach a private module or name of another package
+    of the layers (``from ..solvers._jit import njit``, ``from ..io.output import _jsonable``)."""
+    shared = ("errors", "_checks", "_version")
+    for line, target in imports(source, module, is_package):
+        if layer(target) != layer(module) and layer(target) not in shared and any(
+                part.startswith("_") and part != "__init__" for part in target.split(".")[1:]):
+            yield module, target, line
+    for node in ast.walk(ast.parse(source)):
+        if isinstance(node, ast.ImportFrom):
+            for alias in node.names:
+                one = ast.ImportFrom(module=node.module, names=[alias], level=node.level)
+                (_, target), = imports(ast.unparse(one), module, is_package)
+                private = alias.name.startswith("_") and alias.name != "__version__"
+                if private and not target.endswith(f".{alias.name}") and layer(target) != layer(module) \
+                        and layer(target) not in shared:      # a private name (submodules: the loop above)
+                    yield module, f"{target}.{alias.name}", node.lineno
+
+
+#: private imports across packages waiting for a fix on another branch (as :data:`PENDING`): the
+#: compiled kernels' cache and dispatch get public names on the branch that puts them in one place
+PENDING_PRIVATE = {
+    ("frictionwrench.metrics._patterns", "frictionwrench.solvers._jit"),
+    ("frictionwrench.metrics._trs", "frictionwrench.solvers._jit"),
+    ("frictionwrench.metrics.linear_max", "frictionwrench.solvers._dispatch"),
+    ("frictionwrench.simulation._geometry", "frictionwrench.solvers._jit"),
+    ("frictionwrench.simulation._loop", "frictionwrench.solvers._jit"),
+    ("frictionwrench.simulation._nsgs", "frictionwrench.solvers._jit"),
+    ("frictionwrench.simulation._step", "frictionwrench.solvers._jit"),
+    ("frictionwrench.studies.pool", "frictionwrench.solvers._dispatch"),
+    ("frictionwrench.studies.reproduce", "frictionwrench.metrics._patterns"),
+    ("frictionwrench.studies.reproduce", "frictionwrench.metrics._trs"),
+    ("frictionwrench.studies.reproduce", "frictionwrench.solvers._jit"),
+    ("frictionwrench.studies.reproduce", "frictionwrench.solvers.lemke._solve_lcp_range"),
+}
+
+
+def test_no_package_imports_another_ones_private_names():
+    found, bad = set(), []
+    for path, module in all_modules():
+        for mod, target, line in private_imports(path.read_text(), module, path.name == "__init__.py"):
+            if (mod, target) in PENDING_PRIVATE:
+                found.add((mod, target))
+            else:
+                bad.append(f"{path.relative_to(PACKAGE.parent)}:{line} imports {target}")
+    assert not bad, "private names imported across packages:\n" + "\n".join(sorted(set(bad)))
+    stale = PENDING_PRIVATE - found
+    assert not stale, f"these PENDING_PRIVATE imports are gone, delete them from {__file__}: {sorted(stale)}"
+
+
+@pytest.mark.parametrize("source, module, bad", [
+    ("from ..solvers._jit import njit", "frictionwrench.metrics.linear_max", True),
+    ("from ..io.output import _jsonable", "frictionwrench.io.tables", False),          # its own package
+    ("from ..io.output import _jsonable", "frictionwrench.studies.sweep", True),
+    ("from ..solvers import _jit", "frictionwrench.studies.reproduce", True),
+    ("def f():\n    from ..solvers.lemke import _solve_lcp_range\n", "frictionwrench.studies.reproduce", True),
+    ("from ..solvers import solve_box_lcp", "frictionwrench.contact.forces", False),
+    ("from .._checks import real_array", "frictionwrench.simulation.torques", False),
+    ("from ._jit import njit", "frictionwrench.solvers.lemke", False),
+])
+def test_the_checker_finds_private_imports(source, module, bad):
+    assert bool(list(private_imports(source, module, False))) == bad
+
+
 def test_every_compiled_function_uses_the_owned_cache():
     """numba's own ``cache=True`` stops the import where no cache directory is writable (a
     read-only install); every compiled function goes through ``solvers._jit.njit``."""
