@@ -137,11 +137,11 @@ def private_imports(source, module, is_package):
         if isinstance(node, ast.ImportFrom):
             for alias in node.names:
                 one = ast.ImportFrom(module=node.module, names=[alias], level=node.level)
-                (_, target), = imports(ast.unparse(one), module, is_package)
                 private = alias.name.startswith("_") and alias.name != "__version__"
-                if private and not target.endswith(f".{alias.name}") and layer(target) != layer(module) \
-                        and layer(target) not in shared:      # a private name (submodules: the loop above)
-                    yield module, f"{target}.{alias.name}", node.lineno
+                for _, target in imports(ast.unparse(one), module, is_package):
+                    if private and not target.endswith(f".{alias.name}") and layer(target) != layer(module) \
+                            and layer(target) not in shared:      # a private name (submodules: the loop above)
+                        yield module, f"{target}.{alias.name}", node.lineno
 
 
 #: private imports across packages waiting for a fix on another branch (as :data:`PENDING`): the
