@@ -13,7 +13,7 @@ from frictionwrench.metrics import piecewise as pw
 from frictionwrench.metrics._patterns import max_linear
 from frictionwrench.metrics.piecewise import piecewise_maxima
 from frictionwrench.solvers import solve_box_lcp
-from test_piecewise import arrays, check_result, dense, snake_task  # noqa: E402
+from helpers import arrays, check_result, dense, snake_task
 
 
 def random_box_lcp(rng, n, m):

@@ -8,62 +8,8 @@ from frictionwrench.errors import InputError
 from frictionwrench.metrics import MaximaProblem
 from frictionwrench.metrics import piecewise as pw
 from frictionwrench.metrics.piecewise import piecewise_maxima
-from frictionwrench.model.snake import Snake
 from frictionwrench.solvers import solve_box_lcp
-from helpers import reyes_task
-
-
-def snake_task(n_joints, **changes):
-    base = reyes_task()
-    s = base.snake
-    return base.with_(snake=Snake.uniform(n_joints + 1, s.lengths[0], s.masses[0], s.inertias[0]), **changes)
-
-
-def arrays(task, joints_deg, f_obj=None):
-    """The inputs of piecewise_maxima for configurations with the base at the origin."""
-    q = np.hstack([np.zeros((len(joints_deg), 3)), np.radians(joints_deg)])
-    b = ContactSystem.assemble(task, q, 2)
-    f = np.asarray(task.external_wrench if f_obj is None else f_obj, dtype=float)
-    c_ext = b.c_ext if f_obj is None else np.einsum("kri,r->ki", b.G, np.linalg.solve(b.I_obj, f))
-    return [b.D, b.C, c_ext, b.lo, b.hi, b.G, b.I_obj, b.W, f]
-
-
-def values(args, tau):
-    """Psi and Omega at torques tau (K, S, n_a), by the box LCP (eqs. 32-33)."""
-    D, C, c_ext, lo, hi, G, I_obj, W, f = args
-    K, S, _ = tau.shape
-    c = np.einsum("kia,ksa->ksi", C, tau) + c_ext[:, None]
-    res = solve_box_lcp(np.repeat(D, S, axis=0), c.reshape(K * S, -1), np.repeat(lo, S, axis=0),
-                        np.repeat(hi, S, axis=0))
-    assert res.found
-    lam = res.lam.reshape(K, S, -1)
-    psi = np.einsum("ksi,kij,ksj->ks", lam, D, lam)
-    a = np.linalg.solve(I_obj, (np.einsum("kri,ksi->ksr", G, lam) + f).reshape(-1, 3).T).T.reshape(K, S, 3)
-    return psi, np.einsum("ksr,rt,kst->ks", a, I_obj, a)
-
-
-def dense(args, S, rng, ball):
-    """Largest Psi, Omega over S random torques on the ellipsoid's boundary (and inside with ``ball``)."""
-    W = args[7]
-    K, m = W.shape[:2]
-    x = rng.normal(size=(K, S, m))
-    x /= np.linalg.norm(x, axis=2, keepdims=True)
-    if ball:
-        x[:, S // 2:] *= rng.uniform(size=(K, S - S // 2, 1)) ** (1 / m)
-    T = np.swapaxes(np.linalg.inv(np.linalg.cholesky(W)), 1, 2)
-    psi, omega = values(args, np.einsum("kab,ksb->ksa", T, x))
-    return psi.max(axis=1), omega.max(axis=1)
-
-
-def check_result(args, r, rtol=1e-12):
-    """Reported torques lie in the ellipsoid and attain the reported values; bounds above values."""
-    W = args[7]
-    for name in ("psi", "omega"):
-        tau = getattr(r, f"tau_{name}_max")
-        assert np.all(np.einsum("ka,kab,kb->k", tau, W, tau) <= 1 + 1e-9)
-        got = values(args, tau[:, None])[0 if name == "psi" else 1][:, 0]
-        np.testing.assert_allclose(got, getattr(r, f"{name}_max"), rtol=rtol)
-        assert np.all(getattr(r, f"{name}_max_upper") >= getattr(r, f"{name}_max"))
+from helpers import arrays, check_result, dense, reyes_task, snake_task
 
 
 @pytest.mark.parametrize("n_joints", [1, 2, 3, 4, 5])
