@@ -29,11 +29,12 @@ import numpy as np
 
 from .._checks import as_scalar
 from ..errors import InputError
+from ..model.ground import ROWS
 from ..model.snake import perp
 from ..model.task import PushingTask, check_scenario
 
 #: the fields with a leading batch axis in a batch
-_BATCHED = ("q", "A", "J_s", "G", "M_s", "D", "C", "c_ext", "lo", "hi", "W", "Minv_B", "Minv_Js")
+_BATCHED = ("q", "A", "J_s", "G", "M_s", "D", "C", "c_ext", "lo", "hi", "W", "Minv_B", "Minv_Js", "semi_axes")
 
 
 @dataclass(frozen=True, eq=False)
@@ -62,6 +63,7 @@ class ContactSystem:
     W: np.ndarray        #: (..., n_a, n_a) torque-region metric B^T M_s^-1 B, eq. 34
     Minv_B: np.ndarray   #: (..., n_s, n_a) M_s^-1 B
     Minv_Js: np.ndarray  #: (..., n_s, n_c) M_s^-1 J_s^T
+    semi_axes: np.ndarray  #: (..., n_b) semi-axes of the rows of :attr:`blocks` (N, N m); n_b = 0 without
 
     # -- assembly ------------------------------------------------------------------------
     @classmethod
@@ -86,11 +88,13 @@ class ContactSystem:
         Q = q[None] if q.ndim == 1 else q
         K = Q.shape[0]
         wheels = list(task.wheel_links) if scenario != 1 else []
+        ground = task.ground_contacts(mu) if scenario != 1 else None
         m = len(task.contacts)
-        u, Jp, M_s = snake.assembly_terms(Q, [ct.link for ct in task.contacts] + wheels,
-                                          [ct.position for ct in task.contacts]
-                                          + list(task.wheel_positions)[:len(wheels)])
+        extra = (list(ground.links), list(ground.positions)) if ground else (wheels, list(task.wheel_positions))
+        u, Jp, M_s = snake.assembly_terms(Q, [ct.link for ct in task.contacts] + extra[0],
+                                          [ct.position for ct in task.contacts] + extra[1][:len(extra[0])])
         J_c, G_c, lo, hi = _contact_block(task, Q, u, Jp[:, :m])
+        axes = np.zeros(0)
         if wheels:                          # no lateral slip t_k . v_k = 0, eq. 10; |lambda_k| <= b_k, eq. 11
             t_w = perp(u[:, wheels])[..., None]                            # (K, n_w, 2, 1)
             J_w = t_w[:, :, 0] * Jp[:, m:, 0] + t_w[:, :, 1] * Jp[:, m:, 1]
@@ -98,6 +102,15 @@ class ContactSystem:
             G = np.concatenate([G_c, np.zeros((K, 3, len(wheels)))], axis=2)
             b = task.friction_bounds(mu) if scenario == 2 else np.full(len(wheels), np.inf)
             lo, hi = lo + list(-b), hi + list(b)
+        elif ground:
+            J_g = _ground_rows(snake, u, Jp[:, m:], ground)
+            J_s = np.concatenate([J_c, J_g], axis=1)
+            G = np.concatenate([G_c, np.zeros((K, 3, J_g.shape[1]))], axis=2)
+            axes = ground.semi_axes().ravel()
+            free = np.where(axes > 0, np.inf, 0.0) if scenario == 3 else np.full(axes.size, np.inf)
+            lo, hi = lo + list(-free), hi + list(free)
+            if scenario == 3:
+                axes = np.zeros(0)
         else:
             J_s, G = J_c, G_c
         B = snake.actuation()
@@ -116,7 +129,7 @@ class ContactSystem:
                   0.5 * (D + np.swapaxes(D, 1, 2)), -J_s @ Minv_B,
                   Gt @ (Ioi @ np.asarray(task.external_wrench, dtype=float)),
                   np.broadcast_to(np.array(lo), (K, n_c)).copy(), np.broadcast_to(np.array(hi), (K, n_c)).copy(),
-                  0.5 * (W + np.swapaxes(W, 1, 2)), Minv_B, Minv_Js)
+                  0.5 * (W + np.swapaxes(W, 1, 2)), Minv_B, Minv_Js, np.broadcast_to(axes, (K, axes.size)).copy())
         return out[0] if q.ndim == 1 else out
 
     @classmethod
@@ -143,8 +156,10 @@ class ContactSystem:
 
     def _layout(self):
         t = self.task
-        return (self.scenario, t.contact_type, t.welded_base, t.wheel_links, t.external_wrench, t.snake.n_dof,
-                tuple(np.diag(self.I_obj)), tuple((ct.link, ct.side, ct.touches, ct.mu) for ct in t.contacts))
+        ground = None if t.ground is None else (t.ground.model, t.ground_contacts().links)
+        return (self.scenario, t.contact_type, t.welded_base, t.wheel_links, ground, t.external_wrench,
+                t.snake.n_dof, tuple(np.diag(self.I_obj)), tuple((ct.link, ct.side, ct.touches, ct.mu)
+                                                                 for ct in t.contacts))
 
     def as_batch(self):
         """This system as a batch: itself if it is one, else the batch of one (leading axis of length 1)."""
@@ -217,6 +232,23 @@ class ContactSystem:
         return cone_rows(self.task)
 
     @property
+    def blocks(self):
+        """The rows of each ground contact's ellipsoid block (scenario 2 with a ground, docs/model.md
+        section 10), a tuple of row tuples; their semi-axes are :attr:`semi_axes`. Empty otherwise."""
+        if self.semi_axes.shape[-1] == 0:
+            return ()
+        rows = self.task.ground.n_rows
+        first = self.n_contact_rows
+        count = self.semi_axes.shape[-1] // rows
+        return tuple(tuple(range(first + i * rows, first + (i + 1) * rows)) for i in range(count))
+
+    @property
+    def has_ground(self):
+        """True where ground contacts have limit sets (scenario 2 with a ground): :func:`solve_contact`
+        then solves a cone program (:func:`frictionwrench.solvers.socp.solve_socp`)."""
+        return self.semi_axes.shape[-1] > 0
+
+    @property
     def has_cones(self):
         """True where some contact has friction (``mu > 0``): then :func:`solve_contact` solves
         the mixed box-and-cone problem."""
@@ -224,9 +256,13 @@ class ContactSystem:
 
     @property
     def row_names(self):
-        """``"contact"`` (or ``"contact x"``, ``"contact y"``) then ``"wheel <link>"``, the link
-        numbered as problem files count it (1..n_links; ``task.wheel_links`` are 0-based)."""
+        """``"contact"`` (or ``"contact x"``, ``"contact y"``) then ``"wheel <link>"`` (or ``"ground <link>
+        t"``, ``n``, ``m``), the link numbered as problem files count it (1..n_links; ``task.wheel_links``
+        are 0-based)."""
         wheels = [f"wheel {k + 1}" for k in self.task.wheel_links] if self.scenario != 1 else []
+        ground = self.task.ground_contacts() if self.scenario != 1 else None
+        if ground:
+            wheels = [f"ground {k + 1} {row}" for k in ground.links for row in ROWS[ground.model]]
         if _general_contacts(self.task):
             many = len(self.task.contacts) > 1
             contact = []
@@ -320,6 +356,20 @@ def _contact_block(task, Q, u, Jp):
     J_c = (n_vec[:, :1] * Jp[:, 0, 0] + n_vec[:, 1:] * Jp[:, 0, 1])[:, None]    # n . (v_obj,p - v_link,p) >= 0
     G_c = np.stack([n_vec[:, 0], n_vec[:, 1], r[:, 0] * n_vec[:, 1] - r[:, 1] * n_vec[:, 0]], 1)[..., None]
     return J_c, G_c, [0.0], [np.inf]
+
+
+def _ground_rows(snake, u, Jp, ground):
+    """Rows of the ground contacts (docs/model.md section 10), (K, n_ground * rows, n_s): the velocity of
+    each contact point along its link's axis ``u_k`` and normal ``perp(u_k)`` (the wheel rows' sign
+    convention) and, for a limit surface, the link's angular velocity."""
+    links = list(ground.links)
+    t_vec, n_vec = u[:, links], perp(u[:, links])                                    # (K, n_g, 2)
+    rows = [t_vec[..., :1] * Jp[..., 0, :] + t_vec[..., 1:] * Jp[..., 1, :],
+            n_vec[..., :1] * Jp[..., 0, :] + n_vec[..., 1:] * Jp[..., 1, :]]
+    if ground.model == "limit-surface":
+        rows.append(np.broadcast_to(snake.angular_jacobians()[links], rows[0].shape))
+    J = np.stack(rows, axis=2)                                                       # (K, n_g, rows, n_s)
+    return J.reshape(J.shape[0], -1, J.shape[-1])
 
 
 # -- several contacts, friction at them, obstacles (docs/model.md section 9) ----------------

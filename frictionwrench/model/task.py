@@ -1,4 +1,4 @@
-"""A pushing task: snake, object, the object contact, the passive wheels and friction.
+"""A pushing task: snake, object, the object contact, the passive wheels (or a ground) and friction.
 
 docs/model.md section 2. Links are 0-based here (link 1 of the paper is 0). The object
 contact lies at distance ``contact_position`` (m) from the tail end of
@@ -17,6 +17,10 @@ tuple of :class:`~frictionwrench.model.contact.Contact`. Without it the task has
 frictionless object contact of ``contact_link``, ``contact_position``, ``side``; with it those
 three fields mirror the first contact (the reference of :meth:`PushingTask.com_polar` and of the
 object's ``com_offset``).
+
+Ground friction instead of wheels (docs/model.md section 10): ``ground``, a
+:class:`~frictionwrench.model.ground.Ground` of anisotropic Coulomb friction or limit surfaces; the
+task then has no wheels and ``mu`` scales the ground's coefficients.
 """
 
 from dataclasses import dataclass, replace
@@ -27,6 +31,7 @@ from .._checks import as_scalar, as_vector, link_index
 from ..errors import InputError
 from .body import RigidObject
 from .contact import Contact
+from .ground import Ground
 from .snake import Snake
 
 SCENARIOS = (1, 2, 3)
@@ -59,8 +64,10 @@ class PushingTask:
         0-based links with passive wheels; default every link but ``contact_link``.
     wheel_positions : sequence of float, optional
         m from each wheel link's tail; default the link COM.
-    mu : float
-        Static friction coefficient of the wheels (scenario 2), >= 0.
+    mu : float, optional
+        Static friction coefficient of the wheels (scenario 2), >= 0; default 0.1. With a
+        ``ground``: the scale of its coefficients (the largest ``mu_lat`` becomes ``mu``, every
+        ratio kept); default the largest ``mu_lat`` as given.
     g : float
         Gravity (m/s^2), > 0.
     external_wrench : (float, float, float)
@@ -79,6 +86,9 @@ class PushingTask:
         frictionless object contact of ``contact_link``, ``contact_position``, ``side``, which
         are set from ``contacts[0]`` when ``contacts`` is given. The object's ``com_offset`` is
         taken in the frame of the first contact that touches the object.
+    ground : Ground, optional
+        Ground friction at the listed links instead of wheels (docs/model.md section 10); the
+        task then has no ``wheel_links``.
     """
 
     snake: Snake
@@ -88,12 +98,13 @@ class PushingTask:
     side: int = 1
     wheel_links: tuple = None
     wheel_positions: tuple = None
-    mu: float = 0.1
+    mu: float = None
     g: float = 9.81
     external_wrench: tuple = (0.0, 0.0, 0.0)
     welded_base: bool = False
     contact_type: str = "normal"
     contacts: tuple = None
+    ground: Ground = None
 
     def __post_init__(self):
         set_ = lambda k, v: object.__setattr__(self, k, v)  # noqa: E731 (frozen dataclass)
@@ -128,7 +139,12 @@ class PushingTask:
                                              or self.contacts[0].touches != "object"):
             raise InputError("contact_type='point' needs the one frictionless object contact; got contacts="
                              f"{list(self.contacts)}")
-        if self.wheel_links is None:
+        if self.ground is not None and not isinstance(self.ground, Ground):
+            raise InputError(f"ground must be a Ground (or None: wheels), got {type(self.ground).__name__}")
+        if self.ground is not None and self.wheel_links:
+            raise InputError(f"a task with a ground ({self.ground.model!r}) has no wheels; got wheel_links="
+                             f"{list(self.wheel_links)}")
+        if self.wheel_links is None or self.ground is not None:
             wheels = self._default_wheels()
         else:
             wheels = tuple(link_index("wheel_links", k, n) for k in self.wheel_links)
@@ -148,8 +164,12 @@ class PushingTask:
                 if not 0 <= p <= self.snake.lengths[k]:
                     raise InputError(f"wheel_positions: {p} m is off link {k} (length {self.snake.lengths[k]} m)")
         set_("wheel_positions", positions)
+        if self.mu is None:
+            set_("mu", 0.1 if self.ground is None else self.ground.reference_mu())
         set_("mu", as_scalar("mu", self.mu, nonnegative=True))
         set_("g", as_scalar("g", self.g, positive=True))
+        if self.ground is not None:
+            self.ground_contacts()                  # its links and positions checked against the snake
         set_("external_wrench", tuple(as_vector("external_wrench", self.external_wrench, 3)))
 
     def _check_contacts(self, contacts):
@@ -186,7 +206,9 @@ class PushingTask:
                                          for ct in self.contacts))
 
     def _default_wheels(self):
-        """Every link carrying no contact (and not link 0 if it is welded)."""
+        """Every link carrying no contact (and not link 0 if it is welded); none with a ground."""
+        if self.ground is not None:
+            return ()
         return tuple(i for i in range(self.snake.n_links)
                      if i not in self.contact_links and not (self.welded_base and i == 0))
 
@@ -220,6 +242,8 @@ class PushingTask:
         else:
             changes = dict(changes)
             changes["contacts"] = None if changes["contacts"] is None else tuple(changes["contacts"])
+        if "ground" in changes and "mu" not in changes:
+            derive["mu"] = None                    # the new ground's own coefficients (or the wheels' 0.1)
         # the wheels move only together with positions at their defaults (the link COMs):
         # explicit positions belong to the links they were given for
         if self.wheel_positions == self._default_positions(self.wheel_links) or "wheel_positions" in changes:
@@ -231,6 +255,14 @@ class PushingTask:
     def _mid(self, ct):
         """``ct`` with its position None (the middle, derived again) where it is at the middle."""
         return replace(ct, position=None) if ct.position == self.snake.lengths[ct.link] / 2 else ct
+
+    def ground_contacts(self, mu=None):
+        """The ground resolved on the snake (:class:`~frictionwrench.model.ground.GroundContacts`), its
+        coefficients scaled to ``mu`` (default the task's); None for a task with wheels."""
+        if self.ground is None:
+            return None
+        mu = self.mu if mu is None else as_scalar("mu", mu, nonnegative=True)
+        return self.ground.resolve(self.snake, self.g, None if mu == self.ground.reference_mu() else mu)
 
     def friction_bounds(self, mu=None):
         """``b_k = m_k g mu`` for each wheel (N), eq. 11."""
