@@ -21,6 +21,11 @@ links 1..n_links from the tail, as in the paper)::
               errors name the table as contacts[1], contacts[2], ... (counted from 1)
     [wheels]  links (list, optional: default every link but the contact link(s)),
               positions (m, optional), mu (>= 0), g (m/s^2, optional)
+    [ground]  instead of [wheels] (docs/model.md section 10): model ("wheels", the default: the
+              [wheels] table; "coulomb" or "limit-surface"), mu_long, mu_lat (>= 0, one value or
+              one per ground link), links (list, optional: default every link, the contact links
+              included), positions (m, "coulomb" only, optional: default each link's COM), g
+              (m/s^2, optional)
     [grid]    start, stop, step (deg): the joint values of each joint
     [[obstacles]] fixed bodies of a simulation (docs/simulation.md): type ("half-plane" with
               point and normal = [x, y], the normal out of the obstacle; or "segment" with a, b =
@@ -53,6 +58,7 @@ from ..model.contact import TOUCHES, Contact
 from ..model.shapes import Geometry
 from .geometry import read_geometry
 from .grid import GRID_DEFAULT, grid_configurations, grid_values
+from .ground import read_ground
 from .schema import KEYS, LIMITS, REQUIRED
 
 #: largest problem file read (bytes): problem files are a few kB
@@ -322,6 +328,10 @@ def _task(r, snake, obj):
             if p > snake.lengths[k]:
                 r.fail("wheels.positions", f"= {p:g} m is off link {k + 1} (length {snake.lengths[k]:g} m)")
         positions = tuple(positions)
+    ground, ground_g = read_ground(r, snake)
+    if ground is not None:
+        return PushingTask(snake, obj, c, position, 1 if side == "left" else -1, g=ground_g, contacts=contacts,
+                           ground=ground)
     mu = r.number("wheels.mu", r.get("wheels.mu", 0.1))
     g = r.number("wheels.g", r.get("wheels.g", 9.81))
     if wheels == ():

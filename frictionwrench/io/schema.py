@@ -3,13 +3,15 @@ described in :mod:`frictionwrench.io.problem`)."""
 
 #: the keys each table may hold ("" the top level; "snake:urdf" a [snake] table with urdf)
 KEYS = {
-    "": {"name", "description", "snake", "object", "contact", "contacts", "wheels", "grid", "example", "obstacles"},
+    "": {"name", "description", "snake", "object", "contact", "contacts", "wheels", "ground", "grid", "example",
+         "obstacles"},
     "snake": {"n_links", "length", "mass", "inertia", "com", "base_point", "radius"},
     "snake:urdf": {"urdf", "head_length", "base_point", "radius"},     # [snake] with urdf: the links from the URDF
     "object": {"kappa", "mass", "inertia", "com_offset", "shape", "radius", "sides", "mu_ground"},
     "contact": {"link", "position", "side"},
     "contacts": {"link", "position", "side", "touches", "mu"},
     "wheels": {"links", "positions", "mu", "g"},
+    "ground": {"model", "mu_long", "mu_lat", "links", "positions", "g"},
     "grid": {"start", "stop", "step"},
     "example": {"joints"},
     "obstacles": {"type", "point", "normal", "a", "b", "radius", "mu", "restitution"},
@@ -30,6 +32,9 @@ LIMITS = {
     "wheels.mu": (0.0, 1e6, ""),
     "contacts.mu": (0.0, 1e6, ""),
     "wheels.g": (1e-3, 1e3, "m/s^2"),
+    "ground.mu_long": (0.0, 1e6, ""),
+    "ground.mu_lat": (0.0, 1e6, ""),
+    "ground.g": (1e-3, 1e3, "m/s^2"),
     "grid.start": (-360.0, 360.0, "deg"),
     "grid.stop": (-360.0, 360.0, "deg"),
     "grid.step": (0.0, 720.0, "deg"),
