@@ -303,6 +303,34 @@ def _factor_free(Dk, free, m, L, rd, flag, kappa, slot):
 
 
 @njit(inline="always")
+def box_row_residual(t, s, xi, lo, hi, d, idiag, ibox):
+    """The row-wise relative residual of one box row (:func:`frictionwrench.solvers.result.row_residuals`):
+    ``t = w_i``, ``s`` its terms ``|c_i| + sum_j |D_ij lam_j|``, ``xi = lam_i``, ``d = D_ii``, ``idiag = 1 / d``
+    (0 where ``d <= 0``), ``ibox = 1 / max(|lo|, |hi|)`` (0 where a bound is infinite)."""
+    q = 0.0
+    if xi < lo or xi > hi:
+        q = np.inf
+    elif d > 0.0:  # the natural map in lam units, against the row's terms (/ d) and its box
+        el = abs(xi - min(max(xi - t * idiag, lo), hi))
+        if el > 0.0:   # against the box: with w_i shrunk by its round-off (ROUNDOFF s)
+            ws = max(0.0, abs(t) - ROUNDOFF * s) * (1.0 if t > 0.0 else -1.0)
+            eb = abs(xi - min(max(xi - ws * idiag, lo), hi))
+            q = max(d * el / s if s > 0.0 else np.inf, eb * ibox)
+    else:
+        if lo < xi < hi:
+            e = abs(t)
+        elif lo == hi:
+            e = 0.0
+        elif xi == lo:
+            e = max(0.0, -t)
+        else:
+            e = max(0.0, t)
+        if e > 0.0:
+            q = e / s if s > 0.0 else np.inf
+    return q
+
+
+@njit(inline="always")
 def _check_one(Dk, ck, lok, hik, xk, wk, ak, unroll, idiag, ibox):
     """``w = D x + c``, the active bounds, the natural-map residual and the row-wise relative
     residual of one problem (see :func:`frictionwrench.solvers.result.row_residuals`);
@@ -326,28 +354,7 @@ def _check_one(Dk, ck, lok, hik, xk, wk, ak, unroll, idiag, ibox):
         r = abs(xi - min(max(xi - t, lo), hi))
         finite = finite and np.isfinite(r) and np.isfinite(s)
         res = max(res, r)
-        d = Dk[i, i]
-        q = 0.0
-        if xi < lo or xi > hi:
-            q = np.inf
-        elif d > 0.0:  # the natural map in lam units, against the row's terms (/ d) and its box
-            el = abs(xi - min(max(xi - t * idiag[i], lo), hi))
-            if el > 0.0:   # against the box: with w_i shrunk by its round-off (ROUNDOFF s)
-                ws = max(0.0, abs(t) - ROUNDOFF * s) * (1.0 if t > 0.0 else -1.0)
-                eb = abs(xi - min(max(xi - ws * idiag[i], lo), hi))
-                q = max(d * el / s if s > 0.0 else np.inf, eb * ibox[i])
-        else:
-            if lo < xi < hi:
-                e = abs(t)
-            elif lo == hi:
-                e = 0.0
-            elif xi == lo:
-                e = max(0.0, -t)
-            else:
-                e = max(0.0, t)
-            if e > 0.0:
-                q = e / s if s > 0.0 else np.inf
-        rel = max(rel, q)
+        rel = max(rel, box_row_residual(t, s, xi, lo, hi, Dk[i, i], idiag[i], ibox[i]))
         ak[i] = -1 if xi <= lo else (1 if xi >= hi else 0)
     if not finite:
         return np.nan, np.nan
