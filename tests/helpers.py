@@ -138,3 +138,50 @@ def random_friction_contact(rng, n_contacts, mu=0.5, sparse=True):
     M = (J @ inv @ J.T).tocsr()
     q = J @ rng.normal(size=3 * n_bodies)
     return (M if sparse else M.toarray()), q, np.full(n_contacts, mu)
+
+
+def ground_system(task, q, model="coulomb", mu_long=0.05, mu_lat=0.1, links=None):
+    """The cone program of a ground with friction (MODEL.md "Ground friction") for the tests: the
+    task's object contact rows (scenario 1), then per listed link (default every link) its rows along
+    ``u_k``, ``u_k^perp`` (and, ``"limit-surface"``, its rotation), with the sign convention of the
+    wheel rows (``A = [-J_s, G^T]``, zero grasp columns). Returns ``(D, C, c_ext, lo, hi, blocks,
+    semi_axes)``: ``w = D lam + C tau + c_ext``, bounds of the box rows, the blocks' rows and their
+    semi-axes ``(mu_long N_k, mu_lat N_k[, mu_lat N_k L_k / 4])``, ``N_k = m_k g``."""
+    from frictionwrench.contact import ContactSystem
+    from frictionwrench.model.snake import perp
+
+    snake = task.snake
+    base = ContactSystem.assemble(task, q, 1)
+    links = list(range(snake.n_links)) if links is None else list(links)
+    J = snake.link_jacobians(q)                                   # (n_l, 3, n_s)
+    u = np.stack([np.cos(snake.link_angles(q)), np.sin(snake.link_angles(q))], axis=-1)
+    rows = []
+    for k in links:
+        dirs = [u[k], perp(u[k])]
+        for d in dirs:
+            rows.append(-(d @ J[k, :2]))
+        if model == "limit-surface":
+            rows.append(-J[k, 2])
+    n_obj = 3
+    A = np.concatenate([base.A, np.concatenate([np.array(rows), np.zeros((len(rows), n_obj))], axis=1)])
+    n_s = base.M_s.shape[0]
+    Iinv = np.zeros((n_s + n_obj, n_s + n_obj))
+    Iinv[:n_s, :n_s] = np.linalg.inv(base.M_s)
+    Iinv[n_s:, n_s:] = np.linalg.inv(base.I_obj)
+    D = A @ Iinv @ A.T
+    D = 0.5 * (D + D.T)
+    Bfull = np.zeros((n_s + n_obj, base.B.shape[1]))
+    Bfull[:n_s] = base.B
+    C = A @ Iinv @ Bfull
+    f = np.zeros(n_s + n_obj)
+    f[n_s:] = task.external_wrench
+    c_ext = A @ Iinv @ f
+    m = base.A.shape[0]
+    size = 3 if model == "limit-surface" else 2
+    blocks = [tuple(range(m + size * j, m + size * (j + 1))) for j in range(len(links))]
+    N = snake.masses[links] * task.g
+    axes = [mu_long * N, mu_lat * N] + ([mu_lat * N * snake.lengths[links] / 4] if size == 3 else [])
+    lo = np.full(D.shape[0], -np.inf)
+    hi = np.full(D.shape[0], np.inf)
+    lo[:m], hi[:m] = base.lo, base.hi
+    return D, C, c_ext, lo, hi, blocks, np.stack(axes, axis=1).reshape(-1)

@@ -64,9 +64,21 @@ class _Locator(caching._SourceFileBackedLocatorMixin, caching._CacheLocator):
         self._py_file = py_file
         self._lineno = py_func.__code__.co_firstlineno
         self._cache_path = str(_DIR)
+        self._sources = tuple(getattr(py_func, "_fw_sources", ()))
 
     def get_cache_path(self):
         return self._cache_path
+
+    def get_source_stamp(self):
+        """The digest of the function's source file and of the ``sources`` it was compiled with (numba
+        checks only the first: a kernel that calls compiled functions of other files lists them)."""
+        stamp = super().get_source_stamp()
+        if not self._sources:
+            return stamp
+        digest = hashlib.sha256(stamp if isinstance(stamp, bytes) else repr(stamp).encode())
+        for path in self._sources:
+            digest.update(Path(path).read_bytes())
+        return digest.digest()
 
     @classmethod
     def from_function(cls, py_func, py_file):
@@ -123,9 +135,11 @@ class _Cache(caching.FunctionCache):
             return None
 
 
-def njit(func=None, **options):
-    """``numba.njit(**options)`` cached in :func:`cache_dir` (in memory if there is none)."""
+def njit(func=None, sources=(), **options):
+    """``numba.njit(**options)`` cached in :func:`cache_dir` (in memory if there is none); a cached
+    version is reused only while its source file and the files ``sources`` are unchanged."""
     def wrap(f):
+        f._fw_sources = tuple(str(p) for p in sources)
         dispatcher = numba.njit(**options)(f)
         if _DIR is not None:
             try:

@@ -69,11 +69,18 @@ def register(name, module, package=None, extra=None, tolerances=None, **fixed):
 
 def _load(name):
     """The backend object of ``name``."""
-    if not isinstance(name, str) or name not in BACKENDS:
-        raise InputError(f"solver={name!r} is unknown; known solvers: {sorted(BACKENDS)}")
-    if name in _loaded:
-        return _loaded[name]
-    entry = BACKENDS[name]
+    return load_backend(name, BACKENDS, _loaded)
+
+
+def load_backend(name, table, loaded):
+    """The backend object of ``name`` from ``table`` (name -> :class:`Entry`), built once and kept in
+    ``loaded``: InputError for an unknown name, SolverNotAvailable (with the extra that installs it)
+    where its package does not import."""
+    if not isinstance(name, str) or name not in table:
+        raise InputError(f"solver={name!r} is unknown; known solvers: {sorted(table)}")
+    if name in loaded:
+        return loaded[name]
+    entry = table[name]
     hint = install_hint(entry.extra) if entry.extra else f"pip install {entry.package}"
     try:
         mod = importlib.import_module(entry.module)
@@ -85,7 +92,7 @@ def _load(name):
                                  f"{entry.fixed.get('method')!r}; install it with: {hint}")
     backend = mod.make(name=name, **entry.fixed)
     assert isinstance(backend, Backend), f"{entry.module}.make does not build a Backend"
-    _loaded[name] = backend
+    loaded[name] = backend
     return backend
 
 

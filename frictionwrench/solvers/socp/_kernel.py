@@ -29,13 +29,12 @@ answers do not depend on how a batch is split into chunks.
 
 import numpy as np
 
-from .._jit import njit
+from ._linalg import kernel
+
 from .._kernel import box_row_residual
 from .._dispatch import CHUNK
 from ..tolerances import ROUNDOFF
-from ._linalg import EIGEN
-from ._null import null_search
-from ._pattern import (INCONSISTENT, NOT_PSD, OK, SLOTS, WANTS_STICK, build_entry, pattern_solve, slot_of)
+from ._pattern import BALL, FIXED, FREE, HI, LO
 
 SOLVED, MAX_ITER, NOT_FINITE, NOT_CONVEX, FALLBACK_FAILED = range(5)
 #: message of each status code of the kernel (index = code)
@@ -46,15 +45,13 @@ STATUS_TEXT = (
     "D is not positive semidefinite",
     "no pattern solves the program (the fallback path did not converge)",
 )
-FREE, LO, HI, FIXED, BALL = 0, -1, 1, 2, 3  #: row states; balls: 0 stick, 1 slide
-STICK, SLIDE = 0, 1
 #: paths (extras["path"]): the previous problem's pattern, every row free, the fallback
 WARM, COLD, FALLBACK = 0, 1, 2
 CACHE_N = 60  #: largest n whose pattern factors are kept (masks of n bits)
 SEEN = 16  #: patterns remembered per problem to detect a cycle
 
 
-@njit()
+@kernel()
 def _natural_map(lam, sc, rows, a0, a1, w, d, shrink, terms):
     """``|| x - P(x - w^ / d) ||`` of a ball (``x = lam / s``, ``w^ = s w``; ``shrink``: ``w^`` less its
     round-off ``ROUNDOFF s terms``)."""
@@ -80,7 +77,7 @@ def _natural_map(lam, sc, rows, a0, a1, w, d, shrink, terms):
     return np.sqrt(e)
 
 
-@njit()
+@kernel()
 def ball_residual(w, terms, lam, sc, Dk, rows, a0, a1):
     """The relative residual of the ball on rows ``rows[a0:a1]`` (semi-axes ``sc``):
     :func:`frictionwrench.solvers.socp.residual.ball_residual`."""
@@ -115,7 +112,7 @@ def ball_residual(w, terms, lam, sc, Dk, rows, a0, a1):
     return max(feas, e / tn if e > 0.0 else 0.0)
 
 
-@njit()
+@kernel()
 def check_one(Dk, ck, lok, hik, sck, ptr, rows, lam, w, terms, rowq):
     """``w = D lam + c``, the terms ``|c| + |D| |lam|`` and the relative residual of every row
     (``rowq``; a ball's at each of its rows) of one answer; returns the largest (NaN if ``lam`` is not
@@ -148,7 +145,7 @@ def check_one(Dk, ck, lok, hik, sck, ptr, rows, lam, w, terms, rowq):
     return worst if finite else np.nan
 
 
-@njit(nogil=True)
+@kernel(nogil=True)
 def _check_range(D, c, lo, hi, scale, ball_ptr, ball_rows, start, stop, lam, w, rel, rowq):
     """The check of :func:`check_one` on problems ``start:stop`` (any backend's answers ``lam``)."""
     n = c.shape[1]
@@ -160,7 +157,7 @@ def _check_range(D, c, lo, hi, scale, ball_ptr, ball_rows, start, stop, lam, w, 
                            ball_rows[k // gs], lam[k], w[k], terms, rowq[k])
 
 
-@njit()
+@kernel()
 def _prepare_matrix(Dk, sck, ptr, rows, sig, Dp, jw, bst, brow, bblk, curv, inball):
     """The scaled matrix ``D' = sig D sig``, its Jacobi weights and the balls (module docstring);
     returns the number of balls."""
@@ -191,135 +188,12 @@ def _prepare_matrix(Dk, sck, ptr, rows, sig, Dp, jw, bst, brow, bblk, curv, inba
     return nb
 
 
-@njit()
-def _pattern_step(Dp, cp, jw, rs, bs, nu, x, lo_s, hi_s, nb, bst, brow, curv, tol, cached, F, S,
-                  sb_ptr, sbb, nus, curvs, r, tr, tag_f, tag_s, kinds, conds, oks, V, IV, K, T, A, u, t, bt, y,
-                  H, L, Z, G, Lg, g):
-    """Solve the current pattern (:func:`._pattern.pattern_solve`), its factors from the table or
-    built into it; ``x`` and the sliding balls' ``nu`` updated. Returns ``(code, ball, iterations,
-    condition estimate)``."""
-    n = Dp.shape[0]
-    mF, p, ms = 0, 0, 0
-    fmask, smask = 0, 0
-    for i in range(n):
-        if rs[i] == FREE:
-            F[mF] = i
-            mF += 1
-            fmask |= 1 << i if cached else 0
-        elif rs[i] == LO:
-            x[i] = lo_s[i]
-        elif rs[i] == HI:
-            x[i] = hi_s[i]
-    sb_ptr[0] = 0
-    for k in range(nb):
-        for q in range(bst[k], bst[k + 1]):
-            i = brow[q]
-            if bs[k] == STICK:
-                F[mF] = i
-                mF += 1
-                fmask |= 1 << i if cached else 0
-            else:
-                S[p] = i
-                p += 1
-                smask |= 1 << i if cached else 0
-        if bs[k] == SLIDE:
-            sbb[ms] = k
-            nus[ms] = nu[k]
-            curvs[ms] = curv[k]
-            ms += 1
-            sb_ptr[ms] = p
-    slot, hit = slot_of(fmask, smask, tag_f, tag_s, cached)
-    if not hit:
-        kinds[slot], conds[slot], oks[slot] = build_entry(Dp, jw, F, mF, S, p, A, V[slot], IV[slot], K[slot],
-                                                          T[slot], u, t)
-        tag_f[slot], tag_s[slot] = (fmask, smask) if cached else (-1, -1)
-    if not oks[slot]:
-        return NOT_PSD, -1, 0, np.inf
-    for i in range(n):  # r = -(c + D_:B x_B), tr its terms
-        s, a = -cp[i], abs(cp[i])
-        for j in range(n):
-            if rs[j] == LO or rs[j] == HI or rs[j] == FIXED:
-                s -= Dp[i, j] * x[j]
-                a += abs(Dp[i, j] * x[j])
-        r[i], tr[i] = s, a
-    code, ball, its, growth = pattern_solve(Dp, jw, F, mF, S, p, sb_ptr, ms, curvs, kinds[slot], V[slot], IV[slot],
-                                            K[slot], T[slot], r, tr, nus, x, u, t, bt, y, H, L, Z, G, Lg, g)
-    for q in range(ms):
-        nu[sbb[q]] = nus[q]
-    if code == OK and kinds[slot] == EIGEN:
-        _null_fix(x, rs, bs, lo_s, hi_s, jw, nb, bst, brow, F, mF, V[slot], IV[slot], tr, tol)
-    return code, (sbb[ball] if ball >= 0 else -1), its, max(conds[slot], growth)
-
-
-@njit()
-def _null_fix(x, rs, bs, lo_s, hi_s, jw, nb, bst, brow, F, mF, V, ivals, tr, tol):
-    """Where the free rows' least-norm ``x`` leaves a sticking ball or a free row's bounds, move it
-    within the null space of the free block onto a point that keeps them all (:mod:`._null`), if
-    there is one."""
-    bad = False
-    for a in range(mF):
-        i = F[a]
-        if rs[i] == FREE:
-            slack = tol * (tr[i] / jw[i] + abs(x[i]))
-            bad = bad or x[i] < lo_s[i] - slack or x[i] > hi_s[i] + slack
-    for k in range(nb):
-        if bs[k] == STICK:
-            s = 0.0
-            for q in range(bst[k], bst[k + 1]):
-                s += x[brow[q]] ** 2
-            bad = bad or s > (1.0 + tol) ** 2
-    if not bad:
-        return
-    q = 0
-    for e in range(mF):
-        if ivals[e] == 0.0:
-            q += 1
-    Nb = np.empty((mF, q))
-    x0 = np.empty(mF)
-    at = np.full(x.shape[0], -1, dtype=np.int64)
-    for a in range(mF):
-        x0[a] = x[F[a]]
-        at[F[a]] = a
-        c = 0
-        for e in range(mF):
-            if ivals[e] == 0.0:
-                Nb[a, c] = V[a, e] / np.sqrt(jw[F[a]])
-                c += 1
-    nk = 0
-    krow, kptr = np.empty(2 * mF, dtype=np.int64), np.zeros(2 * mF + 1, dtype=np.int64)
-    kind, klo, khi, kscale = (np.empty(2 * mF, dtype=np.int64), np.empty(2 * mF), np.empty(2 * mF),
-                              np.empty(2 * mF))
-    for k in range(nb):
-        if bs[k] == STICK:
-            for p in range(bst[k], bst[k + 1]):
-                krow[kptr[nk] + p - bst[k]] = at[brow[p]]
-            kptr[nk + 1] = kptr[nk] + bst[k + 1] - bst[k]
-            kind[nk], kscale[nk] = 0, 1.0
-            nk += 1
-    for a in range(mF):
-        i = F[a]
-        for side in (1, 2):
-            bound = lo_s[i] if side == 1 else hi_s[i]
-            if rs[i] == FREE and np.isfinite(bound):
-                krow[kptr[nk]] = a
-                kptr[nk + 1] = kptr[nk] + 1
-                kind[nk], klo[nk], khi[nk] = side, lo_s[i], hi_s[i]
-                kscale[nk] = tr[i] / jw[i] + abs(x[i]) + abs(bound)
-                nk += 1
-    y = np.empty(q)
-    if q > 0 and nk > 0 and null_search(q, nk, krow, kptr, kind, klo, khi, kscale, x0, Nb, y):
-        for a in range(mF):
-            s = x0[a]
-            for c in range(q):
-                s += Nb[a, c] * y[c]
-            x[F[a]] = s
-
-
-@njit()
-def _kkt_update(Dp, cp, x, rs, bs, nu, lo_s, hi_s, jw, nb, bst, brow, curv, tol, wp, tp):
-    """Flip every row and ball whose condition the pattern did not impose and its answer violates
-    (module docstring); returns the number of flips. With none, the answer is moved onto its set
-    (free rows clipped to their bounds, sticking balls scaled into the ball) by less than ``tol``."""
+@kernel()
+def kkt_box(Dp, cp, x, rs, nu, lo_s, hi_s, jw, nb, bst, brow, tol, wp, tp):
+    """Flip every box row whose condition the pattern did not impose and its answer violates (a free
+    row outside its bounds goes to that bound, a row at a bound pushed away from it becomes free);
+    returns the number of flips. With none, the answer is moved onto its set (free rows clipped to
+    their bounds, balls scaled into themselves) by less than ``tol``."""
     n = Dp.shape[0]
     for i in range(n):
         s, a = cp[i], abs(cp[i])
@@ -341,22 +215,13 @@ def _kkt_update(Dp, cp, x, rs, bs, nu, lo_s, hi_s, jw, nb, bst, brow, curv, tol,
         elif rs[i] == LO and wp[i] < -tol * tp[i] or rs[i] == HI and wp[i] > tol * tp[i]:
             rs[i] = FREE
             flips += 1
-    for k in range(nb):
-        if bs[k] == STICK:
-            s = 0.0
-            for q in range(bst[k], bst[k + 1]):
-                s += x[brow[q]] ** 2
-            if np.sqrt(s) > 1.0 + tol:
-                bs[k] = SLIDE
-                nu[k] = curv[k] * (np.sqrt(s) - 1.0)
-                flips += 1
     if flips == 0:
-        _onto_set(x, rs, bs, lo_s, hi_s, nb, bst, brow)
+        onto_set(x, rs, lo_s, hi_s, nb, bst, brow)
     return flips
 
 
-@njit()
-def _onto_set(x, rs, bs, lo_s, hi_s, nb, bst, brow):
+@kernel()
+def onto_set(x, rs, lo_s, hi_s, nb, bst, brow):
     """Free rows clipped to their bounds, balls scaled into the unit ball."""
     for i in range(x.shape[0]):
         if rs[i] == FREE:

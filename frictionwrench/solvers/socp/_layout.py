@@ -67,6 +67,38 @@ class Layout:
         """``arr`` (G', ...) repeated to one entry per problem (N, ...)."""
         return np.repeat(arr, self.c.shape[0] // arr.shape[0], axis=0)
 
+    def problems(self):
+        """Yield ``(k, D_k, c_k, lo_k, hi_k, sig_k, balls_k, new_D, new_b)`` per problem, for the
+        backends that solve one problem at a time in the variables ``x = lam / sig`` (``sig`` the
+        semi-axis on the rows of balls, 1 elsewhere: the balls become unit balls): ``balls_k`` the
+        row lists of the balls; ``new_D`` where ``D`` or the semi-axes (so ``sig D sig``) differ from the
+        previous problem's, ``new_b`` where the bounds or the balls do."""
+        N = self.c.shape[0]
+        gd, gb, gs = N // self.D.shape[0], N // self.lo.shape[0], N // self.scale.shape[0]
+        for k in range(N):
+            g = k // gs
+            sig = np.where(self.scale[g] > 0, self.scale[g], 1.0)
+            ptr, rows = self.ball_ptr[g], self.ball_rows[g]
+            balls = [rows[ptr[j]:ptr[j + 1]] for j in range(ptr.size - 1) if ptr[j + 1] > ptr[j]]
+            yield (k, self.D[k // gd], self.c[k], self.lo[k // gb], self.hi[k // gb], sig, balls,
+                   k % gd == 0 or k % gs == 0, k % gb == 0 or k % gs == 0)
+
+    def onto_sets(self, lam):
+        """``lam`` (N, n) moved onto its sets: box rows clipped to their bounds, balls scaled into
+        themselves (the answers of the backends, before they are checked, as ``solve_box_lcp`` clips)."""
+        lam = np.clip(np.asarray(lam, dtype=float), self.per_problem(self.lo), self.per_problem(self.hi))
+        sc = self.per_problem(self.scale)
+        x = np.where(sc > 0, lam / np.where(sc > 0, sc, 1.0), 0.0)
+        ptr, rows = self.per_problem(self.ball_ptr), self.per_problem(self.ball_rows)
+        for j in range(ptr.shape[1] - 1):
+            for width in (2, 3):
+                sel = np.flatnonzero(ptr[:, j + 1] - ptr[:, j] == width)
+                if sel.size:
+                    idx = rows[sel[:, None], ptr[sel, j][:, None] + np.arange(width)]
+                    nrm = np.sqrt((x[sel[:, None], idx] ** 2).sum(axis=1))
+                    lam[sel[:, None], idx] /= np.maximum(nrm, 1.0)[:, None]
+        return lam
+
     def subset(self, rows):
         """The layout of the problems ``rows`` (an index array), one group per problem."""
         N = self.c.shape[0]

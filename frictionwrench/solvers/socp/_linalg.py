@@ -11,17 +11,28 @@ are dependent: ``lam`` is not unique along those directions, ``w`` is). :func:`a
 
 import numpy as np
 
+from pathlib import Path
+
 from .._jit import njit
 
+#: the files of the compiled cone-program kernel: a change in any compiles them again
+SOURCES = tuple(sorted(Path(__file__).parent.glob("_*.py")))
+
+
+def kernel(**options):
+    """``njit`` for the cone-program kernel: numpy's float semantics (no exception on a division by
+    zero), cached as long as none of its files (``SOURCES``) changes."""
+    return njit(sources=SOURCES, error_model="numpy", fastmath={"reassoc", "contract"}, **options)
+
 EPS = 2.220446049250313e-16
-PIVOT_TOL = 1e-12  #: Cholesky pivot, relative to its own diagonal, below which a block is singular
+PIVOT_TOL = 1e-13  #: Cholesky pivot, relative to its own diagonal, below which a block is singular
 COND_MAX = 1e10  #: condition bound of a Cholesky factor above which the eigendecomposition is used
 EIG_CUT = 1e-13  #: eigenvalue of a Jacobi-scaled block, relative to the largest, counted as zero
 NEG_TOL = 1e-10  #: eigenvalue below -NEG_TOL times the largest: the matrix is not PSD
 CHOLESKY, EIGEN = 1, 2
 
 
-@njit()
+@kernel()
 def chol(A, m, L):
     """Lower Cholesky factor of ``A[:m, :m]`` into ``L``; False where a pivot is not above
     ``PIVOT_TOL`` times its own diagonal."""
@@ -42,7 +53,7 @@ def chol(A, m, L):
     return True
 
 
-@njit()
+@kernel()
 def forward(L, m, b, first):
     """``b[:m] <- L^-1 b[:m]`` for ``b`` zero above row ``first``."""
     for i in range(first, m):
@@ -52,7 +63,7 @@ def forward(L, m, b, first):
         b[i] = t / L[i, i]
 
 
-@njit()
+@kernel()
 def backward(L, m, b):
     """``b[:m] <- L^-T b[:m]``."""
     for i in range(m - 1, -1, -1):
@@ -62,7 +73,7 @@ def backward(L, m, b):
         b[i] = t / L[i, i]
 
 
-@njit()
+@kernel()
 def condition_bound(L, m, u):
     """``m ||L^-1||_F^2``: for a unit-diagonal ``A = L L^T``, ``m trace(A^-1)``, an upper bound of
     its condition number (at most ``m^2`` times it); ``u`` scratch of length ``m``."""
@@ -77,7 +88,7 @@ def condition_bound(L, m, u):
     return m * total
 
 
-@njit()
+@kernel()
 def factor_free(Dp, jw, F, mF, A, V, ivals, u):
     """Factor the Jacobi-scaled free block ``A = J Dp[F, F] J`` (see the module docstring) into
     ``V`` (the Cholesky factor, or the eigenvectors with ``ivals`` the reciprocal eigenvalues kept,
@@ -108,7 +119,7 @@ def factor_free(Dp, jw, F, mF, A, V, ivals, u):
     return EIGEN, top / low if low < np.inf else 1.0, True
 
 
-@njit()
+@kernel()
 def apply_pinv(kind, V, ivals, jw, F, mF, v, t):
     """``v[:mF] <- J A^+ J v[:mF]`` with the factors of :func:`factor_free`; ``t`` scratch."""
     for a in range(mF):
@@ -131,7 +142,7 @@ def apply_pinv(kind, V, ivals, jw, F, mF, v, t):
         v[a] /= np.sqrt(jw[F[a]])
 
 
-@njit()
+@kernel()
 def null_part(kind, V, ivals, jw, F, mF, r, scale):
     """Largest component of ``J r[:mF]`` along the cut eigenvectors of the free block, relative to
     ``J scale[:mF]`` (the rows' terms): above round-off the system ``Dp[F, F] x = r`` has no

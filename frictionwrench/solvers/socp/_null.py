@@ -1,5 +1,5 @@
 """The free rows' forces where they are not unique: a feasible point of the affine set of a pattern
-(compiled; see :mod:`._pattern`).
+(compiled; see :mod:`._balls`).
 
 Where the free block ``D_FF`` of a pattern is singular (dependent rows), its rows' ``x_F`` is known
 up to its null space: ``x_F = x0 + N y`` (``x0`` the solution of least Jacobi norm, ``N = J V_0``
@@ -9,23 +9,23 @@ that affine set: the one of least Jacobi norm,
 
     minimize 1/2 ||y||^2  s.t.  ||x0_k + N_k y|| <= 1 (sticking balls),  lo_i <= x0_i + N_i y <= hi_i,
 
-a strongly convex program (its Hessian is the identity) solved by a projected Newton method on its
-dual, as :mod:`._robust` does. Only where this set is empty does the pattern fail (the dual grows
-without bound): a ball must then slide or a row leave its bound.
+a strongly convex program (its Hessian is the identity) solved by Newton's method on its dual,
+projected on the multipliers ``>= 0``. Where this set is empty the dual grows without bound and the
+pattern fails (a ball must slide or a row leave its bound).
 """
 
 import numpy as np
 
-from .._jit import njit
-from ._linalg import backward, chol, forward
+from ._linalg import backward, chol, forward, kernel
+from ._pattern import FREE
 
 NULL_TOL = 1e-13  #: constraint violation (balls: ||x|| - 1, rows: relative) at which the search stops
 MAX_NULL = 60
 U_MAX = 1e14  #: a multiplier this large (the Hessian being the identity): the set is empty
 
 
-@njit()
-def _point(q, nk, krow, kptr, kind, klo, khi, x0, Nb, u, H, L, y, g):
+@kernel()
+def _point(q, nk, krow, kptr, kind, x0, Nb, u, H, L, y, g):
     """``y(u)`` (the dual's minimizer) into ``y``, ``H(u) = I + sum nu_k N_k^T N_k`` factored in ``L``."""
     for a in range(q):
         g[a] = 0.0
@@ -41,7 +41,7 @@ def _point(q, nk, krow, kptr, kind, klo, khi, x0, Nb, u, H, L, y, g):
                     g[a] += u[k] * Nb[i, a] * x0[i]
                     for b in range(q):
                         H[a, b] += u[k] * Nb[i, a] * Nb[i, b]
-            else:             # box row: (u_hi - u_lo) N_i (kind 1: the lower bound, 2 the upper one)
+            else:             # box row: -u N_i for its lower bound (kind 1), +u N_i for its upper one
                 sgn = -1.0 if kind[k] == 1 else 1.0
                 for a in range(q):
                     g[a] += sgn * u[k] * Nb[i, a]
@@ -52,7 +52,7 @@ def _point(q, nk, krow, kptr, kind, klo, khi, x0, Nb, u, H, L, y, g):
     backward(L, q, y)
 
 
-@njit()
+@kernel()
 def _values(q, nk, krow, kptr, kind, klo, khi, x0, Nb, y, h, xv):
     """Each constraint's value ``h_k`` at ``y`` (balls ``(||x||^2 - 1) / 2``, rows ``lo - x`` or
     ``x - hi``); ``xv`` the rows' ``x0 + N y``."""
@@ -73,21 +73,22 @@ def _values(q, nk, krow, kptr, kind, klo, khi, x0, Nb, y, h, xv):
             h[k] = xv[kptr[k]] - khi[k]
 
 
-@njit()
-def null_search(q, nk, krow, kptr, kind, klo, khi, kscale, x0, Nb, y):
+@kernel()
+def null_search(q, nk, krow, kptr, kind, klo, khi, kscale, x0, Nb, y, u):
     """The program of the module docstring: ``nk`` constraints, constraint ``k`` on the rows
-    ``krow[kptr[k]:kptr[k + 1]]`` of ``x0`` and ``Nb`` (n, q), ``kind`` 0 ball, 1 lower bound ``klo``,
+    ``krow[kptr[k]:kptr[k + 1]]`` of ``x0`` and ``Nb`` (m, q), ``kind`` 0 ball, 1 lower bound ``klo``,
     2 upper bound ``khi``, ``kscale`` the size a violation is measured against. Returns True with
-    ``y`` where it is solved, False where the set is empty or the search fails."""
-    u = np.zeros(nk)
+    ``y`` where it is solved, False where the set is empty or the search fails; ``u`` the multipliers
+    (where the set is empty, growing along a certificate: the constraints that cannot hold together)."""
+    for k in range(nk):
+        u[k] = 0.0
     h, xv = np.empty(nk), np.empty(kptr[nk])
     H, L, Lg = np.empty((q, q)), np.empty((q, q)), np.empty((nk, nk))
     g, col, d = np.empty(q), np.empty(q), np.empty(nk)
     Z = np.empty((q, nk))
     free = np.empty(nk, dtype=np.int64)
-    trial = np.empty(nk)
     for it in range(MAX_NULL):
-        _point(q, nk, krow, kptr, kind, klo, khi, x0, Nb, u, H, L, y, g)
+        _point(q, nk, krow, kptr, kind, x0, Nb, u, H, L, y, g)
         _values(q, nk, krow, kptr, kind, klo, khi, x0, Nb, y, h, xv)
         worst, m = 0.0, 0
         for k in range(nk):
@@ -132,14 +133,72 @@ def null_search(q, nk, krow, kptr, kind, klo, khi, kscale, x0, Nb, y):
                 d[c] = h[k]
         forward(Lg, m, d, 0)
         backward(Lg, m, d)
-        big = 0.0
-        for k in range(nk):
-            trial[k] = u[k]
         for c in range(m):
-            trial[free[c]] = max(0.0, u[free[c]] + d[c])
-            big = max(big, trial[free[c]])
-        if big > U_MAX:
-            return False
-        for k in range(nk):
-            u[k] = trial[k]
+            u[free[c]] = max(0.0, u[free[c]] + d[c])
+            if u[free[c]] > U_MAX:
+                return False
     return False
+
+
+@kernel()
+def null_fix(x, rs, nu, lo_s, hi_s, jw, nb, bst, brow, F, mF, V, ivals, tr, tol):
+    """Where the free rows' least-norm ``x`` leaves a sticking ball (``nu_k = 0``) or a free row's
+    bounds, move it within the null space of the free block onto a point that keeps them all
+    (module docstring), if there is one."""
+    bad = False
+    for a in range(mF):
+        i = F[a]
+        if rs[i] == FREE:
+            slack = tol * (tr[i] / jw[i] + abs(x[i]))
+            bad = bad or x[i] < lo_s[i] - slack or x[i] > hi_s[i] + slack
+    for k in range(nb):
+        if nu[k] == 0.0:
+            s = 0.0
+            for q in range(bst[k], bst[k + 1]):
+                s += x[brow[q]] ** 2
+            bad = bad or s > (1.0 + tol) ** 2
+    if not bad:
+        return
+    q = 0
+    for e in range(mF):
+        if ivals[e] == 0.0:
+            q += 1
+    Nb = np.empty((mF, q))
+    x0 = np.empty(mF)
+    at = np.full(x.shape[0], -1, dtype=np.int64)
+    for a in range(mF):
+        x0[a] = x[F[a]]
+        at[F[a]] = a
+        c = 0
+        for e in range(mF):
+            if ivals[e] == 0.0:
+                Nb[a, c] = V[a, e] / np.sqrt(jw[F[a]])
+                c += 1
+    nk = 0
+    krow, kptr = np.empty(2 * mF, dtype=np.int64), np.zeros(2 * mF + 1, dtype=np.int64)
+    kind, klo, khi, kscale = (np.empty(2 * mF, dtype=np.int64), np.empty(2 * mF), np.empty(2 * mF),
+                              np.empty(2 * mF))
+    for k in range(nb):
+        if nu[k] == 0.0:
+            for p in range(bst[k], bst[k + 1]):
+                krow[kptr[nk] + p - bst[k]] = at[brow[p]]
+            kptr[nk + 1] = kptr[nk] + bst[k + 1] - bst[k]
+            kind[nk], kscale[nk] = 0, 1.0
+            nk += 1
+    for a in range(mF):
+        i = F[a]
+        for side in (1, 2):
+            bound = lo_s[i] if side == 1 else hi_s[i]
+            if rs[i] == FREE and np.isfinite(bound):
+                krow[kptr[nk]] = a
+                kptr[nk + 1] = kptr[nk] + 1
+                kind[nk], klo[nk], khi[nk] = side, lo_s[i], hi_s[i]
+                kscale[nk] = tr[i] / jw[i] + abs(x[i]) + abs(bound)
+                nk += 1
+    y, u = np.empty(q), np.empty(nk)
+    if q > 0 and nk > 0 and null_search(q, nk, krow, kptr, kind, klo, khi, kscale, x0, Nb, y, u):
+        for a in range(mF):
+            s = x0[a]
+            for c in range(q):
+                s += Nb[a, c] * y[c]
+            x[F[a]] = s

@@ -2,15 +2,16 @@
 
 import numpy as np
 
-from .._jit import njit
-from ._kernel import (BALL, CACHE_N, COLD, FALLBACK, FALLBACK_FAILED, FIXED, FREE, HI, LO, MAX_ITER, NOT_CONVEX,
-                      NOT_FINITE, SEEN, SLIDE, SOLVED, STICK, WARM, CHUNK, _kkt_update, _onto_set, _pattern_step,
-                      _prepare_matrix, check_one)
-from ._pattern import INCONSISTENT, NOT_PSD, OK, SLOTS, WANTS_STICK
-from ._robust import ROBUST_NOT_PSD, ROBUST_OK, robust_solve
+from ._linalg import kernel
+
+from ._balls import ball_solve
+from ._kernel import (CACHE_N, CHUNK, COLD, FALLBACK, FALLBACK_FAILED, MAX_ITER, NOT_CONVEX, NOT_FINITE, SEEN,
+                      SOLVED, WARM, _prepare_matrix, check_one, kkt_box, onto_set)
+from ._barrier import BARRIER_OK, barrier_solve
+from ._pattern import BALL, FIXED, FREE, HI, LO, NOT_PSD, OK, SLOTS
 
 
-@njit(nogil=True)
+@kernel(nogil=True)
 def _solve_range(D, c, lo, hi, scale, ball_ptr, ball_rows, tol, max_iter, start, stop, lam, w, active, nu_out,
                  rel, rowq, ferr, status, iters, path):
     """Solve and check problems ``start:stop`` of a batch (arrays of :class:`.._layout.Layout`).
@@ -18,10 +19,10 @@ def _solve_range(D, c, lo, hi, scale, ball_ptr, ball_rows, tol, max_iter, start,
     Outputs per problem: ``lam``, ``w``; ``active`` (box rows -1 at ``lo``, 1 at ``hi``, 0 inside;
     rows of balls 1 sliding, 0 sticking); ``nu_out`` (per block: a sliding ball's multiplier,
     ``w_k = -nu_k S_k^-2 lam_k``); ``rel`` the largest relative residual and ``rowq`` each row's
-    (:func:`._kernel.check_one`); ``ferr`` an estimate of the relative forward error of ``lam`` on its
-    unique part (condition of the last pattern's systems times eps); ``status``, ``iters`` (pattern
-    solves and fallback Newton steps), ``path`` (WARM, COLD or FALLBACK).
-    One serial loop with scratch allocated once (a long function: the scratch is its locals).
+    (:func:`._kernel.check_one`); ``ferr`` an estimate of the relative forward error of ``lam`` (the
+    condition of the last pattern's systems times eps; NaN where ``D`` is singular: ``lam`` is then not
+    unique); ``status``, ``iters`` (pattern solves and Newton steps), ``path`` (WARM, COLD, FALLBACK).
+    One serial loop with its scratch allocated once (a long function: the scratch is its locals).
     """
     N, n = c.shape
     nblk = ball_ptr.shape[1] - 1
@@ -33,26 +34,25 @@ def _solve_range(D, c, lo, hi, scale, ball_ptr, ball_rows, tol, max_iter, start,
     bst, brow, bblk, inball = (np.zeros(n + 1, dtype=np.int64), np.zeros(n, dtype=np.int64),
                                np.zeros(n, dtype=np.int64), np.zeros(n, dtype=np.int64))
     curv = np.ones(n)
-    rs, bs, nu = np.zeros(n, dtype=np.int8), np.zeros(n, dtype=np.int8), np.zeros(n)
-    rs_w, bs_w, nu_w = np.zeros(n, dtype=np.int8), np.zeros(n, dtype=np.int8), np.zeros(n)
+    rs, nu, rs_w, nu_w = np.zeros(n, dtype=np.int8), np.zeros(n), np.zeros(n, dtype=np.int8), np.zeros(n)
+    x_w = np.zeros(n)
+    slide = np.zeros(n, dtype=np.bool_)
+    gall, d, trial, hk = np.empty(n), np.empty(n), np.empty(n), np.empty(n)
     F, S, sb_ptr, sbb = (np.zeros(n, dtype=np.int64), np.zeros(n, dtype=np.int64), np.zeros(n + 1, dtype=np.int64),
                          np.zeros(n, dtype=np.int64))
-    nus, curvs = np.zeros(n), np.ones(n)
+    nus = np.zeros(n)
     tag_f, tag_s = np.full(SLOTS, -1, dtype=np.int64), np.full(SLOTS, -1, dtype=np.int64)
     kinds, conds, oks = np.zeros(SLOTS, dtype=np.int64), np.ones(SLOTS), np.ones(SLOTS, dtype=np.bool_)
     V, IV, K, T = np.empty((SLOTS, n, n)), np.empty((SLOTS, n)), np.empty((SLOTS, n, n)), np.empty((SLOTS, n, n))
     A, H, L, Z, G, Lg = (np.empty((n, n)), np.empty((n, n)), np.empty((n, n)), np.empty((n, n)), np.empty((n, n)),
                          np.empty((n, n)))
     u, t, bt, y, g = np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty(n)
-    cp, x, r, tr, wp, tp, ref, terms = (np.empty(n), np.zeros(n), np.empty(n), np.empty(n), np.empty(n), np.empty(n),
-                                        np.zeros(n), np.empty(n))
-    nd = 3 * n
-    pos, U = np.zeros(n, dtype=np.int64), np.zeros(n, dtype=np.int64)
-    H0, Hr, Lr = np.empty((n, n)), np.empty((n, n)), np.empty((n, n))
-    Zr, Gr, Lgr = np.empty((n, nd)), np.empty((nd, nd)), np.empty((nd, nd))
-    bvec, lor, hir, xu, z, col = np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty(n)
-    rhs, dirn, trial, udual = np.empty(nd), np.empty(nd), np.empty(nd), np.zeros(nd)
-    seen = np.zeros((SEEN, 3), dtype=np.int64)
+    cp, x, r, tr, wp, tp, xr, terms = (np.empty(n), np.zeros(n), np.empty(n), np.empty(n), np.empty(n), np.empty(n),
+                                       np.zeros(n), np.empty(n))
+    U = np.zeros(n, dtype=np.int64)
+    lor, hir, xu, dx, xt, dlo, dhi = (np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty(n),
+                                      np.empty(n))
+    seen = np.zeros((SEEN, 2), dtype=np.int64)
     kd, kb, ks, nb = -1, -1, -1, 0
     have_warm = False
     for k in range(start, stop):
@@ -76,68 +76,46 @@ def _solve_range(D, c, lo, hi, scale, ball_ptr, ball_rows, tol, max_iter, start,
             cp[i] = sig[i] * c[k, i]
             finite = finite and np.isfinite(cp[i])
             x[i] = lo_s[i] if fixed[i] else 0.0
-        st, its, fe = MAX_ITER, 0, np.nan
-        path[k] = WARM if have_warm else COLD
-        for i in range(n):
             if inball[i] >= 0:
                 rs[i] = BALL
             elif fixed[i]:
                 rs[i] = FIXED
-            elif have_warm and rs_w[i] != FIXED and rs_w[i] != BALL:
-                rs[i] = rs_w[i] if (rs_w[i] != LO or lo_s[i] > -np.inf) and (rs_w[i] != HI or hi_s[i] < np.inf) \
-                    else FREE
+            elif have_warm and (rs_w[i] == FREE or rs_w[i] == LO and lo_s[i] > -np.inf
+                                or rs_w[i] == HI and hi_s[i] < np.inf):
+                rs[i] = rs_w[i]
             else:
                 rs[i] = FREE
-        for q in range(nb):
-            bs[q] = bs_w[q] if have_warm else STICK
-            nu[q] = nu_w[q] if have_warm and bs_w[q] == SLIDE else curv[q]
-        nseen = 0
-        cycled = False
-        for it in range(max_iter if finite else 0):
-            code, ball, nit, cond = _pattern_step(Dp, cp, jw, rs, bs, nu, x, lo_s, hi_s, nb, bst, brow, curv, tol,
-                                                  cached, F, S, sb_ptr, sbb, nus, curvs, r, tr, tag_f, tag_s,
-                                                  kinds, conds, oks, V, IV, K, T, A, u, t, bt, y, H, L, Z, G, Lg, g)
-            its += 1
-            if code == NOT_PSD:
-                st = NOT_CONVEX
-                break
-            if code == WANTS_STICK:
-                bs[ball] = STICK
-                continue
-            if code == INCONSISTENT and it == 0 and path[k] == COLD and nb > 0:
-                for q in range(nb):  # every row free is unbounded: start from every ball sliding
-                    bs[q] = SLIDE
-                continue
-            if code != OK:
-                break
-            if _kkt_update(Dp, cp, x, rs, bs, nu, lo_s, hi_s, jw, nb, bst, brow, curv, tol, wp, tp) == 0:
-                st, fe = SOLVED, cond * 2.220446049250313e-16
-                break
-            cycled = _seen(seen, nseen, rs, bs, nb, bst, brow)
-            nseen += 1
-            if cycled:
-                break
-        if finite and st != SOLVED and st != NOT_CONVEX:
-            path[k] = FALLBACK
-            st, fe, nit = _fallback(Dp, cp, jw, rs, bs, nu, x, lo_s, hi_s, fixed, nb, bst, brow, curv, ref, cached,
-                                    F, S, sb_ptr, sbb, nus, curvs, r, tr, tag_f, tag_s, kinds, conds, oks, V, IV, K, T,
-                                    A, u, t, bt, y, H, L, Z, G, Lg, g, tol, wp, tp, udual, pos, U, H0, Hr, Lr, Zr,
-                                    Gr, Lgr, bvec, lor, hir, xu, z, col, rhs, dirn, trial, terms, inball)
-            its += nit
-        if not finite:
+        if have_warm:  # the sliding balls' nu = ||w_k|| at the previous answer with the new c
+            _predict(Dp, cp, x_w, nu_w, nu, nb, bst, brow)
+        else:
+            for q in range(nb):
+                nu[q] = 0.0
+        path[k] = WARM if have_warm else COLD
+        st, its, fe = MAX_ITER, 0, np.nan
+        if finite:
+            st, its, fe = _pdas(Dp, cp, jw, rs, nu, slide, x, xr, False, lo_s, hi_s, nb, bst, brow, curv, tol, cached,
+                                F, S, sb_ptr, sbb, nus, r, tr, tag_f, tag_s, kinds, conds, oks, V, IV, K, T, A, u, t,
+                                bt, y, H, L, Z, G, Lg, g, gall, d, trial, hk, wp, tp, seen, max_iter)
+            if st != SOLVED and st != NOT_CONVEX:
+                path[k] = FALLBACK
+                st, fe, nit = _fallback(Dp, cp, jw, rs, nu, slide, x, xr, lo_s, hi_s, fixed, inball, nb, bst, brow,
+                                        curv, tol, cached, F, S, sb_ptr, sbb, nus, r, tr, tag_f, tag_s, kinds, conds,
+                                        oks, V, IV, K, T, A, u, t, bt, y, H, L, Z, G, Lg, g, gall, d, trial, hk, wp,
+                                        tp, seen, U, lor, hir, xu, dx, xt, dlo, dhi)
+                its += nit
+        else:
             st = NOT_FINITE
         for i in range(n):
             lam[k, i] = sig[i] * x[i] if st == SOLVED else np.nan
         for q in range(nblk):
             nu_out[k, q] = 0.0
         for q in range(nb):
-            if st == SOLVED and bs[q] == SLIDE:
-                nu_out[k, bblk[q]] = nu[q]
+            nu_out[k, bblk[q]] = nu[q] if st == SOLVED else np.nan
         rel[k] = check_one(D[kd], c[k], lo[kb], hi[kb], scale[ks], ball_ptr[ks], ball_rows[ks], lam[k], w[k],
                            terms, rowq[k])
         for i in range(n):
             if inball[i] >= 0:
-                active[k, i] = 1 if bs[inball[i]] == SLIDE else 0
+                active[k, i] = 1 if nu[inball[i]] > 0.0 else 0
             else:
                 active[k, i] = -1 if lam[k, i] <= lo[kb, i] else (1 if lam[k, i] >= hi[kb, i] else 0)
         if st == SOLVED and not np.isfinite(rel[k]):
@@ -148,78 +126,108 @@ def _solve_range(D, c, lo, hi, scale, ball_ptr, ball_rows, tol, max_iter, start,
             for i in range(n):
                 rs_w[i] = rs[i]
             for q in range(nb):
-                bs_w[q], nu_w[q] = bs[q], nu[q]
+                nu_w[q] = nu[q]
+            for i in range(n):
+                x_w[i] = x[i]
 
 
-@njit()
-def _seen(seen, nseen, rs, bs, nb, bst, brow):
-    """Record the pattern (as three bit masks: free rows, rows at hi, sliding balls); True if it was
-    met before in this problem."""
-    f, h, sl = 0, 0, 0
+@kernel()
+def _predict(Dp, cp, x_w, nu_w, nu, nb, bst, brow):
+    """A start for the balls' ``nu``: ``||w_k||`` (``= nu_k`` at a solution, in the scaled variables)
+    at the previous answer ``x_w`` with the new ``c``, for the balls that slid there."""
+    n = Dp.shape[0]
+    for k in range(nb):
+        nu[k] = 0.0
+        if nu_w[k] > 0.0:
+            s = 0.0
+            for q in range(bst[k], bst[k + 1]):
+                i = brow[q]
+                t = cp[i]
+                for j in range(n):
+                    t += Dp[i, j] * x_w[j]
+                s += t * t
+            nu[k] = np.sqrt(s) if s > 0.0 else nu_w[k]
+
+
+@kernel()
+def _pdas(Dp, cp, jw, rs, nu, slide, x, ref, use_ref, lo_s, hi_s, nb, bst, brow, curv, tol, cached, F, S, sb_ptr, sbb,
+          nus, r, tr, tag_f, tag_s, kinds, conds, oks, V, IV, K, T, A, u, t, bt, y, H, L, Z, G, Lg, g, gall, d, trial,
+          hk, wp, tp, seen, max_iter):
+    """Flips of the box rows (:func:`._kernel.kkt_box`) around the exact solution of the balls for
+    their states (:func:`._balls.ball_solve`), from the states ``rs`` and multipliers ``nu``. Returns
+    ``(status, iterations, forward-error estimate)``; MAX_ITER where the flips repeat a state, exceed
+    ``max_iter`` or a solve fails."""
+    its = 0
+    nseen = 0
+    for it in range(max_iter):
+        code, nit, cond = ball_solve(Dp, cp, jw, rs, nu, slide, x, ref, use_ref, lo_s, hi_s, nb, bst, brow, curv, tol,
+                                     cached, F, S, sb_ptr, sbb, nus, r, tr, tag_f, tag_s, kinds, conds, oks, V, IV, K,
+                                     T, A, u, t, bt, y, H, L, Z, G, Lg, g, gall, d, trial, hk)
+        its += 1 + nit
+        if code == NOT_PSD:
+            return NOT_CONVEX, its, np.nan
+        if code != OK:
+            return MAX_ITER, its, np.nan
+        if kkt_box(Dp, cp, x, rs, nu, lo_s, hi_s, jw, nb, bst, brow, tol, wp, tp) == 0:
+            return SOLVED, its, cond * 2.220446049250313e-16
+        if _seen(seen, nseen, rs):
+            return MAX_ITER, its, np.nan
+        nseen += 1
+    return MAX_ITER, its, np.nan
+
+
+@kernel()
+def _seen(seen, nseen, rs):
+    """Record the box rows' states (as two hashes); True if they were met before in this solve."""
+    f, h = 0, 0
     for i in range(rs.shape[0]):
         v = int(rs[i]) + 1                              # 0 lo, 1 free, 2 hi, 3 fixed, 4 ball
         f = (f * 5 + v) % 1000000007
         h = (h * 7 + v * v) % 998244353
-    for q in range(nb):
-        sl = (sl * 2 + int(bs[q])) % 1000000009
     for m in range(min(nseen, seen.shape[0])):
-        if seen[m, 0] == f and seen[m, 1] == h and seen[m, 2] == sl:
+        if seen[m, 0] == f and seen[m, 1] == h:
             return True
     slot = nseen % seen.shape[0]
-    seen[slot, 0], seen[slot, 1], seen[slot, 2] = f, h, sl
+    seen[slot, 0], seen[slot, 1] = f, h
     return False
 
 
-@njit()
-def _fallback(Dp, cp, jw, rs, bs, nu, x, lo_s, hi_s, fixed, nb, bst, brow, curv, ref, cached, F, S, sb_ptr, sbb,
-              nus, curvs, r, tr, tag_f, tag_s, kinds, conds, oks, V, IV, K, T, A, u, t, bt, y, H, L, Z, G, Lg, g,
-              tol, wp, tp, udual, pos, U, H0, Hr, Lr, Zr, Gr, Lgr, bvec, lor, hir, xu, z, col, rhs, dirn, trial,
-              terms, inball):
-    """The globally convergent path (:mod:`._robust`), then the exact solve of its pattern with the free
-    rows changing least from its answer (a few flips allowed). Returns ``(status, forward-error
+@kernel()
+def _fallback(Dp, cp, jw, rs, nu, slide, x, xr, lo_s, hi_s, fixed, inball, nb, bst, brow, curv, tol, cached, F, S,
+              sb_ptr, sbb, nus, r, tr, tag_f, tag_s, kinds, conds, oks, V, IV, K, T, A, u, t, bt, y, H, L, Z, G, Lg, g,
+              gall, d, trial, hk, wp, tp, seen, U, lor, hir, xu, dx, xt, dlo, dhi):
+    """The barrier method (:mod:`._barrier`), then the exact solve of the pattern of its central point
+    with the free rows changing least from it (a few flips allowed). Returns ``(status, forward-error
     estimate, iterations)``."""
     n = Dp.shape[0]
-    for i in range(udual.shape[0]):
-        udual[i] = 0.0
-    for q in range(nb):
-        udual[q] = nu[q] if bs[q] == SLIDE else 0.0
-    code, its = robust_solve(Dp, cp, lo_s, hi_s, fixed, jw, nb, bst, brow, x, udual, pos, U, H0, Hr, Lr,
-                             Zr, Gr, Lgr, bvec, lor, hir, xu, z, col, rhs, dirn, trial, terms)
-    if code == ROBUST_NOT_PSD:
-        return NOT_CONVEX, np.nan, its
-    if code != ROBUST_OK:
+    for i in range(n):
+        xr[i] = lo_s[i] if fixed[i] else 0.0
+    code, its = barrier_solve(Dp, cp, lo_s, hi_s, fixed, jw, inball, nb, bst, brow, xr, U, H, L, xu, g, dx, xt, lor,
+                              hir, nu, dlo, dhi)
+    if code != BARRIER_OK:
         return FALLBACK_FAILED, np.nan, its
-    nU = 0
-    for i in range(n):
-        ref[i] = x[i]
-        if not fixed[i]:
-            nU += 1
-    for q in range(nb):
-        bs[q] = SLIDE if udual[q] > 0.0 else STICK
-        nu[q] = udual[q] if udual[q] > 0.0 else curv[q]
-    for i in range(n):
-        if rs[i] != BALL and rs[i] != FIXED:
-            a = pos[i]
-            rs[i] = LO if udual[nb + a] > 0.0 else (HI if udual[nb + nU + a] > 0.0 else FREE)
-    for it in range(6):
-        code, ball, nit, cond = _pattern_step(Dp, cp, jw, rs, bs, nu, x, lo_s, hi_s, nb, bst, brow, curv, tol,
-                                              cached, F, S, sb_ptr, sbb, nus, curvs, r, tr, tag_f, tag_s, kinds,
-                                              conds, oks, V, IV, K, T, A, u, t, bt, y, H, L, Z, G, Lg, g)
-        its += nit
-        if code == WANTS_STICK:
-            bs[ball] = STICK
-            continue
-        if code != OK:
-            break
-        if _kkt_update(Dp, cp, x, rs, bs, nu, lo_s, hi_s, jw, nb, bst, brow, curv, tol, wp, tp) == 0:
-            return SOLVED, cond * 2.220446049250313e-16, its
-    for i in range(n):  # the fallback's own answer, onto its set: the check decides
-        x[i] = ref[i]
-    for q in range(nb):
-        bs[q] = SLIDE if udual[q] > 0.0 else STICK
-        nu[q] = udual[q]
+    for q in range(nb):  # its pattern: a ball slides where its multiplier exceeds its slack (both scaled)
+        s = 1.0
+        for p in range(bst[q], bst[q + 1]):
+            s -= xr[brow[p]] ** 2
+        if not nu[q] > s * curv[q]:
+            nu[q] = 0.0
     for i in range(n):
         if rs[i] != BALL and rs[i] != FIXED:
             rs[i] = FREE
-    _onto_set(x, rs, bs, lo_s, hi_s, nb, bst, brow)
+            if dlo[i] > (xr[i] - lo_s[i]) * jw[i]:
+                rs[i] = LO
+            elif dhi[i] > (hi_s[i] - xr[i]) * jw[i]:
+                rs[i] = HI
+    st, nit, fe = _pdas(Dp, cp, jw, rs, nu, slide, x, xr, True, lo_s, hi_s, nb, bst, brow, curv, tol, cached, F, S,
+                        sb_ptr, sbb, nus, r, tr, tag_f, tag_s, kinds, conds, oks, V, IV, K, T, A, u, t, bt, y, H, L,
+                        Z, G, Lg, g, gall, d, trial, hk, wp, tp, seen, 6)
+    its += nit
+    if st == SOLVED:
+        return SOLVED, fe, its
+    for i in range(n):  # the barrier's own answer, onto its set: the check decides
+        x[i] = xr[i]
+        if rs[i] != BALL and rs[i] != FIXED:
+            rs[i] = FREE
+    onto_set(x, rs, lo_s, hi_s, nb, bst, brow)
     return SOLVED, np.nan, its

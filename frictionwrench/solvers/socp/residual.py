@@ -93,3 +93,32 @@ def residuals_of(L, lam):
     gd, gb, gs = N // L.D.shape[0], N // L.lo.shape[0], N // L.scale.shape[0]
     return np.stack([_residuals_one(L.D[k // gd], L.c[k], L.lo[k // gb], L.hi[k // gb], L.scale[k // gs],
                                     L.ball_ptr[k // gs], L.ball_rows[k // gs], lam[k]) for k in range(N)])
+
+
+def terms_of(L, lam):
+    """``|c| + |D| |lam|`` per row (N, n): the size of each row's terms (grouped as ``L``)."""
+    N, n = lam.shape
+    M = L.D.shape[0]
+    with np.errstate(invalid="ignore"):
+        t = np.einsum("mij,mgj->mgi", np.abs(L.D), np.abs(lam).reshape(M, N // M, n)).reshape(N, n)
+    return t + np.abs(L.c)
+
+
+def block_states(L, lam, w):
+    """Each block's state (N, n_blocks) of answers ``lam`` with accelerations ``w``: SLIDE where
+    ``||s w_k||`` exceeds ``SLIDE_TOL`` times ``||s terms_k||`` on the block's rows of finite positive
+    semi-axis ``s``, else STICK (also for a block without such a row)."""
+    N = lam.shape[0]
+    terms = terms_of(L, lam)
+    s = L.per_problem(L.semi_axes)
+    out = np.zeros((N, len(L.blocks)), dtype=np.int8)
+    start = 0
+    for j, rows in enumerate(L.blocks):
+        sj = s[:, start:start + len(rows)]
+        start += len(rows)
+        wt = np.where(np.isfinite(sj) & (sj > 0), sj, 0.0)
+        with np.errstate(invalid="ignore"):
+            a = np.sqrt(((wt * w[:, list(rows)]) ** 2).sum(axis=1))
+            b = np.sqrt(((wt * terms[:, list(rows)]) ** 2).sum(axis=1))
+        out[:, j] = a > SLIDE_TOL * b
+    return out
