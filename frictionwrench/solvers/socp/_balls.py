@@ -24,17 +24,17 @@ import numpy as np
 from ._linalg import EIGEN, apply_pinv, kernel, null_part
 from ._null import null_fix
 from ._pattern import (CONSISTENT_TOL, FIXED, FREE, HI, INCONSISTENT, LO, MAX_NEWTON, NEWTON_FAILED, NEWTON_TOL,
-                       NOT_PSD, NU_ENTER, OK, ROUNDOFF_TOL, UNLOADED, build_entry, newton_direction, slide_theta, slot_of)
+                       NOT_PSD, NU_ENTER, OK, REG_TOL, ROUNDOFF_TOL, UNLOADED, build_entry, newton_direction, slide_theta, slot_of)
 
 
 @kernel()
-def evaluate(Dp, cp, jw, rs, nu, slide, x, ref, use_ref, lo_s, hi_s, nb, bst, brow, tol, cached, F, S, sb_ptr, sbb,
-             nus, r, tr, tag_f, tag_s, kinds, conds, oks, V, IV, K, T, A, u, t, bt, y, H, L, gs, gall):
-    """``theta(nu)`` (module docstring) for the box rows' states ``rs``, the balls with ``slide`` among
+def evaluate(Dp, cp, jw, eps, rs, nu, slide, x, ref, use_ref, lo_s, hi_s, nb, bst, brow, tol, cached, F, S, sb_ptr, sbb,
+             nus, r, tr, tag_f, tag_s, kinds, conds, oks, V, IV, K, T, A, u, t, bt, y, H, L, gs, gall, fix):
+    """``theta(nu)`` (module docstring) of ``D + eps diag(jw)`` for the box rows' states ``rs``, the balls with ``slide`` among
     the sliding rows (every ball with ``nu_k > 0`` must be); ``x`` its minimizer: the sliding rows from
     ``(T + N) y = b~``, the free rows of least Jacobi norm (``use_ref``: of least change from ``ref``),
-    moved within their null space where that keeps the sticking balls and free rows in their sets
-    (:mod:`._null`); ``gall`` every ball's ``||x_k||``, ``gs`` the sliding balls'. Returns ``(theta,
+    moved (``fix``) within their null space where that keeps the sticking balls and free rows in their
+    sets (:mod:`._null`); ``gall`` every ball's ``||x_k||``, ``gs`` the sliding balls'. Returns ``(theta,
     slot, p, ms, code)``: ``-inf`` with INCONSISTENT where the free rows' system has no solution (a
     ball that cannot stick), NOT_PSD where ``D`` is not positive semidefinite."""
     n = Dp.shape[0]
@@ -66,9 +66,11 @@ def evaluate(Dp, cp, jw, rs, nu, slide, x, ref, use_ref, lo_s, hi_s, nb, bst, br
             nus[ms] = nu[k]
             ms += 1
             sb_ptr[ms] = p
+    if eps > 0.0:  # (the factors of D + eps diag(jw) are keyed apart)
+        smask |= 1 << 61
     slot, hit = slot_of(fmask, smask, tag_f, tag_s, cached)
     if not hit:
-        kinds[slot], conds[slot], oks[slot] = build_entry(Dp, jw, F, mF, S, p, A, V[slot], IV[slot], K[slot],
+        kinds[slot], conds[slot], oks[slot] = build_entry(Dp, jw, F, mF, S, p, eps, A, V[slot], IV[slot], K[slot],
                                                           T[slot], u, t)
         tag_f[slot], tag_s[slot] = (fmask, smask) if cached else (-1, -1)
     if not oks[slot]:
@@ -107,7 +109,7 @@ def evaluate(Dp, cp, jw, rs, nu, slide, x, ref, use_ref, lo_s, hi_s, nb, bst, br
         x[F[a]] = s
     for b in range(p):
         x[S[b]] = y[b]
-    if kinds[slot] == EIGEN:
+    if fix and kinds[slot] == EIGEN:
         null_fix(x, rs, nu, lo_s, hi_s, jw, nb, bst, brow, F, mF, V[slot], IV[slot], tr, tol)
     for k in range(nb):
         s = 0.0
@@ -127,29 +129,29 @@ def ball_violation(nb, nu, gall):
 
 
 @kernel()
-def ball_solve(Dp, cp, jw, rs, nu, slide, x, ref, use_ref, lo_s, hi_s, nb, bst, brow, curv, tol, cached, F, S, sb_ptr,
+def ball_solve(Dp, cp, jw, eps, rs, nu, slide, x, ref, use_ref, lo_s, hi_s, nb, bst, brow, curv, tol, cached, F, S, sb_ptr,
                sbb, nus, r, tr, tag_f, tag_s, kinds, conds, oks, V, IV, K, T, A, u, t, bt, y, H, L, Z, G, Lg, gs, gall,
                d, trial, hk):
     """The maximizer of ``theta`` from ``nu`` (module docstring): ``nu`` and ``x`` at the answer, the
     sliding balls' rows on their spheres. Returns ``(code, Newton steps, condition estimate)``."""
     for k in range(nb):
         slide[k] = nu[k] > 0.0
-    theta, slot, p, ms, code = evaluate(Dp, cp, jw, rs, nu, slide, x, ref, use_ref, lo_s, hi_s, nb, bst, brow, tol, cached, F, S, sb_ptr,
-                     sbb, nus, r, tr, tag_f, tag_s, kinds, conds, oks, V, IV, K, T, A, u, t, bt, y, H, L, gs, gall)
+    theta, slot, p, ms, code = evaluate(Dp, cp, jw, eps, rs, nu, slide, x, ref, use_ref, lo_s, hi_s, nb, bst, brow, tol, cached, F, S, sb_ptr,
+                     sbb, nus, r, tr, tag_f, tag_s, kinds, conds, oks, V, IV, K, T, A, u, t, bt, y, H, L, gs, gall, True)
     if theta == -np.inf and code == INCONSISTENT:  # a sticking ball cannot stick: start every ball sliding
         for k in range(nb):
             nu[k] = max(nu[k], curv[k])
             slide[k] = True
-        theta, slot, p, ms, code = evaluate(Dp, cp, jw, rs, nu, slide, x, ref, use_ref, lo_s, hi_s, nb, bst, brow, tol,
+        theta, slot, p, ms, code = evaluate(Dp, cp, jw, eps, rs, nu, slide, x, ref, use_ref, lo_s, hi_s, nb, bst, brow, tol,
                                             cached, F, S, sb_ptr, sbb, nus, r, tr, tag_f, tag_s, kinds, conds, oks, V,
-                                            IV, K, T, A, u, t, bt, y, H, L, gs, gall)
+                                            IV, K, T, A, u, t, bt, y, H, L, gs, gall, True)
     if theta == -np.inf:
         return code, 0, np.inf
     prev = np.inf
     stalled = False
     for it in range(MAX_NEWTON):
         err = ball_violation(nb, nu, gall)
-        if err <= NEWTON_TOL or (err <= ROUNDOFF_TOL and (err > 0.5 * prev or stalled)):  # converged, or at round-off
+        if err <= (NEWTON_TOL if eps == 0.0 else REG_TOL) or (err <= ROUNDOFF_TOL and (err > 0.5 * prev or stalled)):
             growth = 1.0
             for a in range(p):
                 growth = max(growth, H[a, a] / (L[a, a] * L[a, a]))
@@ -167,16 +169,16 @@ def ball_solve(Dp, cp, jw, rs, nu, slide, x, ref, use_ref, lo_s, hi_s, nb, bst, 
             hk[k] = 0.5 * (gall[k] * gall[k] - 1.0)
             trial[k] = 0.0
         if changed:  # the factor of the free balls' rows (same nu: same theta), where it exists
-            t1, slot, p, ms, code = evaluate(Dp, cp, jw, rs, nu, slide, x, ref, use_ref, lo_s, hi_s, nb, bst, brow,
+            t1, slot, p, ms, code = evaluate(Dp, cp, jw, eps, rs, nu, slide, x, ref, use_ref, lo_s, hi_s, nb, bst, brow,
                                              tol, cached, F, S, sb_ptr, sbb, nus, r, tr, tag_f, tag_s, kinds, conds,
-                                             oks, V, IV, K, T, A, u, t, bt, y, H, L, gs, gall)
+                                             oks, V, IV, K, T, A, u, t, bt, y, H, L, gs, gall, True)
             if t1 == -np.inf:  # singular with an entering ball at nu = 0: it enters at NU_ENTER c_k instead
                 for k in range(nb):  # (theta increases on the way: its gradient h_k is positive there)
                     if slide[k] and nu[k] == 0.0:
                         nu[k] = NU_ENTER * curv[k]
-                t1, slot, p, ms, code = evaluate(Dp, cp, jw, rs, nu, slide, x, ref, use_ref, lo_s, hi_s, nb, bst,
+                t1, slot, p, ms, code = evaluate(Dp, cp, jw, eps, rs, nu, slide, x, ref, use_ref, lo_s, hi_s, nb, bst,
                                                  brow, tol, cached, F, S, sb_ptr, sbb, nus, r, tr, tag_f, tag_s,
-                                                 kinds, conds, oks, V, IV, K, T, A, u, t, bt, y, H, L, gs, gall)
+                                                 kinds, conds, oks, V, IV, K, T, A, u, t, bt, y, H, L, gs, gall, True)
                 if t1 == -np.inf:
                     return code, it, np.inf
             theta = t1
@@ -191,7 +193,7 @@ def ball_solve(Dp, cp, jw, rs, nu, slide, x, ref, use_ref, lo_s, hi_s, nb, bst, 
                 return NEWTON_FAILED, it, np.inf
             for q in range(ms):
                 trial[sbb[q]] = max(nu[sbb[q]] + d[q], 0.0)
-            theta1, accepted, slot1, p1, ms1 = _search(Dp, cp, jw, rs, nu, slide, x, ref, use_ref, lo_s, hi_s, nb,
+            theta1, accepted, slot1, p1, ms1 = _search(Dp, cp, jw, eps, rs, nu, slide, x, ref, use_ref, lo_s, hi_s, nb,
                                                        bst, brow, tol, cached, F, S, sb_ptr, sbb, nus, r, tr, tag_f,
                                                        tag_s, kinds, conds, oks, V, IV, K, T, A, u, t, bt, y, H, L, gs,
                                                        gall, d, trial, hk, theta, noise, err, psi)
@@ -199,13 +201,13 @@ def ball_solve(Dp, cp, jw, rs, nu, slide, x, ref, use_ref, lo_s, hi_s, nb, bst, 
                 break
             for k in range(nb):  # back at nu (the balls with nu > 0), for Newton's step on theta itself
                 slide[k] = nu[k] > 0.0
-            theta, slot, p, ms, code = evaluate(Dp, cp, jw, rs, nu, slide, x, ref, use_ref, lo_s, hi_s, nb, bst, brow,
+            theta, slot, p, ms, code = evaluate(Dp, cp, jw, eps, rs, nu, slide, x, ref, use_ref, lo_s, hi_s, nb, bst, brow,
                                                 tol, cached, F, S, sb_ptr, sbb, nus, r, tr, tag_f, tag_s, kinds, conds,
-                                                oks, V, IV, K, T, A, u, t, bt, y, H, L, gs, gall)
+                                                oks, V, IV, K, T, A, u, t, bt, y, H, L, gs, gall, True)
             if theta == -np.inf:
                 return NEWTON_FAILED, it, np.inf
         if not accepted:
-            if err <= ROUNDOFF_TOL:  # no step improves theta beyond its round-off: converged
+            if err <= (ROUNDOFF_TOL if eps == 0.0 else REG_TOL):  # no step improves theta beyond round-off
                 stalled = True
                 continue
             return NEWTON_FAILED, it, np.inf
@@ -216,7 +218,7 @@ def ball_solve(Dp, cp, jw, rs, nu, slide, x, ref, use_ref, lo_s, hi_s, nb, bst, 
 
 
 @kernel()
-def _search(Dp, cp, jw, rs, nu, slide, x, ref, use_ref, lo_s, hi_s, nb, bst, brow, tol, cached, F, S, sb_ptr, sbb,
+def _search(Dp, cp, jw, eps, rs, nu, slide, x, ref, use_ref, lo_s, hi_s, nb, bst, brow, tol, cached, F, S, sb_ptr, sbb,
             nus, r, tr, tag_f, tag_s, kinds, conds, oks, V, IV, K, T, A, u, t, bt, y, H, L, gs, gall, d, trial,
             hk, theta, noise, err, psi):
     """The search along ``nu + t (trial - nu)`` (into ``d``), ``t = 1, 1/2, ...``: accepted where
@@ -230,11 +232,11 @@ def _search(Dp, cp, jw, rs, nu, slide, x, ref, use_ref, lo_s, hi_s, nb, bst, bro
             d[k] = nu[k] + step * (trial[k] - nu[k])
             gain += hk[k] * (d[k] - nu[k])
             slide[k] = d[k] > 0.0
-        t1, slot, p, ms, code = evaluate(Dp, cp, jw, rs, d, slide, x, ref, use_ref, lo_s, hi_s, nb, bst, brow, tol, cached, F, S, sb_ptr,
-                     sbb, nus, r, tr, tag_f, tag_s, kinds, conds, oks, V, IV, K, T, A, u, t, bt, y, H, L, gs, gall)
-        if t1 > theta + noise and t1 >= theta + 1e-4 * gain:
-            return t1, True, slot, p, ms
-        if psi and ls == 0 and t1 > theta - noise and ball_violation(nb, d, gall) < 0.5 * err:
+        t1, slot, p, ms, code = evaluate(Dp, cp, jw, eps, rs, d, slide, x, ref, use_ref, lo_s, hi_s, nb, bst, brow, tol, cached, F, S, sb_ptr,
+                     sbb, nus, r, tr, tag_f, tag_s, kinds, conds, oks, V, IV, K, T, A, u, t, bt, y, H, L, gs, gall,
+                     True)
+        if (t1 > theta + noise and t1 >= theta + 1e-4 * gain
+                or psi and ls == 0 and t1 > theta - noise and ball_violation(nb, d, gall) < 0.5 * err):
             return t1, True, slot, p, ms
         step *= 0.5
     return theta, False, slot, p, ms

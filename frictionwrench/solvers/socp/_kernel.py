@@ -45,8 +45,9 @@ STATUS_TEXT = (
     "D is not positive semidefinite",
     "no pattern solves the program (the fallback path did not converge)",
 )
-#: paths (extras["path"]): the previous problem's pattern, every row free, the fallback
-WARM, COLD, FALLBACK = 0, 1, 2
+#: paths (extras["path"]): from the previous problem's states, from every ball sticking, through the
+#: regularized search, through the barrier method
+WARM, COLD, REGULARIZED, FALLBACK = 0, 1, 2, 3
 CACHE_N = 60  #: largest n whose pattern factors are kept (masks of n bits)
 SEEN = 16  #: patterns remembered per problem to detect a cycle
 

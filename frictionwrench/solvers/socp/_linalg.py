@@ -89,22 +89,25 @@ def condition_bound(L, m, u):
 
 
 @kernel()
-def factor_free(Dp, jw, F, mF, A, V, ivals, u):
-    """Factor the Jacobi-scaled free block ``A = J Dp[F, F] J`` (see the module docstring) into
+def factor_free(Dp, jw, F, mF, eps, A, V, ivals, u):
+    """Factor the Jacobi-scaled free block ``A = J Dp[F, F] J + eps I`` (see the module docstring) into
     ``V`` (the Cholesky factor, or the eigenvectors with ``ivals`` the reciprocal eigenvalues kept,
-    0 for those cut). Returns ``(kind, condition, ok)``: ``kind`` CHOLESKY or EIGEN (0 when
-    ``mF = 0``), the condition number on the range (a bound for Cholesky), ``ok`` False where the
-    block is not positive semidefinite."""
+    0 for those cut; ``eps > 0`` always Cholesky). Returns ``(kind, condition, ok)``: ``kind``
+    CHOLESKY or EIGEN (0 when ``mF = 0``), the condition number on the range (a bound for Cholesky),
+    ``ok`` False where the block is not positive semidefinite."""
     if mF == 0:
         return 0, 1.0, True
     for a in range(mF):
         ia = F[a]
         for b in range(mF):
             A[a, b] = Dp[ia, F[b]] / np.sqrt(jw[ia] * jw[F[b]])
+        A[a, a] += eps
     if chol(A, mF, V):
         cond = condition_bound(V, mF, u)
-        if cond <= COND_MAX:
+        if cond <= COND_MAX or eps > 0.0:
             return CHOLESKY, cond, True
+    elif eps > 0.0:
+        return CHOLESKY, np.inf, False
     evals, evecs = np.linalg.eigh(A[:mF, :mF].copy())
     top = max(evals[mF - 1], 0.0)
     if evals[0] < -NEG_TOL * top or top == 0.0 and evals[0] < 0.0:

@@ -27,6 +27,8 @@ OK, INCONSISTENT, NEWTON_FAILED, NOT_PSD = range(4)
 FREE, LO, HI, FIXED, BALL = 0, -1, 1, 2, 3  #: row states: box row inside, at lo, at hi, lo = hi; row of a ball
 SLOTS = 64  #: patterns whose factors are kept per matrix
 NEWTON_TOL = 1e-14  #: | ||x_k|| - 1 | at which a sliding ball's Newton iteration stops
+EPS_REG = 1e-8  #: the weight of the regularized search (Jacobi-relative) where the exact one fails
+REG_TOL = 1e-8  #: the violation at which that search stops: it only starts the exact solve
 ROUNDOFF_TOL = 1e-10  #: the same where no step improves beyond round-off (an ill-conditioned pattern)
 MAX_NEWTON = 50  #: Newton iterations per pattern
 UNLOADED = 1e-8  #: ||x_k|| of a sliding ball below which it carries no force: it sticks
@@ -39,15 +41,16 @@ def slot_of(fmask, smask, tag_f, tag_s, cached):
     """The table slot of the pattern ``(fmask, smask)`` and whether it holds its factors."""
     if not cached:
         return 0, False
-    slot = (fmask ^ (smask << 1) ^ (fmask >> 6) ^ (smask >> 5)) % SLOTS   # (masks below 2^60)
+    slot = (fmask ^ (smask << 1) ^ (fmask >> 6) ^ (smask >> 5) ^ (smask >> 58)) % SLOTS   # (masks below 2^62)
     return slot, tag_f[slot] == fmask and tag_s[slot] == smask
 
 
 @kernel()
-def build_entry(Dp, jw, F, mF, S, p, A, V, ivals, K, T, u, t):
-    """Factors of a pattern: ``D_FF`` (:func:`._linalg.factor_free` into ``V``, ``ivals``),
-    ``K = D_FF^+ D_FS`` (mF, p) and ``T = D_SS - D_SF K`` (p, p). Returns ``(kind, condition, ok)``."""
-    kind, cond, ok = factor_free(Dp, jw, F, mF, A, V, ivals, u)
+def build_entry(Dp, jw, F, mF, S, p, eps, A, V, ivals, K, T, u, t):
+    """Factors of a pattern of ``D + eps diag(jw)``: ``D_FF`` (:func:`._linalg.factor_free` into ``V``,
+    ``ivals``), ``K = D_FF^+ D_FS`` (mF, p) and ``T = D_SS - D_SF K`` (p, p). Returns ``(kind,
+    condition, ok)``."""
+    kind, cond, ok = factor_free(Dp, jw, F, mF, eps, A, V, ivals, u)
     if not ok:
         return kind, cond, ok
     for b in range(p):
@@ -62,6 +65,7 @@ def build_entry(Dp, jw, F, mF, S, p, A, V, ivals, K, T, u, t):
             for f in range(mF):
                 s -= Dp[S[a], F[f]] * K[f, b]
             T[a, b] = s
+        T[a, a] += eps * jw[S[a]]
     for a in range(p):
         for b in range(a):
             T[a, b] = T[b, a]

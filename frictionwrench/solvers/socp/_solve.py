@@ -5,10 +5,10 @@ import numpy as np
 from ._linalg import kernel
 
 from ._balls import ball_solve
-from ._kernel import (CACHE_N, CHUNK, COLD, FALLBACK, FALLBACK_FAILED, MAX_ITER, NOT_CONVEX, NOT_FINITE, SEEN,
+from ._kernel import (CACHE_N, CHUNK, COLD, FALLBACK, FALLBACK_FAILED, REGULARIZED, MAX_ITER, NOT_CONVEX, NOT_FINITE, SEEN,
                       SOLVED, WARM, _prepare_matrix, check_one, kkt_box, onto_set)
 from ._barrier import BARRIER_OK, barrier_solve
-from ._pattern import BALL, FIXED, FREE, HI, LO, NOT_PSD, OK, SLOTS
+from ._pattern import BALL, EPS_REG, FIXED, FREE, HI, LO, NOT_PSD, OK, REG_TOL, SLOTS
 
 
 @kernel(nogil=True)
@@ -93,9 +93,27 @@ def _solve_range(D, c, lo, hi, scale, ball_ptr, ball_rows, tol, max_iter, start,
         path[k] = WARM if have_warm else COLD
         st, its, fe = MAX_ITER, 0, np.nan
         if finite:
-            st, its, fe = _pdas(Dp, cp, jw, rs, nu, slide, x, xr, False, lo_s, hi_s, nb, bst, brow, curv, tol, cached,
-                                F, S, sb_ptr, sbb, nus, r, tr, tag_f, tag_s, kinds, conds, oks, V, IV, K, T, A, u, t,
-                                bt, y, H, L, Z, G, Lg, g, gall, d, trial, hk, wp, tp, seen, max_iter)
+            st, its, fe = _pdas(Dp, cp, jw, 0.0, rs, nu, slide, x, xr, False, lo_s, hi_s, nb, bst, brow, curv, tol,
+                                cached, F, S, sb_ptr, sbb, nus, r, tr, tag_f, tag_s, kinds, conds, oks, V, IV, K, T, A,
+                                u, t, bt, y, H, L, Z, G, Lg, g, gall, d, trial, hk, wp, tp, seen, max_iter)
+            if st != SOLVED and st != NOT_CONVEX:  # the regularized search, then the exact solve from it
+                path[k] = REGULARIZED
+                st, nit, fe = _pdas(Dp, cp, jw, EPS_REG, rs, nu, slide, x, xr, False, lo_s, hi_s, nb, bst, brow, curv,
+                                    tol, cached, F, S, sb_ptr, sbb, nus, r, tr, tag_f, tag_s, kinds, conds, oks, V, IV,
+                                    K, T, A, u, t, bt, y, H, L, Z, G, Lg, g, gall, d, trial, hk, wp, tp, seen,
+                                    max_iter)
+                its += nit
+                if st == SOLVED:  # (a ball whose nu is of the size eps brings sticks: the exact solve decides)
+                    for i in range(n):
+                        xr[i] = x[i]
+                    for q in range(nb):
+                        if nu[q] <= 100.0 * EPS_REG * curv[q]:
+                            nu[q] = 0.0
+                    st, nit, fe = _pdas(Dp, cp, jw, 0.0, rs, nu, slide, x, xr, True, lo_s, hi_s, nb, bst, brow, curv,
+                                        tol, cached, F, S, sb_ptr, sbb, nus, r, tr, tag_f, tag_s, kinds, conds, oks, V,
+                                        IV, K, T, A, u, t, bt, y, H, L, Z, G, Lg, g, gall, d, trial, hk, wp, tp, seen,
+                                        6)
+                    its += nit
             if st != SOLVED and st != NOT_CONVEX:
                 path[k] = FALLBACK
                 st, fe, nit = _fallback(Dp, cp, jw, rs, nu, slide, x, xr, lo_s, hi_s, fixed, inball, nb, bst, brow,
@@ -150,17 +168,18 @@ def _predict(Dp, cp, x_w, nu_w, nu, nb, bst, brow):
 
 
 @kernel()
-def _pdas(Dp, cp, jw, rs, nu, slide, x, ref, use_ref, lo_s, hi_s, nb, bst, brow, curv, tol, cached, F, S, sb_ptr, sbb,
+def _pdas(Dp, cp, jw, eps, rs, nu, slide, x, ref, use_ref, lo_s, hi_s, nb, bst, brow, curv, tol, cached, F, S, sb_ptr, sbb,
           nus, r, tr, tag_f, tag_s, kinds, conds, oks, V, IV, K, T, A, u, t, bt, y, H, L, Z, G, Lg, g, gall, d, trial,
           hk, wp, tp, seen, max_iter):
     """Flips of the box rows (:func:`._kernel.kkt_box`) around the exact solution of the balls for
-    their states (:func:`._balls.ball_solve`), from the states ``rs`` and multipliers ``nu``. Returns
+    their states (:func:`._balls.ball_solve`; of ``D + eps diag(jw)``), from the states ``rs`` and
+    multipliers ``nu``. Returns
     ``(status, iterations, forward-error estimate)``; MAX_ITER where the flips repeat a state, exceed
     ``max_iter`` or a solve fails."""
     its = 0
     nseen = 0
     for it in range(max_iter):
-        code, nit, cond = ball_solve(Dp, cp, jw, rs, nu, slide, x, ref, use_ref, lo_s, hi_s, nb, bst, brow, curv, tol,
+        code, nit, cond = ball_solve(Dp, cp, jw, eps, rs, nu, slide, x, ref, use_ref, lo_s, hi_s, nb, bst, brow, curv, tol,
                                      cached, F, S, sb_ptr, sbb, nus, r, tr, tag_f, tag_s, kinds, conds, oks, V, IV, K,
                                      T, A, u, t, bt, y, H, L, Z, G, Lg, g, gall, d, trial, hk)
         its += 1 + nit
@@ -168,7 +187,7 @@ def _pdas(Dp, cp, jw, rs, nu, slide, x, ref, use_ref, lo_s, hi_s, nb, bst, brow,
             return NOT_CONVEX, its, np.nan
         if code != OK:
             return MAX_ITER, its, np.nan
-        if kkt_box(Dp, cp, x, rs, nu, lo_s, hi_s, jw, nb, bst, brow, tol, wp, tp) == 0:
+        if kkt_box(Dp, cp, x, rs, nu, lo_s, hi_s, jw, nb, bst, brow, tol if eps == 0.0 else REG_TOL, wp, tp) == 0:
             return SOLVED, its, cond * 2.220446049250313e-16
         if _seen(seen, nseen, rs):
             return MAX_ITER, its, np.nan
@@ -219,7 +238,7 @@ def _fallback(Dp, cp, jw, rs, nu, slide, x, xr, lo_s, hi_s, fixed, inball, nb, b
                 rs[i] = LO
             elif dhi[i] > (hi_s[i] - xr[i]) * jw[i]:
                 rs[i] = HI
-    st, nit, fe = _pdas(Dp, cp, jw, rs, nu, slide, x, xr, True, lo_s, hi_s, nb, bst, brow, curv, tol, cached, F, S,
+    st, nit, fe = _pdas(Dp, cp, jw, 0.0, rs, nu, slide, x, xr, True, lo_s, hi_s, nb, bst, brow, curv, tol, cached, F, S,
                         sb_ptr, sbb, nus, r, tr, tag_f, tag_s, kinds, conds, oks, V, IV, K, T, A, u, t, bt, y, H, L,
                         Z, G, Lg, g, gall, d, trial, hk, wp, tp, seen, 6)
     its += nit
