@@ -19,7 +19,7 @@ import scipy.sparse as sp
 from ...errors import InputError, MissingDependency
 from . import convex, enumerate_, lemke, nsgs
 from ..._checks import as_vector
-from ._core import STATE_NAMES, check_problem, coulomb_residual, diagonal_blocks, natural_map_error, states
+from ._core import STATE_NAMES, check_problem, coulomb_residual, diagonal_blocks, natural_map_error, residuals, states
 
 BACKENDS = {"lemke": lemke, "nsgs": nsgs, "enumerate": enumerate_, "convex": convex}
 #: the default's order, by measurement (benchmarks/results/fc2d.md, median times on random chains):

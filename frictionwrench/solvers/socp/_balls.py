@@ -232,9 +232,17 @@ def _search(Dp, cp, jw, eps, rs, nu, slide, x, ref, use_ref, lo_s, hi_s, nb, bst
             d[k] = nu[k] + step * (trial[k] - nu[k])
             gain += hk[k] * (d[k] - nu[k])
             slide[k] = d[k] > 0.0
-        t1, slot, p, ms, code = evaluate(Dp, cp, jw, eps, rs, d, slide, x, ref, use_ref, lo_s, hi_s, nb, bst, brow, tol, cached, F, S, sb_ptr,
-                     sbb, nus, r, tr, tag_f, tag_s, kinds, conds, oks, V, IV, K, T, A, u, t, bt, y, H, L, gs, gall,
-                     True)
+        t1, slot, p, ms, code = evaluate(Dp, cp, jw, eps, rs, d, slide, x, ref, use_ref, lo_s, hi_s, nb, bst, brow,
+                                         tol, cached, F, S, sb_ptr, sbb, nus, r, tr, tag_f, tag_s, kinds, conds, oks,
+                                         V, IV, K, T, A, u, t, bt, y, H, L, gs, gall, True)
+        if t1 == -np.inf and ls == 0:  # the balls the step takes to 0 cannot all stick: a tenth of their nu
+            for k in range(nb):
+                if d[k] == 0.0 and nu[k] > 0.0:
+                    d[k] = 0.1 * nu[k]
+                    slide[k] = True
+            t1, slot, p, ms, code = evaluate(Dp, cp, jw, eps, rs, d, slide, x, ref, use_ref, lo_s, hi_s, nb, bst,
+                                             brow, tol, cached, F, S, sb_ptr, sbb, nus, r, tr, tag_f, tag_s, kinds,
+                                             conds, oks, V, IV, K, T, A, u, t, bt, y, H, L, gs, gall, True)
         if (t1 > theta + noise and t1 >= theta + 1e-4 * gain
                 or psi and ls == 0 and t1 > theta - noise and ball_violation(nb, d, gall) < 0.5 * err):
             return t1, True, slot, p, ms

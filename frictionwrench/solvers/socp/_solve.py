@@ -123,8 +123,10 @@ def _solve_range(D, c, lo, hi, scale, ball_ptr, ball_rows, tol, max_iter, start,
                 its += nit
         else:
             st = NOT_FINITE
-        for i in range(n):
+        for i in range(n):  # (box rows clipped in their own units: sig (lo / sig) may differ from lo by an ulp)
             lam[k, i] = sig[i] * x[i] if st == SOLVED else np.nan
+            if inball[i] < 0 and st == SOLVED:
+                lam[k, i] = min(max(lam[k, i], lo[kb, i]), hi[kb, i])
         for q in range(nblk):
             nu_out[k, q] = 0.0
         for q in range(nb):

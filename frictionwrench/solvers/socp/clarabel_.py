@@ -21,12 +21,12 @@ class ClarabelSOCP:
     """The ``clarabel`` cone-program backend (see the module docstring)."""
 
     capabilities = Capabilities(sparse=True)
-    options = {"tol": None, "max_iter": 200}
+    options = {"tol": None, "max_iter": 500}
 
     def __init__(self, name="clarabel"):
         self.name = name
 
-    def solve(self, L, tol=1e-10, max_iter=200):
+    def solve(self, L, tol=1e-12, max_iter=500):
         return BackendOutput.from_strings(*_solve(L, tol, max_iter))
 
 

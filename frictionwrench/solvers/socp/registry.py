@@ -7,11 +7,13 @@ and imported only when asked for. qpsolvers is not among them: its problems have
 only, none of its backends is given a second-order cone through its API.
 
 Whether an answer is solved is decided here, never by the backend: the answer is moved onto its sets
-(box rows clipped, balls scaled into themselves) and must have a largest row-wise relative residual
-(:mod:`.residual`) within the acceptance tolerance; non-finite answers are never solved.
+(box rows clipped, balls scaled into themselves) and is solved where its largest row-wise relative
+residual (:mod:`.residual`) is within the acceptance tolerance, whatever the backend's own status
+(kept in ``extras["backend_status"]``); non-finite answers are never solved.
 """
 
 import time
+from dataclasses import replace
 
 import numpy as np
 
@@ -21,6 +23,7 @@ from ..registry import Entry, load_backend
 from ..tolerances import Tolerance
 from ._layout import layout
 from .exact import check
+from .friction import MAX_STEPS, cone_check, solve_with_cones
 from .residual import block_states
 from .result import SOCPResult
 
@@ -32,11 +35,13 @@ BACKENDS = {
 }
 
 #: ``tol``: the default of the backend's own ``tol``; ``accept``: the largest relative residual of a
-#: solved answer (round-off level for ``exact``, 1e-6 for the interior-point and first-order ones)
+#: solved answer (round-off level for ``exact``, 1e-6 for the interior-point and first-order ones).
+#: Clarabel at 1e-10 leaves a relative residual near 1e-6 in most of the tests' programs, at 1e-12
+#: below 1e-6 in 9 of 10; SCS at 1e-9 below 2e-8 in all (tests/test_socp_backends.py)
 TOLERANCES = {
     "exact": Tolerance(tol=1e-12, accept=1e-10),
-    "clarabel": Tolerance(tol=1e-10, accept=1e-6),
-    "cvxpy-clarabel": Tolerance(tol=1e-10, accept=1e-6),
+    "clarabel": Tolerance(tol=1e-12, accept=1e-6),
+    "cvxpy-clarabel": Tolerance(tol=1e-12, accept=1e-6),
     "cvxpy-scs": Tolerance(tol=1e-9, accept=1e-6),
 }
 DEFAULT = Tolerance(accept=1e-6)
@@ -59,7 +64,8 @@ def available_socp_solvers():
     return names
 
 
-def solve_socp(D, c, lo, hi, blocks=(), semi_axes=None, solver="exact", *, accept_tol=None, **options):
+def solve_socp(D, c, lo, hi, blocks=(), semi_axes=None, solver="exact", *, cones=None, cone_steps=MAX_STEPS,
+               accept_tol=None, **options):
     """Solve the cone program of docs/socp.md (one problem or a batch).
 
     ``minimize 0.5 lam^T D lam + c^T lam`` over box rows ``lo_i <= lam_i <= hi_i`` and ellipsoid
@@ -81,6 +87,11 @@ def solve_socp(D, c, lo, hi, blocks=(), semi_axes=None, solver="exact", *, accep
         along it: ``mu_long = 0`` is the paper's wheel), inf frees it.
     solver : str
         A name from :func:`available_socp_solvers`.
+    cones : (normal, tangent, mu), optional
+        Coulomb friction at some box-row pairs as well (the object's contacts, the conventions of
+        :mod:`frictionwrench.solvers.mixed`): a fixed point on their normal forces, one cone program
+        of ``solver`` per step (:mod:`.friction`), at most ``cone_steps``; the pairs are judged by the
+        2-D Coulomb residual, their states in ``extras["cone_states"]``.
     accept_tol : float, optional
         Largest relative residual of a solved answer; default per backend (``TOLERANCES``).
     **options
@@ -93,7 +104,15 @@ def solve_socp(D, c, lo, hi, blocks=(), semi_axes=None, solver="exact", *, accep
         ball against its own terms) is within ``accept_tol``.
     """
     L = layout(D, c, lo, hi, blocks, semi_axes)
-    return solve_layout(L, solver, accept_tol, **options)
+    if cones is None:
+        return solve_layout(L, solver, accept_tol, **options)
+    batch = replace(L, single=False)
+    accept = TOLERANCES.get(solver, DEFAULT).accept if accept_tol is None else positive_number("accept_tol",
+                                                                                             accept_tol)
+    res, steps, done = solve_with_cones(batch, cones, lambda sub: solve_layout(sub, solver, accept_tol, **options),
+                                        cone_steps)
+    res = cone_check(batch, res, cones, steps, done, accept)
+    return _single(res) if L.single else res
 
 
 def solve_layout(L, solver="exact", accept_tol=None, **options):
@@ -118,17 +137,31 @@ def solve_layout(L, solver="exact", accept_tol=None, **options):
         box = L.per_problem(L.scale) == 0
         active[box & (lam <= lo)], active[box & (lam >= hi)] = -1, 1
         nu = np.full((N, len(L.blocks)), np.nan)
+    code, messages = _judged(out, lam, rel, accept, backend.capabilities.self_checked)
+    state = block_states(L, lam, w)
+    info = dict(out.info, solve_time=time.perf_counter() - t0)
+    if not backend.capabilities.self_checked:
+        info["backend_status"] = np.asarray(out.messages)[out.code]
+    result = SOCPResult(lam, w, active, state, nu, rel, rowq, code.astype(np.int8), messages, solver, info)
+    return _single(result) if L.single else result
+
+
+def _judged(out, lam, rel, accept, own):
+    """Codes and messages of answers judged by their residual ``rel``: solved where finite and within
+    ``accept``, whatever the backend said (``own``: the exact kernel's statuses stand, its failures
+    have no answer); else the backend's reason where it gave one, or INACCURATE / NOT_FINITE."""
     code = np.asarray(out.code).astype(np.int16)
     messages = tuple(out.messages)
-    for bad, text in ((~np.all(np.isfinite(lam), axis=1), NOT_FINITE), (~(rel <= accept), INACCURATE)):
+    finite = np.all(np.isfinite(lam), axis=1)
+    good = finite & (rel <= accept)
+    if not own:
+        code[good] = 0
+    for bad, text in ((~finite, NOT_FINITE), (~good, INACCURATE)):
         hit = (code == 0) & bad
         if hit.any():
             messages += (text,) if text not in messages else ()
             code[hit] = messages.index(text)
-    state = block_states(L, lam, w)
-    info = dict(out.info, solve_time=time.perf_counter() - t0)
-    result = SOCPResult(lam, w, active, state, nu, rel, rowq, code.astype(np.int8), messages, solver, info)
-    return _single(result) if L.single else result
+    return code, messages
 
 
 def _single(r):
@@ -144,12 +177,7 @@ def judge(L, lam, status, name="external"):
     out = BackendOutput.from_strings(lam, status)
     lam = L.onto_sets(out.lam)
     w, rel, rowq = check(L, lam)
-    code = out.code.astype(np.int16)
-    messages = tuple(out.messages)
-    hit = (code == 0) & ~(rel <= DEFAULT.accept)
-    if hit.any():
-        messages += (INACCURATE,)
-        code[hit] = len(messages) - 1
+    code, messages = _judged(out, lam, rel, DEFAULT.accept, False)
     N = lam.shape[0]
     return SOCPResult(lam, w, np.zeros(lam.shape, np.int8), block_states(L, lam, w), np.full((N, len(L.blocks)), np.nan),
                       rel, rowq, code.astype(np.int8), messages, name, {})
