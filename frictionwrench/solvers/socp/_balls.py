@@ -1,22 +1,23 @@
 """The balls of a cone program for a given state of its box rows: a projected Newton method on the
 multipliers ``nu`` of every ball (compiled; see :mod:`._kernel`).
 
-With the box rows fixed at their bounds or free, the proximal step of the program restricted to its
-balls, ``min q(x) + eps / 2 sum_i jw_i (x_i - z_i)^2  s.t.  ||x_k|| <= 1`` (``eps = 0`` where ``D`` is
-positive definite), has the smooth concave dual
+With the box rows fixed at their bounds or free, the program restricted to its balls,
+``min q(x)  s.t.  ||x_k|| <= 1`` (``q`` of ``D + eps diag(jw)``: ``eps = 0`` in the exact search), has
+the concave dual
 
-    theta(nu) = min_x  q(x) + eps / 2 ||x - z||_jw^2 + sum_k nu_k (||x_k||^2 - 1) / 2,      nu >= 0,
+    theta(nu) = min_x  q(x) + sum_k nu_k (||x_k||^2 - 1) / 2,      nu >= 0,
 
-evaluated by any pattern that puts every ball with ``nu_k > 0`` among the sliding rows
-(:mod:`._pattern`): ``theta = -(r_F^T A_FF^-1 r_F + b~^T (T + N)^-1 b~) / 2 - sum(nu) / 2`` up to a
-constant (``A = D + eps diag(jw)``, ``r`` the right-hand side). Its gradient is
-``h_k = (||x_k||^2 - 1) / 2``, its Hessian on the sliding balls ``-G``
-(:func:`._pattern.newton_direction`). Bertsekas' projected Newton method: the free balls (``nu_k > 0``
-or ``h_k > 0``) take Newton's step (on ``1 - 1 / ||x_k||``, nearly linear in ``nu``), projected on
-``nu >= 0``, accepted where ``theta`` increases (or, at round-off level, the violation halves), else
-halved along the same segment, else replaced by Newton's step on ``theta`` itself with an Armijo
-search. ``theta`` increases at every step, so the iteration converges to its maximizer: the exact
-solution of the balls for the box rows' state.
+evaluated exactly by the pattern its ``nu`` defines (:mod:`._pattern`: ``nu_k > 0`` sliding, ``0``
+sticking), ``theta = -(r_F^T D_FF^+ r_F + b~^T (T + N)^-1 b~) / 2 - sum(nu) / 2`` up to a constant,
+``-inf`` where the free rows' system has no solution. Its gradient is ``h_k = (||x_k||^2 - 1) / 2``
+(for the sticking balls at the point of :mod:`._null` where ``x`` is not unique), its Hessian on the
+sliding balls ``-G`` (:func:`._pattern.newton_direction`). Bertsekas' projected Newton method: the free
+balls (``nu_k > 0``, or sticking outside their ball) take Newton's step on ``1 - 1 / ||x_k||``
+projected on ``nu >= 0``; a ball that enters where its pattern is singular at ``nu_k = 0`` starts at
+``NU_ENTER`` times its curvature. The step is accepted where ``theta`` increases (or, at round-off
+level, the violation halves), else halved along the same segment, else replaced by Newton's step on
+``theta`` itself with an Armijo search; where no step improves ``theta`` beyond its round-off with a
+violation below ``ROUNDOFF_TOL`` the search ends there.
 """
 
 import numpy as np
@@ -36,7 +37,8 @@ def evaluate(Dp, cp, jw, eps, rs, nu, slide, x, ref, use_ref, lo_s, hi_s, nb, bs
     moved (``fix``) within their null space where that keeps the sticking balls and free rows in their
     sets (:mod:`._null`); ``gall`` every ball's ``||x_k||``, ``gs`` the sliding balls'. Returns ``(theta,
     slot, p, ms, code)``: ``-inf`` with INCONSISTENT where the free rows' system has no solution (a
-    ball that cannot stick), NOT_PSD where ``D`` is not positive semidefinite."""
+    ball that cannot stick), NOT_PSD where ``D`` is not positive semidefinite. (One long function: it
+    runs at every step of the search, where a call with its arrays costs their reference counts.)"""
     n = Dp.shape[0]
     mF, p, ms = 0, 0, 0
     fmask, smask = 0, 0
@@ -133,7 +135,8 @@ def ball_solve(Dp, cp, jw, eps, rs, nu, slide, x, ref, use_ref, lo_s, hi_s, nb, 
                sbb, nus, r, tr, tag_f, tag_s, kinds, conds, oks, V, IV, K, T, A, u, t, bt, y, H, L, Z, G, Lg, gs, gall,
                d, trial, hk):
     """The maximizer of ``theta`` from ``nu`` (module docstring): ``nu`` and ``x`` at the answer, the
-    sliding balls' rows on their spheres. Returns ``(code, Newton steps, condition estimate)``."""
+    sliding balls' rows on their spheres. Returns ``(code, Newton steps, condition estimate)``. (One
+    long function: the search's state is its locals.)"""
     for k in range(nb):
         slide[k] = nu[k] > 0.0
     theta, slot, p, ms, code = evaluate(Dp, cp, jw, eps, rs, nu, slide, x, ref, use_ref, lo_s, hi_s, nb, bst, brow, tol, cached, F, S, sb_ptr,

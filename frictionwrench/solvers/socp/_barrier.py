@@ -81,7 +81,8 @@ def barrier_solve(Dp, cp, lo_s, hi_s, fixed, jw, inball, nb, bst, brow, xf, U, H
                   dhi):
     """Solve the program (module docstring) in the rows that are not fixed; ``xf`` holds the fixed rows'
     values and gets the answer in the others. ``nu`` (nb,), ``dlo``, ``dhi`` (n,) get the multipliers.
-    Returns ``(code, Newton steps)``."""
+    Returns ``(code, Newton steps)``. (One long function: the start, the centerings and the end share
+    their locals.)"""
     n = Dp.shape[0]
     nU, m = 0, nb
     for i in range(n):

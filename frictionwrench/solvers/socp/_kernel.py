@@ -1,40 +1,41 @@
-"""Compiled kernel of the ``exact`` cone-program solver: exact pattern solves chosen by a
-primal-dual active-set iteration, with a globally convergent fallback.
+"""Compiled kernel of the ``exact`` cone-program solver: shared definitions, the check of an answer,
+the scaled matrix and the box rows' flips (the range loop is :mod:`._solve`).
 
 The program (docs/socp.md) ``min 0.5 lam^T D lam + c^T lam`` over box rows and ellipsoid blocks is
-solved in scaled variables ``x = lam / sig``: ``sig_i = s_i`` on the rows of a ball (which becomes
-the unit ball), ``sig_i = D_ii^-1/2`` on box rows (Jacobi), so ``D' = sig D sig`` and every
-threshold is relative to its own row's terms or to the unit ball: scaling ``D`` symmetrically with
-the bounds and semi-axes, or changing the units of a block, changes no decision.
+solved in scaled variables ``x = lam / sig``: ``sig_i = s_i`` on the rows of a ball (which becomes the
+unit ball), ``sig_i = D_ii^-1/2`` on box rows (Jacobi), so ``D' = sig D sig`` and every threshold is
+relative to its own row's terms or to the unit ball: scaling ``D`` symmetrically with the bounds and
+semi-axes, or changing the units of a block, changes no decision.
 
-Per problem: a pattern (each box row free or at a bound, each ball sticking or sliding) is solved
-exactly (:mod:`._pattern`: one linear elimination and, on the sliding balls, Newton's method on
-their multipliers ``nu`` to round-off) and checked against the conditions it did not impose (box
-rows inside their bounds or pushed the right way, sticking balls inside, sliding multipliers
-positive); every violated condition flips its row or ball (a primal-dual active-set step,
-Hintermüller, Ito and Kunisch) until none is left. The first pattern is the previous problem's
-answer when it shares ``D`` and the semi-axes (problems of one configuration have few patterns), and
-otherwise every row free. Where the flips repeat a pattern, a pattern is inconsistent (singular
-``D`` with ``c`` outside the range of the free rows) or ``max_iter`` flips do not settle it, the
-globally convergent path (:mod:`._robust`) solves the program and its pattern is then solved exactly
-(the free rows changing least from its answer). A problem is returned solved only if the check
-(:func:`ball_residual` and the box rows' ``box_row_residual``, computed here for every answer, the
-registry deciding) accepts it.
+Per problem, three searches in turn, each ending where the previous one fails:
 
-Speed: :func:`_solve_range` solves any range of a batch with its scratch allocated once; the
+1. the exact search: for the box rows' states (each free or at a bound), the balls are solved exactly
+   by a projected Newton method on their multipliers (:mod:`._balls`: each ``nu_k > 0`` a sliding
+   ball, ``nu_k = 0`` a sticking one, every evaluation an exact pattern solve, :mod:`._pattern`); a box
+   row whose condition the answer violates flips (:func:`kkt_box`: a primal-dual active-set step,
+   Hintermüller, Ito and Kunisch) until none does; it starts from the previous problem's states when it
+   shares ``D`` and the semi-axes (the problems of one configuration), else every ball sticking;
+2. where the flips repeat, exceed ``max_iter`` or a solve fails (dependent rows make some patterns
+   singular), the same search on ``D + EPS_REG diag(jw)`` (every pattern regular), then the exact
+   search from its answer, the free rows changing least from it;
+3. else the barrier method (:mod:`._barrier`, globally convergent), then the exact search from its
+   central point.
+
+A problem is returned solved only where the check (:func:`check_one`: the box rows' ``box_row_residual``
+and :func:`ball_residual`, computed here for every answer) accepts it; the registry decides.
+
+Speed: :func:`._solve._solve_range` solves any range of a batch with its scratch allocated once; the
 factors of each pattern are kept per matrix (:mod:`._pattern`), and it releases the GIL so that
 large batches run in chunks on threads. The warm start is reset every ``CHUNK`` problems, so the
-answers do not depend on how a batch is split into chunks.
+answers do not depend on how a batch is split into chunks. Timings: ``benchmarks/results/socp.md``.
 """
 
 import numpy as np
 
-from ._linalg import kernel
-
 from .._kernel import box_row_residual
-from .._dispatch import CHUNK
 from ..tolerances import ROUNDOFF
-from ._pattern import BALL, FIXED, FREE, HI, LO
+from ._linalg import kernel
+from ._pattern import FREE, HI, LO
 
 SOLVED, MAX_ITER, NOT_FINITE, NOT_CONVEX, FALLBACK_FAILED = range(5)
 #: message of each status code of the kernel (index = code)
@@ -43,7 +44,7 @@ STATUS_TEXT = (
     "iteration limit reached",
     "non-finite data or result",
     "D is not positive semidefinite",
-    "no pattern solves the program (the fallback path did not converge)",
+    "not solved: the barrier method failed (a Newton system did not factor)",
 )
 #: paths (extras["path"]): from the previous problem's states, from every ball sticking, through the
 #: regularized search, through the barrier method

@@ -9,9 +9,9 @@ are dependent: ``lam`` is not unique along those directions, ``w`` is). :func:`a
 ``J A^+ J``: the solution of least Jacobi norm ``sum_i jw_i x_i^2`` of a consistent system.
 """
 
-import numpy as np
-
 from pathlib import Path
+
+import numpy as np
 
 from .._jit import njit
 

@@ -79,7 +79,8 @@ def null_search(q, nk, krow, kptr, kind, klo, khi, kscale, x0, Nb, y, u):
     ``krow[kptr[k]:kptr[k + 1]]`` of ``x0`` and ``Nb`` (m, q), ``kind`` 0 ball, 1 lower bound ``klo``,
     2 upper bound ``khi``, ``kscale`` the size a violation is measured against. Returns True with
     ``y`` where it is solved, False where the set is empty or the search fails; ``u`` the multipliers
-    (where the set is empty, growing along a certificate: the constraints that cannot hold together)."""
+    (where the set is empty, growing along a certificate: the constraints that cannot hold together).
+    (One long function: the dual Newton step and its projection share their scratch.)"""
     for k in range(nk):
         u[k] = 0.0
     h, xv = np.empty(nk), np.empty(kptr[nk])
@@ -144,7 +145,8 @@ def null_search(q, nk, krow, kptr, kind, klo, khi, kscale, x0, Nb, y, u):
 def null_fix(x, rs, nu, lo_s, hi_s, jw, nb, bst, brow, F, mF, V, ivals, tr, tol):
     """Where the free rows' least-norm ``x`` leaves a sticking ball (``nu_k = 0``) or a free row's
     bounds, move it within the null space of the free block onto a point that keeps them all
-    (module docstring), if there is one."""
+    (module docstring), if there is one. (One long function: it gathers the program of the module
+    docstring from the pattern's arrays.)"""
     bad = False
     for a in range(mF):
         i = F[a]

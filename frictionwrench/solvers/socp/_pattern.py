@@ -1,22 +1,21 @@
-"""The exact solve of one state pattern of a cone program (compiled; see :mod:`._kernel`).
+"""One state pattern of a cone program: its factors, its table, and Newton's step on its sliding
+balls' multipliers (compiled; see :mod:`._kernel`).
 
 A pattern sorts the rows (in the scaled variables ``x`` of :mod:`._kernel`): fixed ``B`` (box rows
 at a bound), free ``F`` (box rows inside their bounds, the rows of sticking balls: ``w_F = 0``) and
-sliding ``S`` (the rows of sliding balls: ``w_k = -nu_k x_k``, ``||x_k|| = 1``, ``nu_k > 0``).
-Eliminating ``x_F`` leaves, on the sliding rows,
+sliding ``S`` (the rows of sliding balls: ``w_k = -nu_k x_k``). Eliminating ``x_F`` leaves, on the
+sliding rows,
 
     (T + N(nu)) x_S = b~,   T = D_SS - D_SF D_FF^+ D_FS,   N = blockdiag(nu_k I),
 
-and one equation ``||x_k|| = 1`` per sliding ball: a small nonlinear system in ``nu``, solved by
-Newton's method on ``psi_k(nu) = 1 - 1 / ||x_k(nu)||`` (nearly linear in ``nu``: the secular equation
-of trust-region methods, Moré and Sorensen) to round-off. ``T + N`` is positive definite for
-``nu > 0`` whatever the rank of ``D``; ``D_FF`` may be singular (dependent rows: ``lam`` is not
-unique there) and is applied through its pseudo-inverse (:mod:`._linalg`): the free rows get the
-solution of least Jacobi norm (:mod:`._null` then looks for a point of the same affine set that
-keeps the sticking balls and free rows in their sets, where that one does not). The factors of ``D_FF``,
-``D_FF^+ D_FS`` and ``T`` depend on the matrix and the pattern only, and are kept in a table of
-``SLOTS`` entries keyed by the pattern, so the problems of a batch that share ``D`` and a pattern
-factor nothing.
+positive definite for ``nu > 0`` whatever the rank of ``D``; ``D_FF`` may be singular (dependent rows:
+``lam`` is not unique there) and is applied through its pseudo-inverse in the Jacobi metric
+(:mod:`._linalg`). The sliding balls' conditions ``||x_k|| = 1`` are a small nonlinear system in
+``nu``; :func:`newton_direction` gives Newton's step on ``psi_k(nu) = 1 - 1 / ||x_k(nu)||``, nearly
+linear in ``nu`` (the secular equation of trust-region methods, Moré and Sorensen), or on the dual
+itself. The factors of ``D_FF``, ``D_FF^+ D_FS`` and ``T`` depend on the matrix and the pattern
+only, and are kept in a table of ``SLOTS`` entries keyed by the pattern, so the problems of a batch
+that share ``D`` and a pattern factor nothing.
 """
 
 import numpy as np

@@ -2,12 +2,12 @@
 
 import numpy as np
 
-from ._linalg import kernel
-
+from .._dispatch import CHUNK
 from ._balls import ball_solve
-from ._kernel import (CACHE_N, CHUNK, COLD, FALLBACK, FALLBACK_FAILED, REGULARIZED, MAX_ITER, NOT_CONVEX, NOT_FINITE, SEEN,
-                      SOLVED, WARM, _prepare_matrix, check_one, kkt_box, onto_set)
 from ._barrier import BARRIER_OK, barrier_solve
+from ._kernel import (CACHE_N, COLD, FALLBACK, FALLBACK_FAILED, MAX_ITER, NOT_CONVEX, NOT_FINITE, REGULARIZED,
+                      SEEN, SOLVED, WARM, _prepare_matrix, check_one, kkt_box, onto_set)
+from ._linalg import kernel
 from ._pattern import BALL, EPS_REG, FIXED, FREE, HI, LO, NOT_PSD, OK, REG_TOL, SLOTS
 
 

@@ -11,6 +11,8 @@ canonicalizes it once; each problem sets the values and calls the solver (``CLAR
 ``tol`` mapped onto its settings).
 """
 
+import warnings
+
 import cvxpy as cp
 import numpy as np
 
@@ -78,7 +80,9 @@ def _solve(L, method, tol):
             Fp.value = vecs * np.sqrt(np.maximum(vals, 0.0))
         cp_.value = sig * ck
         try:
-            prob.solve(solver=method, **settings)
+            with warnings.catch_warnings():   # ("may be inaccurate": the residual decides)
+                warnings.simplefilter("ignore", UserWarning)
+                prob.solve(solver=method, **settings)
         except cp.error.SolverError as exc:
             status[k] = f"cvxpy {method}: {exc}"
             continue
