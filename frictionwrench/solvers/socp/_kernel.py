@@ -34,7 +34,7 @@ import numpy as np
 
 from .._kernel import box_row_residual
 from ..tolerances import ROUNDOFF
-from ._linalg import kernel
+from ._linalg import COND_MAX, chol, condition_bound, kernel
 from ._pattern import FREE, HI, LO
 
 SOLVED, MAX_ITER, NOT_FINITE, NOT_CONVEX, FALLBACK_FAILED = range(5)
@@ -160,9 +160,10 @@ def _check_range(D, c, lo, hi, scale, ball_ptr, ball_rows, start, stop, lam, w, 
 
 
 @kernel()
-def _prepare_matrix(Dk, sck, ptr, rows, sig, Dp, jw, bst, brow, bblk, curv, inball):
-    """The scaled matrix ``D' = sig D sig``, its Jacobi weights and the balls (module docstring);
-    returns the number of balls."""
+def _prepare_matrix(Dk, sck, ptr, rows, sig, Dp, jw, bst, brow, bblk, curv, inball, A, L, u):
+    """The scaled matrix ``D' = sig D sig``, its Jacobi weights and the balls (module docstring).
+    Returns ``(number of balls, regular)``: ``regular`` where the Jacobi-scaled ``D'`` factors with a
+    condition bound below ``COND_MAX`` (else its patterns may be singular)."""
     n = Dk.shape[0]
     for i in range(n):
         if sck[i] > 0.0:
@@ -187,7 +188,10 @@ def _prepare_matrix(Dk, sck, ptr, rows, sig, Dp, jw, bst, brow, bblk, curv, inba
             bblk[nb] = k
             bst[nb + 1] = bst[nb] + ptr[k + 1] - ptr[k]
             nb += 1
-    return nb
+    for i in range(n):
+        for j in range(n):
+            A[i, j] = Dp[i, j] / np.sqrt(jw[i] * jw[j])
+    return nb, chol(A, n, L) and condition_bound(L, n, u) <= COND_MAX
 
 
 @kernel()

@@ -27,6 +27,7 @@ FREE, LO, HI, FIXED, BALL = 0, -1, 1, 2, 3  #: row states: box row inside, at lo
 SLOTS = 64  #: patterns whose factors are kept per matrix
 NEWTON_TOL = 1e-14  #: | ||x_k|| - 1 | at which a sliding ball's Newton iteration stops
 EPS_REG = 1e-8  #: the weight of the regularized search (Jacobi-relative) where the exact one fails
+REG_FIRST = 8  #: problems that start with the regularized search after the exact one failed (singular D)
 REG_TOL = 1e-8  #: the violation at which that search stops: it only starts the exact solve
 ROUNDOFF_TOL = 1e-10  #: the same where no step improves beyond round-off (an ill-conditioned pattern)
 MAX_NEWTON = 50  #: Newton iterations per pattern

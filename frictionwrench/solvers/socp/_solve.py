@@ -8,7 +8,7 @@ from ._barrier import BARRIER_OK, barrier_solve
 from ._kernel import (CACHE_N, COLD, FALLBACK, FALLBACK_FAILED, MAX_ITER, NOT_CONVEX, NOT_FINITE, REGULARIZED,
                       SEEN, SOLVED, WARM, _prepare_matrix, check_one, kkt_box, onto_set)
 from ._linalg import kernel
-from ._pattern import BALL, EPS_REG, FIXED, FREE, HI, LO, NOT_PSD, OK, REG_TOL, SLOTS
+from ._pattern import BALL, EPS_REG, REG_FIRST, FIXED, FREE, HI, LO, NOT_PSD, OK, REG_TOL, SLOTS
 
 
 @kernel(nogil=True)
@@ -53,13 +53,13 @@ def _solve_range(D, c, lo, hi, scale, ball_ptr, ball_rows, tol, max_iter, start,
     lor, hir, xu, dx, xt, dlo, dhi = (np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty(n),
                                       np.empty(n))
     seen = np.zeros((SEEN, 2), dtype=np.int64)
-    kd, kb, ks, nb = -1, -1, -1, 0
+    kd, kb, ks, nb, regular, skip_exact = -1, -1, -1, 0, True, 0
     have_warm = False
     for k in range(start, stop):
         if k // gd != kd or k // gs != ks:
             kd, ks, kb = k // gd, k // gs, -1
-            nb = _prepare_matrix(D[kd], scale[ks], ball_ptr[ks], ball_rows[ks], sig, Dp, jw, bst, brow, bblk, curv,
-                                 inball)
+            nb, regular = _prepare_matrix(D[kd], scale[ks], ball_ptr[ks], ball_rows[ks], sig, Dp, jw, bst, brow, bblk,
+                                          curv, inball, A, L, u)
             tag_f[:] = -1
             have_warm = False
         if k // gb != kb:
@@ -70,7 +70,7 @@ def _solve_range(D, c, lo, hi, scale, ball_ptr, ball_rows, tol, max_iter, start,
                 hi_s[i] = np.inf if inside else hi[kb, i] / sig[i]
                 fixed[i] = not inside and lo[kb, i] == hi[kb, i]
         if (k - start) % CHUNK == 0:
-            have_warm = False
+            have_warm, skip_exact = False, 0
         finite = True
         for i in range(n):
             cp[i] = sig[i] * c[k, i]
@@ -93,9 +93,14 @@ def _solve_range(D, c, lo, hi, scale, ball_ptr, ball_rows, tol, max_iter, start,
         path[k] = WARM if have_warm else COLD
         st, its, fe = MAX_ITER, 0, np.nan
         if finite:
-            st, its, fe = _pdas(Dp, cp, jw, 0.0, rs, nu, slide, x, xr, False, lo_s, hi_s, nb, bst, brow, curv, tol,
-                                cached, F, S, sb_ptr, sbb, nus, r, tr, tag_f, tag_s, kinds, conds, oks, V, IV, K, T, A,
-                                u, t, bt, y, H, L, Z, G, Lg, g, gall, d, trial, hk, wp, tp, seen, max_iter)
+            if regular or skip_exact == 0:
+                st, its, fe = _pdas(Dp, cp, jw, 0.0, rs, nu, slide, x, xr, False, lo_s, hi_s, nb, bst, brow, curv, tol,
+                                    cached, F, S, sb_ptr, sbb, nus, r, tr, tag_f, tag_s, kinds, conds, oks, V, IV, K, T,
+                                    A, u, t, bt, y, H, L, Z, G, Lg, g, gall, d, trial, hk, wp, tp, seen, max_iter)
+                if st != SOLVED and not regular:  # the next REG_FIRST problems start with the regularized search
+                    skip_exact = REG_FIRST
+            else:
+                skip_exact -= 1
             if st != SOLVED and st != NOT_CONVEX:  # the regularized search, then the exact solve from it
                 path[k] = REGULARIZED
                 st, nit, fe = _pdas(Dp, cp, jw, EPS_REG, rs, nu, slide, x, xr, False, lo_s, hi_s, nb, bst, brow, curv,
