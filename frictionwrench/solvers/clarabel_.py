@@ -36,17 +36,24 @@ def make(name="clarabel"):
     return Clarabel(name)
 
 
-def _solve(D, c, lo, hi, tol, max_iter):
-    N, n = c.shape
-    lam = np.full((N, n), np.nan)
-    status = np.empty(N, dtype=object)
-    iters = np.zeros(N, dtype=np.int64)
+def updatable_settings(tol, max_iter):
+    """Clarabel's settings for a solver whose data are updated in place (presolve off, structural
+    zeros kept), ``tol`` on the gaps and the feasibility."""
     settings = clarabel.DefaultSettings()
     settings.verbose = False
     settings.presolve_enable = False
     settings.input_sparse_dropzeros = False
     settings.tol_gap_abs = settings.tol_gap_rel = settings.tol_feas = float(tol)
     settings.max_iter = int(max_iter)
+    return settings
+
+
+def _solve(D, c, lo, hi, tol, max_iter):
+    N, n = c.shape
+    lam = np.full((N, n), np.nan)
+    status = np.empty(N, dtype=object)
+    iters = np.zeros(N, dtype=np.int64)
+    settings = updatable_settings(tol, max_iter)
     solver, key = None, None
     for k, Dk, ck, lok, hik, new_D, new_b in problems(D, c, lo, hi):
         if new_b:
@@ -57,16 +64,23 @@ def _solve(D, c, lo, hi, tol, max_iter):
             solver = clarabel.DefaultSolver(triu_csc(Dk), ck, A, b, cones, settings)
         else:
             solver.update(q=ck, **({"P": triu_values(Dk)} if new_D else {}), **({"b": b} if new_b else {}))
-        try:
-            sol = solver.solve()
-        except Exception as exc:  # noqa: BLE001 -- Clarabel's own errors
-            status[k], solver = f"clarabel: {type(exc).__name__}: {exc}", None
+        x, status[k], iters[k] = run(solver)
+        if x is None:
+            solver = None
             continue
-        raw = str(sol.status)
-        status[k] = "solved" if raw == "Solved" else f"clarabel: {raw}"
-        lam[k] = sol.x
-        iters[k] = sol.iterations
+        lam[k] = x
     return lam, status, {"iterations": iters}
+
+
+def run(solver):
+    """``solver.solve()``: ``(x or None where Clarabel raised, status, iterations)``, ``"solved"``
+    where Clarabel says so (a solver that raised is not to be updated again)."""
+    try:
+        sol = solver.solve()
+    except Exception as exc:  # noqa: BLE001 -- Clarabel's own errors
+        return None, f"clarabel: {type(exc).__name__}: {exc}", 0
+    raw = str(sol.status)
+    return np.array(sol.x), ("solved" if raw == "Solved" else f"clarabel: {raw}"), sol.iterations
 
 
 def solve_qp(P, q, G, h, tol=1e-10, max_iter=200):

@@ -12,8 +12,10 @@ for PSD ``D``, singular included. ``tol`` is mapped onto the solver's own settin
 (``TOLERANCES``); cvxpy's per-solve overhead makes this the slowest way in.
 """
 
-import cvxpy as cp
 import contextlib
+import warnings
+
+import cvxpy as cp
 
 import numpy as np
 
@@ -77,15 +79,22 @@ def _solve(D, c, lo, hi, method, tol):
                 vals, vecs = np.linalg.eigh(Dk)
                 Fp.value = vecs * np.sqrt(np.maximum(vals, 0.0))
             cp_.value = ck
-            try:
-                prob.solve(solver=method, **settings)
-            except cp.error.SolverError as exc:
-                status[k] = f"cvxpy {method}: {exc}"
-                continue
-            status[k] = "solved" if prob.status == cp.OPTIMAL else f"cvxpy {method}: {prob.status}"
-            if x.value is not None:
-                lam[k] = x.value
+            value, status[k] = solve_compiled(prob, x, method, settings)
+            if value is not None:
+                lam[k] = value
     return lam, status, {}
+
+
+def solve_compiled(prob, x, method, settings):
+    """``prob.solve`` through ``method``: ``(x's value or None, status)``, ``"solved"`` where cvxpy says
+    optimal (its warnings silenced: frictionwrench's residual judges the answer)."""
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", UserWarning)
+            prob.solve(solver=method, **settings)
+    except cp.error.SolverError as exc:
+        return None, f"cvxpy {method}: {exc}"
+    return x.value, "solved" if prob.status == cp.OPTIMAL else f"cvxpy {method}: {prob.status}"
 
 
 def solve_qp(P, q, G, h, method, tol):

@@ -48,8 +48,29 @@ def row_residuals(D, c, lo, hi, lam):
         return np.where((lam < lo) | (lam > hi), np.inf, q)
 
 
+class Statuses:
+    """``status``, ``success`` and ``found`` from a result's ``code`` and ``messages``."""
+
+    @property
+    def status(self):
+        """``"solved"`` or the reason of failure: a str, or an array of str for a batch."""
+        if np.ndim(self.code) == 0:
+            return self.messages[int(self.code)]
+        return np.asarray(self.messages)[self.code]
+
+    @property
+    def success(self):
+        """True where the problem was solved (per problem for a batch)."""
+        return np.asarray(self.code) == 0
+
+    @property
+    def found(self):
+        """True when every problem of the batch was solved."""
+        return not np.any(self.code)
+
+
 @dataclass
-class BoxLCPResult:
+class BoxLCPResult(Statuses):
     """Solution of one box LCP, or of a batch (leading axis N).
 
     Attributes
@@ -88,20 +109,3 @@ class BoxLCPResult:
     messages: tuple
     solver: str
     extras: dict = field(default_factory=dict)
-
-    @property
-    def status(self):
-        """``"solved"`` or the reason of failure: a str, or an array of str for a batch."""
-        if np.ndim(self.code) == 0:
-            return self.messages[int(self.code)]
-        return np.asarray(self.messages)[self.code]
-
-    @property
-    def success(self):
-        """True where the problem was solved (per problem for a batch)."""
-        return np.asarray(self.code) == 0
-
-    @property
-    def found(self):
-        """True when every problem of the batch was solved."""
-        return not np.any(self.code)

@@ -54,26 +54,45 @@ SEEN = 16  #: patterns remembered per problem to detect a cycle
 
 
 @kernel()
+def accelerations(Dk, ck, x, w, terms):
+    """``w = D x + c`` and each row's terms ``|c_i| + sum_j |D_ij x_j|``; returns whether all are finite."""
+    n = ck.shape[0]
+    finite = True
+    for i in range(n):
+        t, s = ck[i], abs(ck[i])
+        for j in range(n):
+            p = Dk[i, j] * x[j]
+            t += p
+            s += abs(p)
+        w[i], terms[i] = t, s
+        finite = finite and np.isfinite(t) and np.isfinite(s)
+    return finite
+
+
+@kernel(inline="always")
+def _scaled_w(s, w, terms, shrink):
+    """``w^ = s w`` of one row (``shrink``: less its round-off ``ROUNDOFF s terms``)."""
+    wh = s * w
+    if shrink:
+        wh = max(0.0, abs(wh) - ROUNDOFF * s * terms) * (1.0 if wh > 0.0 else -1.0)
+    return wh
+
+
+@kernel()
 def _natural_map(lam, sc, rows, a0, a1, w, d, shrink, terms):
     """``|| x - P(x - w^ / d) ||`` of a ball (``x = lam / s``, ``w^ = s w``; ``shrink``: ``w^`` less its
     round-off ``ROUNDOFF s terms``)."""
     nv = 0.0
     for q in range(a0, a1):
         i = rows[q]
-        wh = sc[i] * w[i]
-        if shrink:
-            wh = max(0.0, abs(wh) - ROUNDOFF * sc[i] * terms[i]) * (1.0 if wh > 0.0 else -1.0)
-        v = lam[i] / sc[i] - wh / d
+        v = lam[i] / sc[i] - _scaled_w(sc[i], w[i], terms[i], shrink) / d
         nv += v * v
     nv = np.sqrt(nv)
     e = 0.0
     for q in range(a0, a1):
         i = rows[q]
-        wh = sc[i] * w[i]
-        if shrink:
-            wh = max(0.0, abs(wh) - ROUNDOFF * sc[i] * terms[i]) * (1.0 if wh > 0.0 else -1.0)
         x = lam[i] / sc[i]
-        v = x - wh / d
+        v = x - _scaled_w(sc[i], w[i], terms[i], shrink) / d
         p = v / nv if nv > 1.0 else v
         e += (x - p) * (x - p)
     return np.sqrt(e)
@@ -120,15 +139,7 @@ def check_one(Dk, ck, lok, hik, sck, ptr, rows, lam, w, terms, rowq):
     (``rowq``; a ball's at each of its rows) of one answer; returns the largest (NaN if ``lam`` is not
     finite)."""
     n = ck.shape[0]
-    finite = True
-    for i in range(n):
-        t, s = ck[i], abs(ck[i])
-        for j in range(n):
-            p = Dk[i, j] * lam[j]
-            t += p
-            s += abs(p)
-        w[i], terms[i] = t, s
-        finite = finite and np.isfinite(t) and np.isfinite(s)
+    finite = accelerations(Dk, ck, lam, w, terms)
     worst = 0.0
     for i in range(n):
         if sck[i] == 0.0:
@@ -201,13 +212,7 @@ def kkt_box(Dp, cp, x, rs, nu, lo_s, hi_s, jw, nb, bst, brow, tol, wp, tp):
     returns the number of flips. With none, the answer is moved onto its set (free rows clipped to
     their bounds, balls scaled into themselves) by less than ``tol``."""
     n = Dp.shape[0]
-    for i in range(n):
-        s, a = cp[i], abs(cp[i])
-        for j in range(n):
-            p = Dp[i, j] * x[j]
-            s += p
-            a += abs(p)
-        wp[i], tp[i] = s, a
+    accelerations(Dp, cp, x, wp, tp)
     flips = 0
     for i in range(n):
         if rs[i] == FREE:

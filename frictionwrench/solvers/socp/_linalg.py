@@ -74,6 +74,21 @@ def backward(L, m, b):
 
 
 @kernel()
+def gram(Z, q, m, G):
+    """``G[:m, :m] <- Z[:q, :m]^T Z[:q, :m]``; returns its largest diagonal entry."""
+    top = 0.0
+    for c in range(m):
+        for e in range(c + 1):
+            s = 0.0
+            for a in range(q):
+                s += Z[a, c] * Z[a, e]
+            G[c, e] = s
+            G[e, c] = s
+        top = max(top, G[c, c])
+    return top
+
+
+@kernel()
 def condition_bound(L, m, u):
     """``m ||L^-1||_F^2``: for a unit-diagonal ``A = L L^T``, ``m trace(A^-1)``, an upper bound of
     its condition number (at most ``m^2`` times it); ``u`` scratch of length ``m``."""

@@ -16,7 +16,7 @@ pattern fails (a ball must slide or a row leave its bound).
 
 import numpy as np
 
-from ._linalg import backward, chol, forward, kernel
+from ._linalg import backward, chol, forward, gram, kernel
 from ._pattern import FREE
 
 NULL_TOL = 1e-13  #: constraint violation (balls: ||x|| - 1, rows: relative) at which the search stops
@@ -112,15 +112,7 @@ def null_search(q, nk, krow, kptr, kind, klo, khi, kscale, x0, Nb, y, u):
             for a in range(q):
                 Z[a, c] = col[a]
         G = np.empty((m, m))
-        top = 0.0
-        for c in range(m):
-            for e in range(c + 1):
-                s = 0.0
-                for a in range(q):
-                    s += Z[a, c] * Z[a, e]
-                G[c, e] = s
-                G[e, c] = s
-            top = max(top, G[c, c])
+        top = gram(Z, q, m, G)
         for c in range(m):
             G[c, c] += 1e-14 * top + 1e-300
         if not chol(G, m, Lg):

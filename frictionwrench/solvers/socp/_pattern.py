@@ -20,7 +20,7 @@ that share ``D`` and a pattern factor nothing.
 
 import numpy as np
 
-from ._linalg import apply_pinv, backward, chol, factor_free, forward, kernel
+from ._linalg import apply_pinv, backward, chol, factor_free, forward, gram, kernel
 
 OK, INCONSISTENT, NEWTON_FAILED, NOT_PSD = range(4)
 FREE, LO, HI, FIXED, BALL = 0, -1, 1, 2, 3  #: row states: box row inside, at lo, at hi, lo = hi; row of a ball
@@ -110,14 +110,8 @@ def newton_direction(L, p, y, sb_ptr, ms, g, Z, G, Lg, d, psi):
     for k in range(ms):  # Z = L^-1 [y_k on the rows of ball k], G = Z^T Z
         for a in range(p):
             Z[a, k] = y[a] if sb_ptr[k] <= a < sb_ptr[k + 1] else 0.0
-        _forward_col(L, p, Z, k, sb_ptr[k])
-    for q in range(m):
-        for r in range(q + 1):
-            s = 0.0
-            for a in range(p):
-                s += Z[a, q] * Z[a, r]
-            G[q, r] = s
-            G[r, q] = s
+        forward(L, p, Z[:, k], sb_ptr[k])
+    gram(Z, p, m, G)
     if not chol(G, m, Lg):
         return False
     for k in range(ms):
@@ -125,27 +119,3 @@ def newton_direction(L, p, y, sb_ptr, ms, g, Z, G, Lg, d, psi):
     forward(Lg, ms, d, 0)
     backward(Lg, ms, d)
     return True
-
-
-@kernel()
-def _forward_col(L, m, Z, col, first):
-    for i in range(first, m):
-        t = Z[i, col]
-        for q in range(first, i):
-            t -= L[i, q] * Z[q, col]
-        Z[i, col] = t / L[i, i]
-
-
-@kernel()
-def _solve_col(L, m, Z, col):
-    """``Z[:m, col] <- (L L^T)^-1 Z[:m, col]``."""
-    for i in range(m):
-        t = Z[i, col]
-        for q in range(i):
-            t -= L[i, q] * Z[q, col]
-        Z[i, col] = t / L[i, i]
-    for i in range(m - 1, -1, -1):
-        t = Z[i, col]
-        for q in range(i + 1, m):
-            t -= L[q, i] * Z[q, col]
-        Z[i, col] = t / L[i, i]

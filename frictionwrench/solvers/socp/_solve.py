@@ -6,7 +6,7 @@ from .._dispatch import CHUNK
 from ._balls import ball_solve
 from ._barrier import BARRIER_OK, barrier_solve
 from ._kernel import (CACHE_N, COLD, FALLBACK, FALLBACK_FAILED, MAX_ITER, NOT_CONVEX, NOT_FINITE, REGULARIZED,
-                      SEEN, SOLVED, WARM, _prepare_matrix, check_one, kkt_box, onto_set)
+                      SEEN, SOLVED, WARM, _prepare_matrix, accelerations, check_one, kkt_box, onto_set)
 from ._linalg import kernel
 from ._pattern import BALL, EPS_REG, REG_FIRST, FIXED, FREE, HI, LO, NOT_PSD, OK, REG_TOL, SLOTS
 
@@ -86,7 +86,7 @@ def _solve_range(D, c, lo, hi, scale, ball_ptr, ball_rows, tol, max_iter, start,
             else:
                 rs[i] = FREE
         if have_warm:  # the sliding balls' nu = ||w_k|| at the previous answer with the new c
-            _predict(Dp, cp, x_w, nu_w, nu, nb, bst, brow)
+            _predict(Dp, cp, x_w, nu_w, nu, nb, bst, brow, wp, tp)
         else:
             for q in range(nb):
                 nu[q] = 0.0
@@ -157,20 +157,16 @@ def _solve_range(D, c, lo, hi, scale, ball_ptr, ball_rows, tol, max_iter, start,
 
 
 @kernel()
-def _predict(Dp, cp, x_w, nu_w, nu, nb, bst, brow):
+def _predict(Dp, cp, x_w, nu_w, nu, nb, bst, brow, w, terms):
     """A start for the balls' ``nu``: ``||w_k||`` (``= nu_k`` at a solution, in the scaled variables)
     at the previous answer ``x_w`` with the new ``c``, for the balls that slid there."""
-    n = Dp.shape[0]
+    accelerations(Dp, cp, x_w, w, terms)
     for k in range(nb):
         nu[k] = 0.0
         if nu_w[k] > 0.0:
             s = 0.0
             for q in range(bst[k], bst[k + 1]):
-                i = brow[q]
-                t = cp[i]
-                for j in range(n):
-                    t += Dp[i, j] * x_w[j]
-                s += t * t
+                s += w[brow[q]] ** 2
             nu[k] = np.sqrt(s) if s > 0.0 else nu_w[k]
 
 

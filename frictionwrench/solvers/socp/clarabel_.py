@@ -14,6 +14,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from .._batch import triu_csc, triu_values
+from ..clarabel_ import run, updatable_settings
 from ..backend import BackendOutput, Capabilities
 
 
@@ -61,12 +62,7 @@ def _solve(L, tol, max_iter):
     lam = np.full((N, n), np.nan)
     status = np.empty(N, dtype=object)
     iters = np.zeros(N, dtype=np.int64)
-    settings = clarabel.DefaultSettings()
-    settings.verbose = False
-    settings.presolve_enable = False
-    settings.input_sparse_dropzeros = False
-    settings.tol_gap_abs = settings.tol_gap_rel = settings.tol_feas = float(tol)
-    settings.max_iter = int(max_iter)
+    settings = updatable_settings(tol, max_iter)
     solver, key = None, None
     for k, Dk, ck, lok, hik, sig, balls, new_D, new_b in L.problems():
         if new_D:
@@ -78,13 +74,9 @@ def _solve(L, tol, max_iter):
             solver = clarabel.DefaultSolver(triu_csc(P), sig * ck, A, b, cones, settings)
         else:
             solver.update(q=sig * ck, **({"P": triu_values(P)} if new_D else {}), **({"b": b} if new_b else {}))
-        try:
-            sol = solver.solve()
-        except Exception as exc:  # noqa: BLE001 -- Clarabel's own errors
-            status[k], solver = f"clarabel: {type(exc).__name__}: {exc}", None
+        x, status[k], iters[k] = run(solver)
+        if x is None:
+            solver = None
             continue
-        raw = str(sol.status)
-        status[k] = "solved" if raw == "Solved" else f"clarabel: {raw}"
-        lam[k] = sig * np.array(sol.x)
-        iters[k] = sol.iterations
+        lam[k] = sig * x
     return lam, status, {"iterations": iters}

@@ -11,12 +11,11 @@ canonicalizes it once; each problem sets the values and calls the solver (``CLAR
 ``tol`` mapped onto its settings).
 """
 
-import warnings
-
 import cvxpy as cp
 import numpy as np
 
 from ..backend import BackendOutput, Capabilities
+from ..cvxpy_ import solve_compiled
 
 #: cvxpy solver name -> its settings for a tolerance ``tol``
 SETTINGS = {
@@ -79,14 +78,7 @@ def _solve(L, method, tol):
             vals, vecs = np.linalg.eigh(sig[:, None] * Dk * sig[None, :])
             Fp.value = vecs * np.sqrt(np.maximum(vals, 0.0))
         cp_.value = sig * ck
-        try:
-            with warnings.catch_warnings():   # ("may be inaccurate": the residual decides)
-                warnings.simplefilter("ignore", UserWarning)
-                prob.solve(solver=method, **settings)
-        except cp.error.SolverError as exc:
-            status[k] = f"cvxpy {method}: {exc}"
-            continue
-        status[k] = "solved" if prob.status == cp.OPTIMAL else f"cvxpy {method}: {prob.status}"
-        if x.value is not None:
-            lam[k] = sig * x.value
+        value, status[k] = solve_compiled(prob, x, method, settings)
+        if value is not None:
+            lam[k] = sig * value
     return lam, status, {}

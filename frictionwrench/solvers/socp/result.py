@@ -4,13 +4,15 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..result import Statuses
+
 #: block states (``SOCPResult.state``): the contact does not move against the ground, or it slides
 STICK, SLIDE = 0, 1
 STATE_NAMES = ("stick", "slide")
 
 
 @dataclass
-class SOCPResult:
+class SOCPResult(Statuses):
     """Solution of one cone program, or of a batch (leading axis N).
 
     Attributes
@@ -62,23 +64,6 @@ class SOCPResult:
         return self.residual
 
     @property
-    def status(self):
-        """``"solved"`` or the reason of failure: a str, or an array of str for a batch."""
-        if np.ndim(self.code) == 0:
-            return self.messages[int(self.code)]
-        return np.asarray(self.messages)[self.code]
-
-    @property
     def block_states(self):
         """The block states by name (``"stick"``, ``"slide"``)."""
         return np.asarray(STATE_NAMES)[self.state]
-
-    @property
-    def success(self):
-        """True where the problem was solved (per problem for a batch)."""
-        return np.asarray(self.code) == 0
-
-    @property
-    def found(self):
-        """True when every problem of the batch was solved."""
-        return not np.any(self.code)
