@@ -69,11 +69,18 @@ def register(name, module, package=None, extra=None, tolerances=None, **fixed):
 
 def _load(name):
     """The backend object of ``name``."""
-    if not isinstance(name, str) or name not in BACKENDS:
-        raise InputError(f"solver={name!r} is unknown; known solvers: {sorted(BACKENDS)}")
-    if name in _loaded:
-        return _loaded[name]
-    entry = BACKENDS[name]
+    return load_backend(name, BACKENDS, _loaded)
+
+
+def load_backend(name, table, loaded):
+    """The backend object of ``name`` from ``table`` (name -> :class:`Entry`), built once and kept in
+    ``loaded``: InputError for an unknown name, SolverNotAvailable (with the extra that installs it)
+    where its package does not import."""
+    if not isinstance(name, str) or name not in table:
+        raise InputError(f"solver={name!r} is unknown; known solvers: {sorted(table)}")
+    if name in loaded:
+        return loaded[name]
+    entry = table[name]
     hint = install_hint(entry.extra) if entry.extra else f"pip install {entry.package}"
     try:
         mod = importlib.import_module(entry.module)
@@ -85,7 +92,7 @@ def _load(name):
                                  f"{entry.fixed.get('method')!r}; install it with: {hint}")
     backend = mod.make(name=name, **entry.fixed)
     assert isinstance(backend, Backend), f"{entry.module}.make does not build a Backend"
-    _loaded[name] = backend
+    loaded[name] = backend
     return backend
 
 
@@ -237,7 +244,7 @@ def _solve_checked(backend, D, c, lo, hi, opts, tols, accept, scaled, full=False
         code[(code == 0) & ~np.all(np.isfinite(lam_s), axis=1)] = -3
     lam = eq.lam(lam_s) if scaled else lam_s
     w = eq.w(w_s) if scaled else w_s
-    g, gb = N // D.shape[0], N // lo.shape[0]
+    gb = N // lo.shape[0]
     lo_k, hi_k = np.repeat(lo, gb, axis=0), np.repeat(hi, gb, axis=0)
     with np.errstate(invalid="ignore", over="ignore"):
         residual = np.max(np.abs(lam - np.clip(lam - w, lo_k, hi_k)), axis=1, initial=0.0)

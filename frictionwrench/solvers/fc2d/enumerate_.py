@@ -154,7 +154,7 @@ def solve(M, q, mu, tol=1e-10, max_contacts=8):
               "continuum": continuum}
     extras["undecided_patterns"] = unknown
     if not distinct:
-        status = (f"undecided: no solution found, but a singular state pattern could not be decided" if unknown
+        status = ("undecided: no solution found, but a singular state pattern could not be decided" if unknown
                   else f"no solution: none of the 4^{n} state patterns solves the problem")
         return np.full(q.size, np.nan), status, extras, None
     unique = False if (len(distinct) > 1 or continuum) else (None if unknown else True)
