@@ -139,7 +139,7 @@ def cone_check(L, res, cones, steps, done, accept):
     elsewhere by the cone programs' residual (:mod:`.residual`); the contacts' states in
     ``extras["cone_states"]`` (``fc2d.STATE_NAMES``), the steps in ``extras["cone_steps"]``."""
     from dataclasses import replace
-    from ..fc2d._core import residuals
+    from ..fc2d._core import feasible, residuals
     from .residual import terms_of
 
     normal, tangent, mu = check_cones(cones, L)
@@ -147,15 +147,20 @@ def cone_check(L, res, cones, steps, done, accept):
     lam, w = res.lam, res.w
     terms = terms_of(L, np.nan_to_num(lam))
     pair_r = np.empty((N, 2 * normal.size))
-    pair_u, pair_t = np.empty_like(pair_r), np.empty_like(pair_r)
+    pair_u, pair_t, pair_d = np.empty_like(pair_r), np.empty_like(pair_r), np.empty_like(pair_r)
+    diag = L.per_problem(np.diagonal(L.D, axis1=1, axis2=2))
     pair_r[:, 0::2], pair_r[:, 1::2] = lam[:, normal], lam[:, tangent]
     pair_u[:, 0::2], pair_u[:, 1::2] = w[:, normal], w[:, tangent]
     pair_t[:, 0::2], pair_t[:, 1::2] = terms[:, normal], terms[:, tangent]
+    pair_d[:, 0::2], pair_d[:, 1::2] = diag[:, normal], diag[:, tangent]
     q = np.empty((N, normal.size))
     for j in range(normal.size):
         with np.errstate(invalid="ignore"):
-            q[:, j] = residuals(pair_r[:, 2 * j:2 * j + 2], pair_u[:, 2 * j:2 * j + 2], pair_t[:, 2 * j:2 * j + 2],
-                                mu[j])
+            pick = slice(2 * j, 2 * j + 2)
+            pair_r[:, pick] = feasible(pair_r[:, pick], mu[j])     # into the cone: round-off on its boundary
+            q[:, j] = residuals(pair_r[:, pick], pair_u[:, pick], pair_t[:, pick], pair_d[:, pick], mu[j])
+    lam = lam.copy()
+    lam[:, normal], lam[:, tangent] = pair_r[:, 0::2], pair_r[:, 1::2]
     rowq = np.array(res.row_residuals, copy=True)
     rowq[:, normal], rowq[:, tangent] = q, q
     rel = np.where(np.all(np.isfinite(lam), axis=1), np.nanmax(np.where(np.isnan(rowq), np.inf, rowq), axis=1),
@@ -173,4 +178,5 @@ def cone_check(L, res, cones, steps, done, accept):
     minus = lam[:, tangent] <= -mu * lam[:, normal] * (1 - tol)
     states = np.where(sep, 0, np.where(plus & (mu > 0), 2, np.where(minus & (mu > 0), 3, 1))).astype(np.int8)
     extras = dict(res.extras, cone_states=states, cone_steps=steps)
-    return replace(res, residual=rel, row_residuals=rowq, code=code.astype(np.int8), messages=messages, extras=extras)
+    return replace(res, lam=lam, residual=rel, row_residuals=rowq, code=code.astype(np.int8), messages=messages,
+                   extras=extras)
