@@ -27,6 +27,7 @@ from ..errors import InputError
 from .eigen import eigen
 from .patterns import eigen_reason, never_binding
 from .problem import MaximaProblem
+from .lipschitz import lipschitz
 from .result import Maxima
 from .sampled import SAMPLED_OPTIONS, sampled
 
@@ -42,6 +43,9 @@ def piecewise(problem, *, rtol=1e-6, max_evaluations=600, solver="exact", metric
     on the others (:func:`.piecewise.piecewise_maxima`). The maxima not in ``metrics`` are NaN."""
     from .piecewise import METRICS, piecewise_maxima
 
+    if problem.has_ground:
+        raise InputError("maxima method 'piecewise' needs box rows only; a ground of coulomb or limit-surface "
+                         "friction uses method 'lipschitz' (or None)")
     if problem.cones[0].size:
         raise InputError("maxima method 'piecewise' needs box rows only; tasks with friction cones at their "
                          "contacts use method 'sampled' (or None)")
@@ -63,7 +67,7 @@ def piecewise(problem, *, rtol=1e-6, max_evaluations=600, solver="exact", metric
 
 
 #: method name -> function of a :class:`~.problem.MaximaProblem` and the method's options -> batch Maxima
-METHODS = {"eigen": eigen, "piecewise": piecewise, "sampled": sampled}
+METHODS = {"eigen": eigen, "piecewise": piecewise, "sampled": sampled, "lipschitz": lipschitz}
 #: the options of each method (the keyword arguments of its function)
 OPTIONS = {name: tuple(inspect.signature(fn).parameters)[1:] for name, fn in METHODS.items()}
 #: the integer options of the method "sampled" (>= 1; None allowed for the two with a derived default)
@@ -95,7 +99,11 @@ def check_options(method, options):
 
 
 def _choose(problem, why_not):
-    return "eigen" if why_not is None else "sampled" if problem.cones[0].size else "piecewise"
+    if why_not is None:
+        return "eigen"
+    if problem.cones[0].size:
+        return "sampled"
+    return "lipschitz" if problem.has_ground else "piecewise"
 
 
 def choose_method(system):

@@ -152,6 +152,8 @@ def row_reach(problem, rows):
 
 def eigen_reason(problem):
     """None where the method "eigen" applies to every system of ``problem``, else why not."""
+    if problem.has_ground:
+        return "the ground's limit sets (ellipses, ellipsoids) make lambda not homogeneous in tau"
     if np.any(problem.f_obj != 0):
         return "an external wrench on the object makes lambda affine, not homogeneous, in tau"
     free, unilateral, zero = problem.row_kinds()
@@ -174,8 +176,10 @@ def never_binding(problem, margin=1e-9):
     for round-off), the box LCP's solution is the unbounded one for every torque of the
     ellipsoid, so the maxima are those of the opened system, exact by the method "eigen".
     """
-    opened = problem.opened()
     K, n = problem.lo.shape
+    if problem.has_ground:       # the sticking answer inside every limit set: not decided here
+        return np.zeros(K, dtype=bool)
+    opened = problem.opened()
     free, unilateral, _ = opened.row_kinds()
     at_lo, at_hi = problem.finite_bounds()
     room = np.minimum(np.where(at_hi, problem.hi, np.inf), np.where(at_lo, -problem.lo, np.inf))

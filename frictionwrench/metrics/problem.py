@@ -15,7 +15,9 @@ class MaximaProblem:
 
     ``D`` (K, n, n), ``C`` (K, n, n_a), ``c_ext``, ``lo``, ``hi`` (K, n), ``G`` (K, 3, n), ``I_obj`` (3, 3),
     ``W`` (K, n_a, n_a), ``f_obj`` (3,) the external wrench (N, N, N m), ``cones`` the (normal rows,
-    tangential rows, mu) of the contacts with friction. ``w = D lambda + C tau + c_ext``; the ball
+    tangential rows, mu) of the contacts with friction, ``blocks`` and ``semi_axes`` (K, m) the ground
+    contacts' ellipsoid blocks (docs/model.md section 10; none: ``()``, (K, 0)). ``w = D lambda + C tau +
+    c_ext``; the ball
     coordinates ``x = L^T tau`` (``W = L L^T``) map the unit ball onto the torque ellipsoid (eq. 34):
     ``tau = T x``, ``T = L^-T``.
     """
@@ -30,16 +32,28 @@ class MaximaProblem:
     W: np.ndarray
     f_obj: np.ndarray
     cones: tuple = field(default=NO_CONES)
+    blocks: tuple = ()
+    semi_axes: np.ndarray = None
 
     @classmethod
     def of(cls, system):
         """The problem of a :class:`~frictionwrench.ContactSystem` (one configuration or a batch)."""
         batch = system.as_batch()
         return cls(batch.D, batch.C, batch.c_ext, batch.lo, batch.hi, batch.G, system.I_obj, batch.W,
-                   np.asarray(system.task.external_wrench, dtype=float), system.cones)
+                   np.asarray(system.task.external_wrench, dtype=float), system.cones, system.blocks,
+                   batch.semi_axes)
+
+    def __post_init__(self):
+        if self.semi_axes is None:
+            object.__setattr__(self, "semi_axes", np.zeros((self.K, 0)))
 
     #: the fields with a leading axis K
-    PER_SYSTEM = ("D", "C", "c_ext", "lo", "hi", "G", "W")
+    PER_SYSTEM = ("D", "C", "c_ext", "lo", "hi", "G", "W", "semi_axes")
+
+    @property
+    def has_ground(self):
+        """True where the ground contacts have limit sets (each solve a cone program)."""
+        return bool(self.blocks)
 
     def take(self, keep):
         """The systems ``keep`` (a boolean or index array over K) of the batch (with the ball

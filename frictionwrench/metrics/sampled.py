@@ -125,6 +125,43 @@ class ConeSamples(Samples):
         return np.nan_to_num(np.stack(cols, axis=-1)), np.nan_to_num(base)
 
 
+class GroundSamples(Samples):
+    """:class:`Samples` of systems with ground limit sets (docs/model.md section 10): each evaluation
+    one cone program (:func:`frictionwrench.solvers.socp.solve_socp`). Their regions have no affine
+    map (a sliding contact moves on its ellipse), so there is no region quadratic: no model ascent."""
+
+    def __init__(self, problem, solver):
+        from ..solvers.socp import available_socp_solvers
+
+        super().__init__(problem, solver)
+        if solver not in available_socp_solvers():
+            raise InputError(f"solver {solver!r} does not solve cone programs; a ground with friction is solved "
+                             f"by one of {available_socp_solvers()}")
+
+    def forces(self, x):
+        """``lambda`` (K, S, n) at ``x`` (the pattern: None)."""
+        from ..solvers.socp import solve_socp
+
+        p = self.problem
+        K, S, _ = x.shape
+        c = x @ np.swapaxes(p.CT, 1, 2) + p.c_ext[:, None]
+        n = c.shape[-1]
+        cones = p.cones if p.cones[0].size else None
+        res = solve_socp(p.D, c.reshape(K * S, n), p.lo, p.hi, p.blocks, p.semi_axes, self.solver, cones=cones)
+        if not np.all(res.success):
+            bad = np.flatnonzero(~res.success)[0]
+            raise SolverError(f"cone program failed during the maxima search: {res.status[bad]}",
+                              status=res.status[bad], residual=res.residual[bad])
+        return res.lam.reshape(K, S, n), None
+
+
+def samples_of(problem, solver):
+    """The :class:`Samples` kind that evaluates ``problem``'s systems."""
+    if problem.has_ground:
+        return GroundSamples(problem, solver)
+    return (ConeSamples if problem.cones[0].size else Samples)(problem, solver)
+
+
 def _ball_samples(n_a, n_directions, n_radii):
     """Points of the unit ball: ``n_directions`` unit vectors times radii ``1/n_radii .. 1``."""
     if n_a == 1:
@@ -316,7 +353,9 @@ def _search(problem, n_directions, n_radii, refine, polish, min_step, polish_ite
     K, n_a = problem.W.shape[:2]
     if n_directions is None:
         n_directions = 180 if n_a == 2 else 200 * n_a
-    stack = (ConeSamples if problem.cones[0].size else Samples)(problem, solver)
+    stack = samples_of(problem, solver)
+    if problem.has_ground:
+        ascent_iterations = 0
     samples = _ball_samples(n_a, n_directions, n_radii)
     on_sphere = np.isclose(np.linalg.norm(samples, axis=1), 1.0)
     x = np.broadcast_to(samples, (K,) + samples.shape)
@@ -324,7 +363,7 @@ def _search(problem, n_directions, n_radii, refine, polish, min_step, polish_ite
     step = 1.0 / n_radii if n_a == 1 else 2 * np.pi / n_directions if n_a == 2 else n_directions ** (-1 / (n_a - 1))
     # without an external wrench, lambda(x) = D-projection of the linear lambda_u(x) = -D^-1 C T x
     # onto the box, which contains 0, so ||lambda||_D grows along every ray: Psi_max is on the sphere
-    radial = not np.any(problem.f_obj) and not problem.cones[0].size   # (the projection argument needs box rows)
+    radial = not np.any(problem.f_obj) and not problem.cones[0].size   # (the projection argument needs convex sets)
     best = {}
     for which, vals in ((0, psi), (1, omega)):
         sphere = which == 0 and radial
