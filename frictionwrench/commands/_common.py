@@ -12,7 +12,28 @@ from ..io.schema import LIMITS
 NUMBER = re.compile(r"[+-]?(?:\d+(?:\.\d*)?|\.\d+)(?:[eE][+-]?\d+)?")
 
 #: ``--mu`` in every subcommand
-MU_HELP = "friction coefficient mu_s of the wheels, >= 0 (default: the problem's [wheels] mu)"
+MU_HELP = ("friction coefficient mu_s of the wheels, >= 0 (default: the problem's [wheels] mu); with a coulomb or "
+           "limit-surface [ground]: its largest mu_lat, every mu_long / mu_lat kept")
+
+
+def friction_text(task):
+    """The ground's friction as the outputs name it: the wheels' ``mu_s``, the ground model's
+    coefficients, or that there are none (scenario 2 is then scenario 1)."""
+    if task.ground is not None:
+        g = task.ground_contacts()
+        values = lambda a: f"{a[0]:g}" if np.all(a == a[0]) else "[" + ", ".join(f"{v:g}" for v in a) + "]"  # noqa: E731
+        return f"{task.ground.model} ground, mu_long = {values(g.mu_long)}, mu_lat = {values(g.mu_lat)}"
+    return f"mu_s = {task.mu}" if task.wheel_links else "no wheels (scenario 2 is scenario 1)"
+
+
+def friction_json(task):
+    """The ground's friction of the JSON outputs: ``{"model", "mu_long", "mu_lat", "links"}`` of a
+    coulomb or limit-surface ground, None for wheels."""
+    if task.ground is None:
+        return None
+    g = task.ground_contacts()
+    return {"model": task.ground.model, "mu_long": g.mu_long.tolist(), "mu_lat": g.mu_lat.tolist(),
+            "links": [k + 1 for k in g.links]}
 
 
 def numbers(name, text, count=None):

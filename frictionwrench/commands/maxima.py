@@ -4,7 +4,7 @@ import numpy as np
 
 from ..contact import ContactSystem
 from ..metrics import maxima
-from ._common import add_mu_object, add_problem_options, configuration, load, with_mu_object
+from ._common import add_mu_object, add_problem_options, configuration, friction_json, friction_text, load, with_mu_object
 
 
 def add_parser(sub):
@@ -22,10 +22,10 @@ def run(args):
     if args.json:   # one shape, with or without --scenario
         wheels = [k + 1 for k in problem.task.wheel_links]
         return {"problem": problem.name, "joints_deg": joints.tolist(), "mu": problem.task.mu if wheels else None,
-                "wheels": wheels,
+                "wheels": wheels, "ground": friction_json(problem.task),
                 "scenarios": {str(s): {k: v for k, v in m.to_dict().items() if k != "evaluations"}
                               for s, m in results.items()}}
-    wheels = f"mu_s = {problem.task.mu}" if problem.task.wheel_links else "no wheels (scenario 2 is scenario 1)"
+    wheels = friction_text(problem.task)
     lines = [f"{problem.name}: maxima over the torque ellipsoid, joints {joints.tolist()} deg, {wheels}",
              f"{'scenario':>9} {'Psi_max [W/s]':>14} {'(upper)':>10} {'Omega_max [W/s]':>16} {'(upper)':>10}  "
              "method     tau at Psi_max [N m]"]

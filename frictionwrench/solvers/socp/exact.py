@@ -3,7 +3,10 @@
 Supports: any symmetric PSD ``D`` (dependent rows included: ``lam`` of least Jacobi norm on each
 pattern, ``w`` unique), box rows, balls of 2 and 3 rows, degenerate blocks; batches sharing ``D``
 reuse the factors of their patterns and start from the previous problem's pattern. Runs compiled
-(loaded from the disk cache after the first compilation), on threads for large batches.
+(loaded from the disk cache after the first compilation), on threads for large batches. A problem
+of a batch whose answer is not accepted is solved again alone (a cold start, none of the batch's
+state), so that an answer never depends on its neighbours in the batch; one that still is not is
+polished by Newton's method on its pattern (:mod:`.polish`, ``path`` POLISHED) and judged again.
 """
 
 import numpy as np
@@ -12,6 +15,15 @@ from .._dispatch import call_range, compiled
 from ..backend import BackendOutput, Capabilities
 from ._kernel import STATUS_TEXT, _check_range
 from ._solve import _solve_range
+from .polish import polish
+
+#: ``extras["path"]`` of an answer found by :mod:`.polish` (after the kernel's WARM, COLD, REGULARIZED, FALLBACK)
+POLISHED = 4
+
+
+#: relative residual of an accepted answer (``TOLERANCES["exact"].accept``), and the most problems
+#: of one batch solved again alone
+ACCEPT, MAX_RETRIES = 1e-10, 10000
 
 
 class Exact:
@@ -34,8 +46,41 @@ class Exact:
         head = (L.D, L.c, L.lo, L.hi, L.scale, L.ball_ptr, L.ball_rows, float(tol), int(max_iter))
         tail = (lam, w, active, nu, rel, rowq, ferr, status, iters, path)
         compiled(call_range, _solve_range, N * (n + 2) ** 3, N, head, tail)
+        if N > 1:
+            for i in np.flatnonzero((status != 0) | ~(rel <= ACCEPT))[:MAX_RETRIES]:
+                one = [a[i // (N // a.shape[0])][None] for a in (L.D, L.c, L.lo, L.hi, L.scale, L.ball_ptr,
+                                                                 L.ball_rows)]
+                out = [np.empty((1,) + a.shape[1:], a.dtype) for a in tail]
+                compiled(call_range, _solve_range, (n + 2) ** 3, 1, (*one, float(tol), int(max_iter)), tuple(out))
+                if out[7][0] == 0 and out[4][0] <= ACCEPT:
+                    for a, b in zip(tail, out):
+                        a[i] = b[0]
+        for i in np.flatnonzero((status != 0) | ~(rel <= ACCEPT))[:MAX_RETRIES]:
+            self._polish(L, i, tail)
         info = {"iterations": iters, "path": path, "forward_error": ferr, "nu": nu, "row_residuals": rowq}
         return BackendOutput(lam, status, STATUS_TEXT, info, (w, active, rel))
+
+
+    @staticmethod
+    def _polish(L, i, tail):
+        """Problem ``i`` polished from the kernel's answer (:mod:`.polish`); kept where it is accepted."""
+        lam, w, active, nu, rel, rowq, ferr, status, iters, path = tail
+        sub = L.subset(np.array([i]))
+        ptr, rows = sub.ball_ptr[0], sub.ball_rows[0]
+        which = [j for j in range(ptr.size - 1) if ptr[j + 1] > ptr[j]]
+        balls = [rows[ptr[j]:ptr[j + 1]] for j in which]
+        found = polish(sub.D[0], sub.c[0], sub.lo[0], sub.hi[0], sub.scale[0], balls, lam[i])
+        if found is None:
+            return
+        w_i, rel_i, rowq_i = check(sub, found[0][None])
+        if not rel_i[0] <= ACCEPT:
+            return
+        lam[i], w[i], rel[i], rowq[i], ferr[i], status[i], path[i] = found[0], w_i[0], rel_i[0], rowq_i[0], np.nan, 0, \
+            POLISHED
+        nu[i] = 0.0
+        nu[i, [j for j in which]] = found[1]
+        box = sub.scale[0] == 0
+        active[i] = np.where(box & (found[0] <= sub.lo[0]), -1, np.where(box & (found[0] >= sub.hi[0]), 1, 0))
 
 
 def make(name="exact"):

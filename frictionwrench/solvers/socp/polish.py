@@ -1,0 +1,83 @@
+"""Newton's method on the optimality conditions of one identified pattern, from an approximate answer.
+
+The ``exact`` kernel's last resort (its barrier method) ends near the solution but not always at
+it, typically where ``D`` is singular (more ground rows than the snake has degrees of freedom).
+From such an answer the pattern is read off the natural map (box rows at ``lo``, at ``hi`` or free;
+balls sticking or sliding), and its conditions
+
+* free box rows ``w_i = 0``, rows at a bound ``lam_i = bound``;
+* sticking balls ``w_R = 0``; sliding balls ``s_r^2 w_r + nu lam_r = 0`` (``r`` in ``R``) and
+  ``sum (lam_r / s_r)^2 = 1``, ``nu >= 0``,
+
+``w = D lam + c``, are solved by Gauss-Newton steps with least-squares solves (a singular ``D``
+leaves ``lam`` free along its null space: the smallest step is taken, ``w`` is unique). The answer is
+returned whatever it is: the caller's residual check decides whether it is accepted.
+"""
+
+import numpy as np
+
+
+def polish(D, c, lo, hi, scale, balls, lam, iterations=20):
+    """``(lam, nu)``: an improved ``lam`` (n,) of one problem and each ball's multiplier (0 where it
+    sticks), from the arguments of one problem of a :class:`._layout.Layout` (``scale`` the semi-axis
+    of each row of a ball, 0 elsewhere; ``balls`` the row arrays of the balls); None where the start
+    or the answer is not finite."""
+    if not np.all(np.isfinite(lam)):
+        return None
+    n = c.size
+    d = np.maximum(np.diagonal(D), np.finfo(float).tiny)
+    w = D @ lam + c
+    box = scale == 0
+    y = lam - w / d
+    at_lo = box & (y <= lo)
+    at_hi = box & (y >= hi) & ~at_lo
+    free = box & ~at_lo & ~at_hi
+    sliding = []
+    for R in balls:
+        s = scale[R]
+        x, step = lam[R] / s, s * w[R] / np.max(s ** 2 * d[R])
+        if np.linalg.norm(x - step) > 1:
+            sliding.append(R)
+    stick = [R for R in balls if not any(R is S for S in sliding)]
+    nu = np.array([max(0.0, -float(np.mean(scale[R] ** 2 * w[R] / np.where(lam[R] != 0, lam[R], np.inf))))
+                   for R in sliding])
+    bound = np.where(at_lo, lo, np.where(at_hi, hi, 0.0))
+    m = len(sliding)
+    for _ in range(iterations):
+        w = D @ lam + c
+        F, J = [], []
+        for i in np.flatnonzero(free):
+            F.append(w[i])
+            J.append(np.concatenate([D[i], np.zeros(m)]))
+        for i in np.flatnonzero(at_lo | at_hi):
+            F.append(lam[i] - bound[i])
+            J.append(np.concatenate([np.eye(n)[i], np.zeros(m)]))
+        for R in stick:
+            for r in R:
+                F.append(w[r])
+                J.append(np.concatenate([D[r], np.zeros(m)]))
+        for j, R in enumerate(sliding):
+            s2 = scale[R] ** 2
+            for r, sr2 in zip(R, s2):
+                e = np.zeros(m)
+                e[j] = lam[r]
+                row = sr2 * D[r] + nu[j] * np.eye(n)[r]
+                F.append(sr2 * w[r] + nu[j] * lam[r])
+                J.append(np.concatenate([row, e]))
+            g = np.zeros(n)
+            g[R] = 2 * lam[R] / s2
+            F.append(np.sum(lam[R] ** 2 / s2) - 1)
+            J.append(np.concatenate([g, np.zeros(m)]))
+        F, J = np.array(F), np.array(J)
+        # each equation against its own terms, so that rows of every unit weigh alike
+        size = np.abs(J) @ np.abs(np.concatenate([lam, nu])) + np.abs(F) + np.finfo(float).tiny
+        delta = np.linalg.lstsq(J / size[:, None], -F / size, rcond=None)[0]
+        lam, nu = lam + delta[:n], nu + delta[n:]
+        if np.max(np.abs(delta[:n]), initial=0.0) <= 1e-15 * np.max(np.abs(lam), initial=1e-300):
+            break
+    if not (np.all(np.isfinite(lam)) and np.all(np.isfinite(nu))):
+        return None
+    out = np.zeros(len(balls))
+    for j, R in enumerate(sliding):
+        out[next(b for b, S in enumerate(balls) if S is R)] = nu[j]
+    return np.where(box, np.clip(lam, lo, hi), lam), out
