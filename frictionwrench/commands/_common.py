@@ -26,16 +26,6 @@ def friction_text(task):
     return f"mu_s = {task.mu}" if task.wheel_links else "no wheels (scenario 2 is scenario 1)"
 
 
-def friction_json(task):
-    """The ground's friction of the JSON outputs: ``{"model", "mu_long", "mu_lat", "links"}`` of a
-    coulomb or limit-surface ground, None for wheels."""
-    if task.ground is None:
-        return None
-    g = task.ground_contacts()
-    return {"model": task.ground.model, "mu_long": g.mu_long.tolist(), "mu_lat": g.mu_lat.tolist(),
-            "links": [k + 1 for k in g.links]}
-
-
 def numbers(name, text, count=None):
     """Comma-separated finite decimal numbers, ``count`` of them if given."""
     parts = [v.strip() for v in text.split(",")]

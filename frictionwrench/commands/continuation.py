@@ -8,7 +8,7 @@ from ..io.output import check_output_path
 from ..studies.continuation import friction_curves
 from ..studies.friction_path import friction_path
 from ..plotting.canvas import check_figure_path
-from ._common import MU_HELP, configuration, load, numbers, wrote
+from ._common import MU_HELP, configuration, friction_text, load, numbers, wrote
 
 
 def add_parser(sub):
@@ -75,12 +75,17 @@ def run(args):
             out["critical_wheel_link"] += 1
         return out
     crit = curves.critical
-    lines = [f"{problem.name}: friction continuation, joints {joints.tolist()} deg",
-             f"mu_crit = {crit.mu_crit:.6g} (reached by the wheel on link {crit.wheel_link + 1 if crit.wheel_link is not None else '-'}, contact {crit.contact}, tau {np.array2string(crit.tau, precision=5)} N m); "
-             f"the problem's mu_s = {problem.task.mu:g}",
+    ground = problem.task.ground is not None
+    name = "mu_lat" if ground else "mu_s"       # a ground's scale: its largest mu_lat, the ratios kept
+    where = (f"the ground contact of link {crit.wheel_link + 1}" if ground else
+             f"the wheel on link {crit.wheel_link + 1 if crit.wheel_link is not None else '-'}")
+    how = " (a search: a lower bound, docs/model.md section 10)" if ground else ""
+    lines = [f"{problem.name}: friction continuation, joints {joints.tolist()} deg, {friction_text(problem.task)}",
+             f"mu_crit = {crit.mu_crit:.6g}{how} (reached by {where}, contact {crit.contact}, tau "
+             f"{np.array2string(crit.tau, precision=5)} N m); the problem's {name} = {problem.task.mu:g}",
              f"scenario 1: Psi_max {curves.s1.psi_max:.6g}, Omega_max {curves.s1.omega_max:.6g} W/s; "
              f"scenario 3: Psi_max {curves.s3.psi_max:.6g}, Omega_max {curves.s3.omega_max:.6g} W/s",
-             f"{'mu_s':>10} {'Psi_max [W/s]':>14} {'Omega_max [W/s]':>16}  method"]
+             f"{name:>10} {'Psi_max [W/s]':>14} {'Omega_max [W/s]':>16}  method"]
     for m, a, b, how in zip(curves.mu, curves.psi_max, curves.omega_max, curves.method):
         lines.append(f"{m:>10.5g} {a:>14.6g} {b:>16.6g}  {how}")
     return "\n".join(lines)

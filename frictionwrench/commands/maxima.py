@@ -4,7 +4,8 @@ import numpy as np
 
 from ..contact import ContactSystem
 from ..metrics import maxima
-from ._common import add_mu_object, add_problem_options, configuration, friction_json, friction_text, load, with_mu_object
+from ..model.ground import ground_json
+from ._common import add_mu_object, add_problem_options, configuration, friction_text, load, with_mu_object
 
 
 def add_parser(sub):
@@ -22,7 +23,7 @@ def run(args):
     if args.json:   # one shape, with or without --scenario
         wheels = [k + 1 for k in problem.task.wheel_links]
         return {"problem": problem.name, "joints_deg": joints.tolist(), "mu": problem.task.mu if wheels else None,
-                "wheels": wheels, "ground": friction_json(problem.task),
+                "wheels": wheels, "ground": ground_json(problem.task),
                 "scenarios": {str(s): {k: v for k, v in m.to_dict().items() if k != "evaluations"}
                               for s, m in results.items()}}
     wheels = friction_text(problem.task)

@@ -139,3 +139,14 @@ class GroundContacts:
         if self.model == "limit-surface":
             axes.append(self.mu_lat * self.normal * self.lengths / 4)
         return np.stack(axes, axis=1)
+
+
+def ground_json(task):
+    """The ground's friction of a task as the JSON outputs record it: ``{"model", "mu_long", "mu_lat",
+    "links"}`` (links 1-based, the coefficients scaled by ``task.mu``) of a coulomb or limit-surface
+    ground; None for wheels."""
+    if task.ground is None:
+        return None
+    g = task.ground_contacts()
+    return {"model": task.ground.model, "mu_long": g.mu_long.tolist(), "mu_lat": g.mu_lat.tolist(),
+            "links": [k + 1 for k in g.links]}

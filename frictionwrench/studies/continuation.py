@@ -24,6 +24,7 @@ from ..contact.system import ContactSystem
 from ..errors import InputError
 from ..metrics import Maxima, maxima
 from .friction_path import friction_path
+from .ground_critical import ground_critical_friction
 
 
 @dataclass
@@ -59,7 +60,8 @@ class CriticalFriction:
 
 
 def critical_friction(system: ContactSystem):
-    """The exact critical friction coefficient of a scenario 2 or 3 system, or of a batch (see module doc).
+    """The exact critical friction coefficient of a scenario 2 or 3 system, or of a batch (see module doc);
+    with a coulomb or limit-surface ground, the search of :mod:`.ground_critical`.
 
     Needs ``external_wrench = 0`` (then ``lambda`` is homogeneous in ``tau``). The contact
     patterns are active and separated for the normal contact, the one bilateral pattern
@@ -69,6 +71,16 @@ def critical_friction(system: ContactSystem):
         raise InputError("critical_friction needs the wheel rows: pass a scenario 2 or 3 system")
     if np.any(np.asarray(system.task.external_wrench) != 0):
         raise InputError("critical_friction needs external_wrench = 0 (lambda is then homogeneous in tau)")
+    if system.task.ground is not None:            # a search (docs/model.md section 10)
+        if system.has_cones:
+            raise InputError("critical_friction of a ground with friction at the object is not computed: the "
+                             "problem is not convex")
+        if not system.is_batch:
+            return ground_critical_friction(system)
+        parts = [ground_critical_friction(ContactSystem.assemble(system.task, q, system.scenario)) for q in system.q]
+        field = lambda f: np.array([getattr(p, f) for p in parts])  # noqa: E731
+        return CriticalFriction(field("mu_crit"), field("wheel_link"), field("contact"), field("tau"),
+                                field("per_wheel"))
     if system.has_cones or len(system.task.contacts) > 1:
         return _critical_friction_patterns(system)
     batch = system.as_batch()
@@ -166,7 +178,8 @@ def _default_grid(task, q, mu_crit, s1, s3, n_initial, rounds, rtol, max_points,
     values = _evaluate(task, q, list(grid), mu_crit, s1, s3, sampling)
     system = ContactSystem.assemble(task, q, 2)
     kinks = []
-    for i, m in enumerate(grid if system.n_contact_rows == 1 else []):   # breakpoints of the maximizers' paths
+    wheels = system.n_contact_rows == 1 and task.ground is None
+    for i, m in enumerate(grid if wheels else []):   # breakpoints of the maximizers' paths
         # next to where they maximize (friction_path follows the paper's one frictionless contact only)
         lo, hi = grid[max(i - 1, 0)], grid[min(i + 1, n_initial - 1)]
         for tau in (values[m].tau_psi_max, values[m].tau_omega_max):

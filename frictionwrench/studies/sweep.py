@@ -23,6 +23,7 @@ from ..io.output import run_metadata
 from ..io.grid import grid_configurations
 from ..io.tables import check_csv, csv_metadata_path, write_csv
 from ..metrics import Maxima, choose_method, maxima
+from ..model.ground import ground_json
 from ..model.task import check_scenario
 from .pool import check_workers, map_chunks
 
@@ -81,7 +82,7 @@ class SweepResult:
                     for c in self.problem.task.contacts]       # as run (a task changed in Python included)
         return {"scenario": self.scenario, "mu": self.mu, "configurations": len(self),
                 "grid_deg": _grid_of(self.joints_deg), "method": self.method, "method_options": self.settings,
-                "contacts": contacts}
+                "contacts": contacts, "ground": ground_json(self.problem.task.with_(mu=self.mu))}
 
 
 def column_names(n_joints):

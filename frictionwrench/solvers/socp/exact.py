@@ -6,8 +6,13 @@ reuse the factors of their patterns and start from the previous problem's patter
 (loaded from the disk cache after the first compilation), on threads for large batches. A problem
 of a batch whose answer is not accepted is solved again alone (a cold start, none of the batch's
 state), so that an answer never depends on its neighbours in the batch; one that still is not is
-polished by Newton's method on its pattern (:mod:`.polish`, ``path`` POLISHED) and judged again.
+solved by proximal-point steps (regular problems for the kernel, ``path`` PROXIMAL: a singular
+``D`` is the rule where more ground rows than degrees of freedom hold the snake), and as a last
+resort polished by Newton's method on its pattern (:mod:`.polish`, ``path`` POLISHED); every answer
+is judged by the original problem's check.
 """
+
+from dataclasses import replace
 
 import numpy as np
 
@@ -15,10 +20,13 @@ from .._dispatch import call_range, compiled
 from ..backend import BackendOutput, Capabilities
 from ._kernel import STATUS_TEXT, _check_range
 from ._solve import _solve_range
-from .polish import polish
+from .polish import NEAR, polish
 
-#: ``extras["path"]`` of an answer found by :mod:`.polish` (after the kernel's WARM, COLD, REGULARIZED, FALLBACK)
-POLISHED = 4
+#: ``extras["path"]`` of an answer found by the proximal-point steps and by :mod:`.polish` (after the
+#: kernel's WARM, COLD, REGULARIZED, FALLBACK)
+PROXIMAL, POLISHED = 4, 5
+#: the proximal-point method's ``eps`` (relative to each row's ``D_ii``) and largest number of steps
+PROX_EPS, PROX_STEPS = 1e-3, 60
 
 
 #: relative residual of an accepted answer (``TOLERANCES["exact"].accept``), and the most problems
@@ -36,30 +44,15 @@ class Exact:
         self.name = name
 
     def solve(self, L, tol=1e-12, max_iter=12):
-        N, n = L.c.shape
-        lam, w, rowq = np.empty((N, n)), np.empty((N, n)), np.empty((N, n))
-        active = np.empty((N, n), dtype=np.int8)
-        nu = np.empty((N, len(L.blocks)))
-        rel, ferr = np.empty(N), np.empty(N)
-        status, path = np.empty(N, dtype=np.int8), np.empty(N, dtype=np.int8)
-        iters = np.empty(N, dtype=np.int32)
-        head = (L.D, L.c, L.lo, L.hi, L.scale, L.ball_ptr, L.ball_rows, float(tol), int(max_iter))
-        tail = (lam, w, active, nu, rel, rowq, ferr, status, iters, path)
-        compiled(call_range, _solve_range, N * (n + 2) ** 3, N, head, tail)
-        if N > 1:
-            for i in np.flatnonzero((status != 0) | ~(rel <= ACCEPT))[:MAX_RETRIES]:
-                one = [a[i // (N // a.shape[0])][None] for a in (L.D, L.c, L.lo, L.hi, L.scale, L.ball_ptr,
-                                                                 L.ball_rows)]
-                out = [np.empty((1,) + a.shape[1:], a.dtype) for a in tail]
-                compiled(call_range, _solve_range, (n + 2) ** 3, 1, (*one, float(tol), int(max_iter)), tuple(out))
-                if out[7][0] == 0 and out[4][0] <= ACCEPT:
-                    for a, b in zip(tail, out):
-                        a[i] = b[0]
+        tail = _kernel_run(L, tol, max_iter)
+        lam, w, active, nu, rel, rowq, ferr, status, iters, path = tail
+        bad = np.flatnonzero((status != 0) | ~(rel <= ACCEPT))[:MAX_RETRIES]
+        if bad.size:
+            _proximal(L, bad, tail, tol, max_iter)
         for i in np.flatnonzero((status != 0) | ~(rel <= ACCEPT))[:MAX_RETRIES]:
             self._polish(L, i, tail)
         info = {"iterations": iters, "path": path, "forward_error": ferr, "nu": nu, "row_residuals": rowq}
         return BackendOutput(lam, status, STATUS_TEXT, info, (w, active, rel))
-
 
     @staticmethod
     def _polish(L, i, tail):
@@ -69,11 +62,13 @@ class Exact:
         ptr, rows = sub.ball_ptr[0], sub.ball_rows[0]
         which = [j for j in range(ptr.size - 1) if ptr[j + 1] > ptr[j]]
         balls = [rows[ptr[j]:ptr[j + 1]] for j in which]
-        found = polish(sub.D[0], sub.c[0], sub.lo[0], sub.hi[0], sub.scale[0], balls, lam[i])
-        if found is None:
-            return
-        w_i, rel_i, rowq_i = check(sub, found[0][None])
-        if not rel_i[0] <= ACCEPT:
+        for near in NEAR:
+            found = polish(sub.D[0], sub.c[0], sub.lo[0], sub.hi[0], sub.scale[0], balls, lam[i], near)
+            if found is not None:
+                w_i, rel_i, rowq_i = check(sub, found[0][None])
+                if rel_i[0] <= ACCEPT:
+                    break
+        else:
             return
         lam[i], w[i], rel[i], rowq[i], ferr[i], status[i], path[i] = found[0], w_i[0], rel_i[0], rowq_i[0], np.nan, 0, \
             POLISHED
@@ -81,6 +76,65 @@ class Exact:
         nu[i, [j for j in which]] = found[1]
         box = sub.scale[0] == 0
         active[i] = np.where(box & (found[0] <= sub.lo[0]), -1, np.where(box & (found[0] >= sub.hi[0]), 1, 0))
+
+
+def _kernel_run(L, tol, max_iter):
+    """The compiled kernel on the layout ``L``, then alone on each problem it did not solve: its
+    output arrays ``(lam, w, active, nu, rel, rowq, ferr, status, iters, path)``."""
+    N, n = L.c.shape
+    tail = (np.empty((N, n)), np.empty((N, n)), np.empty((N, n), dtype=np.int8), np.empty((N, len(L.blocks))),
+            np.empty(N), np.empty((N, n)), np.empty(N), np.empty(N, dtype=np.int8), np.empty(N, dtype=np.int32),
+            np.empty(N, dtype=np.int8))
+    head = (L.D, L.c, L.lo, L.hi, L.scale, L.ball_ptr, L.ball_rows, float(tol), int(max_iter))
+    compiled(call_range, _solve_range, N * (n + 2) ** 3, N, head, tail)
+    status, rel = tail[7], tail[4]
+    if N > 1:
+        for i in np.flatnonzero((status != 0) | ~(rel <= ACCEPT))[:MAX_RETRIES]:
+            one = [a[i // (N // a.shape[0])][None] for a in (L.D, L.c, L.lo, L.hi, L.scale, L.ball_ptr, L.ball_rows)]
+            out = [np.empty((1,) + a.shape[1:], a.dtype) for a in tail]
+            compiled(call_range, _solve_range, (n + 2) ** 3, 1, (*one, float(tol), int(max_iter)), tuple(out))
+            if out[7][0] == 0 and out[4][0] <= ACCEPT:
+                for a, b in zip(tail, out):
+                    a[i] = b[0]
+    return tail
+
+
+def _proximal(L, rows, tail, tol, max_iter):
+    """The problems ``rows`` not solved by the kernel, by the proximal-point method: ``lam_{k+1}``
+    minimizes the objective plus ``eps / 2 ||lam - lam_k||^2`` in the Jacobi metric (``eps`` =
+    PROX_EPS of each row's ``D_ii``), a regular problem for the kernel, until the answer is accepted
+    by the original problem's check (at most PROX_STEPS steps). A singular ``D`` (dependent rows) is
+    then no harder than a regular one: the steps converge linearly at the rate ``eps / (eps +
+    sigma)``, ``sigma`` the smallest nonzero curvature, and do not move along the null space."""
+    sub = L.subset(rows)
+    d = np.maximum(np.diagonal(sub.D, axis1=1, axis2=2), np.finfo(float).tiny)
+    eps = PROX_EPS * d
+    reg = replace(sub, D=sub.D + eps[:, :, None] * np.eye(sub.n))
+    lam = np.nan_to_num(tail[0][rows])
+    live = np.arange(rows.size)
+    for _ in range(PROX_STEPS):
+        step = replace(reg, D=reg.D[live], c=sub.c[live] - eps[live] * lam[live], lo=sub.lo[live], hi=sub.hi[live],
+                       scale=sub.scale[live], ball_ptr=sub.ball_ptr[live], ball_rows=sub.ball_rows[live],
+                       semi_axes=sub.semi_axes[live])
+        out = _kernel_run(step, tol, max_iter)
+        if not np.all(np.isfinite(out[0])):
+            keep = np.all(np.isfinite(out[0]), axis=1)
+            live, out = live[keep], tuple(a[keep] for a in out)
+        if live.size == 0:
+            return
+        lam[live] = out[0]
+        base = replace(sub, D=sub.D[live], c=sub.c[live], lo=sub.lo[live], hi=sub.hi[live], scale=sub.scale[live],
+                       ball_ptr=sub.ball_ptr[live], ball_rows=sub.ball_rows[live], semi_axes=sub.semi_axes[live])
+        w, rel, rowq = check(base, lam[live])
+        done = rel <= ACCEPT
+        for j, i in zip(live[done], rows[live[done]]):
+            k = np.flatnonzero(live == j)[0]
+            for a, v in zip(tail, (lam[j], w[k], out[2][k], out[3][k], rel[k], rowq[k], np.nan, 0, out[8][k],
+                                   PROXIMAL)):
+                a[i] = v
+        live = live[~done]
+        if live.size == 0:
+            return
 
 
 def make(name="exact"):

@@ -17,11 +17,17 @@ returned whatever it is: the caller's residual check decides whether it is accep
 import numpy as np
 
 
-def polish(D, c, lo, hi, scale, balls, lam, iterations=20):
+#: the distances (relative) within which a row counts as on its bound and a ball on its sphere, tried in turn
+NEAR = (0.0, 1e-6, 1e-4, 1e-2)
+
+
+def polish(D, c, lo, hi, scale, balls, lam, near=0.0, iterations=20):
     """``(lam, nu)``: an improved ``lam`` (n,) of one problem and each ball's multiplier (0 where it
     sticks), from the arguments of one problem of a :class:`._layout.Layout` (``scale`` the semi-axis
     of each row of a ball, 0 elsewhere; ``balls`` the row arrays of the balls); None where the start
-    or the answer is not finite."""
+    or the answer is not finite. ``near``: the rows and balls within this relative distance of their
+    bound or sphere are taken on it (a sliding ball may then have ``nu = 0``: the degenerate answers on the
+    boundary with zero acceleration, where the natural map of an approximate answer is ambiguous)."""
     if not np.all(np.isfinite(lam)):
         return None
     n = c.size
@@ -29,14 +35,15 @@ def polish(D, c, lo, hi, scale, balls, lam, iterations=20):
     w = D @ lam + c
     box = scale == 0
     y = lam - w / d
-    at_lo = box & (y <= lo)
-    at_hi = box & (y >= hi) & ~at_lo
+    size = np.max(np.abs(lam), initial=0.0)
+    at_lo = box & ((y <= lo) | (lam - lo <= near * size))
+    at_hi = box & ((y >= hi) | (hi - lam <= near * size)) & ~at_lo
     free = box & ~at_lo & ~at_hi
     sliding = []
     for R in balls:
         s = scale[R]
         x, step = lam[R] / s, s * w[R] / np.max(s ** 2 * d[R])
-        if np.linalg.norm(x - step) > 1:
+        if np.linalg.norm(x - step) > 1 or (near > 0 and np.linalg.norm(x) >= 1 - near):
             sliding.append(R)
     stick = [R for R in balls if not any(R is S for S in sliding)]
     nu = np.array([max(0.0, -float(np.mean(scale[R] ** 2 * w[R] / np.where(lam[R] != 0, lam[R], np.inf))))
