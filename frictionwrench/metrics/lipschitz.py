@@ -27,6 +27,9 @@ from ..errors import InputError
 from .result import Maxima
 from .sampled import _refine, samples_of
 
+#: relative round-off allowed to the a priori bounds (the computed metrics carry some)
+ROUNDOFF = 1e-12
+
 
 def lipschitz(problem, *, rtol=1e-3, max_evaluations=20000, solver="exact", min_step=1e-10):
     """Maxima with certified upper bounds (see the module doc), all systems of ``problem`` together.
@@ -88,7 +91,7 @@ def _branch_and_bound(stack, which, K, n_a, rtol, budget, phi2):
         for k in np.flatnonzero(better > best):
             j = np.flatnonzero((owner == k) & (f == better[k]))[0]
             best[k], x_best[k] = f[j], p[j]
-        reach2 = np.minimum(1.0, norm[inside] + h * root) ** 2 + phi2          # ||M^-1/2 b||^2 in the cube
+        reach2 = (np.minimum(1.0, norm[inside] + h * root) ** 2 + phi2) * (1 + ROUNDOFF)   # ||M^-1/2 b||^2 in the cube
         prior = reach2 if which == 0 else (np.sqrt(reach2) + np.sqrt(phi2)) ** 2
         bound = np.minimum((np.sqrt(np.maximum(f, 0.0)) + h * root) ** 2, prior)
         open_ = bound > best[owner] * (1 + rtol)

@@ -19,7 +19,7 @@ from ..contact.system import ContactSystem
 from ..solvers.socp import solve_socp
 
 #: bisection steps on mu (relative precision 2^-STEPS of the bracket)
-STEPS = 48
+STEPS = 40
 
 
 def ground_critical_friction(system, n_directions=None):
@@ -35,13 +35,13 @@ def ground_critical_friction(system, n_directions=None):
     if n_a == 1:
         x = np.array([[1.0], [-1.0]])
     elif n_a == 2:
-        n = n_directions or 360
+        n = n_directions or 120
         angle = 2 * np.pi * np.arange(n) / n
         x = np.stack([np.cos(angle), np.sin(angle)], axis=1)
     else:
         x = np.random.default_rng(0).normal(size=(n_directions or 200 * n_a, n_a))
         x /= np.linalg.norm(x, axis=1, keepdims=True)
-    g = _least_scale(unit, x @ T.T)
+    g = _least_scale(unit, x @ T.T, ContactSystem.assemble(task, q, 3))
     j = int(np.argmax(g))
     if n_a == 2:
         step = 2 * np.pi / len(x)
@@ -50,11 +50,11 @@ def ground_critical_friction(system, n_directions=None):
         ratio = (np.sqrt(5) - 1) / 2
         for _ in range(40):
             m1, m2 = b - ratio * (b - a), a + ratio * (b - a)
-            v = _least_scale(unit, np.concatenate([at(m1), at(m2)]))
+            v = _least_scale(unit, np.concatenate([at(m1), at(m2)]), ContactSystem.assemble(task, q, 3))
             a, b = (m1, b) if v[1] >= v[0] else (a, m2)
         t = 0.5 * (a + b)
         best_x = np.array([np.cos(t), np.sin(t)])
-        refined = float(_least_scale(unit, at(t))[0])
+        refined = float(_least_scale(unit, at(t), ContactSystem.assemble(task, q, 3))[0])
         if refined < g[j]:
             best_x, refined = x[j], float(g[j])
     else:
@@ -70,21 +70,29 @@ def ground_critical_friction(system, n_directions=None):
     return CriticalFriction(refined, int(links[int(np.argmax(use))]), contact, tau, use)
 
 
-def _least_scale(unit, tau):
+def _least_scale(unit, tau, stuck):
     """``g(tau)`` (S,) for torques ``tau`` (S, n_a): the least scale of the unit system's limit sets at
-    which every ground contact sticks, by doubling then bisection."""
+    which every ground contact sticks, by bisection from the scale at which the sticking answer of
+    scenario 3 (``stuck``, the same rows free) lies in every set (an upper bound of ``g``)."""
+    from ..contact import solve_contact
+
     c = unit.c(tau)
+    lam = solve_contact(stuck, tau).lam
+    rows = np.array(unit.blocks)
+    s = unit.semi_axes.reshape(rows.shape)
+    x = np.where(s > 0, lam[:, rows] / np.where(s > 0, s, 1.0), 0.0)
+    hi = np.linalg.norm(x, axis=2).max(axis=1) * (1 + 1e-9) + np.finfo(float).tiny
 
-    def sticks(scale):
-        res = solve_socp(unit.D, c, unit.lo, unit.hi, unit.blocks, unit.semi_axes[None] * scale[:, None])
-        return np.all(res.state == 0, axis=1)
+    def sticks(scale):     # (an answer not found counts as sliding: the value found can then only rise)
+        res = solve_socp(unit.D, c, unit.lo, unit.hi, unit.blocks, unit.semi_axes[None] * scale[:, None],
+                         rescue=False)
+        return np.all(res.state == 0, axis=1) & res.success
 
-    hi = np.ones(len(tau))
-    for _ in range(200):
+    for _ in range(60):           # (the bound holds in exact arithmetic; round-off may want a little more)
         ok = sticks(hi)
         if ok.all():
             break
-        hi = np.where(ok, hi, 2 * hi)
+        hi = np.where(ok, hi, 1.01 * hi)
     lo = np.zeros(len(tau))
     for _ in range(STEPS):
         mid = 0.5 * (lo + hi)

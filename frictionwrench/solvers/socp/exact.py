@@ -38,18 +38,20 @@ class Exact:
     """The ``exact`` backend (see the module docstring)."""
 
     capabilities = Capabilities(self_checked=True, equilibrate=False, warm_start=True)
-    options = {"tol": None, "max_iter": 12}
+    options = {"tol": None, "max_iter": 12, "rescue": True}
 
     def __init__(self, name="exact"):
         self.name = name
 
-    def solve(self, L, tol=1e-12, max_iter=12):
-        tail = _kernel_run(L, tol, max_iter)
+    def solve(self, L, tol=1e-12, max_iter=12, rescue=True):
+        """``rescue``: the problems the kernel leaves go to the proximal-point steps and the polish
+        (False: they stay failed, for callers that only need the solved ones)."""
+        tail = _kernel_run(L, tol, max_iter, alone=rescue)
         lam, w, active, nu, rel, rowq, ferr, status, iters, path = tail
-        bad = np.flatnonzero((status != 0) | ~(rel <= ACCEPT))[:MAX_RETRIES]
+        bad = np.flatnonzero((status != 0) | ~(rel <= ACCEPT))[:MAX_RETRIES if rescue else 0]
         if bad.size:
             _proximal(L, bad, tail, tol, max_iter)
-        for i in np.flatnonzero((status != 0) | ~(rel <= ACCEPT))[:MAX_RETRIES]:
+        for i in np.flatnonzero((status != 0) | ~(rel <= ACCEPT))[:MAX_RETRIES if rescue else 0]:
             self._polish(L, i, tail)
         info = {"iterations": iters, "path": path, "forward_error": ferr, "nu": nu, "row_residuals": rowq}
         return BackendOutput(lam, status, STATUS_TEXT, info, (w, active, rel))
@@ -78,8 +80,8 @@ class Exact:
         active[i] = np.where(box & (found[0] <= sub.lo[0]), -1, np.where(box & (found[0] >= sub.hi[0]), 1, 0))
 
 
-def _kernel_run(L, tol, max_iter):
-    """The compiled kernel on the layout ``L``, then alone on each problem it did not solve: its
+def _kernel_run(L, tol, max_iter, alone=True):
+    """The compiled kernel on the layout ``L``, then (``alone``) alone on each problem it did not solve: its
     output arrays ``(lam, w, active, nu, rel, rowq, ferr, status, iters, path)``."""
     N, n = L.c.shape
     tail = (np.empty((N, n)), np.empty((N, n)), np.empty((N, n), dtype=np.int8), np.empty((N, len(L.blocks))),
@@ -88,7 +90,7 @@ def _kernel_run(L, tol, max_iter):
     head = (L.D, L.c, L.lo, L.hi, L.scale, L.ball_ptr, L.ball_rows, float(tol), int(max_iter))
     compiled(call_range, _solve_range, N * (n + 2) ** 3, N, head, tail)
     status, rel = tail[7], tail[4]
-    if N > 1:
+    if N > 1 and alone:
         for i in np.flatnonzero((status != 0) | ~(rel <= ACCEPT))[:MAX_RETRIES]:
             one = [a[i // (N // a.shape[0])][None] for a in (L.D, L.c, L.lo, L.hi, L.scale, L.ball_ptr, L.ball_rows)]
             out = [np.empty((1,) + a.shape[1:], a.dtype) for a in tail]
