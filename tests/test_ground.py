@@ -231,7 +231,6 @@ def test_maxima_match_a_dense_reference_and_stay_below_their_bounds(model):
     from frictionwrench.io import load_problem as load
 
     task = load(f"reyes2017_{model.replace('-', '_')}").task
-    rng = np.random.default_rng(2580)
     for joints in ([-135.0, -135.0], [30.0, -60.0], [90.0, 45.0]):
         q = task.snake.configuration(np.radians(joints), [0, 0, 0])
         system = ContactSystem.assemble(task, q, 2)
