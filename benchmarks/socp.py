@@ -24,9 +24,10 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).parent))
 sys.path.insert(0, str(Path(__file__).parent.parent / "tests"))
 from _machine import machine_report, publish, revision  # noqa: E402
-from helpers import ground_system  # noqa: E402  (the ground rows, until ContactSystem assembles them)
 
-from frictionwrench import PushingTask, RigidObject, Snake  # noqa: E402
+from frictionwrench import PushingTask, RigidObject, Snake, load_problem, sweep  # noqa: E402
+from frictionwrench.contact import ContactSystem  # noqa: E402
+from frictionwrench.model.ground import Ground  # noqa: E402
 from frictionwrench.solvers import _dispatch  # noqa: E402
 from frictionwrench.solvers.socp import solve_socp  # noqa: E402
 
@@ -35,10 +36,11 @@ TARGET = 50.0  #: the issue's target: exact at least 50x faster per problem than
 
 def program(n_links, model, seed):
     rng = np.random.default_rng(seed)
-    task = PushingTask(Snake.uniform(n_links, 0.15, 1.0, 0.002), RigidObject(100.0, 0.2), mu=0.1)
+    task = PushingTask(Snake.uniform(n_links, 0.15, 1.0, 0.002), RigidObject(100.0, 0.2),
+                       ground=Ground(model, 0.05, 0.1))
     q = task.snake.configuration(rng.uniform(-1.5, 1.5, n_links - 1))
-    D, C, c_ext, lo, hi, blocks, s = ground_system(task, q, model, mu_long=0.05, mu_lat=0.1)
-    return rng, D, C, c_ext, lo, hi, blocks, s
+    S = ContactSystem.assemble(task, q, 2)
+    return rng, S.D, S.C, S.c_ext, S.lo, S.hi, S.blocks, S.semi_axes
 
 
 def timed(fn):
@@ -65,7 +67,7 @@ def rows_for(n_links, model, tau_max, N, peers, seed):
     finally:
         _dispatch.set_threads(previous)
     tn, _ = timed(lambda: solve_socp(D, c, lo, hi, blocks, s))
-    paths = np.bincount(ref.extras["path"], minlength=4) / N
+    paths = np.bincount(ref.extras["path"], minlength=6) / N
     out = [dict(solver="exact (1 thread)", n=N, us=1e6 * t1 / N, res=float(np.nanmax(ref.residual)),
                 fail=int((~ref.success).sum()), agree="reference", paths=paths),
            dict(solver=f"exact ({_dispatch.threads()} threads)", n=N, us=1e6 * tn / N, res=float(np.nanmax(ref.residual)),
@@ -97,7 +99,8 @@ def main():
              "`exact` solves all N torques of a configuration in one call; the peers solve the first `problems` of them "
              "one per call, and their µs per problem is that of those (extrapolated to N). `paths`: the share of "
              "`exact`'s problems solved from the previous problem's states / from every ball sticking / through the "
-             "regularized search / through the barrier method (docs/socp.md).", ""]
+             "regularized search / through the barrier method / by proximal-point steps / by the Newton polish "
+             "(docs/socp.md).", ""]
     summary = []
     seed = 25
     for tau_max, N in ((1.0, big), (0.1, mixed)):
@@ -114,7 +117,7 @@ def main():
                     lines.append(f"| {r['solver']} | {r['n']} | {r['us']:.3g} | {r['us'] / base:.3g} | {r['res']:.1e} "
                                  f"| {r['fail']} | {agree} |")
                 p = rows[0]["paths"]
-                lines += ["", f"paths of `exact`: {p[0]:.3f} / {p[1]:.3f} / {p[2]:.3f} / {p[3]:.3f}", ""]
+                lines += ["", "paths of `exact`: " + " / ".join(f"{v:.4f}" for v in p), ""]
                 clar = next(r for r in rows if r["solver"] == "clarabel")["us"]
                 ratio = clar / base
                 summary.append(f"| {n_links} | {model} | {tau_max:g} | {base:.3g} | {clar:.3g} | {ratio:.3g} | "
@@ -123,7 +126,33 @@ def main():
     lines += ["## Summary: the target (exact at least 50x faster per problem than Clarabel, one thread each)", "",
               "| links | ground | tau_max (N m) | exact µs/problem | clarabel µs/problem | ratio | target |",
               "|---|---|---|---|---|---|---|"] + summary + [""]
+    lines += sweep_ratio(args.quick)
     publish(lines, "socp", write=not args.quick)
+
+
+def sweep_ratio(quick):
+    """The issue's second target: a scenario 2 sweep with a ``coulomb`` ground at most 5x the cost per
+    configuration of the wheel model (Table I's robot, one process, the default maxima of each)."""
+    step = 90.0 if quick else 30.0
+    rows = ["## Sweep cost per configuration: a coulomb ground against the wheels (target <= 5x)", "",
+            f"Table I's robot, grid -135..135 deg step {step:g} deg, scenario 2, one process, each with its default "
+            "maxima method (wheels: `piecewise`; ground: `lipschitz`, certified bounds to 1e-3 within 20,000 solves). "
+            "Median of 3 runs.", "",
+            "| problem | method | configurations | s per configuration | × wheels |", "|---|---|---|---|---|"]
+    base = None
+    for name in ("reyes2017", "reyes2017_coulomb", "reyes2017_limit_surface"):
+        problem = load_problem(name)
+        grid = np.arange(-135.0, 135.0 + 1e-9, step)
+        sweep(problem, 2, grid_deg=grid, workers=1)                    # (compiled code loaded outside the timing)
+        times, result = [], None
+        for _ in range(3):
+            t, result = timed(lambda: sweep(problem, 2, grid_deg=grid, workers=1))
+            times.append(t / len(result))
+        per = float(np.median(times))
+        base = base or per
+        rows.append(f"| {name} | {result.method} | {len(result)} | {per:.4g} | {per / base:.3g} |")
+        print(rows[-1], flush=True)
+    return rows + [""]
 
 
 if __name__ == "__main__":

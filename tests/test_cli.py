@@ -71,7 +71,9 @@ def test_maxima_json_contract(capsys):
     one = json.loads(out)
     code_all, out, _ = run(capsys, "maxima", "--problem", "reyes2017", "--joints=-135,-135", "--json")
     every = json.loads(out)
-    assert code == code_all == 0 and set(one) == set(every) == {"problem", "joints_deg", "mu", "wheels", "scenarios"}
+    assert code == code_all == 0 and set(one) == set(every) == {"problem", "joints_deg", "mu", "wheels", "ground",
+                                                                "scenarios"}
+    assert one["ground"] is None          # wheels (tests/test_ground.py: a ground)
     assert list(one["scenarios"]) == ["1"] and list(every["scenarios"]) == ["1", "2", "3"]
     assert one["scenarios"]["1"] == every["scenarios"]["1"]
     assert one["joints_deg"] == [-135.0, -135.0] and one["mu"] == 0.1 and one["wheels"] == [2, 3]

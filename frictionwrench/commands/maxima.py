@@ -22,7 +22,8 @@ def run(args):
     results = {s: maxima(ContactSystem.assemble(problem.task, q, s)) for s in scenarios}
     if args.json:   # one shape, with or without --scenario
         wheels = [k + 1 for k in problem.task.wheel_links]
-        return {"problem": problem.name, "joints_deg": joints.tolist(), "mu": problem.task.mu if wheels else None,
+        scaled = wheels or problem.task.ground is not None        # mu: the wheels' mu_s or the ground's scale
+        return {"problem": problem.name, "joints_deg": joints.tolist(), "mu": problem.task.mu if scaled else None,
                 "wheels": wheels, "ground": ground_json(problem.task),
                 "scenarios": {str(s): {k: v for k, v in m.to_dict().items() if k != "evaluations"}
                               for s, m in results.items()}}

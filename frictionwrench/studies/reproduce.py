@@ -201,6 +201,19 @@ def step_push(ctx):
             ctx.submit(plot_push_study, result, ctx.out / "push.png")]
 
 
+def step_ground(ctx):
+    """Beyond the paper: Table I's configurations on the ground's real friction (:mod:`.ground_study`):
+    the wheels, anisotropic Coulomb friction and limit surfaces, scenario 2."""
+    from ..plotting.ground import plot_ground_study
+    from .ground_study import ground_study, ground_summary_lines, write_ground_csv
+
+    problem = ctx.problem("2joint")
+    study = ground_study(problem, ctx.grids.get("2joint"), workers=ctx.workers, wheels=ctx.sweep("2joint", 2))
+    ctx.summary += ground_summary_lines(study)
+    return [write_ground_csv(study, ctx.out / "ground.csv")[0],
+            ctx.submit(plot_ground_study, study, ctx.out / "ground.png")]
+
+
 def step_summary(ctx):
     lines = ["# Reproduction of Reyes & Ma (IROS 2017), case study", ""]
     if ctx.grids:
@@ -243,6 +256,7 @@ STEPS = [
     Step("Fig. 2(e)", step_fig2e),
     Step("object friction", step_object_friction),
     Step("push after the first instant", step_push),
+    Step("ground friction", step_ground),
     Step("summary", step_summary),
 ]
 
