@@ -51,14 +51,16 @@ class Exact:
         bad = np.flatnonzero((status != 0) | ~(rel <= ACCEPT))[:MAX_RETRIES if rescue else 0]
         if bad.size:
             _proximal(L, bad, tail, tol, max_iter)
-        for i in np.flatnonzero((status != 0) | ~(rel <= ACCEPT))[:MAX_RETRIES if rescue else 0]:
+        # the proximal steps' answers (exact to their tolerance) and the ones still not accepted: polished
+        for i in np.flatnonzero((status != 0) | ~(rel <= ACCEPT) | (path == PROXIMAL))[:MAX_RETRIES if rescue else 0]:
             self._polish(L, i, tail)
         info = {"iterations": iters, "path": path, "forward_error": ferr, "nu": nu, "row_residuals": rowq}
         return BackendOutput(lam, status, STATUS_TEXT, info, (w, active, rel))
 
     @staticmethod
     def _polish(L, i, tail):
-        """Problem ``i`` polished from the kernel's answer (:mod:`.polish`); kept where it is accepted."""
+        """Problem ``i`` polished from its answer so far (:mod:`.polish`); kept where it is accepted and
+        better than that answer."""
         lam, w, active, nu, rel, rowq, ferr, status, iters, path = tail
         sub = L.subset(np.array([i]))
         ptr, rows = sub.ball_ptr[0], sub.ball_rows[0]
@@ -71,6 +73,8 @@ class Exact:
                 if rel_i[0] <= ACCEPT:
                     break
         else:
+            return
+        if status[i] == 0 and not rel_i[0] < rel[i]:
             return
         lam[i], w[i], rel[i], rowq[i], ferr[i], status[i], path[i] = found[0], w_i[0], rel_i[0], rowq_i[0], np.nan, 0, \
             POLISHED
