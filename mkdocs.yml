@@ -67,6 +67,7 @@ nav:
       - Large studies and Dask: studies.md
   - Beyond the paper:
       - Contacts with friction, obstacles: contacts.md
+      - Ground friction as cone programs: socp.md
       - Friction-contact problems (2-D, 3-D): friction_contact.md
       - Simulation of the push: simulation.md
   - Developing: developing.md
