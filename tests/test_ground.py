@@ -306,3 +306,29 @@ def test_a_ground_replaces_the_wheels_in_python():
         PushingTask(task.snake, task.obj, ground=Ground("coulomb", 0.05, 0.2), wheel_links=(1, 2))
     with pytest.raises(InputError, match="Ground model"):
         Ground("wheels", 0.1, 0.1)
+
+
+def test_sweep_and_continuation_with_a_ground(tmp_path, capsys):
+    """A sweep of a coulomb ground gives each configuration's maxima (and records the ground); the
+    continuation runs from scenario 1 at mu = 0 to scenario 3 at mu_crit."""
+    from frictionwrench import sweep
+    from frictionwrench.studies.continuation import friction_curves
+
+    problem = load_problem("reyes2017_coulomb")
+    grid = np.array([-90.0, 45.0])
+    result = sweep(problem, 2, grid_deg=grid)
+    assert result.method == "lipschitz" and result.options()["ground"]["model"] == "coulomb"
+    for k, joints in enumerate(result.joints_deg):
+        system = ContactSystem.assemble(problem.task, problem.task.snake.configuration(np.radians(joints)), 2)
+        m = maxima(system)
+        np.testing.assert_allclose([result.psi_max[k], result.omega_max[k]], [m.psi_max, m.omega_max], rtol=1e-12)
+        assert result.omega_max_upper[k] >= result.omega_max[k]
+    q = problem.task.snake.configuration(np.radians([-90.0, 45.0]))
+    curves = friction_curves(problem.task, q, mu=[0.0, 0.02, 0.05])
+    assert curves.method[0] == "eigen" and curves.method[1] == "lipschitz" and curves.mu_crit > 0.05
+    s1 = maxima(ContactSystem.assemble(problem.task, q, 1))
+    assert curves.psi_max[0] == s1.psi_max
+    assert main(["continuation", "--problem", "reyes2017_coulomb", "--joints=-90,45", "--mu-grid", "0,0.05,1",
+                 "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["method"] == ["eigen", "lipschitz", "eigen"] and out["psi_max"][2] == out["psi_max_s3"]

@@ -34,6 +34,7 @@ from ..metrics import choose_method
 from ..io.chunks import ChunkStore, code_sha256, inputs_key
 from ..io.output import output_lock, run_metadata, versions
 from ..io.tables import csv_metadata_path, write_csv, write_parquet
+from ..model.ground import ground_json
 from ..model.task import check_scenario
 from .pool import available_cores
 from .sampling import GridSource
@@ -363,7 +364,7 @@ def _stored(store, plan, index):
 def _metadata(plan, t0):
     options = {"scenario": plan.scenario, "mu": plan.mu, "configurations": len(plan.source),
                "source": plan.source.spec(), "chunk_size": plan.chunk_size, "chunks": len(plan.ranges),
-               "inputs_sha256": plan.key}
+               "inputs_sha256": plan.key, "ground": ground_json(plan.problem.task if plan.mu is None else plan.problem.task.with_(mu=plan.mu))}
     meta = run_metadata(plan.problem, options, time.perf_counter() - t0)
     meta["versions"].update({k: v for k, v in versions("dask", "distributed", "pyarrow").items() if v})
     return meta
