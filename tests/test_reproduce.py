@@ -1,6 +1,7 @@
 """The reproduction: every file written, figures drawn without a display, the summary's numbers."""
 
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -298,7 +299,9 @@ def test_reproduce_command(tmp_path, capsys, monkeypatch):
     code = main(["reproduce", "--out", str(tmp_path / "r"), "--quick", "--no-progress", "--json"])
     assert code == 0
     data = json.loads(capsys.readouterr().out)
-    assert len(data["files"]) == 6 + 7 + 2 + 2 + 2 + 1 and (tmp_path / "r" / "summary.md").is_file()   # push.csv, push.png
+    assert len(data["files"]) == 6 + 7 + 2 + 2 + 2 + 2 + 1 and (tmp_path / "r" / "summary.md").is_file()  # push, ground
+    assert {"ground.csv", "ground.png"} <= {Path(f).name for f in data["files"]}
+    assert "the ground's real friction" in (tmp_path / "r" / "summary.md").read_text()
 
 
 def test_missing_matplotlib_is_a_clear_error_before_any_work(tmp_path, capsys, monkeypatch):
