@@ -332,3 +332,15 @@ def test_sweep_and_continuation_with_a_ground(tmp_path, capsys):
                  "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["method"] == ["eigen", "lipschitz", "eigen"] and out["psi_max"][2] == out["psi_max_s3"]
+
+
+def test_the_simulation_refuses_a_ground_it_does_not_model():
+    """simulate models the wheels only: a ground of coulomb friction is refused by name (scenario 2),
+    never simulated as if it had no friction."""
+    from frictionwrench.simulation import simulate
+
+    task = load_problem("reyes2017_coulomb").task
+    q = task.snake.configuration(np.radians([-135.0, -135.0]))
+    with pytest.raises(InputError, match="wheels only"):
+        simulate(task, q, (0.05, -0.02), 0.01, 1e-3)
+    assert main(["simulate", "--problem", "reyes2017_coulomb", "--tau", "0.05,-0.02", "--duration", "0.01"]) == 2

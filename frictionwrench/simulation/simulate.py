@@ -84,6 +84,10 @@ class _Run:
                  gamma, record_every, engine, tol, max_iter):
         if engine not in ENGINES:
             raise InputError(f"engine must be one of {ENGINES}, got {engine!r}")
+        if task.ground is not None and scenario != 1:
+            raise InputError(f"the simulation models the paper's wheels only, not a ground of {task.ground.model} "
+                             "friction (docs/model.md section 10): give the problem a [wheels] table, or simulate "
+                             "scenario 1 (no ground friction)")
         self.scene = sc = build_scene(task, q0, scenario, geometry, restitution)
         self.n_steps, self.dt, self.theta, self.every = check_step(duration, dt, theta, record_every)
         n = task.snake.n_dof
