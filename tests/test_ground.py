@@ -344,3 +344,17 @@ def test_the_simulation_refuses_a_ground_it_does_not_model():
     with pytest.raises(InputError, match="wheels only"):
         simulate(task, q, (0.05, -0.02), 0.01, 1e-3)
     assert main(["simulate", "--problem", "reyes2017_coulomb", "--tau", "0.05,-0.02", "--duration", "0.01"]) == 2
+
+
+def test_what_knows_box_rows_only_refuses_a_ground():
+    """The wrench sets and the exact friction path of the wheels refuse a ground by name (they would
+    read its rows as free, scenario 3), never answer for another model."""
+    from frictionwrench import compute_torque_polytope
+    from frictionwrench.studies.friction_path import friction_path
+
+    task = load_problem("reyes2017_coulomb").task
+    system = ContactSystem.assemble(task, task.snake.configuration(np.radians([-135.0, -135.0])), 2)
+    with pytest.raises(InputError, match="ellipse or ellipsoid limit sets"):
+        compute_torque_polytope(system, tau_max=0.1)
+    with pytest.raises(InputError, match="friction_curves"):
+        friction_path(system, np.array([0.05, 0.01]))

@@ -141,6 +141,9 @@ def friction_path(system: ContactSystem, tau, *, tol=1e-10, max_pieces=None):
     system.require_single("friction_path")
     if system.scenario != 2:
         raise InputError(f"friction_path needs a scenario 2 system (bounded wheels), got scenario {system.scenario}")
+    if system.task.ground is not None:
+        raise InputError("friction_path follows the wheels' box rows; a ground of coulomb or limit-surface friction "
+                         "has no such path (its limit sets are not polyhedral): use friction_curves")
     if system.n_contact_rows != 1:
         raise InputError(f"friction_path follows the unilateral normal contact (contact_type='normal'), "
                          f"got contact_type={system.task.contact_type!r}")

@@ -53,6 +53,10 @@ def _box_rows_only(system, what):
     if system.has_cones:
         raise InputError(f"{what} handles box rows only; this task has friction at a contact (cone rows, "
                          "|lambda_t| <= mu lambda_n): use task.with_mu_object(0) or solve_contact / maxima")
+    if system.has_ground:
+        raise InputError(f"{what} handles box rows only; this task's ground of {system.task.ground.model} friction "
+                         "has ellipse or ellipsoid limit sets (docs/model.md section 10): use solve_contact / maxima, "
+                         "or scenarios 1 and 3")
 
 
 def _torque_ellipsoid_generator(system):
