@@ -79,7 +79,7 @@ def run(args):
     name = "mu_lat" if ground else "mu_s"       # a ground's scale: its largest mu_lat, the ratios kept
     where = (f"the ground contact of link {crit.wheel_link + 1}" if ground else
              f"the wheel on link {crit.wheel_link + 1 if crit.wheel_link is not None else '-'}")
-    how = " (a search: a lower bound, docs/model.md section 10)" if ground else ""
+    how = " (a search over torque directions, docs/model.md section 10)" if ground else ""
     lines = [f"{problem.name}: friction continuation, joints {joints.tolist()} deg, {friction_text(problem.task)}",
              f"mu_crit = {crit.mu_crit:.6g}{how} (reached by {where}, contact {crit.contact}, tau "
              f"{np.array2string(crit.tau, precision=5)} N m); the problem's {name} = {problem.task.mu:g}",
