@@ -76,7 +76,22 @@ def frictionwrench_rows(p):
     return rows
 
 
-def pinocchio_rows(p):
+def pinocchio_rows(path):
+    """Pinocchio's ADMM and PGS on the file ``path``, in a process of their own: Pinocchio 4 overflows
+    its stack on the largest problems (a segfault, RockPile_tob1), which is then reported as a row."""
+    import concurrent.futures
+    import multiprocessing
+
+    with concurrent.futures.ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("spawn")) as pool:
+        try:
+            return pool.submit(_pinocchio_rows, str(path)).result()
+        except concurrent.futures.process.BrokenProcessPool:
+            return [(f"pinocchio {kind}", np.nan, np.inf, np.inf, "crashed (Pinocchio's process died)")
+                    for kind in ("ADMM", "PGS")]
+
+
+def _pinocchio_rows(path):
+    p = read_siconos_friction_contact(path)
     rows = []
     for kind in ("admm", "pgs"):
         pin_solve_3d(p.M, p.q, p.mu, kind, max_iterations=20)    # warm-up
@@ -155,7 +170,7 @@ def main():
                 abh, row = errors(p, d["r"])
                 rows.append((f"siconos {d['solver']}", d["seconds"], abh, row, f"info {d['info']}"))
         if p.dimension == 3:
-            rows += pinocchio_rows(p)
+            rows += pinocchio_rows(path)
         table[path.name] = rows
         print(path.name, "done", file=sys.stderr, flush=True)
     lines = ["# Friction-contact solvers side by side (2-D and 3-D Siconos collections)", "",
@@ -174,7 +189,8 @@ def main():
     lines += [f"## Performance profile (Dolan-More, ABH error <= {PROFILE_TOL:g}, {len(table)} problems)", "",
               "| solver | " + " | ".join(f"tau={t}" for t in taus) + " |", "|---|" + "---|" * len(taus)]
     lines += [f"| {s} | " + " | ".join(f"{f:.2f}" for f in frac) + " |" for s, frac in prof.items()]
-    plot(prof, np.logspace(0, 3, 200), Path(__file__).parent / "results" / "friction_contact.png")
+    fine = np.logspace(0, 3, 200)
+    plot(profile(table, fine), fine, Path(__file__).parent / "results" / "friction_contact.png")
     lines += ["", "![profile](friction_contact.png)", "", "## Targets", ""]
     unsolved = [n for n, rows in table.items() if not any(s == "fw default" and row <= 1e-10 for s, _, _, row, _ in rows)]
     lines.append(f"- default at row residual <= 1e-10: {len(table) - len(unsolved)} of {len(table)} problems; not: "
