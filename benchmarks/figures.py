@@ -17,7 +17,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).parent))
 from _machine import machine_report, publish  # noqa: E402
 
-import frictionwrench.studies.reproduce  # noqa: E402
+import frictionwrench.studies.reproduce  # noqa: E402,F401  (read from sys.modules below)
 from frictionwrench.plotting import canvas, continuation, figures, object_friction  # noqa: E402
 
 reproduce_module = sys.modules["frictionwrench.studies.reproduce"]   # (the package names the function so)
@@ -65,7 +65,7 @@ def main():
             for m in MODULES:
                 setattr(m, "_figure" if m is figures else "new_figure", fixed)
     lines = ["# The figures of `reproduce`: fixed layout against the constrained layout engine "
-             f"(`python benchmarks/figures.py`)", "", machine_report(("numpy", "matplotlib")),
+             "(`python benchmarks/figures.py`)", "", machine_report(("numpy", "matplotlib")),
              f"Load average (1, 5, 15 min): {', '.join(f'{x:.1f}' for x in os.getloadavg())}", "",
              f"CPU seconds per figure (this process), median of {args.repeat}, the two layouts alternating. "
              "The engine's figures keep everything else of the fixed ones (legends placed below the "
