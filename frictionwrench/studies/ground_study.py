@@ -22,9 +22,9 @@ GROUNDS = {
     "coulomb, mu_long/mu_lat = 0.25": Ground("coulomb", 0.025, 0.1),
     "limit surface, mu_long/mu_lat = 0.5": Ground("limit-surface", 0.05, 0.1),
 }
-#: the maxima of the grounds' sweeps: certified bounds to 1e-2 within 1000 solves per metric (the
+#: the maxima of the grounds' sweeps: certified bounds to 1e-2 within 4000 solves per metric (the
 #: values are found as precisely as with the defaults; the bounds are looser)
-OPTIONS = {"rtol": 1e-2, "max_evaluations": 1000}
+OPTIONS = {"rtol": 1e-2, "max_evaluations": 4000}
 #: a ground pushes "harder" where its Omega_max exceeds the wheels' by this factor, "softer" below its inverse
 MARGIN = 1.1
 
