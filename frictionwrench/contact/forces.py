@@ -120,13 +120,21 @@ def solve_contact(system: ContactSystem, tau, solver="exact", *, fallback=True, 
     lead = c.shape[:-1]
     lam, w = res.lam.reshape(lead + (n,)), res.w.reshape(lead + (n,))
     scale = np.max(np.abs(c), axis=-1, initial=0.0)[..., None] + 1e-300
-    if len(system.task.contacts) > 1 or system.task.contacts[0].touches != "object":  # docs/model.md section 9
-        contact = contact_states(system.task, lam, w, scale)
-    else:
-        contact = np.where(lam[..., 0] > 0, "active", "separated") if system.n_contact_rows == 1 else \
-            np.full(lead, "bilateral")
+    contact = _contact_state(system, lam, w, scale, lead)
     return _solution(system, tau, lam, w, scale, contact, np.reshape(res.residual, lead),
                      np.reshape(res.relative_residual, lead), np.reshape(res.status, lead), res.solver)
+
+
+def _contact_state(system, lam, w, scale, lead):
+    """The object contact's state (the paper's one contact: ``"active"``/``"separated"``, or
+    ``"bilateral"`` for a point contact), or each contact's where there are several, obstacles or
+    friction (:func:`contact_states`, docs/model.md section 9)."""
+    task = system.task
+    if system.has_cones or len(task.contacts) > 1 or task.contacts[0].touches != "object":
+        return contact_states(task, lam, w, scale)
+    if system.n_contact_rows == 1:
+        return np.where(lam[..., 0] > 0, "active", "separated")
+    return np.full(lead, "bilateral")
 
 
 def _solution(system, tau, lam, w, scale, contact, residual, rel, status, solver, ground=None):
@@ -246,11 +254,7 @@ def _solve_with_ground(system, tau, solver, fallback, options):
                           f"{np.atleast_1d(res.residual)[bad[0]]:.3g}", status=res.status, residual=res.residual)
     lam, w = res.lam.reshape(lead + (n,)), res.w.reshape(lead + (n,))
     scale = np.max(np.abs(c), axis=-1, initial=0.0)[..., None] + 1e-300
-    if cones is not None or len(system.task.contacts) > 1 or system.task.contacts[0].touches != "object":
-        contact = contact_states(system.task, lam, w, scale)
-    else:
-        contact = np.where(lam[..., 0] > 0, "active", "separated") if system.n_contact_rows == 1 else \
-            np.full(lead, "bilateral")
+    contact = _contact_state(system, lam, w, scale, lead)
     ground = np.asarray(res.block_states).reshape(lead + (len(system.blocks),))
     return _solution(system, tau, lam, w, scale, contact, _ground_natural_map(system, lam, w),
                      np.reshape(res.residual, lead), np.reshape(res.status, lead), f"socp {res.solver}", ground)

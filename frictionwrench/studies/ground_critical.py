@@ -41,7 +41,8 @@ def ground_critical_friction(system, n_directions=None):
     else:
         x = np.random.default_rng(0).normal(size=(n_directions or 200 * n_a, n_a))
         x /= np.linalg.norm(x, axis=1, keepdims=True)
-    g = _least_scale(unit, x @ T.T, ContactSystem.assemble(task, q, 3))
+    stuck = ContactSystem.assemble(task, q, 3)
+    g = _least_scale(unit, x @ T.T, stuck)
     j = int(np.argmax(g))
     if n_a == 2:
         step = 2 * np.pi / len(x)
@@ -50,11 +51,11 @@ def ground_critical_friction(system, n_directions=None):
         ratio = (np.sqrt(5) - 1) / 2
         for _ in range(40):
             m1, m2 = b - ratio * (b - a), a + ratio * (b - a)
-            v = _least_scale(unit, np.concatenate([at(m1), at(m2)]), ContactSystem.assemble(task, q, 3))
+            v = _least_scale(unit, np.concatenate([at(m1), at(m2)]), stuck)
             a, b = (m1, b) if v[1] >= v[0] else (a, m2)
         t = 0.5 * (a + b)
         best_x = np.array([np.cos(t), np.sin(t)])
-        refined = float(_least_scale(unit, at(t), ContactSystem.assemble(task, q, 3))[0])
+        refined = float(_least_scale(unit, at(t), stuck)[0])
         if refined < g[j]:
             best_x, refined = x[j], float(g[j])
     else:

@@ -79,7 +79,7 @@ class Exact:
         lam[i], w[i], rel[i], rowq[i], ferr[i], status[i], path[i] = found[0], w_i[0], rel_i[0], rowq_i[0], np.nan, 0, \
             POLISHED
         nu[i] = 0.0
-        nu[i, [j for j in which]] = found[1]
+        nu[i, which] = found[1]
         box = sub.scale[0] == 0
         active[i] = np.where(box & (found[0] <= sub.lo[0]), -1, np.where(box & (found[0] >= sub.hi[0]), 1, 0))
 
@@ -115,29 +115,25 @@ def _proximal(L, rows, tail, tol, max_iter):
     sub = L.subset(rows)
     d = np.maximum(np.diagonal(sub.D, axis1=1, axis2=2), np.finfo(float).tiny)
     eps = PROX_EPS * d
-    reg = replace(sub, D=sub.D + eps[:, :, None] * np.eye(sub.n))
+    D_reg = sub.D + eps[:, :, None] * np.eye(sub.n)
     lam = np.nan_to_num(tail[0][rows])
     live = np.arange(rows.size)
     for _ in range(PROX_STEPS):
-        step = replace(reg, D=reg.D[live], c=sub.c[live] - eps[live] * lam[live], lo=sub.lo[live], hi=sub.hi[live],
-                       scale=sub.scale[live], ball_ptr=sub.ball_ptr[live], ball_rows=sub.ball_rows[live],
-                       semi_axes=sub.semi_axes[live])
-        out = _kernel_run(step, tol, max_iter)
+        part = sub.subset(live)
+        out = _kernel_run(replace(part, D=D_reg[live], c=part.c - eps[live] * lam[live]), tol, max_iter)
         if not np.all(np.isfinite(out[0])):
             keep = np.all(np.isfinite(out[0]), axis=1)
             live, out = live[keep], tuple(a[keep] for a in out)
         if live.size == 0:
             return
         lam[live] = out[0]
-        base = replace(sub, D=sub.D[live], c=sub.c[live], lo=sub.lo[live], hi=sub.hi[live], scale=sub.scale[live],
-                       ball_ptr=sub.ball_ptr[live], ball_rows=sub.ball_rows[live], semi_axes=sub.semi_axes[live])
-        w, rel, rowq = check(base, lam[live])
+        w, rel, rowq = check(sub.subset(live), lam[live])
         done = rel <= ACCEPT
-        for j, i in zip(live[done], rows[live[done]]):
-            k = np.flatnonzero(live == j)[0]
+        for k in np.flatnonzero(done):
+            j = live[k]
             for a, v in zip(tail, (lam[j], w[k], out[2][k], out[3][k], rel[k], rowq[k], np.nan, 0, out[8][k],
                                    PROXIMAL)):
-                a[i] = v
+                a[rows[j]] = v
         live = live[~done]
         if live.size == 0:
             return
