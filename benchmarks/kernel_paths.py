@@ -4,11 +4,11 @@ For each source tree (``--compare DIR``: e.g. the tree before a change, ``git ar
 tar -x -C DIR``), alternately, a fresh process with an empty ``NUMBA_CACHE_DIR`` times the first
 batch of each ``n`` (compiling), then a second process with that cache times the first batch
 again (loading) and the median of ``--repeat`` batches of ``N`` problems per ``n`` and ``N``
-(warm speed). In a tree with ``_dispatch.UNROLL_AFTER`` (rent or buy between the generic kernel
+(warm speed). In a tree with ``Budgets.unroll_after`` (``_dispatch.UNROLL_AFTER`` before; rent or buy between the generic kernel
 and the one compiled per ``n``) the cold process then compiles the version for each ``n`` of
 ``UNROLL_NS`` (the price of buying it), and the warm one times both versions, serially, at
 each of those ``n``: their difference per unit of ``N (n + 2)^2`` against that compile time
-gives the break-even work, the basis of ``UNROLL_AFTER``; the other warm tables of such a tree
+gives the break-even work, the basis of ``unroll_after``; the other warm tables of such a tree
 time the generic version, a process's choice below that work. The problems: random positive definite ``D`` shared by blocks of 64 problems,
 boxes ``[-1, 1]`` (the first row ``[0, inf)``), ``c`` normal: a mix of free and bound rows like
 the case study's. Calls ``frictionwrench.solvers.exact.Exact().solve``, which both trees have.
@@ -49,12 +49,79 @@ def problems(n, N, seed=0):
     return D, rng.normal(size=(N, n)) * 2, lo, hi
 
 
-def forced(_dispatch, unrolled):
-    """Set the dispatch so that every later batch runs compiled (never interpreted), serially, on
-    the version compiled for its ``n`` (``unrolled``) or on the generic one."""
-    _dispatch.INTERPRETED_BUDGET = 0
-    _dispatch.threads = lambda: 1
-    _dispatch._unrolled = lambda *a: unrolled
+class Knobs:
+    """The dispatch of a tree, either API: a ``solvers.kernels.Dispatch`` made current (this tree)
+    or the module ``solvers._dispatch`` (trees before it). ``of_tree()`` is None in a tree without
+    an interpreted path."""
+
+    def __init__(self, target, new):
+        self.t, self.new = target, new
+        self.defaults = None if new else (target.threads, getattr(target, "_unrolled", None))
+
+    @staticmethod
+    def of_tree():
+        try:
+            from frictionwrench.solvers import kernels
+            if hasattr(kernels, "Dispatch"):
+                dispatch = kernels.Dispatch()
+                kernels.using(dispatch).__enter__()  # (for the rest of this child process)
+                return Knobs(dispatch, True)
+        except ImportError:
+            pass
+        try:
+            from frictionwrench.solvers import _dispatch
+        except ImportError:
+            return None
+        return Knobs(_dispatch, False)
+
+    def get(self, budget):
+        """``budget``: "interpreted", "unroll_after" or "parallel_min" (None where the tree has none)."""
+        if self.new:
+            return getattr(self.t.budgets, budget)
+        return getattr(self.t, {"interpreted": "INTERPRETED_BUDGET", "unroll_after": "UNROLL_AFTER",
+                                "parallel_min": "PARALLEL_MIN"}[budget], None)
+
+    def set(self, budget, value):
+        if self.new:
+            setattr(self.t.budgets, budget, value)
+        else:
+            setattr(self.t, {"interpreted": "INTERPRETED_BUDGET", "parallel_min": "PARALLEL_MIN"}[budget], value)
+
+    def threads(self, count):
+        """Run large batches on ``count`` threads (None: the default)."""
+        if self.new:
+            self.t.budgets.threads = count
+        else:
+            self.t.threads = (lambda: count) if count else self.defaults[0]
+
+    def version(self, unrolled):
+        """Every later batch on the version compiled for its ``n`` (True), the generic one (False),
+        or the dispatch's choice (None)."""
+        if unrolled is not None:
+            self.t._unrolled = lambda *a: unrolled
+        elif self.new:
+            vars(self.t).pop("_unrolled", None)
+        else:
+            self.t._unrolled = self.defaults[1]
+
+    def interpret_all(self, on):
+        """As if nothing were compiled or on disk, every batch interpreted (``on``); else back to compiled."""
+        compiled = self.t.compiled if self.new else self.t._compiled
+        on_disk = self.t.on_disk if self.new else self.t._on_disk
+        if on:
+            compiled.clear()
+            self._cached, self.t.cached = self.t.cached, lambda *a: False
+        else:
+            self.t.cached = self._cached
+        on_disk.clear()
+        self.set("interpreted", 10 ** 12 if on else 0)
+
+    def forced(self, unrolled):
+        """Every later batch compiled (never interpreted), serially, on the version for its ``n``
+        (``unrolled``) or on the generic one."""
+        self.set("interpreted", 0)
+        self.threads(1)
+        self.version(unrolled)
 
 
 def child(repeat, warm):
@@ -67,57 +134,52 @@ def child(repeat, warm):
         t0 = time.perf_counter()
         solver.solve(D, c, lo, hi)  # a large batch: the compiled kernel in either tree
         out["first"][n] = time.perf_counter() - t0
-    try:
-        from frictionwrench.solvers import _dispatch
-    except ImportError:  # a tree without the interpreted path
-        _dispatch = None
-    rent_or_buy = hasattr(_dispatch, "UNROLL_AFTER")
+    knobs = Knobs.of_tree()
+    rent_or_buy = knobs is not None and knobs.get("unroll_after") is not None
     if rent_or_buy and not warm:  # the price of buying: compile each n's version (numba is warm)
-        out["unroll_after"] = _dispatch.UNROLL_AFTER
-        forced(_dispatch, True)
+        out["unroll_after"] = knobs.get("unroll_after")
+        knobs.forced(True)
         for n in UNROLL_NS:
             D, c, lo, hi = problems(n, 64, seed=4)
             t0 = time.perf_counter()
             solver.solve(D, c, lo, hi)
             out.setdefault("compile", {})[n] = time.perf_counter() - t0
     if rent_or_buy and warm:  # the rent: generic against unrolled (both loaded), alternately
-        saved = _dispatch.INTERPRETED_BUDGET, _dispatch.threads, _dispatch._unrolled
+        budget = knobs.get("interpreted")
         for n in UNROLL_NS:
             D, c, lo, hi = problems(n, UNROLL_BATCH, seed=5)
             times = {True: [], False: []}
             for _ in range(repeat + 1):  # the first pair untimed (loading)
                 for unrolled in (False, True):
-                    forced(_dispatch, unrolled)
+                    knobs.forced(unrolled)
                     t0 = time.perf_counter()
                     solver.solve(D, c, lo, hi)
                     times[unrolled].append(time.perf_counter() - t0)
             out.setdefault("rent", {})[n] = [float(np.median(times[u][1:])) for u in (False, True)]
-        _dispatch.INTERPRETED_BUDGET, _dispatch.threads, _dispatch._unrolled = saved
+        knobs.set("interpreted", budget)
+        knobs.threads(None)
+        knobs.version(None)
     if warm:
-        if _dispatch is not None:
-            out["budget"] = _dispatch.INTERPRETED_BUDGET
+        if knobs is not None:
+            out["budget"] = knobs.get("interpreted")
         for n in NS:
-            if _dispatch is not None:
+            if knobs is not None:
                 D, c, lo, hi = problems(n, 256, seed=2)
-                _dispatch._compiled.clear()
-                cached, _dispatch.cached = _dispatch.cached, lambda *a: False  # interpreted although on disk
-                _dispatch._on_disk.clear()
-                _dispatch.INTERPRETED_BUDGET = 10 ** 12
+                knobs.interpret_all(True)
                 out["interpreted"] = out.get("interpreted", {}) | {
                     n: median_time(lambda: solver.solve(D, c, lo, hi), repeat)[0] / 256}
-                _dispatch.INTERPRETED_BUDGET, _dispatch.cached = 0, cached
-                _dispatch._on_disk.clear()  # (its answers above were faked)
+                knobs.interpret_all(False)  # (the cache's answers above were faked)
                 if rent_or_buy:  # the threads and batch tables: the generic version, the dispatch's
-                    _dispatch._unrolled = lambda *a: False  # choice below UNROLL_AFTER (the other: "rent")
-                threads, least = _dispatch.threads, _dispatch.PARALLEL_MIN
-                _dispatch.PARALLEL_MIN = 1
+                    knobs.version(False)  # choice below unroll_after (the other: "rent")
+                least = knobs.get("parallel_min")
+                knobs.set("parallel_min", 1)
                 for N in (4096, 8192, 65536):  # the threaded path against the serial one, both forced
                     D, c, lo, hi = problems(n, N, seed=3)
-                    for label, count in (("serial", lambda: 1), ("threads", threads)):
-                        _dispatch.threads = count
+                    for label, count in (("serial", 1), ("threads", None)):
+                        knobs.threads(count)
                         out.setdefault("threads", {})[f"{n},{N},{label}"] = median_time(
                             lambda: solver.solve(D, c, lo, hi), repeat, warmup=True)[0]
-                _dispatch.threads, _dispatch.PARALLEL_MIN = threads, least
+                knobs.set("parallel_min", least)
             for N in SIZES:
                 D, c, lo, hi = problems(n, N, seed=1)
                 out["batch"][f"{n},{N}"] = median_time(lambda: solver.solve(D, c, lo, hi), repeat, warmup=True)[0]
@@ -165,7 +227,7 @@ def main():
     lines += ["", f"Warm batches, median of {args.repeat}, microseconds per problem"
               + (" (and the ratio this tree / compared)" if len(labels) > 1 else "")
               + (f"; {', '.join(generic)}: the generic kernel version, the dispatch's choice below "
-                 "`_dispatch.UNROLL_AFTER` (the version per n: the rent-or-buy table)" if generic else "") + ":", "",
+                 "`Budgets.unroll_after` (the version per n: the rent-or-buy table)" if generic else "") + ":", "",
               "| n | N | " + " | ".join(labels) + (" | ratio |" if len(labels) > 1 else ""),
               "|---|---|" + "---|" * (len(labels) + (len(labels) > 1))]
     for n in NS:
@@ -178,7 +240,7 @@ def main():
             budget = res[label][1]["budget"]
             lines += ["", f"{label}: the kernel interpreted (256 problems, median of {args.repeat}), ms per problem: "
                       + ", ".join(f"n = {n}: {res[label][1]['interpreted'][str(n)] * 1e3:.3f}" for n in NS)
-                      + "; the budget of `_dispatch.INTERPRETED_BUDGET` (" + f"{budget} units of "
+                      + "; the budget of `Budgets.interpreted` (" + f"{budget} units of "
                       "N (n + 2)^2) is then " + ", ".join(
                           f"{budget / (n + 2) ** 2 * res[label][1]['interpreted'][str(n)]:.2f} s"
                           for n in NS) + " of interpretation, against the warm first batch above."]
@@ -207,7 +269,7 @@ def main():
                 even = comp / extra if extra > 0 else float("inf")
                 lines.append(f"| {n} | {g * 1e6:.3f} | {u * 1e6:.3f} | {g / u:.2f} | {extra * 1e9:.2f} | {comp:.2f} "
                              f"| {even:.2g} | {even / (n + 2) ** 2:.2g} |")
-            lines += ["", f"`_dispatch.UNROLL_AFTER` = {after:.2g} units: n = "
+            lines += ["", f"`Budgets.unroll_after` = {after:.2g} units: n = "
                       + ", ".join(f"{n}: {after / (n + 2) ** 2:.2g}" for n in UNROLL_NS) + " problems."]
     publish(lines, "kernel_paths", args.write)
 

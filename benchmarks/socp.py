@@ -28,7 +28,7 @@ from _machine import machine_report, publish, revision  # noqa: E402
 from frictionwrench import PushingTask, RigidObject, Snake, load_problem, sweep  # noqa: E402
 from frictionwrench.contact import ContactSystem  # noqa: E402
 from frictionwrench.model.ground import Ground  # noqa: E402
-from frictionwrench.solvers import _dispatch  # noqa: E402
+from frictionwrench.solvers import kernels  # noqa: E402
 from frictionwrench.solvers.socp import solve_socp  # noqa: E402
 
 TARGET = 50.0  #: the issue's target: exact at least 50x faster per problem than Clarabel
@@ -61,16 +61,16 @@ def rows_for(n_links, model, tau_max, N, peers, seed):
     rng, D, C, c_ext, lo, hi, blocks, s = program(n_links, model, seed)
     c = rng.uniform(-tau_max, tau_max, (N, C.shape[1])) @ C.T + c_ext
     solve_socp(D, c[:50], lo, hi, blocks, s)   # (compiled or loaded from the cache, outside the timing)
-    previous = _dispatch.set_threads(1)
+    previous = kernels.set_threads(1)
     try:
         t1, ref = timed(lambda: solve_socp(D, c, lo, hi, blocks, s))
     finally:
-        _dispatch.set_threads(previous)
+        kernels.set_threads(previous)
     tn, _ = timed(lambda: solve_socp(D, c, lo, hi, blocks, s))
     paths = np.bincount(ref.extras["path"], minlength=6) / N
     out = [dict(solver="exact (1 thread)", n=N, us=1e6 * t1 / N, res=float(np.nanmax(ref.residual)),
                 fail=int((~ref.success).sum()), agree="reference", paths=paths),
-           dict(solver=f"exact ({_dispatch.threads()} threads)", n=N, us=1e6 * tn / N, res=float(np.nanmax(ref.residual)),
+           dict(solver=f"exact ({kernels.current().threads()} threads)", n=N, us=1e6 * tn / N, res=float(np.nanmax(ref.residual)),
                 fail=int((~ref.success).sum()), agree="reference", paths=None)]
     for name, count in peers:
         sub = c[:count]
@@ -93,7 +93,7 @@ def main():
     load = os.getloadavg()[0]
     versions = ", ".join(f"{p} {metadata.version(p)}" for p in ("clarabel", "cvxpy", "scs"))
     lines = ["# Ground friction as cone programs: the exact solver against Clarabel and cvxpy", "",
-             machine_report() + f"; {versions}; numba threads {_dispatch.threads()}; load average at start "
+             machine_report() + f"; {versions}; numba threads {kernels.current().threads()}; load average at start "
              f"{load:.1f} (the machine is shared); frictionwrench {revision(Path(__file__).parent.parent)}", "",
              __doc__.split("\n\n")[1].replace("\n", " "), "",
              "`exact` solves all N torques of a configuration in one call; the peers solve the first `problems` of them "

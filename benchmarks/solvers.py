@@ -9,7 +9,7 @@ directly per instance from Python, the reference of the speed targets. A second
 table times the whole contact-force pipeline per configuration (assembly of the
 contact system, the solve of its samples and the post-processing of
 ``solve_contact``). ``exact`` is timed in the kernel version a sustained workload gets, the one
-compiled for each ``n`` (``_dispatch.UNROLL_AFTER`` set to 0: every batch crosses the threshold
+compiled for each ``n`` (``Budgets.unroll_after`` set to 0: every batch crosses the threshold
 beyond which a process compiles it; a short run stays on the generic version, 1.1x to 1.5x
 slower, ``benchmarks/results/kernel_paths.md``). Then the first call of ``exact`` in two fresh processes sharing
 a new numba cache directory: the first compiles, the second loads the cache.
@@ -32,7 +32,7 @@ sys.path[:0] = [str(ROOT), str(Path(__file__).parent)]  # this checkout's fricti
 from _machine import machine_report, median_time, publish  # noqa: E402
 
 import frictionwrench as fw  # noqa: E402
-from frictionwrench.solvers import _dispatch, registry  # noqa: E402
+from frictionwrench.solvers import kernels, registry  # noqa: E402
 
 QUICK = "--quick" in sys.argv
 SIZES = {3: (784, 128), 5: (200, 500), 9: (200, 500)}   # n -> (configurations, samples each)
@@ -194,8 +194,8 @@ def main():
     import numba
 
     # exact's kernel as a sustained workload runs it: the version compiled for each n (a process
-    # compiles it once its work at that n exceeds UNROLL_AFTER; here the first batch does)
-    _dispatch.UNROLL_AFTER = 0
+    # compiles it once its work at that n exceeds unroll_after; here the first batch does)
+    kernels.DEFAULT.budgets.unroll_after = 0
     rng = np.random.default_rng(2017)
     names = fw.available_solvers()
     names.remove("enumerate")
@@ -206,7 +206,7 @@ def main():
            "Same instances for every backend (scenario 2, torque samples uniform over each "
            "configuration's ellipsoid). `exact` and `lemke` are batched compiled kernels (`exact` "
            "on all instances, timed as the median of repeated runs, in its kernel version compiled for each "
-           "n, the one a sustained workload gets: `_dispatch.UNROLL_AFTER` set to 0); the others run once per "
+           "n, the one a sustained workload gets: `Budgets.unroll_after` set to 0); the others run once per "
            "problem from Python and are timed on the first `instances` problems within a time "
            "budget. `daqp (direct)` is `daqp.solve` called per instance from Python: the "
            "reference of the speed targets. Accuracy against `exact`; relative residual = "
@@ -221,7 +221,7 @@ def main():
         lo, hi = np.stack([s.lo for s in syss]), np.stack([s.hi for s in syss])
         c = np.concatenate([s.c(torques(s, n_samples, rng)) for s in syss])
         rows = lcp_table(n, D, c, lo, hi, names)
-        assert ("_solve_range", n) in _dispatch._compiled  # exact ran its version for this n
+        assert ("_solve_range", n) in kernels.DEFAULT.compiled  # exact ran its version for this n
         t = {r[0]: r[2] for r in rows}
         for name, m, tt, err, _, fail in rows:
             combined.setdefault(name, {})[n] = (tt, err, fail, m)

@@ -362,3 +362,17 @@ def ground_system(task, q, model="coulomb", mu_long=0.05, mu_lat=0.1, links=None
     hi = np.full(D.shape[0], np.inf)
     lo[:m], hi[:m] = base.lo, base.hi
     return D, C, c_ext, lo, hi, blocks, np.stack(axes, axis=1).reshape(-1)
+
+
+def cold_dispatch(**budgets):
+    """A kernel dispatch as in a cold start (nothing compiled or in the disk cache) with these
+    budgets (:class:`frictionwrench.solvers.kernels.Budgets`), recording its runs; use it with
+    ``kernels.using``."""
+    from frictionwrench.solvers import kernels
+
+    return kernels.Dispatch(kernels.Budgets(**budgets), cached=lambda *a: False, record=True)
+
+
+def run_sizes(dispatch, name=None):
+    """The sizes of the compiled runs a recording dispatch made (of kernel ``name`` only, if given)."""
+    return [stop - start for key, start, stop in dispatch.runs if name is None or key[0] == name]

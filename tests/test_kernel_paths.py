@@ -11,34 +11,27 @@ import numpy as np
 import pytest
 from test_exact_solver import random_box_lcp
 from test_solver_hardening import D0, C0, SCALED, ill_conditioned
+from helpers import cold_dispatch, run_sizes
 
 import frictionwrench as fw
-from frictionwrench.solvers import _dispatch, _interpreted, _kernel, lemke
+from frictionwrench.solvers import _kernel, jit, kernels, lemke
+from frictionwrench.solvers.kernels import Budgets, Dispatch, using
 
 FIELDS = ("lam", "w", "active", "residual", "relative_residual", "code")
 
 
 @pytest.fixture
-def on_path(monkeypatch):
+def on_path():
     """``solve(path, *args)``: ``fw.solve_box_lcp`` (or ``call``) with the compiled kernels run
     ``"interpreted"`` or ``"compiled"`` only, the box-LCP kernel compiled in its generic version
     (as in a cold start) or, ``"unrolled"``, in the version for each ``n``."""
-    run = _interpreted.run
-
     def solve(path, *args, call=None):
-        calls = []
-        with monkeypatch.context() as m:
-            m.setattr(_dispatch, "_compiled", set())
-            m.setattr(_dispatch, "_interpreted_work", 0)
-            m.setattr(_dispatch, "_generic_work", {})
-            m.setattr(_dispatch, "_on_disk", {})
-            m.setattr(_dispatch, "cached", lambda *a: False)  # as in a cold start
-            m.setattr(_dispatch, "INTERPRETED_BUDGET", 10 ** 12 if path == "interpreted" else 0)
-            m.setattr(_dispatch, "UNROLL_AFTER", 0 if path == "unrolled" else 10 ** 30)
-            m.setattr(_interpreted, "run", lambda *a: calls.append(1) or run(*a))
+        dispatch = cold_dispatch(interpreted=10 ** 12 if path == "interpreted" else 0,
+                                 unroll_after=0 if path == "unrolled" else 10 ** 30)
+        with using(dispatch):
             out = (call or fw.solve_box_lcp)(*args)
-            versions = {n for name, n in _dispatch._compiled if name == "_solve_range"}
-        assert bool(calls) == (path == "interpreted")
+        versions = {n for name, n in dispatch.compiled if name == "_solve_range"}
+        assert bool(dispatch.interpreted_runs) == (path == "interpreted")
         assert versions <= ({0} if path == "compiled" else set() if path == "interpreted" else versions - {0})
         return out
     return solve
@@ -137,7 +130,7 @@ def test_interpreted_and_compiled_kernels_agree_on_the_hard_cases(on_path):
     D = np.stack([D0, D0, D0 * 1e200, D0])
     c = np.stack([[np.nan, 0.0, 1.0], C0, C0, C0])
     lo, hi = np.array([[-1.0, 0, 0], [2, 0, 0], [-1, -1, -1], [np.nan, 0, 0]]), np.ones((4, 3))
-    a, b, u = (on_path(path, D, c, lo, hi, 1e-12, 1e-8, 110, call=_dispatch.solve_batch)
+    a, b, u = (on_path(path, D, c, lo, hi, 1e-12, 1e-8, 110, call=kernels.solve_batch)
                for path in ("interpreted", "compiled", "unrolled"))
     for p, q, r in zip(a, b, u):
         np.testing.assert_array_equal(p, q)
@@ -156,7 +149,7 @@ def test_interpreted_and_compiled_checks_agree(on_path):
     x[::5] = rng.uniform(-1.2, 1.2, size=(N // 5, n))  # inside and outside the box
     x[1::5] = fw.solve_box_lcp(D, c, lo, hi).lam[1::5]  # solutions
     x[::7, 2] = np.nan
-    a, b = (on_path(path, D, c, lo, hi, x, call=_dispatch.check_batch) for path in ("interpreted", "compiled"))
+    a, b = (on_path(path, D, c, lo, hi, x, call=kernels.check_batch) for path in ("interpreted", "compiled"))
     for u, v in zip(a, b):
         np.testing.assert_array_equal(u, v)
     assert np.isinf(a[3]).any() and np.isnan(a[3]).any() and (a[3] < 1e-3).any()
@@ -172,18 +165,12 @@ def test_threaded_chunks_give_the_serial_bits(monkeypatch, threads):
     lo, hi = np.stack([b[0] for b in bounds]), np.stack([b[1] for b in bounds])
     c = rng.normal(size=(N, n))
     x = np.clip(rng.normal(size=(N, n)), np.repeat(lo, 4, axis=0), np.repeat(hi, 4, axis=0))
-    monkeypatch.setattr(_dispatch, "INTERPRETED_BUDGET", 0)
-    monkeypatch.setattr(_dispatch, "CHUNK", 7)
-    calls = []
-    kernel = _kernel._solve_range
-    monkeypatch.setattr(_kernel, "_solve_range", lambda *a: calls.append(a[8:10]) or kernel(*a))
     out = {}
     for workers in (1, threads):
-        monkeypatch.setattr(_dispatch, "threads", lambda: workers)
-        monkeypatch.setattr(_dispatch, "PARALLEL_MIN", 1)
-        out[workers] = (_dispatch.solve_batch(D, c, lo, hi, 1e-12, 1e-8, 110),
-                        _dispatch.check_batch(D, c, lo, hi, x))
-    assert sorted(calls[1:]) == [(s, min(s + 7, N)) for s in range(0, N, 7)]  # every chunk once
+        with using(Dispatch(Budgets(interpreted=0, chunk=7, parallel_min=1, threads=workers), record=True)) as d:
+            out[workers] = (kernels.solve_batch(D, c, lo, hi, 1e-12, 1e-8, 110), kernels.check_batch(D, c, lo, hi, x))
+    chunks = sorted((start, stop) for key, start, stop in d.runs if key[0] == "_solve_range")
+    assert chunks == [(s, min(s + 7, N)) for s in range(0, N, 7)]  # every chunk once
     for u, v in zip(out[1][0] + out[1][1], out[threads][0] + out[threads][1]):
         np.testing.assert_array_equal(u, v)
     assert (out[1][0][6] == _kernel.SOLVED).all()
@@ -199,13 +186,11 @@ def test_lemke_on_threaded_chunks_gives_the_serial_bits(monkeypatch):
     M[::5] = np.block([[np.zeros((2, 2)), rng.uniform(1, 2, (2, 2))], [rng.uniform(1, 2, (2, 2)), np.zeros((2, 2))]])
     q = rng.normal(size=(N, n))
     args = (M, q, lemke.bimatrix_split(M), 1e-11, lemke.max_pivots(n, None))
-    monkeypatch.setattr(_dispatch, "INTERPRETED_BUDGET", 0)
-    monkeypatch.setattr(_dispatch, "CHUNK", 7)
-    monkeypatch.setattr(_dispatch, "PARALLEL_MIN", 1)
     out = {}
     for workers in (1, 3):
-        monkeypatch.setattr(_dispatch, "threads", lambda: workers)
-        out[workers] = lemke.solve_lcp_batch(*args)
+        with using(Dispatch(Budgets(interpreted=0, chunk=7, parallel_min=1, threads=workers), record=True)) as d:
+            out[workers] = lemke.solve_lcp_batch(*args)
+    assert run_sizes(d) == [7] * 36
     for u, v in zip(out[1], out[3]):
         np.testing.assert_array_equal(u, v)
     assert out[1][3].any() and (out[1][1] == lemke.SOLVED).mean() > 0.5
@@ -213,107 +198,87 @@ def test_lemke_on_threaded_chunks_gives_the_serial_bits(monkeypatch):
 
 def test_the_figure_workers_lemke_check_has_the_types_of_the_object_friction_step(monkeypatch):
     """``reproduce``'s figure worker loads Lemke's kernel first where the disk cache holds it for the
-    types of ``_lemke_tiny``: those of the mixed solve's own calls."""
+    types its declaration gives (``jit.ahead``): those of the mixed solve's own calls."""
     from frictionwrench.solvers.mixed import solve_mixed
-    from frictionwrench.studies.reproduce import _lemke_tiny
 
-    seen, run = [], _dispatch.call_range
-    monkeypatch.setattr(_dispatch, "call_range", lambda kernel, work, N, head, tail:
+    seen, run = [], kernels.call_range
+    monkeypatch.setattr(kernels, "call_range", lambda kernel, work, N, head, tail:
                         seen.append((*head, 0, N, *tail)) or run(kernel, work, N, head, tail))
     D = np.array([[[2.0, 0.5, 0.1], [0.5, 1.5, 0.2], [0.1, 0.2, 1.0]]])
     solve_mixed(D, np.array([[-1.0, 0.3, 0.2]]), np.array([[0.0, -np.inf, -0.5]]), np.array([[np.inf, np.inf, 0.5]]),
                 np.array([0]), np.array([1]), np.array([0.2]))
     types = lambda args: tuple(lemke._solve_lcp_range.typeof_pyval(a) for a in args)  # noqa: E731
-    assert len(seen) == 1 and types(seen[0]) == types(_lemke_tiny())
+    kernel, example = jit.ahead("_solve_lcp_range")
+    assert kernel is lemke._solve_lcp_range and len(seen) == 1 and types(seen[0]) == types(example)
 
 
-def test_solves_compile_only_when_the_interpreted_work_would_cost_more(monkeypatch):
-    calls = []
-    run = _dispatch._run
-    monkeypatch.setattr(_dispatch, "_run", lambda kernel, key, N, *a: calls.append(N) or run(kernel, key, N, *a))
-    monkeypatch.setattr(_dispatch, "_compiled", set())
-    monkeypatch.setattr(_dispatch, "_interpreted_work", 0)
-    monkeypatch.setattr(_dispatch, "_on_disk", {})
-    monkeypatch.setattr(_dispatch, "cached", lambda *a: False)  # as in a cold start
-    monkeypatch.setattr(_dispatch, "INTERPRETED_BUDGET", 4 * 25 + 16)  # four problems of n = 3, one of n = 2
-    for _ in range(6):
-        fw.solve_box_lcp(D0, C0, -1, 1)
-    assert calls == [1, 1]  # problems 5 and 6 compiled
-    fw.solve_box_lcp(np.eye(2), [1.0, 2.0], -1, 1)  # another n, within the budget left: the generic
-    assert calls == [1, 1, 1]                         # version compiled for n = 3 serves it
-    monkeypatch.setattr(_dispatch, "_compiled", set())
-    fw.solve_box_lcp(np.eye(2), [1.0, 2.0], -1, 1)  # (not compiled yet:) within the budget left
-    assert calls == [1, 1, 1]
-    fw.solve_box_lcp(D0, np.tile(C0, (3, 1)), -1, 1)  # beyond it: compiled from now on
-    assert calls == [1, 1, 1, 3]
+def test_solves_compile_only_when_the_interpreted_work_would_cost_more():
+    with using(cold_dispatch(interpreted=4 * 25 + 16)) as d:  # four problems of n = 3, one of n = 2
+        for _ in range(6):
+            fw.solve_box_lcp(D0, C0, -1, 1)
+        assert run_sizes(d) == [1, 1]  # problems 5 and 6 compiled
+        fw.solve_box_lcp(np.eye(2), [1.0, 2.0], -1, 1)  # another n, within the budget left: the generic
+        assert run_sizes(d) == [1, 1, 1]                 # version compiled for n = 3 serves it
+        d.compiled.clear()
+        fw.solve_box_lcp(np.eye(2), [1.0, 2.0], -1, 1)  # (not compiled yet:) within the budget left
+        assert run_sizes(d) == [1, 1, 1]
+        fw.solve_box_lcp(D0, np.tile(C0, (3, 1)), -1, 1)  # beyond it: compiled from now on
+        assert run_sizes(d) == [1, 1, 1, 3]
+    assert kernels.current() is kernels.DEFAULT
 
 
 
-def test_compiled_runs_every_kernel_compiled_and_restores_the_budget(monkeypatch):
+def test_compiled_runs_every_kernel_compiled_and_restores_the_budget():
     """``solvers.compiled``: within the budget a cold process would interpret the box LCP and
-    Lemke's kernel (here recorded as interpreted runs); inside it both run compiled, other threads
-    still interpret, and afterwards (also after an error) the calling thread interprets again. The
-    first (cold) ``reproduce`` compiles both this way (``_compile_here``)."""
+    Lemke's kernel; inside it both run compiled, other threads still interpret, and afterwards
+    (also after an error) the calling thread interprets again. The first (cold) ``reproduce``
+    compiles both this way (``_compile_here``)."""
     import threading
 
     from frictionwrench.studies.reproduce import _compile_here
 
-    interpreted = []
-    run = _interpreted.run
-    monkeypatch.setattr(_interpreted, "run", lambda kernel, *a: interpreted.append(kernel.__name__) or run(kernel, *a))
-    monkeypatch.setattr(_dispatch, "_compiled", set())
-    monkeypatch.setattr(_dispatch, "_interpreted_work", 0)
-    monkeypatch.setattr(_dispatch, "_on_disk", {})
-    monkeypatch.setattr(_dispatch, "cached", lambda *a: False)  # as in a cold start
-    budget = _dispatch.INTERPRETED_BUDGET
-    _compile_here()
-    assert interpreted == [] and _dispatch._interpreted_work == 0
-    assert {("_solve_range", 0), ("_solve_lcp_range", 0)} <= _dispatch._compiled
-    assert _dispatch.INTERPRETED_BUDGET == budget
-    with pytest.raises(fw.InputError):
-        fw.solvers.compiled(fw.solve_box_lcp, D0, C0, 1, -1)  # lo > hi
-    monkeypatch.setattr(_dispatch, "_compiled", set())
-    fw.solve_box_lcp(D0, C0, -1, 1)  # outside it: interpreted again
-    assert interpreted == ["_matrix_scales", "_solve_range"]
+    with using(cold_dispatch()) as d:
+        _compile_here()
+        assert d.interpreted_runs == [] and d.interpreted_work == 0
+        assert {("_solve_range", 0), ("_solve_lcp_range", 0)} <= d.compiled
+        assert d.budgets == Budgets()
+        with pytest.raises(fw.InputError):
+            fw.solvers.compiled(fw.solve_box_lcp, D0, C0, 1, -1)  # lo > hi
+        d.compiled.clear()
+        fw.solve_box_lcp(D0, C0, -1, 1)  # outside it: interpreted again
+        assert d.interpreted_runs == ["_matrix_scales", "_solve_range"]
 
-    def other_thread():             # runs while the main thread is inside compiled()
-        monkeypatch.setattr(_dispatch, "_compiled", set())
-        t = threading.Thread(target=fw.solve_box_lcp, args=(D0, C0, -1, 1))
-        t.start()
-        t.join()
+        def other_thread():             # runs while the main thread is inside compiled()
+            d.compiled.clear()
+            t = threading.Thread(target=fw.solve_box_lcp, args=(D0, C0, -1, 1))
+            t.start()
+            t.join()
 
-    interpreted.clear()
-    fw.solvers.compiled(other_thread)
-    assert interpreted == ["_matrix_scales", "_solve_range"]
+        d.interpreted_runs.clear()
+        fw.solvers.compiled(other_thread)
+        assert d.interpreted_runs == ["_matrix_scales", "_solve_range"]
 
-def test_the_version_per_n_is_compiled_once_the_generic_work_would_cost_more(monkeypatch):
-    versions = []
-    run = _dispatch._run
-    monkeypatch.setattr(_dispatch, "_run", lambda kernel, key, *a: versions.append(key[1]) or run(kernel, key, *a))
-    monkeypatch.setattr(_dispatch, "_compiled", set())
-    monkeypatch.setattr(_dispatch, "_generic_work", {})
-    monkeypatch.setattr(_dispatch, "_on_disk", {})
-    monkeypatch.setattr(_dispatch, "cached", lambda *a: False)  # as in a cold start
-    monkeypatch.setattr(_dispatch, "INTERPRETED_BUDGET", 0)
-    monkeypatch.setattr(_dispatch, "UNROLL_AFTER", 100 * 25 * 2.5)  # 250 problems of n = 3
+
+def test_the_version_per_n_is_compiled_once_the_generic_work_would_cost_more():
+    versions = lambda d: [key[1] for key, _, _ in d.runs]  # noqa: E731
     c3, c2 = np.tile(C0, (100, 1)), np.ones((100, 2))
-    for _ in range(3):
-        fw.solve_box_lcp(D0, c3, -1, 1)
-    assert versions == [0, 0, 3]  # the third batch would cross it: the version for n = 3
-    assert _dispatch._generic_work == {3: 200 * 25}
-    fw.solve_box_lcp(np.eye(2), c2, -1, 1)  # each n counts its own work
-    fw.solve_box_lcp(D0, c3[:1], -1, 1)  # compiled for n = 3 in this process: used from now on
-    assert versions == [0, 0, 3, 0, 3]
+    with using(cold_dispatch(interpreted=0, unroll_after=100 * 25 * 2.5)) as d:  # 250 problems of n = 3
+        for _ in range(3):
+            fw.solve_box_lcp(D0, c3, -1, 1)
+        assert versions(d) == [0, 0, 3]  # the third batch would cross it: the version for n = 3
+        assert d.generic_work == {3: 200 * 25}
+        fw.solve_box_lcp(np.eye(2), c2, -1, 1)  # each n counts its own work
+        fw.solve_box_lcp(D0, c3[:1], -1, 1)  # compiled for n = 3 in this process: used from now on
+        assert versions(d) == [0, 0, 3, 0, 3]
     # a new process (nothing compiled, no work) whose disk cache holds the version for n = 2
-    monkeypatch.setattr(_dispatch, "_compiled", set())
-    monkeypatch.setattr(_dispatch, "_generic_work", {})
-    monkeypatch.setattr(_dispatch, "_on_disk", {})
-    monkeypatch.setattr(_dispatch, "cached", lambda kernel, args: args[-2] == (0, 0))
-    fw.solve_box_lcp(np.eye(2), c2, -1, 1)
-    fw.solve_box_lcp(D0, c3, -1, 1)
-    fw.solve_box_lcp(np.ones((1, 12, 12)) + np.eye(12), np.ones((5, 12)), -1, 1)  # n > UNROLL_N: generic
-    assert versions[5:] == [2, 0, 0]
-    assert _dispatch._on_disk == {("_solve_range", 2): True, ("_solve_range", 3): False}  # asked once per n
+    d = Dispatch(Budgets(interpreted=0, unroll_after=100 * 25 * 2.5), cached=lambda kernel, args: args[-2] == (0, 0),
+                 record=True)
+    with using(d):
+        fw.solve_box_lcp(np.eye(2), c2, -1, 1)
+        fw.solve_box_lcp(D0, c3, -1, 1)
+        fw.solve_box_lcp(np.ones((1, 12, 12)) + np.eye(12), np.ones((5, 12)), -1, 1)  # n > UNROLL_N: generic
+    assert versions(d) == [2, 0, 0]
+    assert d.on_disk == {("_solve_range", 2): True, ("_solve_range", 3): False}  # asked once per n
 
 
 def test_lemke_interpreted_and_compiled_agree_bit_for_bit(on_path):
@@ -339,9 +304,9 @@ def test_lemke_interpreted_and_compiled_agree_bit_for_bit(on_path):
 
 
 RUN = ("import numpy as np, frictionwrench as fw; from pathlib import Path; import sys; "
-       "from frictionwrench.solvers import _dispatch; "
+       "from frictionwrench.solvers import kernels; "
        "r = fw.solve_box_lcp(np.eye(2), [0.5, -3.0], -1, 1); "
-       "print(r.lam.tolist(), _dispatch._interpreted_work, len(list(Path(sys.argv[1]).rglob('*.nb*'))), end=' '); "
+       "print(r.lam.tolist(), kernels.DEFAULT.interpreted_work, len(list(Path(sys.argv[1]).rglob('*.nb*'))), end=' '); "
        "r = fw.solve_box_lcp(np.eye(2), [[0.5, -3.0]] * 20000, -1, 1); "
        "print(r.found, len(list(Path(sys.argv[1]).rglob('_kernel._solve_range*.nbi'))))")
 
@@ -362,8 +327,8 @@ def test_only_the_problems_that_need_it_go_to_the_complete_kernel(on_path, monke
     same bits as the complete kernel alone (interpreted), and well-conditioned batches never reach it."""
     rng = np.random.default_rng(311)
     again = []
-    complete = _dispatch._complete
-    monkeypatch.setattr(_dispatch, "_complete", lambda rows, *a: again.append(rows) or complete(rows, *a))
+    complete = Dispatch._complete
+    monkeypatch.setattr(Dispatch, "_complete", lambda self, rows, *a: again.append(rows) or complete(self, rows, *a))
     A = rng.normal(size=(40, 4, 4))
     D = A @ np.swapaxes(A, 1, 2) + 0.5 * np.eye(4)
     B = rng.integers(-2, 3, size=(40, 4, 2)).astype(float)

@@ -144,46 +144,24 @@ def private_imports(source, module, is_package):
                         yield module, f"{target}.{alias.name}", node.lineno
 
 
-#: private imports across packages waiting for a fix on another branch (as :data:`PENDING`): the
-#: compiled kernels' cache and dispatch get public names on the branch that puts them in one place
-PENDING_PRIVATE = {
-    ("frictionwrench.metrics._patterns", "frictionwrench.solvers._jit"),
-    ("frictionwrench.metrics._trs", "frictionwrench.solvers._jit"),
-    ("frictionwrench.metrics.linear_max", "frictionwrench.solvers._dispatch"),
-    ("frictionwrench.simulation._geometry", "frictionwrench.solvers._jit"),
-    ("frictionwrench.simulation._loop", "frictionwrench.solvers._jit"),
-    ("frictionwrench.simulation._nsgs", "frictionwrench.solvers._jit"),
-    ("frictionwrench.simulation._step", "frictionwrench.solvers._jit"),
-    ("frictionwrench.studies.pool", "frictionwrench.solvers._dispatch"),
-    ("frictionwrench.studies.reproduce", "frictionwrench.metrics._patterns"),
-    ("frictionwrench.studies.reproduce", "frictionwrench.metrics._trs"),
-    ("frictionwrench.studies.reproduce", "frictionwrench.solvers._jit"),
-    ("frictionwrench.studies.reproduce", "frictionwrench.solvers.lemke._solve_lcp_range"),
-}
-
-
 def test_no_package_imports_another_ones_private_names():
-    found, bad = set(), []
+    bad = []
     for path, module in all_modules():
         for mod, target, line in private_imports(path.read_text(), module, path.name == "__init__.py"):
-            if (mod, target) in PENDING_PRIVATE:
-                found.add((mod, target))
-            else:
-                bad.append(f"{path.relative_to(PACKAGE.parent)}:{line} imports {target}")
+            bad.append(f"{path.relative_to(PACKAGE.parent)}:{line} imports {target}")
     assert not bad, "private names imported across packages:\n" + "\n".join(sorted(set(bad)))
-    stale = PENDING_PRIVATE - found
-    assert not stale, f"these PENDING_PRIVATE imports are gone, delete them from {__file__}: {sorted(stale)}"
 
 
 @pytest.mark.parametrize("source, module, bad", [
     ("from ..solvers._jit import njit", "frictionwrench.metrics.linear_max", True),
+    ("from ..solvers.jit import njit", "frictionwrench.metrics.linear_max", False),
     ("from ..io.output import _jsonable", "frictionwrench.io.tables", False),          # its own package
     ("from ..io.output import _jsonable", "frictionwrench.studies.sweep", True),
     ("from ..solvers import _jit", "frictionwrench.studies.reproduce", True),
     ("def f():\n    from ..solvers.lemke import _solve_lcp_range\n", "frictionwrench.studies.reproduce", True),
     ("from ..solvers import solve_box_lcp", "frictionwrench.contact.forces", False),
     ("from .._checks import real_array", "frictionwrench.simulation.torques", False),
-    ("from ._jit import njit", "frictionwrench.solvers.lemke", False),
+    ("from .jit import njit", "frictionwrench.solvers.lemke", False),
 ])
 def test_the_checker_finds_private_imports(source, module, bad):
     assert bool(list(private_imports(source, module, False))) == bad
@@ -191,10 +169,10 @@ def test_the_checker_finds_private_imports(source, module, bad):
 
 def test_every_compiled_function_uses_the_owned_cache():
     """numba's own ``cache=True`` stops the import where no cache directory is writable (a
-    read-only install); every compiled function goes through ``solvers._jit.njit``."""
+    read-only install); every compiled function goes through ``solvers.jit.njit``."""
     offenders = []
     for path in PACKAGE.rglob("*.py"):
-        if path.name == "_jit.py":
+        if path.name == "jit.py":
             continue
         for node in ast.walk(ast.parse(path.read_text())):
             if isinstance(node, ast.ImportFrom) and node.module and node.module.split(".")[0] == "numba":

@@ -13,7 +13,7 @@ from frictionwrench.metrics import piecewise as pw
 from frictionwrench.metrics._patterns import max_linear
 from frictionwrench.metrics.piecewise import piecewise_maxima
 from frictionwrench.solvers import solve_box_lcp
-from helpers import arrays, check_result, dense, snake_task
+from helpers import arrays, check_result, cold_dispatch, dense, run_sizes, snake_task
 
 
 def random_box_lcp(rng, n, m):
@@ -184,30 +184,33 @@ def test_more_rows_than_the_enumeration_takes_go_to_branch_and_bound():
 
 def test_the_figure_workers_call_has_the_types_of_the_search():
     """``reproduce``'s figure worker compiles the kernel ahead (``_kernels_there``, with the arguments
-    of ``_worker_kernels``) for the argument types of the search's own calls, so the search loads
+    it declares, ``jit.ahead``) for the argument types of the search's own calls, so the search loads
     that compiled version."""
-    from frictionwrench.studies.reproduce import _worker_kernels
+    from frictionwrench.solvers import jit
 
     rng = np.random.default_rng(600)
     piecewise_maxima(*arrays(snake_task(2), rng.uniform(-135, 135, (2, 2))), metrics=("omega",))
     real = set(max_linear.signatures)
-    max_linear(*dict(_worker_kernels())[max_linear])
+    kernel, args = jit.ahead("max_linear")
+    kernel(*args)
+    assert kernel is max_linear
     assert len(real) == 1 and set(max_linear.signatures) == real
 
 
 def test_reproduces_trust_region_calls_have_the_types_of_the_branch_and_bound():
     """In a cold run ``reproduce``'s figure worker compiles the branch and bound's trust-region kernels
-    with ``max_linear`` (``_kernels_there``, with the arguments of ``_worker_kernels``), for the
+    with ``max_linear`` (``_kernels_there``, with the arguments they declare, ``jit.ahead``), for the
     argument types of the search's own calls, so the search finds them compiled."""
     from frictionwrench.metrics._trs import dual_bound, sphere_multiplier
-    from frictionwrench.studies.reproduce import _worker_kernels
+    from frictionwrench.solvers import jit
 
     rng = np.random.default_rng(610)
     r = piecewise_maxima(*arrays(snake_task(2), rng.uniform(-135, 135, (4, 2))), metrics=("psi",))
     real = (set(sphere_multiplier.signatures), set(dual_bound.signatures))
-    ahead = dict(_worker_kernels())
-    sphere_multiplier(*ahead[sphere_multiplier])
-    dual_bound(*ahead[dual_bound])
+    for name, kernel in (("sphere_multiplier", sphere_multiplier), ("dual_bound", dual_bound)):
+        declared, args = jit.ahead(name)
+        declared(*args)
+        assert declared is kernel
     assert pw.certified(r, 1e-6)[:, 0].all() and [len(s) for s in real] == [1, 1]
     assert (set(sphere_multiplier.signatures), set(dual_bound.signatures)) == real
 
@@ -296,47 +299,37 @@ def test_interpreted_kernel_gives_the_compiled_bits():
         np.testing.assert_array_equal(a, b)
 
 
-def test_blocks_on_threads_give_the_serial_bits(monkeypatch):
+def test_blocks_on_threads_give_the_serial_bits():
     """Compiled, a large call runs on blocks of configurations shared by threads: the same bits as
     one serial call, whatever the blocks and however many threads take them."""
-    from frictionwrench.solvers import _dispatch
+    from frictionwrench.solvers.kernels import Budgets, Dispatch, using
 
     rng = np.random.default_rng(1300)
     D, CT, c, lo, hi = (np.array(a) for a in zip(*[random_box_lcp(rng, 4, 3) for _ in range(37)]))
     v, s = rng.normal(size=(37, 4)), 0.1 * rng.normal(size=37)
     serial = kernel(D, CT, c, lo, hi, v, s)
-    blocks, run = [], _dispatch._blocks
-    monkeypatch.setattr(_dispatch, "_blocks", lambda key, count, block, workers: blocks.append(count)
-                        or run(key, count, block, workers))
-    monkeypatch.setattr(_dispatch, "threads", lambda: 3)
     out = np.full(37, -np.inf), np.empty(37), np.zeros((37, 3))
-    _dispatch.call_range(max_linear, 10 ** 9, 37, (D, CT, c, lo, hi, v, s), out, chunk=5, parallel_min=6,
-                         own_budget=True)
-    assert blocks == [8]
+    with using(Dispatch(Budgets(threads=3), record=True)) as d:
+        d.call_range(max_linear, 10 ** 9, 37, (D, CT, c, lo, hi, v, s), out, chunk=5, parallel_min=6, own_budget=True)
+    assert sorted(run_sizes(d)) == [2] + [5] * 7
     for a, b in zip(out, serial):
         np.testing.assert_array_equal(a, b)
 
 
-def test_a_cold_process_interprets_a_few_configurations_and_compiles_a_sweep(monkeypatch):
+def test_a_cold_process_interprets_a_few_configurations_and_compiles_a_sweep():
     """As in a cold start (nothing compiled or cached): the kernel runs interpreted for a few
     configurations (one ``maxima`` call compiles nothing), even where the solvers' budget is spent
     (it has its own), and compiled once its work passes the budget."""
-    from frictionwrench.solvers import _dispatch, _interpreted
+    from frictionwrench.solvers.kernels import using
 
-    seen = []
-    run = _interpreted.run
-    monkeypatch.setattr(_interpreted, "run", lambda k, *a: seen.append(k.__name__) or run(k, *a))
-    monkeypatch.setattr(_dispatch, "_compiled", set())
-    monkeypatch.setattr(_dispatch, "_interpreted_work", _dispatch.INTERPRETED_BUDGET)   # the solvers' spent
-    monkeypatch.setattr(_dispatch, "_own_work", {})
-    monkeypatch.setattr(_dispatch, "_on_disk", {})
-    monkeypatch.setattr(_dispatch, "cached", lambda *a: False)
     rng = np.random.default_rng(1200)
-    piecewise_maxima(*arrays(snake_task(2), rng.uniform(-135, 135, (2, 2))), metrics=("omega",))
-    assert "max_linear" in seen and ("max_linear", 0) not in _dispatch._compiled
-    K = _dispatch.INTERPRETED_BUDGET // lm._work(3) + 1
-    piecewise_maxima(*arrays(snake_task(2), rng.uniform(-135, 135, (K, 2))), metrics=("omega",))
-    assert ("max_linear", 0) in _dispatch._compiled
+    with using(cold_dispatch()) as d:
+        d.interpreted_work = d.budgets.interpreted   # the solvers' spent
+        piecewise_maxima(*arrays(snake_task(2), rng.uniform(-135, 135, (2, 2))), metrics=("omega",))
+        assert "max_linear" in d.interpreted_runs and ("max_linear", 0) not in d.compiled
+        K = int(d.budgets.interpreted // lm._work(3)) + 1
+        piecewise_maxima(*arrays(snake_task(2), rng.uniform(-135, 135, (K, 2))), metrics=("omega",))
+    assert ("max_linear", 0) in d.compiled
 
 
 def test_pattern_bounds_from_the_free_sets_terms():
@@ -391,18 +384,17 @@ def test_a_singular_free_block_leaves_the_bound_open():
 def test_the_search_threads_from_two_blocks_on(monkeypatch, K, blocks):
     """Compiled, ``exact_omega``'s kernel call runs serially up to one block of configurations and on
     blocks shared by the threads from two on."""
-    from frictionwrench.solvers import _dispatch
+    from frictionwrench.solvers.kernels import Budgets, Dispatch, using
 
-    seen, run = [], _dispatch._blocks
-    monkeypatch.setattr(_dispatch, "_blocks", lambda key, count, block, workers: seen.append(count)
-                        or run(key, count, block, workers))
-    monkeypatch.setattr(_dispatch, "threads", lambda: 2)
-    monkeypatch.setattr(_dispatch, "_compiled", {("max_linear", 0)})
+    d = Dispatch(Budgets(threads=2), record=True)
+    d.compiled.add(("max_linear", 0))
     rng = np.random.default_rng(1260)
     calls = []
     call_range = lm.call_range
     monkeypatch.setattr(lm, "call_range", lambda kernel, work, N, *a, **o: calls.append(N)
                         or call_range(kernel, work, N, *a, **o))
-    piecewise_maxima(*arrays(snake_task(2), rng.uniform(-135, 135, (K, 2))), metrics=("omega",))
+    with using(d):
+        piecewise_maxima(*arrays(snake_task(2), rng.uniform(-135, 135, (K, 2))), metrics=("omega",))
     assert calls and all(N == K for N in calls)
-    assert seen == ([] if blocks is None else [blocks] * len(calls))
+    runs = run_sizes(d, "max_linear")
+    assert runs == [K] * len(calls) if blocks is None else sorted(runs) == sorted([lm.BLOCK, 1] * len(calls))

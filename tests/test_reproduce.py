@@ -108,7 +108,7 @@ def test_waiting_for_the_figure_workers_compiles(monkeypatch, tmp_path):
     import importlib
     from concurrent.futures import Future
 
-    from frictionwrench.solvers import _jit
+    from frictionwrench.solvers import jit
 
     rep = importlib.import_module("frictionwrench.studies.reproduce")
     events, cached = [], set()
@@ -118,10 +118,11 @@ def test_waiting_for_the_figure_workers_compiles(monkeypatch, tmp_path):
             events.append(("result", timeout))
             raise RuntimeError("the worker is gone")
 
-    kernels = [kernel for kernel, _ in rep._worker_kernels()]
+    rep._declare_kernels()
+    kernels = [jit.ahead(name)[0] for name in rep.WORKER_KERNELS]
     monkeypatch.setattr(rep, "_compile_here", lambda: events.append("here"))
-    monkeypatch.setattr(_jit, "_DIR", tmp_path)
-    monkeypatch.setattr(_jit, "cached", lambda kernel, args: kernel in cached)
+    monkeypatch.setattr(jit, "_DIR", tmp_path)
+    monkeypatch.setattr(jit, "cached", lambda kernel, args: kernel in cached)
     rep._kernels_ahead(rep.Context(tmp_path))                        # no worker
     assert events == []
     cached.update(kernels)
@@ -132,38 +133,40 @@ def test_waiting_for_the_figure_workers_compiles(monkeypatch, tmp_path):
     cached.discard(kernels[-1])                                      # one of them not: the error is swallowed
     rep._kernels_ahead(rep.Context(tmp_path, kernels=Task()))
     assert events == ["here", "here", ("result", rep.AHEAD_TIMEOUT)]
-    monkeypatch.setattr(_jit, "_DIR", None)                          # no disk cache: nothing to wait for
+    monkeypatch.setattr(jit, "_DIR", None)                           # no disk cache: nothing to wait for
     rep._kernels_ahead(rep.Context(tmp_path, kernels=Task()))
     assert events == ["here", "here", ("result", rep.AHEAD_TIMEOUT), "here"]
 
 
 def test_the_figure_workers_first_tasks_compile_only_what_the_cache_lacks(monkeypatch):
-    """``_kernels_there`` calls a kernel of ``_worker_kernels`` only where the disk cache lacks it
+    """``_kernels_there`` calls a kernel of ``WORKER_KERNELS`` only where the disk cache lacks it
     (the worker never uses them itself), and none without a disk cache; ``_lemke_there`` loads
     Lemke's kernel (which the worker's own sweep uses) where the cache holds it, and compiles it
     where there is no cache, but not where the cache lacks it (the main process compiles it)."""
     import importlib
 
-    from frictionwrench.solvers import _jit
-    from frictionwrench.solvers.lemke import _solve_lcp_range
+    from frictionwrench.solvers import jit
 
     rep = importlib.import_module("frictionwrench.studies.reproduce")
+    rep._declare_kernels()
     calls, cached = [], set()
     kernels = [lambda *a, i=i: calls.append((i, len(a))) for i in range(3)]
-    monkeypatch.setattr(rep, "_worker_kernels", lambda: [(k, (0,) * (i + 1)) for i, k in enumerate(kernels)])
+    for i, (name, kernel) in enumerate(zip(rep.WORKER_KERNELS, kernels)):
+        monkeypatch.setitem(jit._AHEAD, name, (kernel, lambda i=i: (0,) * (i + 1)))
+    lemke_kernel = jit.ahead(rep.LEMKE_KERNEL)[0]
     monkeypatch.setattr(rep, "_mixed_solve", lambda: calls.append("lemke"))
-    monkeypatch.setattr(_jit, "_DIR", "somewhere")
-    monkeypatch.setattr(_jit, "cached", lambda kernel, args: kernel in cached)
+    monkeypatch.setattr(jit, "_DIR", "somewhere")
+    monkeypatch.setattr(jit, "cached", lambda kernel, args: kernel in cached)
     cached.add(kernels[1])
     rep._kernels_there()
     rep._lemke_there()                          # a cold run: Lemke's kernel is compiled by the main process
     assert calls == [(0, 1), (2, 3)]
-    cached.update(kernels + [_solve_lcp_range])  # a warm one
+    cached.update(kernels + [lemke_kernel])      # a warm one
     rep._kernels_there()
     rep._lemke_there()
     assert calls == [(0, 1), (2, 3), "lemke"]
-    monkeypatch.setattr(_jit, "_DIR", None)
-    monkeypatch.setattr(_jit, "cached", lambda kernel, args: False)   # (as it is without a cache)
+    monkeypatch.setattr(jit, "_DIR", None)
+    monkeypatch.setattr(jit, "cached", lambda kernel, args: False)    # (as it is without a cache)
     rep._kernels_there()
     rep._lemke_there()
     assert calls == [(0, 1), (2, 3), "lemke", "lemke"]

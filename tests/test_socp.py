@@ -5,7 +5,7 @@ Coulomb's law with its limit sets (the multipliers' signs and directions)."""
 
 import numpy as np
 import pytest
-from helpers import ground_system, random_q, random_task
+from helpers import ground_system, random_q, random_task, run_sizes
 
 from frictionwrench.contact import ContactSystem
 from frictionwrench.errors import InputError
@@ -130,21 +130,16 @@ def test_dependent_rows_have_a_unique_w_and_a_valid_lam():
 def test_a_batch_solves_the_same_on_threads_as_alone():
     """The warm start restarts every chunk of a threaded batch, so a problem's answer does not depend on
     the threads: the serial and the threaded paths give the same bits."""
-    from frictionwrench.solvers import _dispatch
+    from frictionwrench.solvers.kernels import CHUNK, Budgets, Dispatch, using
 
     rng = np.random.default_rng(255)
-    task, q, D, c, lo, hi, blocks, s = batch(rng, 5, "coulomb", n_tau=3 * _dispatch.CHUNK + 17)
-    previous = _dispatch.set_threads(1)
-    try:
+    task, q, D, c, lo, hi, blocks, s = batch(rng, 5, "coulomb", n_tau=3 * CHUNK + 17)
+    with using(Dispatch(Budgets(threads=1), record=True)) as d:
         serial = solve_socp(D, c, lo, hi, blocks, s)
-        _dispatch.set_threads(3)
-        old, _dispatch.PARALLEL_MIN = _dispatch.PARALLEL_MIN, 1
-        try:
-            threaded = solve_socp(D, c, lo, hi, blocks, s)
-        finally:
-            _dispatch.PARALLEL_MIN = old
-    finally:
-        _dispatch.set_threads(previous)
+    assert max(run_sizes(d, "_solve_range")) == len(c)
+    with using(Dispatch(Budgets(threads=3, parallel_min=1), record=True)) as d:
+        threaded = solve_socp(D, c, lo, hi, blocks, s)
+    assert max(run_sizes(d, "_solve_range")) == CHUNK
     np.testing.assert_array_equal(serial.lam, threaded.lam)
     np.testing.assert_array_equal(serial.code, threaded.code)
 

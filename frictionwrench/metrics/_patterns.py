@@ -14,7 +14,7 @@ constraints it violates (:func:`_best_in_region`).
 
 import numpy as np
 
-from ..solvers._jit import njit
+from ..solvers.jit import njit
 
 #: a candidate lies in a region when it violates no constraint by more than this (unit-ball distance)
 FEASIBLE_TOL = 1e-9
@@ -361,7 +361,14 @@ def _best_in_region(a, b, constant, A, d, rows, r, best, xbest, Gm, R, idx, x, s
     return best, degenerate
 
 
-@njit(nogil=True)
+def _example():
+    """Tiny arguments of :func:`max_linear`, with the types of the real calls (:func:`..solvers.jit.ahead`)."""
+    n, m = 2, 2
+    return (np.eye(n)[None] * 2.0, np.ones((1, n, m)), np.zeros((1, n)), np.array([[0.0, -1.0]]),
+            np.array([[np.inf, 1.0]]), np.ones((1, n)), np.zeros(1), 0, 1, np.empty(1), np.empty(1), np.zeros((1, m)))
+
+
+@njit(nogil=True, example=_example)
 def max_linear(D, CT, c, lo, hi, v, s, start, stop, value, upper, xbest):
     """For every configuration ``k`` of ``start:stop``: ``value[k]`` the largest candidate
     ``v^T lambda(x) + s`` on the unit ball, attained at ``xbest[k]``; ``upper[k]`` an upper bound of

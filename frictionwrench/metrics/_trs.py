@@ -7,7 +7,7 @@ at most ``r`` (so the bound of :func:`dual_bound` is valid at every iteration).
 """
 
 import numpy as np
-from ..solvers._jit import njit
+from ..solvers.jit import njit
 
 
 @njit()
@@ -19,7 +19,13 @@ def _norm2(e, b, nu):
     return s
 
 
-@njit()
+def _example():
+    """Tiny arguments of the two kernels below, with the types of the real calls (:func:`..solvers.jit.ahead`)."""
+    e, b, r = np.zeros((1, 2)), np.ones((1, 2)), np.ones(1)
+    return (e, b, r, 30), (e, b, r, np.zeros(1), 30)
+
+
+@njit(example=lambda: _example()[0])
 def sphere_multiplier(e, b, rho, iterations):
     """``nu >= e_max`` with ``|b / (nu - e)| = rho`` (upper bracket), per row: the multiplier of
     ``max x^T H x + 2 h^T x`` on ``|x| = rho`` (N,)."""
@@ -42,7 +48,7 @@ def sphere_multiplier(e, b, rho, iterations):
     return out
 
 
-@njit()
+@njit(example=lambda: _example()[1])
 def dual_bound(e, g, r, c0, iterations):
     """Upper bound of ``max_{|y| <= r} y^T M y + 2 g^T y + c0`` (``M`` with eigenvalues ``e``, ``g``
     in its eigenbasis): ``c0 + sum g_i^2 / (nu - e_i) + nu r^2`` at ``nu >= 0`` above ``e_max``

@@ -15,7 +15,7 @@ left to the branch and bound of :mod:`.piecewise`, which the caller runs on them
 
 import numpy as np
 
-from ..solvers._dispatch import call_range
+from ..solvers.kernels import call_range
 from ._patterns import max_linear
 
 #: the enumeration is used up to this many LCP rows (3^n patterns: 729 at n = 6, a 5-joint snake)
@@ -28,7 +28,7 @@ RANK_TOL = 1e-12
 
 def _work(n):
     """Work of one configuration in the units of the solvers' interpreted budget
-    (:mod:`frictionwrench.solvers._dispatch`): one unit per pattern bound and squared row
+    (:mod:`frictionwrench.solvers.kernels`): one unit per pattern bound and squared row
     (``benchmarks/results/kernel_paths.md`` gives the time of a unit)."""
     return 3 ** n * (n + 2) ** 2 // 3
 

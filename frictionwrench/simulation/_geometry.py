@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..solvers._jit import njit
+from ..solvers.jit import njit
 
 #: the compiled modules of the simulation: each kernel's disk cache is stamped with all of them
 KERNEL_SOURCES = tuple(str(Path(__file__).with_name(f"{m}.py"))

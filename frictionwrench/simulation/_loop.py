@@ -13,7 +13,7 @@ Then ``work = (T - T_0) + dissipated + scheme + velocity terms`` holds to round-
 
 import numpy as np
 
-from ..solvers._jit import njit
+from ..solvers.jit import njit
 from ._geometry import KERNEL_SOURCES, RECORD
 from ._nsgs import solve_step
 from ._step import CONE, delassus, kinematics, mass_and_bias, rows

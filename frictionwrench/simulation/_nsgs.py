@@ -14,7 +14,7 @@ the same problem with :func:`frictionwrench.solve_box_lcp` or ``solve_mixed`` in
 
 import numpy as np
 
-from ..solvers._jit import njit
+from ..solvers.jit import njit
 from ._geometry import KERNEL_SOURCES
 from ._step import BOX_ROW, CONE
 

@@ -22,7 +22,7 @@ A ground model of another kind adds its rows after these and a block type of its
 
 import numpy as np
 
-from ..solvers._jit import njit
+from ..solvers.jit import njit
 from ._geometry import KERNEL_SOURCES, BODY, GAP, LINK, NX, NY, XB, XL, YB, YL, detect
 
 BOX_ROW, CONE, DISK_PAIR = 0, 1, 2

@@ -3,7 +3,7 @@
 A leaf of the package: imports nothing from model, contact, metrics or studies.
 """
 
-from ._dispatch import compiled
+from .kernels import compiled
 from .backend import Backend, BackendOutput, Capabilities
 from .lcp import solve_lcp
 from .registry import available_solvers, register, solve_box_lcp

@@ -6,7 +6,7 @@ rebuilt ones too, so a call runs the very lines the compiler translates: the sam
 operations in the same order, the same answers and statuses (tests/test_kernel_paths.py
 checks them bit for bit). Slow per problem (about 0.05 ms for a box LCP at n = 3 against
 0.1 us compiled), but it starts at once, where a compiled kernel needs seconds to compile
-or a fraction of one to load from the disk cache: :mod:`._dispatch` decides which runs.
+or a fraction of one to load from the disk cache: :mod:`.kernels` decides which runs.
 """
 
 import sys

@@ -38,22 +38,22 @@ Speed: :func:`_solve_range` solves any range of a batch in one serial loop with 
 scratch allocated once, computes the residual check as well, and keeps the Cholesky
 factors of the free blocks ``D_FF`` it has met (keyed by the free set, for
 ``n <= CACHE_N``) until ``D`` changes, so problems that share ``D`` refactor nothing. It
-releases the GIL (``nogil``): :mod:`._dispatch` runs large batches in chunks on threads
+releases the GIL (``nogil``): :mod:`.kernels` runs large batches in chunks on threads
 over this one compiled version, and small ones through the same source interpreted
 (:mod:`._interpreted`), without compiling.
 The refinement and the singular step are compiled only where needed: the kernel called with
 ``complete=None`` leaves them out (the compiler drops their branches, about 4 s less to compile)
-and marks a problem that needs them ``COMPLETE``; :mod:`._dispatch` solves those again with the
+and marks a problem that needs them ``COMPLETE``; :mod:`.kernels` solves those again with the
 kernel compiled ``complete=True`` (the same bits: a problem's steps depend on its own data only).
 Everything per problem is inlined: no call, allocation or reference count in the
 inner loop. For ``n <= UNROLL_N`` it can also be compiled for that ``n`` (selected by
 the type of the ``unroll`` argument, a tuple of ``n`` zeros, so each version is cached
 on disk like the generic one): the compiler then unrolls the loops over rows, 1.1x to
-1.5x faster per problem for seconds of compiling; :mod:`._dispatch` decides when it pays.
+1.5x faster per problem for seconds of compiling; :mod:`.kernels` decides when it pays.
 """
 
 import numpy as np
-from ._jit import njit
+from .jit import njit
 from .tolerances import ROUNDOFF
 
 SOLVED, MAX_ITER, UNBOUNDED, INFEASIBLE, NOT_FINITE, NOT_CONVEX, ILL_CONDITIONED, RESCALE, COMPLETE = range(9)
@@ -364,7 +364,7 @@ def _check_one(Dk, ck, lok, hik, xk, wk, ak, unroll, idiag, ibox):
 @njit(nogil=True)
 def _solve_range(D, c, lo, hi, dscale, tol, ftol, max_iter, start, stop, x, w, active, residual, rel,
                  ferr, status, iters, unroll, complete):
-    """Solve and check problems ``start:stop`` of a batch (see :func:`._dispatch.solve_batch`).
+    """Solve and check problems ``start:stop`` of a batch (see :func:`.kernels.solve_batch`).
 
     One serial loop with everything inlined (a call with array arguments costs
     reference counting per problem), the check of :func:`_check_range` included.

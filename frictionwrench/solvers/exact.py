@@ -6,15 +6,15 @@ bounds. The answer is one linear solve on the final active set, refined in
 double-double arithmetic where the free block is ill-conditioned, and checked (its
 row-wise residual and forward-error estimate) in the same compiled pass. Every
 threshold is relative to its own row, so the method needs no equilibration. The
-kernel is compiled on first use and cached on disk (:mod:`._jit`), once for every ``n``;
+kernel is compiled on first use and cached on disk (:mod:`.jit`), once for every ``n``;
 a process whose work at one ``n <= 9`` (``_kernel.UNROLL_N``) grows beyond what compiling a
 version for that ``n`` costs (8e7 problems at ``n = 5``) compiles it (1.1x to 1.5x faster per
 problem), and uses it at once where it is cached. A large batch runs in chunks on threads,
 and the first small batches of a process run the same source interpreted, without
-compiling (:mod:`._dispatch`: the same bits on every path).
+compiling (:mod:`.kernels`: the same bits on every path).
 """
 
-from ._dispatch import solve_batch
+from .kernels import solve_batch
 from ._kernel import RESCALE, STATUS_TEXT
 from .backend import BackendOutput, Capabilities
 

@@ -20,7 +20,7 @@ import numpy as np
 from ..errors import InputError
 from . import lemke
 from ._inputs import as_batch, positive_number
-from ._dispatch import check_batch
+from .kernels import check_batch
 from .backend import BackendOutput
 from .forward import forward_error
 from .registry import _load, options_for, wrap_result

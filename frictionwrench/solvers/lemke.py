@@ -35,8 +35,8 @@ Lemke solves it whenever the box LCP is solvable. It is a cross-check, slower th
 
 import numpy as np
 
-from . import _dispatch
-from ._jit import njit
+from . import kernels
+from .jit import njit
 from .backend import BackendOutput, Capabilities
 
 DEFAULT_TOL = 1e-11  #: pivot tolerance of solve_lcp (the box LCP's is in the tolerance table)
@@ -226,17 +226,25 @@ def solve_lcp_batch(M, q, game, tol, max_iter):
     ``game[g] = m > 0`` marks ``M[g]`` as the LCP matrix of a bimatrix game (see
     :func:`bimatrix_split`): its problems with ``q < 0`` are solved by Lemke-Howson. Returns
     ``(z, status, pivots, used Lemke-Howson)``. Compiled (large batches on threads), or interpreted
-    for a process's first small batches (:func:`._dispatch.call_range`).
+    for a process's first small batches (:func:`.kernels.call_range`).
     """
     N, p = q.shape
     z, status = np.empty((N, p)), np.empty(N, dtype=np.int8)
     pivots, howson = np.empty(N, dtype=np.int32), np.zeros(N, dtype=np.bool_)
-    _dispatch.call_range(_solve_lcp_range, N * (p + 2) ** 2, N, (M, q, game, tol, max_iter),
+    kernels.call_range(_solve_lcp_range, N * (p + 2) ** 2, N, (M, q, game, tol, max_iter),
                          (z, status, pivots, howson))
     return z, status, pivots, howson
 
 
-@njit(nogil=True)
+def _example():
+    """Tiny arguments of :func:`_solve_lcp_range`, with the types of the real calls (those of
+    :func:`solve_lcp_batch` from :mod:`.mixed`; :func:`.jit.ahead`)."""
+    p = 2
+    return (np.eye(p)[None], np.ones((1, p)), np.zeros(1, dtype=np.int64), 1e-11, 10, 0, 1, np.empty((1, p)),
+            np.empty(1, dtype=np.int8), np.empty(1, dtype=np.int32), np.zeros(1, dtype=np.bool_))
+
+
+@njit(nogil=True, example=_example)
 def _solve_lcp_range(M, q, game, tol, max_iter, start, stop, z, status, pivots, howson):
     """Problems ``start:stop`` of :func:`solve_lcp_batch`, into its outputs."""
     N, p = q.shape
@@ -269,9 +277,9 @@ def bimatrix_split(M):
 def solve_box_batch(D, c, lo, hi, tol, max_iter):
     """The box LCPs of a batch (grouping as in the exact kernel) through the standard LCP
     of the module docstring: ``(x, status, pivots)``; compiled, or interpreted for a process's
-    first small batches (:func:`._dispatch.call`)."""
+    first small batches (:func:`.kernels.call`)."""
     N, n = c.shape
-    return _dispatch.call(_solve_box_batch, N * (2 * n + 2) ** 2, D, c, lo, hi, tol, max_iter)
+    return kernels.call(_solve_box_batch, N * (2 * n + 2) ** 2, D, c, lo, hi, tol, max_iter)
 
 
 @njit()

@@ -24,7 +24,7 @@ import numpy as np
 from ..errors import InputError, SolverNotAvailable, install_hint
 from . import scaling
 from ._inputs import as_batch, check_options, positive_number
-from ._dispatch import check_batch
+from .kernels import check_batch
 from .backend import Backend, BackendOutput
 from .forward import forward_error
 from .result import BoxLCPResult

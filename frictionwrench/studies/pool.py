@@ -23,7 +23,7 @@ import threading
 import time
 
 from ..errors import InputError, WorkerLost
-from ..solvers._dispatch import set_threads
+from ..solvers.kernels import set_threads
 
 
 def available_cores():

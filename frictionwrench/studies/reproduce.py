@@ -26,6 +26,7 @@ import numpy as np
 
 from ..io import load_problem
 from ..io.output import run_metadata, write_json, write_text
+from ..solvers import jit
 from .summary import PAPER, findings, friction_for_psi, summary_table
 from .mu_crit_map import mu_crit_map, mu_crit_summary, write_mu_crit_csv
 from .sweep import sweep, write_sweep
@@ -269,39 +270,19 @@ def _load_plotting():
     require_matplotlib()
 
 
-def _omega_tiny():
-    """The arguments of one tiny :func:`~frictionwrench.metrics._patterns.max_linear` call, with the
-    array types of the real ones."""
-    n, m = 2, 2
-    return (np.eye(n)[None] * 2.0, np.ones((1, n, m)), np.zeros((1, n)), np.array([[0.0, -1.0]]),
-            np.array([[np.inf, 1.0]]), np.ones((1, n)), np.zeros(1), 0, 1, np.empty(1), np.empty(1), np.zeros((1, m)))
+#: the kernels the figure worker compiles in a first (cold) run (declared with ``njit(example=...)``,
+#: :func:`~frictionwrench.solvers.jit.ahead`): the exact ``Omega_max``'s (:mod:`~frictionwrench.metrics.
+#: linear_max`) and the branch and bound's trust-region kernels, about as long to compile as the
+#: kernels this process compiles meanwhile (:func:`_compile_here`)
+WORKER_KERNELS = ("max_linear", "sphere_multiplier", "dual_bound")
+#: Lemke's kernel, which the figure worker's sweep of step "object friction" runs
+LEMKE_KERNEL = "_solve_lcp_range"
 
 
-def _trs_tiny():
-    """The arguments of tiny calls of the branch and bound's trust-region kernels (:mod:`~frictionwrench.
-    metrics._trs`: ``sphere_multiplier``, ``dual_bound``), with the types of the real ones."""
-    e, b, r = np.zeros((1, 2)), np.ones((1, 2)), np.ones(1)
-    return (e, b, r, 30), (e, b, r, np.zeros(1), 30)
-
-
-def _worker_kernels():
-    """The kernels the figure worker compiles in a first (cold) run, as ``(kernel, args)`` with tiny
-    arguments of the real calls' types: the exact ``Omega_max``'s (:mod:`~frictionwrench.metrics.
-    linear_max`) and the branch and bound's trust-region kernels, about as long to compile as the
-    kernels this process compiles meanwhile (:func:`_compile_here`)."""
-    from ..metrics._patterns import max_linear
-    from ..metrics._trs import dual_bound, sphere_multiplier
-
-    sphere_args, dual_args = _trs_tiny()
-    return [(max_linear, _omega_tiny()), (sphere_multiplier, sphere_args), (dual_bound, dual_args)]
-
-
-def _lemke_tiny():
-    """The arguments of one tiny call of Lemke's kernel (:func:`~frictionwrench.solvers.lemke._solve_lcp_range`),
-    with the types of the real ones."""
-    p = 2
-    return (np.eye(p)[None], np.ones((1, p)), np.zeros(1, dtype=np.int64), 1e-11, 10, 0, 1, np.empty((1, p)),
-            np.empty(1, dtype=np.int8), np.empty(1, dtype=np.int32), np.zeros(1, dtype=np.bool_))
+def _declare_kernels():
+    """Import the modules that declare :data:`WORKER_KERNELS` and :data:`LEMKE_KERNEL`."""
+    from ..metrics import linear_max, quadratic  # noqa: F401
+    from ..solvers import mixed  # noqa: F401
 
 
 def _mixed_solve():
@@ -316,12 +297,11 @@ def _mixed_solve():
 
 
 def _kernels_there():
-    """The figure worker's first task: compile each kernel of :func:`_worker_kernels` that the disk
+    """The figure worker's first task: compile each kernel of :data:`WORKER_KERNELS` that the disk
     cache lacks. What it holds is not loaded (the worker never calls these kernels itself), and
     nothing is done without a disk cache (a compiled kernel would stay in the worker)."""
-    for kernel, args in _worker_kernels():
-        if _to_compile(kernel, args):
-            kernel(*args)
+    _declare_kernels()
+    jit.compile_ahead(WORKER_KERNELS)
 
 
 def _lemke_there():
@@ -329,10 +309,8 @@ def _lemke_there():
     "object friction" where the disk cache holds it (a process's first kernel load takes about 0.4 s
     more: better now, while the main process runs the sweeps, than then), or compile it where there
     is no disk cache. In a first (cold) run the main process compiles it (:func:`_compile_here`)."""
-    from ..solvers import _jit
-    from ..solvers.lemke import _solve_lcp_range
-
-    if _jit._DIR is None or _jit.cached(_solve_lcp_range, _lemke_tiny()):
+    _declare_kernels()
+    if not jit.missing(LEMKE_KERNEL):
         _mixed_solve()
 
 
@@ -356,7 +334,8 @@ def _kernels_ahead(ctx):
     if task is None:
         return
     _compile_here()
-    if any(_to_compile(kernel, args) for kernel, args in _worker_kernels()):
+    _declare_kernels()
+    if any(jit.missing(name) for name in WORKER_KERNELS):
         try:
             task.result(timeout=AHEAD_TIMEOUT)
         except Exception:  # noqa: BLE001 -- only a head start: compile them here
@@ -366,13 +345,6 @@ def _kernels_ahead(ctx):
 #: longest wait (s) for the kernels the figure worker compiles (each takes seconds); then this
 #: process compiles them itself
 AHEAD_TIMEOUT = 300.0
-
-
-def _to_compile(kernel, args):
-    """Whether a disk cache shared by the processes lacks ``kernel`` compiled for the types of ``args``."""
-    from ..solvers import _jit
-
-    return _jit._DIR is not None and not _jit.cached(kernel, args)
 
 
 def _figure_worker_start():

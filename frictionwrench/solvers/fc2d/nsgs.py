@@ -14,7 +14,7 @@ divergence (``r`` NaN).
 
 import numpy as np
 import scipy.sparse as sp
-from .._jit import njit
+from ..jit import njit
 
 from ..._checks import as_vector
 from ._core import diagonal_blocks, identify, natural_map_error, polish

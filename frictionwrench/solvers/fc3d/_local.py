@@ -14,7 +14,7 @@ method on ``g`` to round-off). A candidate is a solution where ``r_n > 0`` and `
 
 import numpy as np
 
-from .._jit import njit
+from ..jit import njit
 
 EPS = 1e-14
 #: candidates kept by :func:`candidates`: separated, stick, four slides

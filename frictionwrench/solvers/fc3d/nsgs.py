@@ -15,7 +15,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from ..._checks import as_vector
-from .._jit import njit
+from ..jit import njit
 from ._core import DIM, coulomb_residual, diagonal_blocks, identify
 from ._local import local_solve
 from ._polish import polish

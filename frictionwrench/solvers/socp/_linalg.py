@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .._jit import njit
+from ..jit import njit
 
 #: the files of the compiled cone-program kernel: a change in any compiles them again
 SOURCES = tuple(sorted(Path(__file__).parent.glob("_*.py")))

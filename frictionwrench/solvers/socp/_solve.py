@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from .._dispatch import CHUNK
+from ..kernels import CHUNK
 from ._balls import ball_solve
 from ._barrier import BARRIER_OK, barrier_solve
 from ._kernel import (CACHE_N, COLD, FALLBACK, FALLBACK_FAILED, MAX_ITER, NOT_CONVEX, NOT_FINITE, REGULARIZED,

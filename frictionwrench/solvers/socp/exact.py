@@ -16,7 +16,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from .._dispatch import call_range, compiled
+from ..kernels import call_range, compiled
 from ..backend import BackendOutput, Capabilities
 from ._kernel import STATUS_TEXT, _check_range
 from ._solve import _solve_range

@@ -1,4 +1,5 @@
-"""``njit`` with a disk cache that frictionwrench owns, checks and can do without.
+"""``njit`` with a disk cache that frictionwrench owns, checks and can do without, and the
+kernels' declarations of what to compile ahead (:func:`ahead`).
 
 Numba's own ``cache=True`` stops the import when no cache directory is writable
 (``cannot cache function``) and loads whatever it finds there, so a truncated or
@@ -131,11 +132,17 @@ class _Cache(caching.FunctionCache):
             return None
 
 
-def njit(func=None, depends=(), **options):
+#: kernel name -> (dispatcher, example): the kernels declared with ``njit(example=...)``
+_AHEAD = {}
+
+
+def njit(func=None, depends=(), example=None, **options):
     """``numba.njit(**options)`` cached in :func:`cache_dir` (in memory if there is none).
 
     ``depends``: the source files of the compiled functions it calls from other modules (numba
-    stamps a cache entry with its own file only, so an edit there would load stale machine code)."""
+    stamps a cache entry with its own file only, so an edit there would load stale machine code).
+    ``example``: a function of no arguments returning a tiny argument tuple with the types of the
+    real calls: the kernel can then be compiled ahead by name (:func:`ahead`)."""
     def wrap(f):
         dispatcher = numba.njit(**options)(f)
         if _DIR is not None:
@@ -143,8 +150,35 @@ def njit(func=None, depends=(), **options):
                 dispatcher._cache = _Cache(dispatcher.py_func, tuple(depends))
             except Exception:  # noqa: BLE001 -- numba internals changed: no disk cache
                 pass
+        if example is not None:
+            _AHEAD[f.__name__] = (dispatcher, example)
         return dispatcher
     return wrap if func is None else wrap(func)
+
+
+def ahead(name):
+    """``(kernel, args)`` of the kernel ``name`` declared with ``njit(example=...)``: a call
+    ``kernel(*args)`` compiles it (or loads it from the disk cache) for the types of its real calls."""
+    if name not in _AHEAD:
+        raise KeyError(f"no kernel {name!r} declared to compile ahead (its module imported?); "
+                       f"declared: {sorted(_AHEAD)}")
+    kernel, example = _AHEAD[name]
+    return kernel, example()
+
+
+def missing(name):
+    """Whether a disk cache shared by the processes lacks the kernel ``name`` (:func:`ahead`);
+    False without a disk cache (nothing to share)."""
+    return _DIR is not None and not cached(*ahead(name))
+
+
+def compile_ahead(names):
+    """Compile each kernel of ``names`` (:func:`ahead`) that the disk cache lacks, without loading
+    the others (a process that prepares them for other processes)."""
+    for name in names:
+        if missing(name):
+            kernel, args = ahead(name)
+            kernel(*args)
 
 
 def cached(dispatcher, args):
