@@ -28,6 +28,9 @@ class Capabilities:
         Its output carries frictionwrench's check (``w``, residuals), computed while solving.
     equilibrate : bool
         Wants the problems equilibrated before solving (False: scale-invariant by itself).
+    pivoting : bool
+        A pivoting method: it solves the standard LCP itself (a ``solve_lcp(M, q, **options)``
+        returning ``(z, code, messages, info)``), and a failed answer is no answer (NaN).
     warm_start : bool
         Reuses the previous problem's solution or factorization.
     sparse : bool
@@ -40,6 +43,7 @@ class Capabilities:
     monotone_lcp: bool = False
     self_checked: bool = False
     equilibrate: bool = True
+    pivoting: bool = False
     warm_start: bool = False
     sparse: bool = False
     max_n: object = None

@@ -18,8 +18,7 @@ import time
 import numpy as np
 
 from ..errors import InputError
-from . import lemke
-from ._inputs import as_batch, positive_number
+from ._inputs import as_batch, check_options, positive_number
 from .kernels import check_batch
 from .backend import BackendOutput
 from .forward import forward_error
@@ -33,28 +32,6 @@ def _symmetric(M):
 
 def _psd(S):
     return np.linalg.eigvalsh(S).min() >= -1e-12 * max(np.abs(S).max(), 1e-300)
-
-
-def _componentwise_error(M, q, z):
-    """``max_i |min(z_i, w_i)| / (|q_i| + sum_j |M_ij z_j|)``: the error of each row in its own units."""
-    w = M @ z + q
-    return np.max(np.abs(np.minimum(z, w)) / (np.abs(q) + np.abs(M) @ np.abs(z)))
-
-
-def _resolve_support(M, q, z):
-    """``z`` solved again from the data on its support ``S`` (``M_SS z_S = -q_S``): pivoting on
-    games whose payoffs span many orders of magnitude loses digits that one solve restores.
-    Returns the answer with the smaller componentwise error, and that error."""
-    err = _componentwise_error(M, q, z)
-    S = z > 0
-    try:
-        zS = np.linalg.solve(M[np.ix_(S, S)], -q[S])
-    except np.linalg.LinAlgError:
-        return z, err
-    new = np.zeros_like(z)
-    new[S] = zS
-    new_err = _componentwise_error(M, q, new) if zS.min() > 0 else np.inf
-    return (new, new_err) if new_err < err else (z, err)
 
 
 def solve_lcp(M, q, solver="lemke", accept_tol=None, **options):
@@ -89,17 +66,9 @@ def solve_lcp(M, q, solver="lemke", accept_tol=None, **options):
         raise InputError(f"solver {solver!r} handles n <= {caps.max_n} rows, got n = {p}; use solver='lemke'")
     t0 = time.perf_counter()
     messages, info, ferr = ("solved",), {}, None
-    if solver == "lemke":
-        opts = options_for(solver, backend, options)
-        z, code, pivots, howson = lemke.solve_lcp_batch(M, q2, lemke.bimatrix_split(M),
-                                                        float(options.get("tol") or lemke.DEFAULT_TOL),
-                                                        lemke.max_pivots(p, opts.get("max_iter")))
-        for k in np.flatnonzero(howson & (code == lemke.SOLVED)):
-            Mk = M[k * M.shape[0] // len(q2)]
-            z[k], err = _resolve_support(Mk, q2[k], z[k])
-            if err > 1e-9:
-                code[k], z[k] = lemke.LOST, np.nan
-        messages, info = lemke.STATUS_TEXT, {"iterations": pivots, "lemke_howson": howson}
+    if caps.pivoting:
+        opts = {k: v for k, v in check_options(solver, backend.options, options).items() if v is not None}
+        z, code, messages, info = backend.solve_lcp(M, q2, **opts)
     elif not caps.symmetric_only or (_symmetric(M) and _psd(M)):
         opts = options_for(solver, backend, options)
         out = backend.solve(M, q2, lo, hi, **({"ftol": tols.forward} if caps.self_checked else {}), **opts)
@@ -132,7 +101,7 @@ def solve_lcp(M, q, solver="lemke", accept_tol=None, **options):
         ferr = forward_error(M, q2, z, w, lo, hi, rel, N // M.shape[0], N)
         code[(code == 0) & ~(ferr <= tols.forward)] = -2
     code[(code == 0) & ~np.all(np.isfinite(z), axis=1)] = -3
-    if solver == "lemke":  # no answer from a failed pivoting method
+    if caps.pivoting:  # no answer from a failed pivoting method
         z[code != 0] = np.nan
     info["solve_time"] = time.perf_counter() - t0
     info["forward_error"] = ferr

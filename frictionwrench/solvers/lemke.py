@@ -352,7 +352,7 @@ class Lemke:
     """The ``lemke`` backend: box LCPs of any square ``D`` through the standard LCP of the
     module docstring (given equilibrated, see :mod:`.scaling`)."""
 
-    capabilities = Capabilities(symmetric_only=False)
+    capabilities = Capabilities(symmetric_only=False, pivoting=True)
     options = {"tol": None, "max_iter": None}
 
     def __init__(self, name="lemke"):
@@ -362,6 +362,39 @@ class Lemke:
         """``tol``: relative pivot tolerance; ``max_iter`` (pivots) defaults to ``100 n + 1000``."""
         x, code, pivots = solve_box_batch(D, c, lo, hi, float(tol), max_pivots(2 * c.shape[1], max_iter))
         return BackendOutput(x, code, STATUS_TEXT, {"iterations": pivots})
+
+    def solve_lcp(self, M, q, tol=DEFAULT_TOL, max_iter=None):
+        """The standard LCPs ``(M, q)`` (batch arrays, :func:`solve_lcp_batch`): ``(z, code, messages,
+        info)``; an answer of Lemke-Howson is solved again on its support (:func:`_resolve_support`)
+        and lost where an error above 1e-9 in some row's own units remains."""
+        z, code, pivots, howson = solve_lcp_batch(M, q, bimatrix_split(M), float(tol), max_pivots(q.shape[1], max_iter))
+        for k in np.flatnonzero(howson & (code == SOLVED)):
+            z[k], err = _resolve_support(M[k * M.shape[0] // len(q)], q[k], z[k])
+            if err > 1e-9:
+                code[k], z[k] = LOST, np.nan
+        return z, code, STATUS_TEXT, {"iterations": pivots, "lemke_howson": howson}
+
+
+def _componentwise_error(M, q, z):
+    """``max_i |min(z_i, w_i)| / (|q_i| + sum_j |M_ij z_j|)``: the error of each row in its own units."""
+    w = M @ z + q
+    return np.max(np.abs(np.minimum(z, w)) / (np.abs(q) + np.abs(M) @ np.abs(z)))
+
+
+def _resolve_support(M, q, z):
+    """``z`` solved again from the data on its support ``S`` (``M_SS z_S = -q_S``): pivoting on
+    games whose payoffs span many orders of magnitude loses digits that one solve restores.
+    Returns the answer with the smaller componentwise error, and that error."""
+    err = _componentwise_error(M, q, z)
+    S = z > 0
+    try:
+        zS = np.linalg.solve(M[np.ix_(S, S)], -q[S])
+    except np.linalg.LinAlgError:
+        return z, err
+    new = np.zeros_like(z)
+    new[S] = zS
+    new_err = _componentwise_error(M, q, new) if zS.min() > 0 else np.inf
+    return (new, new_err) if new_err < err else (z, err)
 
 
 def make(name="lemke"):

@@ -73,9 +73,11 @@ def _load(name):
 
 
 def load_backend(name, table, loaded):
-    """The backend object of ``name`` from ``table`` (name -> :class:`Entry`), built once and kept in
-    ``loaded``: InputError for an unknown name, SolverNotAvailable (with the extra that installs it)
-    where its package does not import."""
+    """The backend of ``name`` from ``table`` (name -> :class:`Entry`), built once by its module's
+    ``make`` (a :class:`.backend.Backend`), or the module itself where it has none (a module of
+    functions: ``solve`` and ``OPTIONS``, the friction-contact backends), and kept in ``loaded``:
+    InputError for an unknown name, SolverNotAvailable (with the extra that installs it) where its
+    package does not import."""
     if not isinstance(name, str) or name not in table:
         raise InputError(f"solver={name!r} is unknown; known solvers: {sorted(table)}")
     if name in loaded:
@@ -90,6 +92,9 @@ def load_backend(name, table, loaded):
     if hasattr(mod, "available") and not mod.available(**entry.fixed):
         raise SolverNotAvailable(f"solver {name!r}: {entry.package} is installed but cannot use "
                                  f"{entry.fixed.get('method')!r}; install it with: {hint}")
+    if not hasattr(mod, "make"):
+        loaded[name] = mod
+        return mod
     backend = mod.make(name=name, **entry.fixed)
     assert isinstance(backend, Backend), f"{entry.module}.make does not build a Backend"
     loaded[name] = backend
@@ -214,7 +219,7 @@ def solve_box_lcp(D, c, lo, hi, solver="exact", accept_tol=None, **options):
             backend, D, c2, lo, hi, opts, tols, accept, scaled=caps.equilibrate, full=True)
     code = code.astype(np.int16)
     code[(code == 0) & ~(rel <= accept)] = -1  # named by wrap_result
-    if solver == "lemke":  # no answer from a failed pivoting method
+    if caps.pivoting:  # no answer from a failed pivoting method
         lam[code != 0] = np.nan
     if rows is not None:
         w = w * rows

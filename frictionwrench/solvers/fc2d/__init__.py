@@ -19,11 +19,18 @@ import scipy.sparse as sp
 
 from ...errors import InputError, MissingDependency
 from .. import scaling
-from . import convex, enumerate_, lemke, nsgs
 from ..._checks import as_vector
+from ..registry import Entry, load_backend
 from ._core import STATE_NAMES, check_problem, coulomb_residual, diagonal_blocks, feasible, natural_map_error, states
 
-BACKENDS = {"lemke": lemke, "nsgs": nsgs, "enumerate": enumerate_, "convex": convex}
+#: one module per backend (``solve(M, q, mu, tol, **options)`` and its ``OPTIONS``), imported when first used
+BACKENDS = {
+    "lemke": Entry("frictionwrench.solvers.fc2d.lemke", "numba"),
+    "nsgs": Entry("frictionwrench.solvers.fc2d.nsgs", "numba"),
+    "enumerate": Entry("frictionwrench.solvers.fc2d.enumerate_"),
+    "convex": Entry("frictionwrench.solvers.fc2d.convex", "clarabel", "solvers"),
+}
+_loaded = {}
 #: the default's order, by measurement (benchmarks/results/fc2d.md, median times on random chains):
 #: enumeration up to DEFAULT_ENUMERATE contacts (0.2 ms, as fast as Lemke, and it decides
 #: uniqueness and proves that no solution exists), Lemke first up to DEFAULT_LEMKE_FIRST contacts
@@ -143,7 +150,7 @@ class _Attempt(NamedTuple):
 def _run(name, P, mu, tol, options):
     """Backend ``name`` on the equilibrated problem ``P`` (``M, q, Ms, qs, scale``): an :class:`_Attempt`
     whose ``r`` is put into the cones (:func:`._core.feasible`) before it is judged."""
-    backend = BACKENDS[name]
+    backend = load_backend(name, BACKENDS, _loaded)
     unknown = set(options) - set(backend.OPTIONS)
     if unknown:
         raise InputError(f"solver {name!r} has no option(s) {sorted(unknown)}; allowed: {sorted(backend.OPTIONS)}")
@@ -164,7 +171,7 @@ def _default_chain(n):
         return ["enumerate"]
     chain = ["lemke", "nsgs"] if n <= DEFAULT_LEMKE_FIRST else ["nsgs"] + (["lemke"] if n <= DEFAULT_LEMKE_MAX else [])
     chain.append("convex+nsgs")
-    if n <= enumerate_.OPTIONS["max_contacts"]:
+    if n <= load_backend("enumerate", BACKENDS, _loaded).OPTIONS["max_contacts"]:
         chain.append("enumerate")
     return chain
 

@@ -19,10 +19,18 @@ import numpy as np
 from ...errors import InputError, MissingDependency
 from ..._checks import as_vector
 from ..fc2d import FrictionContactResult
-from . import _certify, convex, fixed_point, newton, nsgs
+from ..registry import Entry, load_backend
+from . import _certify
 from ._core import STATE_NAMES, abh_error, check_problem, coulomb_residual, equilibrate, states
 
-BACKENDS = {"nsgs": nsgs, "fixed_point": fixed_point, "newton": newton, "convex": convex}
+#: one module per backend (``solve(M, q, mu, tol, **options)`` and its ``OPTIONS``), imported when first used
+BACKENDS = {
+    "nsgs": Entry("frictionwrench.solvers.fc3d.nsgs", "numba"),
+    "fixed_point": Entry("frictionwrench.solvers.fc3d.fixed_point", "clarabel", "solvers"),
+    "newton": Entry("frictionwrench.solvers.fc3d.newton"),
+    "convex": Entry("frictionwrench.solvers.fc3d.convex", "clarabel", "solvers"),
+}
+_loaded = {}
 #: the default's chain (benchmarks/results/friction_contact.md): nsgs with a short sweep budget
 #: (it solves the small and most of the medium problems of the collection in a few sweeps and a
 #: polish), semismooth Newton from its iterate (it ends the stalled sweeps on rank-deficient
@@ -35,7 +43,7 @@ DEFAULT_CHAIN = (("nsgs", {"max_sweeps": 300}), ("newton", {"max_iter": 50}),
 def _run(name, P, mu, tol, options):
     """Backend ``name`` on the equilibrated problem ``P``: ``(r, status, extras, residual)``,
     ``r`` in the caller's units, its residual on the caller's problem."""
-    backend = BACKENDS[name]
+    backend = load_backend(name, BACKENDS, _loaded)
     unknown = set(options) - set(backend.OPTIONS)
     if unknown:
         raise InputError(f"solver {name!r} has no option(s) {sorted(unknown)}; allowed: {sorted(backend.OPTIONS)}")
@@ -121,7 +129,7 @@ def solve_friction_contact_3d(M, q, mu, solver=None, *, tol=1e-10, **options):
 def warm_up():
     """Load the compiled kernels (from the disk cache, or compile them), so that the time of a
     later solve is the solve's own."""
-    nsgs.warm_up()
+    load_backend("nsgs", BACKENDS, _loaded).warm_up()
     _certify.unique(np.eye(3), np.array([-1.0, 0.5, 0.0]), np.array([0.5]))
 
 
