@@ -235,7 +235,7 @@ def test_compiled_runs_every_kernel_compiled_and_restores_the_budget():
     compiles both this way (``_compile_here``)."""
     import threading
 
-    from frictionwrench.studies.reproduce import _compile_here
+    from frictionwrench.studies.figure_worker import _compile_here
 
     with using(cold_dispatch()) as d:
         _compile_here()

@@ -54,10 +54,11 @@ def test_the_figure_worker_writes_the_same_bytes_and_raises_the_figures_errors(r
     from frictionwrench.plotting import plot_com_polar
 
     rep = importlib.import_module("frictionwrench.studies.reproduce")
+    fwk = importlib.import_module("frictionwrench.studies.figure_worker")
     _, ctx = run
     sweeps = [ctx.sweeps["2joint", s] for s in (1, 2, 3)]
     here = rep.Context(tmp_path)
-    pool, kernels = rep._figure_worker()
+    pool, kernels = fwk.start_figure_worker()
     there = rep.Context(tmp_path, pool=pool, kernels=kernels)
     try:
         assert kernels.result() is None   # the kernels of a cold run, compiled there where not cached
@@ -87,22 +88,22 @@ def test_the_figure_worker_ends_without_the_interpreters_teardown(monkeypatch):
     with code 0 (its results are sent by then: ``reproduce`` has them all before it shuts it down)."""
     import importlib
 
-    rep = importlib.import_module("frictionwrench.studies.reproduce")
+    fwk = importlib.import_module("frictionwrench.studies.figure_worker")
     handlers, exits = [], []
-    monkeypatch.setattr(rep.atexit, "register", handlers.append)
-    monkeypatch.setattr(rep.os, "_exit", exits.append)
-    monkeypatch.setattr(rep, "worker_start", lambda: None)
-    rep._figure_worker_start()
-    assert handlers == [rep._exit_now]
+    monkeypatch.setattr(fwk.atexit, "register", handlers.append)
+    monkeypatch.setattr(fwk.os, "_exit", exits.append)
+    monkeypatch.setattr(fwk, "worker_start", lambda: None)
+    fwk._initializer()
+    assert handlers == [fwk._exit_now]
     flushed = []
     for name in ("stdout", "stderr"):
-        monkeypatch.setattr(rep.sys, name, type("Stream", (), {"flush": lambda self, n=name: flushed.append(n)})())
+        monkeypatch.setattr(fwk.sys, name, type("Stream", (), {"flush": lambda self, n=name: flushed.append(n)})())
     handlers[0]()
     assert flushed == ["stdout", "stderr"] and exits == [0]
 
 
 def test_waiting_for_the_figure_workers_compiles(monkeypatch, tmp_path):
-    """``_kernels_ahead``: nothing without a worker; with one, once per run: this process's kernels,
+    """``kernels_ahead``: nothing without a worker; with one, once per run: this process's kernels,
     then a wait for the worker's task only where the disk cache lacks one of its kernels; the task's
     failure (a lost or stuck worker) only means this process compiles the kernel itself."""
     import importlib
@@ -111,6 +112,7 @@ def test_waiting_for_the_figure_workers_compiles(monkeypatch, tmp_path):
     from frictionwrench.solvers import jit
 
     rep = importlib.import_module("frictionwrench.studies.reproduce")
+    fwk = importlib.import_module("frictionwrench.studies.figure_worker")
     events, cached = [], set()
 
     class Task(Future):
@@ -118,24 +120,24 @@ def test_waiting_for_the_figure_workers_compiles(monkeypatch, tmp_path):
             events.append(("result", timeout))
             raise RuntimeError("the worker is gone")
 
-    rep._declare_kernels()
-    kernels = [jit.ahead(name)[0] for name in rep.WORKER_KERNELS]
-    monkeypatch.setattr(rep, "_compile_here", lambda: events.append("here"))
+    fwk._declare_kernels()
+    kernels = [jit.ahead(name)[0] for name in fwk.WORKER_KERNELS]
+    monkeypatch.setattr(fwk, "_compile_here", lambda: events.append("here"))
     monkeypatch.setattr(jit, "_DIR", tmp_path)
     monkeypatch.setattr(jit, "cached", lambda kernel, args: kernel in cached)
-    rep._kernels_ahead(rep.Context(tmp_path))                        # no worker
+    fwk.kernels_ahead(rep.Context(tmp_path))                        # no worker
     assert events == []
     cached.update(kernels)
     ctx = rep.Context(tmp_path, kernels=Task())
-    rep._kernels_ahead(ctx)                                          # the worker's kernels cached: no wait
-    rep._kernels_ahead(ctx)                                          # and once per run
+    fwk.kernels_ahead(ctx)                                          # the worker's kernels cached: no wait
+    fwk.kernels_ahead(ctx)                                          # and once per run
     assert events == ["here"]
     cached.discard(kernels[-1])                                      # one of them not: the error is swallowed
-    rep._kernels_ahead(rep.Context(tmp_path, kernels=Task()))
-    assert events == ["here", "here", ("result", rep.AHEAD_TIMEOUT)]
+    fwk.kernels_ahead(rep.Context(tmp_path, kernels=Task()))
+    assert events == ["here", "here", ("result", fwk.AHEAD_TIMEOUT)]
     monkeypatch.setattr(jit, "_DIR", None)                           # no disk cache: nothing to wait for
-    rep._kernels_ahead(rep.Context(tmp_path, kernels=Task()))
-    assert events == ["here", "here", ("result", rep.AHEAD_TIMEOUT), "here"]
+    fwk.kernels_ahead(rep.Context(tmp_path, kernels=Task()))
+    assert events == ["here", "here", ("result", fwk.AHEAD_TIMEOUT), "here"]
 
 
 def test_the_figure_workers_first_tasks_compile_only_what_the_cache_lacks(monkeypatch):
@@ -147,28 +149,28 @@ def test_the_figure_workers_first_tasks_compile_only_what_the_cache_lacks(monkey
 
     from frictionwrench.solvers import jit
 
-    rep = importlib.import_module("frictionwrench.studies.reproduce")
-    rep._declare_kernels()
+    fwk = importlib.import_module("frictionwrench.studies.figure_worker")
+    fwk._declare_kernels()
     calls, cached = [], set()
     kernels = [lambda *a, i=i: calls.append((i, len(a))) for i in range(3)]
-    for i, (name, kernel) in enumerate(zip(rep.WORKER_KERNELS, kernels)):
+    for i, (name, kernel) in enumerate(zip(fwk.WORKER_KERNELS, kernels)):
         monkeypatch.setitem(jit._AHEAD, name, (kernel, lambda i=i: (0,) * (i + 1)))
-    lemke_kernel = jit.ahead(rep.LEMKE_KERNEL)[0]
-    monkeypatch.setattr(rep, "_mixed_solve", lambda: calls.append("lemke"))
+    lemke_kernel = jit.ahead(fwk.LEMKE_KERNEL)[0]
+    monkeypatch.setattr(fwk, "_mixed_solve", lambda: calls.append("lemke"))
     monkeypatch.setattr(jit, "_DIR", "somewhere")
     monkeypatch.setattr(jit, "cached", lambda kernel, args: kernel in cached)
     cached.add(kernels[1])
-    rep._kernels_there()
-    rep._lemke_there()                          # a cold run: Lemke's kernel is compiled by the main process
+    fwk._kernels_there()
+    fwk._lemke_there()                          # a cold run: Lemke's kernel is compiled by the main process
     assert calls == [(0, 1), (2, 3)]
     cached.update(kernels + [lemke_kernel])      # a warm one
-    rep._kernels_there()
-    rep._lemke_there()
+    fwk._kernels_there()
+    fwk._lemke_there()
     assert calls == [(0, 1), (2, 3), "lemke"]
     monkeypatch.setattr(jit, "_DIR", None)
     monkeypatch.setattr(jit, "cached", lambda kernel, args: False)    # (as it is without a cache)
-    rep._kernels_there()
-    rep._lemke_there()
+    fwk._kernels_there()
+    fwk._lemke_there()
     assert calls == [(0, 1), (2, 3), "lemke", "lemke"]
 
 

@@ -112,21 +112,9 @@ class PushingTask:
             raise InputError(f"snake must be a Snake, got {type(self.snake).__name__}")
         if not isinstance(self.obj, RigidObject):
             raise InputError(f"obj must be a RigidObject, got {type(self.obj).__name__}")
-        n = self.snake.n_links
-        if self.contacts is None:
-            c = link_index("contact_link", self.contact_link, n)
-            length = self.snake.lengths[c]
-            pos = length / 2 if self.contact_position is None else as_scalar("contact_position", self.contact_position)
-            if not 0 <= pos <= length:
-                raise InputError(f"contact_position={pos} must lie on link {c} (0 <= position <= {length} m)")
-            if self.side not in (1, -1) or isinstance(self.side, bool):
-                raise InputError(f"side must be 1 (object on the link's left) or -1 (right), got {self.side!r}")
-            set_("contacts", (Contact(c, pos, self.side),))
-        else:
-            set_("contacts", self._check_contacts(self.contacts))
+        set_("contacts", self._resolve_contacts())
         first = self.contacts[0]
-        c = first.link
-        set_("contact_link", c)
+        set_("contact_link", first.link)
         set_("contact_position", first.position)
         set_("side", first.side)
         if not isinstance(self.welded_base, (bool, np.bool_)):
@@ -141,29 +129,9 @@ class PushingTask:
                              f"{list(self.contacts)}")
         if self.ground is not None and not isinstance(self.ground, Ground):
             raise InputError(f"ground must be a Ground (or None: wheels), got {type(self.ground).__name__}")
-        if self.ground is not None and self.wheel_links:
-            raise InputError(f"a task with a ground ({self.ground.model!r}) has no wheels; got wheel_links="
-                             f"{list(self.wheel_links)}")
-        if self.wheel_links is None or self.ground is not None:
-            wheels = self._default_wheels()
-        else:
-            wheels = tuple(link_index("wheel_links", k, n) for k in self.wheel_links)
-        carrying = sorted(self.contact_links)
-        if len(set(wheels)) != len(wheels) or set(carrying) & set(wheels):
-            raise InputError(f"wheel_links must be distinct links other than the contact link"
-                             f"{'s' if len(carrying) > 1 else ''} {', '.join(map(str, carrying))}, got {list(wheels)}")
-        if self.welded_base and 0 in wheels:
-            raise InputError(f"wheel_links={list(wheels)}: link 0 is welded to the world (welded_base=True), "
-                             "a wheel on it constrains nothing")
+        wheels = self._resolve_wheels()
         set_("wheel_links", wheels)
-        if self.wheel_positions is None:
-            positions = self._default_positions(wheels)
-        else:
-            positions = tuple(as_vector("wheel_positions", self.wheel_positions, len(wheels)))
-            for k, p in zip(wheels, positions):
-                if not 0 <= p <= self.snake.lengths[k]:
-                    raise InputError(f"wheel_positions: {p} m is off link {k} (length {self.snake.lengths[k]} m)")
-        set_("wheel_positions", positions)
+        set_("wheel_positions", self._resolve_wheel_positions(wheels))
         if self.mu is None:
             set_("mu", 0.1 if self.ground is None else self.ground.reference_mu())
         set_("mu", as_scalar("mu", self.mu, nonnegative=True))
@@ -171,6 +139,49 @@ class PushingTask:
         if self.ground is not None:
             self.ground_contacts()                  # its links and positions checked against the snake
         set_("external_wrench", tuple(as_vector("external_wrench", self.external_wrench, 3)))
+
+    def _resolve_contacts(self):
+        """The contacts: ``contacts`` checked, or the paper's one contact of ``contact_link``,
+        ``contact_position`` (default: mid-link) and ``side``."""
+        if self.contacts is not None:
+            return self._check_contacts(self.contacts)
+        c = link_index("contact_link", self.contact_link, self.snake.n_links)
+        length = self.snake.lengths[c]
+        pos = length / 2 if self.contact_position is None else as_scalar("contact_position", self.contact_position)
+        if not 0 <= pos <= length:
+            raise InputError(f"contact_position={pos} must lie on link {c} (0 <= position <= {length} m)")
+        if self.side not in (1, -1) or isinstance(self.side, bool):
+            raise InputError(f"side must be 1 (object on the link's left) or -1 (right), got {self.side!r}")
+        return (Contact(c, pos, self.side),)
+
+    def _resolve_wheels(self):
+        """The wheel links (0-based): ``wheel_links`` checked, or every link without a contact (none
+        with a ground)."""
+        if self.ground is not None and self.wheel_links:
+            raise InputError(f"a task with a ground ({self.ground.model!r}) has no wheels; got wheel_links="
+                             f"{list(self.wheel_links)}")
+        if self.wheel_links is None or self.ground is not None:
+            wheels = self._default_wheels()
+        else:
+            wheels = tuple(link_index("wheel_links", k, self.snake.n_links) for k in self.wheel_links)
+        carrying = sorted(self.contact_links)
+        if len(set(wheels)) != len(wheels) or set(carrying) & set(wheels):
+            raise InputError(f"wheel_links must be distinct links other than the contact link"
+                             f"{'s' if len(carrying) > 1 else ''} {', '.join(map(str, carrying))}, got {list(wheels)}")
+        if self.welded_base and 0 in wheels:
+            raise InputError(f"wheel_links={list(wheels)}: link 0 is welded to the world (welded_base=True), "
+                             "a wheel on it constrains nothing")
+        return wheels
+
+    def _resolve_wheel_positions(self, wheels):
+        """The wheels' positions on their links (m): ``wheel_positions`` checked, or the defaults."""
+        if self.wheel_positions is None:
+            return self._default_positions(wheels)
+        positions = tuple(as_vector("wheel_positions", self.wheel_positions, len(wheels)))
+        for k, p in zip(wheels, positions):
+            if not 0 <= p <= self.snake.lengths[k]:
+                raise InputError(f"wheel_positions: {p} m is off link {k} (length {self.snake.lengths[k]} m)")
+        return positions
 
     def _check_contacts(self, contacts):
         """``contacts`` as a non-empty tuple of Contact on the snake's links, positions resolved."""

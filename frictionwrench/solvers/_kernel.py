@@ -52,210 +52,22 @@ on disk like the generic one): the compiler then unrolls the loops over rows, 1.
 1.5x faster per problem for seconds of compiling; :mod:`.kernels` decides when it pays.
 """
 
+from pathlib import Path
+
 import numpy as np
+
+from ._codes import (COMPLETE, ILL_CONDITIONED, INFEASIBLE, MAX_ITER, NOT_CONVEX, NOT_FINITE, RESCALE,  # noqa: F401
+                     SOLVED, STATUS_TEXT, UNBOUNDED)  # (STATUS_TEXT: the kernel's codes, one import)
+from ._freeblock import EPS, REFINE_COND, _chol_solve, _factor_free, _refine_chol, _singular_step  # noqa: F401
 from .jit import njit
 from .tolerances import ROUNDOFF
 
-SOLVED, MAX_ITER, UNBOUNDED, INFEASIBLE, NOT_FINITE, NOT_CONVEX, ILL_CONDITIONED, RESCALE, COMPLETE = range(9)
-#: message of each status code (index = code)
-STATUS_TEXT = (
-    "solved",
-    "iteration limit reached",
-    "unbounded: D is (numerically) singular and c is not in its range on the free set",
-    "infeasible bounds: lo > hi",
-    "non-finite data or result",
-    "D is not positive semidefinite",
-    "inaccurate: D is ill-conditioned on the free set (estimated forward error of lam above tolerance)",
-    "data beyond 2^+-500: to be solved again scaled",
-    "needs the complete kernel (a singular or ill-conditioned free block): to be solved again by it",
-)
+#: the other source files of the kernels here (their disk cache is stamped with these too)
+SOURCES = tuple(str(Path(__file__).with_name(f)) for f in ("_freeblock.py", "_codes.py"))
+
 CACHE_N = 9   #: largest n whose free-block factors are kept (2^n slots of n x n)
 UNROLL_N = 9  #: largest n with a kernel version compiled for its value (n = 1: 1.5x faster, n = 9: 1.1x)
-PIVOT_TOL = 1e-14  #: Cholesky pivot, relative to its own diagonal, below which a free block is singular
-EIG_CUT = 1e-14  #: eigenvalue of the Jacobi-scaled free block, relative to its largest, counted as zero
-REFINE_COND = 1e6  #: condition bound above which the solves on a free block are refined
-MAX_REFINE = 8  #: most refinement steps per solve
-EPS = 2.220446049250313e-16
 TINY, HUGE = 2.0 ** -500, 2.0 ** 500  #: data scales solved here; beyond: RESCALE
-
-
-@njit(inline="always")
-def _two_prod(a, b):
-    """``a * b`` as ``p + e`` exactly (Dekker's splitting)."""
-    p = a * b
-    t = 134217729.0 * a
-    ah = t - (t - a)
-    al = a - ah
-    t = 134217729.0 * b
-    bh = t - (t - b)
-    bl = b - bh
-    return p, ((ah * bh - p) + ah * bl + al * bh) + al * bl
-
-
-@njit(inline="always")
-def _two_sum(a, b):
-    s = a + b
-    bb = s - a
-    return s, (a - (s - bb)) + (b - bb)
-
-
-@njit()
-def _residual_dd(Dk, ck, z, free, m, r):
-    """``r_a = -(c_i + sum_j D_ij z_j)`` for the rows ``i = free[a]``, summed in double-double."""
-    n = z.size
-    for a in range(m):
-        i = free[a]
-        s, comp = -ck[i], 0.0
-        for j in range(n):
-            p, e = _two_prod(Dk[i, j], z[j])
-            s, e2 = _two_sum(s, -p)
-            comp += e2 - e
-        r[a] = s + comp
-
-
-@njit()
-def _refine_chol(Dk, ck, x, free, m, y, L, rd):
-    """Iterative refinement of ``D_FF y = -(c_F + D_FB x_B)`` with the Cholesky factor
-    ``L`` (reciprocal diagonal ``rd``); returns the last relative correction in the
-    Jacobi-scaled norm (the forward-error estimate), 1 if it diverges."""
-    z = x.copy()
-    r = np.empty(m)
-    prev = np.inf
-    for it in range(MAX_REFINE):
-        for a in range(m):
-            z[free[a]] = y[a]
-        _residual_dd(Dk, ck, z, free, m, r)
-        for i in range(m):
-            t = r[i]
-            for q in range(i):
-                t -= L[i, q] * r[q]
-            r[i] = t * rd[i]
-        for i in range(m - 1, -1, -1):
-            t = r[i]
-            for q in range(i + 1, m):
-                t -= L[q, i] * r[q]
-            r[i] = t * rd[i]
-        num, den = 0.0, 0.0
-        for a in range(m):
-            sd = np.sqrt(Dk[free[a], free[a]])
-            num = max(num, abs(r[a]) * sd)
-            y[a] += r[a]
-            den = max(den, abs(y[a]) * sd)
-        delta = num / den if den > 0.0 else num
-        if delta <= 2.0 * EPS:
-            return delta
-        if delta > 0.5 * prev:
-            return delta if delta < 1.0 else 1.0
-        prev = delta
-    return prev
-
-
-@njit()
-def _condition_bound(Dk, free, m, L, rd):
-    """``m sum_a D_aa (D_FF^-1)_aa`` from the Cholesky factor: an upper bound of the
-    condition number of the Jacobi-scaled block, at most ``m^2`` times the true one."""
-    u = np.empty(m)
-    total = 0.0
-    for a in range(m):
-        ss = 0.0
-        for k in range(a, m):  # u = L^-1 e_a
-            t = 1.0 if k == a else 0.0
-            for q in range(a, k):
-                t -= L[k, q] * u[q]
-            u[k] = t * rd[k]
-            ss += u[k] * u[k]
-        total += Dk[free[a], free[a]] * ss
-    return m * total
-
-
-@njit()
-def _singular_step(D, c, x, free, m, y):
-    """Step on a singular free set: least-change minimizer, or a descent ray, from the
-    eigendecomposition of the Jacobi-scaled block.
-
-    On return ``y[:m]`` holds the target point (or a point along the ray) for the
-    free variables. Returns ``(status, forward-error estimate)``: SOLVED, UNBOUNDED
-    (``y - x_F`` is a zero-curvature descent ray) or NOT_CONVEX.
-    """
-    n = D.shape[0]
-    M = np.empty((m, m))
-    sc = np.empty(m)
-    g = np.empty(m)  # the gradient of the Jacobi-scaled subspace objective at x
-    gscale = 0.0  # the size of its terms: its round-off scale
-    for a in range(m):
-        i = free[a]
-        if D[i, i] < 0.0:
-            return NOT_CONVEX, 1.0
-        sc[a] = 1.0 / np.sqrt(D[i, i]) if D[i, i] > 0.0 else 1.0
-    for a in range(m):
-        i = free[a]
-        t = c[i]
-        s = abs(c[i])
-        for j in range(n):
-            t += D[i, j] * x[j]
-            s += abs(D[i, j] * x[j])
-        g[a] = sc[a] * t
-        gscale = max(gscale, sc[a] * s)
-        for b in range(m):
-            M[a, b] = sc[a] * D[i, free[b]] * sc[b]
-    evals, evecs = np.linalg.eigh(M)
-    top = max(evals[m - 1], 0.0)
-    if evals[0] < -1e-11 * top or (top == 0.0 and evals[0] < 0.0):
-        return NOT_CONVEX, 1.0
-    cut = EIG_CUT * top  # eigenvalues at round-off level count as zero
-    low = np.inf
-    step = np.zeros(m)
-    null_part = np.zeros(m)
-    for k in range(m):
-        proj = 0.0
-        for a in range(m):
-            proj += evecs[a, k] * g[a]
-        if evals[k] > cut:
-            low = min(low, evals[k])
-            for a in range(m):
-                step[a] -= evecs[a, k] * proj / evals[k]
-        else:
-            for a in range(m):
-                null_part[a] -= evecs[a, k] * proj
-    nn = 0.0
-    for a in range(m):
-        nn = max(nn, abs(null_part[a]))
-    if nn > 1e-10 * gscale and nn > 0.0:  # a null-space gradient above round-off: a descent ray
-        for a in range(m):  # without the eigenvectors' round-off, which would meet far bounds
-            y[a] = x[free[a]] + sc[a] * (null_part[a] if abs(null_part[a]) > 1e-10 * nn else 0.0)
-        return UNBOUNDED, 0.0
-    for a in range(m):
-        y[a] = x[free[a]] + sc[a] * step[a]
-    kappa = top / low if low < np.inf else 1.0
-    if kappa <= REFINE_COND:
-        return SOLVED, kappa * EPS
-    z = x.copy()  # refine on the range of the block: residuals in double-double
-    r = np.empty(m)
-    prev = np.inf
-    delta = 1.0
-    for it in range(MAX_REFINE):
-        for a in range(m):
-            z[free[a]] = y[a]
-        _residual_dd(D, c, z, free, m, r)
-        num, den = 0.0, 0.0
-        for a in range(m):
-            step[a] = 0.0
-        for k in range(m):
-            if evals[k] > cut:
-                proj = 0.0
-                for a in range(m):
-                    proj += evecs[a, k] * sc[a] * r[a]
-                for a in range(m):
-                    step[a] += evecs[a, k] * proj / evals[k]
-        for a in range(m):
-            num = max(num, abs(step[a]))
-            y[a] += sc[a] * step[a]
-            den = max(den, abs(y[a]) / sc[a])
-        delta = num / den if den > 0.0 else num
-        if delta <= 2.0 * EPS or delta > 0.5 * prev:
-            break
-        prev = delta
-    return SOLVED, min(delta, 1.0)
 
 
 @njit()
@@ -275,31 +87,6 @@ def _matrix_scales(D):
                 break
         out[m] = s
     return out
-
-
-@njit(inline="always")
-def _factor_free(Dk, free, m, L, rd, flag, kappa, slot):
-    """Cholesky factor ``L`` (reciprocal diagonal ``rd``) of the block of ``Dk`` on the rows
-    ``free[:m]``; ``flag[slot]`` becomes 1, or 2 if a pivot is below ``PIVOT_TOL`` times its
-    own diagonal; ``kappa[slot]`` the condition bound of the factored block."""
-    flag[slot] = 1
-    for j in range(m):
-        djj = Dk[free[j], free[j]]
-        s = djj
-        for q in range(j):
-            s -= L[j, q] * L[j, q]
-        if not s > PIVOT_TOL * djj or djj <= 0.0:
-            flag[slot] = 2
-            return
-        d = np.sqrt(s)
-        L[j, j] = d
-        rd[j] = 1.0 / d
-        for i in range(j + 1, m):
-            t = Dk[free[i], free[j]]
-            for q in range(j):
-                t -= L[i, q] * L[j, q]
-            L[i, j] = t * rd[j]
-    kappa[slot] = _condition_bound(Dk, free, m, L, rd)
 
 
 @njit(inline="always")
@@ -361,13 +148,15 @@ def _check_one(Dk, ck, lok, hik, xk, wk, ak, unroll, idiag, ibox):
     return res, rel
 
 
-@njit(nogil=True)
+@njit(nogil=True, depends=SOURCES)
 def _solve_range(D, c, lo, hi, dscale, tol, ftol, max_iter, start, stop, x, w, active, residual, rel,
                  ferr, status, iters, unroll, complete):
     """Solve and check problems ``start:stop`` of a batch (see :func:`.kernels.solve_batch`).
 
     One serial loop with everything inlined (a call with array arguments costs
     reference counting per problem), the check of :func:`_check_range` included.
+    Long on purpose: split into inline helpers (the ratio test, the step, the subspace solve)
+    it ran markedly slower per problem at small ``n`` (measured for issue 24, in its closing note).
     ``state``: -1 lower, 0 free, 1 upper, 2 fixed. ``Lc``, ``rdc`` hold Cholesky factors
     (and reciprocal diagonals) of free blocks ``D_FF`` keyed by the free set, ``kap``
     their condition bounds, ``flag`` 0 unknown, 1 factored, 2 singular; they are reset
@@ -444,7 +233,7 @@ def _solve_range(D, c, lo, hi, dscale, tol, ftol, max_iter, start, stop, x, w, a
             full = (1 << n) - 1
             if flag[full] == 0:
                 _factor_free(D[kd], rows, n, Lc[full], rdc[full], flag, kap, full)
-            if flag[full] == 1:
+            if flag[full] == 1:  # (written out: reading -c in place measured faster than _chol_solve)
                 for i in range(n):
                     t = -c[k, i]
                     for q in range(i):
@@ -507,16 +296,7 @@ def _solve_range(D, c, lo, hi, dscale, tol, ftol, max_iter, start, stop, x, w, a
             if m > 0 and flag[slot] == 0:
                 _factor_free(D[kd], free, m, Lc[slot], rdc[slot], flag, kap, slot)
             if m > 0 and flag[slot] == 1:  # y <- (L L^T)^-1 y
-                for i in range(m):
-                    t = y[i]
-                    for q in range(i):
-                        t -= Lc[slot, i, q] * y[q]
-                    y[i] = t * rdc[slot, i]
-                for i in range(m - 1, -1, -1):
-                    t = y[i]
-                    for q in range(i + 1, m):
-                        t -= Lc[slot, q, i] * y[q]
-                    y[i] = t * rdc[slot, i]
+                _chol_solve(Lc, rdc, slot, y, m)
                 fe = kap[slot] * EPS
                 if kap[slot] > REFINE_COND:
                     if complete is None:
@@ -564,20 +344,7 @@ def _solve_range(D, c, lo, hi, dscale, tol, ftol, max_iter, start, stop, x, w, a
                 x[k, i] = min(max(y[a], lo[kb, i]), hi[kb, i])
             # at a subspace minimizer: free the bound whose multiplier is most wrongly signed
             # (above tol times the size of its row's terms; compared in the Jacobi-scaled variables)
-            worst = -1
-            worst_v = 0.0
-            for b in range(nb):
-                i = bound[b]
-                if state[i] == -1 or state[i] == 1:
-                    wi = c[k, i]
-                    si = abs(c[k, i])
-                    for j in range(n):
-                        p = D[kd, i, j] * x[k, j]
-                        wi += p
-                        si += abs(p)
-                    v = -wi if state[i] == -1 else wi
-                    if v > tol * si and v * jac[i] > worst_v:
-                        worst, worst_v = i, v * jac[i]
+            worst = _worst_bound(D, kd, c, x, k, state, bound, nb, n, tol, jac)
             if worst < 0:
                 status[k] = SOLVED
                 iters[k] = it + 1
@@ -598,6 +365,27 @@ def _solve_range(D, c, lo, hi, dscale, tol, ftol, max_iter, start, stop, x, w, a
 
 
 @njit(inline="always")
+def _worst_bound(D, kd, c, x, k, state, bound, nb, n, tol, jac):
+    """At a subspace minimizer: the bound row whose multiplier is most wrongly signed (above ``tol``
+    times the size of its row's terms; compared in the Jacobi-scaled variables), or -1 (solved)."""
+    worst = -1
+    worst_v = 0.0
+    for b in range(nb):
+        i = bound[b]
+        if state[i] == -1 or state[i] == 1:
+            wi = c[k, i]
+            si = abs(c[k, i])
+            for j in range(n):
+                p = D[kd, i, j] * x[k, j]
+                wi += p
+                si += abs(p)
+            v = -wi if state[i] == -1 else wi
+            if v > tol * si and v * jac[i] > worst_v:
+                worst, worst_v = i, v * jac[i]
+    return worst
+
+
+@njit(inline="always")
 def _reciprocals(Dk, lok, hik, jac, idiag, ibox, matrix):
     """Per row: ``jac = 1 / sqrt(D_ii)``, ``idiag = 1 / D_ii`` (``matrix``), else ``ibox``."""
     for i in range(Dk.shape[0]):
@@ -611,7 +399,7 @@ def _reciprocals(Dk, lok, hik, jac, idiag, ibox, matrix):
             ibox[i] = 1.0 / b if finite and b > 0.0 else 0.0
 
 
-@njit(nogil=True)
+@njit(nogil=True, depends=SOURCES)
 def _check_range(D, c, lo, hi, start, stop, x, w, active, residual, rel):
     """The check of :func:`_check_one` on problems ``start:stop`` (the same lines close each
     problem of :func:`_solve_range`)."""

@@ -15,7 +15,7 @@ compiling (:mod:`.kernels`: the same bits on every path).
 """
 
 from .kernels import solve_batch
-from ._kernel import RESCALE, STATUS_TEXT
+from ._codes import RESCALE, STATUS_TEXT
 from .backend import BackendOutput, Capabilities
 
 

@@ -34,6 +34,23 @@ def _psd(S):
     return np.linalg.eigvalsh(S).min() >= -1e-12 * max(np.abs(S).max(), 1e-300)
 
 
+def _monotone(solver, backend, M, q, options, tols):
+    """The monotone LCPs ``(M, q)`` through the convex QP of the module docstring, one problem at a
+    time: ``(z, code, messages)``."""
+    opts = options_for(solver, backend, options)
+    if options.get("tol") is None and tols.lcp is not None and "tol" in backend.options:
+        opts["tol"] = tols.lcp
+    N = q.shape[0]
+    g = N // M.shape[0]
+    z = np.empty((N, q.shape[1]))
+    status = np.empty(N, dtype=object)
+    for k in range(N):
+        Mk = M[k // g]
+        z[k], status[k] = backend.solve_qp(Mk + Mk.T, q[k], -Mk, q[k], **opts)
+    out = BackendOutput.from_strings(z, status)
+    return out.lam, out.code, out.messages
+
+
 def solve_lcp(M, q, solver="lemke", accept_tol=None, **options):
     """Solve ``w = M z + q, z >= 0, w >= 0, z^T w = 0`` (one problem or a batch).
 
@@ -82,17 +99,7 @@ def solve_lcp(M, q, solver="lemke", accept_tol=None, **options):
         raise InputError(f"solver {solver!r} solves monotone LCPs only (M + M^T positive semidefinite); "
                          f"use solver='lemke' for this M")
     else:
-        opts = options_for(solver, backend, options)
-        if options.get("tol") is None and tols.lcp is not None and "tol" in backend.options:
-            opts["tol"] = tols.lcp
-        g = N // M.shape[0]
-        z = np.empty((N, p))
-        status = np.empty(N, dtype=object)
-        for k in range(N):
-            Mk = M[k // g]
-            z[k], status[k] = backend.solve_qp(Mk + Mk.T, q2[k], -Mk, q2[k], **opts)
-        out = BackendOutput.from_strings(z, status)
-        z, code, messages = out.lam, out.code, out.messages
+        z, code, messages = _monotone(solver, backend, M, q2, options, tols)
     z = np.clip(np.asarray(z, dtype=float), 0.0, np.inf)
     w, active, residual, rel = check_batch(M, q2, lo, hi, np.ascontiguousarray(z))
     code = np.asarray(code).astype(np.int16)

@@ -204,16 +204,8 @@ def solve_box_lcp(D, c, lo, hi, solver="exact", accept_tol=None, **options):
     if caps.symmetric_only and not caps.self_checked:
         _require_psd(D, solver)
     if caps.self_checked:
-        out = backend.solve(D, c2, lo, hi, ftol=tols.forward, **opts)
-        w, active, residual, rel, ferr = out.check
-        lam, code, messages = out.lam, out.code, out.messages
-        again = np.flatnonzero(code == backend.RESCALE)
-        if again.size:  # data beyond the kernel's range: solved again equilibrated
-            g, gb = N // D.shape[0], N // lo.shape[0]
-            sub = _solve_checked(backend, D[again // g], c2[again], lo[again // gb], hi[again // gb], opts, tols,
-                                 accept, scaled=True)
-            for arr, new in zip((lam, w, active, residual, rel, ferr, code), sub):
-                arr[again] = new
+        lam, w, active, residual, rel, ferr, code, messages, out = _solve_self_checked(
+            backend, D, c2, lo, hi, opts, tols, accept)
     else:
         lam, w, active, residual, rel, ferr, code, messages, out = _solve_checked(
             backend, D, c2, lo, hi, opts, tols, accept, scaled=caps.equilibrate, full=True)
@@ -226,6 +218,23 @@ def solve_box_lcp(D, c, lo, hi, solver="exact", accept_tol=None, **options):
     out.info["solve_time"] = time.perf_counter() - t0
     out.info["forward_error"] = ferr
     return wrap_result(lam, w, active, residual, rel, code, messages, solver, out.info, single)
+
+
+def _solve_self_checked(backend, D, c, lo, hi, opts, tols, accept):
+    """Solve with a backend that checks its own answers (``exact``); the problems whose data lie
+    beyond its kernel's range (``RESCALE``) again, equilibrated (:func:`_solve_checked`)."""
+    N = c.shape[0]
+    out = backend.solve(D, c, lo, hi, ftol=tols.forward, **opts)
+    w, active, residual, rel, ferr = out.check
+    lam, code = out.lam, out.code
+    again = np.flatnonzero(code == backend.RESCALE)
+    if again.size:
+        g, gb = N // D.shape[0], N // lo.shape[0]
+        sub = _solve_checked(backend, D[again // g], c[again], lo[again // gb], hi[again // gb], opts, tols,
+                             accept, scaled=True)
+        for arr, new in zip((lam, w, active, residual, rel, ferr, code), sub):
+            arr[again] = new
+    return lam, w, active, residual, rel, ferr, code, out.messages, out
 
 
 def _solve_checked(backend, D, c, lo, hi, opts, tols, accept, scaled, full=False):

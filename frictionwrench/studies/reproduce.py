@@ -13,12 +13,8 @@ on; :func:`reproduce` waits for every file before it returns, and a file's error
 The object-friction step also computes one of its sweeps there.
 """
 
-import atexit
-import multiprocessing
-import os
-import sys
 import time
-from concurrent.futures import Future, ProcessPoolExecutor
+from concurrent.futures import Future
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -26,12 +22,12 @@ import numpy as np
 
 from ..io import load_problem
 from ..io.output import run_metadata, write_json, write_text
-from ..solvers import jit
 from .summary import PAPER, findings, friction_for_psi, summary_table
 from .mu_crit_map import mu_crit_map, mu_crit_summary, write_mu_crit_csv
 from .sweep import sweep, write_sweep
 from .torque_map import torque_map
-from .pool import check_workers, ctrl_c_for_the_caller, worker_start
+from .figure_worker import kernels_ahead, start_figure_worker
+from .pool import check_workers
 
 #: the problems of the case study: the 2-joint snake (Table I) and the 4-joint one (Fig. 2(e))
 PROBLEMS = {"2joint": "reyes2017", "4joint": "reyes2017_4joint"}
@@ -76,7 +72,7 @@ class Context:
         """The sweep of problem ``key`` in ``scenario`` (computed once, written as CSV + JSON: the
         CSV's path joins ``files``)."""
         if (key, scenario) not in self.sweeps:
-            _kernels_ahead(self)                # (the first time:) the kernels of a cold run, on both cores
+            kernels_ahead(self)                 # (the first time:) the kernels of a cold run, on both cores
             label = f"sweep {PROBLEMS[key]} scenario {scenario}"
             report = None if self.progress is None else (lambda d, t: self.progress(label, d, t))
             result = sweep(self.problem(key), scenario, grid_deg=self.grids.get(key), progress=report,
@@ -165,7 +161,7 @@ def step_object_friction(ctx):
                                   write_object_friction_csv)
 
     problem, grid = ctx.problem("2joint"), ctx.grids.get("2joint")
-    _kernels_ahead(ctx)             # (where no sweep came before:) Lemke's kernel compiled here, not twice
+    kernels_ahead(ctx)              # (where no sweep came before:) Lemke's kernel compiled here, not twice
     last = (2, MU_OBJECT[-1])       # one of the three costly sweeps, in the worker (where there is one) meanwhile
     far = ctx.submit(object_friction_sweep, problem, *last, grid_deg=grid)
     study = object_friction(problem, grid_deg=grid, given={last: far})
@@ -262,123 +258,6 @@ STEPS = [
 ]
 
 
-def _load_plotting():
-    """Import what the figures need (the worker's third task, after the kernels', during the sweeps)."""
-    from ..plotting import continuation, figures, object_friction  # noqa: F401
-    from ..plotting.canvas import require_matplotlib
-
-    require_matplotlib()
-
-
-#: the kernels the figure worker compiles in a first (cold) run (declared with ``njit(example=...)``,
-#: :func:`~frictionwrench.solvers.jit.ahead`): the exact ``Omega_max``'s (:mod:`~frictionwrench.metrics.
-#: linear_max`) and the branch and bound's trust-region kernels, about as long to compile as the
-#: kernels this process compiles meanwhile (:func:`_compile_here`)
-WORKER_KERNELS = ("max_linear", "sphere_multiplier", "dual_bound")
-#: Lemke's kernel, which the figure worker's sweep of step "object friction" runs
-LEMKE_KERNEL = "_solve_lcp_range"
-
-
-def _declare_kernels():
-    """Import the modules that declare :data:`WORKER_KERNELS` and :data:`LEMKE_KERNEL`."""
-    from ..metrics import linear_max, quadratic  # noqa: F401
-    from ..solvers import mixed  # noqa: F401
-
-
-def _mixed_solve():
-    """One mixed box-and-cone solve, compiled (rows: normal 0, tangent 1, wheel 2): compiles or loads
-    Lemke's kernel (step "object friction")."""
-    from ..solvers import compiled
-    from ..solvers.mixed import solve_mixed
-
-    D = np.array([[[2.0, 0.5, 0.1], [0.5, 1.5, 0.2], [0.1, 0.2, 1.0]]])
-    compiled(solve_mixed, D, np.array([[-1.0, 0.3, 0.2]]), np.array([[0.0, -np.inf, -0.5]]),
-             np.array([[np.inf, np.inf, 0.5]]), np.array([0]), np.array([1]), np.array([0.2]))
-
-
-def _kernels_there():
-    """The figure worker's first task: compile each kernel of :data:`WORKER_KERNELS` that the disk
-    cache lacks. What it holds is not loaded (the worker never calls these kernels itself), and
-    nothing is done without a disk cache (a compiled kernel would stay in the worker)."""
-    _declare_kernels()
-    jit.compile_ahead(WORKER_KERNELS)
-
-
-def _lemke_there():
-    """The figure worker's second task: load Lemke's kernel for the worker's own sweep of step
-    "object friction" where the disk cache holds it (a process's first kernel load takes about 0.4 s
-    more: better now, while the main process runs the sweeps, than then), or compile it where there
-    is no disk cache. In a first (cold) run the main process compiles it (:func:`_compile_here`)."""
-    _declare_kernels()
-    if not jit.missing(LEMKE_KERNEL):
-        _mixed_solve()
-
-
-def _compile_here():
-    """The kernels this process compiles (or loads) while the worker compiles its own
-    (:func:`_kernels_there`): the box-LCP kernel and Lemke's (:func:`_mixed_solve`), both used here
-    later in any case."""
-    from ..solvers import compiled, solve_box_lcp
-
-    compiled(solve_box_lcp, np.eye(3) * 2.0, np.array([-1.0, 0.5, 0.2]), np.zeros(3), np.ones(3))
-    _mixed_solve()
-
-
-def _kernels_ahead(ctx):
-    """Once per run with a figure worker, before the first step that needs the kernels: compile (or
-    load) this process's kernels (:func:`_compile_here`), then, where the worker compiles its own (a
-    first, cold run: they are not in the disk cache yet), wait for them, so that this process loads
-    them rather than compile them a second time. A failed, lost or stuck worker only means this
-    process compiles them itself. Without a worker: nothing (each kernel is compiled where needed)."""
-    task, ctx.kernels = ctx.kernels, None
-    if task is None:
-        return
-    _compile_here()
-    _declare_kernels()
-    if any(jit.missing(name) for name in WORKER_KERNELS):
-        try:
-            task.result(timeout=AHEAD_TIMEOUT)
-        except Exception:  # noqa: BLE001 -- only a head start: compile them here
-            pass
-
-
-#: longest wait (s) for the kernels the figure worker compiles (each takes seconds); then this
-#: process compiles them itself
-AHEAD_TIMEOUT = 300.0
-
-
-def _figure_worker_start():
-    """Initializer of the figure worker: a study's worker (:func:`worker_start`) whose exit skips the
-    interpreter's teardown of matplotlib and numba (tenths of a second that ``reproduce`` would wait
-    for): it exits when ``reproduce`` is done with it, every result sent and every file renamed. Its
-    exit code is then 0; a task's error reaches ``reproduce`` through the task's Future."""
-    worker_start()
-    atexit.register(_exit_now)
-
-
-def _exit_now():
-    sys.stdout.flush()
-    sys.stderr.flush()
-    os._exit(0)
-
-
-def _figure_worker():
-    """One spawned worker process (figures, tables, a sweep of the object-friction step: everything
-    :meth:`Context.submit` sends) and the Future of its first task, or (None, None) where processes
-    cannot be made here; that task compiles the kernels of a cold run that this
-    process does not (:func:`_kernels_there`), the next ones load Lemke's kernel (:func:`_lemke_there`)
-    and the plotting modules."""
-    try:
-        pool = ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("spawn"), initializer=_figure_worker_start)
-        with ctrl_c_for_the_caller():       # the process starts with the first task
-            kernels = pool.submit(_kernels_there)
-            pool.submit(_lemke_there)
-            pool.submit(_load_plotting)
-    except (OSError, NotImplementedError):   # no semaphores or processes in this environment
-        return None, None
-    return pool, kernels
-
-
 def reproduce(out="frictionwrench-reproduction", *, grids=None, map_points=201, progress=None, steps=None,
               workers=1, figure_worker=False):
     """Run the case study into folder ``out``; returns the :class:`Context` (files, sweeps, timings).
@@ -401,7 +280,7 @@ def reproduce(out="frictionwrench-reproduction", *, grids=None, map_points=201, 
         require_matplotlib()
     ctx = Context(Path(out), dict(grids or {}), map_points, progress, workers=check_workers(workers))
     ctx.out.mkdir(parents=True, exist_ok=True)
-    ctx.pool, ctx.kernels = _figure_worker() if figure_worker else (None, None)
+    ctx.pool, ctx.kernels = start_figure_worker() if figure_worker else (None, None)
     try:
         for step in STEPS if steps is None else steps:
             t = time.perf_counter()

@@ -31,51 +31,13 @@ def polish(D, c, lo, hi, scale, balls, lam, near=0.0, iterations=20):
     if not np.all(np.isfinite(lam)):
         return None
     n = c.size
-    d = np.maximum(np.diagonal(D), np.finfo(float).tiny)
-    w = D @ lam + c
+    at_lo, at_hi, sliding, nu = _pattern(D, c, lo, hi, scale, balls, lam, near)
     box = scale == 0
-    y = lam - w / d
-    size = np.max(np.abs(lam), initial=0.0)
-    at_lo = box & ((y <= lo) | (lam - lo <= near * size))
-    at_hi = box & ((y >= hi) | (hi - lam <= near * size)) & ~at_lo
     free = box & ~at_lo & ~at_hi
-    sliding = []
-    for R in balls:
-        s = scale[R]
-        x, step = lam[R] / s, s * w[R] / np.max(s ** 2 * d[R])
-        if np.linalg.norm(x - step) > 1 or (near > 0 and np.linalg.norm(x) >= 1 - near):
-            sliding.append(R)
     stick = [R for R in balls if not any(R is S for S in sliding)]
-    nu = np.array([max(0.0, -float(np.mean(scale[R] ** 2 * w[R] / np.where(lam[R] != 0, lam[R], np.inf))))
-                   for R in sliding])
     bound = np.where(at_lo, lo, np.where(at_hi, hi, 0.0))
-    m = len(sliding)
     for _ in range(iterations):
-        w = D @ lam + c
-        F, J = [], []
-        for i in np.flatnonzero(free):
-            F.append(w[i])
-            J.append(np.concatenate([D[i], np.zeros(m)]))
-        for i in np.flatnonzero(at_lo | at_hi):
-            F.append(lam[i] - bound[i])
-            J.append(np.concatenate([np.eye(n)[i], np.zeros(m)]))
-        for R in stick:
-            for r in R:
-                F.append(w[r])
-                J.append(np.concatenate([D[r], np.zeros(m)]))
-        for j, R in enumerate(sliding):
-            s2 = scale[R] ** 2
-            for r, sr2 in zip(R, s2):
-                e = np.zeros(m)
-                e[j] = lam[r]
-                row = sr2 * D[r] + nu[j] * np.eye(n)[r]
-                F.append(sr2 * w[r] + nu[j] * lam[r])
-                J.append(np.concatenate([row, e]))
-            g = np.zeros(n)
-            g[R] = 2 * lam[R] / s2
-            F.append(np.sum(lam[R] ** 2 / s2) - 1)
-            J.append(np.concatenate([g, np.zeros(m)]))
-        F, J = np.array(F), np.array(J)
+        F, J = _equations(D, c, scale, lam, nu, free, at_lo | at_hi, bound, stick, sliding)
         # each equation against its own terms, so that rows of every unit weigh alike
         size = np.abs(J) @ np.abs(np.concatenate([lam, nu])) + np.abs(F) + np.finfo(float).tiny
         delta = np.linalg.lstsq(J / size[:, None], -F / size, rcond=None)[0]
@@ -88,3 +50,56 @@ def polish(D, c, lo, hi, scale, balls, lam, near=0.0, iterations=20):
     for j, R in enumerate(sliding):
         out[next(b for b, S in enumerate(balls) if S is R)] = nu[j]
     return np.where(box, np.clip(lam, lo, hi), lam), out
+
+
+def _pattern(D, c, lo, hi, scale, balls, lam, near):
+    """The pattern ``lam`` points to: the box rows at their lower and upper bounds (bool (n,)), the
+    sliding balls (their row arrays) and a first estimate of their multipliers."""
+    d = np.maximum(np.diagonal(D), np.finfo(float).tiny)
+    w = D @ lam + c
+    box = scale == 0
+    y = lam - w / d
+    size = np.max(np.abs(lam), initial=0.0)
+    at_lo = box & ((y <= lo) | (lam - lo <= near * size))
+    at_hi = box & ((y >= hi) | (hi - lam <= near * size)) & ~at_lo
+    sliding = []
+    for R in balls:
+        s = scale[R]
+        x, step = lam[R] / s, s * w[R] / np.max(s ** 2 * d[R])
+        if np.linalg.norm(x - step) > 1 or (near > 0 and np.linalg.norm(x) >= 1 - near):
+            sliding.append(R)
+    nu = np.array([max(0.0, -float(np.mean(scale[R] ** 2 * w[R] / np.where(lam[R] != 0, lam[R], np.inf))))
+                   for R in sliding])
+    return at_lo, at_hi, sliding, nu
+
+
+def _equations(D, c, scale, lam, nu, free, fixed, bound, stick, sliding):
+    """The pattern's equations ``F = 0`` at ``(lam, nu)`` and their Jacobian ``J``: ``w_i = 0`` on the
+    free rows and the sticking balls, ``lam_i = bound_i`` on the fixed rows, and on each sliding ball
+    ``s_r^2 w_r + nu lam_r = 0`` with ``sum lam_r^2 / s_r^2 = 1``."""
+    n, m = c.size, len(sliding)
+    w = D @ lam + c
+    F, J = [], []
+    for i in np.flatnonzero(free):
+        F.append(w[i])
+        J.append(np.concatenate([D[i], np.zeros(m)]))
+    for i in np.flatnonzero(fixed):
+        F.append(lam[i] - bound[i])
+        J.append(np.concatenate([np.eye(n)[i], np.zeros(m)]))
+    for R in stick:
+        for r in R:
+            F.append(w[r])
+            J.append(np.concatenate([D[r], np.zeros(m)]))
+    for j, R in enumerate(sliding):
+        s2 = scale[R] ** 2
+        for r, sr2 in zip(R, s2):
+            e = np.zeros(m)
+            e[j] = lam[r]
+            row = sr2 * D[r] + nu[j] * np.eye(n)[r]
+            F.append(sr2 * w[r] + nu[j] * lam[r])
+            J.append(np.concatenate([row, e]))
+        g = np.zeros(n)
+        g[R] = 2 * lam[R] / s2
+        F.append(np.sum(lam[R] ** 2 / s2) - 1)
+        J.append(np.concatenate([g, np.zeros(m)]))
+    return np.array(F), np.array(J)
