@@ -6,20 +6,21 @@ from .errors import InputError
 
 
 def real_array(name, value):
-    """``value`` as a float ndarray; booleans, strings and complex numbers (which numpy would turn
-    into 0/1, parse, or cut to their real part) raise an error naming ``name``."""
+    """``value`` as a float ndarray; booleans, strings, complex numbers (which numpy would turn into
+    0/1, parse, or cut to their real part) and ragged nested lists raise an error naming ``name``."""
+    text = repr(value)
+    brief = text if len(text) <= 60 else text[:57] + "..."
     try:
         raw = np.asarray(value)
-    except (TypeError, ValueError):
-        raw = None
-    if raw is not None and raw.dtype.kind in "bUSc":
+    except (TypeError, ValueError) as exc:  # ragged nested lists
+        raise InputError(f"{name} must be a rectangular array of real numbers, got {brief} ({exc})") from None
+    if raw.dtype.kind in "bUSc":
         what = {"b": "booleans", "U": "strings", "S": "strings", "c": "complex numbers"}[raw.dtype.kind]
-        text = repr(value)
-        raise InputError(f"{name} must be real numbers, got {what}: {text if len(text) <= 60 else text[:57] + '...'}")
+        raise InputError(f"{name} must be real numbers, got {what}: {brief}")
     try:
-        return np.asarray(value, dtype=float)
+        return raw.astype(float, copy=False)
     except (TypeError, ValueError):
-        raise InputError(f"{name} must be a list of numbers, got {value!r}") from None
+        raise InputError(f"{name} must be real numbers, got {brief}") from None
 
 
 def as_vector(name, value, length=None, *, positive=False, nonnegative=False):

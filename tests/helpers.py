@@ -1,10 +1,14 @@
-"""Shared builders for the tests: random snakes and tasks, and an independent Pinocchio model."""
+"""Shared builders for the tests: random snakes and tasks, an independent Pinocchio model, box-LCP
+cases (random, badly scaled, ill-conditioned) and checks, and the kernels' dispatch for a test."""
 
 import numpy as np
+import pytest
+from lcp_reference import solve_exact
 
 from frictionwrench import PushingTask, RigidObject, Snake
 from frictionwrench.contact import ContactSystem
-from frictionwrench.solvers import solve_box_lcp
+from frictionwrench.errors import SolverNotAvailable
+from frictionwrench.solvers import registry, solve_box_lcp
 
 
 def random_snake(rng, n_links, base_point=None):
@@ -376,3 +380,61 @@ def cold_dispatch(**budgets):
 def run_sizes(dispatch, name=None):
     """The sizes of the compiled runs a recording dispatch made (of kernel ``name`` only, if given)."""
     return [stop - start for key, start, stop in dispatch.runs if name is None or key[0] == name]
+
+
+# -- box LCPs ------------------------------------------------------------------------------
+def random_box_lcp(rng, n, psd_rank=None):
+    A = rng.normal(size=(n, n if psd_rank is None else psd_rank))
+    D = A @ A.T + (0.05 * np.eye(n) if psd_rank is None else 0)
+    c = rng.normal(size=n) if psd_rank is None else A @ rng.normal(size=psd_rank)
+    lo = np.where(rng.random(n) < 0.3, -np.inf, -rng.uniform(0, 1, n))
+    hi = np.where(rng.random(n) < 0.3, np.inf, rng.uniform(0, 1, n))
+    lo[0], hi[0] = 0.0, np.inf  # a unilateral contact row
+    return D, c, lo, hi
+
+
+def check_kkt(D, c, lo, hi, lam, tol):
+    w = D @ lam + c
+    scale = np.abs(c).max() + np.abs(D).max() * max(np.abs(lam).max(), 1)
+    assert np.all(lam >= lo - tol * scale) and np.all(lam <= hi + tol * scale)
+    free = (lam > lo) & (lam < hi)
+    assert np.all(np.abs(w[free]) <= tol * scale)
+    movable = lo < hi  # w is free on a row with lo == hi
+    assert np.all(w[(lam <= lo) & movable] >= -tol * scale) and np.all(w[(lam >= hi) & movable] <= tol * scale)
+
+
+OTHERS = [name for name in registry.BACKENDS if name not in ("exact", "enumerate")]
+
+
+def backend_or_skip(name):
+    package = registry.BACKENDS[name].package
+    if package:
+        pytest.importorskip(package)
+    try:
+        registry._load(name)
+    except SolverNotAvailable as exc:
+        pytest.skip(str(exc))
+
+
+D0 = np.array([[2, 0.5, 0.1], [0.5, 1.5, 0.2], [0.1, 0.2, 1]])
+C0 = np.array([-3, 0.5, -2])
+LAM0 = np.array([1.0, -0.8, 1.0])  # the solution on the box [-1, 1]^3 (checked below)
+ROWS = np.diag([1e6, 1, 1e-6])
+SCALED = {  # issue 11, item 1: (D, c, lo, hi, solution)
+    "D0*1e100": (D0 * 1e100, C0 * 1e100, -1, 1, LAM0),
+    "D0*1e-100": (D0 * 1e-100, C0 * 1e-100, -1, 1, LAM0),
+    "rows*diag(1e6,1,1e-6)": (ROWS @ D0, ROWS @ C0, -1, 1, LAM0),
+    "diag(1,1e-14)": (np.diag([1, 1e-14]), np.array([-0.5, -0.5e-14]), -1, 1, np.array([0.5, 0.5])),
+}
+
+
+def ill_conditioned(rng, n=4, count=12):
+    """Positive definite D with condition numbers 1e12..1e14, solutions inside and on the box."""
+    for _ in range(count):
+        Q = np.linalg.qr(rng.normal(size=(n, n)))[0]
+        D = Q @ np.diag(np.logspace(0, -rng.uniform(12, 14), n)) @ Q.T
+        D = (D + D.T) / 2
+        lam = rng.uniform(-1.3, 1.3, n)
+        lo, hi = -np.ones(n), np.ones(n)
+        lo[0], hi[0] = -np.inf, np.inf
+        yield D, -D @ lam, lo, hi, solve_exact(D, -D @ lam, lo, hi)

@@ -2,25 +2,11 @@
 
 import numpy as np
 import pytest
-from helpers import random_q, random_task
-from test_exact_solver import check_kkt, random_box_lcp
+from helpers import backend_or_skip, check_kkt, OTHERS, random_box_lcp, random_q, random_task
 
 import frictionwrench as fw
 from frictionwrench.errors import SolverNotAvailable
 from frictionwrench.solvers import registry
-
-OTHERS = [name for name in registry.BACKENDS if name not in ("exact", "enumerate")]
-
-
-def backend_or_skip(name):
-    package = registry.BACKENDS[name].package
-    if package:
-        pytest.importorskip(package)
-    try:
-        registry._load(name)
-    except SolverNotAvailable as exc:
-        pytest.skip(str(exc))
-
 
 def model_problems(rng, n_links, n_conf=3, n_tau=4):
     """Scenario 2 box LCPs of random snakes: D (n_conf, n, n), c (n_conf * n_tau, n), bounds."""

@@ -3,28 +3,10 @@
 import numpy as np
 import pytest
 
+from helpers import check_kkt, random_box_lcp
+
 from frictionwrench import InputError, solve_box_lcp
 from frictionwrench.io.siconos import read_siconos_lcp
-
-
-def random_box_lcp(rng, n, psd_rank=None):
-    A = rng.normal(size=(n, n if psd_rank is None else psd_rank))
-    D = A @ A.T + (0.05 * np.eye(n) if psd_rank is None else 0)
-    c = rng.normal(size=n) if psd_rank is None else A @ rng.normal(size=psd_rank)
-    lo = np.where(rng.random(n) < 0.3, -np.inf, -rng.uniform(0, 1, n))
-    hi = np.where(rng.random(n) < 0.3, np.inf, rng.uniform(0, 1, n))
-    lo[0], hi[0] = 0.0, np.inf  # a unilateral contact row
-    return D, c, lo, hi
-
-
-def check_kkt(D, c, lo, hi, lam, tol):
-    w = D @ lam + c
-    scale = np.abs(c).max() + np.abs(D).max() * max(np.abs(lam).max(), 1)
-    assert np.all(lam >= lo - tol * scale) and np.all(lam <= hi + tol * scale)
-    free = (lam > lo) & (lam < hi)
-    assert np.all(np.abs(w[free]) <= tol * scale)
-    movable = lo < hi  # w is free on a row with lo == hi
-    assert np.all(w[(lam <= lo) & movable] >= -tol * scale) and np.all(w[(lam >= hi) & movable] <= tol * scale)
 
 
 @pytest.mark.parametrize("n", [1, 2, 3, 4, 5, 6])
@@ -196,16 +178,12 @@ def test_unknown_solver_lists_known_ones():
         solve_box_lcp(np.eye(1), [1.0], 0, 1, solver="nope")
 
 
-def read_siconos(path):
-    return read_siconos_lcp(path)
-
-
 @pytest.mark.parametrize("name, expected", [
     ("lcp_deudeu.dat", [4 / 3, 7 / 3]),
     ("lcp_CPS_1.dat", None),
 ])
 def test_symmetric_siconos_lcps(shared_data, name, expected):
-    M, q = read_siconos(shared_data / "lcp-siconos" / name)
+    M, q = read_siconos_lcp(shared_data / "lcp-siconos" / name)
     res = solve_box_lcp(M, q, 0.0, np.inf)
     assert res.status == "solved"
     w = M @ res.lam + q

@@ -9,9 +9,7 @@ import sys
 
 import numpy as np
 import pytest
-from test_exact_solver import random_box_lcp
-from test_solver_hardening import D0, C0, SCALED, ill_conditioned
-from helpers import cold_dispatch, run_sizes
+from helpers import C0, cold_dispatch, D0, ill_conditioned, random_box_lcp, run_sizes, SCALED
 
 import frictionwrench as fw
 from frictionwrench.solvers import _kernel, jit, kernels, lemke

@@ -2,10 +2,10 @@
 
 import numpy as np
 import pytest
-from test_backends import OTHERS, backend_or_skip
-from test_exact_solver import read_siconos
+from helpers import OTHERS, backend_or_skip
 
 import frictionwrench as fw
+from frictionwrench.io.siconos import read_siconos_lcp
 from frictionwrench.solvers import lemke
 
 #: the unique (or one listed) solution of each file, from its README
@@ -24,7 +24,7 @@ ALL = sorted(KNOWN) + ["lcp_CPS_1.dat", "lcp_CPS_3.dat", "lcp_Pang_isolated_sol_
 
 
 def load(shared_data, name):
-    return read_siconos(shared_data / "lcp-siconos" / name)
+    return read_siconos_lcp(shared_data / "lcp-siconos" / name)
 
 
 def siconos_error(M, q, z):

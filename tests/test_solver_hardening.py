@@ -10,7 +10,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 from lcp_reference import solve_exact
-from test_backends import backend_or_skip
+
+from helpers import backend_or_skip, C0, D0, ill_conditioned, SCALED
 
 import frictionwrench as fw
 from frictionwrench.solvers import registry
@@ -20,18 +21,6 @@ from frictionwrench.solvers.tolerances import tolerance
 
 ALL = list(registry.BACKENDS)
 OWN = ("exact", "lemke", "enumerate")  # frictionwrench's own methods: must solve these, not only report
-D0 = np.array([[2, 0.5, 0.1], [0.5, 1.5, 0.2], [0.1, 0.2, 1]])
-C0 = np.array([-3, 0.5, -2])
-LAM0 = np.array([1.0, -0.8, 1.0])  # the solution on the box [-1, 1]^3 (checked below)
-ROWS = np.diag([1e6, 1, 1e-6])
-SCALED = {  # issue 11, item 1: (D, c, lo, hi, solution)
-    "D0*1e100": (D0 * 1e100, C0 * 1e100, -1, 1, LAM0),
-    "D0*1e-100": (D0 * 1e-100, C0 * 1e-100, -1, 1, LAM0),
-    "rows*diag(1e6,1,1e-6)": (ROWS @ D0, ROWS @ C0, -1, 1, LAM0),
-    "diag(1,1e-14)": (np.diag([1, 1e-14]), np.array([-0.5, -0.5e-14]), -1, 1, np.array([0.5, 0.5])),
-}
-
-
 def test_reference_solution_of_the_scaled_cases():
     for D, c, lo, hi, lam in SCALED.values():
         assert np.allclose(solve_exact(D, c, np.full(len(c), lo), np.full(len(c), hi)), lam, rtol=1e-15)
@@ -69,18 +58,6 @@ def test_row_residual_is_invariant_under_row_and_symmetric_scaling():
     assert res.relative_residual == pytest.approx(row_residuals(D, c, lo, hi, res.lam).max(), abs=1e-16)
     # a point outside the box is infinitely wrong
     assert row_residuals(D, c, lo, hi, np.where(np.arange(4) == 1, 1 + 1e-9, lam))[1] == np.inf
-
-
-def ill_conditioned(rng, n=4, count=12):
-    """Positive definite D with condition numbers 1e12..1e14, solutions inside and on the box."""
-    for _ in range(count):
-        Q = np.linalg.qr(rng.normal(size=(n, n)))[0]
-        D = Q @ np.diag(np.logspace(0, -rng.uniform(12, 14), n)) @ Q.T
-        D = (D + D.T) / 2
-        lam = rng.uniform(-1.3, 1.3, n)
-        lo, hi = -np.ones(n), np.ones(n)
-        lo[0], hi[0] = -np.inf, np.inf
-        yield D, -D @ lam, lo, hi, solve_exact(D, -D @ lam, lo, hi)
 
 
 @pytest.mark.parametrize("name", ALL)
@@ -187,10 +164,10 @@ def test_enumerate_beyond_its_size_names_n_and_the_limit():
 
 
 @pytest.mark.parametrize("kwargs, words", [
-    ({"c": "abc"}, "c must be an array of real numbers, got the string 'abc'"),
+    ({"c": "abc"}, "c must be real numbers, got strings: 'abc'"),
     ({"D": [[1, 0], [0]]}, "D must be a rectangular array"),
-    ({"c": [1 + 2j, 0]}, "c must be real, got complex"),
-    ({"lo": ["a", "b"]}, "lo must be an array of real numbers"),
+    ({"c": [1 + 2j, 0]}, "c must be real numbers, got complex"),
+    ({"lo": ["a", "b"]}, "lo must be real numbers, got strings"),
     ({"tol": "x"}, r"option tol of solver 'exact' must be a finite number > 0 or None, got 'x'"),
     ({"max_iter": 2.5}, "option max_iter of solver 'exact' must be an integer"),
     ({"accept_tol": "x"}, "accept_tol must be a finite number > 0, got 'x'"),
@@ -202,9 +179,12 @@ def test_bad_arguments_are_named(kwargs, words):
         fw.solve_box_lcp(**args)
 
 
-def test_complex_c_with_zero_imaginary_part_is_read_as_real():
-    res = fw.solve_box_lcp(np.eye(2), np.array([0.5 + 0j, 0]), -1, 1)
-    np.testing.assert_array_equal(res.lam, [-0.5, 0])
+def test_complex_c_is_refused_even_with_zero_imaginary_part():
+    """One rule for every real argument of the package (``_checks.real_array``): complex data is
+    refused, as the friction-contact solvers do, rather than cut to its real part."""
+    with pytest.raises(fw.InputError, match="c must be real numbers, got complex numbers"):
+        fw.solve_box_lcp(np.eye(2), np.array([0.5 + 0j, 0]), -1, 1)
+    np.testing.assert_array_equal(fw.solve_box_lcp(np.eye(2), np.array([0.5, 0]), -1, 1).lam, [-0.5, 0])
 
 
 RUN = "import numpy as np, frictionwrench as fw; r = fw.solve_box_lcp(np.eye(2), [[0.5, -3.0]] * 20000, -1, 1); " \

@@ -214,7 +214,8 @@ def test_killed_process_resumes_with_the_same_result(tmp_path):
     proc = subprocess.Popen([sys.executable, "-m", "frictionwrench.cli", *argv], cwd=tmp_path, env=env,
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     chunks = lambda: list(tmp_path.glob(".k.parquet.*.chunks/*.npz"))  # noqa: E731
-    while len(chunks()) < 3 and proc.poll() is None:
+    deadline = time.monotonic() + 300.0
+    while len(chunks()) < 3 and proc.poll() is None and time.monotonic() < deadline:
         time.sleep(0.01)
     assert proc.poll() is None, "the run ended before it could be killed"
     os.kill(proc.pid, signal.SIGKILL)

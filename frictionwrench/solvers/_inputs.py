@@ -1,39 +1,19 @@
-"""Checks of the arguments of ``solve_box_lcp`` / ``solve_lcp``: errors name the argument,
-the value and what is allowed."""
+"""Checks of the arguments of the solvers (``solve_box_lcp``, ``solve_lcp``, the cone programs and
+the friction-contact problems): errors name the argument, the value and what is allowed."""
 
 import numbers
+from types import SimpleNamespace
 
 import numpy as np
+import scipy.sparse as sp
 
+from .._checks import as_vector, real_array
 from ..errors import InputError
 
 
 def _brief(value):
     text = repr(value)
     return text if len(text) <= 80 else text[:77] + "..."
-
-
-def real_array(name, value):
-    """``value`` as a float array: numbers only (no strings, booleans, ragged lists or
-    complex values with an imaginary part)."""
-    if isinstance(value, (str, bytes)):
-        raise InputError(f"{name} must be an array of real numbers, got the string {_brief(value)}")
-    try:
-        arr = np.asarray(value)
-    except (ValueError, TypeError) as exc:  # ragged nested lists
-        raise InputError(f"{name} must be a rectangular array of real numbers, got {_brief(value)} ({exc})") from None
-    if arr.dtype.kind == "c":
-        if np.any(arr.imag != 0):
-            raise InputError(f"{name} must be real, got complex values {_brief(value)}")
-        arr = arr.real
-    if arr.dtype.kind == "O":
-        try:
-            arr = arr.astype(float)
-        except (ValueError, TypeError):
-            raise InputError(f"{name} must be an array of real numbers, got {_brief(value)}") from None
-    if arr.dtype.kind not in "iuf":
-        raise InputError(f"{name} must be an array of real numbers, got {_brief(value)} (dtype {arr.dtype})")
-    return arr.astype(float, copy=False)
 
 
 def positive_number(name, value, *, allow_none=False):
@@ -115,3 +95,45 @@ def as_batch(D, c, lo, hi, names=("D", "c", "lo", "hi")):
         if not np.all(np.isfinite(arr)):
             raise InputError(f"{name} must be finite, got non-finite values")
     return np.ascontiguousarray(D), np.ascontiguousarray(c2), lo, hi, single
+
+
+def friction_problem(M, q, mu, dim, rows):
+    """``(M, q, mu)`` of a friction-contact problem checked: ``M`` a float ndarray or scipy CSR matrix
+    of shape ``(dim n, dim n)``, ``q`` a finite vector of ``dim n`` values (``rows``: the names of a
+    contact's rows, for the error), ``mu`` one value or ``n`` values ``>= 0``."""
+    q = as_vector("q", q)
+    if q.size == 0 or q.size % dim:
+        raise InputError(f"q must have {dim} n values ({rows} per contact), got {q.size}")
+    n = q.size // dim
+    if sp.issparse(M):
+        if M.dtype.kind in "bc":
+            raise InputError(f"M must be real numbers, got a sparse matrix of {M.dtype}")
+        M = sp.csr_matrix(M, dtype=float)
+        data = M.data
+    else:
+        M = real_array("M", M)
+        data = M
+    if M.shape != (dim * n, dim * n):
+        raise InputError(f"M must be {dim * n}x{dim * n} (q has {dim * n} values), got shape {M.shape}")
+    if not np.all(np.isfinite(data)):
+        raise InputError("M must be finite")
+    mu = as_vector("mu", mu, nonnegative=True)
+    if mu.size == 1:
+        mu = np.full(n, mu[0])
+    elif mu.size != n:
+        raise InputError(f"mu must have 1 or {n} values (one per contact), got {mu.size}")
+    return M, q, mu
+
+
+def friction_prepared(M, q, mu, tol, solver, options, check, equilibrate):
+    """A friction-contact problem ready for its backends: ``(P, mu, tol)`` with ``P`` holding ``M``,
+    ``q`` (checked by ``check``) and their equilibrated ``Ms``, ``qs``, ``scale`` (``equilibrate``);
+    ``tol`` checked, and options refused without a named ``solver``."""
+    M, q, mu = check(M, q, mu)
+    tol = float(tol)
+    if not tol > 0:
+        raise InputError(f"tol must be > 0, got {tol}")
+    if solver is None and options:
+        raise InputError(f"options {sorted(options)} need a named solver (solver=None picks one)")
+    Ms, qs, scale = equilibrate(M, q, mu.size)
+    return SimpleNamespace(M=M, q=q, Ms=Ms, qs=qs, scale=scale), mu, tol

@@ -21,6 +21,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .._checks import as_vector
 from ..errors import InputError, SolverNotAvailable, install_hint
 from . import scaling
 from ._inputs import as_batch, check_options, positive_number
@@ -99,6 +100,18 @@ def load_backend(name, table, loaded):
     assert isinstance(backend, Backend), f"{entry.module}.make does not build a Backend"
     loaded[name] = backend
     return backend
+
+
+def friction_backend(name, table, loaded, P, options):
+    """The friction-contact backend ``name`` of ``table`` (:func:`load_backend`) and its ``options``
+    checked against its ``OPTIONS``, a start ``r0`` scaled to the equilibrated problem ``P``."""
+    backend = load_backend(name, table, loaded)
+    unknown = set(options) - set(backend.OPTIONS)
+    if unknown:
+        raise InputError(f"solver {name!r} has no option(s) {sorted(unknown)}; allowed: {sorted(backend.OPTIONS)}")
+    if options.get("r0") is not None:
+        options = {**options, "r0": as_vector("r0", options["r0"], P.q.size) / P.scale}
+    return backend, options
 
 
 def available_solvers():

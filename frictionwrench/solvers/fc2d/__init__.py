@@ -11,7 +11,6 @@ and ``convex`` (the convex relaxation: a different model, see its module).
 
 import time
 from dataclasses import dataclass, field
-from types import SimpleNamespace
 from typing import NamedTuple
 
 import numpy as np
@@ -19,8 +18,8 @@ import scipy.sparse as sp
 
 from ...errors import InputError, MissingDependency
 from .. import scaling
-from ..._checks import as_vector
-from ..registry import Entry, load_backend
+from .._inputs import friction_prepared
+from ..registry import Entry, friction_backend, load_backend
 from ._core import STATE_NAMES, check_problem, coulomb_residual, diagonal_blocks, feasible, natural_map_error, states
 
 #: one module per backend (``solve(M, q, mu, tol, **options)`` and its ``OPTIONS``), imported when first used
@@ -150,12 +149,7 @@ class _Attempt(NamedTuple):
 def _run(name, P, mu, tol, options):
     """Backend ``name`` on the equilibrated problem ``P`` (``M, q, Ms, qs, scale``): an :class:`_Attempt`
     whose ``r`` is put into the cones (:func:`._core.feasible`) before it is judged."""
-    backend = load_backend(name, BACKENDS, _loaded)
-    unknown = set(options) - set(backend.OPTIONS)
-    if unknown:
-        raise InputError(f"solver {name!r} has no option(s) {sorted(unknown)}; allowed: {sorted(backend.OPTIONS)}")
-    if options.get("r0") is not None:
-        options = {**options, "r0": as_vector("r0", options["r0"], P.q.size) / P.scale}
+    backend, options = friction_backend(name, BACKENDS, _loaded, P, options)
     out = backend.solve(P.Ms, P.qs, mu, tol=tol, **options)
     r, status, extras = out[:3]
     r = feasible(r * P.scale, mu) if np.all(np.isfinite(r)) else r * P.scale
@@ -237,15 +231,9 @@ def solve_friction_contact(M, q=None, mu=None, solver=None, *, dimension=2, tol=
     if dimension != 2:
         raise InputError(f"dimension must be 2 or 3, got {dimension!r}")
     t0 = time.perf_counter()
-    M, q, mu = check_problem(M, q, mu)
-    tol = float(tol)
-    if not tol > 0:
-        raise InputError(f"tol must be > 0, got {tol}")
-    Ms, qs, scale = _equilibrate(M, q, mu.size)
-    P = SimpleNamespace(M=M, q=q, Ms=Ms, qs=qs, scale=scale)
+    P, mu, tol = friction_prepared(M, q, mu, tol, solver, options, check_problem, _equilibrate)
+    M, q, Ms, qs, scale = P.M, P.q, P.Ms, P.qs, P.scale
     if solver is None:
-        if options:
-            raise InputError(f"options {sorted(options)} need a named solver (solver=None picks one)")
         out = _chain(P, mu, tol)
     elif solver in BACKENDS:
         out = _run(solver, P, mu, tol, options)

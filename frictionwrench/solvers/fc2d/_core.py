@@ -16,8 +16,7 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from ...errors import InputError
-from ..._checks import as_vector, real_array
+from .._inputs import friction_problem
 from ..cone import coulomb_box, project_cone
 from ..result import rows_relative
 
@@ -26,30 +25,8 @@ STATE_NAMES = ("separated", "stick", "slide+", "slide-")
 
 
 def check_problem(M, q, mu):
-    """``(M, q, mu)`` checked: ``M`` a float ndarray or scipy CSR matrix of shape ``(2n, 2n)``,
-    ``q`` a finite vector of ``2n`` values, ``mu`` one value or ``n`` values ``>= 0``."""
-    q = as_vector("q", q)
-    if q.size == 0 or q.size % 2:
-        raise InputError(f"q must have 2 n values (normal, tangential per contact), got {q.size}")
-    n = q.size // 2
-    if sp.issparse(M):
-        if M.dtype.kind in "bc":
-            raise InputError(f"M must be real numbers, got a sparse matrix of {M.dtype}")
-        M = sp.csr_matrix(M, dtype=float)
-        data = M.data
-    else:
-        M = real_array("M", M)
-        data = M
-    if M.shape != (2 * n, 2 * n):
-        raise InputError(f"M must be {2 * n}x{2 * n} (q has {2 * n} values), got shape {M.shape}")
-    if not np.all(np.isfinite(data)):
-        raise InputError("M must be finite")
-    mu = as_vector("mu", mu, nonnegative=True)
-    if mu.size == 1:
-        mu = np.full(n, mu[0])
-    elif mu.size != n:
-        raise InputError(f"mu must have 1 or {n} values (one per contact), got {mu.size}")
-    return M, q, mu
+    """``(M, q, mu)`` checked (:func:`.._inputs.friction_problem`, 2 rows per contact)."""
+    return friction_problem(M, q, mu, 2, "normal, tangential")
 
 
 def natural_map_error(M, q, mu, r):

@@ -12,14 +12,13 @@ Measurements: ``benchmarks/results/friction_contact.md``.
 """
 
 import time
-from types import SimpleNamespace
 
 import numpy as np
 
 from ...errors import InputError, MissingDependency
-from ..._checks import as_vector
 from ..fc2d import FrictionContactResult
-from ..registry import Entry, load_backend
+from .._inputs import friction_prepared
+from ..registry import Entry, friction_backend, load_backend
 from . import _certify
 from ._core import STATE_NAMES, abh_error, check_problem, coulomb_residual, equilibrate, states
 
@@ -43,12 +42,7 @@ DEFAULT_CHAIN = (("nsgs", {"max_sweeps": 300}), ("newton", {"max_iter": 50}),
 def _run(name, P, mu, tol, options):
     """Backend ``name`` on the equilibrated problem ``P``: ``(r, status, extras, residual)``,
     ``r`` in the caller's units, its residual on the caller's problem."""
-    backend = load_backend(name, BACKENDS, _loaded)
-    unknown = set(options) - set(backend.OPTIONS)
-    if unknown:
-        raise InputError(f"solver {name!r} has no option(s) {sorted(unknown)}; allowed: {sorted(backend.OPTIONS)}")
-    if options.get("r0") is not None:
-        options = {**options, "r0": as_vector("r0", options["r0"], P.q.size) / P.scale}
+    backend, options = friction_backend(name, BACKENDS, _loaded, P, options)
     r, status, extras = backend.solve(P.Ms, P.qs, mu, tol=tol, **options)
     r = r * P.scale
     return r, status, extras, coulomb_residual(P.M, P.q, mu, r)
@@ -103,15 +97,9 @@ def solve_friction_contact_3d(M, q, mu, solver=None, *, tol=1e-10, **options):
         ``states`` ``"separated"``, ``"stick"`` or ``"slide"``, ``unique`` from ``_certify``.
     """
     t0 = time.perf_counter()
-    M, q, mu = check_problem(M, q, mu)
-    tol = float(tol)
-    if not tol > 0:
-        raise InputError(f"tol must be > 0, got {tol}")
-    Ms, qs, scale = equilibrate(M, q, mu.size)
-    P = SimpleNamespace(M=M, q=q, Ms=Ms, qs=qs, scale=scale)
+    P, mu, tol = friction_prepared(M, q, mu, tol, solver, options, check_problem, equilibrate)
+    M, q, Ms, qs, scale = P.M, P.q, P.Ms, P.qs, P.scale
     if solver is None:
-        if options:
-            raise InputError(f"options {sorted(options)} need a named solver (solver=None picks one)")
         r, status, extras, solver = _default(P, mu, tol)
     elif solver not in BACKENDS:
         raise InputError(f"solver must be None or one of {sorted(BACKENDS)}, got {solver!r}")

@@ -16,8 +16,7 @@ that is one of three states (codes): ``separated`` (0: ``r_i = 0``, ``u_n >= 0``
 import numpy as np
 import scipy.sparse as sp
 
-from ...errors import InputError
-from ..._checks import as_vector, real_array
+from .._inputs import friction_problem
 
 SEPARATED, STICK, SLIDE = 0, 1, 2
 STATE_NAMES = ("separated", "stick", "slide")
@@ -25,30 +24,8 @@ DIM = 3
 
 
 def check_problem(M, q, mu):
-    """``(M, q, mu)`` checked: ``M`` a float ndarray or scipy CSR matrix of shape ``(3n, 3n)``,
-    ``q`` a finite vector of ``3n`` values, ``mu`` one value or ``n`` values ``>= 0``."""
-    q = as_vector("q", q)
-    if q.size == 0 or q.size % DIM:
-        raise InputError(f"q must have 3 n values (normal, tangential 1, tangential 2 per contact), got {q.size}")
-    n = q.size // DIM
-    if sp.issparse(M):
-        if M.dtype.kind in "bc":
-            raise InputError(f"M must be real numbers, got a sparse matrix of {M.dtype}")
-        M = sp.csr_matrix(M, dtype=float)
-        data = M.data
-    else:
-        M = real_array("M", M)
-        data = M
-    if M.shape != (DIM * n, DIM * n):
-        raise InputError(f"M must be {DIM * n}x{DIM * n} (q has {DIM * n} values), got shape {M.shape}")
-    if not np.all(np.isfinite(data)):
-        raise InputError("M must be finite")
-    mu = as_vector("mu", mu, nonnegative=True)
-    if mu.size == 1:
-        mu = np.full(n, mu[0])
-    elif mu.size != n:
-        raise InputError(f"mu must have 1 or {n} values (one per contact), got {mu.size}")
-    return M, q, mu
+    """``(M, q, mu)`` checked (:func:`.._inputs.friction_problem`, ``DIM`` rows per contact)."""
+    return friction_problem(M, q, mu, DIM, "normal, tangential 1, tangential 2")
 
 
 def project_cone(v, mu):

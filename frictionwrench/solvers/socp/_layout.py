@@ -15,7 +15,8 @@ import math
 import numpy as np
 
 from ...errors import InputError
-from .._inputs import as_batch, real_array
+from ..._checks import real_array
+from .._inputs import as_batch
 
 
 @dataclass(frozen=True)
