@@ -8,19 +8,21 @@ from .errors import InputError
 def real_array(name, value):
     """``value`` as a float ndarray; booleans, strings, complex numbers (which numpy would turn into
     0/1, parse, or cut to their real part) and ragged nested lists raise an error naming ``name``."""
-    text = repr(value)
-    brief = text if len(text) <= 60 else text[:57] + "..."
+    def brief():  # (only on error: the repr of a large array is slow)
+        text = repr(value)
+        return text if len(text) <= 60 else text[:57] + "..."
+
     try:
         raw = np.asarray(value)
     except (TypeError, ValueError) as exc:  # ragged nested lists
-        raise InputError(f"{name} must be a rectangular array of real numbers, got {brief} ({exc})") from None
+        raise InputError(f"{name} must be a rectangular array of real numbers, got {brief()} ({exc})") from None
     if raw.dtype.kind in "bUSc":
         what = {"b": "booleans", "U": "strings", "S": "strings", "c": "complex numbers"}[raw.dtype.kind]
-        raise InputError(f"{name} must be real numbers, got {what}: {brief}")
+        raise InputError(f"{name} must be real numbers, got {what}: {brief()}")
     try:
         return raw.astype(float, copy=False)
     except (TypeError, ValueError):
-        raise InputError(f"{name} must be real numbers, got {brief}") from None
+        raise InputError(f"{name} must be real numbers, got {brief()}") from None
 
 
 def as_vector(name, value, length=None, *, positive=False, nonnegative=False):

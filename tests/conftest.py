@@ -1,3 +1,5 @@
+import inspect
+import re
 import sys
 from pathlib import Path
 
@@ -30,3 +32,26 @@ def executed_notebook():
         return done[path]
 
     return run
+
+
+#: markers by what a test does, from its source (the slow ones are marked by hand: ``slow``)
+_SUBPROCESS = re.compile(r"subprocess\.|sys\.executable|Popen\(")
+_DASK = re.compile(r"LocalCluster|distributed\.Client")
+
+
+def pytest_collection_modifyitems(items):
+    """Mark each test ``subprocess`` where its source (or its module's helper it names) starts a
+    child process, ``dask`` where it starts a Dask cluster, so that ``-m "not subprocess"`` and the
+    like select a tier; the README's command runs them all."""
+    for item in items:
+        fn = getattr(item, "function", None)
+        if fn is None:
+            continue
+        try:
+            source = inspect.getsource(fn)
+        except (OSError, TypeError):
+            continue
+        if _SUBPROCESS.search(source):
+            item.add_marker(pytest.mark.subprocess)
+        if _DASK.search(source) or "client" in getattr(item, "fixturenames", ()):
+            item.add_marker(pytest.mark.dask)

@@ -5,7 +5,6 @@ import numbers
 from types import SimpleNamespace
 
 import numpy as np
-import scipy.sparse as sp
 
 from .._checks import as_vector, real_array
 from ..errors import InputError
@@ -101,6 +100,8 @@ def friction_problem(M, q, mu, dim, rows):
     """``(M, q, mu)`` of a friction-contact problem checked: ``M`` a float ndarray or scipy CSR matrix
     of shape ``(dim n, dim n)``, ``q`` a finite vector of ``dim n`` values (``rows``: the names of a
     contact's rows, for the error), ``mu`` one value or ``n`` values ``>= 0``."""
+    import scipy.sparse as sp  # (here: the other solvers, and the command line's start, do without it)
+
     q = as_vector("q", q)
     if q.size == 0 or q.size % dim:
         raise InputError(f"q must have {dim} n values ({rows} per contact), got {q.size}")
