@@ -22,7 +22,7 @@ from ._inputs import as_batch, check_options, positive_number
 from .kernels import check_batch
 from .backend import BackendOutput
 from .forward import forward_error
-from .registry import _load, options_for, wrap_result
+from .registry import _load, accepted, options_for, wrap_result
 from .tolerances import tolerance
 
 
@@ -102,12 +102,10 @@ def solve_lcp(M, q, solver="lemke", accept_tol=None, **options):
         z, code, messages = _monotone(solver, backend, M, q2, options, tols)
     z = np.clip(np.asarray(z, dtype=float), 0.0, np.inf)
     w, active, residual, rel = check_batch(M, q2, lo, hi, np.ascontiguousarray(z))
-    code = np.asarray(code).astype(np.int16)
-    code[(code == 0) & ~(rel <= accept)] = -1
-    if ferr is None:
+    own = ferr is None  # (a self-checked backend's kernel judged its forward error itself)
+    if own:
         ferr = forward_error(M, q2, z, w, lo, hi, rel, N // M.shape[0], N)
-        code[(code == 0) & ~(ferr <= tols.forward)] = -2
-    code[(code == 0) & ~np.all(np.isfinite(z), axis=1)] = -3
+    code = accepted(np.asarray(code).astype(np.int16), rel, accept, ferr if own else None, tols.forward, z)
     if caps.pivoting:  # no answer from a failed pivoting method
         z[code != 0] = np.nan
     info["solve_time"] = time.perf_counter() - t0

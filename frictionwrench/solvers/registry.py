@@ -222,8 +222,7 @@ def solve_box_lcp(D, c, lo, hi, solver="exact", accept_tol=None, **options):
     else:
         lam, w, active, residual, rel, ferr, code, messages, out = _solve_checked(
             backend, D, c2, lo, hi, opts, tols, accept, scaled=caps.equilibrate, full=True)
-    code = code.astype(np.int16)
-    code[(code == 0) & ~(rel <= accept)] = -1  # named by wrap_result
+    code = accepted(code.astype(np.int16), rel, accept)
     if caps.pivoting:  # no answer from a failed pivoting method
         lam[code != 0] = np.nan
     if rows is not None:
@@ -265,10 +264,7 @@ def _solve_checked(backend, D, c, lo, hi, opts, tols, accept, scaled, full=False
         lam_s = np.clip(np.asarray(out.lam, dtype=float), np.repeat(los, gb, axis=0), np.repeat(his, gb, axis=0))
         w_s, active, _, rel = check_batch(Ds, cs, los, his, np.ascontiguousarray(lam_s))
         ferr = forward_error(Ds, cs, lam_s, w_s, los, his, rel, N // Ds.shape[0], gb)
-        code = out.code.copy()
-        code[(code == 0) & ~(rel <= accept)] = -1  # marked; named by wrap_result
-        code[(code == 0) & ~(ferr <= tols.forward)] = -2
-        code[(code == 0) & ~np.all(np.isfinite(lam_s), axis=1)] = -3
+        code = accepted(out.code.copy(), rel, accept, ferr, tols.forward, lam_s)
     lam = eq.lam(lam_s) if scaled else lam_s
     w = eq.w(w_s) if scaled else w_s
     gb = N // lo.shape[0]
@@ -280,6 +276,19 @@ def _solve_checked(backend, D, c, lo, hi, opts, tols, accept, scaled, full=False
     if full:
         return lam, w, active, residual, rel, ferr, code, out.messages, out
     return lam, w, active, residual, rel, ferr, code
+
+
+def accepted(code, rel, accept, ferr=None, forward=None, lam=None):
+    """frictionwrench's acceptance, the one place it is decided: of the answers a backend calls solved
+    (``code`` 0), marks in place -1 where the row-wise relative residual ``rel`` exceeds ``accept``,
+    -2 where the estimated forward error ``ferr`` exceeds ``forward``, -3 where ``lam`` is not finite
+    (the checks whose arguments are None are skipped; :func:`wrap_result` names the marks). Returns ``code``."""
+    code[(code == 0) & ~(rel <= accept)] = -1
+    if ferr is not None:
+        code[(code == 0) & ~(ferr <= forward)] = -2
+    if lam is not None:
+        code[(code == 0) & ~np.all(np.isfinite(lam), axis=1)] = -3
+    return code
 
 
 INACCURATE = "inaccurate: residual above tolerance"
@@ -313,7 +322,5 @@ def judge(D, c, lo, hi, lam, status, name="external", tolerances=Tolerance()):
     lam = np.clip(out.lam, np.repeat(lo, gb, axis=0), np.repeat(hi, gb, axis=0))
     w, active, residual, rel = check_batch(D, c, lo, hi, np.ascontiguousarray(lam))
     ferr = forward_error(D, c, lam, w, lo, hi, rel, N // D.shape[0], gb)
-    code = out.code.astype(np.int16)
-    code[(code == 0) & ~(rel <= tolerances.accept)] = -1
-    code[(code == 0) & ~(ferr <= tolerances.forward)] = -2
+    code = accepted(out.code.astype(np.int16), rel, tolerances.accept, ferr, tolerances.forward)
     return wrap_result(lam, w, active, residual, rel, code, out.messages, name, {"forward_error": ferr}, False)
