@@ -63,9 +63,10 @@ class Knobs:
         try:
             from frictionwrench.solvers import kernels
             if hasattr(kernels, "Dispatch"):
-                dispatch = kernels.Dispatch()
-                kernels.using(dispatch).__enter__()  # (for the rest of this child process)
-                return Knobs(dispatch, True)
+                knobs = Knobs(kernels.Dispatch(), True)
+                knobs.scope = kernels.using(knobs.t)  # (kept: the rest of this child process runs in it)
+                knobs.scope.__enter__()
+                return knobs
         except ImportError:
             pass
         try:

@@ -90,6 +90,8 @@ def test_vectorized_snake_kinematics_match_pinocchio():
 @pytest.mark.parametrize("kind", ["normal", "point", "welded", "welded+point"])
 @pytest.mark.parametrize("scenario", [1, 2, 3])
 def test_batch_equals_single_assemblies(kind, scenario):
+    """Bit for bit is the property: a batch is the single system with a leading axis (docs/model.md section
+    7), so chunked studies give the values of single calls."""
     rng = np.random.default_rng(10 * len(kind) + scenario)
     for n_links in (2, 3, 5):
         task = variant(rng, n_links, kind)
@@ -176,6 +178,8 @@ def test_batched_solves_equal_single_solves(kind):
 
 
 def test_com_polar_of_a_batch_equals_single():
+    """Bit for bit is the property: the batch's polar angle COM is the single one's, configuration by
+    configuration."""
     rng = np.random.default_rng(7)
     for n_links in (2, 4):
         task = random_task(rng, n_links)

@@ -63,6 +63,8 @@ def check_path(system, tau, rng):
 
 @pytest.mark.parametrize("n_links", [3, 5, 9])
 def test_friction_path_equals_direct_solves(n_links):
+    """The continuation's forces against direct solves at each mu (another path through the solver: the
+    property is that the path follows the solutions)."""
     rng = np.random.default_rng(n_links)
     pieces = []
     for _ in range(8):

@@ -107,6 +107,8 @@ def test_every_friction_coefficient_solves(kind, mu):
 
 
 def test_batch_equals_single_solves():
+    """Bit for bit is the property: a problem's forces do not depend on the batch it is solved in (studies
+    chunk their batches)."""
     rng = np.random.default_rng(11)
     task = two_on_object(rng, 4, 0.4)
     q = np.stack([random_q(rng, task.snake) for _ in range(3)])

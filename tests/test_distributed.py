@@ -31,6 +31,7 @@ def assert_same(got, want):
 
 
 def test_distributed_equals_serial(client):
+    """Bit for bit is the property: a study on a Dask cluster gives the file a single process writes."""
     p = fw.load_problem("reyes2017")
     grid = np.arange(-135.0, 136.0, 45.0)
     r = study(p, 2, source=GridSource(grid, 2), chunk_size=5, client=client)
@@ -55,6 +56,7 @@ def test_cli_joins_a_running_scheduler(client, tmp_path, capsys):
 
 
 def test_optimize_on_dask_equals_in_process(client):
+    """Bit for bit is the property: the posture search on Dask ends where the in-process one does."""
     p = fw.load_problem("reyes2017")
     a = optimize_posture(p, 1, "omega", starts=3, client=client)
     b = optimize_posture(p, 1, "omega", starts=3)

@@ -146,6 +146,8 @@ def test_closed_form_one_row():
 
 
 def test_batch_shapes_and_shared_data_agree_with_single_solves():
+    """Bit for bit is the property: shared matrices and bounds only save work, a problem's answer is its
+    single solve's."""
     rng = np.random.default_rng(2)
     D, _, lo, hi = random_box_lcp(rng, 4)
     c = rng.normal(size=(20, 4))
@@ -197,6 +199,8 @@ def test_grouped_batch_across_chunks_matches_single_solves():
     # 7 matrices and 35 bound sets shared by blocks of 1200 and 240 problems: groups straddle
     # the kernel's chunks, so a stale cached factorization would show up here; the whole
     # batch runs in parallel, each group of 1200 serially, single problems serially too
+    """Bit for bit is the property: groups of problems that share a matrix straddle the threads' chunks
+    without changing an answer."""
     rng = np.random.default_rng(9)
     n, N = 4, 8400
     D = np.stack([random_box_lcp(rng, n)[0] for _ in range(7)])

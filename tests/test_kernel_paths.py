@@ -50,6 +50,7 @@ def stack(cases):
 
 @pytest.mark.parametrize("n", [1, 2, 3, 5, 9, 12])
 def test_interpreted_and_compiled_kernels_agree_bit_for_bit_on_random_problems(on_path, n):
+    """Bit for bit is the property: the dispatch may run either path, so an answer must not depend on it."""
     rng = np.random.default_rng(300 + n)
     cases = [random_box_lcp(rng, n) for _ in range(25)]
     cases += [random_box_lcp(rng, n, psd_rank=max(1, n // 2)) for _ in range(15)]  # singular, consistent
@@ -72,6 +73,7 @@ def test_interpreted_and_compiled_kernels_agree_bit_for_bit_on_random_problems(o
 def test_generic_and_unrolled_kernels_agree_bit_for_bit_on_many_random_problems(on_path, n):
     # 3000 problems: positive definite (scaled over decades), singular consistent, ill-conditioned;
     # infinite and fixed bounds; D shared by blocks of 10 problems and bounds by blocks of 5
+    """Bit for bit is the property: the version compiled for n replaces the generic one mid-process."""
     rng = np.random.default_rng(350 + n)
     M = 300
     A = rng.normal(size=(M, n, n)) * rng.lognormal(0, 2, size=(M, 1, 1))
@@ -95,6 +97,8 @@ def test_generic_and_unrolled_kernels_agree_bit_for_bit_on_many_random_problems(
 
 
 def test_interpreted_and_compiled_kernels_agree_on_the_hard_cases(on_path):
+    """Bit for bit is the property, on the statuses and values of singular, ill-conditioned, scaled and
+    refused data."""
     rng = np.random.default_rng(310)
     singular = []  # integer singular data: unbounded rays and exact minimizers on free sets
     for _ in range(60):
@@ -137,6 +141,8 @@ def test_interpreted_and_compiled_kernels_agree_on_the_hard_cases(on_path):
 
 
 def test_interpreted_and_compiled_checks_agree(on_path):
+    """Bit for bit is the property: the check of any backend's answer must not depend on the path it runs
+    on."""
     rng = np.random.default_rng(320)
     n, N = 4, 90
     D = np.stack([random_box_lcp(rng, n)[0] for _ in range(3)])
@@ -155,6 +161,7 @@ def test_interpreted_and_compiled_checks_agree(on_path):
 
 @pytest.mark.parametrize("threads", [2, 3])
 def test_threaded_chunks_give_the_serial_bits(monkeypatch, threads):
+    """Bit for bit is the property: threads only share out the chunks of a batch."""
     # grouped matrices (blocks of 9) and bounds (blocks of 4) straddle the chunks of 7
     rng = np.random.default_rng(330)
     n, N = 3, 252
@@ -280,6 +287,7 @@ def test_the_version_per_n_is_compiled_once_the_generic_work_would_cost_more():
 
 
 def test_lemke_interpreted_and_compiled_agree_bit_for_bit(on_path):
+    """Bit for bit is the property: Lemke's kernel too may run interpreted for a process's first batches."""
     rng = np.random.default_rng(340)
     n, N = 4, 40
     D = np.stack([random_box_lcp(rng, n)[0] for _ in range(N)])

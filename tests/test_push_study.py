@@ -44,6 +44,7 @@ def test_the_chunking_does_not_change_the_table(small):
 @pytest.mark.dask
 @pytest.mark.slow
 def test_on_a_local_dask_cluster_the_table_is_the_same(small):
+    """Bit for bit is the property: the push study's table does not depend on where it is computed."""
     problem, sw = small
     a = push_study(problem, sw, duration=0.05, dt=1e-3, chunk_size=4)
     b = push_study(problem, sw, duration=0.05, dt=1e-3, chunk_size=4, scheduler="local", workers=2)

@@ -186,6 +186,7 @@ def test_restitution_reverses_the_normal_velocity():
 
 
 def test_torques_as_table_and_callable_equal_the_constant():
+    """Bit for bit is the property: three ways to give the same torques give the same run."""
     task = reyes_task()
     q0 = fig1(task)
     a = fw.simulate(task, q0, TAU, 0.1, 1e-3)
@@ -198,6 +199,7 @@ def test_torques_as_table_and_callable_equal_the_constant():
 
 
 def test_batch_members_equal_single_runs_on_both_engines():
+    """Bit for bit is the property: a batch of runs is its runs, on either engine."""
     task = reyes_task()
     rng = np.random.default_rng(5)
     Q = np.array([task.snake.configuration(rng.uniform(-2.3, 2.3, 2)) for _ in range(6)])

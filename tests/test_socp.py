@@ -145,6 +145,7 @@ def test_a_batch_solves_the_same_on_threads_as_alone():
 
 
 def test_one_problem_and_its_batch_agree():
+    """Bit for bit is the property: a cone program's answer does not depend on the batch it is solved in."""
     rng = np.random.default_rng(256)
     task, q, D, c, lo, hi, blocks, s = batch(rng, 3, "limit-surface", n_tau=5)
     res = solve_socp(D, c, lo, hi, blocks, s)

@@ -47,6 +47,8 @@ def test_csv_rows_of_other_dtypes_and_no_rows():
 
 @pytest.mark.parametrize("size", [1, 2, 7, 1000])
 def test_write_csv_bytes_do_not_depend_on_the_chunks(tmp_path, size):
+    """Byte for byte is the property: a CSV written in chunks is the one written at once (resumed studies
+    append chunks)."""
     rng = np.random.default_rng(5)
     cols = {"a": np.concatenate([EXTREME, rng.normal(size=40)]), "b": rng.normal(size=len(EXTREME) + 40)}
     n = len(cols["a"])
@@ -68,6 +70,7 @@ def test_write_csv_chunks_need_the_same_columns(tmp_path):
 
 
 def test_write_sweep_streams_the_same_bytes_in_any_chunk_size(tmp_path, monkeypatch):
+    """Byte for byte is the property: the streamed sweep file does not depend on the chunk size."""
     from frictionwrench import load_problem
     import importlib
 
