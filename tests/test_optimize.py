@@ -33,6 +33,15 @@ def test_scenario_2_reaches_the_coarse_grid():
     assert o.value >= best
 
 
+def test_workers_without_a_scheduler_are_refused_before_anything_runs(capsys):
+    """The posture search runs in this process without --scheduler: --workers is refused by name,
+    before the estimate (not as the error of a chunked sweep the user never asked for)."""
+    assert main(["optimize", "--workers", "1"]) == 2
+    out, err = capsys.readouterr()
+    assert "--workers 1 of the posture search needs --scheduler local" in err
+    assert "chunked sweep" not in err and "estimated" not in err and out == ""
+
+
 def test_cli_value_is_the_maxima_command_value(capsys):
     assert main(["optimize", "--scenario", "3", "--objective", "omega", "--starts", "2", "--json"]) == 0
     o, err = capsys.readouterr()

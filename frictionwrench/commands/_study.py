@@ -46,13 +46,22 @@ def add_scheduler_options(p, workers="worker processes of --scheduler local (def
                    help=f"largest estimated run time (s) started without --yes (default {MAX_TIME:.0f})")
 
 
+CHUNKED = "a chunked sweep (--chunk-size, --samples or a .parquet --out)"
+
+
+def check_workers(args, what=CHUNKED):
+    """Refuse ``--workers`` without ``--scheduler`` for a run (``what``) whose workers are Dask's."""
+    if args.scheduler is None and args.workers is not None:
+        raise InputError(f"--workers {args.workers} of {what} needs --scheduler local: its workers are Dask's "
+                         f"(without --scheduler it runs in this process)")
+
+
 @contextlib.contextmanager
-def client_for(args):
-    """A Dask client for ``--scheduler`` (None without it) and its number of workers."""
+def client_for(args, what=CHUNKED):
+    """A Dask client for ``--scheduler`` (None without it) and its number of workers; ``what`` names
+    the run in the error of a ``--workers`` without ``--scheduler`` (:func:`check_workers`)."""
+    check_workers(args, what)
     if args.scheduler is None:
-        if args.workers is not None:
-            raise InputError(f"--workers {args.workers} of a chunked sweep (--chunk-size, --samples or a .parquet "
-                             f"--out) needs --scheduler local: its workers are Dask's")
         yield None, 1
         return
     from ..studies.distributed import dask_client

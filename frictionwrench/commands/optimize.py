@@ -6,7 +6,10 @@ import numpy as np
 
 from ._common import add_problem_options, load
 from ..studies.pool import available_cores
-from ._study import add_scheduler_options, client_for, guard, non_negative_int, positive_int
+from ._study import add_scheduler_options, check_workers, client_for, guard, non_negative_int, positive_int
+
+#: the run, as the error of a --workers without --scheduler names it
+WHAT = "the posture search"
 
 
 def add_parser(sub):
@@ -39,10 +42,11 @@ def _estimate(args, problem, workers):
 def run(args):
     from ..studies.optimize import optimize_posture
 
+    check_workers(args, WHAT)
     problem = load(args)
     if args.scheduler is None or args.scheduler == "local":
         _estimate(args, problem, (args.workers or available_cores()) if args.scheduler else 1)
-    with client_for(args) as (client, workers):
+    with client_for(args, WHAT) as (client, workers):
         if args.scheduler not in (None, "local"):
             _estimate(args, problem, workers)
         t0 = time.perf_counter()
