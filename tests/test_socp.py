@@ -177,3 +177,36 @@ def test_bad_input_names_the_argument(kwargs, match):
 def test_a_matrix_that_is_not_psd_is_refused():
     with pytest.raises(InputError, match="positive semidefinite"):
         solve_socp(np.array([[1.0, 2.0], [2.0, 1.0]]), [1.0, 1.0], -np.inf, np.inf, [(0, 1)], [1.0, 1.0])
+
+
+def test_a_singular_ground_problem_the_kernel_leaves_is_rescued_to_round_off():
+    """Known data (tests/data/socp/singular_ground.npz, from the ground study): ``D`` of rank 6 of 7,
+    where the kernel alone stops near 1e-7. The rescue (Newton on the pattern, then proximal steps)
+    returns an answer that satisfies the conditions, checked here row by row, and agrees with
+    Clarabel to Clarabel's accuracy."""
+    from pathlib import Path
+
+    data = np.load(Path(__file__).parent / "data" / "socp" / "singular_ground.npz")
+    D, c, lo, hi, axes = (data[k] for k in ("D", "c", "lo", "hi", "semi_axes"))
+    blocks = tuple(tuple(int(i) for i in b) for b in data["blocks"])
+    assert np.linalg.matrix_rank(D) == 6
+    raw = solve_socp(D, c, lo, hi, blocks, axes, rescue=False)
+    assert not raw.success and raw.relative_residual > 1e-10
+    res = solve_socp(D, c, lo, hi, blocks, axes)
+    assert res.success and res.relative_residual <= 1e-12
+    lam, w = res.lam, D @ res.lam + c
+    scale = np.abs(D).max() * np.abs(lam).max() + np.abs(c).max()
+    assert lam[0] >= 0 and w[0] >= -1e-12 * scale and abs(lam[0] * w[0]) <= 1e-12 * scale * abs(lam).max()
+    for k, rows in enumerate(blocks):
+        a, x, wk = axes[2 * k: 2 * k + 2], lam[list(rows)], w[list(rows)]
+        r = np.linalg.norm(x / a)
+        assert r <= 1 + 1e-12
+        if r < 1 - 1e-9:                       # inside: sticking, no acceleration along the block
+            assert np.abs(wk).max() <= 1e-10 * scale
+        else:                                  # on the ellipse: w = -nu S^-2 lam with nu >= 0
+            g = x / a ** 2
+            nu = -(wk @ g) / (g @ g)
+            assert nu >= -1e-10 * scale and np.abs(wk + nu * g).max() <= 1e-10 * scale
+    ref = solve_socp(D, c, lo, hi, blocks, axes, solver="clarabel")
+    assert ref.success and np.abs(ref.lam - lam).max() <= 1e-5 * np.abs(lam).max()
+

@@ -6,10 +6,11 @@ reuse the factors of their patterns and start from the previous problem's patter
 (loaded from the disk cache after the first compilation), on threads for large batches. A problem
 of a batch whose answer is not accepted is solved again alone (a cold start, none of the batch's
 state), so that an answer never depends on its neighbours in the batch; one that still is not is
-solved by proximal-point steps (regular problems for the kernel, ``path`` PROXIMAL: a singular
-``D`` is the rule where more ground rows than degrees of freedom hold the snake), and as a last
-resort polished by Newton's method on its pattern (:mod:`.polish`, ``path`` POLISHED); every answer
-is judged by the original problem's check.
+polished by Newton's method on the pattern its answer points to (:mod:`.polish`, ``path`` POLISHED:
+cheap, and enough for the singular ``D`` of the ground studies, where more ground rows than degrees
+of freedom hold the snake), and where that fails solved by proximal-point steps (regular problems
+for the kernel, ``path`` PROXIMAL) and polished again; every answer is judged by the original
+problem's check.
 """
 
 from dataclasses import replace
@@ -48,7 +49,10 @@ class Exact:
         (False: they stay failed, for callers that only need the solved ones)."""
         tail = _kernel_run(L, tol, max_iter, alone=rescue)
         lam, w, active, nu, rel, rowq, ferr, status, iters, path = tail
-        bad = np.flatnonzero((status != 0) | ~(rel <= ACCEPT))[:MAX_RETRIES if rescue else 0]
+        unsolved = lambda: np.flatnonzero((status != 0) | ~(rel <= ACCEPT))[:MAX_RETRIES if rescue else 0]  # noqa: E731
+        for i in unsolved():          # Newton on the pattern the kernel's answer points to: cheap, mostly enough
+            self._polish(L, i, tail)
+        bad = unsolved()
         if bad.size:
             _proximal(L, bad, tail, tol, max_iter)
         # the proximal steps' answers (exact to their tolerance) and the ones still not accepted: polished
