@@ -12,7 +12,7 @@ import pytest
 from helpers import C0, cold_dispatch, D0, ill_conditioned, random_box_lcp, run_sizes, SCALED
 
 import frictionwrench as fw
-from frictionwrench.solvers import _kernel, jit, kernels, lemke
+from frictionwrench.solvers import _codes, _kernel, jit, kernels, lemke
 from frictionwrench.solvers.kernels import Budgets, Dispatch, using
 
 FIELDS = ("lam", "w", "active", "residual", "relative_residual", "code")
@@ -114,7 +114,7 @@ def test_interpreted_and_compiled_kernels_agree_on_the_hard_cases(on_path):
         assert_same(a, b)
         assert_same(a, u)
         statuses |= set(a.status.tolist())
-    assert {"solved", _kernel.STATUS_TEXT[_kernel.UNBOUNDED]} <= statuses
+    assert {"solved", _codes.STATUS_TEXT[_kernel.UNBOUNDED]} <= statuses
     singles = [(D, c, lo, hi) for D, c, lo, hi, _ in SCALED.values()] + [
         (D0, C0 * 1e200, -1, 1),                                  # beyond 2^500: solved again scaled
         (D0, C0 * 1e-320, -1, 1),                                 # subnormal

@@ -56,8 +56,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ._codes import (COMPLETE, ILL_CONDITIONED, INFEASIBLE, MAX_ITER, NOT_CONVEX, NOT_FINITE, RESCALE,  # noqa: F401
-                     SOLVED, STATUS_TEXT, UNBOUNDED)  # (STATUS_TEXT: the kernel's codes, one import)
+from ._codes import (COMPLETE, ILL_CONDITIONED, INFEASIBLE, MAX_ITER, NOT_CONVEX, NOT_FINITE, RESCALE, SOLVED,
+                     UNBOUNDED)
 from ._freeblock import EPS, REFINE_COND, _chol_solve, _factor_free, _refine_chol, _singular_step  # noqa: F401
 from .jit import njit
 from .tolerances import ROUNDOFF

@@ -175,9 +175,11 @@ def missing(name):
 def compile_ahead(names):
     """Compile each kernel of ``names`` (:func:`ahead`) that the disk cache lacks, without loading
     the others (a process that prepares them for other processes)."""
+    if _DIR is None:
+        return
     for name in names:
-        if missing(name):
-            kernel, args = ahead(name)
+        kernel, args = ahead(name)
+        if not cached(kernel, args):
             kernel(*args)
 
 

@@ -116,7 +116,7 @@ class Dispatch:
             self.interpreted_work += work
         return True
 
-    def _interpreted(self, kernel, *args):
+    def _run_interpreted(self, kernel, *args):
         if self.record:
             self.interpreted_runs.append(kernel.py_func.__name__)
         return _interpreted.run(kernel, *args)
@@ -179,7 +179,7 @@ class Dispatch:
         run yet, else compiled."""
         key = (kernel.py_func.__name__, 0)
         if self._interpret(key, work, kernel, args):
-            return self._interpreted(kernel, *args)
+            return self._run_interpreted(kernel, *args)
         out = kernel(*args)
         self.compiled.add(key)
         return out
@@ -193,7 +193,7 @@ class Dispatch:
         :mod:`frictionwrench.metrics.linear_max`)."""
         key = (kernel.py_func.__name__, 0)
         if self._interpret(key, work, kernel, (*head, 0, N, *tail), own_budget):
-            self._interpreted(kernel, *head, 0, N, *tail)
+            self._run_interpreted(kernel, *head, 0, N, *tail)
         else:
             self._run(kernel, key, N, head, tail, chunk, parallel_min)
 
@@ -219,8 +219,8 @@ class Dispatch:
         if n > _kernel.UNROLL_N or not self._unrolled(key, work, kernel, (*head, 0, N, *out, unroll, None)):
             key, unroll = ("_solve_range", 0), ()
         if self._interpret(key, work, kernel, (*head, 0, N, *out, unroll, None)):
-            dscale[:] = self._interpreted(_kernel._matrix_scales, D)
-            self._interpreted(kernel, *head, 0, N, *out, (), True)
+            dscale[:] = self._run_interpreted(_kernel._matrix_scales, D)
+            self._run_interpreted(kernel, *head, 0, N, *out, (), True)
         else:
             dscale[:] = _kernel._matrix_scales(D)
             if not unroll:

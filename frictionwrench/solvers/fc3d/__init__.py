@@ -67,7 +67,7 @@ def _default(P, mu, tol):
         if best[3] <= tol:
             break
     r, status, extras, res, name = best
-    return r, status, {**extras, "tried": tried}, name
+    return r, status, {**extras, "tried": tried}, name, res
 
 
 def solve_friction_contact_3d(M, q, mu, solver=None, *, tol=1e-10, **options):
@@ -100,12 +100,11 @@ def solve_friction_contact_3d(M, q, mu, solver=None, *, tol=1e-10, **options):
     P, mu, tol = friction_prepared(M, q, mu, tol, solver, options, check_problem, equilibrate)
     M, q, Ms, qs, scale = P.M, P.q, P.Ms, P.qs, P.scale
     if solver is None:
-        r, status, extras, solver = _default(P, mu, tol)
+        r, status, extras, solver, residual = _default(P, mu, tol)
     elif solver not in BACKENDS:
         raise InputError(f"solver must be None or one of {sorted(BACKENDS)}, got {solver!r}")
     else:
-        r, status, extras, _ = _run(solver, P, mu, tol, options)
-    residual = coulomb_residual(M, q, mu, r)
+        r, status, extras, residual = _run(solver, P, mu, tol, options)
     ok = status.startswith("solved") and residual <= tol
     if status.startswith("solved") and not ok:
         status = f"inaccurate: Coulomb residual {residual:.3g} above tol {tol:.3g}"

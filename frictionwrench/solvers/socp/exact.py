@@ -55,8 +55,8 @@ class Exact:
         bad = unsolved()
         if bad.size:
             _proximal(L, bad, tail, tol, max_iter)
-        # the proximal steps' answers (exact to their tolerance) and the ones still not accepted: polished
-        for i in np.flatnonzero((status != 0) | ~(rel <= ACCEPT) | (path == PROXIMAL))[:MAX_RETRIES if rescue else 0]:
+        # the proximal steps' answers, exact to their tolerance, polished (the others were, from the same start)
+        for i in np.flatnonzero(path == PROXIMAL):
             self._polish(L, i, tail)
         info = {"iterations": iters, "path": path, "forward_error": ferr, "nu": nu, "row_residuals": rowq}
         return BackendOutput(lam, status, STATUS_TEXT, info, (w, active, rel))
@@ -126,12 +126,12 @@ def _proximal(L, rows, tail, tol, max_iter):
         part = sub.subset(live)
         out = _kernel_run(replace(part, D=D_reg[live], c=part.c - eps[live] * lam[live]), tol, max_iter)
         if not np.all(np.isfinite(out[0])):
-            keep = np.all(np.isfinite(out[0]), axis=1)
-            live, out = live[keep], tuple(a[keep] for a in out)
+            keep = np.flatnonzero(np.all(np.isfinite(out[0]), axis=1))
+            live, part, out = live[keep], part.subset(keep), tuple(a[keep] for a in out)
         if live.size == 0:
             return
         lam[live] = out[0]
-        w, rel, rowq = check(sub.subset(live), lam[live])
+        w, rel, rowq = check(part, lam[live])
         done = rel <= ACCEPT
         for k in np.flatnonzero(done):
             j = live[k]
