@@ -162,7 +162,10 @@ def dask_client(scheduler, workers=None):
         n = workers or available_cores()
         with LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0",
                           env=WORKER_ENV) as cluster, Client(cluster) as client:
-            yield client
+            try:
+                yield client
+            finally:
+                _quiet_teardown(client)
         return
     if workers is not None:
         raise InputError(f"workers={workers} applies to scheduler='local' only; the cluster at {scheduler!r} "
@@ -177,6 +180,22 @@ def dask_client(scheduler, workers=None):
                          f"printed by `dask scheduler`, e.g. tcp://host:8786): {exc}") from None
     with client:
         yield client
+
+
+def _quiet_teardown(client):
+    """Before the local cluster closes, its workers' logs are silenced: a worker whose heartbeat meets
+    the closing scheduler logs it as an ERROR with a traceback (dask/distributed#7192), on the
+    command line's stderr, after every result is in."""
+    try:
+        client.run(_silence_logs)
+    except Exception:  # noqa: BLE001 -- a worker already gone: nothing left to silence
+        pass
+
+
+def _silence_logs():
+    import logging
+
+    logging.getLogger("distributed").setLevel(logging.CRITICAL)
 
 
 def _reachable(address):
